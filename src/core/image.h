@@ -1,0 +1,41 @@
+#pragma once
+// Multi-channel float images and their files. EXR is always linear Rec.709 (scene-referred);
+// PNG previews go through an OCIO display transform (see display.h).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+
+namespace relight {
+
+// Planar-interleaved float image: pixel (x, y) channel c at data[(y * width + x) * nc + c],
+// row 0 at the top.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::string> channels;
+  std::vector<float> data;
+
+  Image() = default;
+  Image(int w, int h, std::vector<std::string> names);
+  int nc() const { return static_cast<int>(channels.size()); }
+  int channel(const std::string& name) const;  // -1 when absent
+  float& at(int x, int y, int c) { return data[(static_cast<size_t>(y) * width + x) * nc() + c]; }
+  float at(int x, int y, int c) const {
+    return data[(static_cast<size_t>(y) * width + x) * nc() + c];
+  }
+};
+
+// The AOV layout of every image relight renders (DESIGN.md, EXR output channels).
+std::vector<std::string> render_channels();
+
+// Writes an EXR (half-float-free: full float, ZIP compressed) atomically. `colorspace` names the
+// OCIO colour space of the colour channels in the header.
+void write_exr(const std::filesystem::path& path, const Image& image, const std::string& colorspace);
+Image read_exr(const std::filesystem::path& path);
+
+// Writes an 8-bit RGB(A) PNG atomically from display-referred values in [0, 1].
+void write_png(const std::filesystem::path& path, int width, int height,
+               const std::vector<float>& rgb);
+
+}  // namespace relight

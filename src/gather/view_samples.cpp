@@ -1,0 +1,91 @@
+#include "gather/view_samples.h"
+
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
+#include "core/fileio.h"
+#include "core/rng.h"
+#include "scene/camera.h"
+
+namespace relight {
+
+namespace {
+constexpr char kMagic[8] = {'R', 'L', 'V', 'I', 'E', 'W', 0, 0};
+constexpr uint32_t kVersion = 1;
+}  // namespace
+
+size_t ViewSamples::background_count() const {
+  size_t n = 0;
+  for (const auto& s : samples) n += s.background();
+  return n;
+}
+
+ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
+  const Scene& scene = rt.scene();
+  if (spp <= 0) fail("", "view samples per pixel", "must be positive");
+  ViewSamples vs;
+  vs.width = scene.film.width;
+  vs.height = scene.film.height;
+  vs.spp = spp;
+  const size_t n = static_cast<size_t>(vs.width) * vs.height * spp;
+  vs.samples.resize(n);
+  vs.film.resize(n);
+  tbb::parallel_for(0, vs.height, [&](int y) {
+    for (int x = 0; x < vs.width; ++x) {
+      Rng rng(mix64(seed ^ 0x5eed), static_cast<uint64_t>(y) * vs.width + x);
+      Vec2 offset{rng.uniform(), rng.uniform()};
+      for (int s = 0; s < spp; ++s) {
+        size_t i = (static_cast<size_t>(y) * vs.width + x) * spp + s;
+        Vec2 j = spp == 1 ? Vec2{0.5f, 0.5f} : r2_point(static_cast<uint32_t>(s), offset);
+        Vec2 f{x + j.x, y + j.y};
+        vs.film[i] = f;
+        Ray ray = camera_ray(scene.camera, scene.film, f.x, f.y);
+        Hit hit = rt.intersect(ray);
+        ViewSample& v = vs.samples[i];
+        v.wo = -ray.dir;
+        if (!hit.valid()) continue;
+        SurfacePoint sp = rt.surface(hit, ray.dir);
+        Brdf b = make_brdf(scene, sp.material, sp.uv);
+        v.p = sp.p;
+        v.ng = sp.ng;
+        v.ns = sp.ns;
+        v.diffuse = b.diffuse;
+        v.f0 = b.f0;
+        v.f90 = b.f90;
+        v.spec_d = b.spec_d;
+        v.alpha = b.alpha;
+        v.prim = sp.prim;
+        v.albedo = base_color(scene, sp.material, sp.uv);
+        v.depth = dot(sp.p - ray.org, scene.camera.forward);
+      }
+    }
+  });
+  return vs;
+}
+
+void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs) {
+  ByteWriter w;
+  w.put<int32_t>(vs.width);
+  w.put<int32_t>(vs.height);
+  w.put<int32_t>(vs.spp);
+  w.put_vector(vs.samples);
+  w.put_vector(vs.film);
+  write_container(path, kMagic, kVersion, w.bytes());
+}
+
+ViewSamples load_view_samples(const std::filesystem::path& path) {
+  std::vector<uint8_t> payload = read_container(path, kMagic, kVersion);
+  ByteReader r(payload.data(), payload.size(), path.string());
+  ViewSamples vs;
+  vs.width = r.get<int32_t>();
+  vs.height = r.get<int32_t>();
+  vs.spp = r.get<int32_t>();
+  vs.samples = r.get_vector<ViewSample>();
+  vs.film = r.get_vector<Vec2>();
+  size_t n = static_cast<size_t>(std::max(0, vs.width)) * std::max(0, vs.height) * std::max(0, vs.spp);
+  if (vs.samples.size() != n || vs.film.size() != n || !r.at_end())
+    fail(path.string(), "", "view samples are inconsistent with their header");
+  return vs;
+}
+
+}  // namespace relight

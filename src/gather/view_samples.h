@@ -1,0 +1,47 @@
+#pragma once
+// View samples: the deep framebuffer. For every pixel S stratified sub-samples, each the
+// primary hit of a camera ray with everything later stages need to shade it for a fixed view.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "scene/raytracer.h"
+#include "scene/shading.h"
+
+namespace relight {
+
+// Plain data, saved as is (little-endian, 104 bytes). World space, unit vectors.
+struct ViewSample {
+  Vec3 p;           // hit position
+  Vec3 ng;          // geometric normal, facing the camera
+  Vec3 ns;          // shading normal, in ng's hemisphere
+  Vec3 wo;          // unit direction from p towards the camera
+  Vec3 diffuse;     // Brdf::diffuse
+  Vec3 f0;          // Brdf::f0
+  float f90 = 0;    // Brdf::f90
+  float spec_d = 0; // Brdf::spec_d
+  float alpha = 1;  // Brdf::alpha
+  uint32_t prim = UINT32_MAX;  // triangle index in the Scene; UINT32_MAX for background
+  Vec3 albedo;      // base colour (the albedo AOV)
+  float depth = 0;  // along the camera's forward axis
+  bool background() const { return prim == UINT32_MAX; }
+  Brdf brdf() const { return Brdf{diffuse, f0, f90, spec_d, alpha}; }
+};
+static_assert(sizeof(ViewSample) == 104);
+
+struct ViewSamples {
+  int width = 0, height = 0, spp = 0;  // sample (x, y, s) at index (y * width + x) * spp + s
+  std::vector<ViewSample> samples;
+  // The film positions used (pixel units), same indexing; kept so results are reproducible.
+  std::vector<Vec2> film;
+  size_t background_count() const;
+};
+
+// S = spp sub-samples per pixel, R2-stratified within the pixel with a per-pixel rotation
+// from `seed`.
+ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed);
+
+void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs);
+ViewSamples load_view_samples(const std::filesystem::path& path);
+
+}  // namespace relight

@@ -1,0 +1,48 @@
+#pragma once
+// The reference: an Embree unidirectional path tracer with next-event estimation for every
+// light, the same BRDF and lights as the relighting paths, Russian roulette, deterministic for
+// a seed (each pixel has its own random stream). Lights are not visible to camera or BRDF rays
+// (so every light's contribution is by next-event estimation, as in the relighting method);
+// the environment, if any, is reached by BRDF sampling.
+#include <atomic>
+#include <cstdint>
+
+#include "core/rng.h"
+
+#include "core/image.h"
+#include "scene/raytracer.h"
+
+namespace relight {
+
+struct ReferenceOptions {
+  int spp = 64;
+  uint64_t seed = 0;
+  int max_bounces = 64;  // surface interactions after the first; RR usually stops far earlier
+  bool progress = true;
+};
+
+struct RadianceSample {
+  Vec3 direct;    // light that reached the camera after one reflection (or env seen directly)
+  Vec3 indirect;  // everything after two or more reflections
+  bool hit = false;
+  // First-hit AOVs (zero on a miss).
+  Vec3 albedo, normal;
+  float depth = 0;  // along the camera's forward axis
+};
+
+class PathTracer {
+ public:
+  PathTracer(const RayTracer& rt, const ReferenceOptions& options);
+  // One path along `ray`.
+  RadianceSample radiance(const Ray& ray, Rng& rng) const;
+  // The whole film, tiles in parallel. Channels: render_channels().
+  Image render() const;
+  uint64_t rays_traced() const { return rays_; }
+
+ private:
+  const RayTracer& rt_;
+  ReferenceOptions opt_;
+  mutable std::atomic<uint64_t> rays_{0};
+};
+
+}  // namespace relight

@@ -1,0 +1,53 @@
+#pragma once
+// Internal to src/scene: assembles a Scene from loaders' meshes, then validates it.
+#include <string>
+#include <vector>
+
+#include "scene/scene.h"
+
+namespace relight::detail {
+
+// One loader mesh in object space. Normals and uvs are optional (empty) or per vertex.
+struct MeshData {
+  std::vector<Vec3> positions, normals;
+  std::vector<Vec2> uvs;
+  std::vector<uint32_t> indices;             // 3 per triangle
+  std::vector<uint32_t> triangle_materials;  // per triangle; or empty and `material` for all
+  uint32_t material = 0;
+};
+
+class SceneBuilder {
+ public:
+  explicit SceneBuilder(std::string source) { scene_.source = std::move(source); }
+  uint32_t add_material(Material m);
+  int add_texture(Texture t);
+  // Transforms to world space. Meshes without normals get flat (per-face) normals.
+  void add_mesh(const MeshData& mesh, const Mat4& to_world, const std::string& where);
+  Scene& scene() { return scene_; }
+  // Drops degenerate triangles (with one counted warning), computes bounds and area, and
+  // fails if nothing is left.
+  Scene finish();
+
+ private:
+  Scene scene_;
+};
+
+// Loaders that append to a builder. `material_map` renames source materials to scene materials
+// (JSON "materials" override); `override_material` >= 0 replaces every material.
+struct GeometryOptions {
+  Mat4 to_world = Mat4::identity();
+  int override_material = -1;
+  std::vector<std::pair<std::string, uint32_t>> material_map;
+};
+void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOptions& options);
+// When `full_scene` is set, the glTF camera and lights are loaded too.
+void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOptions& options,
+               bool full_scene);
+Scene load_json_scene(const std::string& path);
+
+// Texture from an image file via OpenImageIO; 8-bit sources are treated as sRGB-encoded.
+Texture load_texture_file(const std::string& path);
+// Validation of lights shared by every loader.
+void check_light(const Light& light, const std::string& file, const std::string& key);
+
+}  // namespace relight::detail

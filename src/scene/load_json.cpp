@@ -1,0 +1,289 @@
+// JSON scene files. Format documented in scenes/README.md.
+#include <fstream>
+#include <map>
+
+#include "core/color.h"
+#include "scene/builder.h"
+#include "scene/json_reader.h"
+#include "scene/shapes.h"
+
+namespace relight::detail {
+
+namespace {
+
+constexpr float kDeg = kPi / 180.0f;
+
+Mat4 parse_transform(JsonObject& o) {
+  if (o.has("matrix")) {
+    const auto& a = o.array("matrix");
+    if (a.size() != 16) fail(o.file(), o.key("matrix"), "must have 16 numbers (row-major 4x4)");
+    Mat4 m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c)
+        m.m[c][r] = o.as_number(a[r * 4 + c], o.key("matrix") + "[" + std::to_string(r * 4 + c) + "]");
+    if (o.has("translate") || o.has("rotate") || o.has("scale"))
+      fail(o.file(), o.key("matrix"), "give either matrix or translate/rotate/scale, not both");
+    return m;
+  }
+  Vec3 t = o.vec3("translate", Vec3(0));
+  Vec3 r = o.vec3("rotate", Vec3(0));
+  Vec3 s(1);
+  if (o.has("scale")) {
+    const auto& v = o.raw("scale");
+    s = v.is_number() ? Vec3(o.as_number(v, o.key("scale"))) : o.as_vec3(v, o.key("scale"));
+    if (s.x == 0 || s.y == 0 || s.z == 0) fail(o.file(), o.key("scale"), "must not be zero");
+  }
+  return Mat4::translate(t) * Mat4::rotate_euler_deg(r) * Mat4::scale(s);
+}
+
+Material parse_material(JsonObject o, const std::string& name, SceneBuilder& builder,
+                        const std::filesystem::path& dir) {
+  Material m;
+  m.name = name;
+  m.base_color = o.vec3("baseColor", m.base_color);
+  m.metallic = o.number("metallic", m.metallic);
+  m.roughness = o.number("roughness", m.roughness);
+  m.specular = o.number("specular", m.specular);
+  if (o.has("baseColorTexture"))
+    m.base_color_texture =
+        builder.add_texture(load_texture_file((dir / o.string("baseColorTexture")).string()));
+  auto unit = [&](float v, const char* k) {
+    if (v < 0 || v > 1) fail(o.file(), o.key(k), "must be in [0, 1]");
+  };
+  unit(m.metallic, "metallic");
+  unit(m.roughness, "roughness");
+  unit(m.specular, "specular");
+  if (m.base_color.x < 0 || m.base_color.y < 0 || m.base_color.z < 0 || m.base_color.x > 1 ||
+      m.base_color.y > 1 || m.base_color.z > 1)
+    fail(o.file(), o.key("baseColor"), "components must be in [0, 1]");
+  o.finish();
+  return m;
+}
+
+void parse_color(JsonObject& o, Light& l) {
+  if (o.has("color") && o.has("temperature"))
+    fail(o.file(), o.key("temperature"), "give either color or temperature, not both");
+  if (o.has("temperature")) {
+    float k = o.number("temperature");
+    if (k < 1000 || k > 40000) fail(o.file(), o.key("temperature"), "must be in [1000, 40000] K");
+    l.color = blackbody_rgb(k);
+  } else {
+    l.color = o.vec3("color", Vec3(1));
+  }
+}
+
+// Aim: "direction" or "target" (exclusive).
+Vec3 parse_aim(JsonObject& o, const Vec3& from, bool required, Vec3 dflt) {
+  if (o.has("direction") && o.has("target"))
+    fail(o.file(), o.key("target"), "give either direction or target, not both");
+  Vec3 d = dflt;
+  std::string k = "direction";
+  if (o.has("target")) {
+    d = o.vec3("target") - from;
+    k = "target";
+  } else if (o.has("direction")) {
+    d = o.vec3("direction");
+  } else if (required) {
+    fail(o.file(), o.key("direction"), "missing required key (or give target)");
+  }
+  if (length2(d) == 0) fail(o.file(), o.key(k), "gives a zero-length direction");
+  return normalize(d);
+}
+
+Light parse_light(JsonObject o) {
+  Light l;
+  std::string type = o.string("type");
+  l.name = o.string("name", "");
+  l.intensity = o.number("intensity");
+  l.exposure = o.number("exposure", 0);
+  l.enabled = o.boolean("enabled", true);
+  l.shadows = o.boolean("shadows", true);
+  parse_color(o, l);
+  if (type == "point") {
+    l.type = Light::Type::Point;
+    l.position = o.vec3("position");
+  } else if (type == "spot") {
+    l.type = Light::Type::Spot;
+    l.position = o.vec3("position");
+    l.direction = parse_aim(o, l.position, true, {});
+    l.cone_angle = o.number("coneAngle", 45) * kDeg;
+    l.softness = o.number("softness", 0);
+  } else if (type == "directional") {
+    l.type = Light::Type::Directional;
+    l.direction = parse_aim(o, Vec3(0), true, {});
+  } else if (type == "rect") {
+    l.type = Light::Type::Rect;
+    l.position = o.vec3("position");
+    l.direction = parse_aim(o, l.position, true, {});
+    const auto& sz = o.array("size");
+    if (sz.size() != 2) fail(o.file(), o.key("size"), "must be [width, height]");
+    float w = o.as_number(sz[0], o.key("size[0]")), h = o.as_number(sz[1], o.key("size[1]"));
+    if (w <= 0 || h <= 0) fail(o.file(), o.key("size"), "must be positive");
+    Vec3 up = o.vec3("up", std::fabs(l.direction.y) > 0.99f ? Vec3(0, 0, 1) : Vec3(0, 1, 0));
+    Vec3 u = normalize(cross(up, l.direction));
+    if (length2(u) == 0) fail(o.file(), o.key("up"), "must not be parallel to the direction");
+    Vec3 v = cross(l.direction, u);
+    l.rect_u = u * w;
+    l.rect_v = v * h;
+  } else {
+    fail(o.file(), o.key("type"),
+         "unknown light type '" + type + "' (expected point, spot, directional or rect)");
+  }
+  o.finish();
+  return l;
+}
+
+}  // namespace
+
+Scene load_json_scene(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "", "cannot open file");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    fail(path, "", std::string("malformed JSON: ") + e.what());
+  }
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  SceneBuilder builder(path);
+  Scene& scene = builder.scene();
+  JsonObject root(j, path, "");
+
+  // Camera.
+  {
+    JsonObject c = root.object("camera");
+    float fov = c.number("fov");
+    if (!(fov > 0 && fov < 180)) fail(path, c.key("fov"), "must be in (0, 180) degrees");
+    scene.camera.yfov = fov * kDeg;
+    Vec3 up;
+    if (c.has("matrix")) {
+      const auto& a = c.array("matrix");
+      if (a.size() != 16) fail(path, c.key("matrix"), "must have 16 numbers (row-major 4x4)");
+      float m[16];
+      for (int i = 0; i < 16; ++i) m[i] = c.as_number(a[i], c.key("matrix"));
+      // Camera-to-world, row-major; columns are the camera's x, y, z axes and position.
+      scene.camera.position = Vec3(m[3], m[7], m[11]);
+      scene.camera.forward = -Vec3(m[2], m[6], m[10]);
+      up = Vec3(m[1], m[5], m[9]);
+      if (c.has("position") || c.has("target") || c.has("direction") || c.has("up"))
+        fail(path, c.key("matrix"), "give either matrix or position/target/up, not both");
+    } else {
+      scene.camera.position = c.vec3("position");
+      scene.camera.forward = parse_aim(c, scene.camera.position, true, {});
+      up = c.vec3("up", Vec3(0, 1, 0));
+    }
+    scene.camera.right = normalize(cross(scene.camera.forward, up));
+    if (!(length2(scene.camera.right) > 0.5f))
+      fail(path, c.key("up"), "must not be parallel to the view direction");
+    scene.camera.up = cross(scene.camera.right, scene.camera.forward);
+    c.finish();
+  }
+  // Film.
+  {
+    JsonObject f = root.object("film");
+    scene.film.width = f.integer("width");
+    scene.film.height = f.integer("height");
+    scene.film.spp = f.integer("spp", 16);
+    if (scene.film.width <= 0 || scene.film.height <= 0)
+      fail(path, "film", "film size must be positive (got " + std::to_string(scene.film.width) +
+                             "x" + std::to_string(scene.film.height) + ")");
+    if (scene.film.spp <= 0) fail(path, f.key("spp"), "must be positive");
+    f.finish();
+  }
+  // Materials: name -> index.
+  std::map<std::string, uint32_t> materials;
+  if (root.has("materials")) {
+    JsonObject mo = root.object("materials");
+    const auto& mj = root.raw("materials");
+    for (auto it = mj.begin(); it != mj.end(); ++it) {
+      materials[it.key()] =
+          builder.add_material(parse_material(mo.object(it.key()), it.key(), builder, dir));
+    }
+    mo.finish();
+  }
+  uint32_t default_material = UINT32_MAX;
+  auto material_ref = [&](JsonObject& o, const std::string& k) -> uint32_t {
+    if (!o.has(k)) {
+      if (default_material == UINT32_MAX) {
+        Material m;
+        m.name = "default";
+        default_material = builder.add_material(m);
+      }
+      return default_material;
+    }
+    std::string name = o.string(k);
+    auto it = materials.find(name);
+    if (it == materials.end()) fail(path, o.key(k), "no material named '" + name + "'");
+    return it->second;
+  };
+  // Geometry.
+  const auto& geo = root.array("geometry");
+  if (geo.empty()) fail(path, "geometry", "scene has no geometry (empty list)");
+  for (size_t i = 0; i < geo.size(); ++i) {
+    JsonObject g(geo[i], path, "geometry[" + std::to_string(i) + "]");
+    Mat4 xf = Mat4::identity();
+    if (g.has("transform")) {
+      JsonObject t = g.object("transform");
+      xf = parse_transform(t);
+      t.finish();
+    }
+    if (g.has("file") == g.has("shape"))
+      fail(path, g.key("file"), "each geometry entry needs exactly one of file or shape");
+    if (g.has("file")) {
+      GeometryOptions opt;
+      opt.to_world = xf;
+      if (g.has("material")) opt.override_material = static_cast<int>(material_ref(g, "material"));
+      if (g.has("materials")) {
+        JsonObject mm = g.object("materials");
+        const auto& mj = g.raw("materials");
+        for (auto it = mj.begin(); it != mj.end(); ++it)
+          opt.material_map.emplace_back(it.key(), material_ref(mm, it.key()));
+        mm.finish();
+      }
+      std::filesystem::path file = dir / g.string("file");
+      std::string ext = file.extension().string();
+      for (auto& ch : ext) ch = static_cast<char>(std::tolower(ch));
+      if (ext == ".obj")
+        load_obj(file.string(), builder, opt);
+      else if (ext == ".gltf" || ext == ".glb")
+        load_gltf(file.string(), builder, opt, false);
+      else
+        fail(path, g.key("file"), "unknown geometry format '" + ext + "' (expected .obj, .gltf, .glb)");
+    } else {
+      MeshData mesh = make_shape(g);
+      mesh.material = material_ref(g, "material");
+      builder.add_mesh(mesh, xf, path + ": " + g.key("shape"));
+    }
+    g.finish();
+  }
+  // Lights.
+  if (root.has("lights")) {
+    const auto& lights = root.array("lights");
+    for (size_t i = 0; i < lights.size(); ++i) {
+      std::string key = "lights[" + std::to_string(i) + "]";
+      Light l = parse_light(JsonObject(lights[i], path, key));
+      check_light(l, path, key);
+      scene.lights.push_back(l);
+    }
+  }
+  // Environment.
+  if (root.has("environment")) {
+    JsonObject e = root.object("environment");
+    Environment env;
+    env.source = (dir / e.string("file")).string();
+    env.image = read_exr(env.source);
+    if (env.image.nc() < 3) fail(env.source, "", "environment map needs RGB channels");
+    for (float v : env.image.data)
+      if (!std::isfinite(v) || v < 0)
+        fail(env.source, "", "environment map has negative or non-finite values");
+    env.intensity = e.number("intensity", 1);
+    if (env.intensity < 0) fail(path, e.key("intensity"), "must not be negative");
+    env.rotation = e.number("rotation", 0) * kDeg;
+    e.finish();
+    scene.environment = std::move(env);
+  }
+  root.finish();
+  return builder.finish();
+}
+
+}  // namespace relight::detail

@@ -1,0 +1,100 @@
+// OBJ + MTL geometry (tinyobjloader). MTL mapping: Kd -> baseColor (map_Kd -> texture),
+// Pm -> metallic, Pr -> roughness; without Pr, a non-black Ks gives a specular dielectric with
+// roughness sqrt(2 / (Ns + 2)) (the Phong-to-Beckmann relation), a black Ks a Lambertian one.
+#include <tiny_obj_loader.h>
+
+#include <cstdio>
+
+#include "core/error.h"
+#include "scene/builder.h"
+
+namespace relight::detail {
+
+void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOptions& options) {
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.mtl_search_path = std::filesystem::path(path).parent_path().string();
+  tinyobj::ObjReader reader;
+  {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) fail(path, "", "file not found");
+  }
+  if (!reader.ParseFromFile(path, config)) fail(path, "", "cannot parse OBJ: " + reader.Error());
+  if (!reader.Warning().empty())
+    std::fprintf(stderr, "warning: %s: %s", path.c_str(), reader.Warning().c_str());
+  const auto& attrib = reader.GetAttrib();
+  const auto& mtls = reader.GetMaterials();
+
+  // Map OBJ materials to scene materials.
+  std::vector<uint32_t> mat_index(mtls.size() + 1);
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (size_t i = 0; i <= mtls.size(); ++i) {
+    std::string name = i < mtls.size() ? mtls[i].name : std::string("default");
+    if (options.override_material >= 0) {
+      mat_index[i] = static_cast<uint32_t>(options.override_material);
+      continue;
+    }
+    bool mapped = false;
+    for (const auto& [from, to] : options.material_map)
+      if (from == name) {
+        mat_index[i] = to;
+        mapped = true;
+      }
+    if (mapped) continue;
+    Material m;
+    m.name = name;
+    if (i < mtls.size()) {
+      const auto& t = mtls[i];
+      m.base_color = Vec3(t.diffuse[0], t.diffuse[1], t.diffuse[2]);
+      float ks = std::max(t.specular[0], std::max(t.specular[1], t.specular[2]));
+      m.metallic = std::clamp(t.metallic, 0.0f, 1.0f);
+      if (t.roughness > 0) {
+        m.roughness = std::clamp(t.roughness, 0.0f, 1.0f);
+      } else {
+        m.roughness = ks > 0 ? std::sqrt(2.0f / (std::max(t.shininess, 0.0f) + 2.0f)) : 1.0f;
+        m.specular = ks > 0 ? 1.0f : 0.0f;
+      }
+      if (!t.diffuse_texname.empty())
+        m.base_color_texture = builder.add_texture(load_texture_file((dir / t.diffuse_texname).string()));
+    }
+    for (int c = 0; c < 3; ++c)
+      if (!(m.base_color[c] >= 0 && m.base_color[c] <= 1))
+        fail(path, "material '" + name + "'.Kd", "components must be in [0, 1]");
+    mat_index[i] = builder.add_material(m);
+  }
+  for (const auto& [from, to] : options.material_map) {
+    bool found = false;
+    for (const auto& t : mtls) found |= t.name == from;
+    if (!found && !(from == "default" && mtls.empty()))
+      fail(path, "materials." + from, "the OBJ has no material of that name");
+  }
+
+  for (const auto& shape : reader.GetShapes()) {
+    MeshData mesh;
+    const auto& idx = shape.mesh.indices;
+    bool normals = !attrib.normals.empty();
+    for (const auto& i : idx) normals = normals && i.normal_index >= 0;
+    for (size_t k = 0; k < idx.size(); ++k) {
+      const auto& i = idx[k];
+      if (i.vertex_index < 0 || 3 * static_cast<size_t>(i.vertex_index) + 2 >= attrib.vertices.size())
+        fail(path, shape.name, "vertex index out of range");
+      mesh.positions.push_back({attrib.vertices[3 * i.vertex_index], attrib.vertices[3 * i.vertex_index + 1],
+                                attrib.vertices[3 * i.vertex_index + 2]});
+      if (normals)
+        mesh.normals.push_back({attrib.normals[3 * i.normal_index], attrib.normals[3 * i.normal_index + 1],
+                                attrib.normals[3 * i.normal_index + 2]});
+      if (i.texcoord_index >= 0 && 2 * static_cast<size_t>(i.texcoord_index) + 1 < attrib.texcoords.size())
+        mesh.uvs.push_back({attrib.texcoords[2 * i.texcoord_index],
+                            1.0f - attrib.texcoords[2 * i.texcoord_index + 1]});
+      mesh.indices.push_back(static_cast<uint32_t>(k));
+    }
+    if (mesh.uvs.size() != mesh.positions.size()) mesh.uvs.clear();
+    for (int mid : shape.mesh.material_ids)
+      mesh.triangle_materials.push_back(mat_index[mid >= 0 && static_cast<size_t>(mid) < mtls.size()
+                                                      ? static_cast<size_t>(mid)
+                                                      : mtls.size()]);
+    builder.add_mesh(mesh, options.to_world, path + ": " + shape.name);
+  }
+}
+
+}  // namespace relight::detail

@@ -1,0 +1,73 @@
+#include "scene/scene.h"
+
+#include "core/error.h"
+#include "scene/builder.h"
+
+namespace relight {
+
+float Scene::triangle_area(size_t t) const {
+  const Triangle& tri = triangles[t];
+  return 0.5f * length(cross(positions[tri.v[1]] - positions[tri.v[0]],
+                             positions[tri.v[2]] - positions[tri.v[0]]));
+}
+
+Vec3 Scene::face_normal(size_t t) const {
+  const Triangle& tri = triangles[t];
+  return normalize(cross(positions[tri.v[1]] - positions[tri.v[0]],
+                         positions[tri.v[2]] - positions[tri.v[0]]));
+}
+
+Vec3 Texture::sample(Vec2 uv) const {
+  float fx = (uv.x - std::floor(uv.x)) * width - 0.5f;
+  float fy = (uv.y - std::floor(uv.y)) * height - 0.5f;
+  int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+  float tx = fx - x0, ty = fy - y0;
+  auto at = [&](int x, int y) {
+    x = ((x % width) + width) % width;
+    y = ((y % height) + height) % height;
+    return texels[static_cast<size_t>(y) * width + x];
+  };
+  return lerp(lerp(at(x0, y0), at(x0 + 1, y0), tx), lerp(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx),
+              ty);
+}
+
+Vec3 Environment::radiance(const Vec3& dir) const {
+  float phi = std::atan2(dir.x, -dir.z) - rotation;  // 0 at -Z, increasing towards +X
+  float u = phi / (2 * kPi);
+  u -= std::floor(u);
+  float v = std::acos(std::clamp(dir.y, -1.0f, 1.0f)) / kPi;
+  int x = std::min(image.width - 1, static_cast<int>(u * image.width));
+  int y = std::min(image.height - 1, static_cast<int>(v * image.height));
+  return Vec3(image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)) * intensity;
+}
+
+Scene load_scene(const std::filesystem::path& path, const LoadOptions& options) {
+  const std::string file = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) fail(file, "", "file not found");
+  if (std::filesystem::is_directory(path, ec)) fail(file, "", "is a directory, not a scene file");
+  std::string ext = path.extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
+  Scene scene;
+  if (ext == ".json") {
+    scene = detail::load_json_scene(file);
+  } else if (ext == ".gltf" || ext == ".glb") {
+    detail::SceneBuilder builder(file);
+    detail::load_gltf(file, builder, {}, true);
+    scene = builder.finish();
+  } else if (ext == ".obj") {
+    fail(file, "", "an OBJ file has no camera or lights: reference it from a .json scene");
+  } else {
+    fail(file, "", "unknown scene format '" + ext + "' (expected .json, .gltf or .glb)");
+  }
+  if (options.width < 0 || options.height < 0) fail("", "--width/--height", "must be positive");
+  if (options.width > 0) scene.film.width = options.width;
+  if (options.height > 0) scene.film.height = options.height;
+  if (options.spp > 0) scene.film.spp = options.spp;
+  if (scene.film.width <= 0 || scene.film.height <= 0 || scene.film.width > 32768 ||
+      scene.film.height > 32768)
+    fail(file, "film", "film size must be between 1x1 and 32768x32768");
+  return scene;
+}
+
+}  // namespace relight

@@ -1,0 +1,112 @@
+#pragma once
+// The immutable Scene: meshes (flattened to one world-space triangle soup), materials,
+// lights in relight's canonical model, camera, film and an optional environment map.
+// Loaded once (load_scene), never modified; every later stage reads it.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "core/math.h"
+
+namespace relight {
+
+// glTF metallic-roughness: Lambert diffuse + GGX/Smith specular with Schlick Fresnel.
+struct Material {
+  std::string name;
+  Vec3 base_color{0.8f, 0.8f, 0.8f};  // linear Rec.709 reflectance
+  float metallic = 0.0f;              // [0, 1]
+  float roughness = 0.5f;             // perceptual roughness [0, 1]; GGX alpha = roughness^2
+  float specular = 1.0f;              // dielectric specular weight (KHR_materials_specular);
+                                      // 0 makes a dielectric purely Lambertian
+  int base_color_texture = -1;        // index into Scene::textures, multiplies base_color
+};
+
+// Linear Rec.709 RGB texels (sRGB-encoded sources are decoded on load); repeat wrapping,
+// bilinear filtering; (0, 0) is the top-left texel as in glTF.
+struct Texture {
+  std::string source;
+  int width = 0, height = 0;
+  std::vector<Vec3> texels;
+  Vec3 sample(Vec2 uv) const;
+};
+
+// Canonical light model (DESIGN.md, Units). Radiometric, linear Rec.709.
+struct Light {
+  enum class Type : uint32_t { Point = 0, Spot = 1, Directional = 2, Rect = 3 };
+  std::string name;
+  Type type = Type::Point;
+  Vec3 position;                  // point, spot, rect centre (world, scene units)
+  Vec3 direction{0, -1, 0};       // unit; spot axis, directional travel, rect emission normal
+  Vec3 color{1, 1, 1};            // linear RGB tint (from `color` or `temperature`)
+  float intensity = 1.0f;         // point/spot W/sr, directional W/m^2, rect W/(sr m^2)
+  float exposure = 0.0f;          // stops: intensity * 2^exposure
+  float cone_angle = 0.7853982f;  // spot: outer half-angle, radians, (0, pi/2]
+  float softness = 0.0f;          // spot: inner = outer * (1 - softness), glTF smooth falloff
+  Vec3 rect_u, rect_v;            // rect: full edge vectors (size = |u| x |v|), u x v ~ direction
+  bool enabled = true;
+  bool shadows = true;
+
+  // color * intensity * 2^exposure: the quantity in the units above.
+  Vec3 scaled() const { return color * (intensity * std::exp2(exposure)); }
+};
+
+struct Camera {
+  Vec3 position;
+  Vec3 forward{0, 0, -1}, up{0, 1, 0}, right{1, 0, 0};  // orthonormal, world space
+  float yfov = 0.6981317f;                             // vertical field of view, radians
+};
+
+struct Film {
+  int width = 512, height = 512;
+  int spp = 16;  // samples per pixel: default for `reference`, sub-samples of view samples
+};
+
+// Lat-long (equirectangular) radiance map: +Y up, u = 0 at -Z going towards +X (as most DCCs).
+struct Environment {
+  std::string source;
+  Image image;  // R, G, B
+  float intensity = 1.0f;
+  float rotation = 0.0f;  // radians about +Y
+  Vec3 radiance(const Vec3& dir) const;
+};
+
+struct Triangle {
+  uint32_t v[3];
+  uint32_t material;
+};
+
+struct Scene {
+  std::string source;  // file it was loaded from
+  // Geometry in world space; one vertex array, normals and uvs per vertex.
+  std::vector<Vec3> positions, normals;
+  std::vector<Vec2> uvs;
+  std::vector<Triangle> triangles;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<Light> lights;
+  Camera camera;
+  Film film;
+  std::optional<Environment> environment;
+  size_t dropped_triangles = 0;  // degenerate triangles removed on load
+
+  Vec3 bounds_min, bounds_max;  // of all geometry
+  double total_area = 0;        // sum of triangle areas
+  float extent() const { return length(bounds_max - bounds_min); }
+
+  float triangle_area(size_t t) const;
+  Vec3 face_normal(size_t t) const;  // unit, by winding
+};
+
+// Command-line overrides applied at load time (every image-producing subcommand).
+struct LoadOptions {
+  int width = 0, height = 0;  // 0: keep the scene's film; the vertical fov is kept either way
+  int spp = 0;
+};
+
+// Loads .json, .gltf or .glb. Throws Error naming the file and key on any bad input.
+Scene load_scene(const std::filesystem::path& path, const LoadOptions& options = {});
+
+}  // namespace relight

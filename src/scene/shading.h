@@ -1,0 +1,63 @@
+#pragma once
+// The shading math, written once: the BRDF (glTF metallic-roughness: Lambert + GGX/Smith,
+// Schlick Fresnel) and the incident light of each light type. The reference path tracer, the
+// precompute and the relighting paths all call these; the GPU shaders mirror them term by term.
+#include "core/math.h"
+#include "scene/scene.h"
+
+namespace relight {
+
+// The BRDF at one point, in the form every stage stores (a view sample keeps exactly this).
+//   f(wo, wi) = diffuse/pi * (1 - F_d(wo.h)) + F(wo.h) D(h) Vis(wo, wi)
+//   F(c)   = f0 + (f90 - f0)(1 - c)^5                    (specular Fresnel, RGB)
+//   F_d(c) = spec_d * (0.04 + 0.96 (1 - c)^5)            (dielectric Fresnel taken from diffuse)
+//   D      = GGX, alpha = roughness^2; Vis = height-correlated Smith G2 / (4 n.wo n.wi)
+// This is glTF's mix of dielectric and metal BRDFs expanded: diffuse = (1-metallic) base,
+// f0 = mix(0.04 specular, base, metallic), f90 = mix(specular, 1, metallic),
+// spec_d = (1-metallic) * specular.
+struct Brdf {
+  Vec3 diffuse;     // Lambert albedo
+  Vec3 f0;          // Fresnel at normal incidence
+  float f90 = 0;    // Fresnel at grazing incidence
+  float spec_d = 0; // dielectric specular weight (removes energy from the diffuse lobe)
+  float alpha = 1;  // GGX alpha, clamped to >= kMinAlpha
+  bool has_specular() const { return f90 > 0 || max_component(f0) > 0; }
+};
+
+inline constexpr float kMinAlpha = 2e-3f;
+
+Brdf make_brdf(const Scene& scene, uint32_t material, Vec2 uv);
+// Base colour at a point (textures applied): the albedo AOV.
+Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv);
+
+// All vectors world space and unit; n the shading normal; wo towards the viewer, wi towards
+// the light. Returns f (without the cosine).
+Vec3 brdf_eval(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi);
+
+struct BrdfSample {
+  Vec3 wi;
+  Vec3 weight;  // f cos / pdf
+  float pdf = 0;
+  bool valid = false;
+};
+// Samples the diffuse lobe (cosine) or the specular lobe (GGX visible normals, Heitz 2018)
+// with probabilities from their estimated albedos; pdf is the mixture pdf.
+BrdfSample brdf_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u0, float u1, float u2);
+float brdf_pdf(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi);
+
+// Light arriving at a point from one light, for one light sample.
+struct LightSample {
+  Vec3 wi;            // unit, from the point towards the light
+  float distance = 0; // to the light sample (INFINITY for directional)
+  Vec3 radiance;      // L_i / pdf: multiply by f * cos(theta_i) to get the contribution
+  bool valid = false;
+};
+// Point, spot and directional lights are deltas (u ignored); rect lights are sampled
+// uniformly over their area (u in [0,1)^2) and emit one-sided along `direction`.
+LightSample sample_light(const Light& light, const Vec3& p, float u0, float u1);
+
+// glTF KHR_lights_punctual spot falloff: smoothstep-like square of a linear ramp in cos angle
+// between the inner and outer cones.
+float spot_falloff(const Light& light, const Vec3& light_to_point_unit);
+
+}  // namespace relight
