@@ -1,1 +1,21 @@
+# Unit tests live beside their stage (src/<stage>/*_test.cpp); end-to-end CLI tests here.
+include(GoogleTest)
 
+function(relight_test name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE RELIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(${name} PRIVATE relight_reference relight_gather GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+relight_test(core_test ${PROJECT_SOURCE_DIR}/src/core/core_test.cpp)
+relight_test(scene_test ${PROJECT_SOURCE_DIR}/src/scene/scene_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/scene/gltf_test.cpp)
+relight_test(gather_test ${PROJECT_SOURCE_DIR}/src/gather/gather_test.cpp)
+relight_test(reference_test ${PROJECT_SOURCE_DIR}/src/reference/pathtracer_test.cpp)
+
+# End-to-end: the CLI's exit codes, its one-line errors, and that nothing is left half-written.
+add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:relight>
+  ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli PROPERTIES LABELS e2e)

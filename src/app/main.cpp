@@ -148,8 +148,14 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other error.
+    std::fprintf(stderr, "relight: error: %s (see relight --help)\n", e.what());
+    return 2;
   }
   try {
     std::unique_ptr<tbb::global_control> limit;

@@ -216,44 +216,47 @@ GatherSamples make_gather_samples(const RayTracer& rt, const GatherOptions& opt)
     }
   }
   std::vector<uint32_t> kept_ids;
-  std::vector<int32_t> slot(M, -1);
   for (uint32_t i = 0; i < M; ++i)
-    if (alive[i]) slot[i] = int32_t(kept_ids.size()), kept_ids.push_back(i);
+    if (alive[i]) kept_ids.push_back(i);
 
-  // 3. Areas: every candidate stands for A / M of surface; give it to the nearest kept sample
-  //    on a compatible surface. The areas then sum to A exactly (up to rounding).
-  std::vector<double> area(kept_ids.size(), 0);
-  std::vector<int32_t> owner(M, -1);
-  tbb::parallel_for(size_t(0), M, [&](size_t i) {
-    if (alive[i]) {
-      owner[i] = slot[i];
-      return;
-    }
-    for (int ring = 1; ring <= 4 && owner[i] < 0; ring *= 2) {
-      double best = INFINITY;
-      grid.for_near(cp[i], ring, [&](uint32_t j) {
-        if (!alive[j] || dot(cn[i], cn[j]) < kMinNormalDot) return;
-        double d = length2(cp[i] - cp[j]);
-        if (d < best) best = d, owner[i] = slot[j];
+  // 3. Areas: a separate, denser set of stratified probe points, each standing for A / P of
+  //    surface, goes to the nearest kept sample on a compatible surface. The areas then sum to
+  //    A exactly (up to rounding), with a relative noise of about sqrt(N / P) per sample.
+  std::vector<Vec3> kp(kept_ids.size());
+  for (size_t k = 0; k < kept_ids.size(); ++k) kp[k] = cp[kept_ids[k]];
+  Grid kept_grid(kp, scene.bounds_min, static_cast<float>(r2));
+  const size_t P = N * static_cast<size_t>(std::max(1, opt.area_probes));
+  std::vector<int32_t> owner(P, -1);
+  tbb::parallel_for(size_t(0), P, [&](size_t i) {
+    Rng rng(mix64(opt.seed ^ 0xa4ea), i);
+    double u = (i + rng.uniform()) / P * run;
+    size_t t = std::min(scene.triangles.size() - 1,
+                        size_t(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin()));
+    float a = rng.uniform(), b = rng.uniform();
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Triangle& tri = scene.triangles[t];
+    const float w0 = 1 - a - b;
+    Vec3 p = scene.positions[tri.v[0]] * w0 + scene.positions[tri.v[1]] * a + scene.positions[tri.v[2]] * b;
+    Vec3 n = normalize(scene.normals[tri.v[0]] * w0 + scene.normals[tri.v[1]] * a + scene.normals[tri.v[2]] * b);
+    if (!(length2(n) > 0.5f)) n = scene.face_normal(t);
+    double best = INFINITY;
+    for (int ring = 1; ring <= 4 && owner[i] < 0; ring *= 2)
+      kept_grid.for_near(p, ring, [&](uint32_t k) {
+        if (dot(n, cn[kept_ids[k]]) < kMinNormalDot) return;
+        double d = length2(p - kp[k]);
+        if (d < best) best = d, owner[i] = int32_t(k);
       });
-    }
-  });
-  const double per = A / M;
-  size_t orphans = 0;
-  for (size_t i = 0; i < M; ++i) {
-    int32_t o = owner[i];
-    if (o < 0) {
+    if (owner[i] < 0) {
       // No kept sample nearby faces the same way (a sliver of surface): nearest by position.
-      ++orphans;
-      double best = INFINITY;
-      for (size_t k = 0; k < kept_ids.size(); ++k) {
-        double d = length2(cp[i] - cp[kept_ids[k]]);
-        if (d < best) best = d, o = int32_t(k);
+      for (size_t k = 0; k < kp.size(); ++k) {
+        double d = length2(p - kp[k]);
+        if (d < best) best = d, owner[i] = int32_t(k);
       }
     }
-    area[o] += per;
-  }
-  (void)orphans;
+  });
+  std::vector<double> area(kept_ids.size(), 0);
+  const double per = A / P;
+  for (size_t i = 0; i < P; ++i) area[owner[i]] += per;
 
   GatherSamples gs;
   gs.spacing = static_cast<float>(r_max);

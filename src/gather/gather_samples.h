@@ -38,7 +38,8 @@ struct GatherSamples {
 
 struct GatherOptions {
   int count = 16384;          // N
-  int oversampling = 6;       // candidates per kept sample
+  int oversampling = 6;       // elimination candidates per kept sample
+  int area_probes = 128;      // area-estimation points per kept sample
   uint64_t seed = 0;
 };
 

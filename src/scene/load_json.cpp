@@ -141,7 +141,7 @@ Scene load_json_scene(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // syntax errors, number overflow (inf)
     fail(path, "", std::string("malformed JSON: ") + e.what());
   }
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();

@@ -1,0 +1,132 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/color.h"
+#include "core/display.h"
+#include "core/error.h"
+#include "core/fileio.h"
+#include "core/image.h"
+#include "test_util.h"
+
+namespace relight {
+namespace {
+
+constexpr char kMagic[8] = {'R', 'L', 'T', 'E', 'S', 'T', 0, 0};
+
+TEST(FileIo, ContainerRoundTrip) {
+  test::TempDir dir;
+  std::vector<uint8_t> payload = {1, 2, 3, 4, 5};
+  write_container(dir / "a.bin", kMagic, 3, payload);
+  EXPECT_EQ(read_container(dir / "a.bin", kMagic, 3), payload);
+}
+
+TEST(FileIo, ContainerRejectsCorruption) {
+  test::TempDir dir;
+  std::vector<uint8_t> payload(1000, 7);
+  auto f = dir / "a.bin";
+  write_container(f, kMagic, 3, payload);
+  // A future version.
+  EXPECT_THROW(read_container(f, kMagic, 2), Error);
+  // Another kind of file.
+  const char other[8] = {'X', 'X', 0, 0, 0, 0, 0, 0};
+  EXPECT_THROW(read_container(f, other, 3), Error);
+  // A flipped byte in the payload.
+  {
+    std::fstream io(f, std::ios::in | std::ios::out | std::ios::binary);
+    io.seekp(500);
+    io.put(8);
+  }
+  try {
+    read_container(f, kMagic, 3);
+    FAIL() << "corruption not detected";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+  }
+  // Truncated.
+  write_container(f, kMagic, 3, payload);
+  std::filesystem::resize_file(f, 600);
+  EXPECT_THROW(read_container(f, kMagic, 3), Error);
+}
+
+TEST(FileIo, AtomicWriteLeavesNothingOnFailure) {
+  test::TempDir dir;
+  auto f = dir / "out.exr";
+  EXPECT_THROW(atomic_write(f, [](const std::filesystem::path& tmp) {
+                 std::ofstream(tmp) << "partial";
+                 throw Error("boom");
+               }),
+               Error);
+  EXPECT_FALSE(std::filesystem::exists(f));
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+TEST(Image, ExrRoundTripKeepsChannelsAndValues) {
+  test::TempDir dir;
+  Image img(3, 2, render_channels());
+  for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = 0.25f * static_cast<float>(i);
+  write_exr(dir / "a.exr", img, "Linear Rec.709 (sRGB)");
+  Image back = read_exr(dir / "a.exr");
+  ASSERT_EQ(back.width, 3);
+  ASSERT_EQ(back.height, 2);
+  ASSERT_EQ(back.nc(), img.nc());
+  // OpenEXR may reorder channels alphabetically; compare by name.
+  for (int c = 0; c < img.nc(); ++c) {
+    int bc = back.channel(img.channels[c]);
+    ASSERT_GE(bc, 0) << img.channels[c];
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 3; ++x) EXPECT_EQ(back.at(x, y, bc), img.at(x, y, c));
+  }
+}
+
+TEST(Display, BuiltinConfigIsThePiecewiseSrgbCurve) {
+  unsetenv("OCIO");
+  Display d;
+  std::vector<float> rgb = {0.0f, 0.0031308f, 0.18f, 0.5f, 1.0f, 4.0f};
+  d.apply(rgb);
+  auto srgb = [](float v) {
+    return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
+  };
+  EXPECT_NEAR(rgb[0], 0.0f, 1e-4);
+  EXPECT_NEAR(rgb[1], srgb(0.0031308f), 1e-4);
+  EXPECT_NEAR(rgb[2], srgb(0.18f), 1e-4);
+  EXPECT_NEAR(rgb[3], srgb(0.5f), 1e-4);
+  EXPECT_NEAR(rgb[4], 1.0f, 1e-4);
+  EXPECT_NEAR(rgb[5], 1.0f, 1e-4);  // clamped
+  EXPECT_EQ(d.input_colorspace(), "Linear Rec.709 (sRGB)");
+}
+
+TEST(Display, HonoursOcioEnvironmentAndStudioConfig) {
+  const std::string studio = test::source_dir() + "/../shared/ocio/cg-config.ocio";
+  if (!std::filesystem::exists(studio)) GTEST_SKIP() << "no shared studio config at " << studio;
+  setenv("OCIO", studio.c_str(), 1);
+  Display d;
+  EXPECT_NE(d.description().find("$OCIO"), std::string::npos);
+  EXPECT_EQ(d.input_colorspace(), "Linear Rec.709 (sRGB)");
+  std::vector<float> rgb = {0.18f, 0.18f, 0.18f};
+  d.apply(rgb);
+  EXPECT_GT(rgb[0], 0.2f);
+  EXPECT_LT(rgb[0], 0.6f);
+  unsetenv("OCIO");
+}
+
+TEST(Display, UnknownViewIsAnError) {
+  unsetenv("OCIO");
+  DisplayOptions o;
+  o.view = "Filmic";
+  EXPECT_THROW(Display d(o), Error);
+}
+
+TEST(Color, BlackbodyIsNormalizedAndOrdered) {
+  Vec3 warm = blackbody_rgb(2700), d65 = blackbody_rgb(6504), cool = blackbody_rgb(12000);
+  EXPECT_NEAR(luminance(warm), 1.0f, 1e-4);
+  EXPECT_NEAR(luminance(cool), 1.0f, 1e-4);
+  EXPECT_GT(warm.x, warm.z);  // warm light is red-heavy
+  EXPECT_LT(cool.x, cool.z);  // cool light is blue-heavy
+  // A 6504 K blackbody is close to (not exactly at) the D65 white point.
+  EXPECT_NEAR(d65.x, 1.0f, 0.08f);
+  EXPECT_NEAR(d65.z, 1.0f, 0.12f);
+}
+
+}  // namespace
+}  // namespace relight

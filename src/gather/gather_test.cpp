@@ -1,0 +1,150 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+
+#include "core/error.h"
+#include "gather/gather_samples.h"
+#include "gather/view_samples.h"
+#include "test_util.h"
+
+namespace relight {
+namespace {
+
+Scene cornell(int w = 32, int h = 32) {
+  return load_scene(test::source_dir() + "/scenes/cornell_box.json", {w, h, 0});
+}
+
+TEST(GatherSamples, AreasSumToTheSceneAreaAndCountIsExact) {
+  Scene s = cornell();
+  RayTracer rt(s);
+  GatherOptions o;
+  o.count = 2000;
+  GatherSamples gs = make_gather_samples(rt, o);
+  ASSERT_EQ(gs.samples.size(), 2000u);
+  EXPECT_NEAR(gs.total_area() / s.total_area, 1.0, 1e-5);
+  for (const auto& g : gs.samples) {
+    EXPECT_GT(g.area, 0.0f);
+    EXPECT_NEAR(length(g.n), 1.0f, 1e-4);
+  }
+}
+
+TEST(GatherSamples, BlueNoiseSpacingOnAPlane) {
+  test::TempDir dir;
+  Scene s = load_scene(dir.write("s.json", R"({ "camera": { "position": [0, 3, 0.01], "target": [0, 0, 0], "fov": 60 },
+    "film": { "width": 8, "height": 8 },
+    "geometry": [ { "shape": "quad", "corners": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]] } ] })"));
+  RayTracer rt(s);
+  GatherOptions o;
+  o.count = 1024;
+  GatherSamples gs = make_gather_samples(rt, o);
+  // Nearest-neighbour distances: i.i.d. points have a 1st percentile near 0.1 r_max;
+  // eliminated blue noise keeps even the closest pairs well apart.
+  std::vector<float> nn;
+  for (size_t i = 0; i < gs.samples.size(); ++i) {
+    float best = INFINITY;
+    for (size_t j = 0; j < gs.samples.size(); ++j)
+      if (i != j) best = std::min(best, length(gs.samples[i].p - gs.samples[j].p));
+    nn.push_back(best);
+  }
+  std::sort(nn.begin(), nn.end());
+  EXPECT_GT(nn[nn.size() / 100], 0.5f * gs.spacing);
+  // Away from the quad's edges, every sample stands for nearly the same area (a Voronoi-like
+  // cell each): the spread is the blue-noise cell spread plus the probes' own noise.
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (const auto& g : gs.samples) {
+    if (std::fabs(g.p.x) > 0.8f || std::fabs(g.p.z) > 0.8f) continue;
+    sum += g.area, sum2 += double(g.area) * g.area, ++n;
+  }
+  double mean = sum / n, sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+  EXPECT_NEAR(mean, 4.0 / 1024, 0.1 * 4.0 / 1024);
+  // i.i.d. points give a Voronoi-area spread near 0.53; measured here about 0.20.
+  EXPECT_LT(sd / mean, 0.3) << "relative spread of interior areas";
+}
+
+TEST(GatherSamples, HierarchyPartitionsTheSamples) {
+  Scene s = cornell();
+  RayTracer rt(s);
+  GatherOptions o;
+  o.count = 777;  // not a power of two: an unbalanced tree
+  GatherSamples gs = make_gather_samples(rt, o);
+  ASSERT_EQ(gs.nodes.size(), 2 * 777u - 1);
+  EXPECT_EQ(gs.nodes[0].first, 0u);
+  EXPECT_EQ(gs.nodes[0].count, 777u);
+  size_t leaves = 0;
+  for (const auto& n : gs.nodes) {
+    if (n.leaf()) {
+      EXPECT_EQ(n.count, 1u);
+      ++leaves;
+      continue;
+    }
+    const auto& l = gs.nodes[n.left];
+    const auto& r = gs.nodes[n.right];
+    EXPECT_EQ(l.first, n.first);
+    EXPECT_EQ(r.first, l.first + l.count);
+    EXPECT_EQ(l.count + r.count, n.count);
+  }
+  EXPECT_EQ(leaves, 777u);
+}
+
+TEST(GatherSamples, SaveLoadAndPly) {
+  test::TempDir dir;
+  Scene s = cornell();
+  RayTracer rt(s);
+  GatherOptions o;
+  o.count = 300;
+  GatherSamples gs = make_gather_samples(rt, o);
+  save_gather_samples(dir / "g.bin", gs);
+  GatherSamples back = load_gather_samples(dir / "g.bin");
+  ASSERT_EQ(back.samples.size(), gs.samples.size());
+  EXPECT_EQ(std::memcmp(back.samples.data(), gs.samples.data(), gs.samples.size() * sizeof(GatherSample)), 0);
+  EXPECT_EQ(back.nodes.size(), gs.nodes.size());
+  write_gather_ply(dir / "g.ply", gs);
+  std::ifstream ply(dir / "g.ply");
+  std::string first;
+  std::getline(ply, first);
+  EXPECT_EQ(first, "ply");
+  // Deterministic for a seed.
+  GatherSamples again = make_gather_samples(rt, o);
+  EXPECT_EQ(std::memcmp(again.samples.data(), gs.samples.data(), gs.samples.size() * sizeof(GatherSample)), 0);
+}
+
+TEST(ViewSamples, StratifiedDeepFramebufferRoundTrip) {
+  test::TempDir dir;
+  Scene s = cornell(16, 16);
+  RayTracer rt(s);
+  ViewSamples vs = make_view_samples(rt, 4, 0);
+  ASSERT_EQ(vs.samples.size(), 16u * 16u * 4u);
+  // Sub-samples of a pixel stay in the pixel and differ.
+  for (int i = 0; i < 16 * 16; ++i) {
+    int x = i % 16, y = i / 16;
+    for (int k = 0; k < 4; ++k) {
+      Vec2 f = vs.film[i * 4 + k];
+      EXPECT_GE(f.x, x);
+      EXPECT_LT(f.x, x + 1);
+      EXPECT_GE(f.y, y);
+      EXPECT_LT(f.y, y + 1);
+    }
+    EXPECT_NE(vs.film[i * 4].x, vs.film[i * 4 + 1].x);
+  }
+  // The closed box has no background from inside its opening... except around it: the camera
+  // sees out of the open front only at the image border, so most samples hit.
+  EXPECT_LT(vs.background_count(), vs.samples.size() / 4);
+  for (const auto& v : vs.samples) {
+    if (v.background()) continue;
+    EXPECT_GT(dot(v.ng, v.wo), 0.0f);  // facing the camera
+    EXPECT_GT(v.depth, 0.0f);
+  }
+  save_view_samples(dir / "v.bin", vs);
+  ViewSamples back = load_view_samples(dir / "v.bin");
+  ASSERT_EQ(back.samples.size(), vs.samples.size());
+  EXPECT_EQ(std::memcmp(back.samples.data(), vs.samples.data(), vs.samples.size() * sizeof(ViewSample)), 0);
+  // A truncated file is an error, not a crash.
+  std::filesystem::resize_file(dir / "v.bin", 1000);
+  EXPECT_THROW(load_view_samples(dir / "v.bin"), Error);
+}
+
+}  // namespace
+}  // namespace relight
