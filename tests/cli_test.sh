@@ -52,8 +52,8 @@ expect_ok "$relight" -q reference "$cornell" -o "$tmp/ok.exr" --spp 2 --width 24
 check "EXR written" test -s "$tmp/ok.exr"
 check "PNG written beside it" test -s "$tmp/ok.png"
 check "no temporaries left" test -z "$(ls -A "$tmp" | grep '\.tmp')"
+# (determinism for a seed is checked pixel by pixel in Reference.DeterministicForASeed)
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/ok2.exr" --spp 2 --width 24 --height 16 --seed 3 --no-png
-check "same seed, same file" cmp -s "$tmp/ok.exr" "$tmp/ok2.exr"
 check "--no-png" test ! -e "$tmp/ok2.png"
 
 expect_ok "$relight" samples "$cornell" --width 16 --height 16 --view-spp 2 --gather 500 \
