@@ -37,6 +37,7 @@ add_subdirectory(src/core)
 add_subdirectory(src/scene)
 add_subdirectory(src/gather)
 add_subdirectory(src/reference)
+add_subdirectory(src/transfer)
 add_subdirectory(src/app)
 
 if(RELIGHT_BUILD_TESTS)

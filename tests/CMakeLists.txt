@@ -5,7 +5,7 @@ function(relight_test name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE RELIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(${name} PRIVATE relight_reference relight_gather GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE relight_reference relight_transfer GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
@@ -19,3 +19,4 @@ relight_test(reference_test ${PROJECT_SOURCE_DIR}/src/reference/pathtracer_test.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS e2e)
+relight_test(transfer_test ${PROJECT_SOURCE_DIR}/src/transfer/transfer_test.cpp)

@@ -8,11 +8,15 @@
 
 #include "core/display.h"
 #include "core/error.h"
+#include "core/metrics.h"
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
 #include "reference/pathtracer.h"
 #include "scene/raytracer.h"
 #include "scene/scene.h"
+#include "transfer/precompute.h"
+#include "transfer/relight_cpu.h"
+#include "transfer/transfer.h"
 
 using namespace relight;
 namespace fs = std::filesystem;
@@ -108,6 +112,135 @@ int cmd_samples(const std::string& scene_path, int view_spp, int gather_count, u
   return 0;
 }
 
+// "A:B" -> [A, B).
+std::pair<uint32_t, uint32_t> parse_rows(const std::string& text) {
+  auto colon = text.find(':');
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("");
+    size_t used = 0;
+    unsigned long a = std::stoul(text.substr(0, colon), &used);
+    if (used != colon) throw std::invalid_argument("");
+    unsigned long b = std::stoul(text.substr(colon + 1), &used);
+    if (used != text.size() - colon - 1 || a >= b || b > UINT32_MAX) throw std::invalid_argument("");
+    return {static_cast<uint32_t>(a), static_cast<uint32_t>(b)};
+  } catch (const std::exception&) {
+    fail("", "--rows", "'" + text + "' is not a row range A:B with A < B");
+  }
+}
+
+int cmd_precompute(const std::string& scene_path, const std::string& out, PrecomputeSettings s,
+                   const std::string& rows, int width, int height, bool quiet) {
+  if (fs::path(out).extension() != ".xfer") fail(out, "", "output must be a .xfer file");
+  Scene scene = load_scene(scene_path, {width, height, 0});
+  RayTracer rt(scene);
+  uint32_t a = 0, b = UINT32_MAX;
+  if (!rows.empty()) std::tie(a, b) = parse_rows(rows);
+  PrecomputeStats st;
+  auto t0 = std::chrono::steady_clock::now();
+  Transfer t = precompute(rt, s, a, b, !quiet, &st);
+  save_transfer(out, t);
+  double total = seconds_since(t0);
+  std::fprintf(stderr,
+               "precompute: %dx%d, samples %.2f s, F %zu rows %.2f s (%.2f Mrays/s), M %zu rows %.2f s "
+               "(%.2f Mrays/s), total %.2f s, %.1f MiB\n",
+               scene.film.width, scene.film.height, st.seconds_samples, t.F.rows(), st.seconds_f,
+               st.rays_f / std::max(1e-9, st.seconds_f) * 1e-6, t.M.rows(), st.seconds_m,
+               st.rays_m / std::max(1e-9, st.seconds_m) * 1e-6, total,
+               static_cast<double>(fs::file_size(out)) / (1 << 20));
+  return 0;
+}
+
+int cmd_merge(const std::string& out, const std::vector<std::string>& parts) {
+  std::vector<Transfer> ts;
+  for (const auto& p : parts) ts.push_back(load_transfer(p));
+  Transfer t = merge_transfers(std::move(ts), parts);
+  save_transfer(out, t);
+  std::fprintf(stderr, "merged %zu slices into %s (%u rows)\n", parts.size(), out.c_str(), t.total_rows);
+  return 0;
+}
+
+int cmd_info(const std::string& path) {
+  Transfer t = load_transfer(path);
+  std::printf("%s: relight transfer, format version %u, %.1f MiB\n%s", path.c_str(), kTransferVersion,
+              static_cast<double>(fs::file_size(path)) / (1 << 20), describe_transfer(t).c_str());
+  return 0;
+}
+
+int cmd_render(const std::string& scene_path, const std::string& xfer, const std::string& out,
+               const std::string& device, const RelightOptions& ro, bool stats,
+               const ImageOptions& io, bool quiet) {
+  check_exr_path(out);
+  Display check_display(io.display);
+  if (device != "cpu")
+    fail("", "--device", "'" + device + "': only the cpu path exists in this build (GPU relighting is not built yet)");
+  Scene scene = load_scene(scene_path, {io.width, io.height, 0});
+  auto t0 = std::chrono::steady_clock::now();
+  Transfer t = load_transfer(xfer);
+  check_transfer_for(t, scene, xfer);
+  double load = seconds_since(t0);
+  RayTracer rt(scene);
+  CpuRelighter relighter(rt, t);
+  RelightStats st;
+  t0 = std::chrono::steady_clock::now();
+  Image img = relighter.render(scene.lights, ro, &st);
+  double frame = seconds_since(t0);
+  write_outputs(img, out, io, quiet);
+  std::fprintf(stderr, "render (cpu): %dx%d, frame %.3f s (transfer load %.2f s)\n", img.width,
+               img.height, frame, load);
+  if (stats)
+    std::fprintf(stderr,
+                 "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
+                 "F multiply + composite %.3f s, %.3g shadow rays\n"
+                 "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
+                 st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
+                 double(st.shadow_rays), st.negative_pixels,
+                 100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
+  return 0;
+}
+
+// Channel groups by AOV name: "beauty" = R,G,B; "direct", "indirect", "albedo" = NAME.R/G/B.
+std::vector<std::string> channel_list(const std::string& spec) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= spec.size()) {
+    size_t comma = spec.find(',', start);
+    std::string item = spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (item == "beauty") {
+      out.insert(out.end(), {"R", "G", "B"});
+    } else if (item == "direct" || item == "indirect" || item == "albedo") {
+      out.insert(out.end(), {item + ".R", item + ".G", item + ".B"});
+    } else if (!item.empty()) {
+      out.push_back(item);
+    }
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (out.empty()) fail("", "--channels", "no channels given");
+  return out;
+}
+
+// Exit codes: 0 pass, 1 fail, 2 error (reported by main).
+int cmd_compare(const std::string& test, const std::string& ref, const std::string& channels,
+                double fail_abs, double fail_rel, bool json) {
+  Image a = read_exr(test), b = read_exr(ref);
+  ImageMetrics m = compare_images(a, b, channel_list(channels));
+  bool failed = m.non_finite > 0 || (fail_rel >= 0 && m.rel_rmse > fail_rel) ||
+                (fail_abs >= 0 && m.max_abs > fail_abs);
+  if (json) {
+    std::printf("{\"test\": \"%s\", \"reference\": \"%s\", \"channels\": \"%s\", \"relrmse\": %.9g, "
+                "\"rmse\": %.9g, \"psnr\": %.6g, \"mean_ratio\": %.9g, \"max_abs\": %.9g, \"max_at\": [%d, %d], "
+                "\"max_channel\": \"%s\", \"non_finite\": %zu, \"pass\": %s}\n",
+                test.c_str(), ref.c_str(), channels.c_str(), m.rel_rmse, m.rmse,
+                std::isfinite(m.psnr) ? m.psnr : 999.0, m.mean_ratio, m.max_abs, m.max_x, m.max_y,
+                m.max_channel.c_str(), m.non_finite, failed ? "false" : "true");
+  } else {
+    std::printf("%s vs %s [%s]: relRMSE %.6g  RMSE %.6g  PSNR %.2f dB  mean ratio %.4f  max |error| %.6g at (%d, %d) %s%s\n",
+                test.c_str(), ref.c_str(), channels.c_str(), m.rel_rmse, m.rmse, m.psnr, m.mean_ratio, m.max_abs,
+                m.max_x, m.max_y, m.max_channel.c_str(), failed ? "  FAIL" : "");
+  }
+  return failed ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -146,6 +279,67 @@ int main(int argc, char** argv) {
   smp->add_option("--width", smp_w, "Override the film width")->check(CLI::Range(1, 32768));
   smp->add_option("--height", smp_h, "Override the film height")->check(CLI::Range(1, 32768));
 
+  // precompute
+  auto* pre = app.add_subcommand("precompute", "Precompute the transfer (F, M) of a scene into a .xfer file");
+  std::string pre_scene, pre_out, pre_rows;
+  PrecomputeSettings ps;
+  int pre_w = 0, pre_h = 0;
+  pre->add_option("scene", pre_scene, "Scene file")->required();
+  pre->add_option("-o,--output", pre_out, "Output transfer file (.xfer)")->required();
+  pre->add_option("--view-spp", ps.view_spp, "View sub-samples per pixel")->check(CLI::Range(1, 64))->capture_default_str();
+  pre->add_option("--gather", ps.gather_count, "Gather samples (at most 65536)")->check(CLI::Range(2, 65536))->capture_default_str();
+  pre->add_option("--paths", ps.paths, "Final-gather paths per pixel")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  pre->add_option("--gather-paths", ps.gather_paths, "Paths per gather sample for M")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  pre->add_option("--bounces", ps.bounces, "Bounces carried by M (0: one-bounce indirect)")->check(CLI::Range(0, 1024))->capture_default_str();
+  pre->add_option("--coeffs", ps.coeffs, "Wavelet coefficients kept per F row (0: all)")->check(CLI::Range(0, 1 << 24))->capture_default_str();
+  pre->add_option("--coeffs-m", ps.coeffs_m, "Wavelet coefficients kept per M row (0: all)")->check(CLI::Range(0, 1 << 24))->capture_default_str();
+  pre->add_option("--kernel", ps.kernel_radius, "Interpolation kernel radius in gather spacings")->check(CLI::Range(0.5, 16.0))->capture_default_str();
+  pre->add_option("--prior-lights", ps.prior_lights, "Random lights that measure each coefficient's importance (0: use --importance)")->check(CLI::Range(0, 4096))->capture_default_str();
+  pre->add_option("--importance", ps.importance, "With --prior-lights 0: importance |c| * support^E")->check(CLI::Range(0.0, 2.0))->capture_default_str();
+  pre->add_option("--seed", ps.seed, "Random seed")->capture_default_str();
+  pre->add_option("--rows", pre_rows, "Compute only rows A:B (a slice for a farm; join with merge)");
+  pre->add_option("--width", pre_w, "Override the film width")->check(CLI::Range(1, 32768));
+  pre->add_option("--height", pre_h, "Override the film height")->check(CLI::Range(1, 32768));
+
+  // merge
+  auto* mrg = app.add_subcommand("merge", "Join precompute slices into one transfer file");
+  std::string mrg_out;
+  std::vector<std::string> mrg_parts;
+  mrg->add_option("-o,--output", mrg_out, "Output transfer file")->required();
+  mrg->add_option("parts", mrg_parts, "Slice files")->required();
+
+  // info
+  auto* inf = app.add_subcommand("info", "Summarize a transfer file");
+  std::string inf_path;
+  inf->add_option("transfer", inf_path, "Transfer file")->required();
+
+  // render
+  auto* ren = app.add_subcommand("render", "Relight a scene from its transfer file");
+  std::string ren_scene, ren_xfer, ren_out, ren_device = "cpu";
+  RelightOptions ro;
+  bool ren_stats = false, ren_single = false;
+  ImageOptions ren_io;
+  ren->add_option("scene", ren_scene, "Scene file (its lights are used)")->required();
+  ren->add_option("--transfer", ren_xfer, "Transfer file from relight precompute")->required();
+  ren->add_option("-o,--output", ren_out, "Output EXR")->required();
+  ren->add_option("--device", ren_device, "cpu (the reference path)")->capture_default_str();
+  ren->add_option("--rect-samples", ro.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
+  ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
+  ren->add_flag("--stats", ren_stats, "Print time per stage");
+  ren_io.add(ren);
+
+  // compare
+  auto* cmp = app.add_subcommand("compare", "Compare two EXRs: relRMSE, RMSE, PSNR, max error (exit 0 pass, 1 fail, 2 error)");
+  std::string cmp_a, cmp_b, cmp_channels = "beauty";
+  double cmp_fail = -1, cmp_failrel = -1;
+  bool cmp_json = false;
+  cmp->add_option("test", cmp_a, "Image under test")->required();
+  cmp->add_option("reference", cmp_b, "Reference image")->required();
+  cmp->add_option("--channels", cmp_channels, "beauty, direct, indirect, albedo or channel names, comma-separated")->capture_default_str();
+  cmp->add_option("--fail", cmp_fail, "Fail if the largest absolute error exceeds this");
+  cmp->add_option("--failrelative", cmp_failrel, "Fail if relRMSE exceeds this");
+  cmp->add_flag("--json", cmp_json, "Print the metrics as JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -164,12 +358,18 @@ int main(int argc, char** argv) {
     if (*ref) return cmd_reference(ref_scene, ref_out, ref_spp, ref_seed, ref_bounces, ref_io, quiet);
     if (*smp)
       return cmd_samples(smp_scene, smp_spp, smp_count, smp_seed, smp_view, smp_gather, smp_ply, smp_w, smp_h);
-  } catch (const Error& e) {
-    std::fprintf(stderr, "relight: error: %s\n", e.what());
-    return 1;
+    if (*pre) return cmd_precompute(pre_scene, pre_out, ps, pre_rows, pre_w, pre_h, quiet);
+    if (*mrg) return cmd_merge(mrg_out, mrg_parts);
+    if (*inf) return cmd_info(inf_path);
+    if (*cmp) return cmd_compare(cmp_a, cmp_b, cmp_channels, cmp_fail, cmp_failrel, cmp_json);
+    if (*ren) {
+      ro.multibounce = !ren_single;
+      return cmd_render(ren_scene, ren_xfer, ren_out, ren_device, ro, ren_stats, ren_io, quiet);
+    }
   } catch (const std::exception& e) {
+    // compare reserves 1 for "images differ"; its errors exit 2.
     std::fprintf(stderr, "relight: error: %s\n", e.what());
-    return 1;
+    return *cmp ? 2 : 1;
   }
   return 1;
 }

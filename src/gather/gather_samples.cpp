@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/fileio.h"
 #include "core/rng.h"
+#include "gather/grid.h"
 #include "scene/shading.h"
 
 namespace relight {
@@ -19,47 +20,6 @@ constexpr char kMagic[8] = {'R', 'L', 'G', 'A', 'T', 'H', 0, 0};
 constexpr uint32_t kVersion = 1;
 // Samples on surfaces facing away from each other (thin walls, opposite sides) never interact.
 constexpr float kMinNormalDot = 0.25f;
-
-// Uniform grid over candidate points, cell size = interaction radius.
-class Grid {
- public:
-  Grid(const std::vector<Vec3>& pts, const Vec3& lo, float cell) : lo_(lo), inv_(1.0f / cell) {
-    std::vector<std::pair<uint64_t, uint32_t>> keyed(pts.size());
-    for (uint32_t i = 0; i < pts.size(); ++i) keyed[i] = {key(cell_of(pts[i])), i};
-    std::sort(keyed.begin(), keyed.end());
-    order_.resize(pts.size());
-    for (size_t i = 0; i < keyed.size(); ++i) {
-      order_[i] = keyed[i].second;
-      if (i == 0 || keyed[i].first != keyed[i - 1].first) ranges_[keyed[i].first] = {uint32_t(i), 0};
-      ranges_[keyed[i].first].second++;
-    }
-  }
-  std::array<int64_t, 3> cell_of(const Vec3& p) const {
-    Vec3 q = (p - lo_) * inv_;
-    return {int64_t(std::floor(q.x)), int64_t(std::floor(q.y)), int64_t(std::floor(q.z))};
-  }
-  static uint64_t key(const std::array<int64_t, 3>& c) {
-    return (uint64_t(c[0] & 0x1fffff) << 42) | (uint64_t(c[1] & 0x1fffff) << 21) | uint64_t(c[2] & 0x1fffff);
-  }
-  // Calls f(index) for every point in the cells within `ring` of p's cell.
-  template <class F>
-  void for_near(const Vec3& p, int ring, F&& f) const {
-    auto c = cell_of(p);
-    for (int64_t dx = -ring; dx <= ring; ++dx)
-      for (int64_t dy = -ring; dy <= ring; ++dy)
-        for (int64_t dz = -ring; dz <= ring; ++dz) {
-          auto it = ranges_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
-          if (it == ranges_.end()) continue;
-          for (uint32_t k = it->second.first; k < it->second.first + it->second.second; ++k) f(order_[k]);
-        }
-  }
-
- private:
-  Vec3 lo_;
-  float inv_;
-  std::vector<uint32_t> order_;
-  std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> ranges_;
-};
 
 // Indexed binary max-heap over weights, supporting decrease-key.
 class MaxHeap {
@@ -267,7 +227,7 @@ GatherSamples make_gather_samples(const RayTracer& rt, const GatherOptions& opt)
     g.p = cp[i];
     g.n = cn[i];
     g.prim = cprim[i];
-    g.albedo = make_brdf(scene, scene.triangles[cprim[i]].material, cuv[i]).diffuse;
+    g.albedo = gather_albedo(make_brdf(scene, scene.triangles[cprim[i]].material, cuv[i]));
     g.area = static_cast<float>(area[k]);
   }
   // 4. The hierarchy (reorders samples into leaf order).

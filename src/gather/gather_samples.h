@@ -14,7 +14,7 @@ namespace relight {
 struct GatherSample {
   Vec3 p;          // world position on the surface
   Vec3 n;          // unit shading normal (front side by winding: gather samples are one-sided)
-  Vec3 albedo;     // diffuse albedo (Brdf::diffuse) at p
+  Vec3 albedo;     // gather_albedo() at p: the surface as a diffuse reflector
   float area = 0;  // surface area this sample stands for (scene units^2); they sum to the total
   uint32_t prim = 0;
 };

@@ -5,6 +5,7 @@
 
 #include "core/progress.h"
 #include "scene/camera.h"
+#include "scene/direct.h"
 #include "scene/shading.h"
 
 namespace relight {
@@ -12,7 +13,8 @@ namespace relight {
 PathTracer::PathTracer(const RayTracer& rt, const ReferenceOptions& options)
     : rt_(rt), opt_(options) {}
 
-RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng) const {
+RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec2 bounce_offset,
+                                    Vec2 light_offset) const {
   const Scene& scene = rt_.scene();
   RadianceSample out;
   Vec3 beta(1);
@@ -42,22 +44,18 @@ RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng) const {
     for (const Light& light : scene.lights) {
       if (!light.enabled) continue;
       float u0 = rng.uniform(), u1 = rng.uniform();
-      LightSample ls = sample_light(light, sp.p, u0, u1);
-      if (!ls.valid) continue;
-      float cos_i = dot(sp.ns, ls.wi);
-      if (cos_i <= 0 || dot(sp.ng, ls.wi) <= 0) continue;
-      Vec3 f = brdf_eval(brdf, sp.ns, wo, ls.wi);
-      if (max_component(f) <= 0) continue;
-      if (light.shadows) {
-        Ray shadow{rt_.offset(sp, ls.wi), ls.wi, 0,
-                   std::isinf(ls.distance) ? INFINITY : ls.distance * (1 - 1e-4f)};
-        ++rays;
-        if (rt_.occluded(shadow)) continue;
+      if (depth == 0 && sample >= 0) {
+        Vec2 u = halton_point(static_cast<uint32_t>(sample), 5, 7, light_offset);
+        u0 = u.x, u1 = u.y;
       }
-      acc += beta * f * ls.radiance * cos_i;
+      acc += beta * direct_from_light(rt_, light, sp.p, sp.ng, sp.ns, wo, brdf, u0, u1, rays);
     }
     if (depth >= opt_.max_bounces) break;
     float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
+    if (depth == 0 && sample >= 0) {
+      Vec2 u = halton_point(static_cast<uint32_t>(sample), 2, 3, bounce_offset);
+      u1 = u.x, u2 = u.y;
+    }
     BrdfSample bs = brdf_sample(brdf, sp.ns, wo, u0, u1, u2);
     if (!bs.valid || dot(sp.ng, bs.wi) <= 0) break;
     beta *= bs.weight;
@@ -87,12 +85,13 @@ Image PathTracer::render() const {
       for (int y = y0; y < std::min(H, y0 + kTile); ++y)
         for (int x = x0; x < std::min(W, x0 + kTile); ++x) {
           Rng rng(mix64(opt_.seed), static_cast<uint64_t>(y) * W + x);
-          Vec2 offset{rng.uniform(), rng.uniform()};
+          Vec2 offset{rng.uniform(), rng.uniform()}, bounce{rng.uniform(), rng.uniform()},
+              light{rng.uniform(), rng.uniform()};
           double acc[17] = {};
           for (int s = 0; s < spp; ++s) {
             Vec2 j = r2_point(static_cast<uint32_t>(s), offset);
             Ray ray = camera_ray(scene.camera, scene.film, x + j.x, y + j.y);
-            RadianceSample rs = radiance(ray, rng);
+            RadianceSample rs = radiance(ray, rng, s, bounce, light);
             Vec3 beauty = rs.direct + rs.indirect;
             const float v[17] = {beauty.x,      beauty.y,      beauty.z,      rs.hit ? 1.0f : 0.0f,
                                  rs.direct.x,   rs.direct.y,   rs.direct.z,   rs.indirect.x,

@@ -33,8 +33,11 @@ struct RadianceSample {
 class PathTracer {
  public:
   PathTracer(const RayTracer& rt, const ReferenceOptions& options);
-  // One path along `ray`.
-  RadianceSample radiance(const Ray& ray, Rng& rng) const;
+  // One path along `ray`. `sample` (with `offsets`) picks low-discrepancy points for the first
+  // reflection and the first light samples, so a pixel's paths stratify them; sample < 0: all
+  // random.
+  RadianceSample radiance(const Ray& ray, Rng& rng, int sample = -1, Vec2 bounce_offset = {},
+                          Vec2 light_offset = {}) const;
   // The whole film, tiles in parallel. Channels: render_channels().
   Image render() const;
   uint64_t rays_traced() const { return rays_; }

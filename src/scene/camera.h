@@ -24,4 +24,22 @@ inline Vec2 r2_point(uint32_t i, Vec2 offset) {
   return {static_cast<float>(x - std::floor(x)), static_cast<float>(y - std::floor(y))};
 }
 
+// Radical inverse in base b, for Halton points.
+inline double radical_inverse(uint32_t i, uint32_t base) {
+  double inv = 1.0 / base, f = inv, r = 0;
+  while (i > 0) {
+    r += f * (i % base);
+    i /= base;
+    f *= inv;
+  }
+  return r;
+}
+
+// 2D Halton point i in bases (b0, b1), rotated by `offset` (Cranley-Patterson): a second
+// low-discrepancy sequence, decorrelated from r2_point, for path directions.
+inline Vec2 halton_point(uint32_t i, uint32_t b0, uint32_t b1, Vec2 offset) {
+  double x = offset.x + radical_inverse(i, b0), y = offset.y + radical_inverse(i, b1);
+  return {static_cast<float>(x - std::floor(x)), static_cast<float>(y - std::floor(y))};
+}
+
 }  // namespace relight

@@ -135,9 +135,9 @@ SurfacePoint RayTracer::surface(const Hit& hit, const Vec3& ray_dir) const {
   return sp;
 }
 
-Vec3 RayTracer::offset(const SurfacePoint& sp, const Vec3& dir) const {
-  float e = eps_ + max_abs(sp.p) * 1e-5f;
-  return sp.p + sp.ng * (dot(dir, sp.ng) >= 0 ? e : -e);
+Vec3 RayTracer::offset(const Vec3& p, const Vec3& ng, const Vec3& dir) const {
+  float e = eps_ + max_abs(p) * 1e-5f;
+  return p + ng * (dot(dir, ng) >= 0 ? e : -e);
 }
 
 }  // namespace relight

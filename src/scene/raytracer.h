@@ -46,7 +46,8 @@ class RayTracer {
   const Scene& scene() const { return scene_; }
 
   // Origin offset along ng that leaves a surface reliably, scaled with the scene and the point.
-  Vec3 offset(const SurfacePoint& sp, const Vec3& dir) const;
+  Vec3 offset(const SurfacePoint& sp, const Vec3& dir) const { return offset(sp.p, sp.ng, dir); }
+  Vec3 offset(const Vec3& p, const Vec3& ng, const Vec3& dir) const;
 
  private:
   struct Impl;

@@ -1,0 +1,216 @@
+#include "transfer/relight_cpu.h"
+
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+
+#include "core/rng.h"
+#include "scene/direct.h"
+#include "transfer/half.h"
+
+namespace relight {
+
+namespace {
+using clock = std::chrono::steady_clock;
+double since(clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); }
+
+// Direct light from every enabled light at one point; rect lights on a jittered grid.
+Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec3& p,
+                const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& b, Rng& rng,
+                int rect_samples, uint64_t& rays) {
+  Vec3 sum(0);
+  for (const Light& l : lights) {
+    if (!l.enabled) continue;
+    int n = light_samples(l, rect_samples);
+    int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
+    Vec3 acc(0);
+    for (int k = 0; k < side * side; ++k) {
+      float u0 = (k % side + rng.uniform()) / side, u1 = (k / side + rng.uniform()) / side;
+      acc += direct_from_light(rt, l, p, ng, ns, wo, b, u0, u1, rays);
+    }
+    sum += acc / static_cast<float>(side * side);
+  }
+  return sum;
+}
+}  // namespace
+
+CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
+    : rt_(rt), t_(transfer), haar_(transfer.gather.nodes) {}
+
+std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
+                                              const RelightOptions& o, uint64_t& rays) const {
+  const auto& gs = t_.gather.samples;
+  std::vector<Vec3> D(gs.size());
+  std::atomic<uint64_t> total{0};
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, gs.size(), 256), [&](const auto& r) {
+    uint64_t local = 0;
+    for (size_t g = r.begin(); g != r.end(); ++g) {
+      const GatherSample& s = gs[g];
+      Vec3 face = rt_.scene().face_normal(s.prim);
+      Vec3 ng = dot(face, s.n) < 0 ? -face : face;
+      // A Lambertian reflector of the gather albedo: brdf_eval gives rho / pi.
+      Brdf b;
+      b.diffuse = s.albedo;
+      Rng rng(0x6a17, g);
+      D[g] = direct_all(rt_, lights, s.p, ng, s.n, s.n, b, rng, o.rect_samples, local);
+    }
+    total += local;
+  });
+  rays += total;
+  return D;
+}
+
+std::vector<float> CpuRelighter::haar3(const std::vector<Vec3>& D) const {
+  const size_t N = D.size();
+  std::vector<float> in(N), out(3 * N), scratch;
+  for (int c = 0; c < 3; ++c) {
+    for (size_t g = 0; g < N; ++g) in[g] = D[g][c];
+    haar_.forward(in.data(), &out[c * N], scratch);
+  }
+  return out;
+}
+
+std::vector<Vec3> CpuRelighter::multibounce(const std::vector<Vec3>& D) const {
+  const size_t N = D.size();
+  std::vector<float> H = haar3(D);
+  std::vector<Vec3> Dp = D;
+  const RowSet& M = t_.M;
+  tbb::parallel_for(size_t(0), M.rows(), [&](size_t r) {
+    const RowInfo& ri = M.info[r];
+    Vec3 acc(0);
+    for (uint64_t w = M.wbegin[r]; w < M.wbegin[r + 1]; w += 2) {
+      uint32_t a = M.words[w], b = M.words[w + 1], g = a >> 16;
+      acc += Vec3(half_to_float(a & 0xffff) * H[g], half_to_float(b >> 16) * H[N + g],
+                  half_to_float(b & 0xffff) * H[2 * N + g]);
+    }
+    Dp[ri.target] += acc * ri.multiplier;
+  });
+  return Dp;
+}
+
+std::vector<float> CpuRelighter::apply_f_rows(const std::vector<Vec3>& Dp) const {
+  const size_t N = Dp.size();
+  std::vector<float> H = haar3(Dp);
+  const RowSet& F = t_.F;
+  std::vector<float> out(F.rows());
+  tbb::parallel_for(size_t(0), F.rows(), [&](size_t r) {
+    float acc = 0;
+    const uint64_t step = F.info[r].channels == 1 ? 1 : 2;
+    for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step) {
+      uint32_t a = F.words[w];
+      acc += half_to_float(a & 0xffff) * H[a >> 16];
+    }
+    out[r] = acc;
+  });
+  (void)N;
+  return out;
+}
+
+std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
+  const size_t N = Dp.size();
+  std::vector<float> H = haar3(Dp);
+  const RowSet& F = t_.F;
+  std::vector<Vec3> row_value(F.rows());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, F.rows(), 256), [&](const auto& range) {
+    for (size_t r = range.begin(); r != range.end(); ++r) {
+      const RowInfo& ri = F.info[r];
+      Vec3 acc(0);
+      if (ri.channels == 1) {
+        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; ++w) {
+          uint32_t a = F.words[w], g = a >> 16;
+          acc += Vec3(H[g], H[N + g], H[2 * N + g]) * half_to_float(a & 0xffff);
+        }
+      } else {
+        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += 2) {
+          uint32_t a = F.words[w], b = F.words[w + 1], g = a >> 16;
+          acc += Vec3(half_to_float(a & 0xffff) * H[g], half_to_float(b >> 16) * H[N + g],
+                      half_to_float(b & 0xffff) * H[2 * N + g]);
+        }
+      }
+      row_value[r] = acc * ri.multiplier;
+    }
+  });
+  // A pixel may have two rows (diffuse + RGB); sum them in row order (deterministic).
+  std::vector<Vec3> pixel(static_cast<size_t>(t_.view.width) * t_.view.height, Vec3(0));
+  for (size_t r = 0; r < F.rows(); ++r) pixel[F.info[r].target] += row_value[r];
+  return pixel;
+}
+
+Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOptions& o,
+                           RelightStats* stats) const {
+  RelightStats st;
+  const ViewSamples& vs = t_.view;
+  const int W = vs.width, H = vs.height, S = vs.spp;
+  Image img(W, H, render_channels());
+
+  // 1. Direct light at view samples, averaged per pixel, with the first-hit AOVs.
+  auto t0 = clock::now();
+  std::atomic<uint64_t> rays{0};
+  tbb::parallel_for(0, H, [&](int y) {
+    uint64_t local = 0;
+    for (int x = 0; x < W; ++x) {
+      Vec3 direct(0), albedo(0), normal(0);
+      float depth = 0, hits = 0;
+      for (int s = 0; s < S; ++s) {
+        size_t i = (static_cast<size_t>(y) * W + x) * S + s;
+        const ViewSample& v = vs.samples[i];
+        if (v.background()) continue;
+        Rng rng(0x71e4, i);
+        direct += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), rng, o.rect_samples, local);
+        albedo += v.albedo;
+        normal += v.ns;
+        depth += v.depth;
+        hits += 1;
+      }
+      const float inv = 1.0f / S;
+      float* p = &img.at(x, y, 0);
+      p[3] = hits * inv;
+      for (int c = 0; c < 3; ++c) {
+        p[4 + c] = direct[c] * inv;
+        p[10 + c] = albedo[c] * inv;
+        p[13 + c] = normal[c] * inv;
+      }
+      p[16] = depth * inv;
+    }
+    rays += local;
+  });
+  st.seconds_direct_view = since(t0);
+
+  // 2. Direct light at gather samples.
+  t0 = clock::now();
+  uint64_t grays = 0;
+  std::vector<Vec3> D = gather_direct(lights, o, grays);
+  st.seconds_direct_gather = since(t0);
+  st.shadow_rays = rays + grays;
+
+  // 3. D' = D + M D.
+  t0 = clock::now();
+  std::vector<Vec3> Dp = o.multibounce ? multibounce(D) : D;
+  st.seconds_m = since(t0);
+
+  // 4. Indirect = multiplier * F Haar(D'); composite.
+  t0 = clock::now();
+  std::vector<Vec3> ind = indirect(Dp);
+  for (int i = 0; i < W * H; ++i) {
+    float* p = &img.data[static_cast<size_t>(i) * img.nc()];
+    Vec3 v = ind[i];
+    float lum = luminance(v);
+    bool negative = v.x < 0 || v.y < 0 || v.z < 0;
+    if (negative) {
+      ++st.negative_pixels;
+      st.negative_energy += std::min(0.0f, lum) * -1.0;
+      v = vmax(v, Vec3(0));
+    }
+    st.indirect_energy += luminance(v);
+    for (int c = 0; c < 3; ++c) {
+      p[7 + c] = v[c];
+      p[c] = p[4 + c] + v[c];
+    }
+  }
+  st.seconds_f = since(t0);
+  if (stats) *stats = st;
+  return img;
+}
+
+}  // namespace relight

@@ -1,0 +1,55 @@
+#pragma once
+// CPU relighting: the reference implementation the GPU path is tested against. Clear before
+// clever. Per frame:
+//   direct light at view samples (full BRDF, Embree shadow rays) and at gather samples
+//   D_g = rho_g / pi E_g;  D' = D + M D;  indirect = multiplier * F (Haar D');  composite.
+#include <vector>
+
+#include "core/image.h"
+#include "scene/raytracer.h"
+#include "transfer/haar.h"
+#include "transfer/transfer.h"
+
+namespace relight {
+
+struct RelightStats {
+  double seconds_direct_view = 0, seconds_direct_gather = 0, seconds_m = 0, seconds_f = 0;
+  uint64_t shadow_rays = 0;
+  // Truncation can make a pixel's indirect negative; such values are clamped to 0 and counted.
+  size_t negative_pixels = 0;
+  double negative_energy = 0;  // sum of the clamped (negative) luminance
+  double indirect_energy = 0;  // sum of the positive indirect luminance
+};
+
+struct RelightOptions {
+  int rect_samples = 16;  // shadow samples per rect light per point (a square number)
+  bool multibounce = true;  // apply M (D' = D + M D); false: D' = D
+};
+
+class CpuRelighter {
+ public:
+  // `rt` must be built over the scene the transfer was made for (check_transfer_for).
+  CpuRelighter(const RayTracer& rt, const Transfer& transfer);
+  // One frame for a light setup; channels: render_channels().
+  Image render(const std::vector<Light>& lights, const RelightOptions& options = {},
+               RelightStats* stats = nullptr) const;
+
+  // The stages, exposed for tests. Direct radiance D (RGB, gather order).
+  std::vector<Vec3> gather_direct(const std::vector<Light>& lights, const RelightOptions& o,
+                                  uint64_t& rays) const;
+  // D' = D + M D.
+  std::vector<Vec3> multibounce(const std::vector<Vec3>& D) const;
+  // Indirect radiance per pixel (before clamping) from D'.
+  std::vector<Vec3> indirect(const std::vector<Vec3>& Dp) const;
+  // Per F row (before the multiplier): sum_g F[row, g] D'_g for the row's first channel.
+  std::vector<float> apply_f_rows(const std::vector<Vec3>& Dp) const;
+
+ private:
+  // Haar transform of each channel of D: coefficients in channel-major order (3 x N).
+  std::vector<float> haar3(const std::vector<Vec3>& D) const;
+  const RayTracer& rt_;
+  const Transfer& t_;
+  HaarBasis haar_;
+};
+
+}  // namespace relight

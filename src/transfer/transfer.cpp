@@ -1,0 +1,303 @@
+#include "transfer/transfer.h"
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/fileio.h"
+
+namespace relight {
+
+size_t RowSet::coefficients() const {
+  size_t n = 0;
+  for (size_t r = 0; r < rows(); ++r) n += coefficients(r);
+  return n;
+}
+
+void RowSet::append(const RowInfo& ri, const std::vector<uint32_t>& row_words) {
+  info.push_back(ri);
+  words.insert(words.end(), row_words.begin(), row_words.end());
+  wbegin.push_back(words.size());
+}
+
+void RowSet::append(const RowSet& o, size_t r) {
+  info.push_back(o.info[r]);
+  words.insert(words.end(), o.words.begin() + o.wbegin[r], o.words.begin() + o.wbegin[r + 1]);
+  wbegin.push_back(words.size());
+}
+
+uint64_t scene_hash(const Scene& s) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  auto bytes = [&](const void* p, size_t n) { h = fnv1a(p, n, h); };
+  auto vec = [&](const auto& v) {
+    uint64_t n = v.size();
+    bytes(&n, sizeof n);
+    if (n) bytes(v.data(), n * sizeof(v[0]));
+  };
+  vec(s.positions);
+  vec(s.normals);
+  vec(s.uvs);
+  vec(s.triangles);
+  for (const Material& m : s.materials) {
+    bytes(&m.base_color, sizeof m.base_color);
+    bytes(&m.metallic, sizeof(float));
+    bytes(&m.roughness, sizeof(float));
+    bytes(&m.specular, sizeof(float));
+    bytes(&m.base_color_texture, sizeof(int));
+  }
+  for (const Texture& t : s.textures) vec(t.texels);
+  bytes(&s.camera, sizeof s.camera);
+  bytes(&s.film.width, sizeof(int));
+  bytes(&s.film.height, sizeof(int));
+  if (s.environment) {
+    vec(s.environment->image.data);
+    bytes(&s.environment->rotation, sizeof(float));
+  }
+  return h;
+}
+
+namespace {
+
+constexpr char kMagic[8] = {'R', 'L', 'X', 'F', 'E', 'R', 0, 0};
+enum Tag : uint32_t { kHead = 1, kView = 2, kGather = 3, kFRows = 4, kMRows = 5 };
+
+void put_rows(ByteWriter& w, const RowSet& r) {
+  w.put_vector(r.info);
+  w.put_vector(r.wbegin);
+  w.put_vector(r.words);
+}
+
+RowSet get_rows(ByteReader& rd, const std::string& file, const char* what, size_t gather_count) {
+  RowSet r;
+  r.info = rd.get_vector<RowInfo>();
+  r.wbegin = rd.get_vector<uint64_t>();
+  r.words = rd.get_vector<uint32_t>();
+  bool ok = r.wbegin.size() == r.info.size() + 1 && r.wbegin.front() == 0 &&
+            r.wbegin.back() == r.words.size();
+  for (size_t i = 0; ok && i < r.info.size(); ++i) {
+    const uint32_t ch = r.info[i].channels;
+    ok = r.wbegin[i + 1] >= r.wbegin[i] && (ch == 1 || ch == 3);
+    if (!ok) break;
+    const uint64_t step = ch == 1 ? 1 : 2;
+    ok = (r.wbegin[i + 1] - r.wbegin[i]) % step == 0;
+    for (uint64_t w = r.wbegin[i]; ok && w < r.wbegin[i + 1]; w += step) ok = (r.words[w] >> 16) < gather_count;
+  }
+  if (!ok) fail(file, what, "row data are inconsistent");
+  return r;
+}
+
+}  // namespace
+
+void save_transfer(const std::filesystem::path& path, const Transfer& t) {
+  std::vector<std::pair<uint32_t, ByteWriter>> sections(5);
+  sections[0].first = kHead;
+  sections[0].second.put(t.scene_hash);
+  sections[0].second.put(t.settings);
+  sections[0].second.put(t.total_rows);
+  sections[0].second.put(t.row_begin);
+  sections[0].second.put(t.row_end);
+  sections[1].first = kView;
+  {
+    ByteWriter& w = sections[1].second;
+    w.put<int32_t>(t.view.width);
+    w.put<int32_t>(t.view.height);
+    w.put<int32_t>(t.view.spp);
+    w.put_vector(t.view.samples);
+    w.put_vector(t.view.film);
+  }
+  sections[2].first = kGather;
+  sections[2].second.put(t.gather.spacing);
+  sections[2].second.put_vector(t.gather.samples);
+  sections[2].second.put_vector(t.gather.nodes);
+  sections[3].first = kFRows;
+  put_rows(sections[3].second, t.F);
+  sections[4].first = kMRows;
+  put_rows(sections[4].second, t.M);
+  atomic_write(path, [&](const std::filesystem::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(kMagic, 8);
+    uint32_t head[2] = {kTransferVersion, static_cast<uint32_t>(sections.size())};
+    out.write(reinterpret_cast<const char*>(head), sizeof head);
+    for (const auto& [tag, w] : sections) {
+      const auto& b = w.bytes();
+      uint32_t th[2] = {tag, 0};
+      uint64_t sz[2] = {b.size(), fnv1a(b.data(), b.size())};
+      out.write(reinterpret_cast<const char*>(th), sizeof th);
+      out.write(reinterpret_cast<const char*>(sz), sizeof sz);
+      out.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+    }
+    out.close();
+    if (!out) fail(path.string(), "", "write failed (disk full?)");
+  });
+}
+
+Transfer load_transfer(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) fail(file, "", "cannot open transfer file");
+  std::vector<uint8_t> data(static_cast<size_t>(in.tellg()));
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(data.data()), static_cast<std::streamsize>(data.size()));
+  if (data.size() < 16 || std::memcmp(data.data(), kMagic, 8) != 0)
+    fail(file, "", "not a relight transfer file (bad magic)");
+  uint32_t version, count;
+  std::memcpy(&version, data.data() + 8, 4);
+  std::memcpy(&count, data.data() + 12, 4);
+  if (version != kTransferVersion)
+    fail(file, "", "transfer format version " + std::to_string(version) +
+                       " is not supported by this build (it reads version " +
+                       std::to_string(kTransferVersion) + "); rerun relight precompute");
+  Transfer t;
+  size_t pos = 16;
+  bool seen[6] = {};
+  for (uint32_t s = 0; s < count; ++s) {
+    if (data.size() - pos < 24) fail(file, "", "file is truncated (section header)");
+    uint32_t tag;
+    uint64_t size, sum;
+    std::memcpy(&tag, data.data() + pos, 4);
+    std::memcpy(&size, data.data() + pos + 8, 8);
+    std::memcpy(&sum, data.data() + pos + 16, 8);
+    pos += 24;
+    if (size > data.size() - pos) fail(file, "", "file is truncated");
+    const uint8_t* p = data.data() + pos;
+    const char* names[] = {"?", "header", "view samples", "gather samples", "F rows", "M rows"};
+    const char* name = tag >= 1 && tag <= 5 ? names[tag] : "unknown section";
+    if (fnv1a(p, size) != sum) fail(file, name, "checksum mismatch: the file is corrupted");
+    ByteReader r(p, size, file);
+    switch (tag) {
+      case kHead:
+        t.scene_hash = r.get<uint64_t>();
+        t.settings = r.get<PrecomputeSettings>();
+        t.total_rows = r.get<uint32_t>();
+        t.row_begin = r.get<uint32_t>();
+        t.row_end = r.get<uint32_t>();
+        break;
+      case kView:
+        t.view.width = r.get<int32_t>();
+        t.view.height = r.get<int32_t>();
+        t.view.spp = r.get<int32_t>();
+        t.view.samples = r.get_vector<ViewSample>();
+        t.view.film = r.get_vector<Vec2>();
+        break;
+      case kGather:
+        t.gather.spacing = r.get<float>();
+        t.gather.samples = r.get_vector<GatherSample>();
+        t.gather.nodes = r.get_vector<GatherNode>();
+        break;
+      case kFRows:
+        t.F = get_rows(r, file, name, t.gather.samples.size());
+        break;
+      case kMRows:
+        t.M = get_rows(r, file, name, t.gather.samples.size());
+        break;
+      default:
+        fail(file, "", "unknown section " + std::to_string(tag));
+    }
+    if (!r.at_end()) fail(file, name, "section has trailing data");
+    if (tag <= 5) seen[tag] = true;
+    pos += size;
+  }
+  for (int k = 1; k <= 5; ++k)
+    if (!seen[k]) fail(file, "", "file is missing a section");
+  if (pos != data.size()) fail(file, "", "trailing data after the last section");
+  size_t n = static_cast<size_t>(t.view.width) * t.view.height * t.view.spp;
+  if (t.view.samples.size() != n || t.view.film.size() != n)
+    fail(file, "view samples", "inconsistent with the film size");
+  if (t.gather.nodes.size() + 1 != 2 * t.gather.samples.size())
+    fail(file, "gather samples", "hierarchy is inconsistent");
+  for (const auto& nd : t.gather.nodes)
+    if (nd.first + uint64_t(nd.count) > t.gather.samples.size() ||
+        nd.left >= int32_t(t.gather.nodes.size()) || nd.right >= int32_t(t.gather.nodes.size()))
+      fail(file, "gather samples", "hierarchy is inconsistent");
+  if (t.row_end < t.row_begin || t.row_end > t.total_rows ||
+      t.F.rows() + t.M.rows() != t.row_end - t.row_begin)
+    fail(file, "header", "row range is inconsistent with the rows present");
+  for (const auto& ri : t.F.info)
+    if (ri.target >= static_cast<uint32_t>(t.view.width * t.view.height))
+      fail(file, "F rows", "pixel index out of range");
+  for (const auto& ri : t.M.info)
+    if (ri.target >= t.gather.samples.size()) fail(file, "M rows", "gather index out of range");
+  return t;
+}
+
+void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file) {
+  if (t.scene_hash != scene_hash(scene) || t.view.width != scene.film.width ||
+      t.view.height != scene.film.height)
+    fail(file, "",
+         "this transfer was made for another scene, camera, material set or film size than " +
+             scene.source + " at " + std::to_string(scene.film.width) + "x" +
+             std::to_string(scene.film.height) + " (rerun relight precompute)");
+  if (!t.complete())
+    fail(file, "", "this is a slice (rows " + std::to_string(t.row_begin) + ":" +
+                       std::to_string(t.row_end) + " of " + std::to_string(t.total_rows) +
+                       "); join the slices with relight merge");
+}
+
+Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::string>& names) {
+  if (parts.empty()) throw Error("merge: no input files");
+  std::vector<size_t> order(parts.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return parts[a].row_begin < parts[b].row_begin; });
+  const Transfer& first = parts[order[0]];
+  Transfer out;
+  out.scene_hash = first.scene_hash;
+  out.settings = first.settings;
+  out.total_rows = first.total_rows;
+  out.row_begin = 0;
+  out.row_end = first.total_rows;
+  out.view = first.view;
+  out.gather = first.gather;
+  uint32_t next = 0;
+  for (size_t oi : order) {
+    const Transfer& p = parts[oi];
+    const std::string& name = names[oi];
+    if (p.scene_hash != first.scene_hash || p.total_rows != first.total_rows ||
+        std::memcmp(&p.settings, &first.settings, sizeof p.settings) != 0)
+      fail(name, "", "was made for another scene or with other settings than " + names[order[0]]);
+    if (p.row_begin != next)
+      fail(name, "", p.row_begin < next ? "overlaps the rows of another slice"
+                                        : "leaves rows " + std::to_string(next) + ":" +
+                                              std::to_string(p.row_begin) + " uncovered");
+    for (size_t r = 0; r < p.F.rows(); ++r) out.F.append(p.F, r);
+    for (size_t r = 0; r < p.M.rows(); ++r) out.M.append(p.M, r);
+    next = p.row_end;
+  }
+  if (next != out.total_rows)
+    fail(names[order.back()], "", "rows " + std::to_string(next) + ":" + std::to_string(out.total_rows) +
+                                      " are not covered by any slice");
+  return out;
+}
+
+std::string describe_transfer(const Transfer& t) {
+  std::ostringstream o;
+  auto mb = [](size_t b) { return static_cast<double>(b) / (1 << 20); };
+  auto kept = [](const RowSet& r) {
+    double num = 0, den = 0;
+    for (const auto& ri : r.info) num += ri.norm * ri.norm * (1 - ri.kept), den += ri.norm * ri.norm;
+    return den > 0 ? std::sqrt(num / den) : 0.0;
+  };
+  const PrecomputeSettings& s = t.settings;
+  size_t glossy = 0;
+  for (const auto& ri : t.F.info) glossy += ri.channels == 3;
+  o << "film:            " << t.view.width << "x" << t.view.height << ", " << t.view.spp
+    << " view samples per pixel (" << t.view.background_count() << " background)\n"
+    << "gather samples:  " << t.gather.samples.size() << " (spacing " << t.gather.spacing << ")\n"
+    << "settings:        paths " << s.paths << "/pixel, " << s.gather_paths << "/gather sample, bounces "
+    << s.bounces << ", K " << (s.coeffs ? std::to_string(s.coeffs) : "all") << " (F), "
+    << (s.coeffs_m ? std::to_string(s.coeffs_m) : "all") << " (M), kernel " << s.kernel_radius
+    << " spacings, seed " << s.seed << "\n"
+    << "rows:            " << t.row_begin << ":" << t.row_end << " of " << t.total_rows
+    << (t.complete() ? " (complete)" : " (slice)") << "\n"
+    << "F:               " << t.F.rows() << " rows (" << glossy << " RGB: glossy or mixed), " << t.F.coefficients()
+    << " coefficients, " << mb(t.F.bytes()) << " MiB\n"
+    << "M:               " << t.M.rows() << " rows, " << t.M.coefficients() << " coefficients, "
+    << mb(t.M.bytes()) << " MiB\n"
+    << "truncation:      dropped energy (relative L2 of dropped coefficients) F " << kept(t.F)
+    << ", M " << kept(t.M) << "\n"
+    << "scene hash:      " << std::hex << t.scene_hash << std::dec << "\n";
+  return o.str();
+}
+
+}  // namespace relight

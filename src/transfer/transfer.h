@@ -1,0 +1,107 @@
+#pragma once
+// The transfer: T = F (I + M), both factors stored as wavelet-compressed rows, and the
+// versioned transfer file (.xfer) that holds them with the samples they refer to.
+//
+//   L_ind(x) = multiplier(x) * sum_g F[x, g] D'_g,   D' = D + M D,   D_g = rho_g / pi E_g
+//
+// F rows: one per (pixel, group of its sub-samples that share a receiver). A diffuse group has
+// one scalar channel with its albedo factored out into `multiplier` (so F applied to D = 1 is 1
+// in a closed scene); a glossy group has three channels (R, G, B) holding f cos / p with the
+// fixed view direction folded in, and multiplier = the group's share of the pixel.
+// M rows: one per gather sample, three channels, all bounces after the first (M = G + G^2 + ...).
+// Each row keeps its K most important Haar coefficients, packed in 32-bit words:
+//   1 channel:  word = index << 16 | half(value)                          (4 bytes a coefficient)
+//   3 channels: words = index << 16 | half(R),  half(G) << 16 | half(B)    (8 bytes)
+// so gather sample counts are limited to 65536 (kMaxGatherSamples).
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "gather/gather_samples.h"
+#include "gather/view_samples.h"
+#include "scene/scene.h"
+
+namespace relight {
+
+struct PrecomputeSettings {
+  int view_spp = 4;           // view sub-samples per pixel (S)
+  int gather_count = 8192;    // gather samples (N), at most kMaxGatherSamples
+  int paths = 1024;           // final-gather paths per pixel (split over its sub-samples)
+  int gather_paths = 256;     // paths per gather sample for M
+  int bounces = 16;           // bounces in M (0: single-bounce indirect only)
+  int coeffs = 256;           // K for F rows (0: keep all)
+  int coeffs_m = 256;         // K for M rows (0: keep all)
+  float kernel_radius = 2.0f; // interpolation kernel radius, in gather spacings
+  // Coefficient importance |c_j| * sigma_j, with sigma_j the RMS of coefficient j of the direct
+  // lighting D over `prior_lights` random point lights placed in front of the scene's surfaces
+  // (the expected magnitude of the lighting on the wavelet's support, measured). With
+  // prior_lights = 0: sigma_j = support_j^importance.
+  int prior_lights = 32;
+  float importance = 0.5f;
+  uint32_t seed = 0;
+};
+static_assert(sizeof(PrecomputeSettings) == 44);
+
+struct RowInfo {
+  uint32_t target = 0;    // F: pixel index (y * width + x); M: gather sample index
+  uint32_t channels = 1;  // 1 or 3
+  Vec3 multiplier{1, 1, 1};
+  float kept = 1;         // fraction of the row's energy (sum of squared coefficients) kept
+  float norm = 0;         // L2 norm of the full row (all channels)
+};
+static_assert(sizeof(RowInfo) == 28);
+
+inline constexpr int kMaxGatherSamples = 65536;
+
+// Rows laid end to end: row r's words are [wbegin[r], wbegin[r+1]), holding
+// (wbegin[r+1] - wbegin[r]) / channels coefficients.
+struct RowSet {
+  std::vector<RowInfo> info;
+  std::vector<uint64_t> wbegin{0};
+  std::vector<uint32_t> words;
+  size_t rows() const { return info.size(); }
+  size_t coefficients(size_t r) const {
+    return (wbegin[r + 1] - wbegin[r]) / (info[r].channels == 1 ? 1 : 2);
+  }
+  size_t coefficients() const;
+  size_t bytes() const { return info.size() * sizeof(RowInfo) + words.size() * sizeof(uint32_t); }
+  void append(const RowInfo& ri, const std::vector<uint32_t>& row_words);
+  void append(const RowSet& other, size_t row);
+};
+
+// Packing of one coefficient (see above).
+inline uint32_t pack_scalar(uint32_t index, uint16_t h) { return index << 16 | h; }
+
+struct Transfer {
+  uint64_t scene_hash = 0;  // scene_hash() of the scene it was made for
+  PrecomputeSettings settings;
+  ViewSamples view;
+  GatherSamples gather;
+  // The pixel groups of F (one per F row, in row order) are derived from the view samples;
+  // F and M rows; for a slice, only rows [row_begin, row_end) of F-then-M are present.
+  RowSet F, M;
+  uint32_t total_rows = 0;  // F rows + M rows of the complete transfer
+  uint32_t row_begin = 0, row_end = 0;
+  bool complete() const { return row_begin == 0 && row_end == total_rows; }
+};
+
+// Hash of everything a transfer depends on except the lights and the sampling settings
+// (which the file stores beside it): geometry, materials, textures, camera, film size.
+uint64_t scene_hash(const Scene& scene);
+
+// Transfer file: magic "RLXFER", format version, then sections (header, view samples, gather
+// samples, F, M), each with its own size and checksum; written to a temporary and renamed.
+inline constexpr uint32_t kTransferVersion = 1;
+void save_transfer(const std::filesystem::path& path, const Transfer& t);
+Transfer load_transfer(const std::filesystem::path& path);
+// Fails unless `t` was made for `scene` (same hash) and is complete.
+void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file);
+
+// Joins slices into the complete transfer; fails unless they agree and cover every row once.
+Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::string>& names);
+
+// Multi-line human summary (relight info).
+std::string describe_transfer(const Transfer& t);
+
+}  // namespace relight

@@ -1,0 +1,274 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "transfer/half.h"
+#include "transfer/haar.h"
+#include "transfer/kernel.h"
+#include "transfer/precompute.h"
+#include "transfer/relight_cpu.h"
+#include "test_util.h"
+
+namespace relight {
+namespace {
+
+Scene cornell(int w, int h) { return load_scene(test::source_dir() + "/scenes/cornell_box.json", {w, h, 0}); }
+
+GatherSamples some_gather(int n) {
+  static Scene s = cornell(8, 8);
+  static RayTracer rt(s);
+  GatherOptions o;
+  o.count = n;
+  return make_gather_samples(rt, o);
+}
+
+TEST(Haar, RoundTripParsevalAndDotProducts) {
+  GatherSamples gs = some_gather(1000);  // not a power of two: unbalanced
+  HaarBasis W(gs.nodes);
+  ASSERT_EQ(W.size(), 1000u);
+  Rng rng(1, 2);
+  std::vector<float> a(1000), b(1000), wa(1000), wb(1000), back(1000), scratch;
+  for (int i = 0; i < 1000; ++i) a[i] = rng.uniform() * 2 - 1, b[i] = rng.uniform();
+  W.forward(a.data(), wa.data(), scratch);
+  W.forward(b.data(), wb.data(), scratch);
+  W.inverse(wa.data(), back.data(), scratch);
+  double na = 0, nwa = 0, dab = 0, dwab = 0;
+  for (int i = 0; i < 1000; ++i) {
+    EXPECT_NEAR(back[i], a[i], 1e-5);
+    na += a[i] * a[i], nwa += wa[i] * wa[i];
+    dab += a[i] * b[i], dwab += wa[i] * wb[i];
+  }
+  EXPECT_NEAR(nwa / na, 1.0, 1e-5);  // Parseval
+  EXPECT_NEAR(dwab / dab, 1.0, 1e-5);
+  // A constant has only the scaling coefficient: sqrt(N) * c.
+  std::vector<float> ones(1000, 1.0f), w1(1000);
+  W.forward(ones.data(), w1.data(), scratch);
+  EXPECT_NEAR(w1[0], std::sqrt(1000.0), 1e-3);
+  for (int i = 1; i < 1000; ++i) EXPECT_NEAR(w1[i], 0.0f, 1e-5);
+  EXPECT_EQ(W.support(0), 1000u);
+}
+
+TEST(Half, RoundTripAndRounding) {
+  for (float v : {0.0f, 1.0f, -2.5f, 65504.0f, 6.1035156e-05f, 5.9604645e-08f, 0.1f, 1234.5f})
+    EXPECT_NEAR(half_to_float(float_to_half(v)), v, std::fabs(v) * 1e-3 + 1e-10) << v;
+  EXPECT_EQ(float_to_half(1.0f), 0x3c00);
+  EXPECT_TRUE(std::isinf(half_to_float(float_to_half(1e6f))));
+  Rng rng(3, 4);
+  for (int i = 0; i < 10000; ++i) {
+    float v = (rng.uniform() - 0.5f) * 100;
+    EXPECT_NEAR(half_to_float(float_to_half(v)), v, std::fabs(v) * 4.9e-4 + 1e-7);
+  }
+}
+
+TEST(Kernel, IsAPartitionOfUnityOnEverySurface) {
+  Scene s = cornell(8, 8);
+  RayTracer rt(s);
+  GatherOptions o;
+  o.count = 2000;
+  GatherSamples gs = make_gather_samples(rt, o);
+  GatherKernel k(gs, 2 * gs.spacing);
+  Rng rng(5, 6);
+  for (int i = 0; i < 2000; ++i) {
+    size_t t = std::min(s.triangles.size() - 1, static_cast<size_t>(rng.uniform() * s.triangles.size()));
+    float a = rng.uniform(), b = rng.uniform();
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Triangle& tri = s.triangles[t];
+    Vec3 p = s.positions[tri.v[0]] * (1 - a - b) + s.positions[tri.v[1]] * a + s.positions[tri.v[2]] * b;
+    KernelWeights kw = k.weights(p, s.face_normal(t));
+    ASSERT_GT(kw.count, 0);
+    float sum = 0;
+    for (int j = 0; j < kw.count; ++j) {
+      EXPECT_GE(kw.weight[j], 0.0f);
+      EXPECT_GT(dot(gs.samples[kw.sample[j]].n, s.face_normal(t)), 0.0f);
+      sum += kw.weight[j];
+    }
+    EXPECT_NEAR(sum, 1.0f, 1e-5);
+  }
+}
+
+// A closed room (inward cube) of one diffuse albedo.
+std::string closed_cube(float albedo, const std::string& light) {
+  std::string a = std::to_string(albedo);
+  return R"({ "camera": { "position": [0.1, 0.2, 0.3], "target": [0, 0, -1], "fov": 80 },
+    "film": { "width": 12, "height": 10 },
+    "materials": { "m": { "baseColor": [)" + a + "," + a + "," + a + R"(], "specular": 0, "roughness": 1 } },
+    "geometry": [ { "shape": "mesh", "material": "m",
+      "positions": [[-1,-1,-1],[1,-1,-1],[1,1,-1],[-1,1,-1],[-1,-1,1],[1,-1,1],[1,1,1],[-1,1,1]],
+      "indices": [0,1,2, 0,2,3, 5,4,7, 5,7,6, 4,0,3, 4,3,7, 1,5,6, 1,6,2, 4,5,1, 4,1,0, 3,2,6, 3,6,7] } ],
+    "lights": [ )" + light + " ] }";
+}
+
+TEST(Transfer, FAppliedToOneIsOneInAClosedScene) {
+  test::TempDir dir;
+  Scene s = load_scene(dir.write("s.json", closed_cube(0.5f, R"({ "type": "point", "position": [0, 0, 0], "intensity": 1 })")));
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 600;
+  ps.paths = 64;
+  ps.gather_paths = 16;
+  ps.coeffs = 0;
+  ps.coeffs_m = 0;
+  ps.view_spp = 2;
+  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  ASSERT_EQ(t.view.background_count(), 0u);
+  CpuRelighter relight(rt, t);
+  std::vector<float> rows = relight.apply_f_rows(std::vector<Vec3>(t.gather.samples.size(), Vec3(1)));
+  ASSERT_EQ(rows.size(), 12u * 10u);  // one diffuse row per pixel
+  for (size_t r = 0; r < rows.size(); ++r) {
+    EXPECT_EQ(t.F.info[r].channels, 1u);
+    EXPECT_NEAR(rows[r], 1.0f, 2e-3f) << "row " << r;  // binary16 coefficients: ~1e-3
+  }
+}
+
+TEST(Transfer, ClosedSphereFurnaceRelitFromItsTransferFile) {
+  // rho^2 E / (pi (1 - rho)) everywhere, from a saved and reloaded transfer with K = all.
+  test::TempDir dir;
+  const float R = 2, I = 3, rho = 0.5f;
+  Scene s = load_scene(dir.write("s.json", R"({ "camera": { "position": [0, 0, 0], "direction": [0, 0, -1], "fov": 90 },
+    "film": { "width": 8, "height": 8 },
+    "materials": { "m": { "baseColor": [0.5, 0.5, 0.5], "specular": 0, "roughness": 1 } },
+    "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 2, "segments": 128, "inward": true, "material": "m" } ],
+    "lights": [ { "type": "point", "position": [0, 0, 0], "intensity": 3 } ] })"));
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 2048;
+  ps.paths = 128;
+  ps.gather_paths = 256;
+  ps.bounces = 32;
+  ps.coeffs = 0;
+  ps.coeffs_m = 0;
+  save_transfer(dir / "f.xfer", precompute(rt, ps, 0, UINT32_MAX, false));
+  Transfer t = load_transfer(dir / "f.xfer");
+  check_transfer_for(t, s, "f.xfer");
+  CpuRelighter relight(rt, t);
+  Image img = relight.render(s.lights);
+  const double E = I / (R * R), expected = rho * rho * E / (kPi * (1 - rho));
+  double sum = 0;
+  for (int i = 0; i < 64; ++i) {
+    double v = img.data[i * img.nc() + 7];  // indirect.R
+    EXPECT_NEAR(v / expected, 1.0, 0.03) << "pixel " << i;
+    sum += v;
+  }
+  EXPECT_NEAR(sum / 64 / expected, 1.0, 0.01);
+  // Direct: rho E / pi.
+  EXPECT_NEAR(img.data[4] / (rho * E / kPi), 1.0, 0.005);
+}
+
+TEST(Transfer, SlicesMergeBitIdentically) {
+  test::TempDir dir;
+  Scene s = cornell(10, 8);
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 300;
+  ps.paths = 16;
+  ps.gather_paths = 8;
+  ps.coeffs = 32;
+  ps.coeffs_m = 32;
+  Transfer full = precompute(rt, ps, 0, UINT32_MAX, false);
+  save_transfer(dir / "full.xfer", full);
+  const uint32_t n = full.total_rows, a = n / 3, b = n / 3 + 50;  // b crosses from F into M
+  ASSERT_GT(b, full.F.rows());
+  save_transfer(dir / "p2.xfer", precompute(rt, ps, a, b, false));
+  save_transfer(dir / "p1.xfer", precompute(rt, ps, 0, a, false));
+  save_transfer(dir / "p3.xfer", precompute(rt, ps, b, n, false));
+  std::vector<std::string> names = {"p2.xfer", "p1.xfer", "p3.xfer"};
+  std::vector<Transfer> parts;
+  for (const auto& nm : names) parts.push_back(load_transfer(dir / nm));
+  EXPECT_FALSE(parts[0].complete());
+  EXPECT_THROW(check_transfer_for(parts[0], s, "p2.xfer"), Error);
+  save_transfer(dir / "merged.xfer", merge_transfers(parts, names));
+  std::ifstream fa(dir / "full.xfer", std::ios::binary), fb(dir / "merged.xfer", std::ios::binary);
+  std::string ba((std::istreambuf_iterator<char>(fa)), {}), bb((std::istreambuf_iterator<char>(fb)), {});
+  EXPECT_EQ(ba.size(), bb.size());
+  EXPECT_TRUE(ba == bb) << "merged file differs from the one-shot precompute";
+  // A missing slice is reported.
+  std::vector<Transfer> gap = {load_transfer(dir / "p1.xfer"), load_transfer(dir / "p3.xfer")};
+  EXPECT_THROW(merge_transfers(gap, {"p1.xfer", "p3.xfer"}), Error);
+}
+
+void expect_load_error(const std::filesystem::path& f, const std::string& fragment) {
+  try {
+    load_transfer(f);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(TransferFile, RejectsCorruptionTruncationFutureVersionsAndOtherScenes) {
+  test::TempDir dir;
+  Scene s = cornell(6, 6);
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 200;
+  ps.paths = 8;
+  ps.gather_paths = 4;
+  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  auto f = dir / "t.xfer";
+  save_transfer(f, t);
+  size_t size = std::filesystem::file_size(f);
+  std::string bytes;
+  {
+    std::ifstream in(f, std::ios::binary);
+    bytes.assign((std::istreambuf_iterator<char>(in)), {});
+  }
+  auto write = [&](const std::string& b) { std::ofstream(f, std::ios::binary) << b; };
+  std::string c = bytes;
+  c[size / 2] ^= 0x5a;
+  write(c);
+  expect_load_error(f, "checksum");
+  write(bytes.substr(0, size - 100));
+  expect_load_error(f, "truncated");
+  write(bytes.substr(0, 10));
+  expect_load_error(f, "");
+  c = bytes;
+  c[8] = 99;  // format version
+  write(c);
+  expect_load_error(f, "version 99");
+  c = bytes;
+  c[0] = 'X';
+  write(c);
+  expect_load_error(f, "not a relight transfer");
+  write(bytes);
+  Transfer ok = load_transfer(f);
+  check_transfer_for(ok, s, "t.xfer");
+  // Another film size, and another material: not this transfer's scene.
+  Scene other = cornell(6, 7);
+  EXPECT_THROW(check_transfer_for(ok, other, "t.xfer"), Error);
+  Scene recoloured = cornell(6, 6);
+  recoloured.materials[0].base_color.x *= 0.5f;
+  EXPECT_THROW(check_transfer_for(ok, recoloured, "t.xfer"), Error);
+  // Lights are not part of the hash: moving them keeps the transfer valid.
+  Scene relit = cornell(6, 6);
+  relit.lights[0].position.x += 0.1f;
+  EXPECT_NO_THROW(check_transfer_for(ok, relit, "t.xfer"));
+}
+
+TEST(CpuRelight, FiniteForExtremeAndDegenerateLights) {
+  Scene s = cornell(16, 16);
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 500;
+  ps.paths = 16;
+  ps.gather_paths = 8;
+  ps.coeffs = 16;  // heavy truncation: negative lobes are likely
+  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  CpuRelighter relight(rt, t);
+  std::vector<Light> lights = s.lights;
+  lights[0].intensity = 1e9f;  // extreme
+  Light touching = s.lights[0];
+  touching.position = Vec3(0.278f, 0.0f, 0.28f);  // on the floor
+  lights.push_back(touching);
+  Light zero = s.lights[1];
+  zero.intensity = 0;
+  lights.push_back(zero);
+  RelightStats st;
+  Image img = relight.render(lights, {}, &st);
+  for (float v : img.data) ASSERT_TRUE(std::isfinite(v));
+  for (int i = 0; i < 16 * 16; ++i) EXPECT_GE(img.data[i * img.nc() + 7], 0.0f);  // clamped
+}
+
+}  // namespace
+}  // namespace relight
