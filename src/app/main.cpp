@@ -167,7 +167,7 @@ int cmd_info(const std::string& path) {
 }
 
 int cmd_render(const std::string& scene_path, const std::string& xfer, const std::string& out,
-               const std::string& device, const RelightOptions& ro, bool stats,
+               const std::string& device, const RelightOptions& ro, int coeffs, int coeffs_m, bool stats,
                const ImageOptions& io, bool quiet) {
   check_exr_path(out);
   Display check_display(io.display);
@@ -177,6 +177,8 @@ int cmd_render(const std::string& scene_path, const std::string& xfer, const std
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_transfer(xfer);
   check_transfer_for(t, scene, xfer);
+  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
+  if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
   double load = seconds_since(t0);
   RayTracer rt(scene);
   CpuRelighter relighter(rt, t);
@@ -325,6 +327,9 @@ int main(int argc, char** argv) {
   ren->add_option("--device", ren_device, "cpu (the reference path)")->capture_default_str();
   ren->add_option("--rect-samples", ro.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
+  int ren_coeffs = 0, ren_coeffs_m = 0;
+  ren->add_option("--coeffs", ren_coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
+  ren->add_option("--coeffs-m", ren_coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
   ren->add_flag("--stats", ren_stats, "Print time per stage");
   ren_io.add(ren);
 
@@ -364,7 +369,7 @@ int main(int argc, char** argv) {
     if (*cmp) return cmd_compare(cmp_a, cmp_b, cmp_channels, cmp_fail, cmp_failrel, cmp_json);
     if (*ren) {
       ro.multibounce = !ren_single;
-      return cmd_render(ren_scene, ren_xfer, ren_out, ren_device, ro, ren_stats, ren_io, quiet);
+      return cmd_render(ren_scene, ren_xfer, ren_out, ren_device, ro, ren_coeffs, ren_coeffs_m, ren_stats, ren_io, quiet);
     }
   } catch (const std::exception& e) {
     // compare reserves 1 for "images differ"; its errors exit 2.

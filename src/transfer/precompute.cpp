@@ -81,7 +81,10 @@ void compress_row(const std::vector<float>& coef, uint32_t channels, size_t n, i
     std::nth_element(order.begin(), order.begin() + keep, order.end(),
                      [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
   order.resize(keep);
-  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  // Most important first, so that any K' < K is a prefix (render --coeffs, level of detail).
+  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
   words.clear();
   double kept = 0;
   for (const auto& [imp, j] : order) {

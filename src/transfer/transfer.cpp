@@ -28,6 +28,19 @@ void RowSet::append(const RowSet& o, size_t r) {
   wbegin.push_back(words.size());
 }
 
+RowSet RowSet::truncated(size_t K) const {
+  RowSet out;
+  out.info = info;
+  out.wbegin.reserve(wbegin.size());
+  for (size_t r = 0; r < rows(); ++r) {
+    const uint64_t step = info[r].channels == 1 ? 1 : 2;
+    const uint64_t n = std::min<uint64_t>(K, coefficients(r));
+    out.words.insert(out.words.end(), words.begin() + wbegin[r], words.begin() + wbegin[r] + n * step);
+    out.wbegin.push_back(out.words.size());
+  }
+  return out;
+}
+
 uint64_t scene_hash(const Scene& s) {
   uint64_t h = 0xcbf29ce484222325ULL;
   auto bytes = [&](const void* p, size_t n) { h = fnv1a(p, n, h); };

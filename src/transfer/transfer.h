@@ -9,7 +9,8 @@
 // in a closed scene); a glossy group has three channels (R, G, B) holding f cos / p with the
 // fixed view direction folded in, and multiplier = the group's share of the pixel.
 // M rows: one per gather sample, three channels, all bounces after the first (M = G + G^2 + ...).
-// Each row keeps its K most important Haar coefficients, packed in 32-bit words:
+// Each row keeps its K most important Haar coefficients, most important first (so a prefix is
+// the best shorter row), packed in 32-bit words:
 //   1 channel:  word = index << 16 | half(value)                          (4 bytes a coefficient)
 //   3 channels: words = index << 16 | half(R),  half(G) << 16 | half(B)    (8 bytes)
 // so gather sample counts are limited to 65536 (kMaxGatherSamples).
@@ -68,6 +69,8 @@ struct RowSet {
   size_t bytes() const { return info.size() * sizeof(RowInfo) + words.size() * sizeof(uint32_t); }
   void append(const RowInfo& ri, const std::vector<uint32_t>& row_words);
   void append(const RowSet& other, size_t row);
+  // The same rows cut to at most K coefficients each (their K most important).
+  RowSet truncated(size_t K) const;
 };
 
 // Packing of one coefficient (see above).

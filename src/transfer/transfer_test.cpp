@@ -188,6 +188,23 @@ TEST(Transfer, SlicesMergeBitIdentically) {
   EXPECT_THROW(merge_transfers(gap, {"p1.xfer", "p3.xfer"}), Error);
 }
 
+TEST(Transfer, TruncatingRowsEqualsPrecomputingFewerCoefficients) {
+  Scene s = cornell(8, 8);
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 256;
+  ps.paths = 16;
+  ps.gather_paths = 8;
+  ps.coeffs = 64;
+  ps.coeffs_m = 64;
+  Transfer big = precompute(rt, ps, 0, UINT32_MAX, false);
+  ps.coeffs = 16;
+  Transfer small = precompute(rt, ps, 0, UINT32_MAX, false);
+  RowSet cut = big.F.truncated(16);
+  EXPECT_EQ(cut.words, small.F.words);
+  EXPECT_EQ(cut.wbegin, small.F.wbegin);
+}
+
 void expect_load_error(const std::filesystem::path& f, const std::string& fragment) {
   try {
     load_transfer(f);

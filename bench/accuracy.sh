@@ -1,0 +1,111 @@
+#!/usr/bin/env bash
+# Accuracy benchmark of the transfer: CPU relighting against the path-traced reference on the
+# bundled Cornell box (its bundled lights, and a moved-light setup with a rect light), for
+# K = 1024, 256, 128, 64, 32 coefficients per F row (render-time prefixes of one K = 1024
+# precompute: rows are stored most-important-first, so a prefix is exactly the top-K row),
+# plus the default precompute and, at 128x128, K = all (no truncation).
+#
+#   bench/accuracy.sh            full: 512x512, references at 16384 spp (about 1.5 h on 2 cores)
+#   bench/accuracy.sh --quick    smoke test of the harness: 64x64, tiny settings, seconds
+#
+# References are reused when present in $OUT (delete them to re-render). Writes
+# $OUT/accuracy.csv and $OUT/accuracy.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+R=${RELIGHT:-build/src/app/relight}
+quick=0
+[ "${1:-}" = "--quick" ] && quick=1
+if [ $quick = 1 ]; then
+  OUT=${OUT:-bench/out/accuracy-quick}; W=64; H=64; SPP=64; SPP_NOISE=16
+  PRE="--gather 512 --paths 64 --gather-paths 16"; KS="64 32"; KMAX=64; WALL=32
+else
+  OUT=${OUT:-bench/out/accuracy}; W=512; H=512; SPP=16384; SPP_NOISE=1024
+  PRE=""; KS="1024 256 128 64 32"; KMAX=1024; WALL=128
+fi
+mkdir -p "$OUT"
+size="--width $W --height $H"
+declare -A scene=([bundled]=scenes/cornell_box.json [moved]=bench/scenes/cornell_moved.json)
+
+metric() {  # metric TEST REF CHANNELS FIELD
+  "$R" compare "$1" "$2" --channels "$3" --json | sed -E "s/.*\"$4\": ([^,}]*).*/\1/"
+}
+
+# References (and a low-spp one of the bundled setup to measure the reference's own noise).
+# SPP_MOVED may lower the moved setup's reference sample count (its noise is then larger).
+declare -A ref_spp=([bundled]=$SPP [moved]=${SPP_MOVED:-$SPP})
+for setup in bundled moved; do
+  ref="$OUT/ref_${setup}.exr"
+  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${ref_spp[$setup]} --seed 11 $size --no-png
+done
+[ -s "$OUT/ref_bundled_noise.exr" ] ||
+  "$R" -q reference scenes/cornell_box.json -o "$OUT/ref_bundled_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
+
+csv="$OUT/accuracy.csv"
+echo "setup,variant,K,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib" >"$csv"
+
+run_variant() {  # run_variant NAME XFER PRECOMPUTE_S [render args...]
+  local name=$1 xfer=$2 pre_s=$3; shift 3
+  local mib
+  mib=$(du -m "$xfer" | cut -f1)
+  for setup in bundled moved; do
+    local out="$OUT/${setup}_${name}.exr" t0 t1
+    t0=$(date +%s.%N)
+    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --no-png "$@" $size_args 2>"$OUT/render.log"
+    t1=$(date +%s.%N)
+    local ref="$OUT/ref_${setup}${ref_suffix}.exr"
+    printf '%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n' "$setup" "$name" "${K:-}" \
+      "$(metric "$out" "$ref" beauty relrmse)" "$(metric "$out" "$ref" direct relrmse)" \
+      "$(metric "$out" "$ref" indirect relrmse)" "$(metric "$out" "$ref" indirect mean_ratio)" \
+      "$pre_s" "$(echo "$t1 - $t0" | bc)" "$mib" >>"$csv"
+  done
+}
+
+precompute() {  # precompute XFER [args...] -> seconds on stdout
+  local xfer=$1; shift
+  local t0 t1
+  t0=$(date +%s.%N)
+  "$R" -q precompute scenes/cornell_box.json -o "$xfer" $PRE "$@" >/dev/null 2>&1
+  t1=$(date +%s.%N)
+  echo "$t1 - $t0" | bc
+}
+
+size_args="$size"
+ref_suffix=""
+# The default settings.
+s=$(precompute "$OUT/default.xfer" $size)
+K=default run_variant default "$OUT/default.xfer" "$s"
+# One K = KMAX precompute, cut to each K at render time.
+s=$(precompute "$OUT/kmax.xfer" $size --coeffs $KMAX)
+for K in $KS; do
+  K=$K run_variant "K$K" "$OUT/kmax.xfer" "$s" --coeffs $K
+done
+rm -f "$OUT/kmax.xfer"
+# K = all (no truncation of F or M) at a smaller film, against a reference at that size.
+size_args="--width $WALL --height $WALL"
+ref_suffix="_small"
+for setup in bundled moved; do
+  ref="$OUT/ref_${setup}_small.exr"
+  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp $SPP --seed 11 $size_args --no-png
+done
+s=$(precompute "$OUT/all.xfer" $size_args --coeffs 0 --coeffs-m 0)
+K=all run_variant "all_${WALL}px" "$OUT/all.xfer" "$s"
+rm -f "$OUT/all.xfer"
+
+noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" indirect relrmse)
+beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty relrmse)
+{
+  echo "# Accuracy: CPU relighting vs path-traced reference"
+  echo
+  echo "Cornell box ${W}x${H}; references: bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
+  echo "(K = all: ${WALL}x${WALL}, ${SPP} spp); machine: $(nproc) cores, $(uname -m)."
+  echo "Reference noise (from a ${SPP_NOISE}-spp render, scaled to ${SPP} spp):"
+  echo "beauty $(echo "$beauty_noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7),"
+  echo "indirect $(echo "$noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7) (relRMSE)."
+  echo
+  echo "| setup | variant | beauty relRMSE | direct | indirect | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB |"
+  echo "|---|---|---|---|---|---|---|---|---|"
+  tail -n +2 "$csv" | while IFS=, read -r setup v k b d i m p f x; do
+    echo "| $setup | $v | $b | $d | $i | $m | $p | $f | $x |"
+  done
+} >"$OUT/accuracy.md"
+cat "$OUT/accuracy.md"
