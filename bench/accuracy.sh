@@ -41,7 +41,7 @@ done
   "$R" -q reference scenes/cornell_box.json -o "$OUT/ref_bundled_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
 
 csv="$OUT/accuracy.csv"
-echo "setup,variant,K,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib" >"$csv"
+echo "setup,variant,K,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib,negative_pixels,negative_energy_pct" >"$csv"
 
 run_variant() {  # run_variant NAME XFER PRECOMPUTE_S [render args...]
   local name=$1 xfer=$2 pre_s=$3; shift 3
@@ -50,13 +50,15 @@ run_variant() {  # run_variant NAME XFER PRECOMPUTE_S [render args...]
   for setup in bundled moved; do
     local out="$OUT/${setup}_${name}.exr" t0 t1
     t0=$(date +%s.%N)
-    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --no-png "$@" $size_args 2>"$OUT/render.log"
+    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --no-png --stats "$@" $size_args 2>"$OUT/render.log"
     t1=$(date +%s.%N)
     local ref="$OUT/ref_${setup}${ref_suffix}.exr"
-    printf '%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n' "$setup" "$name" "${K:-}" \
+    local neg
+    neg=$(sed -nE 's/.*clamped at ([0-9]+) pixels, ([0-9.e+-]+)%.*/\1,\2/p' "$OUT/render.log")
+    printf '%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n' "$setup" "$name" "${K:-}" \
       "$(metric "$out" "$ref" beauty relrmse)" "$(metric "$out" "$ref" direct relrmse)" \
       "$(metric "$out" "$ref" indirect relrmse)" "$(metric "$out" "$ref" indirect mean_ratio)" \
-      "$pre_s" "$(echo "$t1 - $t0" | bc)" "$mib" >>"$csv"
+      "$pre_s" "$(echo "$t1 - $t0" | bc)" "$mib" "$neg" >>"$csv"
   done
 }
 
@@ -102,10 +104,10 @@ beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty
   echo "beauty $(echo "$beauty_noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7),"
   echo "indirect $(echo "$noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7) (relRMSE)."
   echo
-  echo "| setup | variant | beauty relRMSE | direct | indirect | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB |"
-  echo "|---|---|---|---|---|---|---|---|---|"
-  tail -n +2 "$csv" | while IFS=, read -r setup v k b d i m p f x; do
-    echo "| $setup | $v | $b | $d | $i | $m | $p | $f | $x |"
+  echo "| setup | variant | beauty relRMSE | direct | indirect | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB | negative px (energy %) |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
+  tail -n +2 "$csv" | while IFS=, read -r setup v k b d i m p f x np ne; do
+    echo "| $setup | $v | $b | $d | $i | $m | $p | $f | $x | $np ($ne) |"
   done
 } >"$OUT/accuracy.md"
 cat "$OUT/accuracy.md"

@@ -20,3 +20,4 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS e2e)
 relight_test(transfer_test ${PROJECT_SOURCE_DIR}/src/transfer/transfer_test.cpp)
+target_link_libraries(scene_test PRIVATE PkgConfig::OIIO)

@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <OpenImageIO/imageio.h>
+
 #include <cstring>
+
+#include "core/color.h"
 
 #include "core/error.h"
 #include "scene/scene.h"
@@ -88,6 +92,35 @@ TEST(Gltf, LoadsMeshCameraMaterialAndPunctualLightsInRelightUnits) {
   EXPECT_EQ(s.lights[2].type, Light::Type::Directional);
   EXPECT_NEAR(s.lights[2].intensity, 10.0f, 1e-5);
   EXPECT_NEAR(s.lights[2].direction.z, -1.0f, 1e-6);
+}
+
+TEST(Gltf, BaseColourTextureIsDecodedFromSrgb) {
+  test::TempDir dir;
+  // A 2x1 PNG: left texel sRGB 188 (linear ~0.5), right texel 255.
+  {
+    auto out = OIIO::ImageOutput::create((dir / "tex.png").string());
+    OIIO::ImageSpec spec(2, 1, 3, OIIO::TypeDesc::UINT8);
+    const uint8_t px[6] = {188, 188, 188, 255, 255, 255};
+    ASSERT_TRUE(out->open((dir / "tex.png").string(), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px));
+    out->close();
+  }
+  std::string text = gltf_text();
+  const std::string mat = R"("materials": [ { "pbrMetallicRoughness": { "baseColorFactor": [0.2, 0.4, 0.6, 1], "metallicFactor": 0.25, "roughnessFactor": 0.5 } } ],)";
+  auto at = text.find(mat);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, mat.size(), R"("materials": [ { "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } } ],
+    "textures": [ { "source": 0 } ], "images": [ { "uri": "tex.png" } ],)");
+  Scene s = load_scene(dir.write("t.gltf", text));
+  const Material& m = s.materials[s.triangles[0].material];
+  ASSERT_GE(m.base_color_texture, 0);
+  const Texture& t = s.textures[m.base_color_texture];
+  ASSERT_EQ(t.width, 2);
+  EXPECT_NEAR(t.texels[0].x, srgb_to_linear(188 / 255.0f), 1e-5);
+  EXPECT_NEAR(t.texels[1].y, 1.0f, 1e-6);
+  EXPECT_NEAR(m.metallic, 1.0f, 1e-6);  // glTF defaults
+  // Bilinear in the middle of a texel returns it.
+  EXPECT_NEAR(t.sample({0.25f, 0.5f}).x, t.texels[0].x, 1e-5);
 }
 
 TEST(Gltf, AsGeometryOfAJsonScene) {
