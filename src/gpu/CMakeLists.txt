@@ -1,0 +1,37 @@
+# Shaders compile to SPIR-V at build time (a shader error fails the build), with dependency
+# tracking of their includes, and are embedded into the library.
+set(shader_dir ${PROJECT_SOURCE_DIR}/shaders)
+set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
+file(MAKE_DIRECTORY ${gen_dir})
+set(headers)
+foreach(name haar_forward rows)
+  set(src ${shader_dir}/${name}.comp)
+  set(spv ${gen_dir}/${name}.spv)
+  string(REPLACE "_" ";" parts ${name})
+  set(cname "k")
+  foreach(p ${parts})
+    string(SUBSTRING ${p} 0 1 first)
+    string(TOUPPER ${first} first)
+    string(SUBSTRING ${p} 1 -1 rest)
+    string(APPEND cname "${first}${rest}")
+  endforeach()
+  string(APPEND cname "Spv")
+  add_custom_command(OUTPUT ${spv}
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir} --depfile ${spv}.d
+            ${src} -o ${spv}
+    DEPENDS ${src} DEPFILE ${spv}.d
+    COMMENT "glslang ${name}.comp")
+  add_custom_command(OUTPUT ${spv}.h
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${spv} -DOUTPUT=${spv}.h -DNAME=${cname}
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake
+    DEPENDS ${spv} ${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake)
+  list(APPEND headers ${spv}.h)
+endforeach()
+add_custom_target(relight_shaders DEPENDS ${headers})
+
+add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp)
+add_dependencies(relight_gpu relight_shaders)
+target_include_directories(relight_gpu PRIVATE ${gen_dir} ${shader_dir})
+target_link_libraries(relight_gpu PUBLIC relight_core Vulkan::Vulkan relight_warnings)
+# For Vec3 and the transfer's plain data only: the GPU library never calls into Embree.
+target_include_directories(relight_gpu PUBLIC ${PROJECT_SOURCE_DIR}/src)

@@ -1,0 +1,179 @@
+#include "gpu/transfer_gpu.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "common.h"
+#include "haar_forward.spv.h"
+#include "rows.spv.h"
+
+namespace relight::gpu {
+
+static_assert(sizeof(HaarNode) == 32);
+static_assert(sizeof(HaarPush) == 16);
+static_assert(sizeof(RowHeader) == 32);
+static_assert(sizeof(RowsPush) == 16);
+
+namespace {
+uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
+
+struct RowUpload {
+  std::vector<RowHeader> headers;
+  std::vector<uint32_t> target_rows;
+};
+
+RowUpload row_headers(const RowSet& rows, size_t targets) {
+  RowUpload u;
+  u.headers.resize(rows.rows());
+  u.target_rows.assign(targets + 1, 0);
+  for (size_t r = 0; r < rows.rows(); ++r) {
+    const RowInfo& ri = rows.info[r];
+    if (rows.wbegin[r + 1] > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit word offsets");
+    u.headers[r] = {static_cast<uint32_t>(rows.wbegin[r]), static_cast<uint32_t>(rows.wbegin[r + 1]),
+                    ri.channels, ri.target, ri.multiplier.x, ri.multiplier.y, ri.multiplier.z, 0};
+    if (r > 0 && ri.target < rows.info[r - 1].target) throw Error("GPU: rows are not in target order");
+    u.target_rows[ri.target + 1]++;
+  }
+  for (size_t t = 0; t < targets; ++t) u.target_rows[t + 1] += u.target_rows[t];
+  return u;
+}
+}  // namespace
+
+struct GpuTransfer::Impl {
+  const Context& ctx;
+  size_t N, pixels;
+  std::vector<std::pair<uint32_t, uint32_t>> levels;  // (first, count) leaves first, then deepest up
+  ComputePipeline haar, rows;
+  std::unique_ptr<Buffer> nodes, level_list, d, scratch, coef_d, dp, coef_dp, out;
+  std::unique_ptr<Buffer> m_headers, m_words, m_targets, f_headers, f_words, f_targets;
+  VkDescriptorSet haar_d = VK_NULL_HANDLE, haar_dp = VK_NULL_HANDLE, m_set = VK_NULL_HANDLE,
+                  f_set = VK_NULL_HANDLE;
+  uint32_t m_rows = 0;
+
+  Impl(const Context& c, const Transfer& t)
+      : ctx(c),
+        N(t.gather.samples.size()),
+        pixels(static_cast<size_t>(t.view.width) * t.view.height),
+        haar(c, kHaarForwardSpv, sizeof(kHaarForwardSpv) / 4, 5, sizeof(HaarPush), "haar_forward"),
+        rows(c, kRowsSpv, sizeof(kRowsSpv) / 4, 6, sizeof(RowsPush), "rows") {}
+};
+
+GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::make_unique<Impl>(ctx, t)) {
+  Impl& m = *impl_;
+  const auto& gn = t.gather.nodes;
+  // Haar tree: node records and the node ids of each level, leaves first.
+  std::vector<HaarNode> nodes(gn.size());
+  std::vector<int> depth(gn.size(), 0);
+  uint32_t next_coef = 1;
+  int max_depth = 0;
+  for (size_t i = 0; i < gn.size(); ++i) {
+    const GatherNode& g = gn[i];
+    HaarNode& h = nodes[i];
+    h.left = g.left;
+    h.right = g.right;
+    h.leaf = g.first;
+    h.coef = 0;
+    h.a = h.b = 0;
+    h.pad0 = h.pad1 = 0;
+    if (!g.leaf()) {
+      float nl = static_cast<float>(gn[g.left].count), nr = static_cast<float>(gn[g.right].count);
+      h.a = std::sqrt(nl / (nl + nr));
+      h.b = std::sqrt(nr / (nl + nr));
+      h.coef = next_coef++;  // the same numbering as HaarBasis
+      depth[g.left] = depth[g.right] = depth[i] + 1;
+      max_depth = std::max(max_depth, depth[i] + 1);
+    }
+  }
+  std::vector<uint32_t> list;
+  auto add_level = [&](auto pred) {
+    uint32_t first = static_cast<uint32_t>(list.size());
+    for (size_t i = 0; i < gn.size(); ++i)
+      if (pred(i)) list.push_back(static_cast<uint32_t>(i));
+    m.levels.emplace_back(first, static_cast<uint32_t>(list.size()) - first);
+  };
+  add_level([&](size_t i) { return gn[i].leaf(); });
+  for (int d = max_depth; d >= 0; --d)
+    add_level([&](size_t i) { return !gn[i].leaf() && depth[i] == d; });
+
+  auto upload = [&](const void* data, size_t bytes) {
+    auto b = std::make_unique<Buffer>(ctx, bytes, false);
+    b->upload(data, bytes);
+    uploaded_ += bytes;
+    return b;
+  };
+  m.nodes = upload(nodes.data(), nodes.size() * sizeof(HaarNode));
+  m.level_list = upload(list.data(), list.size() * 4);
+  const size_t v4 = 16;
+  m.d = std::make_unique<Buffer>(ctx, m.N * v4, true);
+  m.scratch = std::make_unique<Buffer>(ctx, gn.size() * v4, false);
+  m.coef_d = std::make_unique<Buffer>(ctx, m.N * v4, false);
+  m.dp = std::make_unique<Buffer>(ctx, m.N * v4, false);
+  m.coef_dp = std::make_unique<Buffer>(ctx, m.N * v4, false);
+  m.out = std::make_unique<Buffer>(ctx, m.pixels * v4, true);
+
+  RowUpload mu = row_headers(t.M, m.N), fu = row_headers(t.F, m.pixels);
+  m.m_rows = static_cast<uint32_t>(t.M.rows());
+  m.m_headers = upload(mu.headers.data(), mu.headers.size() * sizeof(RowHeader));
+  m.m_words = upload(t.M.words.data(), t.M.words.size() * 4);
+  m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
+  m.f_headers = upload(fu.headers.data(), fu.headers.size() * sizeof(RowHeader));
+  m.f_words = upload(t.F.words.data(), t.F.words.size() * 4);
+  m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
+
+  m.haar_d = m.haar.bind({m.nodes.get(), m.level_list.get(), m.d.get(), m.scratch.get(), m.coef_d.get()});
+  m.haar_dp = m.haar.bind({m.nodes.get(), m.level_list.get(), m.dp.get(), m.scratch.get(), m.coef_dp.get()});
+  m.m_set = m.rows.bind({m.m_headers.get(), m.m_words.get(), m.coef_d.get(), m.dp.get(), m.d.get(), m.m_targets.get()});
+  m.f_set = m.rows.bind({m.f_headers.get(), m.f_words.get(), m.coef_dp.get(), m.out.get(), m.d.get(), m.f_targets.get()});
+}
+
+GpuTransfer::~GpuTransfer() = default;
+
+std::vector<Vec3> GpuTransfer::indirect(const std::vector<Vec3>& D, bool multibounce,
+                                        std::vector<std::pair<std::string, double>>* timings) {
+  Impl& m = *impl_;
+  if (D.size() != m.N) throw Error("GPU: D has the wrong size");
+  std::vector<float> d4(m.N * 4, 0.0f);
+  for (size_t g = 0; g < m.N; ++g)
+    for (int c = 0; c < 3; ++c) d4[g * 4 + c] = D[g][c];
+  m.d->upload(d4.data(), d4.size() * 4);
+
+  Commands cmd(m.ctx);
+  VkCommandBuffer cb = cmd.begin();
+  cmd.timestamp("start");
+  auto haar = [&](VkDescriptorSet set) {
+    for (size_t l = 0; l < m.levels.size(); ++l) {
+      HaarPush p{m.levels[l].first, m.levels[l].second, l == 0 ? 1u : 0u, 0};
+      m.haar.dispatch(cb, set, &p, groups(p.count));
+      cmd.barrier();
+    }
+  };
+  VkDescriptorSet f_input = m.haar_dp;
+  if (multibounce && m.m_rows > 0) {
+    haar(m.haar_d);
+    cmd.timestamp("haar(D)");
+    RowsPush mp{static_cast<uint32_t>(m.N), 0, 0, 0};
+    m.rows.dispatch(cb, m.m_set, &mp, groups(m.N));
+    cmd.barrier();
+    cmd.timestamp("M multiply");
+  } else {
+    // D' = D: copy D into the D' buffer.
+    VkBufferCopy region{0, 0, m.N * 16};
+    vkCmdCopyBuffer(cb, m.d->handle(), m.dp->handle(), 1, &region);
+    cmd.barrier();
+  }
+  haar(f_input);
+  cmd.timestamp("haar(D')");
+  RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
+  m.rows.dispatch(cb, m.f_set, &fp, groups(m.pixels));
+  cmd.timestamp("F multiply");
+  cmd.submit_and_wait();
+  if (timings) *timings = cmd.timings();
+
+  std::vector<float> o4(m.pixels * 4);
+  m.out->download(o4.data(), o4.size() * 4);
+  std::vector<Vec3> out(m.pixels);
+  for (size_t p = 0; p < m.pixels; ++p) out[p] = Vec3(o4[p * 4], o4[p * 4 + 1], o4[p * 4 + 2]);
+  return out;
+}
+
+}  // namespace relight::gpu

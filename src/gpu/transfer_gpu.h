@@ -1,0 +1,31 @@
+#pragma once
+// The transfer half of a frame on the GPU: Haar(D), D' = D + M D, Haar(D'), the F multiply
+// (with negative indirect clamped), all recorded into one command buffer. F, M and the tree
+// are uploaded once; per frame only D goes up and the indirect image comes back.
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "gpu/vulkan.h"
+#include "transfer/transfer.h"
+
+namespace relight::gpu {
+
+class GpuTransfer {
+ public:
+  GpuTransfer(const Context& ctx, const Transfer& transfer);
+  ~GpuTransfer();
+  // D: direct radiance at gather samples -> indirect radiance per pixel (clamped at 0).
+  // `timings` (optional) gets (stage, ms) from GPU timestamps.
+  std::vector<Vec3> indirect(const std::vector<Vec3>& D, bool multibounce,
+                             std::vector<std::pair<std::string, double>>* timings = nullptr);
+  size_t uploaded_bytes() const { return uploaded_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  size_t uploaded_ = 0;
+};
+
+}  // namespace relight::gpu

@@ -1,0 +1,386 @@
+#include "gpu/vulkan.h"
+
+#include <cstring>
+
+namespace relight::gpu {
+
+namespace {
+const char* result_name(VkResult r) {
+  switch (r) {
+    case VK_SUCCESS: return "VK_SUCCESS";
+    case VK_NOT_READY: return "VK_NOT_READY";
+    case VK_TIMEOUT: return "VK_TIMEOUT";
+    case VK_INCOMPLETE: return "VK_INCOMPLETE";
+    case VK_ERROR_OUT_OF_HOST_MEMORY: return "VK_ERROR_OUT_OF_HOST_MEMORY";
+    case VK_ERROR_OUT_OF_DEVICE_MEMORY: return "VK_ERROR_OUT_OF_DEVICE_MEMORY";
+    case VK_ERROR_INITIALIZATION_FAILED: return "VK_ERROR_INITIALIZATION_FAILED";
+    case VK_ERROR_DEVICE_LOST: return "VK_ERROR_DEVICE_LOST";
+    case VK_ERROR_MEMORY_MAP_FAILED: return "VK_ERROR_MEMORY_MAP_FAILED";
+    case VK_ERROR_LAYER_NOT_PRESENT: return "VK_ERROR_LAYER_NOT_PRESENT";
+    case VK_ERROR_EXTENSION_NOT_PRESENT: return "VK_ERROR_EXTENSION_NOT_PRESENT";
+    case VK_ERROR_FEATURE_NOT_PRESENT: return "VK_ERROR_FEATURE_NOT_PRESENT";
+    case VK_ERROR_INCOMPATIBLE_DRIVER: return "VK_ERROR_INCOMPATIBLE_DRIVER";
+    case VK_ERROR_TOO_MANY_OBJECTS: return "VK_ERROR_TOO_MANY_OBJECTS";
+    default: return "VkResult";
+  }
+}
+}  // namespace
+
+void check(VkResult result, const char* call) {
+  if (result != VK_SUCCESS)
+    throw Error(std::string("Vulkan: ") + call + " failed: " + result_name(result) + " (" +
+                std::to_string(static_cast<int>(result)) + ")");
+}
+
+VKAPI_ATTR VkBool32 VKAPI_CALL Context::on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                   VkDebugUtilsMessageTypeFlagsEXT,
+                                                   const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                   void* user) {
+  if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT)
+    static_cast<Context*>(user)->messages_.push_back(data && data->pMessage ? data->pMessage : "?");
+  return VK_FALSE;
+}
+
+Context::Context(const ContextOptions& options) {
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "relight";
+  app.apiVersion = VK_API_VERSION_1_2;
+  std::vector<const char*> layers, extensions;
+  if (options.validation) {
+    uint32_t n = 0;
+    vkEnumerateInstanceLayerProperties(&n, nullptr);
+    std::vector<VkLayerProperties> props(n);
+    vkEnumerateInstanceLayerProperties(&n, props.data());
+    bool found = false;
+    for (const auto& p : props) found |= std::strcmp(p.layerName, "VK_LAYER_KHRONOS_validation") == 0;
+    if (!found) throw Error("Vulkan: validation requested but VK_LAYER_KHRONOS_validation is not installed");
+    layers.push_back("VK_LAYER_KHRONOS_validation");
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+  VkInstanceCreateInfo ici{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  ici.pApplicationInfo = &app;
+  ici.enabledLayerCount = static_cast<uint32_t>(layers.size());
+  ici.ppEnabledLayerNames = layers.data();
+  ici.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+  ici.ppEnabledExtensionNames = extensions.data();
+  RELIGHT_VK(vkCreateInstance(&ici, nullptr, &instance_));
+  if (options.validation) {
+    VkDebugUtilsMessengerCreateInfoEXT mci{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    mci.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+    mci.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                      VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+    mci.pfnUserCallback = &Context::on_message;
+    mci.pUserData = this;
+    auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+    if (!create) throw Error("Vulkan: vkCreateDebugUtilsMessengerEXT is not available");
+    RELIGHT_VK(create(instance_, &mci, nullptr, &messenger_));
+  }
+
+  // Device selection: every device gets a verdict; discrete GPUs beat integrated beat CPU.
+  uint32_t count = 0;
+  RELIGHT_VK(vkEnumeratePhysicalDevices(instance_, &count, nullptr));
+  std::vector<VkPhysicalDevice> devices(count);
+  RELIGHT_VK(vkEnumeratePhysicalDevices(instance_, &count, devices.data()));
+  int best_score = -1;
+  size_t best = 0;
+  for (size_t i = 0; i < devices.size(); ++i) {
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(devices[i], &p);
+    DeviceReport r;
+    r.name = p.deviceName;
+    uint32_t nq = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(devices[i], &nq, nullptr);
+    std::vector<VkQueueFamilyProperties> qf(nq);
+    vkGetPhysicalDeviceQueueFamilyProperties(devices[i], &nq, qf.data());
+    int family = -1;
+    for (uint32_t q = 0; q < nq; ++q)
+      if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && family < 0) family = static_cast<int>(q);
+    int score = -1;
+    if (p.apiVersion < VK_API_VERSION_1_2) {
+      r.reason = "rejected: Vulkan " + std::to_string(VK_VERSION_MAJOR(p.apiVersion)) + "." +
+                 std::to_string(VK_VERSION_MINOR(p.apiVersion)) + " < 1.2";
+    } else if (family < 0) {
+      r.reason = "rejected: no compute queue";
+    } else if (!options.device.empty() && r.name.find(options.device) == std::string::npos) {
+      r.reason = "rejected: name does not contain '" + options.device + "'";
+    } else {
+      score = p.deviceType == VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU     ? 3
+              : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU ? 2
+              : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU    ? 1
+                                                                       : 0;
+      r.reason = "usable";
+    }
+    reports_.push_back(r);
+    if (score > best_score) {
+      best_score = score;
+      best = i;
+      family_ = static_cast<uint32_t>(family);
+    }
+  }
+  if (best_score < 0) {
+    std::string why = devices.empty() ? "no Vulkan devices" : "";
+    for (const auto& r : reports_) why += (why.empty() ? "" : "; ") + r.name + " " + r.reason;
+    throw Error("Vulkan: no usable compute device (" + why + ")");
+  }
+  for (size_t i = 0; i < reports_.size(); ++i)
+    if (i != best && reports_[i].reason == "usable") reports_[i].reason = "usable, not preferred";
+  reports_[best].chosen = true;
+  reports_[best].reason = "chosen";
+  physical_ = devices[best];
+  name_ = reports_[best].name;
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(physical_, &props);
+  timestamp_period_ = props.limits.timestampPeriod;
+  vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+
+  float priority = 1;
+  VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  qci.queueFamilyIndex = family_;
+  qci.queueCount = 1;
+  qci.pQueuePriorities = &priority;
+  VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  dci.queueCreateInfoCount = 1;
+  dci.pQueueCreateInfos = &qci;
+  RELIGHT_VK(vkCreateDevice(physical_, &dci, nullptr, &device_));
+  vkGetDeviceQueue(device_, family_, 0, &queue_);
+  VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pci.queueFamilyIndex = family_;
+  RELIGHT_VK(vkCreateCommandPool(device_, &pci, nullptr, &pool_));
+}
+
+Context::~Context() {
+  if (device_) {
+    vkDeviceWaitIdle(device_);
+    if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
+    vkDestroyDevice(device_, nullptr);
+  }
+  if (messenger_) {
+    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    if (destroy) destroy(instance_, messenger_, nullptr);
+  }
+  if (instance_) vkDestroyInstance(instance_, nullptr);
+}
+
+bool Context::available(std::string* why) {
+  try {
+    Context c;
+    return true;
+  } catch (const Error& e) {
+    if (why) *why = e.what();
+    return false;
+  }
+}
+
+uint32_t Context::memory_type(uint32_t bits, VkMemoryPropertyFlags flags) const {
+  for (uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+    if ((bits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags) return i;
+  throw Error("Vulkan: no memory type with the required properties");
+}
+
+Buffer::Buffer(const Context& ctx, VkDeviceSize size, bool host_visible)
+    : ctx_(ctx), size_(std::max<VkDeviceSize>(size, 16)), host_visible_(host_visible) {
+  VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bci.size = size_;
+  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  RELIGHT_VK(vkCreateBuffer(ctx.device(), &bci, nullptr, &buffer_));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(ctx.device(), buffer_, &req);
+  VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  mai.allocationSize = req.size;
+  mai.memoryTypeIndex = ctx.memory_type(
+      req.memoryTypeBits, host_visible ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+                                       : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  RELIGHT_VK(vkAllocateMemory(ctx.device(), &mai, nullptr, &memory_));
+  RELIGHT_VK(vkBindBufferMemory(ctx.device(), buffer_, memory_, 0));
+}
+
+Buffer::~Buffer() {
+  if (buffer_) vkDestroyBuffer(ctx_.device(), buffer_, nullptr);
+  if (memory_) vkFreeMemory(ctx_.device(), memory_, nullptr);
+}
+
+namespace {
+// Copies between a buffer and a temporary host-visible staging buffer.
+void staged_copy(const Context& ctx, VkBuffer src, VkBuffer dst, VkDeviceSize bytes) {
+  Commands cmd(ctx, 0);
+  VkCommandBuffer cb = cmd.begin();
+  VkBufferCopy region{0, 0, bytes};
+  vkCmdCopyBuffer(cb, src, dst, 1, &region);
+  cmd.submit_and_wait();
+}
+}  // namespace
+
+void Buffer::upload(const void* data, VkDeviceSize bytes) {
+  if (bytes > size_) throw Error("Vulkan: upload larger than the buffer");
+  if (bytes == 0) return;
+  if (host_visible_) {
+    void* p;
+    RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, 0, bytes, 0, &p));
+    std::memcpy(p, data, bytes);
+    vkUnmapMemory(ctx_.device(), memory_);
+    return;
+  }
+  Buffer staging(ctx_, bytes, true);
+  staging.upload(data, bytes);
+  staged_copy(ctx_, staging.handle(), buffer_, bytes);
+}
+
+void Buffer::download(void* data, VkDeviceSize bytes) const {
+  if (bytes > size_) throw Error("Vulkan: download larger than the buffer");
+  if (bytes == 0) return;
+  if (host_visible_) {
+    void* p;
+    RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, 0, bytes, 0, &p));
+    std::memcpy(data, p, bytes);
+    vkUnmapMemory(ctx_.device(), memory_);
+    return;
+  }
+  Buffer staging(ctx_, bytes, true);
+  staged_copy(ctx_, buffer_, staging.handle(), bytes);
+  staging.download(data, bytes);
+}
+
+ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words,
+                                 uint32_t bindings, uint32_t push_bytes, const char* name)
+    : ctx_(ctx), name_(name), bindings_(bindings), push_bytes_(push_bytes) {
+  VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  smi.codeSize = words * 4;
+  smi.pCode = spirv;
+  RELIGHT_VK(vkCreateShaderModule(ctx.device(), &smi, nullptr, &module_));
+  std::vector<VkDescriptorSetLayoutBinding> b(bindings);
+  for (uint32_t i = 0; i < bindings; ++i)
+    b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+  VkDescriptorSetLayoutCreateInfo dli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  dli.bindingCount = bindings;
+  dli.pBindings = b.data();
+  RELIGHT_VK(vkCreateDescriptorSetLayout(ctx.device(), &dli, nullptr, &set_layout_));
+  VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &set_layout_;
+  pli.pushConstantRangeCount = push_bytes ? 1 : 0;
+  pli.pPushConstantRanges = &range;
+  RELIGHT_VK(vkCreatePipelineLayout(ctx.device(), &pli, nullptr, &layout_));
+  VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  cpi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT,
+               module_, "main", nullptr};
+  cpi.layout = layout_;
+  RELIGHT_VK(vkCreateComputePipelines(ctx.device(), VK_NULL_HANDLE, 1, &cpi, nullptr, &pipeline_));
+  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 16 * bindings};
+  VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  dpi.maxSets = 16;
+  dpi.poolSizeCount = 1;
+  dpi.pPoolSizes = &ps;
+  RELIGHT_VK(vkCreateDescriptorPool(ctx.device(), &dpi, nullptr, &pool_));
+}
+
+ComputePipeline::~ComputePipeline() {
+  VkDevice d = ctx_.device();
+  if (pool_) vkDestroyDescriptorPool(d, pool_, nullptr);
+  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
+  if (module_) vkDestroyShaderModule(d, module_, nullptr);
+}
+
+VkDescriptorSet ComputePipeline::bind(const std::vector<const Buffer*>& buffers) {
+  if (buffers.size() != bindings_)
+    throw Error(std::string("Vulkan: ") + name_ + ": expected " + std::to_string(bindings_) + " buffers");
+  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  ai.descriptorPool = pool_;
+  ai.descriptorSetCount = 1;
+  ai.pSetLayouts = &set_layout_;
+  VkDescriptorSet set;
+  RELIGHT_VK(vkAllocateDescriptorSets(ctx_.device(), &ai, &set));
+  std::vector<VkDescriptorBufferInfo> infos(bindings_);
+  std::vector<VkWriteDescriptorSet> writes(bindings_);
+  for (uint32_t i = 0; i < bindings_; ++i) {
+    infos[i] = {buffers[i]->handle(), 0, VK_WHOLE_SIZE};
+    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, i, 0, 1,
+                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, nullptr, &infos[i], nullptr};
+  }
+  vkUpdateDescriptorSets(ctx_.device(), bindings_, writes.data(), 0, nullptr);
+  return set;
+}
+
+void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push,
+                               uint32_t groups) const {
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
+  if (push_bytes_) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes_, push);
+  if (groups) vkCmdDispatch(cmd, groups, 1, 1);
+}
+
+Commands::Commands(const Context& ctx, uint32_t max_timestamps) : ctx_(ctx), max_(max_timestamps) {
+  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  ai.commandPool = ctx.pool();
+  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  ai.commandBufferCount = 1;
+  RELIGHT_VK(vkAllocateCommandBuffers(ctx.device(), &ai, &cmd_));
+  VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  RELIGHT_VK(vkCreateFence(ctx.device(), &fi, nullptr, &fence_));
+  if (max_) {
+    VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+    qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qi.queryCount = max_;
+    RELIGHT_VK(vkCreateQueryPool(ctx.device(), &qi, nullptr, &queries_));
+  }
+}
+
+Commands::~Commands() {
+  if (queries_) vkDestroyQueryPool(ctx_.device(), queries_, nullptr);
+  if (fence_) vkDestroyFence(ctx_.device(), fence_, nullptr);
+  if (cmd_) vkFreeCommandBuffers(ctx_.device(), ctx_.pool(), 1, &cmd_);
+}
+
+VkCommandBuffer Commands::begin() {
+  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  RELIGHT_VK(vkBeginCommandBuffer(cmd_, &bi));
+  labels_.clear();
+  if (queries_) vkCmdResetQueryPool(cmd_, queries_, 0, max_);
+  return cmd_;
+}
+
+void Commands::barrier() {
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0,
+                       nullptr, 0, nullptr);
+}
+
+void Commands::timestamp(const char* label) {
+  if (!queries_ || labels_.size() >= max_) return;
+  vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(labels_.size()));
+  labels_.push_back(label);
+}
+
+void Commands::submit_and_wait() {
+  RELIGHT_VK(vkEndCommandBuffer(cmd_));
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cmd_;
+  RELIGHT_VK(vkResetFences(ctx_.device(), 1, &fence_));
+  RELIGHT_VK(vkQueueSubmit(ctx_.queue(), 1, &si, fence_));
+  RELIGHT_VK(vkWaitForFences(ctx_.device(), 1, &fence_, VK_TRUE, UINT64_MAX));
+  stamps_.assign(labels_.size(), 0);
+  if (!labels_.empty())
+    RELIGHT_VK(vkGetQueryPoolResults(ctx_.device(), queries_, 0, static_cast<uint32_t>(labels_.size()),
+                                     stamps_.size() * 8, stamps_.data(), 8,
+                                     VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+}
+
+std::vector<std::pair<std::string, double>> Commands::timings() const {
+  std::vector<std::pair<std::string, double>> out;
+  for (size_t i = 1; i < stamps_.size(); ++i)
+    out.emplace_back(labels_[i], (stamps_[i] - stamps_[i - 1]) * ctx_.timestamp_period_ns() * 1e-6);
+  return out;
+}
+
+}  // namespace relight::gpu

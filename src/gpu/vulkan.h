@@ -1,0 +1,139 @@
+#pragma once
+// Vulkan, wrapped once: headless compute context, buffers, compute pipelines, one-shot
+// command submission and timestamps. Every VkResult goes through check(), which names the
+// call. Device selection records why each device was rejected. src/gpu never sees Embree.
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+
+namespace relight::gpu {
+
+void check(VkResult result, const char* call);
+#define RELIGHT_VK(call) ::relight::gpu::check((call), #call)
+
+struct DeviceReport {
+  std::string name;
+  bool chosen = false;
+  std::string reason;  // why it was rejected, or why it was chosen
+};
+
+struct ContextOptions {
+  bool validation = false;  // enable VK_LAYER_KHRONOS_validation and capture its messages
+  std::string device;       // substring of the device name to prefer; empty: best available
+};
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& options = {});
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  VkDevice device() const { return device_; }
+  VkPhysicalDevice physical() const { return physical_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return family_; }
+  VkCommandPool pool() const { return pool_; }
+  const std::string& name() const { return name_; }
+  float timestamp_period_ns() const { return timestamp_period_; }
+  const std::vector<DeviceReport>& devices() const { return reports_; }
+  // Messages the validation layer reported (warnings and errors), in order.
+  const std::vector<std::string>& validation_messages() const { return messages_; }
+  uint32_t memory_type(uint32_t bits, VkMemoryPropertyFlags flags) const;
+
+  // True when a Vulkan instance can be created and has a usable compute device.
+  static bool available(std::string* why = nullptr);
+
+ private:
+  static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT,
+                                                   VkDebugUtilsMessageTypeFlagsEXT,
+                                                   const VkDebugUtilsMessengerCallbackDataEXT*,
+                                                   void*);
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  uint32_t family_ = 0;
+  float timestamp_period_ = 1;
+  std::string name_;
+  std::vector<DeviceReport> reports_;
+  std::vector<std::string> messages_;
+  VkPhysicalDeviceMemoryProperties memory_{};
+};
+
+// A storage buffer. Device-local buffers are filled and read through a staging copy.
+class Buffer {
+ public:
+  Buffer(const Context& ctx, VkDeviceSize size, bool host_visible);
+  ~Buffer();
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+  VkBuffer handle() const { return buffer_; }
+  VkDeviceSize size() const { return size_; }
+  void upload(const void* data, VkDeviceSize bytes);  // blocking
+  void download(void* data, VkDeviceSize bytes) const;  // blocking
+
+ private:
+  const Context& ctx_;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkDeviceSize size_ = 0;
+  bool host_visible_ = false;
+};
+
+// A compute pipeline over `bindings` storage buffers (binding i = i) and a push-constant block.
+class ComputePipeline {
+ public:
+  ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words, uint32_t bindings,
+                  uint32_t push_bytes, const char* name);
+  ~ComputePipeline();
+  ComputePipeline(const ComputePipeline&) = delete;
+  ComputePipeline& operator=(const ComputePipeline&) = delete;
+  // A descriptor set bound to these buffers (in binding order), owned by the pipeline.
+  VkDescriptorSet bind(const std::vector<const Buffer*>& buffers);
+  void dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups) const;
+  const char* name() const { return name_; }
+
+ private:
+  const Context& ctx_;
+  const char* name_;
+  uint32_t bindings_, push_bytes_;
+  VkShaderModule module_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+};
+
+// Records one command buffer, submits it and waits. Timestamps mark named stages.
+class Commands {
+ public:
+  explicit Commands(const Context& ctx, uint32_t max_timestamps = 32);
+  ~Commands();
+  Commands(const Commands&) = delete;
+  Commands& operator=(const Commands&) = delete;
+  VkCommandBuffer begin();
+  void barrier();  // compute-to-compute memory barrier
+  void timestamp(const char* label);
+  void submit_and_wait();
+  // (label, milliseconds since the previous timestamp) after submit_and_wait.
+  std::vector<std::pair<std::string, double>> timings() const;
+
+ private:
+  const Context& ctx_;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkQueryPool queries_ = VK_NULL_HANDLE;
+  uint32_t max_ = 0;
+  std::vector<std::string> labels_;
+  std::vector<uint64_t> stamps_;
+};
+
+}  // namespace relight::gpu
