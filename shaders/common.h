@@ -63,6 +63,74 @@ struct RowsPush {
   uint pad1;
 };
 
+// A 3-vector member followed by a 4-byte scalar: std430 puts both in one 16-byte slot.
+#ifdef __cplusplus
+#define RL_VEC3(name) float name[3]
+#else
+#define RL_VEC3(name) vec3 name
+#endif
+
+// Lights (direct.comp). Types match relight::Light::Type.
+#define LIGHT_POINT 0u
+#define LIGHT_SPOT 1u
+#define LIGHT_DIRECTIONAL 2u
+#define LIGHT_RECT 3u
+struct GpuLight {
+  RL_VEC3(position);
+  uint type;
+  RL_VEC3(direction);
+  uint shadows;    // 1: cast shadows
+  RL_VEC3(scaled); // color * intensity * 2^exposure
+  float cos_outer; // spot: cos(cone_angle)
+  RL_VEC3(rect_u);
+  float cos_inner; // spot: cos(cone_angle * (1 - softness))
+  RL_VEC3(rect_v);
+  uint index;      // index in the scene's light list (for light_jitter)
+};
+
+// Points to shade (direct.comp): view samples (6 vec4) or gather samples (same layout:
+// ns = n, wo = n, diffuse = albedo, no specular).
+struct GpuPoint {
+  RL_VEC3(p);
+  float f90;
+  RL_VEC3(ng);
+  float spec_d;
+  RL_VEC3(ns);
+  float alpha;
+  RL_VEC3(wo);
+  uint background;  // 1: nothing to shade
+  RL_VEC3(diffuse);
+  uint id;          // light_jitter point id
+  RL_VEC3(f0);
+  uint pad;
+};
+
+// direct.comp bindings and push constants.
+#define DIRECT_BIND_POINTS 0
+#define DIRECT_BIND_LIGHTS 1
+#define DIRECT_BIND_NODES 2
+#define DIRECT_BIND_TRIS 3
+#define DIRECT_BIND_OUTPUT 4
+struct DirectPush {
+  uint count;       // points
+  uint lights;
+  uint rect_side;   // rect lights: rect_side^2 jittered samples
+  uint shadows;     // 0: every light unshadowed
+  float eps;        // RayTracer's scene-scale offset
+  uint pad0, pad1, pad2;
+};
+
+// composite.comp: pixel = mean of its S sub-samples' direct + indirect.
+#define COMP_BIND_DIRECT 0
+#define COMP_BIND_INDIRECT 1
+#define COMP_BIND_OUTPUT 2
+struct CompositePush {
+  uint pixels;
+  uint spp;
+  float exposure_scale;  // 2^exposure applied to every output
+  uint pad;
+};
+
 #ifdef __cplusplus
 }  // namespace relight::gpu
 #endif

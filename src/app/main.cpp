@@ -9,6 +9,7 @@
 #include "core/display.h"
 #include "core/error.h"
 #include "core/metrics.h"
+#include "gpu/relighter_gpu.h"
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
 #include "reference/pathtracer.h"
@@ -167,12 +168,12 @@ int cmd_info(const std::string& path) {
 }
 
 int cmd_render(const std::string& scene_path, const std::string& xfer, const std::string& out,
-               const std::string& device, const RelightOptions& ro, int coeffs, int coeffs_m, bool stats,
-               const ImageOptions& io, bool quiet) {
+               const std::string& device, RelightOptions ro, int coeffs, int coeffs_m, bool shadows,
+               float exposure, bool stats, const ImageOptions& io, bool quiet) {
   check_exr_path(out);
   Display check_display(io.display);
-  if (device != "cpu")
-    fail("", "--device", "'" + device + "': only the cpu path exists in this build (GPU relighting is not built yet)");
+  if (device != "auto" && device != "gpu" && device != "cpu")
+    fail("", "--device", "'" + device + "' is not one of auto, gpu, cpu");
   Scene scene = load_scene(scene_path, {io.width, io.height, 0});
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_transfer(xfer);
@@ -180,23 +181,59 @@ int cmd_render(const std::string& scene_path, const std::string& xfer, const std
   if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
   if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
   double load = seconds_since(t0);
-  RayTracer rt(scene);
-  CpuRelighter relighter(rt, t);
-  RelightStats st;
-  t0 = std::chrono::steady_clock::now();
-  Image img = relighter.render(scene.lights, ro, &st);
-  double frame = seconds_since(t0);
+  std::vector<Light> lights = scene.lights;
+  if (!shadows)
+    for (Light& l : lights) l.shadows = false;
+
+  bool use_gpu = device == "gpu";
+  if (device == "auto") {
+    std::string why;
+    use_gpu = gpu::Context::available(&why);
+    if (!use_gpu) std::fprintf(stderr, "note: no usable Vulkan device (%s); using the cpu path\n", why.c_str());
+  }
+  Image img;
+  double frame = 0;
+  std::string where = "cpu";
+  if (use_gpu) {
+    gpu::Context ctx;
+    where = "gpu: " + ctx.name();
+    t0 = std::chrono::steady_clock::now();
+    gpu::GpuRelighter relighter(ctx, scene, t);
+    double setup = seconds_since(t0);
+    gpu::GpuFrameOptions go;
+    go.rect_samples = ro.rect_samples;
+    go.multibounce = ro.multibounce;
+    go.exposure = exposure;
+    std::vector<std::pair<std::string, double>> timings;
+    t0 = std::chrono::steady_clock::now();
+    img = relighter.render(lights, go, &timings);
+    frame = seconds_since(t0);
+    if (stats) {
+      std::fprintf(stderr, "  upload once: %.1f MiB in %.3f s\n", relighter.uploaded_bytes() / 1048576.0, setup);
+      for (const auto& [stage, ms] : timings) std::fprintf(stderr, "  %-26s %8.3f ms\n", stage.c_str(), ms);
+    }
+  } else {
+    RayTracer rt(scene);
+    CpuRelighter relighter(rt, t);
+    RelightStats st;
+    t0 = std::chrono::steady_clock::now();
+    img = relighter.render(lights, ro, &st);
+    const float scale = std::exp2(exposure);
+    for (size_t p = 0; p < static_cast<size_t>(img.width) * img.height; ++p)
+      for (int c : {0, 1, 2, 4, 5, 6, 7, 8, 9}) img.data[p * img.nc() + c] *= scale;
+    frame = seconds_since(t0);
+    if (stats)
+      std::fprintf(stderr,
+                   "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
+                   "F multiply + composite %.3f s, %.3g shadow rays\n"
+                   "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
+                   st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
+                   double(st.shadow_rays), st.negative_pixels,
+                   100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
+  }
   write_outputs(img, out, io, quiet);
-  std::fprintf(stderr, "render (cpu): %dx%d, frame %.3f s (transfer load %.2f s)\n", img.width,
-               img.height, frame, load);
-  if (stats)
-    std::fprintf(stderr,
-                 "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
-                 "F multiply + composite %.3f s, %.3g shadow rays\n"
-                 "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
-                 st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
-                 double(st.shadow_rays), st.negative_pixels,
-                 100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
+  std::fprintf(stderr, "render (%s): %dx%d, frame %.3f s (transfer load %.2f s)\n", where.c_str(),
+               img.width, img.height, frame, load);
   return 0;
 }
 
@@ -317,14 +354,18 @@ int main(int argc, char** argv) {
 
   // render
   auto* ren = app.add_subcommand("render", "Relight a scene from its transfer file");
-  std::string ren_scene, ren_xfer, ren_out, ren_device = "cpu";
+  std::string ren_scene, ren_xfer, ren_out, ren_device = "auto";
+  bool ren_no_shadows = false;
+  float ren_exposure = 0;
   RelightOptions ro;
   bool ren_stats = false, ren_single = false;
   ImageOptions ren_io;
   ren->add_option("scene", ren_scene, "Scene file (its lights are used)")->required();
   ren->add_option("--transfer", ren_xfer, "Transfer file from relight precompute")->required();
   ren->add_option("-o,--output", ren_out, "Output EXR")->required();
-  ren->add_option("--device", ren_device, "cpu (the reference path)")->capture_default_str();
+  ren->add_option("--device", ren_device, "gpu (Vulkan compute), cpu (the reference path) or auto: gpu where a Vulkan device exists")->capture_default_str();
+  ren->add_flag("--no-shadows", ren_no_shadows, "No light casts shadows");
+  ren->add_option("--exposure", ren_exposure, "Exposure in stops applied to beauty, direct and indirect")->check(CLI::Range(-64.0, 64.0));
   ren->add_option("--rect-samples", ro.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
   int ren_coeffs = 0, ren_coeffs_m = 0;
@@ -369,7 +410,8 @@ int main(int argc, char** argv) {
     if (*cmp) return cmd_compare(cmp_a, cmp_b, cmp_channels, cmp_fail, cmp_failrel, cmp_json);
     if (*ren) {
       ro.multibounce = !ren_single;
-      return cmd_render(ren_scene, ren_xfer, ren_out, ren_device, ro, ren_coeffs, ren_coeffs_m, ren_stats, ren_io, quiet);
+      return cmd_render(ren_scene, ren_xfer, ren_out, ren_device, ro, ren_coeffs, ren_coeffs_m,
+                        !ren_no_shadows, ren_exposure, ren_stats, ren_io, quiet);
     }
   } catch (const std::exception& e) {
     // compare reserves 1 for "images differ"; its errors exit 2.

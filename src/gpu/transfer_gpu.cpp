@@ -128,6 +128,40 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::mak
 
 GpuTransfer::~GpuTransfer() = default;
 
+const Buffer& GpuTransfer::d_buffer() const { return *impl_->d; }
+const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
+
+void GpuTransfer::record(Commands& cmd, bool multibounce) {
+  Impl& m = *impl_;
+  VkCommandBuffer cb = cmd.handle();
+  auto haar = [&](VkDescriptorSet set) {
+    for (size_t l = 0; l < m.levels.size(); ++l) {
+      HaarPush p{m.levels[l].first, m.levels[l].second, l == 0 ? 1u : 0u, 0};
+      m.haar.dispatch(cb, set, &p, groups(p.count));
+      cmd.barrier();
+    }
+  };
+  if (multibounce && m.m_rows > 0) {
+    haar(m.haar_d);
+    cmd.timestamp("haar(D)");
+    RowsPush mp{static_cast<uint32_t>(m.N), 0, 0, 0};
+    m.rows.dispatch(cb, m.m_set, &mp, groups(m.N));
+    cmd.barrier();
+    cmd.timestamp("M multiply");
+  } else {
+    // D' = D.
+    VkBufferCopy region{0, 0, m.N * 16};
+    vkCmdCopyBuffer(cb, m.d->handle(), m.dp->handle(), 1, &region);
+    cmd.barrier();
+  }
+  haar(m.haar_dp);
+  cmd.timestamp("haar(D')");
+  RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
+  m.rows.dispatch(cb, m.f_set, &fp, groups(m.pixels));
+  cmd.barrier();
+  cmd.timestamp("F multiply");
+}
+
 std::vector<Vec3> GpuTransfer::indirect(const std::vector<Vec3>& D, bool multibounce,
                                         std::vector<std::pair<std::string, double>>* timings) {
   Impl& m = *impl_;
@@ -138,34 +172,9 @@ std::vector<Vec3> GpuTransfer::indirect(const std::vector<Vec3>& D, bool multibo
   m.d->upload(d4.data(), d4.size() * 4);
 
   Commands cmd(m.ctx);
-  VkCommandBuffer cb = cmd.begin();
+  cmd.begin();
   cmd.timestamp("start");
-  auto haar = [&](VkDescriptorSet set) {
-    for (size_t l = 0; l < m.levels.size(); ++l) {
-      HaarPush p{m.levels[l].first, m.levels[l].second, l == 0 ? 1u : 0u, 0};
-      m.haar.dispatch(cb, set, &p, groups(p.count));
-      cmd.barrier();
-    }
-  };
-  VkDescriptorSet f_input = m.haar_dp;
-  if (multibounce && m.m_rows > 0) {
-    haar(m.haar_d);
-    cmd.timestamp("haar(D)");
-    RowsPush mp{static_cast<uint32_t>(m.N), 0, 0, 0};
-    m.rows.dispatch(cb, m.m_set, &mp, groups(m.N));
-    cmd.barrier();
-    cmd.timestamp("M multiply");
-  } else {
-    // D' = D: copy D into the D' buffer.
-    VkBufferCopy region{0, 0, m.N * 16};
-    vkCmdCopyBuffer(cb, m.d->handle(), m.dp->handle(), 1, &region);
-    cmd.barrier();
-  }
-  haar(f_input);
-  cmd.timestamp("haar(D')");
-  RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
-  m.rows.dispatch(cb, m.f_set, &fp, groups(m.pixels));
-  cmd.timestamp("F multiply");
+  record(cmd, multibounce);
   cmd.submit_and_wait();
   if (timings) *timings = cmd.timings();
 

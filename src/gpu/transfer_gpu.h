@@ -22,6 +22,12 @@ class GpuTransfer {
                              std::vector<std::pair<std::string, double>>* timings = nullptr);
   size_t uploaded_bytes() const { return uploaded_; }
 
+  // For a frame recorded by the caller: D lives in d_buffer() (vec4 per gather sample); record()
+  // appends the transfer stage; indirect_buffer() then holds vec4 indirect radiance per pixel.
+  const Buffer& d_buffer() const;
+  const Buffer& indirect_buffer() const;
+  void record(Commands& cmd, bool multibounce);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

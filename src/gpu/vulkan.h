@@ -120,6 +120,7 @@ class Commands {
   Commands(const Commands&) = delete;
   Commands& operator=(const Commands&) = delete;
   VkCommandBuffer begin();
+  VkCommandBuffer handle() const { return cmd_; }
   void barrier();  // compute-to-compute memory barrier
   void timestamp(const char* label);
   void submit_and_wait();

@@ -26,10 +26,4 @@ inline Vec3 direct_from_light(const RayTracer& rt, const Light& light, const Vec
   return f * ls.radiance * cos_i;
 }
 
-// Samples per light per point for the relighting paths' direct light: deltas need one,
-// rect lights get a jittered grid of `rect_samples` (a square number) for soft shadows.
-inline int light_samples(const Light& light, int rect_samples) {
-  return light.type == Light::Type::Rect ? rect_samples : 1;
-}
-
 }  // namespace relight

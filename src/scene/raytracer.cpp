@@ -64,8 +64,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()), scen
   rtcReleaseGeometry(geom);
   rtcCommitScene(impl_->scene);
   impl_->check("Embree: building the BVH");
-  float scale = std::max(max_abs(scene.bounds_min), max_abs(scene.bounds_max));
-  eps_ = std::max(scale, scene.extent()) * 2e-6f;
+  eps_ = scene.ray_epsilon();
 }
 
 RayTracer::~RayTracer() = default;

@@ -97,6 +97,11 @@ struct Scene {
   float extent() const { return length(bounds_max - bounds_min); }
 
   float triangle_area(size_t t) const;
+  // Base distance that ray origins leave surfaces by (RayTracer::offset adds 1e-5 |p|):
+  // scaled with the scene's size and distance from the origin.
+  float ray_epsilon() const {
+    return std::max(std::max(max_abs(bounds_min), max_abs(bounds_max)), extent()) * 2e-6f;
+  }
   Vec3 face_normal(size_t t) const;  // unit, by winding
 };
 

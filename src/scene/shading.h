@@ -65,6 +65,30 @@ struct LightSample {
 // uniformly over their area (u in [0,1)^2) and emit one-sided along `direction`.
 LightSample sample_light(const Light& light, const Vec3& p, float u0, float u1);
 
+// Stratified jitter for the relighting paths' light samples, from integer hashing only so the
+// GPU reproduces it bit for bit (shaders/shading.glsl): point `id`, light `light`, stratum k.
+inline uint32_t hash32(uint32_t x) {  // lowbias32 (C. Wellons)
+  x ^= x >> 16;
+  x *= 0x7feb352dU;
+  x ^= x >> 15;
+  x *= 0x846ca68bU;
+  x ^= x >> 16;
+  return x;
+}
+inline Vec2 light_jitter(uint32_t id, uint32_t light, uint32_t k) {
+  uint32_t s = hash32(hash32(id) ^ hash32(light * 4096u + k));
+  return {static_cast<float>(s >> 8) * 0x1p-24f, static_cast<float>(hash32(s) >> 8) * 0x1p-24f};
+}
+
+// Rect lights in the relighting paths get a jittered side x side grid of samples (soft
+// shadows), side = round(sqrt(rect_samples)); delta lights one sample.
+inline int rect_side(int rect_samples) {
+  return std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(rect_samples)))));
+}
+// Point ids for light_jitter: view sample i, gather sample g.
+inline uint32_t view_point_id(size_t i) { return static_cast<uint32_t>(i) * 2u; }
+inline uint32_t gather_point_id(size_t g) { return static_cast<uint32_t>(g) * 2u + 1u; }
+
 // glTF KHR_lights_punctual spot falloff: smoothstep-like square of a linear ramp in cos angle
 // between the inner and outer cones.
 float spot_falloff(const Light& light, const Vec3& light_to_point_unit);

@@ -15,18 +15,20 @@ namespace {
 using clock = std::chrono::steady_clock;
 double since(clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); }
 
-// Direct light from every enabled light at one point; rect lights on a jittered grid.
+// Direct light from every enabled light at one point; rect lights on a jittered grid of
+// side x side strata (light_jitter, mirrored by the GPU). `id` names the point.
 Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec3& p,
-                const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& b, Rng& rng,
+                const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& b, uint32_t id,
                 int rect_samples, uint64_t& rays) {
   Vec3 sum(0);
-  for (const Light& l : lights) {
+  for (uint32_t li = 0; li < lights.size(); ++li) {
+    const Light& l = lights[li];
     if (!l.enabled) continue;
-    int n = light_samples(l, rect_samples);
-    int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
+    const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
     Vec3 acc(0);
     for (int k = 0; k < side * side; ++k) {
-      float u0 = (k % side + rng.uniform()) / side, u1 = (k / side + rng.uniform()) / side;
+      Vec2 j = light_jitter(id, li, static_cast<uint32_t>(k));
+      float u0 = (k % side + j.x) / side, u1 = (k / side + j.y) / side;
       acc += direct_from_light(rt, l, p, ng, ns, wo, b, u0, u1, rays);
     }
     sum += acc / static_cast<float>(side * side);
@@ -52,8 +54,7 @@ std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
       // A Lambertian reflector of the gather albedo: brdf_eval gives rho / pi.
       Brdf b;
       b.diffuse = s.albedo;
-      Rng rng(0x6a17, g);
-      D[g] = direct_all(rt_, lights, s.p, ng, s.n, s.n, b, rng, o.rect_samples, local);
+      D[g] = direct_all(rt_, lights, s.p, ng, s.n, s.n, b, gather_point_id(g), o.rect_samples, local);
     }
     total += local;
   });
@@ -156,8 +157,8 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
         size_t i = (static_cast<size_t>(y) * W + x) * S + s;
         const ViewSample& v = vs.samples[i];
         if (v.background()) continue;
-        Rng rng(0x71e4, i);
-        direct += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), rng, o.rect_samples, local);
+        direct += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i),
+                             o.rect_samples, local);
         albedo += v.albedo;
         normal += v.ns;
         depth += v.depth;

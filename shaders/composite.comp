@@ -1,0 +1,23 @@
+#version 450
+// Per pixel: direct = mean of its S sub-samples, indirect from the F multiply, beauty = sum;
+// exposure applied to all three.
+#extension GL_GOOGLE_include_directive : require
+#include "common.h"
+
+layout(local_size_x = RELIGHT_WG) in;
+layout(std430, binding = COMP_BIND_DIRECT) readonly buffer Direct { vec4 direct[]; };
+layout(std430, binding = COMP_BIND_INDIRECT) readonly buffer Indirect { vec4 indirect[]; };
+layout(std430, binding = COMP_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
+layout(push_constant) uniform Push { CompositePush pc; };
+
+void main() {
+  uint p = gl_GlobalInvocationID.x;
+  if (p >= pc.pixels) return;
+  vec3 d = vec3(0.0);
+  for (uint s = 0u; s < pc.spp; ++s) d += direct[p * pc.spp + s].xyz;
+  d /= float(pc.spp);
+  vec3 ind = indirect[p].xyz;
+  result[3u * p] = vec4((d + ind) * pc.exposure_scale, 1.0);
+  result[3u * p + 1u] = vec4(d * pc.exposure_scale, 0.0);
+  result[3u * p + 2u] = vec4(ind * pc.exposure_scale, 0.0);
+}

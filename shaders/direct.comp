@@ -1,0 +1,107 @@
+#version 450
+// Shadowed direct light at view samples (full BRDF towards the fixed eye) or gather samples
+// (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored,
+// with shadow rays traversing the flat BVH of src/gpu/bvh.h.
+#extension GL_GOOGLE_include_directive : require
+#include "common.h"
+
+layout(local_size_x = RELIGHT_WG) in;
+layout(std430, binding = DIRECT_BIND_POINTS) readonly buffer Points { GpuPoint points[]; };
+layout(std430, binding = DIRECT_BIND_LIGHTS) readonly buffer Lights { GpuLight lights[]; };
+struct Node { vec3 lo; uint index; vec3 hi; uint count; };
+struct Tri { vec4 v0, e1, e2; };
+layout(std430, binding = DIRECT_BIND_NODES) readonly buffer Nodes { Node nodes[]; };
+layout(std430, binding = DIRECT_BIND_TRIS) readonly buffer Tris { Tri tris[]; };
+layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
+layout(push_constant) uniform Push { DirectPush pc; };
+
+#include "shading.glsl"
+
+bool box_hit(vec3 lo, vec3 hi, vec3 org, vec3 inv_dir, float tmax) {
+  vec3 t0 = (lo - org) * inv_dir, t1 = (hi - org) * inv_dir;
+  vec3 tn = min(t0, t1), tf = max(t0, t1);
+  float a = max(max(tn.x, tn.y), max(tn.z, 0.0));
+  float b = min(min(tf.x, tf.y), min(tf.z, tmax));
+  return a <= b;
+}
+
+// Any hit with 0 < t < tmax (Moller-Trumbore); internal node i has children i + 1 and index.
+bool occluded(vec3 org, vec3 dir, float tmax) {
+  vec3 inv_dir = 1.0 / dir;
+  uint stack[64];
+  int sp = 0;
+  stack[sp++] = 0u;
+  while (sp > 0) {
+    uint id = stack[--sp];
+    Node n = nodes[id];
+    if (!box_hit(n.lo, n.hi, org, inv_dir, tmax)) continue;
+    if (n.count == 0u) {
+      if (sp <= 62) {
+        stack[sp++] = n.index;
+        stack[sp++] = id + 1u;
+      }
+      continue;
+    }
+    for (uint i = n.index; i < n.index + n.count; ++i) {
+      Tri t = tris[i];
+      vec3 pv = cross(dir, t.e2.xyz);
+      float det = dot(t.e1.xyz, pv);
+      if (det == 0.0) continue;
+      float inv = 1.0 / det;
+      vec3 tv = org - t.v0.xyz;
+      float u = dot(tv, pv) * inv;
+      if (u < 0.0 || u > 1.0) continue;
+      vec3 qv = cross(tv, t.e1.xyz);
+      float v = dot(dir, qv) * inv;
+      if (v < 0.0 || u + v > 1.0) continue;
+      float th = dot(t.e2.xyz, qv) * inv;
+      if (th > 0.0 && th < tmax) return true;
+    }
+  }
+  return false;
+}
+
+// RayTracer::offset: leave the surface along ng, scaled with the scene and the point.
+vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
+  vec3 a = abs(p);
+  float e = pc.eps + max(a.x, max(a.y, a.z)) * 1e-5;
+  return p + ng * (dot(dir, ng) >= 0.0 ? e : -e);
+}
+
+// direct_from_light() for one light sample.
+vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
+  vec3 wi, li;
+  float dist;
+  if (!sample_light(l, q.p, u0, u1, wi, dist, li)) return vec3(0.0);
+  float cos_i = dot(q.ns, wi);
+  if (cos_i <= 0.0 || dot(q.ng, wi) <= 0.0) return vec3(0.0);
+  vec3 f = brdf_eval(b, q.ns, q.wo, wi);
+  if (max_component(f) <= 0.0) return vec3(0.0);
+  if (pc.shadows != 0u && l.shadows != 0u) {
+    float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
+    if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
+  }
+  return f * li * cos_i;
+}
+
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  if (i >= pc.count) return;
+  GpuPoint q = points[i];
+  vec3 sum = vec3(0.0);
+  if (q.background == 0u) {
+    Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
+    for (uint k = 0u; k < pc.lights; ++k) {
+      GpuLight l = lights[k];
+      uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
+      vec3 acc = vec3(0.0);
+      for (uint s = 0u; s < side * side; ++s) {
+        vec2 j = light_jitter(q.id, l.index, s);
+        float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
+        acc += direct_from_light(l, q, b, u0, u1);
+      }
+      sum += acc / float(side * side);
+    }
+  }
+  radiance[i] = vec4(sum, 0.0);
+}

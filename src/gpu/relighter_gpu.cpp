@@ -1,0 +1,183 @@
+#include "gpu/relighter_gpu.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "common.h"
+#include "composite.spv.h"
+#include "direct.spv.h"
+#include "gpu/bvh.h"
+#include "scene/shading.h"
+
+namespace relight::gpu {
+
+static_assert(sizeof(GpuLight) == 80);
+static_assert(sizeof(GpuPoint) == 96);
+static_assert(sizeof(DirectPush) == 32);
+static_assert(sizeof(CompositePush) == 16);
+
+namespace {
+constexpr uint32_t kMaxLights = 1024;
+uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
+void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
+}  // namespace
+
+struct GpuRelighter::Impl {
+  const Context& ctx;
+  const Transfer& t;
+  float eps;
+  size_t views, gathers, pixels;
+  GpuTransfer transfer;
+  ComputePipeline direct, composite;
+  std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
+  VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
+  Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
+  size_t uploaded = 0;
+
+  Impl(const Context& c, const Scene& scene, const Transfer& tr)
+      : ctx(c),
+        t(tr),
+        eps(scene.ray_epsilon()),
+        views(tr.view.samples.size()),
+        gathers(tr.gather.samples.size()),
+        pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
+        transfer(c, tr),
+        direct(c, kDirectSpv, sizeof(kDirectSpv) / 4, 5, sizeof(DirectPush), "direct"),
+        composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite") {}
+};
+
+GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t)
+    : impl_(std::make_unique<Impl>(ctx, scene, t)) {
+  Impl& m = *impl_;
+  auto upload = [&](const void* data, size_t bytes) {
+    auto b = std::make_unique<Buffer>(ctx, bytes, false);
+    b->upload(data, bytes);
+    m.uploaded += bytes;
+    return b;
+  };
+  // View samples as points (full BRDF), gather samples as Lambertian points.
+  std::vector<GpuPoint> vp(m.views);
+  for (size_t i = 0; i < m.views; ++i) {
+    const ViewSample& v = t.view.samples[i];
+    GpuPoint& q = vp[i];
+    std::memset(&q, 0, sizeof q);
+    put3(q.p, v.p), put3(q.ng, v.ng), put3(q.ns, v.ns), put3(q.wo, v.wo);
+    put3(q.diffuse, v.diffuse), put3(q.f0, v.f0);
+    q.f90 = v.f90, q.spec_d = v.spec_d, q.alpha = v.alpha;
+    q.background = v.background() ? 1u : 0u;
+    q.id = view_point_id(i);
+  }
+  std::vector<GpuPoint> gp(m.gathers);
+  for (size_t g = 0; g < m.gathers; ++g) {
+    const GatherSample& s = t.gather.samples[g];
+    Vec3 face = scene.face_normal(s.prim);
+    Vec3 ng = dot(face, s.n) < 0 ? -face : face;
+    GpuPoint& q = gp[g];
+    std::memset(&q, 0, sizeof q);
+    put3(q.p, s.p), put3(q.ng, ng), put3(q.ns, s.n), put3(q.wo, s.n), put3(q.diffuse, s.albedo);
+    q.alpha = 1;
+    q.id = gather_point_id(g);
+  }
+  m.view_points = upload(vp.data(), vp.size() * sizeof(GpuPoint));
+  m.gather_points = upload(gp.data(), gp.size() * sizeof(GpuPoint));
+  std::vector<uint32_t> idx;
+  idx.reserve(scene.triangles.size() * 3);
+  for (const Triangle& tri : scene.triangles) idx.insert(idx.end(), {tri.v[0], tri.v[1], tri.v[2]});
+  Bvh bvh = build_bvh(scene.positions, idx);
+  if (bvh.depth > 60) throw Error("GPU: shadow BVH deeper than the traversal stack");
+  m.nodes = upload(bvh.nodes.data(), bvh.nodes.size() * sizeof(BvhNode));
+  m.tris = upload(bvh.triangles.data(), bvh.triangles.size() * sizeof(BvhTriangle));
+  m.lights = std::make_unique<Buffer>(ctx, kMaxLights * sizeof(GpuLight), true);
+  m.view_direct = std::make_unique<Buffer>(ctx, m.views * 16, false);
+  m.out = std::make_unique<Buffer>(ctx, m.pixels * 48, true);
+  m.view_set = m.direct.bind({m.view_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.view_direct.get()});
+  m.gather_set = m.direct.bind({m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), &m.transfer.d_buffer()});
+  m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get()});
+
+  // Static AOVs from the view samples (the same averaging as the CPU path).
+  const int W = t.view.width, H = t.view.height, S = t.view.spp;
+  m.aovs = Image(W, H, render_channels());
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      Vec3 albedo(0), normal(0);
+      float depth = 0, hits = 0;
+      for (int s = 0; s < S; ++s) {
+        const ViewSample& v = t.view.samples[(static_cast<size_t>(y) * W + x) * S + s];
+        if (v.background()) continue;
+        albedo += v.albedo, normal += v.ns, depth += v.depth, hits += 1;
+      }
+      const float inv = 1.0f / S;
+      float* p = &m.aovs.at(x, y, 0);
+      p[3] = hits * inv;
+      for (int c = 0; c < 3; ++c) p[10 + c] = albedo[c] * inv, p[13 + c] = normal[c] * inv;
+      p[16] = depth * inv;
+    }
+}
+
+GpuRelighter::~GpuRelighter() = default;
+
+size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }
+
+Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptions& o,
+                           std::vector<std::pair<std::string, double>>* timings) {
+  Impl& m = *impl_;
+  // Only enabled lights go up: a disabled light costs nothing.
+  std::vector<GpuLight> gl;
+  for (uint32_t i = 0; i < lights.size(); ++i) {
+    const Light& l = lights[i];
+    if (!l.enabled) continue;
+    GpuLight g;
+    std::memset(&g, 0, sizeof g);
+    put3(g.position, l.position), put3(g.direction, l.direction), put3(g.scaled, l.scaled());
+    put3(g.rect_u, l.rect_u), put3(g.rect_v, l.rect_v);
+    g.type = static_cast<uint32_t>(l.type);
+    g.shadows = l.shadows ? 1u : 0u;
+    g.cos_outer = std::cos(l.cone_angle);
+    g.cos_inner = std::cos(l.cone_angle * (1 - l.softness));
+    g.index = i;
+    gl.push_back(g);
+  }
+  if (gl.size() > kMaxLights) throw Error("GPU: more than " + std::to_string(kMaxLights) + " enabled lights");
+  m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
+
+  Commands cmd(m.ctx);
+  VkCommandBuffer cb = cmd.begin();
+  cmd.timestamp("start");
+  DirectPush dp{static_cast<uint32_t>(m.views), static_cast<uint32_t>(gl.size()),
+                static_cast<uint32_t>(rect_side(o.rect_samples)), o.shadows ? 1u : 0u, m.eps, 0, 0, 0};
+  if (!gl.empty()) {
+    m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
+  } else {
+    vkCmdFillBuffer(cb, m.view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
+  }
+  cmd.timestamp("direct at view samples");
+  dp.count = static_cast<uint32_t>(m.gathers);
+  if (!gl.empty()) {
+    m.direct.dispatch(cb, m.gather_set, &dp, groups(m.gathers));
+  } else {
+    vkCmdFillBuffer(cb, m.transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
+  }
+  cmd.barrier();
+  cmd.timestamp("direct at gather samples");
+  m.transfer.record(cmd, o.multibounce);
+  CompositePush cp{static_cast<uint32_t>(m.pixels), static_cast<uint32_t>(m.t.view.spp), std::exp2(o.exposure), 0};
+  m.composite.dispatch(cb, m.comp_set, &cp, groups(m.pixels));
+  cmd.timestamp("composite");
+  cmd.submit_and_wait();
+  if (timings) *timings = cmd.timings();
+
+  std::vector<float> px(m.pixels * 12);
+  m.out->download(px.data(), px.size() * 4);
+  Image img = m.aovs;
+  for (size_t p = 0; p < m.pixels; ++p) {
+    float* d = &img.data[p * img.nc()];
+    for (int c = 0; c < 3; ++c) {
+      d[c] = px[p * 12 + c];
+      d[4 + c] = px[p * 12 + 4 + c];
+      d[7 + c] = px[p * 12 + 8 + c];
+    }
+  }
+  return img;
+}
+
+}  // namespace relight::gpu

@@ -1,0 +1,41 @@
+#pragma once
+// A whole relit frame on the GPU, recorded into one command buffer:
+//   direct(view samples) -> direct(gather samples) = D -> transfer stage (Haar, M, Haar, F)
+//   -> composite (exposure) -> read-back.
+// Uploaded once: view and gather samples, the shadow BVH, F and M. Per frame only the light
+// parameters go up. Disabled lights are not uploaded (they cost nothing); background samples
+// are skipped; background pixels have no F rows.
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/image.h"
+#include "gpu/transfer_gpu.h"
+#include "gpu/vulkan.h"
+#include "scene/scene.h"
+
+namespace relight::gpu {
+
+struct GpuFrameOptions {
+  int rect_samples = 16;   // shadow samples per rect light per point (as the CPU path)
+  bool shadows = true;     // false: no light casts shadows
+  bool multibounce = true; // apply M
+  float exposure = 0;      // stops, applied to beauty, direct and indirect
+};
+
+class GpuRelighter {
+ public:
+  GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& transfer);
+  ~GpuRelighter();
+  // Channels: render_channels(). `timings`: (stage, ms) from GPU timestamps.
+  Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,
+               std::vector<std::pair<std::string, double>>* timings = nullptr);
+  size_t uploaded_bytes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace relight::gpu
