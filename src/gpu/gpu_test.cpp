@@ -2,6 +2,7 @@
 // validation message fails the test.
 #include <gtest/gtest.h>
 
+#include "gpu/relighter_gpu.h"
 #include "gpu/transfer_gpu.h"
 #include "gpu/vulkan.h"
 #include "transfer/precompute.h"
@@ -76,6 +77,127 @@ void compare_stage(bool multibounce, int coeffs) {
 
 TEST(GpuTransfer, MatchesCpuWithMultibounce) { compare_stage(true, 64); }
 TEST(GpuTransfer, MatchesCpuSingleBounceAllCoefficients) { compare_stage(false, 0); }
+
+// Full frames: GPU vs the CPU reference path on the same transfer file.
+struct FrameCase {
+  Scene scene;
+  std::unique_ptr<RayTracer> rt;
+  Transfer t;
+};
+
+FrameCase frame_case(const std::string& scene_file, int w, int h) {
+  FrameCase fc{load_scene(scene_file, {w, h, 0}), nullptr, {}};
+  fc.rt = std::make_unique<RayTracer>(fc.scene);
+  PrecomputeSettings ps;
+  ps.gather_count = 1000;
+  ps.paths = 32;
+  ps.gather_paths = 16;
+  ps.coeffs = 64;
+  fc.t = precompute(*fc.rt, ps, 0, UINT32_MAX, false);
+  return fc;
+}
+
+double rel_rmse(const Image& a, const Image& b, int first_channel) {
+  double num = 0, den = 0;
+  for (size_t p = 0; p < static_cast<size_t>(a.width) * a.height; ++p)
+    for (int c = first_channel; c < first_channel + 3; ++c) {
+      double d = a.data[p * a.nc() + c] - b.data[p * b.nc() + c];
+      num += d * d;
+      den += double(b.data[p * b.nc() + c]) * b.data[p * b.nc() + c];
+    }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+
+// Fraction of pixels whose direct luminance differs by more than `tol` relatively.
+double differing_pixels(const Image& a, const Image& b, double tol) {
+  size_t n = 0, bad = 0;
+  for (size_t p = 0; p < static_cast<size_t>(a.width) * a.height; ++p) {
+    const float* x = &a.data[p * a.nc() + 4];
+    const float* y = &b.data[p * b.nc() + 4];
+    double lx = luminance(Vec3(x[0], x[1], x[2])), ly = luminance(Vec3(y[0], y[1], y[2]));
+    ++n;
+    if (std::fabs(lx - ly) > tol * std::max(ly, 1e-6)) ++bad;
+  }
+  return static_cast<double>(bad) / n;
+}
+
+void compare_frames(const std::string& scene_file, int w, int h) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  FrameCase fc = frame_case(scene_file, w, h);
+  CpuRelighter cpu(*fc.rt, fc.t);
+  gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
+  // Shadows off: the two paths compute the same sums.
+  std::vector<Light> unshadowed = fc.scene.lights;
+  for (Light& l : unshadowed) l.shadows = false;
+  Image c0 = cpu.render(unshadowed), g0 = gpu_relight.render(unshadowed, {});
+  EXPECT_LT(rel_rmse(g0, c0, 0), 1e-3) << "beauty, shadows off";
+  EXPECT_LT(rel_rmse(g0, c0, 7), 1e-3) << "indirect, shadows off";
+  // Shadows on: the GPU's BVH shadow rays against Embree's.
+  Image c1 = cpu.render(fc.scene.lights), g1 = gpu_relight.render(fc.scene.lights, {});
+  EXPECT_LE(differing_pixels(g1, c1, 0.05), 0.01) << "direct differs by > 5% on more than 1% of pixels";
+  for (float v : g1.data) ASSERT_TRUE(std::isfinite(v));
+  // AOVs are the same first-hit data.
+  for (size_t p = 0; p < static_cast<size_t>(w) * h; ++p)
+    for (int c : {3, 10, 11, 12, 13, 14, 15, 16})
+      ASSERT_NEAR(g1.data[p * g1.nc() + c], c1.data[p * c1.nc() + c], 1e-6);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+TEST(GpuRelighter, MatchesCpuOnTheCornellBox) {
+  compare_frames(test::source_dir() + "/scenes/cornell_box.json", 40, 40);
+}
+
+TEST(GpuRelighter, MatchesCpuOnTheGlossyScene) {
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 48, 30);
+}
+
+TEST(GpuRelighter, MatchesCpuWithARectLightAndMovedLights) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32);
+}
+
+TEST(GpuRelighter, NoShadowAcneAtGrazingAngles) {
+  // A plane lit by a directional light 88 degrees from its normal: every visible point is lit,
+  // so shadowed and unshadowed direct light must agree everywhere, on both paths.
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  test::TempDir dir;
+  std::string f = dir.write("plane.json", R"({ "camera": { "position": [0, 2, 3], "target": [0, 0, 0], "fov": 50 },
+    "film": { "width": 32, "height": 32 },
+    "materials": { "m": { "baseColor": [0.7, 0.7, 0.7], "specular": 0, "roughness": 1 } },
+    "geometry": [ { "shape": "mesh", "material": "m",
+      "positions": [[-40, 0, -40], [40, 0, -40], [40, 0, 40], [-40, 0, 40], [0.3, 0, 0.2], [0.1, 0, 0.7], [-0.6, 0, 0.1]],
+      "indices": [0, 4, 1, 1, 4, 2, 2, 4, 5, 2, 5, 3, 3, 5, 6, 3, 6, 0, 0, 6, 4, 4, 6, 5] } ],
+    "lights": [ { "type": "directional", "direction": [0.99939, -0.0348995, 0], "intensity": 30 },
+                { "type": "spot", "position": [-3, 0.05, 0], "target": [0, 0, 0], "coneAngle": 60, "intensity": 5 } ] })");
+  FrameCase fc = frame_case(f, 32, 32);
+  CpuRelighter cpu(*fc.rt, fc.t);
+  gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
+  std::vector<Light> unshadowed = fc.scene.lights;
+  for (Light& l : unshadowed) l.shadows = false;
+  gpu::GpuFrameOptions o;
+  Image gs = gpu_relight.render(fc.scene.lights, o), gu = gpu_relight.render(unshadowed, o);
+  Image cs = cpu.render(fc.scene.lights), cu = cpu.render(unshadowed);
+  EXPECT_EQ(differing_pixels(gs, gu, 1e-4), 0.0) << "GPU shadow acne";
+  EXPECT_EQ(differing_pixels(cs, cu, 1e-4), 0.0) << "CPU shadow acne";
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+TEST(GpuRelighter, DisabledAndZeroLightsGiveBlackFrames) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 16, 16);
+  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  std::vector<Light> off = fc.scene.lights;
+  for (Light& l : off) l.enabled = false;
+  Image img = g.render(off, {});
+  for (size_t p = 0; p < 16 * 16; ++p) {
+    for (int c = 0; c < 10; ++c) {
+      if (c == 3) continue;
+      ASSERT_EQ(img.data[p * img.nc() + c], 0.0f);
+    }
+  }
+}
 
 }  // namespace
 }  // namespace relight
