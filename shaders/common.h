@@ -113,11 +113,23 @@ struct GpuPoint {
 #define DIRECT_BIND_OUTPUT 4
 struct DirectPush {
   uint count;       // points
-  uint lights;
+  uint lights;      // lights [light_first, light_first + lights) of the light buffer
   uint rect_side;   // rect lights: rect_side^2 jittered samples
   uint shadows;     // 0: every light unshadowed
   float eps;        // RayTracer's scene-scale offset
-  uint pad0, pad1, pad2;
+  uint light_first;
+  uint out_offset;  // output index of point 0 (a light's slot in the per-light cache)
+  uint pad;
+};
+
+// sum.comp: out[i] = sum over slots s < slots of cache[s * count + i] (per-light contributions
+// kept between frames, so an unchanged light is neither re-shadowed nor re-shaded).
+#define SUM_BIND_CACHE 0
+#define SUM_BIND_OUTPUT 1
+struct SumPush {
+  uint count;
+  uint slots;
+  uint pad0, pad1;
 };
 
 // composite.comp: pixel = mean of its S sub-samples' direct + indirect.

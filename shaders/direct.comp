@@ -91,7 +91,7 @@ void main() {
   vec3 sum = vec3(0.0);
   if (q.background == 0u) {
     Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
-    for (uint k = 0u; k < pc.lights; ++k) {
+    for (uint k = pc.light_first; k < pc.light_first + pc.lights; ++k) {
       GpuLight l = lights[k];
       uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
       vec3 acc = vec3(0.0);
@@ -103,5 +103,5 @@ void main() {
       sum += acc / float(side * side);
     }
   }
-  radiance[i] = vec4(sum, 0.0);
+  radiance[pc.out_offset + i] = vec4(sum, 0.0);
 }

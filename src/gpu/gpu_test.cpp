@@ -183,6 +183,30 @@ TEST(GpuRelighter, NoShadowAcneAtGrazingAngles) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
+  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  std::vector<Light> lights = fc.scene.lights;
+  Image a = g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 2u);
+  Image b = g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 0u);
+  EXPECT_EQ(a.data, b.data);
+  lights[1].position.x += 0.05f;  // move one light
+  Image c = g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 1u);
+  // The cached result equals a from-scratch frame.
+  gpu::GpuRelighter fresh(*ctx, fc.scene, fc.t);
+  EXPECT_EQ(fresh.render(lights, {}).data, c.data);
+  gpu::GpuFrameOptions no_shadows;
+  no_shadows.shadows = false;
+  g.render(lights, no_shadows);
+  EXPECT_EQ(g.lights_recomputed(), 2u);  // a frame setting changed: everything
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 TEST(GpuRelighter, DisabledAndZeroLightsGiveBlackFrames) {
   auto ctx = make_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";

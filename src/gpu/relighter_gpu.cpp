@@ -6,6 +6,7 @@
 #include "common.h"
 #include "composite.spv.h"
 #include "direct.spv.h"
+#include "sum.spv.h"
 #include "gpu/bvh.h"
 #include "scene/shading.h"
 
@@ -14,10 +15,14 @@ namespace relight::gpu {
 static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
 static_assert(sizeof(DirectPush) == 32);
+static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
 namespace {
 constexpr uint32_t kMaxLights = 1024;
+// Lights whose contributions are cached between frames; with more enabled lights every light
+// is recomputed every frame.
+constexpr uint32_t kCacheSlots = 8;
 uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
 }  // namespace
@@ -28,9 +33,20 @@ struct GpuRelighter::Impl {
   float eps;
   size_t views, gathers, pixels;
   GpuTransfer transfer;
-  ComputePipeline direct, composite;
+  ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
+  std::unique_ptr<Buffer> view_cache, gather_cache;
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
+  VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
+  VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
+  // What each cache slot holds: the light (as uploaded) and the frame settings it was made with.
+  struct Slot {
+    bool valid = false;
+    GpuLight light;
+    uint32_t rect_side = 0, shadows = 0;
+  };
+  Slot slots[kCacheSlots];
+  uint32_t relit = 0;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
 
@@ -43,7 +59,8 @@ struct GpuRelighter::Impl {
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
         transfer(c, tr),
         direct(c, kDirectSpv, sizeof(kDirectSpv) / 4, 5, sizeof(DirectPush), "direct"),
-        composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite") {}
+        composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite"),
+        sum(c, kSumSpv, sizeof(kSumSpv) / 4, 2, sizeof(SumPush), "sum") {}
 };
 
 GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t)
@@ -93,6 +110,12 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.view_set = m.direct.bind({m.view_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.view_direct.get()});
   m.gather_set = m.direct.bind({m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), &m.transfer.d_buffer()});
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get()});
+  m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
+  m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
+  m.view_cache_set = m.direct.bind({m.view_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.view_cache.get()});
+  m.gather_cache_set = m.direct.bind({m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.gather_cache.get()});
+  m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get()});
+  m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer()});
 
   // Static AOVs from the view samples (the same averaging as the CPU path).
   const int W = t.view.width, H = t.view.height, S = t.view.spp;
@@ -115,6 +138,8 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
 }
 
 GpuRelighter::~GpuRelighter() = default;
+
+uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }
 
@@ -143,22 +168,53 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   Commands cmd(m.ctx);
   VkCommandBuffer cb = cmd.begin();
   cmd.timestamp("start");
-  DirectPush dp{static_cast<uint32_t>(m.views), static_cast<uint32_t>(gl.size()),
-                static_cast<uint32_t>(rect_side(o.rect_samples)), o.shadows ? 1u : 0u, m.eps, 0, 0, 0};
-  if (!gl.empty()) {
-    m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
-  } else {
+  const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples)), shadows = o.shadows ? 1u : 0u;
+  const uint32_t nl = static_cast<uint32_t>(gl.size());
+  m.relit = 0;
+  if (nl == 0) {
     vkCmdFillBuffer(cb, m.view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
-  }
-  cmd.timestamp("direct at view samples");
-  dp.count = static_cast<uint32_t>(m.gathers);
-  if (!gl.empty()) {
-    m.direct.dispatch(cb, m.gather_set, &dp, groups(m.gathers));
-  } else {
     vkCmdFillBuffer(cb, m.transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
+    cmd.barrier();
+    cmd.timestamp("direct light");
+  } else if (nl > kCacheSlots) {
+    // Too many lights to cache: all of them, every frame.
+    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0};
+    m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
+    dp.count = static_cast<uint32_t>(m.gathers);
+    m.direct.dispatch(cb, m.gather_set, &dp, groups(m.gathers));
+    cmd.barrier();
+    cmd.timestamp("direct light");
+    m.relit = nl;
+    for (auto& slot : m.slots) slot.valid = false;
+  } else {
+    // Re-shadow and re-shade only the lights whose parameters changed since the last frame.
+    for (uint32_t k = 0; k < nl; ++k) {
+      Impl::Slot& slot = m.slots[k];
+      if (slot.valid && slot.rect_side == side && slot.shadows == shadows &&
+          std::memcmp(&slot.light, &gl[k], sizeof(GpuLight)) == 0)
+        continue;
+      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, shadows, m.eps, k,
+                    k * static_cast<uint32_t>(m.views), 0};
+      m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views));
+      dp.count = static_cast<uint32_t>(m.gathers);
+      dp.out_offset = k * static_cast<uint32_t>(m.gathers);
+      m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers));
+      slot.valid = true;
+      slot.light = gl[k];
+      slot.rect_side = side;
+      slot.shadows = shadows;
+      ++m.relit;
+    }
+    for (uint32_t k = nl; k < kCacheSlots; ++k) m.slots[k].valid = false;
+    cmd.barrier();
+    cmd.timestamp("direct light (changed lights)");
+    SumPush sp{static_cast<uint32_t>(m.views), nl, 0, 0};
+    m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views));
+    sp.count = static_cast<uint32_t>(m.gathers);
+    m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers));
+    cmd.barrier();
+    cmd.timestamp("sum of lights");
   }
-  cmd.barrier();
-  cmd.timestamp("direct at gather samples");
   m.transfer.record(cmd, o.multibounce);
   CompositePush cp{static_cast<uint32_t>(m.pixels), static_cast<uint32_t>(m.t.view.spp), std::exp2(o.exposure), 0};
   m.composite.dispatch(cb, m.comp_set, &cp, groups(m.pixels));

@@ -3,8 +3,9 @@
 //   direct(view samples) -> direct(gather samples) = D -> transfer stage (Haar, M, Haar, F)
 //   -> composite (exposure) -> read-back.
 // Uploaded once: view and gather samples, the shadow BVH, F and M. Per frame only the light
-// parameters go up. Disabled lights are not uploaded (they cost nothing); background samples
-// are skipped; background pixels have no F rows.
+// parameters go up. Disabled lights are not uploaded (they cost nothing); a light whose
+// parameters did not change since the last frame is not re-shadowed (its contribution is
+// cached); background samples are skipped; background pixels have no F rows.
 #include <memory>
 #include <string>
 #include <utility>
@@ -32,6 +33,8 @@ class GpuRelighter {
   Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,
                std::vector<std::pair<std::string, double>>* timings = nullptr);
   size_t uploaded_bytes() const;
+  // Lights whose direct light the last frame recomputed (the others were unchanged: cached).
+  uint32_t lights_recomputed() const;
 
  private:
   struct Impl;
