@@ -1,2 +1,3 @@
-add_executable(relight main.cpp)
+add_executable(relight main.cpp bench.cpp)
+target_include_directories(relight PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(relight PRIVATE relight_reference relight_transfer relight_gpu CLI11::CLI11 TBB::tbb)

@@ -8,6 +8,7 @@
 
 #include "core/display.h"
 #include "core/error.h"
+#include "app/bench.h"
 #include "core/metrics.h"
 #include "gpu/relighter_gpu.h"
 #include "gather/gather_samples.h"
@@ -386,6 +387,22 @@ int main(int argc, char** argv) {
   cmp->add_option("--failrelative", cmp_failrel, "Fail if relRMSE exceeds this");
   cmp->add_flag("--json", cmp_json, "Print the metrics as JSON");
 
+  int bo_width = 0, bo_height = 0;
+  // bench
+  auto* bch = app.add_subcommand("bench", "Frame timings with moving lights, per stage, GPU and CPU, vs the bandwidth bound");
+  std::string bch_scene, bch_xfer, bch_device = "both";
+  int bch_coeffs = 0;
+  BenchOptions bo;
+  bch->add_option("scene", bch_scene, "Scene file")->required();
+  bch->add_option("--transfer", bch_xfer, "Transfer file")->required();
+  bch->add_option("--frames", bo.frames, "GPU frames to time")->check(CLI::Range(1, 100000))->capture_default_str();
+  bch->add_option("--cpu-frames", bo.cpu_frames, "CPU frames to time")->check(CLI::Range(1, 100000))->capture_default_str();
+  bch->add_option("--lights", bo.lights, "Lights moving every frame")->check(CLI::Range(1, 64))->capture_default_str();
+  bch->add_option("--device", bch_device, "gpu, cpu or both")->capture_default_str();
+  bch->add_option("--coeffs", bch_coeffs, "Use at most K coefficients per F row")->check(CLI::Range(1, 1 << 24));
+  bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
+  bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -407,6 +424,17 @@ int main(int argc, char** argv) {
     if (*pre) return cmd_precompute(pre_scene, pre_out, ps, pre_rows, pre_w, pre_h, quiet);
     if (*mrg) return cmd_merge(mrg_out, mrg_parts);
     if (*inf) return cmd_info(inf_path);
+    if (*bch) {
+      if (bch_device != "gpu" && bch_device != "cpu" && bch_device != "both")
+        fail("", "--device", "'" + bch_device + "' is not one of gpu, cpu, both");
+      bo.gpu = bch_device != "cpu";
+      bo.cpu = bch_device != "gpu";
+      Scene scene = load_scene(bch_scene, {bo_width, bo_height, 0});
+      Transfer t = load_transfer(bch_xfer);
+      check_transfer_for(t, scene, bch_xfer);
+      if (bch_coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(bch_coeffs));
+      return run_bench(scene, t, bo);
+    }
     if (*cmp) return cmd_compare(cmp_a, cmp_b, cmp_channels, cmp_fail, cmp_failrel, cmp_json);
     if (*ren) {
       ro.multibounce = !ren_single;

@@ -139,6 +139,8 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
 
 GpuRelighter::~GpuRelighter() = default;
 
+const GpuTransfer& GpuRelighter::transfer() const { return impl_->transfer; }
+
 uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }

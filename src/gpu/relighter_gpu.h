@@ -33,6 +33,7 @@ class GpuRelighter {
   Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,
                std::vector<std::pair<std::string, double>>* timings = nullptr);
   size_t uploaded_bytes() const;
+  const GpuTransfer& transfer() const;
   // Lights whose direct light the last frame recomputed (the others were unchanged: cached).
   uint32_t lights_recomputed() const;
 

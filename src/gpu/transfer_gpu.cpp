@@ -128,6 +128,15 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::mak
 
 GpuTransfer::~GpuTransfer() = default;
 
+size_t GpuTransfer::f_stream_bytes() const {
+  const Impl& m = *impl_;
+  return m.f_headers->size() + m.f_words->size() + m.f_targets->size() + m.pixels * 16;
+}
+size_t GpuTransfer::m_stream_bytes() const {
+  const Impl& m = *impl_;
+  return m.m_headers->size() + m.m_words->size() + m.m_targets->size() + m.N * 32;
+}
+
 const Buffer& GpuTransfer::d_buffer() const { return *impl_->d; }
 const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
 

@@ -21,6 +21,10 @@ class GpuTransfer {
   std::vector<Vec3> indirect(const std::vector<Vec3>& D, bool multibounce,
                              std::vector<std::pair<std::string, double>>* timings = nullptr);
   size_t uploaded_bytes() const { return uploaded_; }
+  // Bytes the F multiply must stream per frame (row headers, packed words, target offsets,
+  // the output), not counting the Haar coefficients it gathers from (they stay in cache).
+  size_t f_stream_bytes() const;
+  size_t m_stream_bytes() const;
 
   // For a frame recorded by the caller: D lives in d_buffer() (vec4 per gather sample); record()
   // appends the transfer stage; indirect_buffer() then holds vec4 indirect radiance per pixel.

@@ -1,5 +1,6 @@
 #include "gpu/vulkan.h"
 
+#include <algorithm>
 #include <cstring>
 
 namespace relight::gpu {
@@ -381,6 +382,25 @@ std::vector<std::pair<std::string, double>> Commands::timings() const {
   for (size_t i = 1; i < stamps_.size(); ++i)
     out.emplace_back(labels_[i], (stamps_[i] - stamps_[i - 1]) * ctx_.timestamp_period_ns() * 1e-6);
   return out;
+}
+
+double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats) {
+  Buffer a(ctx, bytes, false), b(ctx, bytes, false);
+  std::vector<double> rates;
+  for (int r = 0; r < repeats + 1; ++r) {
+    Commands cmd(ctx, 4);
+    VkCommandBuffer cb = cmd.begin();
+    cmd.timestamp("start");
+    VkBufferCopy region{0, 0, bytes};
+    vkCmdCopyBuffer(cb, a.handle(), b.handle(), 1, &region);
+    cmd.timestamp("copy");
+    cmd.submit_and_wait();
+    double ms = cmd.timings().at(0).second;
+    if (r > 0 && ms > 0) rates.push_back(2.0 * bytes / (ms * 1e-3));  // first run warms up
+  }
+  if (rates.empty()) return 0;
+  std::sort(rates.begin(), rates.end());
+  return rates[rates.size() / 2];
 }
 
 }  // namespace relight::gpu

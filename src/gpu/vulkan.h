@@ -112,6 +112,10 @@ class ComputePipeline {
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
 };
 
+// Streaming bandwidth as the device sees it: median of `repeats` copies of a `bytes`-sized
+// device-local buffer, timed with GPU timestamps; returns bytes moved (read + write) per second.
+double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats);
+
 // Records one command buffer, submits it and waits. Timestamps mark named stages.
 class Commands {
  public:

@@ -1,0 +1,17 @@
+#pragma once
+#include "scene/scene.h"
+#include "transfer/transfer.h"
+
+namespace relight {
+
+struct BenchOptions {
+  int frames = 20;
+  int cpu_frames = 5;
+  int lights = 4;
+  bool gpu = true, cpu = true;
+};
+
+// Prints per-frame and per-stage timings; see bench.cpp.
+int run_bench(const Scene& scene, Transfer& transfer, const BenchOptions& options);
+
+}  // namespace relight
