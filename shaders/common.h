@@ -12,6 +12,9 @@ using uint = uint32_t;
 
 // Workgroup sizes (local_size_x) of every compute pass.
 #define RELIGHT_WG 64
+// rows.comp gives each target one subgroup; devices with larger subgroups than a workgroup
+// are not used.
+#define RELIGHT_MAX_SUBGROUP 64
 
 // Haar pass (haar_forward.comp): one level of the tree, bottom-up.
 // bindings: 0 nodes (HaarNode[]), 1 level node ids (uint[]), 2 input D (vec4 per sample),

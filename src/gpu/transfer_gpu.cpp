@@ -142,6 +142,9 @@ const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
 
 void GpuTransfer::record(Commands& cmd, bool multibounce) {
   Impl& m = *impl_;
+  // rows.comp: one subgroup per target.
+  const size_t per_group = std::max<size_t>(1, RELIGHT_WG / m.ctx.subgroup_size());
+  auto row_groups = [&](size_t targets) { return static_cast<uint32_t>((targets + per_group - 1) / per_group); };
   VkCommandBuffer cb = cmd.handle();
   auto haar = [&](VkDescriptorSet set) {
     for (size_t l = 0; l < m.levels.size(); ++l) {
@@ -154,7 +157,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
     haar(m.haar_d);
     cmd.timestamp("haar(D)");
     RowsPush mp{static_cast<uint32_t>(m.N), 0, 0, 0};
-    m.rows.dispatch(cb, m.m_set, &mp, groups(m.N));
+    m.rows.dispatch(cb, m.m_set, &mp, row_groups(m.N));
     cmd.barrier();
     cmd.timestamp("M multiply");
   } else {
@@ -166,7 +169,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
   haar(m.haar_dp);
   cmd.timestamp("haar(D')");
   RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
-  m.rows.dispatch(cb, m.f_set, &fp, groups(m.pixels));
+  m.rows.dispatch(cb, m.f_set, &fp, row_groups(m.pixels));
   cmd.barrier();
   cmd.timestamp("F multiply");
 }

@@ -1,5 +1,7 @@
 #include "gpu/vulkan.h"
 
+#include "common.h"
+
 #include <algorithm>
 #include <cstring>
 
@@ -97,12 +99,22 @@ Context::Context(const ContextOptions& options) {
     int family = -1;
     for (uint32_t q = 0; q < nq; ++q)
       if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && family < 0) family = static_cast<int>(q);
+    VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    p2.pNext = &sub;
+    vkGetPhysicalDeviceProperties2(devices[i], &p2);
+    const bool subgroups = (sub.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                           (sub.supportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT) &&
+                           sub.subgroupSize >= 1 && sub.subgroupSize <= RELIGHT_MAX_SUBGROUP;
     int score = -1;
     if (p.apiVersion < VK_API_VERSION_1_2) {
       r.reason = "rejected: Vulkan " + std::to_string(VK_VERSION_MAJOR(p.apiVersion)) + "." +
                  std::to_string(VK_VERSION_MINOR(p.apiVersion)) + " < 1.2";
     } else if (family < 0) {
       r.reason = "rejected: no compute queue";
+    } else if (!subgroups) {
+      r.reason = "rejected: no subgroup arithmetic in compute shaders (subgroup size " +
+                 std::to_string(sub.subgroupSize) + ")";
     } else if (!options.device.empty() && r.name.find(options.device) == std::string::npos) {
       r.reason = "rejected: name does not contain '" + options.device + "'";
     } else {
@@ -117,6 +129,7 @@ Context::Context(const ContextOptions& options) {
       best_score = score;
       best = i;
       family_ = static_cast<uint32_t>(family);
+      subgroup_size_ = sub.subgroupSize;
     }
   }
   if (best_score < 0) {

@@ -41,6 +41,7 @@ class Context {
   VkCommandPool pool() const { return pool_; }
   const std::string& name() const { return name_; }
   float timestamp_period_ns() const { return timestamp_period_; }
+  uint32_t subgroup_size() const { return subgroup_size_; }
   const std::vector<DeviceReport>& devices() const { return reports_; }
   // Messages the validation layer reported (warnings and errors), in order.
   const std::vector<std::string>& validation_messages() const { return messages_; }
@@ -62,6 +63,7 @@ class Context {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   uint32_t family_ = 0;
   float timestamp_period_ = 1;
+  uint32_t subgroup_size_ = 1;
   std::string name_;
   std::vector<DeviceReport> reports_;
   std::vector<std::string> messages_;
