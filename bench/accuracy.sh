@@ -19,7 +19,7 @@ if [ $quick = 1 ]; then
   OUT=${OUT:-bench/out/accuracy-quick}; W=64; H=64; SPP=64; SPP_NOISE=16
   PRE="--gather 512 --paths 64 --gather-paths 16"; KS="64 32"; KMAX=64; WALL=32
 else
-  OUT=${OUT:-bench/out/accuracy}; W=512; H=512; SPP=16384; SPP_NOISE=1024
+  OUT=${OUT:-bench/out/accuracy}; W=512; H=512; SPP=16384; SPP_NOISE=${SPP_NOISE:-1024}
   PRE=""; KS="1024 256 128 64 32"; KMAX=1024; WALL=128
 fi
 mkdir -p "$OUT"
@@ -31,7 +31,8 @@ metric() {  # metric TEST REF CHANNELS FIELD
 }
 
 # References (and a low-spp one of the bundled setup to measure the reference's own noise).
-# SPP_MOVED may lower the moved setup's reference sample count (its noise is then larger).
+# SPP_MOVED, SPP_SMALL (the K = all film) and SPP_NOISE may lower reference sample counts
+# to fit a time budget; the report states the counts used.
 declare -A ref_spp=([bundled]=$SPP [moved]=${SPP_MOVED:-$SPP})
 for setup in bundled moved; do
   ref="$OUT/ref_${setup}.exr"
@@ -87,7 +88,7 @@ size_args="--width $WALL --height $WALL"
 ref_suffix="_small"
 for setup in bundled moved; do
   ref="$OUT/ref_${setup}_small.exr"
-  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp $SPP --seed 11 $size_args --no-png
+  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${SPP_SMALL:-$SPP} --seed 11 $size_args --no-png
 done
 s=$(precompute "$OUT/all.xfer" $size_args --coeffs 0 --coeffs-m 0)
 K=all run_variant "all_${WALL}px" "$OUT/all.xfer" "$s"
@@ -99,7 +100,7 @@ beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty
   echo "# Accuracy: CPU relighting vs path-traced reference"
   echo
   echo "Cornell box ${W}x${H}; references: bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
-  echo "(K = all: ${WALL}x${WALL}, ${SPP} spp); machine: $(nproc) cores, $(uname -m)."
+  echo "(K = all: ${WALL}x${WALL}, ${SPP_SMALL:-$SPP} spp); machine: $(nproc) cores, $(uname -m)."
   echo "Reference noise (from a ${SPP_NOISE}-spp render, scaled to ${SPP} spp):"
   echo "beauty $(echo "$beauty_noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7),"
   echo "indirect $(echo "$noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7) (relRMSE)."
