@@ -24,3 +24,8 @@ target_link_libraries(scene_test PRIVATE PkgConfig::OIIO)
 relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)
 set_tests_properties(cli PROPERTIES LABELS e2e)
+
+# The benchmark harness itself (quick mode, tiny sizes): a smoke test, not a timed test.
+add_test(NAME bench_accuracy_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/accuracy.sh --quick)
+set_tests_properties(bench_accuracy_quick PROPERTIES LABELS bench
+  ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;OUT=${CMAKE_BINARY_DIR}/bench-accuracy-quick")
