@@ -34,6 +34,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Vulkan REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+find_package(glslang CONFIG REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/scene)

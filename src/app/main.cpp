@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "app/bench.h"
 #include "core/metrics.h"
+#include "gpu/display_gpu.h"
 #include "gpu/relighter_gpu.h"
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
@@ -53,8 +54,10 @@ void check_exr_path(const std::string& out) {
   if (ext != ".exr") fail(out, "", "output must be an .exr file");
 }
 
-// EXR with all AOVs, then the PNG preview of the beauty through the display transform.
-void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet) {
+// EXR with all AOVs, then the PNG preview of the beauty through the display transform (on the
+// GPU when a context is given: OCIO's own shader).
+void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
+                   const gpu::Context* gpu_ctx = nullptr) {
   Display display(io.display);  // validate the display before spending time writing
   write_exr(out, img, display.input_colorspace());
   if (io.no_png) return;
@@ -62,7 +65,11 @@ void write_outputs(const Image& img, const std::string& out, const ImageOptions&
   std::vector<float> rgb(static_cast<size_t>(img.width) * img.height * 3);
   for (size_t i = 0; i < rgb.size() / 3; ++i)
     for (int c = 0; c < 3; ++c) rgb[3 * i + c] = img.data[i * img.nc() + c];
-  display.apply(rgb);
+  if (gpu_ctx) {
+    gpu::GpuDisplay(*gpu_ctx, display).apply(rgb);
+  } else {
+    display.apply(rgb);
+  }
   write_png(png, img.width, img.height, rgb);
   if (!quiet) std::fprintf(stderr, "wrote %s and %s (%s)\n", out.c_str(), png.c_str(), display.description().c_str());
 }
@@ -195,8 +202,10 @@ int cmd_render(const std::string& scene_path, const std::string& xfer, const std
   Image img;
   double frame = 0;
   std::string where = "cpu";
+  std::unique_ptr<gpu::Context> ctx_holder;
   if (use_gpu) {
-    gpu::Context ctx;
+    ctx_holder = std::make_unique<gpu::Context>();
+    gpu::Context& ctx = *ctx_holder;
     where = "gpu: " + ctx.name();
     t0 = std::chrono::steady_clock::now();
     gpu::GpuRelighter relighter(ctx, scene, t);
@@ -232,7 +241,7 @@ int cmd_render(const std::string& scene_path, const std::string& xfer, const std
                    double(st.shadow_rays), st.negative_pixels,
                    100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
   }
-  write_outputs(img, out, io, quiet);
+  write_outputs(img, out, io, quiet, ctx_holder.get());
   std::fprintf(stderr, "render (%s): %dx%d, frame %.3f s (transfer load %.2f s)\n", where.c_str(),
                img.width, img.height, frame, load);
   return 0;

@@ -64,6 +64,7 @@ const char* Display::builtin_config() { return kBuiltinConfig; }
 
 struct Display::Impl {
   OCIO::ConstConfigRcPtr config;
+  OCIO::ConstProcessorRcPtr processor;
   OCIO::ConstCPUProcessorRcPtr cpu;
   std::string source, input, display, view;
 };
@@ -115,7 +116,8 @@ Display::Display(const DisplayOptions& options) : impl_(std::make_unique<Impl>()
     t->setSrc(impl_->input.c_str());
     t->setDisplay(impl_->display.c_str());
     t->setView(impl_->view.c_str());
-    impl_->cpu = cfg->getProcessor(t)->getDefaultCPUProcessor();
+    impl_->processor = cfg->getProcessor(t);
+    impl_->cpu = impl_->processor->getDefaultCPUProcessor();
   } catch (const OCIO::Exception& e) {
     fail(impl_->source, "", std::string("OCIO: ") + e.what());
   }
@@ -127,6 +129,22 @@ void Display::apply(std::vector<float>& rgb) const {
   if (rgb.empty()) return;
   OCIO::PackedImageDesc desc(rgb.data(), static_cast<long>(rgb.size() / 3), 1, 3);
   impl_->cpu->apply(desc);
+}
+
+std::string Display::gpu_shader(const std::string& function) const {
+  try {
+    auto desc = OCIO::GpuShaderDesc::CreateShaderDesc();
+    desc->setLanguage(OCIO::GPU_LANGUAGE_GLSL_4_0);
+    desc->setFunctionName(function.c_str());
+    desc->setResourcePrefix("ocio_");
+    impl_->processor->getDefaultGPUProcessor()->extractGpuShaderInfo(desc);
+    if (desc->getNumTextures() || desc->getNum3DTextures() || desc->getNumUniforms())
+      fail(impl_->source, impl_->display + " / " + impl_->view,
+           "this display transform needs LUT textures or uniforms, which the GPU display pass does not bind");
+    return desc->getShaderText();
+  } catch (const OCIO::Exception& e) {
+    fail(impl_->source, "", std::string("OCIO GPU shader: ") + e.what());
+  }
 }
 
 const std::string& Display::input_colorspace() const { return impl_->input; }

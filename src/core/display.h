@@ -26,6 +26,11 @@ class Display {
   const std::string& input_colorspace() const;
   std::string description() const;  // "config: display / view"
 
+  // OCIO's own GPU shader for this display transform: GLSL 4.0 source defining
+  // `vec4 <function>(vec4)`. Fails (naming the config) if the transform needs LUT textures or
+  // uniforms, which relight's compute path does not bind.
+  std::string gpu_shader(const std::string& function) const;
+
   // The built-in config text (for tests and `relight` users who want to extend it).
   static const char* builtin_config();
 

@@ -2,6 +2,9 @@
 // validation message fails the test.
 #include <gtest/gtest.h>
 
+#include "core/rng.h"
+
+#include "gpu/display_gpu.h"
 #include "gpu/relighter_gpu.h"
 #include "gpu/transfer_gpu.h"
 #include "gpu/vulkan.h"
@@ -205,6 +208,38 @@ TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) {
   g.render(lights, no_shadows);
   EXPECT_EQ(g.lights_recomputed(), 2u);  // a frame setting changed: everything
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+void check_display(const DisplayOptions& o) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  Display d(o);
+  gpu::GpuDisplay g(*ctx, d);
+  std::vector<float> cpu;
+  Rng rng(9, 9);
+  for (int i = 0; i < 3000; ++i) cpu.push_back(i < 30 ? i * 0.1f - 0.5f : std::exp2(rng.uniform() * 16 - 10));
+  std::vector<float> gpu_rgb = cpu;
+  d.apply(cpu);
+  g.apply(gpu_rgb);
+  double worst = 0;
+  for (size_t i = 0; i < cpu.size(); ++i) worst = std::max(worst, double(std::fabs(cpu[i] - gpu_rgb[i])));
+  EXPECT_LE(worst, 1e-3) << d.description();
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+TEST(GpuDisplay, BuiltinConfigMatchesOcioCpu) {
+  unsetenv("OCIO");
+  check_display({});
+}
+
+TEST(GpuDisplay, StudioAcesViewMatchesOcioCpu) {
+  const std::string studio = test::source_dir() + "/../shared/ocio/cg-config.ocio";
+  if (!std::filesystem::exists(studio)) GTEST_SKIP() << "no shared studio config";
+  DisplayOptions o;
+  o.config = studio;
+  o.display = "sRGB - Display";
+  o.view = "ACES 1.0 - SDR Video";
+  check_display(o);
 }
 
 TEST(GpuRelighter, DisabledAndZeroLightsGiveBlackFrames) {
