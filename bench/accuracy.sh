@@ -31,68 +31,79 @@ metric() {  # metric TEST REF CHANNELS FIELD
 }
 
 # References (and a low-spp one of the bundled setup to measure the reference's own noise).
-# SPP_MOVED, SPP_SMALL (the K = all film) and SPP_NOISE may lower reference sample counts
-# to fit a time budget; the report states the counts used.
+# PHASE=outputs precomputes and renders only; PHASE=report renders missing references and
+# compares; default: both. Existing .xfer files (and their recorded precompute times) and
+# renders are reused, so a run can be split around long reference renders.
+PHASE=${PHASE:-all}
+
+precompute() {  # precompute XFER [args...]: writes XFER and XFER.seconds
+  local xfer=$1; shift
+  [ -s "$xfer" ] && [ -s "$xfer.seconds" ] && return 0
+  local t0 t1
+  t0=$(date +%s.%N)
+  "$R" -q precompute scenes/cornell_box.json -o "$xfer" $PRE "$@" >/dev/null 2>&1
+  t1=$(date +%s.%N)
+  echo "$t1 - $t0" | bc >"$xfer.seconds"
+}
+
+render() {  # render NAME XFER SIZE_ARGS [args...]: writes $OUT/SETUP_NAME.exr and .log
+  local name=$1 xfer=$2 sz=$3; shift 3
+  for setup in bundled moved; do
+    local out="$OUT/${setup}_${name}.exr" t0 t1
+    [ -s "$out" ] && continue
+    t0=$(date +%s.%N)
+    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --device cpu --no-png --stats "$@" $sz \
+      2>"$OUT/${setup}_${name}.log"
+    t1=$(date +%s.%N)
+    echo "$t1 - $t0" | bc >"$OUT/${setup}_${name}.seconds"
+  done
+}
+
+variants="default"
+for K in $KS; do variants="$variants K$K"; done
+if [ "$PHASE" != report ]; then
+  precompute "$OUT/default.xfer" $size
+  render default "$OUT/default.xfer" "$size"
+  precompute "$OUT/kmax.xfer" $size --coeffs $KMAX
+  for K in $KS; do render "K$K" "$OUT/kmax.xfer" "$size" --coeffs $K; done
+  small="--width $WALL --height $WALL"
+  precompute "$OUT/all.xfer" $small --coeffs 0 --coeffs-m 0
+  render "all_${WALL}px" "$OUT/all.xfer" "$small"
+fi
+[ "$PHASE" = outputs ] && exit 0
+
+# References (and a low-spp one of the bundled setup to measure the reference's own noise).
+# SPP_MOVED, SPP_SMALL (the K = all film) and SPP_NOISE may lower reference sample counts to
+# fit a time budget; the report states the counts used.
 declare -A ref_spp=([bundled]=$SPP [moved]=${SPP_MOVED:-$SPP})
 for setup in bundled moved; do
   ref="$OUT/ref_${setup}.exr"
   [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${ref_spp[$setup]} --seed 11 $size --no-png
+  ref="$OUT/ref_${setup}_small.exr"
+  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${SPP_SMALL:-$SPP} --seed 11 --width $WALL --height $WALL --no-png
 done
 [ -s "$OUT/ref_bundled_noise.exr" ] ||
   "$R" -q reference scenes/cornell_box.json -o "$OUT/ref_bundled_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
 
 csv="$OUT/accuracy.csv"
-echo "setup,variant,K,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib,negative_pixels,negative_energy_pct" >"$csv"
-
-run_variant() {  # run_variant NAME XFER PRECOMPUTE_S [render args...]
-  local name=$1 xfer=$2 pre_s=$3; shift 3
-  local mib
-  mib=$(du -m "$xfer" | cut -f1)
+echo "setup,variant,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib,negative_pixels,negative_energy_pct" >"$csv"
+for v in $variants "all_${WALL}px"; do
+  case $v in
+    default) xfer=default; suffix="" ;;
+    all_*) xfer=all; suffix="_small" ;;
+    *) xfer=kmax; suffix="" ;;
+  esac
   for setup in bundled moved; do
-    local out="$OUT/${setup}_${name}.exr" t0 t1
-    t0=$(date +%s.%N)
-    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --no-png --stats "$@" $size_args 2>"$OUT/render.log"
-    t1=$(date +%s.%N)
-    local ref="$OUT/ref_${setup}${ref_suffix}.exr"
-    local neg
-    neg=$(sed -nE 's/.*clamped at ([0-9]+) pixels, ([0-9.e+-]+)%.*/\1,\2/p' "$OUT/render.log")
-    printf '%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n' "$setup" "$name" "${K:-}" \
+    out="$OUT/${setup}_${v}.exr"
+    ref="$OUT/ref_${setup}${suffix}.exr"
+    neg=$(sed -nE 's/.*clamped at ([0-9]+) pixels, ([0-9.e+-]+)%.*/\1,\2/p' "$OUT/${setup}_${v}.log")
+    mib=$(du -m "$OUT/$xfer.xfer" 2>/dev/null | cut -f1)
+    printf '%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n' "$setup" "$v" \
       "$(metric "$out" "$ref" beauty relrmse)" "$(metric "$out" "$ref" direct relrmse)" \
       "$(metric "$out" "$ref" indirect relrmse)" "$(metric "$out" "$ref" indirect mean_ratio)" \
-      "$pre_s" "$(echo "$t1 - $t0" | bc)" "$mib" "$neg" >>"$csv"
+      "$(cat "$OUT/$xfer.xfer.seconds")" "$(cat "$OUT/${setup}_${v}.seconds")" "$mib" "$neg" >>"$csv"
   done
-}
-
-precompute() {  # precompute XFER [args...] -> seconds on stdout
-  local xfer=$1; shift
-  local t0 t1
-  t0=$(date +%s.%N)
-  "$R" -q precompute scenes/cornell_box.json -o "$xfer" $PRE "$@" >/dev/null 2>&1
-  t1=$(date +%s.%N)
-  echo "$t1 - $t0" | bc
-}
-
-size_args="$size"
-ref_suffix=""
-# The default settings.
-s=$(precompute "$OUT/default.xfer" $size)
-K=default run_variant default "$OUT/default.xfer" "$s"
-# One K = KMAX precompute, cut to each K at render time.
-s=$(precompute "$OUT/kmax.xfer" $size --coeffs $KMAX)
-for K in $KS; do
-  K=$K run_variant "K$K" "$OUT/kmax.xfer" "$s" --coeffs $K
 done
-rm -f "$OUT/kmax.xfer"
-# K = all (no truncation of F or M) at a smaller film, against a reference at that size.
-size_args="--width $WALL --height $WALL"
-ref_suffix="_small"
-for setup in bundled moved; do
-  ref="$OUT/ref_${setup}_small.exr"
-  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${SPP_SMALL:-$SPP} --seed 11 $size_args --no-png
-done
-s=$(precompute "$OUT/all.xfer" $size_args --coeffs 0 --coeffs-m 0)
-K=all run_variant "all_${WALL}px" "$OUT/all.xfer" "$s"
-rm -f "$OUT/all.xfer"
 
 noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" indirect relrmse)
 beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty relrmse)
@@ -107,7 +118,7 @@ beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty
   echo
   echo "| setup | variant | beauty relRMSE | direct | indirect | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB | negative px (energy %) |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
-  tail -n +2 "$csv" | while IFS=, read -r setup v k b d i m p f x np ne; do
+  tail -n +2 "$csv" | while IFS=, read -r setup v b d i m p f x np ne; do
     echo "| $setup | $v | $b | $d | $i | $m | $p | $f | $x | $np ($ne) |"
   done
 } >"$OUT/accuracy.md"
