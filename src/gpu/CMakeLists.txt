@@ -32,7 +32,7 @@ add_custom_target(relight_shaders DEPENDS ${headers})
 add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp bvh.cpp relighter_gpu.cpp display_gpu.cpp)
 add_dependencies(relight_gpu relight_shaders)
 target_include_directories(relight_gpu PRIVATE ${gen_dir} ${shader_dir})
-target_link_libraries(relight_gpu PUBLIC relight_core Vulkan::Vulkan relight_warnings)
+target_link_libraries(relight_gpu PUBLIC relight_transfer Vulkan::Vulkan relight_warnings)
 target_compile_definitions(relight_gpu PRIVATE RELIGHT_GPU_INTERNAL=1)
 target_link_libraries(relight_gpu PRIVATE glslang::glslang glslang::SPIRV
   glslang::glslang-default-resource-limits)

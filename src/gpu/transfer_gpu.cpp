@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "common.h"
+#include "transfer/haar.h"
 #include "haar_forward.spv.h"
 #include "rows.spv.h"
 
@@ -60,27 +61,18 @@ struct GpuTransfer::Impl {
 
 GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::make_unique<Impl>(ctx, t)) {
   Impl& m = *impl_;
+  // Haar tree: the CPU basis's own node records (one numbering, one set of weights), and the
+  // node ids of each level, leaves first then bottom-up.
+  const HaarBasis basis(t.gather.nodes);
   const auto& gn = t.gather.nodes;
-  // Haar tree: node records and the node ids of each level, leaves first.
   std::vector<HaarNode> nodes(gn.size());
   std::vector<int> depth(gn.size(), 0);
-  uint32_t next_coef = 1;
   int max_depth = 0;
   for (size_t i = 0; i < gn.size(); ++i) {
-    const GatherNode& g = gn[i];
-    HaarNode& h = nodes[i];
-    h.left = g.left;
-    h.right = g.right;
-    h.leaf = g.first;
-    h.coef = 0;
-    h.a = h.b = 0;
-    h.pad0 = h.pad1 = 0;
-    if (!g.leaf()) {
-      float nl = static_cast<float>(gn[g.left].count), nr = static_cast<float>(gn[g.right].count);
-      h.a = std::sqrt(nl / (nl + nr));
-      h.b = std::sqrt(nr / (nl + nr));
-      h.coef = next_coef++;  // the same numbering as HaarBasis
-      depth[g.left] = depth[g.right] = depth[i] + 1;
+    const HaarBasis::Node& b = basis.nodes()[i];
+    nodes[i] = {b.left, b.right, b.leaf, b.coef, b.a, b.b, 0, 0};
+    if (b.left >= 0) {
+      depth[b.left] = depth[b.right] = depth[i] + 1;
       max_depth = std::max(max_depth, depth[i] + 1);
     }
   }

@@ -27,13 +27,16 @@ class HaarBasis {
   // Number of leaves (gather samples) under coefficient k's support.
   uint32_t support(size_t k) const { return support_[k]; }
 
- private:
+  // The tree as the transforms use it (node order = GatherNode order): what the GPU uploads.
   struct Node {
     int32_t left, right;  // -1 for leaves
     uint32_t leaf;        // sample index for leaves
     uint32_t coef;        // coefficient index for internal nodes
-    float a, b;
+    float a, b;           // sqrt(n_L / n), sqrt(n_R / n)
   };
+  const std::vector<Node>& nodes() const { return nodes_; }
+
+ private:
   std::vector<Node> nodes_;
   std::vector<uint32_t> support_;
   size_t leaves_ = 0;
