@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build pkg-config
+  build-essential cmake ninja-build pkg-config bc
   libembree-dev libtbb-dev
   libopenimageio-dev libopencolorio-dev
   nlohmann-json3-dev libtinygltf-dev libstb-dev libtinyobjloader-dev libcli11-dev
