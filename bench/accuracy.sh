@@ -107,19 +107,30 @@ done
 
 noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" indirect relrmse)
 beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty relrmse)
+# The two references are independent: their difference has variance sigma^2 (1/n_ref + 1/n_noise),
+# so the reference's own relRMSE is diff / sqrt(n_ref / n_noise + 1).
+scale=$(echo "sqrt(${ref_spp[bundled]} / $SPP_NOISE + 1)" | bc -l)
+n_ind=$(echo "$noise / $scale" | bc -l)
+n_bty=$(echo "$beauty_noise / $scale" | bc -l)
 {
   echo "# Accuracy: CPU relighting vs path-traced reference"
   echo
   echo "Cornell box ${W}x${H}; references: bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
   echo "(K = all: ${WALL}x${WALL}, ${SPP_SMALL:-$SPP} spp); machine: $(nproc) cores, $(uname -m)."
-  echo "Reference noise (from a ${SPP_NOISE}-spp render, scaled to ${SPP} spp):"
-  echo "beauty $(echo "$beauty_noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7),"
-  echo "indirect $(echo "$noise / sqrt($SPP / $SPP_NOISE + 1)" | bc -l | cut -c1-7) (relRMSE)."
+  printf 'Bundled reference noise (relRMSE, measured against an independent %s-spp render): beauty %.4f, indirect %.4f.\n' \
+    "$SPP_NOISE" "$n_bty" "$n_ind"
+  echo "The 'noise removed' columns subtract it in quadrature: sqrt(e^2 - noise^2), the error against a converged reference."
   echo
-  echo "| setup | variant | beauty relRMSE | direct | indirect | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB | negative px (energy %) |"
-  echo "|---|---|---|---|---|---|---|---|---|---|"
+  echo "| setup | variant | beauty relRMSE | (noise removed) | direct | indirect | (noise removed) | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB | negative px (energy %) |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
   tail -n +2 "$csv" | while IFS=, read -r setup v b d i m p f x np ne; do
-    echo "| $setup | $v | $b | $d | $i | $m | $p | $f | $x | $np ($ne) |"
+    bc_=- ic_=-
+    if [ "$setup" = bundled ] && [ "${v#all_}" = "$v" ]; then
+      bc_=$(awk -v e="$b" -v n="$n_bty" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
+      ic_=$(awk -v e="$i" -v n="$n_ind" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
+    fi
+    printf '| %s | %s | %.4f | %s | %.4f | %.4f | %s | %.4f | %.0f | %.2f | %s | %s (%s) |\n' \
+      "$setup" "$v" "$b" "$bc_" "$d" "$i" "$ic_" "$m" "$p" "$f" "$x" "$np" "$ne"
   done
 } >"$OUT/accuracy.md"
 cat "$OUT/accuracy.md"
