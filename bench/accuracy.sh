@@ -19,8 +19,8 @@ if [ $quick = 1 ]; then
   OUT=${OUT:-bench/out/accuracy-quick}; W=64; H=64; SPP=64; SPP_NOISE=16
   PRE="--gather 512 --paths 64 --gather-paths 16"; KS="64 32"; KMAX=64; WALL=32
 else
-  OUT=${OUT:-bench/out/accuracy}; W=512; H=512; SPP=16384; SPP_NOISE=${SPP_NOISE:-1024}
-  PRE=""; KS="1024 256 128 64 32"; KMAX=1024; WALL=128
+  OUT=${OUT:-bench/out/accuracy}; W=512; H=512; SPP=${SPP_BUNDLED:-16384}; SPP_NOISE=${SPP_NOISE:-1024}
+  PRE=""; KS="1024 512 256 128 64 32"; KMAX=1024; WALL=128
 fi
 mkdir -p "$OUT"
 size="--width $W --height $H"
@@ -73,7 +73,7 @@ fi
 [ "$PHASE" = outputs ] && exit 0
 
 # References (and a low-spp one of the bundled setup to measure the reference's own noise).
-# SPP_MOVED, SPP_SMALL (the K = all film) and SPP_NOISE may lower reference sample counts to
+# SPP_BUNDLED, SPP_MOVED, SPP_SMALL (the K = all film) and SPP_NOISE may lower reference sample counts to
 # fit a time budget; the report states the counts used.
 declare -A ref_spp=([bundled]=$SPP [moved]=${SPP_MOVED:-$SPP})
 for setup in bundled moved; do
@@ -121,7 +121,7 @@ n_bty=$(echo "$beauty_noise / $scale" | bc -l)
     "$SPP_NOISE" "$n_bty" "$n_ind"
   echo "The 'noise removed' columns subtract it in quadrature: sqrt(e^2 - noise^2), the error against a converged reference."
   echo
-  echo "| setup | variant | beauty relRMSE | (noise removed) | direct | indirect | (noise removed) | indirect mean ratio | precompute s | frame s (cpu) | .xfer MiB | negative px (energy %) |"
+  echo "| setup | variant | beauty relRMSE | (noise removed) | direct | indirect | (noise removed) | indirect mean ratio | precompute s | render s (cpu, incl. load) | .xfer MiB | negative px (energy %) |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
   tail -n +2 "$csv" | while IFS=, read -r setup v b d i m p f x np ne; do
     bc_=- ic_=-

@@ -31,7 +31,7 @@ struct PrecomputeSettings {
   int paths = 1024;           // final-gather paths per pixel (split over its sub-samples)
   int gather_paths = 256;     // paths per gather sample for M
   int bounces = 16;           // bounces in M (0: single-bounce indirect only)
-  int coeffs = 256;           // K for F rows (0: keep all)
+  int coeffs = 512;           // K for F rows (0: keep all); 512 meets the accuracy targets (bench)
   int coeffs_m = 256;         // K for M rows (0: keep all)
   float kernel_radius = 2.0f; // interpolation kernel radius, in gather spacings
   // Coefficient importance |c_j| * sigma_j, with sigma_j the RMS of coefficient j of the direct
