@@ -61,5 +61,37 @@ expect_ok "$relight" samples "$cornell" --width 16 --height 16 --view-spp 2 --ga
 check "PLY dump" grep -q "element vertex 500" "$tmp/g.ply"
 check "view samples saved" test -s "$tmp/v.bin"
 
+# Transfer: precompute, info, render on both paths, slices + merge, compare's exit codes.
+tiny="--width 16 --height 16 --gather 200 --paths 8 --gather-paths 4 --coeffs 32 --coeffs-m 32"
+expect_ok "$relight" -q precompute "$cornell" -o "$tmp/t.xfer" $tiny
+expect_ok "$relight" info "$tmp/t.xfer"
+check "info names the film" grep -q "16x16" "$tmp/out"
+expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/cpu.exr" --width 16 --height 16 --device cpu
+expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/auto.exr" --width 16 --height 16
+check "render PNG" test -s "$tmp/cpu.png"
+expect_error 'another scene|film size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 17 --height 16
+expect_error 'device' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --device tpu
+total=$("$relight" info "$tmp/t.xfer" | sed -nE 's/^rows: +0:([0-9]+) of.*/\1/p')
+half=$((total / 2))
+expect_ok "$relight" -q precompute "$cornell" -o "$tmp/p1.xfer" $tiny --rows 0:$half
+expect_ok "$relight" -q precompute "$cornell" -o "$tmp/p2.xfer" $tiny --rows $half:$total
+expect_error 'slice' "$relight" -q render "$cornell" --transfer "$tmp/p1.xfer" -o "$tmp/x.exr" --width 16 --height 16
+expect_ok "$relight" merge -o "$tmp/m.xfer" "$tmp/p2.xfer" "$tmp/p1.xfer"
+check "merge is bit-identical to one-shot" cmp -s "$tmp/m.xfer" "$tmp/t.xfer"
+expect_error 'uncovered|not covered' "$relight" merge -o "$tmp/bad.xfer" "$tmp/p1.xfer"
+cp "$tmp/t.xfer" "$tmp/c.xfer"
+printf 'XXXX' | dd of="$tmp/c.xfer" bs=1 seek=5000 conv=notrunc status=none
+expect_error 'c\.xfer.*(checksum|corrupt)' "$relight" -q render "$cornell" --transfer "$tmp/c.xfer" -o "$tmp/x.exr" --width 16 --height 16
+check "nothing written after a failed render" test ! -e "$tmp/x.exr"
+"$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr" --failrelative 0 >/dev/null 2>&1
+check "compare: identical images pass (exit 0)" test $? -eq 0
+"$relight" compare "$tmp/ok.exr" "$tmp/cpu.exr" --failrelative 0.001 >/dev/null 2>&1
+check "compare: different sizes are an error (exit 2)" test $? -eq 2
+"$relight" -q reference "$cornell" -o "$tmp/r16.exr" --spp 1 --width 16 --height 16 --no-png >/dev/null 2>&1
+"$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --failrelative 1e-6 >/dev/null 2>&1
+check "compare: over the threshold fails (exit 1)" test $? -eq 1
+"$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr" >/dev/null 2>&1
+check "compare: a missing file is an error (exit 2)" test $? -eq 2
+
 echo "$pass passed, $fails failed"
 [ $fails -eq 0 ]
