@@ -189,6 +189,7 @@ int cmd_render(const std::string& scene_path, const std::string& xfer, const std
   if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
   if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
   double load = seconds_since(t0);
+  ro.exposure = exposure;
   std::vector<Light> lights = scene.lights;
   if (!shadows)
     for (Light& l : lights) l.shadows = false;
@@ -228,9 +229,6 @@ int cmd_render(const std::string& scene_path, const std::string& xfer, const std
     RelightStats st;
     t0 = std::chrono::steady_clock::now();
     img = relighter.render(lights, ro, &st);
-    const float scale = std::exp2(exposure);
-    for (size_t p = 0; p < static_cast<size_t>(img.width) * img.height; ++p)
-      for (int c : {0, 1, 2, 4, 5, 6, 7, 8, 9}) img.data[p * img.nc() + c] *= scale;
     frame = seconds_since(t0);
     if (stats)
       std::fprintf(stderr,

@@ -63,6 +63,27 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
   return vs;
 }
 
+Image first_hit_image(const ViewSamples& vs) {
+  const int W = vs.width, H = vs.height, S = vs.spp;
+  Image img(W, H, render_channels());
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      Vec3 albedo(0), normal(0);
+      float depth = 0, hits = 0;
+      for (int s = 0; s < S; ++s) {
+        const ViewSample& v = vs.samples[(static_cast<size_t>(y) * W + x) * S + s];
+        if (v.background()) continue;
+        albedo += v.albedo, normal += v.ns, depth += v.depth, hits += 1;
+      }
+      const float inv = 1.0f / S;
+      float* p = &img.at(x, y, 0);
+      p[3] = hits * inv;
+      for (int c = 0; c < 3; ++c) p[10 + c] = albedo[c] * inv, p[13 + c] = normal[c] * inv;
+      p[16] = depth * inv;
+    }
+  return img;
+}
+
 void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs) {
   ByteWriter w;
   w.put<int32_t>(vs.width);

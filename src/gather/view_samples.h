@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "core/image.h"
 #include "scene/raytracer.h"
 #include "scene/shading.h"
 
@@ -40,6 +41,10 @@ struct ViewSamples {
 // S = spp sub-samples per pixel, R2-stratified within the pixel with a per-pixel rotation
 // from `seed`.
 ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed);
+
+// The light-independent AOVs of every relit frame, averaged over each pixel's sub-samples:
+// A (coverage), albedo, N, Z in render_channels() layout; the light channels are zero.
+Image first_hit_image(const ViewSamples& vs);
 
 void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs);
 ViewSamples load_view_samples(const std::filesystem::path& path);

@@ -117,24 +117,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer()});
 
-  // Static AOVs from the view samples (the same averaging as the CPU path).
-  const int W = t.view.width, H = t.view.height, S = t.view.spp;
-  m.aovs = Image(W, H, render_channels());
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      Vec3 albedo(0), normal(0);
-      float depth = 0, hits = 0;
-      for (int s = 0; s < S; ++s) {
-        const ViewSample& v = t.view.samples[(static_cast<size_t>(y) * W + x) * S + s];
-        if (v.background()) continue;
-        albedo += v.albedo, normal += v.ns, depth += v.depth, hits += 1;
-      }
-      const float inv = 1.0f / S;
-      float* p = &m.aovs.at(x, y, 0);
-      p[3] = hits * inv;
-      for (int c = 0; c < 3; ++c) p[10 + c] = albedo[c] * inv, p[13 + c] = normal[c] * inv;
-      p[16] = depth * inv;
-    }
+  m.aovs = first_hit_image(t.view);  // static: the same for every frame
 }
 
 GpuRelighter::~GpuRelighter() = default;

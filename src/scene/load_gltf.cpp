@@ -322,7 +322,6 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
 
   if (full_scene && !have_camera) {
     // No camera: frame the bounds from +Z, and say so.
-    Scene tmp;
     Vec3 lo(INFINITY), hi(-INFINITY);
     for (const Vec3& p : scene.positions) lo = vmin(lo, p), hi = vmax(hi, p);
     if (scene.positions.empty()) fail(path, "meshes", "scene has no geometry");

@@ -38,7 +38,7 @@ Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec
 }  // namespace
 
 CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
-    : rt_(rt), t_(transfer), haar_(transfer.gather.nodes) {}
+    : rt_(rt), t_(transfer), haar_(transfer.gather.nodes), aovs_(first_hit_image(transfer.view)) {}
 
 std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
                                               const RelightOptions& o, uint64_t& rays) const {
@@ -91,7 +91,6 @@ std::vector<Vec3> CpuRelighter::multibounce(const std::vector<Vec3>& D) const {
 }
 
 std::vector<float> CpuRelighter::apply_f_rows(const std::vector<Vec3>& Dp) const {
-  const size_t N = Dp.size();
   std::vector<float> H = haar3(Dp);
   const RowSet& F = t_.F;
   std::vector<float> out(F.rows());
@@ -104,7 +103,6 @@ std::vector<float> CpuRelighter::apply_f_rows(const std::vector<Vec3>& Dp) const
     }
     out[r] = acc;
   });
-  (void)N;
   return out;
 }
 
@@ -143,36 +141,24 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   RelightStats st;
   const ViewSamples& vs = t_.view;
   const int W = vs.width, H = vs.height, S = vs.spp;
-  Image img(W, H, render_channels());
+  Image img = aovs_;
 
-  // 1. Direct light at view samples, averaged per pixel, with the first-hit AOVs.
+  // 1. Direct light at view samples, averaged per pixel.
   auto t0 = clock::now();
   std::atomic<uint64_t> rays{0};
   tbb::parallel_for(0, H, [&](int y) {
     uint64_t local = 0;
     for (int x = 0; x < W; ++x) {
-      Vec3 direct(0), albedo(0), normal(0);
-      float depth = 0, hits = 0;
+      Vec3 direct(0);
       for (int s = 0; s < S; ++s) {
         size_t i = (static_cast<size_t>(y) * W + x) * S + s;
         const ViewSample& v = vs.samples[i];
         if (v.background()) continue;
         direct += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i),
                              o.rect_samples, local);
-        albedo += v.albedo;
-        normal += v.ns;
-        depth += v.depth;
-        hits += 1;
       }
-      const float inv = 1.0f / S;
       float* p = &img.at(x, y, 0);
-      p[3] = hits * inv;
-      for (int c = 0; c < 3; ++c) {
-        p[4 + c] = direct[c] * inv;
-        p[10 + c] = albedo[c] * inv;
-        p[13 + c] = normal[c] * inv;
-      }
-      p[16] = depth * inv;
+      for (int c = 0; c < 3; ++c) p[4 + c] = direct[c] / S;
     }
     rays += local;
   });
@@ -193,6 +179,7 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   // 4. Indirect = multiplier * F Haar(D'); composite.
   t0 = clock::now();
   std::vector<Vec3> ind = indirect(Dp);
+  const float exposure = std::exp2(o.exposure);
   for (int i = 0; i < W * H; ++i) {
     float* p = &img.data[static_cast<size_t>(i) * img.nc()];
     Vec3 v = ind[i];
@@ -205,8 +192,9 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     }
     st.indirect_energy += luminance(v);
     for (int c = 0; c < 3; ++c) {
-      p[7 + c] = v[c];
-      p[c] = p[4 + c] + v[c];
+      p[4 + c] *= exposure;
+      p[7 + c] = v[c] * exposure;
+      p[c] = p[4 + c] + p[7 + c];
     }
   }
   st.seconds_f = since(t0);

@@ -24,6 +24,7 @@ struct RelightStats {
 struct RelightOptions {
   int rect_samples = 16;  // shadow samples per rect light per point (a square number)
   bool multibounce = true;  // apply M (D' = D + M D); false: D' = D
+  float exposure = 0;       // stops, applied to beauty, direct and indirect
 };
 
 class CpuRelighter {
@@ -50,6 +51,7 @@ class CpuRelighter {
   const RayTracer& rt_;
   const Transfer& t_;
   HaarBasis haar_;
+  Image aovs_;  // first_hit_image(): light-independent, made once
 };
 
 }  // namespace relight
