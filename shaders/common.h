@@ -125,13 +125,16 @@ struct DirectPush {
   uint pad;
 };
 
-// sum.comp: out[i] = sum over slots s < slots of cache[s * count + i] (per-light contributions
-// kept between frames, so an unchanged light is neither re-shadowed nor re-shaded).
+// sum.comp: out[i] = sum over j < lights of scales[j].rgb * cache[uint(scales[j].w) * count + i].
+// The cache holds each light's contribution at unit radiance (scaled = 1) in its slot, kept
+// between frames: a light whose position, aim, cone or shadows did not change is neither
+// re-shadowed nor re-shaded, and changing only its intensity, exposure or colour is free.
 #define SUM_BIND_CACHE 0
 #define SUM_BIND_OUTPUT 1
+#define SUM_BIND_SCALES 2
 struct SumPush {
   uint count;
-  uint slots;
+  uint lights;
   uint pad0, pad1;
 };
 

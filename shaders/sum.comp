@@ -1,17 +1,22 @@
 #version 450
-// Sums the cached per-light direct contributions of every point (see SumPush).
+// Sums the cached per-light direct contributions of every point, each scaled by its light's
+// radiance (see SumPush).
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
 
 layout(local_size_x = RELIGHT_WG) in;
 layout(std430, binding = SUM_BIND_CACHE) readonly buffer Cache { vec4 cache[]; };
 layout(std430, binding = SUM_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
+layout(std430, binding = SUM_BIND_SCALES) readonly buffer Scales { vec4 scales[]; };
 layout(push_constant) uniform Push { SumPush pc; };
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
   vec3 s = vec3(0.0);
-  for (uint k = 0u; k < pc.slots; ++k) s += cache[k * pc.count + i].xyz;
+  for (uint j = 0u; j < pc.lights; ++j) {
+    vec4 sc = scales[j];
+    s += sc.xyz * cache[uint(sc.w) * pc.count + i].xyz;
+  }
   result[i] = vec4(s, 0.0);
 }

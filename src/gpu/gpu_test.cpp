@@ -210,6 +210,40 @@ TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// Intensity, exposure and colour scale a light's cached unit-radiance contribution; toggling a
+// light off and on again reuses its slot; both equal from-scratch frames.
+TEST(GpuRelighter, IntensityAndToggleEditsCostNoShadowing) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
+  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  std::vector<Light> lights = fc.scene.lights;
+  g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 2u);
+  lights[0].intensity *= 0.3f;
+  lights[1].exposure = 1.5f;
+  lights[1].color = Vec3(0.2f, 0.9f, 0.4f);
+  Image a = g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 0u);
+  gpu::GpuRelighter fresh(*ctx, fc.scene, fc.t);
+  Image f = fresh.render(lights, {});
+  ASSERT_EQ(a.data.size(), f.data.size());
+  for (size_t i = 0; i < a.data.size(); ++i) ASSERT_NEAR(a.data[i], f.data[i], 1e-6f + 1e-5f * std::fabs(f.data[i]));
+  lights[0].enabled = false;
+  g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 0u);  // light 1 keeps its slot
+  lights[0].enabled = true;
+  Image b = g.render(lights, {});
+  EXPECT_EQ(g.lights_recomputed(), 0u);  // light 0's slot survived the frame it was off
+  EXPECT_EQ(a.data, b.data);
+  lights[0].intensity = 0;  // zero radiance: skipped like a disabled light
+  Image z = g.render(lights, {});
+  lights[0].enabled = false;
+  Image d = gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, {});
+  for (size_t i = 0; i < z.data.size(); ++i) ASSERT_NEAR(z.data[i], d.data[i], 1e-6f + 1e-5f * std::fabs(d.data[i]));
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 void check_display(const DisplayOptions& o) {
   auto ctx = make_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";

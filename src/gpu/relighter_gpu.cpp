@@ -40,12 +40,17 @@ struct GpuRelighter::Impl {
   VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
   VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
   // What each cache slot holds: the light (as uploaded) and the frame settings it was made with.
+  // Slots are keyed by the light's index in the scene's list, so disabling one light does not
+  // move the others; a slot not used by this frame keeps its content for when the light returns.
   struct Slot {
     bool valid = false;
-    GpuLight light;
+    GpuLight light;  // with scaled = (1, 1, 1)
     uint32_t rect_side = 0, shadows = 0;
+    uint64_t last_used = 0;
   };
   Slot slots[kCacheSlots];
+  uint64_t frame = 0;
+  std::unique_ptr<Buffer> scales;
   uint32_t relit = 0;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
@@ -60,7 +65,7 @@ struct GpuRelighter::Impl {
         transfer(c, tr),
         direct(c, kDirectSpv, sizeof(kDirectSpv) / 4, 5, sizeof(DirectPush), "direct"),
         composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite"),
-        sum(c, kSumSpv, sizeof(kSumSpv) / 4, 2, sizeof(SumPush), "sum") {}
+        sum(c, kSumSpv, sizeof(kSumSpv) / 4, 3, sizeof(SumPush), "sum") {}
 };
 
 GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t)
@@ -114,8 +119,9 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
   m.view_cache_set = m.direct.bind({m.view_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.view_cache.get()});
   m.gather_cache_set = m.direct.bind({m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.gather_cache.get()});
-  m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get()});
-  m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer()});
+  m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
+  m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
+  m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
 
   m.aovs = first_hit_image(t.view);  // static: the same for every frame
 }
@@ -131,14 +137,15 @@ size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->tr
 Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptions& o,
                            std::vector<std::pair<std::string, double>>* timings) {
   Impl& m = *impl_;
-  // Only enabled lights go up: a disabled light costs nothing.
+  // Only enabled lights with non-zero radiance go up: the others cost nothing.
   std::vector<GpuLight> gl;
   for (uint32_t i = 0; i < lights.size(); ++i) {
     const Light& l = lights[i];
-    if (!l.enabled) continue;
+    Vec3 scaled = l.scaled();
+    if (!l.enabled || (scaled.x == 0 && scaled.y == 0 && scaled.z == 0)) continue;
     GpuLight g;
     std::memset(&g, 0, sizeof g);
-    put3(g.position, l.position), put3(g.direction, l.direction), put3(g.scaled, l.scaled());
+    put3(g.position, l.position), put3(g.direction, l.direction), put3(g.scaled, scaled);
     put3(g.rect_u, l.rect_u), put3(g.rect_v, l.rect_v);
     g.type = static_cast<uint32_t>(l.type);
     g.shadows = l.shadows ? 1u : 0u;
@@ -148,7 +155,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
     gl.push_back(g);
   }
   if (gl.size() > kMaxLights) throw Error("GPU: more than " + std::to_string(kMaxLights) + " enabled lights");
-  m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
+  ++m.frame;
 
   Commands cmd(m.ctx);
   VkCommandBuffer cb = cmd.begin();
@@ -162,7 +169,8 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
     cmd.barrier();
     cmd.timestamp("direct light");
   } else if (nl > kCacheSlots) {
-    // Too many lights to cache: all of them, every frame.
+    // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
+    m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
     DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0};
     m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
     dp.count = static_cast<uint32_t>(m.gathers);
@@ -170,27 +178,67 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
     cmd.barrier();
     cmd.timestamp("direct light");
     m.relit = nl;
-    for (auto& slot : m.slots) slot.valid = false;
   } else {
-    // Re-shadow and re-shade only the lights whose parameters changed since the last frame.
+    // Each light's slot: the one that held it, else a free one, else the least recently used.
+    uint32_t slot_of[kCacheSlots];
+    bool taken[kCacheSlots] = {};
     for (uint32_t k = 0; k < nl; ++k) {
-      Impl::Slot& slot = m.slots[k];
-      if (slot.valid && slot.rect_side == side && slot.shadows == shadows &&
-          std::memcmp(&slot.light, &gl[k], sizeof(GpuLight)) == 0)
-        continue;
-      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, shadows, m.eps, k,
-                    k * static_cast<uint32_t>(m.views), 0};
-      m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views));
-      dp.count = static_cast<uint32_t>(m.gathers);
-      dp.out_offset = k * static_cast<uint32_t>(m.gathers);
-      m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers));
+      slot_of[k] = kCacheSlots;
+      for (uint32_t s = 0; s < kCacheSlots; ++s)
+        if (m.slots[s].valid && m.slots[s].light.index == gl[k].index && !taken[s]) {
+          slot_of[k] = s;
+          taken[s] = true;
+          break;
+        }
+    }
+    for (uint32_t k = 0; k < nl; ++k) {
+      if (slot_of[k] < kCacheSlots) continue;
+      uint32_t best = kCacheSlots;
+      for (uint32_t s = 0; s < kCacheSlots; ++s) {
+        if (taken[s]) continue;
+        if (best == kCacheSlots || !m.slots[s].valid ||
+            (m.slots[best].valid && m.slots[s].last_used < m.slots[best].last_used))
+          best = s;
+        if (!m.slots[s].valid) break;
+      }
+      slot_of[k] = best;
+      taken[best] = true;
+      m.slots[best].valid = false;
+    }
+    // Shade at unit radiance; re-shadow only the lights whose geometry changed.
+    GpuLight slot_lights[kCacheSlots];
+    std::memset(slot_lights, 0, sizeof slot_lights);
+    for (uint32_t s = 0; s < kCacheSlots; ++s) slot_lights[s] = m.slots[s].light;
+    float scale[kCacheSlots * 4];
+    std::vector<uint32_t> recompute;
+    for (uint32_t k = 0; k < nl; ++k) {
+      uint32_t s = slot_of[k];
+      GpuLight unit = gl[k];
+      put3(unit.scaled, Vec3(1));
+      Impl::Slot& slot = m.slots[s];
+      bool hit = slot.valid && slot.rect_side == side && slot.shadows == shadows &&
+                 std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
+      if (!hit) recompute.push_back(s);
       slot.valid = true;
-      slot.light = gl[k];
+      slot.light = unit;
       slot.rect_side = side;
       slot.shadows = shadows;
+      slot.last_used = m.frame;
+      slot_lights[s] = unit;
+      scale[4 * k + 0] = gl[k].scaled[0], scale[4 * k + 1] = gl[k].scaled[1];
+      scale[4 * k + 2] = gl[k].scaled[2], scale[4 * k + 3] = static_cast<float>(s);
+    }
+    m.lights->upload(slot_lights, sizeof slot_lights);
+    m.scales->upload(scale, nl * 16);
+    for (uint32_t s : recompute) {
+      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, shadows, m.eps, s,
+                    s * static_cast<uint32_t>(m.views), 0};
+      m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views));
+      dp.count = static_cast<uint32_t>(m.gathers);
+      dp.out_offset = s * static_cast<uint32_t>(m.gathers);
+      m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers));
       ++m.relit;
     }
-    for (uint32_t k = nl; k < kCacheSlots; ++k) m.slots[k].valid = false;
     cmd.barrier();
     cmd.timestamp("direct light (changed lights)");
     SumPush sp{static_cast<uint32_t>(m.views), nl, 0, 0};
