@@ -29,3 +29,9 @@ set_tests_properties(cli PROPERTIES LABELS e2e)
 add_test(NAME bench_accuracy_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/accuracy.sh --quick)
 set_tests_properties(bench_accuracy_quick PROPERTIES LABELS bench
   ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;OUT=${CMAKE_BINARY_DIR}/bench-accuracy-quick")
+
+# compare end to end on constructed images (runs the relight binary).
+relight_test(compare_test ${PROJECT_SOURCE_DIR}/tests/compare_test.cpp)
+target_compile_definitions(compare_test PRIVATE RELIGHT_BINARY="$<TARGET_FILE:relight>")
+target_link_libraries(compare_test PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(compare_test relight)

@@ -65,6 +65,17 @@ check "view samples saved" test -s "$tmp/v.bin"
 tiny="--width 16 --height 16 --gather 200 --paths 8 --gather-paths 4 --coeffs 32 --coeffs-m 32"
 expect_ok "$relight" -q precompute "$cornell" -o "$tmp/t.xfer" $tiny
 expect_ok "$relight" info "$tmp/t.xfer"
+cp "$tmp/t.xfer" "$tmp/r.xfer"
+"$relight" -q precompute "$cornell" -o "$tmp/r.xfer" $tiny --reuse 2>"$tmp/err"
+check "precompute --reuse keeps a valid transfer" grep -q 'reused' "$tmp/err"
+check "... unchanged" cmp -s "$tmp/r.xfer" "$tmp/t.xfer"
+"$relight" -q precompute "$cornell" -o "$tmp/r.xfer" $tiny --seed 9 --reuse 2>"$tmp/err"
+check "precompute --reuse recomputes for other settings" grep -q 'other settings; recomputing' "$tmp/err"
+printf 'XXXX' | dd of="$tmp/r.xfer" bs=1 seek=3000 conv=notrunc status=none
+"$relight" -q precompute "$cornell" -o "$tmp/r.xfer" $tiny --seed 9 --reuse 2>"$tmp/err"
+check "precompute --reuse recomputes a corrupted file" grep -q 'not usable.*recomputing' "$tmp/err"
+"$relight" -q render "$cornell" --transfer "$tmp/r.xfer" -o "$tmp/r.exr" --width 16 --height 16 --no-png 2>/dev/null
+check "... and the result is valid" test -s "$tmp/r.exr"
 check "info names the film" grep -q "16x16" "$tmp/out"
 expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/cpu.exr" --width 16 --height 16 --device cpu
 expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/auto.exr" --width 16 --height 16
@@ -92,6 +103,39 @@ check "compare: different sizes are an error (exit 2)" test $? -eq 2
 check "compare: over the threshold fails (exit 1)" test $? -eq 1
 "$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr" >/dev/null 2>&1
 check "compare: a missing file is an error (exit 2)" test $? -eq 2
+
+# Shots: a keyframed rig rendered to a sequence; skip complete frames; a failed frame.
+cat >"$tmp/shot.json" <<EOF
+{ "scene": "$cornell", "transfer": "$tmp/t.xfer", "frames": { "start": 1, "end": 6 },
+  "output": "seq/f.####.exr", "png": true, "aovs": ["beauty", "indirect"],
+  "lights": [ { "name": "warm_spot", "target": { "keys": [ { "frame": 1, "value": [0.1, 0, 0.3] },
+                                                           { "frame": 6, "value": [0.5, 0, 0.3] } ] } },
+              { "name": "ceiling_point", "intensity": { "keys": [ { "frame": 1, "value": 0.25 },
+                                                                  { "frame": 6, "value": 0.05 } ] } } ] }
+EOF
+expect_ok "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 1-6x2
+check "shot: frames 1, 3, 5 written" test -s "$tmp/seq/f.0001.exr" -a -s "$tmp/seq/f.0003.exr" -a -s "$tmp/seq/f.0005.png"
+check "shot: frame 2 not requested" test ! -e "$tmp/seq/f.0002.exr"
+"$relight" -q render "$tmp/shot.json" --width 16 --height 16 --progress-json >"$tmp/lines" 2>"$tmp/err"
+check "shot: whole range exits 0" test $? -eq 0
+check "shot: complete frames skipped" test "$(grep -c '"status":"skipped"' "$tmp/lines")" -eq 3
+check "shot: the others rendered" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 3
+check "shot: start and end events" grep -q '"event":"end".*"failed":0' "$tmp/lines"
+"$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 2 --force --progress-json >"$tmp/lines" 2>&1
+check "shot: --force re-renders" grep -q '"frame":2.*"status":"done"' "$tmp/lines"
+sed 's/"value": 0.05/"value": 0.5/' "$tmp/shot.json" >"$tmp/shot2.json"
+"$relight" -q render "$tmp/shot2.json" --width 16 --height 16 --progress-json >"$tmp/lines" 2>&1
+check "shot: a changed rig re-renders the frames it changes" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 5
+rm "$tmp/seq/f.0004.exr"; mkdir "$tmp/seq/f.0004.exr"  # frame 4 cannot be written
+"$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force >"$tmp/out" 2>"$tmp/err"
+check "shot: a failed frame gives a non-zero exit" test $? -ne 0
+check "shot: the failed frame is named" grep -q 'frames of .*failed: 4$' "$tmp/err"
+check "shot: the other frames were still written" test -s "$tmp/seq/f.0006.exr"
+expect_error 'shot\.json.*--frames.*outside' "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 5-9
+expect_error "'1-x'" "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 1-x
+sed 's/"value": 0.05/"value": -1/' "$tmp/shot.json" | sed 's|seq/f|bad/f|' >"$tmp/bad_shot.json"
+expect_error 'bad_shot\.json.*ceiling_point.*frame [0-9]+.*intensity' "$relight" -q render "$tmp/bad_shot.json" --width 16 --height 16
+check "shot: nothing written for an invalid rig" test ! -e "$tmp/bad"
 
 echo "$pass passed, $fails failed"
 [ $fails -eq 0 ]

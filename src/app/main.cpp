@@ -4,11 +4,15 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 
 #include "core/display.h"
 #include "core/error.h"
 #include "app/bench.h"
+#include "app/common.h"
+#include "app/compare_cmd.h"
+#include "app/render_cmd.h"
 #include "core/metrics.h"
 #include "gpu/display_gpu.h"
 #include "gpu/relighter_gpu.h"
@@ -25,54 +29,6 @@ using namespace relight;
 namespace fs = std::filesystem;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Options every image-producing subcommand shares.
-struct ImageOptions {
-  int width = 0, height = 0;
-  std::string png;  // empty: beside the EXR; "-": none
-  bool no_png = false;
-  DisplayOptions display;
-  void add(CLI::App* app) {
-    app->add_option("--width", width, "Override the film width (keeps the vertical fov)")
-        ->check(CLI::Range(1, 32768));
-    app->add_option("--height", height, "Override the film height")->check(CLI::Range(1, 32768));
-    app->add_option("--png", png, "Display-referred PNG preview (default: beside the EXR)");
-    app->add_flag("--no-png", no_png, "Write no PNG preview");
-    app->add_option("--ocio", display.config, "OCIO config for the preview (default: $OCIO, else built-in)");
-    app->add_option("--display", display.display, "OCIO display (default: the config's default)");
-    app->add_option("--view", display.view, "OCIO view (default: the display's default)");
-  }
-};
-
-void check_exr_path(const std::string& out) {
-  std::string ext = fs::path(out).extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
-  if (ext != ".exr") fail(out, "", "output must be an .exr file");
-}
-
-// EXR with all AOVs, then the PNG preview of the beauty through the display transform (on the
-// GPU when a context is given: OCIO's own shader).
-void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
-                   const gpu::Context* gpu_ctx = nullptr) {
-  Display display(io.display);  // validate the display before spending time writing
-  write_exr(out, img, display.input_colorspace());
-  if (io.no_png) return;
-  std::string png = io.png.empty() ? fs::path(out).replace_extension(".png").string() : io.png;
-  std::vector<float> rgb(static_cast<size_t>(img.width) * img.height * 3);
-  for (size_t i = 0; i < rgb.size() / 3; ++i)
-    for (int c = 0; c < 3; ++c) rgb[3 * i + c] = img.data[i * img.nc() + c];
-  if (gpu_ctx) {
-    gpu::GpuDisplay(*gpu_ctx, display).apply(rgb);
-  } else {
-    display.apply(rgb);
-  }
-  write_png(png, img.width, img.height, rgb);
-  if (!quiet) std::fprintf(stderr, "wrote %s and %s (%s)\n", out.c_str(), png.c_str(), display.description().c_str());
-}
 
 int cmd_reference(const std::string& scene_path, const std::string& out, int spp, uint64_t seed,
                   int max_bounces, const ImageOptions& io, bool quiet) {
@@ -138,9 +94,24 @@ std::pair<uint32_t, uint32_t> parse_rows(const std::string& text) {
 }
 
 int cmd_precompute(const std::string& scene_path, const std::string& out, PrecomputeSettings s,
-                   const std::string& rows, int width, int height, bool quiet) {
+                   const std::string& rows, int width, int height, bool reuse, bool quiet) {
   if (fs::path(out).extension() != ".xfer") fail(out, "", "output must be a .xfer file");
   Scene scene = load_scene(scene_path, {width, height, 0});
+  if (reuse && rows.empty() && fs::exists(out)) {
+    // Reuse only a complete, intact transfer for this very scene, film and settings.
+    try {
+      Transfer old = load_transfer(out);
+      check_transfer_for(old, scene, out);
+      if (std::memcmp(&old.settings, &s, sizeof s) == 0) {
+        std::fprintf(stderr, "precompute: %s is up to date for %s (same scene, film and settings): reused\n",
+                     out.c_str(), scene_path.c_str());
+        return 0;
+      }
+      std::fprintf(stderr, "note: %s was made with other settings; recomputing\n", out.c_str());
+    } catch (const Error& e) {
+      std::fprintf(stderr, "note: existing %s is not usable (%s); recomputing\n", out.c_str(), e.what());
+    }
+  }
   RayTracer rt(scene);
   uint32_t a = 0, b = UINT32_MAX;
   if (!rows.empty()) std::tie(a, b) = parse_rows(rows);
@@ -173,119 +144,6 @@ int cmd_info(const std::string& path) {
   std::printf("%s: relight transfer, format version %u, %.1f MiB\n%s", path.c_str(), kTransferVersion,
               static_cast<double>(fs::file_size(path)) / (1 << 20), describe_transfer(t).c_str());
   return 0;
-}
-
-int cmd_render(const std::string& scene_path, const std::string& xfer, const std::string& out,
-               const std::string& device, RelightOptions ro, int coeffs, int coeffs_m, bool shadows,
-               float exposure, bool stats, const ImageOptions& io, bool quiet) {
-  check_exr_path(out);
-  Display check_display(io.display);
-  if (device != "auto" && device != "gpu" && device != "cpu")
-    fail("", "--device", "'" + device + "' is not one of auto, gpu, cpu");
-  Scene scene = load_scene(scene_path, {io.width, io.height, 0});
-  auto t0 = std::chrono::steady_clock::now();
-  Transfer t = load_transfer(xfer);
-  check_transfer_for(t, scene, xfer);
-  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
-  if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
-  double load = seconds_since(t0);
-  ro.exposure = exposure;
-  std::vector<Light> lights = scene.lights;
-  if (!shadows)
-    for (Light& l : lights) l.shadows = false;
-
-  bool use_gpu = device == "gpu";
-  if (device == "auto") {
-    std::string why;
-    use_gpu = gpu::Context::available(&why);
-    if (!use_gpu) std::fprintf(stderr, "note: no usable Vulkan device (%s); using the cpu path\n", why.c_str());
-  }
-  Image img;
-  double frame = 0;
-  std::string where = "cpu";
-  std::unique_ptr<gpu::Context> ctx_holder;
-  if (use_gpu) {
-    ctx_holder = std::make_unique<gpu::Context>();
-    gpu::Context& ctx = *ctx_holder;
-    where = "gpu: " + ctx.name();
-    t0 = std::chrono::steady_clock::now();
-    gpu::GpuRelighter relighter(ctx, scene, t);
-    double setup = seconds_since(t0);
-    gpu::GpuFrameOptions go;
-    go.rect_samples = ro.rect_samples;
-    go.multibounce = ro.multibounce;
-    go.exposure = exposure;
-    std::vector<std::pair<std::string, double>> timings;
-    t0 = std::chrono::steady_clock::now();
-    img = relighter.render(lights, go, &timings);
-    frame = seconds_since(t0);
-    if (stats) {
-      std::fprintf(stderr, "  upload once: %.1f MiB in %.3f s\n", relighter.uploaded_bytes() / 1048576.0, setup);
-      for (const auto& [stage, ms] : timings) std::fprintf(stderr, "  %-26s %8.3f ms\n", stage.c_str(), ms);
-    }
-  } else {
-    RayTracer rt(scene);
-    CpuRelighter relighter(rt, t);
-    RelightStats st;
-    t0 = std::chrono::steady_clock::now();
-    img = relighter.render(lights, ro, &st);
-    frame = seconds_since(t0);
-    if (stats)
-      std::fprintf(stderr,
-                   "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
-                   "F multiply + composite %.3f s, %.3g shadow rays\n"
-                   "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
-                   st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
-                   double(st.shadow_rays), st.negative_pixels,
-                   100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
-  }
-  write_outputs(img, out, io, quiet, ctx_holder.get());
-  std::fprintf(stderr, "render (%s): %dx%d, frame %.3f s (transfer load %.2f s)\n", where.c_str(),
-               img.width, img.height, frame, load);
-  return 0;
-}
-
-// Channel groups by AOV name: "beauty" = R,G,B; "direct", "indirect", "albedo" = NAME.R/G/B.
-std::vector<std::string> channel_list(const std::string& spec) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (start <= spec.size()) {
-    size_t comma = spec.find(',', start);
-    std::string item = spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (item == "beauty") {
-      out.insert(out.end(), {"R", "G", "B"});
-    } else if (item == "direct" || item == "indirect" || item == "albedo") {
-      out.insert(out.end(), {item + ".R", item + ".G", item + ".B"});
-    } else if (!item.empty()) {
-      out.push_back(item);
-    }
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  if (out.empty()) fail("", "--channels", "no channels given");
-  return out;
-}
-
-// Exit codes: 0 pass, 1 fail, 2 error (reported by main).
-int cmd_compare(const std::string& test, const std::string& ref, const std::string& channels,
-                double fail_abs, double fail_rel, bool json) {
-  Image a = read_exr(test), b = read_exr(ref);
-  ImageMetrics m = compare_images(a, b, channel_list(channels));
-  bool failed = m.non_finite > 0 || (fail_rel >= 0 && m.rel_rmse > fail_rel) ||
-                (fail_abs >= 0 && m.max_abs > fail_abs);
-  if (json) {
-    std::printf("{\"test\": \"%s\", \"reference\": \"%s\", \"channels\": \"%s\", \"relrmse\": %.9g, "
-                "\"rmse\": %.9g, \"psnr\": %.6g, \"mean_ratio\": %.9g, \"max_abs\": %.9g, \"max_at\": [%d, %d], "
-                "\"max_channel\": \"%s\", \"non_finite\": %zu, \"pass\": %s}\n",
-                test.c_str(), ref.c_str(), channels.c_str(), m.rel_rmse, m.rmse,
-                std::isfinite(m.psnr) ? m.psnr : 999.0, m.mean_ratio, m.max_abs, m.max_x, m.max_y,
-                m.max_channel.c_str(), m.non_finite, failed ? "false" : "true");
-  } else {
-    std::printf("%s vs %s [%s]: relRMSE %.6g  RMSE %.6g  PSNR %.2f dB  mean ratio %.4f  max |error| %.6g at (%d, %d) %s%s\n",
-                test.c_str(), ref.c_str(), channels.c_str(), m.rel_rmse, m.rmse, m.psnr, m.mean_ratio, m.max_abs,
-                m.max_x, m.max_y, m.max_channel.c_str(), failed ? "  FAIL" : "");
-  }
-  return failed ? 1 : 0;
 }
 
 }  // namespace
@@ -345,6 +203,8 @@ int main(int argc, char** argv) {
   pre->add_option("--importance", ps.importance, "With --prior-lights 0: importance |c| * support^E")->check(CLI::Range(0.0, 2.0))->capture_default_str();
   pre->add_option("--seed", ps.seed, "Random seed")->capture_default_str();
   pre->add_option("--rows", pre_rows, "Compute only rows A:B (a slice for a farm; join with merge)");
+  bool pre_reuse = false;
+  pre->add_flag("--reuse", pre_reuse, "Keep the output if it is already a valid transfer for this scene, film and settings");
   pre->add_option("--width", pre_w, "Override the film width")->check(CLI::Range(1, 32768));
   pre->add_option("--height", pre_h, "Override the film height")->check(CLI::Range(1, 32768));
 
@@ -361,38 +221,42 @@ int main(int argc, char** argv) {
   inf->add_option("transfer", inf_path, "Transfer file")->required();
 
   // render
-  auto* ren = app.add_subcommand("render", "Relight a scene from its transfer file");
-  std::string ren_scene, ren_xfer, ren_out, ren_device = "auto";
-  bool ren_no_shadows = false;
-  float ren_exposure = 0;
-  RelightOptions ro;
-  bool ren_stats = false, ren_single = false;
-  ImageOptions ren_io;
-  ren->add_option("scene", ren_scene, "Scene file (its lights are used)")->required();
-  ren->add_option("--transfer", ren_xfer, "Transfer file from relight precompute")->required();
-  ren->add_option("-o,--output", ren_out, "Output EXR")->required();
-  ren->add_option("--device", ren_device, "gpu (Vulkan compute), cpu (the reference path) or auto: gpu where a Vulkan device exists")->capture_default_str();
+  auto* ren = app.add_subcommand("render", "Relight a scene, or every frame of a shot, from a transfer file");
+  RenderArgs ra;
+  bool ren_no_shadows = false, ren_single = false;
+  ren->add_option("input", ra.input, "Scene file (its lights are used) or shot file (a light rig over frames)")->required();
+  ren->add_option("--transfer", ra.transfer, "Transfer file from relight precompute (shots: overrides the shot's)");
+  ren->add_option("-o,--output", ra.output, "Output EXR (shots: a pattern with '#' frame padding, overrides the shot's)");
+  ren->add_option("--device", ra.device, "gpu (Vulkan compute), cpu (the reference path) or auto: gpu where a Vulkan device exists")->capture_default_str();
   ren->add_flag("--no-shadows", ren_no_shadows, "No light casts shadows");
-  ren->add_option("--exposure", ren_exposure, "Exposure in stops applied to beauty, direct and indirect")->check(CLI::Range(-64.0, 64.0));
-  ren->add_option("--rect-samples", ro.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
+  ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(CLI::Range(-64.0, 64.0));
+  ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
-  int ren_coeffs = 0, ren_coeffs_m = 0;
-  ren->add_option("--coeffs", ren_coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
-  ren->add_option("--coeffs-m", ren_coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
-  ren->add_flag("--stats", ren_stats, "Print time per stage");
-  ren_io.add(ren);
+  ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
+  ren->add_option("--coeffs-m", ra.coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
+  ren->add_flag("--stats", ra.stats, "Print time per stage (every frame)");
+  ren->add_option("--frames", ra.frames, "Shots: frames to render, e.g. 1-48, 1-48x2, 1,5,9 (default: the shot's range)");
+  ren->add_flag("--force", ra.force, "Shots: re-render frames that are already complete");
+  ren->add_flag("--progress-json", ra.progress_json, "Shots: one JSON object per line on stdout for each frame (start, frame, end events)");
+  ra.io.add(ren);
 
   // compare
-  auto* cmp = app.add_subcommand("compare", "Compare two EXRs: relRMSE, RMSE, PSNR, max error (exit 0 pass, 1 fail, 2 error)");
-  std::string cmp_a, cmp_b, cmp_channels = "beauty";
-  double cmp_fail = -1, cmp_failrel = -1;
-  bool cmp_json = false;
-  cmp->add_option("test", cmp_a, "Image under test")->required();
-  cmp->add_option("reference", cmp_b, "Reference image")->required();
-  cmp->add_option("--channels", cmp_channels, "beauty, direct, indirect, albedo or channel names, comma-separated")->capture_default_str();
-  cmp->add_option("--fail", cmp_fail, "Fail if the largest absolute error exceeds this");
-  cmp->add_option("--failrelative", cmp_failrel, "Fail if relRMSE exceeds this");
-  cmp->add_flag("--json", cmp_json, "Print the metrics as JSON");
+  auto* cmp = app.add_subcommand("compare", "Compare two EXRs, or two folders of EXR sequences with an HTML report (exit 0 pass, 1 fail, 2 error)");
+  CompareArgs ca;
+  cmp->add_option("test", ca.test, "Image (or folder) under test")->required();
+  cmp->add_option("reference", ca.reference, "Reference image (or folder)")->required();
+  cmp->add_option("--channels", ca.channels, "beauty, direct, indirect, albedo, N or channel names, comma-separated")->capture_default_str();
+  cmp->add_option("--fail", ca.fail_abs, "Pixel threshold: fail if more than --failpercent of pixels (default: any) differ by more than this in some channel")->check(CLI::NonNegativeNumber);
+  cmp->add_option("--failrelative", ca.fail_relative, "Fail if relRMSE exceeds this")->check(CLI::NonNegativeNumber);
+  cmp->add_option("--failpercent", ca.fail_percent, "Percentage of pixels allowed over the pixel threshold (--fail, else --threshold)")->check(CLI::Range(0.0, 100.0));
+  cmp->add_option("--threshold", ca.threshold, "Pixel threshold for the reported fraction of pixels over it, when --fail is not given")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmp->add_option("--diff", ca.diff, "Files: write |test - reference| as this EXR, and an amplified PNG beside it");
+  cmp->add_option("--amplify", ca.amplify, "Gain of the diff PNGs")->check(CLI::PositiveNumber)->capture_default_str();
+  cmp->add_option("--report", ca.report, "Folders: report folder (index.html, report.json, images/)")->capture_default_str();
+  cmp->add_option("--ocio", ca.display.config, "Folders: OCIO config for the report's previews");
+  cmp->add_option("--display", ca.display.display, "Folders: OCIO display");
+  cmp->add_option("--view", ca.display.view, "Folders: OCIO view");
+  cmp->add_flag("--json", ca.json, "Print the metrics as JSON");
 
   int bo_width = 0, bo_height = 0;
   // bench
@@ -428,7 +292,7 @@ int main(int argc, char** argv) {
     if (*ref) return cmd_reference(ref_scene, ref_out, ref_spp, ref_seed, ref_bounces, ref_io, quiet);
     if (*smp)
       return cmd_samples(smp_scene, smp_spp, smp_count, smp_seed, smp_view, smp_gather, smp_ply, smp_w, smp_h);
-    if (*pre) return cmd_precompute(pre_scene, pre_out, ps, pre_rows, pre_w, pre_h, quiet);
+    if (*pre) return cmd_precompute(pre_scene, pre_out, ps, pre_rows, pre_w, pre_h, pre_reuse, quiet);
     if (*mrg) return cmd_merge(mrg_out, mrg_parts);
     if (*inf) return cmd_info(inf_path);
     if (*bch) {
@@ -442,11 +306,12 @@ int main(int argc, char** argv) {
       if (bch_coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(bch_coeffs));
       return run_bench(scene, t, bo);
     }
-    if (*cmp) return cmd_compare(cmp_a, cmp_b, cmp_channels, cmp_fail, cmp_failrel, cmp_json);
+    if (*cmp) return cmd_compare(ca);
     if (*ren) {
-      ro.multibounce = !ren_single;
-      return cmd_render(ren_scene, ren_xfer, ren_out, ren_device, ro, ren_coeffs, ren_coeffs_m,
-                        !ren_no_shadows, ren_exposure, ren_stats, ren_io, quiet);
+      ra.relight.multibounce = !ren_single;
+      ra.shadows = !ren_no_shadows;
+      ra.quiet = quiet;
+      return cmd_render(ra);
     }
   } catch (const std::exception& e) {
     // compare reserves 1 for "images differ"; its errors exit 2.

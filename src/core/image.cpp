@@ -25,7 +25,7 @@ std::vector<std::string> render_channels() {
 }
 
 void write_exr(const std::filesystem::path& path, const Image& image,
-               const std::string& colorspace) {
+               const std::string& colorspace, const ExrAttributes& attributes) {
   atomic_write(path, [&](const std::filesystem::path& tmp) {
     auto out = OIIO::ImageOutput::create(tmp.string());
     if (!out) fail(path.string(), "", "cannot create EXR writer: " + OIIO::geterror());
@@ -36,6 +36,11 @@ void write_exr(const std::filesystem::path& path, const Image& image,
     spec.attribute("compression", "zip");
     spec.attribute("oiio:ColorSpace", colorspace);
     spec.attribute("Software", "relight");
+    for (const auto& [name, value] : attributes.text) spec.attribute(name, value);
+    if (attributes.fps_numerator > 0) {
+      int fps[2] = {attributes.fps_numerator, attributes.fps_denominator};
+      spec.attribute("FramesPerSecond", OIIO::TypeRational, fps);
+    }
     if (!out->open(tmp.string(), spec)) fail(path.string(), "", "cannot write: " + out->geterror());
     if (!out->write_image(OIIO::TypeDesc::FLOAT, image.data.data()))
       fail(path.string(), "", "cannot write: " + out->geterror());
@@ -52,6 +57,34 @@ Image read_exr(const std::filesystem::path& path) {
     fail(path.string(), "", "cannot read image: " + in->geterror());
   in->close();
   return img;
+}
+
+std::string read_image_attribute(const std::filesystem::path& path, const std::string& name) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return {};
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) {
+    OIIO::geterror();  // clear the error state
+    return {};
+  }
+  std::string v = in->spec().get_string_attribute(name);
+  in->close();
+  return v;
+}
+
+Image select_channels(const Image& image, const std::vector<std::string>& names) {
+  std::vector<int> src;
+  for (const auto& n : names) {
+    int c = image.channel(n);
+    if (c < 0) throw Error("image has no channel '" + n + "'");
+    src.push_back(c);
+  }
+  Image out(image.width, image.height, names);
+  size_t n = static_cast<size_t>(image.width) * image.height;
+  for (size_t p = 0; p < n; ++p)
+    for (size_t k = 0; k < src.size(); ++k)
+      out.data[p * src.size() + k] = image.data[p * image.nc() + static_cast<size_t>(src[k])];
+  return out;
 }
 
 void write_png(const std::filesystem::path& path, int width, int height,

@@ -29,10 +29,22 @@ struct Image {
 // The AOV layout of every image relight renders (DESIGN.md, EXR output channels).
 std::vector<std::string> render_channels();
 
+// Extra EXR header attributes: strings (e.g. relight:frameHash) and the frame rate.
+struct ExrAttributes {
+  std::vector<std::pair<std::string, std::string>> text;
+  int fps_numerator = 0, fps_denominator = 1;  // 0: no framesPerSecond attribute
+};
+
 // Writes an EXR (half-float-free: full float, ZIP compressed) atomically. `colorspace` names the
 // OCIO colour space of the colour channels in the header.
-void write_exr(const std::filesystem::path& path, const Image& image, const std::string& colorspace);
+void write_exr(const std::filesystem::path& path, const Image& image, const std::string& colorspace,
+               const ExrAttributes& attributes = {});
 Image read_exr(const std::filesystem::path& path);
+// A string attribute of an image's header; empty when the file, or the attribute, is absent or
+// unreadable (never throws: used to decide whether a frame is already complete).
+std::string read_image_attribute(const std::filesystem::path& path, const std::string& name);
+// The channels `names` of `image`, in that order. Throws Error naming a missing channel.
+Image select_channels(const Image& image, const std::vector<std::string>& names);
 
 // Writes an 8-bit RGB(A) PNG atomically from display-referred values in [0, 1].
 void write_png(const std::filesystem::path& path, int width, int height,

@@ -18,11 +18,20 @@ struct ImageMetrics {
   double mean_ratio = 1;  // sum(a) / sum(b): a bias indicator
   size_t values = 0;
   size_t non_finite = 0;  // NaN or Inf values in a
+  size_t non_finite_reference = 0;  // ... in b (a broken reference: an error, not a failure)
+  // Pixels whose largest channel error exceeds `threshold`.
+  double threshold = 0;
+  size_t pixels = 0, over = 0;
+  double over_fraction() const { return pixels ? static_cast<double>(over) / pixels : 0; }
 };
 
 // Compares channels (by name) of `test` against `reference`. Throws Error naming the missing
 // channel or the size mismatch.
+// `threshold`: the per-pixel absolute error counted in `over`.
 ImageMetrics compare_images(const Image& test, const Image& reference,
-                            const std::vector<std::string>& channels);
+                            const std::vector<std::string>& channels, double threshold = 0.01);
+
+// |test - reference| of the channels (same names), for diff images.
+Image difference_image(const Image& test, const Image& reference, const std::vector<std::string>& channels);
 
 }  // namespace relight

@@ -308,7 +308,7 @@ Shot load_shot(const std::filesystem::path& path_in) {
   if (root.has("png")) {
     const auto& p = root.raw("png");
     if (p.is_boolean()) {
-      if (p.get<bool>()) s.png = std::filesystem::path(s.output).replace_extension(".png").string();
+      s.png_beside = p.get<bool>();
     } else {
       s.png = resolve(root.string("png")).string();
       check_frame_pattern(s.png, path, "png");

@@ -50,7 +50,8 @@ struct Shot {
   int first = 1, last = 1;             // frame range, inclusive
   double rate = 24;                    // frames per second ("time" keys, EXR metadata)
   std::string output;                  // EXR path pattern, resolved; contains one run of '#'
-  std::string png;                     // PNG path pattern; empty: none
+  std::string png;                     // PNG path pattern; empty: none (or beside, below)
+  bool png_beside = false;             // "png": true: beside each EXR (follows an -o override)
   std::vector<std::string> aovs;       // AOV groups to write (see aov_channels)
   std::optional<DisplayOptions> display;
   std::optional<Curve> exposure;       // camera exposure in stops, keyframable

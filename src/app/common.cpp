@@ -1,0 +1,61 @@
+#include "app/common.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.h"
+#include "gpu/display_gpu.h"
+
+namespace relight {
+
+namespace fs = std::filesystem;
+
+void ImageOptions::add(CLI::App* app) {
+  app->add_option("--width", width, "Override the film width (keeps the vertical fov)")->check(CLI::Range(1, 32768));
+  app->add_option("--height", height, "Override the film height")->check(CLI::Range(1, 32768));
+  app->add_option("--png", png, "Display-referred PNG preview (default: beside the EXR)");
+  app->add_flag("--no-png", no_png, "Write no PNG preview");
+  app->add_option("--ocio", display.config, "OCIO config for the preview (default: $OCIO, else built-in)");
+  app->add_option("--display", display.display, "OCIO display (default: the config's default)");
+  app->add_option("--view", display.view, "OCIO view (default: the display's default)");
+}
+
+void check_exr_path(const std::string& out, const std::string& key) {
+  std::string ext = fs::path(out).extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
+  if (ext != ".exr") fail(out, key, "output must be an .exr file");
+}
+
+PngWriter::PngWriter(const DisplayOptions& options, const gpu::Context* gpu) : display_(options) {
+  if (gpu) gpu_ = std::make_unique<gpu::GpuDisplay>(*gpu, display_);
+}
+
+PngWriter::~PngWriter() = default;
+
+void PngWriter::write(const std::string& path, const Image& img) {
+  int r = img.channel("R"), g = img.channel("G"), b = img.channel("B");
+  if (r < 0 || g < 0 || b < 0) fail(path, "", "a PNG preview needs the beauty (R, G, B) channels");
+  std::vector<float> rgb(static_cast<size_t>(img.width) * img.height * 3);
+  for (size_t i = 0; i < rgb.size() / 3; ++i) {
+    const float* px = &img.data[i * static_cast<size_t>(img.nc())];
+    rgb[3 * i] = px[r], rgb[3 * i + 1] = px[g], rgb[3 * i + 2] = px[b];
+  }
+  if (gpu_)
+    gpu_->apply(rgb);
+  else
+    display_.apply(rgb);
+  write_png(path, img.width, img.height, rgb);
+}
+
+void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
+                   const gpu::Context* gpu_ctx) {
+  PngWriter pngs(io.display, io.no_png ? nullptr : gpu_ctx);  // validates the display first
+  write_exr(out, img, pngs.display().input_colorspace());
+  if (io.no_png) return;
+  std::string png = io.png.empty() ? fs::path(out).replace_extension(".png").string() : io.png;
+  pngs.write(png, img);
+  if (!quiet)
+    std::fprintf(stderr, "wrote %s and %s (%s)\n", out.c_str(), png.c_str(), pngs.display().description().c_str());
+}
+
+}  // namespace relight

@@ -1,0 +1,52 @@
+#pragma once
+// What the subcommands share: image options, output writing, timing.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "core/display.h"
+#include "core/image.h"
+
+namespace relight {
+namespace gpu {
+class Context;
+class GpuDisplay;
+}  // namespace gpu
+
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Options every image-producing subcommand shares.
+struct ImageOptions {
+  int width = 0, height = 0;
+  std::string png;  // empty: beside the EXR; "-": none
+  bool no_png = false;
+  DisplayOptions display;
+  void add(CLI::App* app);
+};
+
+// Fails (naming `key`) unless `path` ends in .exr.
+void check_exr_path(const std::string& path, const std::string& key = "");
+
+// Writes display PNGs of the beauty (R, G, B) of images: through OCIO's GPU shader when a
+// Vulkan context is given (compiled once), else OCIO's CPU processor.
+class PngWriter {
+ public:
+  PngWriter(const DisplayOptions& options, const gpu::Context* gpu);
+  ~PngWriter();
+  void write(const std::string& path, const Image& image);
+  const Display& display() const { return display_; }
+
+ private:
+  Display display_;
+  std::unique_ptr<gpu::GpuDisplay> gpu_;
+};
+
+// EXR with all AOVs, then the PNG preview of the beauty beside it (unless io.no_png).
+void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
+                   const gpu::Context* gpu_ctx = nullptr);
+
+}  // namespace relight

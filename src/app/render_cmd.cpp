@@ -1,0 +1,347 @@
+// Single frames and shot sequences. One process loads the transfer once, builds one relighter
+// (GPU, or CPU where no Vulkan device exists) and reuses it for every frame; the GPU relighter
+// keeps unchanged lights' shadowed contributions between frames.
+#include "app/render_cmd.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/fileio.h"
+#include "core/progress.h"
+#include "gpu/relighter_gpu.h"
+#include "scene/raytracer.h"
+#include "scene/shot.h"
+#include "transfer/transfer.h"
+
+namespace relight {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool choose_gpu(const std::string& device) {
+  if (device != "auto" && device != "gpu" && device != "cpu")
+    fail("", "--device", "'" + device + "' is not one of auto, gpu, cpu");
+  if (device != "auto") return device == "gpu";
+  std::string why;
+  if (gpu::Context::available(&why)) return true;
+  std::fprintf(stderr, "note: no usable Vulkan device (%s); using the cpu path\n", why.c_str());
+  return false;
+}
+
+// The relighter for a run, built once.
+class FrameRenderer {
+ public:
+  FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu) {
+    auto t0 = std::chrono::steady_clock::now();
+    if (use_gpu) {
+      ctx_ = std::make_unique<gpu::Context>();
+      gpu_ = std::make_unique<gpu::GpuRelighter>(*ctx_, scene, t);
+      where_ = "gpu: " + ctx_->name();
+    } else {
+      rt_ = std::make_unique<RayTracer>(scene);
+      cpu_ = std::make_unique<CpuRelighter>(*rt_, t);
+      where_ = "cpu";
+    }
+    setup_seconds_ = seconds_since(t0);
+  }
+  const gpu::Context* context() const { return ctx_.get(); }
+  const std::string& where() const { return where_; }
+
+  // One frame; `stats`: per-stage times appended as text lines.
+  Image render(const std::vector<Light>& lights, const RelightOptions& ro, bool shadows,
+               std::string* stats) {
+    Image img;
+    if (gpu_) {
+      gpu::GpuFrameOptions go;
+      go.rect_samples = ro.rect_samples;
+      go.multibounce = ro.multibounce;
+      go.exposure = ro.exposure;
+      go.shadows = shadows;
+      std::vector<std::pair<std::string, double>> timings;
+      img = gpu_->render(lights, go, stats ? &timings : nullptr);
+      if (stats) {
+        char line[160];
+        if (first_) {
+          std::snprintf(line, sizeof line, "  upload once: %.1f MiB in %.3f s\n",
+                        gpu_->uploaded_bytes() / 1048576.0, setup_seconds_);
+          *stats += line;
+        }
+        for (const auto& [stage, ms] : timings) {
+          std::snprintf(line, sizeof line, "  %-30s %8.3f ms\n", stage.c_str(), ms);
+          *stats += line;
+        }
+        std::snprintf(line, sizeof line, "  lights re-shadowed this frame: %u\n", gpu_->lights_recomputed());
+        *stats += line;
+      }
+    } else {
+      std::vector<Light> l = lights;
+      if (!shadows)
+        for (Light& x : l) x.shadows = false;
+      RelightStats st;
+      img = cpu_->render(l, ro, &st);
+      if (stats) {
+        char line[400];
+        std::snprintf(line, sizeof line,
+                      "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
+                      "F multiply + composite %.3f s, %.3g shadow rays\n"
+                      "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
+                      st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
+                      double(st.shadow_rays), st.negative_pixels,
+                      100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
+        *stats += line;
+      }
+    }
+    first_ = false;
+    // Never a NaN image: the relighters do not produce them; if one ever did, the frame fails.
+    for (float v : img.data)
+      if (!std::isfinite(v)) throw Error("relit frame has non-finite values (a bug: please report)");
+    return img;
+  }
+
+ private:
+  std::unique_ptr<gpu::Context> ctx_;
+  std::unique_ptr<gpu::GpuRelighter> gpu_;
+  std::unique_ptr<RayTracer> rt_;
+  std::unique_ptr<CpuRelighter> cpu_;
+  std::string where_;
+  double setup_seconds_ = 0;
+  bool first_ = true;
+};
+
+Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m) {
+  Transfer t = load_transfer(path);
+  check_transfer_for(t, scene, path);
+  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
+  if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
+  return t;
+}
+
+void make_parent(const std::string& path) {
+  fs::path dir = fs::path(path).parent_path();
+  if (dir.empty()) return;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) fail(dir.string(), "", "cannot create output folder: " + ec.message());
+}
+
+int render_scene(const RenderArgs& a) {
+  if (a.output.empty()) fail(a.input, "", "-o/--output is required when rendering a scene");
+  if (a.transfer.empty()) fail(a.input, "", "--transfer is required when rendering a scene");
+  check_exr_path(a.output);
+  Display check_display(a.io.display);
+  Scene scene = load_scene(a.input, {a.io.width, a.io.height, 0});
+  auto t0 = std::chrono::steady_clock::now();
+  Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
+  double load = seconds_since(t0);
+  FrameRenderer fr(scene, t, choose_gpu(a.device));
+  std::string stats;
+  t0 = std::chrono::steady_clock::now();
+  Image img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
+  double frame = seconds_since(t0);
+  std::fputs(stats.c_str(), stderr);
+  make_parent(a.output);
+  write_outputs(img, a.output, a.io, a.quiet, fr.context());
+  std::fprintf(stderr, "render (%s): %dx%d, frame %.3f s (transfer load %.2f s)\n", fr.where().c_str(),
+               img.width, img.height, frame, load);
+  return 0;
+}
+
+// Everything a frame's pixels depend on, so a complete frame from an earlier run is skipped
+// only when it would come out the same (the transfer file by path, size and modification time).
+std::string frame_hash(const Scene& scene, const std::string& transfer, const RenderArgs& a,
+                       const std::vector<Light>& lights, float exposure, const std::vector<std::string>& channels,
+                       const std::string& png_display) {
+  ByteWriter w;
+  w.put(scene_hash(scene));
+  std::error_code ec;
+  auto size = fs::file_size(transfer, ec);
+  auto mtime = fs::last_write_time(transfer, ec).time_since_epoch().count();
+  w.put<uint64_t>(ec ? 0 : size);
+  w.put<int64_t>(mtime);
+  std::string text = transfer + "|" + png_display;
+  for (const auto& c : channels) text += "|" + c;
+  w.put(fnv1a(text.data(), text.size()));
+  for (const Light& l : lights) {
+    w.put(l.type), w.put(l.position), w.put(l.direction), w.put(l.color), w.put(l.intensity);
+    w.put(l.exposure), w.put(l.cone_angle), w.put(l.softness), w.put(l.rect_u), w.put(l.rect_v);
+    w.put<uint8_t>(l.enabled), w.put<uint8_t>(l.shadows);
+  }
+  w.put(exposure), w.put(a.relight.rect_samples), w.put<uint8_t>(a.relight.multibounce);
+  w.put(a.coeffs), w.put(a.coeffs_m), w.put<uint8_t>(a.shadows);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a(w.bytes().data(), w.bytes().size()));
+  return hex;
+}
+
+class ProgressLines {
+ public:
+  explicit ProgressLines(bool on) : on_(on) {}
+  void emit(const nlohmann::json& j) {
+    if (!on_) return;
+    std::fputs((j.dump() + "\n").c_str(), stdout);
+    std::fflush(stdout);
+  }
+
+ private:
+  bool on_;
+};
+
+int render_shot(const RenderArgs& a) {
+  auto start = std::chrono::steady_clock::now();
+  Shot shot = load_shot(a.input);
+  if (!a.output.empty()) {
+    check_frame_pattern(a.output, "", "-o/--output");
+    check_exr_path(a.output, "-o/--output");
+    shot.output = a.output;
+  }
+  std::string transfer = a.transfer.empty() ? shot.transfer.string() : a.transfer;
+  if (transfer.empty()) fail(shot.source, "transfer", "missing (give it in the shot or with --transfer)");
+  DisplayOptions dopt = shot.display.value_or(DisplayOptions{});
+  if (!a.io.display.config.empty()) dopt.config = a.io.display.config;
+  if (!a.io.display.display.empty()) dopt.display = a.io.display.display;
+  if (!a.io.display.view.empty()) dopt.view = a.io.display.view;
+  if (shot.png_beside) shot.png = fs::path(shot.output).replace_extension(".png").string();
+  std::string png = a.io.no_png ? "" : shot.png;
+  if (!a.io.png.empty()) {
+    check_frame_pattern(a.io.png, "", "--png");
+    png = a.io.png;
+  }
+  Display display(dopt);  // a bad display fails before any frame
+  std::vector<std::string> channels = aov_channels(shot.aovs, shot.source, "aovs");
+  if (!png.empty() && std::find(shot.aovs.begin(), shot.aovs.end(), "beauty") == shot.aovs.end())
+    channels.insert(channels.begin(), {"R", "G", "B", "A"}), shot.aovs.insert(shot.aovs.begin(), "beauty");
+
+  Scene scene = load_scene(shot.scene, {a.io.width, a.io.height, 0});
+  bind_shot(shot, scene);  // every frame of the range evaluated and checked
+  std::vector<int> frames;
+  if (a.frames.empty()) {
+    for (int f = shot.first; f <= shot.last; ++f) frames.push_back(f);
+  } else {
+    frames = parse_frame_list(a.frames);
+    for (int f : frames)
+      if (f < shot.first || f > shot.last)
+        fail(shot.source, "--frames", "frame " + std::to_string(f) + " is outside the shot's range " +
+                                 std::to_string(shot.first) + "-" + std::to_string(shot.last));
+  }
+
+  struct Job {
+    int frame;
+    std::string exr, png, hash;
+    std::vector<Light> lights;
+    float exposure;
+  };
+  std::vector<Job> todo;
+  ProgressLines lines(a.progress_json);
+  size_t skipped = 0;
+  std::vector<int> failed;
+  auto frame_event = [&](const Job& j, const char* status, size_t index, double secs, const std::string& error) {
+    nlohmann::json e = {{"event", "frame"}, {"frame", j.frame}, {"status", status}, {"index", index},
+                        {"total", frames.size()}, {"seconds", secs}, {"output", j.exr}};
+    if (!j.png.empty()) e["png"] = j.png;
+    if (!error.empty()) e["error"] = error;
+    lines.emit(e);
+  };
+  std::vector<Job> jobs;
+  for (int f : frames) {
+    Job j;
+    j.frame = f;
+    j.exr = expand_frame_pattern(shot.output, f);
+    if (!png.empty()) j.png = expand_frame_pattern(png, f);
+    j.lights = shot.lights_at(scene, f);
+    j.exposure = shot.exposure_at(f) + a.relight.exposure;
+    j.hash = frame_hash(scene, transfer, a, j.lights, j.exposure, channels, png.empty() ? "" : display.description());
+    jobs.push_back(std::move(j));
+  }
+  lines.emit({{"event", "start"}, {"shot", shot.source}, {"frames", frames.size()},
+              {"first", frames.front()}, {"last", frames.back()}, {"transfer", transfer}});
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    Job& j = jobs[i];
+    bool complete = !a.force && read_image_attribute(j.exr, "relight:frameHash") == j.hash &&
+                    (j.png.empty() || fs::is_regular_file(j.png));
+    if (complete) {
+      ++skipped;
+      frame_event(j, "skipped", i + 1, 0, "");
+    } else {
+      todo.push_back(j);
+    }
+  }
+  if (!a.quiet && skipped)
+    std::fprintf(stderr, "%zu of %zu frames already complete (use --force to re-render them)\n", skipped, jobs.size());
+
+  std::string where = "none";
+  if (!todo.empty()) {
+    auto t0 = std::chrono::steady_clock::now();
+    Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
+    FrameRenderer fr(scene, t, choose_gpu(a.device));
+    where = fr.where();
+    if (!a.quiet)
+      std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",
+                   shot.source.c_str(), todo.size(), where.c_str(), seconds_since(t0));
+    PngWriter pngs(dopt, png.empty() ? nullptr : fr.context());
+    ExrAttributes attrs;
+    attrs.fps_numerator = static_cast<int>(std::lround(shot.rate * 1000));
+    attrs.fps_denominator = 1000;
+    Progress bar("frames", todo.size(), !a.quiet);
+    for (const Job& j : todo) {
+      auto f0 = std::chrono::steady_clock::now();
+      std::string error;
+      try {
+        RelightOptions ro = a.relight;
+        ro.exposure = j.exposure;
+        std::string stats;
+        Image img = fr.render(j.lights, ro, a.shadows, a.stats ? &stats : nullptr);
+        if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
+        attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
+                      {"relight:shot", shot.source}, {"relight:transfer", transfer}};
+        make_parent(j.exr);
+        // The PNG first: the EXR carries the completion hash, so it is the last thing written.
+        if (!j.png.empty()) {
+          make_parent(j.png);
+          pngs.write(j.png, img);
+        }
+        write_exr(j.exr, select_channels(img, channels), pngs.display().input_colorspace(), attrs);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      double secs = seconds_since(f0);
+      size_t index = static_cast<size_t>(&j - todo.data()) + 1 + skipped;
+      if (!error.empty()) {
+        failed.push_back(j.frame);
+        std::fprintf(stderr, "%srelight: error: frame %d: %s\n", a.quiet ? "" : "\n", j.frame, error.c_str());
+        frame_event(j, "failed", index, secs, error);
+      } else {
+        frame_event(j, "done", index, secs, "");
+      }
+      bar.advance();
+    }
+    bar.finish();
+  }
+  double total = seconds_since(start);
+  size_t done = todo.size() - failed.size();
+  std::string failed_list;
+  for (int f : failed) failed_list += (failed_list.empty() ? "" : ", ") + std::to_string(f);
+  lines.emit({{"event", "end"}, {"done", done}, {"skipped", skipped}, {"failed", failed.size()},
+              {"failed_frames", failed}, {"seconds", total}});
+  std::fprintf(stderr, "shot %s: %zu rendered, %zu already complete, %zu failed, %.2f s (%s)%s\n",
+               shot.source.c_str(), done, skipped, failed.size(), total, where.c_str(),
+               done ? (", " + std::to_string(done / std::max(1e-9, total)).substr(0, 5) + " frames/s").c_str() : "");
+  if (!failed.empty()) {
+    std::fprintf(stderr, "relight: error: %zu of %zu frames of %s failed: %s\n", failed.size(), frames.size(),
+                 shot.source.c_str(), failed_list.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int cmd_render(const RenderArgs& a) {
+  return is_shot_file(a.input) ? render_shot(a) : render_scene(a);
+}
+
+}  // namespace relight

@@ -1,0 +1,28 @@
+#pragma once
+// `relight render`: one frame of a scene, or every frame of a shot, from a transfer file.
+#include <string>
+
+#include "app/common.h"
+#include "transfer/relight_cpu.h"
+
+namespace relight {
+
+struct RenderArgs {
+  std::string input;     // a scene, or a shot file (a JSON file whose top level names a scene)
+  std::string transfer;  // scenes: required; shots: overrides the shot's
+  std::string output;    // scenes: required; shots: overrides the shot's pattern (needs '#')
+  std::string device = "auto";
+  RelightOptions relight;
+  int coeffs = 0, coeffs_m = 0;
+  bool shadows = true, stats = false, quiet = false;
+  ImageOptions io;
+  // Shots only.
+  std::string frames;          // "1-48", "1-48x2", "1,5,9"; empty: the shot's whole range
+  bool force = false;          // re-render frames that are already complete
+  bool progress_json = false;  // one JSON object per event on stdout, for farm managers
+};
+
+// Exit status: 0 when every frame was written (or already complete), 1 when any failed.
+int cmd_render(const RenderArgs& args);
+
+}  // namespace relight
