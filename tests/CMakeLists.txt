@@ -35,3 +35,15 @@ relight_test(compare_test ${PROJECT_SOURCE_DIR}/tests/compare_test.cpp)
 target_compile_definitions(compare_test PRIVATE RELIGHT_BINARY="$<TARGET_FILE:relight>")
 target_link_libraries(compare_test PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(compare_test relight)
+
+# Regression goldens (tests/golden, RELIGHT_UPDATE_GOLDENS=1 regenerates) and their self-test.
+add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_test.sh $<TARGET_FILE:relight>
+  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/golden)
+set_tests_properties(golden PROPERTIES LABELS golden)
+add_test(NAME golden_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_selftest.sh $<TARGET_FILE:relight>
+  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/golden-selftest)
+set_tests_properties(golden_selftest PROPERTIES LABELS golden)
+# Relit frames against path-traced references, tolerances from measured variance.
+add_test(NAME accuracy_vs_reference COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_test.sh $<TARGET_FILE:relight>
+  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/accuracy)
+set_tests_properties(accuracy_vs_reference PROPERTIES LABELS accuracy)

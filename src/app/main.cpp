@@ -146,6 +146,20 @@ int cmd_info(const std::string& path) {
   return 0;
 }
 
+// Lists the Vulkan devices and why each was chosen or rejected; exit 0 when one is usable.
+int cmd_devices() {
+  std::string why;
+  if (!gpu::Context::available(&why)) {
+    std::printf("no usable Vulkan device: %s\n", why.c_str());
+    return 1;
+  }
+  gpu::Context ctx;
+  for (const auto& d : ctx.devices())
+    std::printf("%s %s: %s\n", d.chosen ? "*" : " ", d.name.c_str(), d.reason.c_str());
+  std::printf("subgroup size %u, timestamp period %.3g ns\n", ctx.subgroup_size(), ctx.timestamp_period_ns());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -219,6 +233,8 @@ int main(int argc, char** argv) {
   auto* inf = app.add_subcommand("info", "Summarize a transfer file");
   std::string inf_path;
   inf->add_option("transfer", inf_path, "Transfer file")->required();
+
+  auto* dev = app.add_subcommand("devices", "List Vulkan devices, the one relight uses and why others were rejected (exit 1: none usable)");
 
   // render
   auto* ren = app.add_subcommand("render", "Relight a scene, or every frame of a shot, from a transfer file");
@@ -307,6 +323,7 @@ int main(int argc, char** argv) {
       return run_bench(scene, t, bo);
     }
     if (*cmp) return cmd_compare(ca);
+    if (*dev) return cmd_devices();
     if (*ren) {
       ra.relight.multibounce = !ren_single;
       ra.shadows = !ren_no_shadows;
