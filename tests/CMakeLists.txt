@@ -47,3 +47,7 @@ set_tests_properties(golden_selftest PROPERTIES LABELS golden)
 add_test(NAME accuracy_vs_reference COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/accuracy)
 set_tests_properties(accuracy_vs_reference PROPERTIES LABELS accuracy)
+# The time-against-error sweep harness, quick mode (a smoke test of the harness, not timed).
+add_test(NAME bench_sweep_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/sweep.sh --quick)
+set_tests_properties(bench_sweep_quick PROPERTIES LABELS bench
+  ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;OUT=${CMAKE_BINARY_DIR}/bench-sweep-quick")

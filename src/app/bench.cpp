@@ -5,7 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
+
+#include "core/fileio.h"
+
+#include <tbb/parallel_for.h>
 
 #include "gpu/relighter_gpu.h"
 #include "scene/raytracer.h"
@@ -42,6 +49,20 @@ std::vector<Light> moving_lights(const Scene& scene, int count, int frame) {
   }
   return base;
 }
+// The machine's streaming bandwidth for the CPU path: memcpy of `bytes` (read + write counted),
+// median of `repeats`, on one thread per core (TBB).
+double host_copy_bandwidth(size_t bytes, int repeats) {
+  std::vector<uint8_t> a(bytes, 1), b(bytes, 0);
+  std::vector<double> gbs;
+  for (int r = 0; r < repeats; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    const size_t chunk = size_t(1) << 22;
+    tbb::parallel_for(size_t(0), bytes / chunk, [&](size_t i) { std::memcpy(&b[i * chunk], &a[i * chunk], chunk); });
+    double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    gbs.push_back(2.0 * bytes / s);
+  }
+  return median(gbs);
+}
 }  // namespace
 
 int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
@@ -49,6 +70,10 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
               "%d lights moving every frame, %d frames\n",
               scene.source.c_str(), t.view.width, t.view.height, t.view.spp, t.gather.samples.size(),
               t.F.rows(), t.F.coefficients(), o.lights, o.frames);
+  nlohmann::json out = {{"scene", scene.source}, {"width", t.view.width}, {"height", t.view.height},
+                        {"view_spp", t.view.spp}, {"gather", t.gather.samples.size()}, {"f_rows", t.F.rows()},
+                        {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
+                        {"lights", o.lights}};
   if (o.gpu) {
     gpu::Context ctx;
     gpu::GpuRelighter relighter(ctx, scene, t);
@@ -73,6 +98,21 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::printf("  streaming bandwidth (device buffer copy, median of 5): %.2f GB/s\n", bw * 1e-9);
     std::printf("  F multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %.2fx the bound\n",
                 f_bytes * 1e-6, bound_ms, f_ms, bound_ms > 0 ? f_ms / bound_ms : 0.0);
+    const double m_bytes = static_cast<double>(relighter.transfer().m_stream_bytes());
+    const double m_ms = median(stages["M multiply"]);
+    const double m_bound_ms = bw > 0 ? m_bytes / bw * 1e3 : 0;
+    std::printf("  M multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %.2fx the bound\n",
+                m_bytes * 1e-6, m_bound_ms, m_ms, m_bound_ms > 0 ? m_ms / m_bound_ms : 0.0);
+    // Flat keys (one per line in the file), so shell scripts can read them without a JSON parser.
+    double direct_ms = 0;
+    for (const auto& [name, v] : stages)
+      if (name.rfind("direct", 0) == 0 || name.rfind("sum", 0) == 0) direct_ms += median(v);
+    out["gpu_device"] = ctx.name();
+    out["gpu_frame_ms"] = frame_ms, out["gpu_fps"] = 1000 / frame_ms, out["gpu_direct_ms"] = direct_ms;
+    out["gpu_bandwidth_gbs"] = bw * 1e-9, out["gpu_f_bytes"] = f_bytes, out["gpu_f_ms"] = f_ms;
+    out["gpu_f_bound_ms"] = bound_ms, out["gpu_m_bytes"] = m_bytes, out["gpu_m_ms"] = m_ms;
+    out["gpu_m_bound_ms"] = m_bound_ms;
+    for (const auto& [name, v] : stages) out["gpu_stages"][name] = median(v);
   }
   if (o.cpu) {
     RayTracer rt(scene);
@@ -89,7 +129,22 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::printf("cpu (Embree + TBB): frame %.2f ms median = %.1f fps; direct view %.2f, direct gather %.2f, "
                 "M %.2f, F + composite %.2f ms\n",
                 median(frames), 1000 / median(frames), median(dv), median(dg), median(m), median(fm));
+    // The CPU multiplies stream the packed rows (words + row headers) and the coefficients.
+    const double hbw = host_copy_bandwidth(size_t(256) << 20, 5);
+    const double f_bytes = static_cast<double>(t.F.bytes()), m_bytes = static_cast<double>(t.M.bytes());
+    std::printf("  host streaming bandwidth (memcpy, read + write, median of 5): %.2f GB/s\n"
+                "  F rows %.1f MB: bound %.3f ms, F + composite %.3f ms = %.2fx; M rows %.1f MB: bound %.3f ms, M %.3f ms = %.2fx\n",
+                hbw * 1e-9, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm), median(fm) / (f_bytes / hbw * 1e3),
+                m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m), median(m) / std::max(1e-9, m_bytes / hbw * 1e3));
+    out["cpu_frame_ms"] = median(frames), out["cpu_fps"] = 1000 / median(frames);
+    out["cpu_direct_view_ms"] = median(dv), out["cpu_direct_gather_ms"] = median(dg);
+    out["cpu_direct_ms"] = median(dv) + median(dg);
+    out["cpu_bandwidth_gbs"] = hbw * 1e-9, out["cpu_f_bytes"] = f_bytes, out["cpu_f_ms"] = median(fm);
+    out["cpu_f_bound_ms"] = f_bytes / hbw * 1e3, out["cpu_m_bytes"] = m_bytes, out["cpu_m_ms"] = median(m);
+    out["cpu_m_bound_ms"] = m_bytes / hbw * 1e3;
   }
+  if (!o.json.empty())
+    atomic_write(o.json, [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << out.dump(2) << "\n"; });
   return 0;
 }
 

@@ -1,4 +1,6 @@
 #pragma once
+#include <string>
+
 #include "scene/scene.h"
 #include "transfer/transfer.h"
 
@@ -9,6 +11,7 @@ struct BenchOptions {
   int cpu_frames = 5;
   int lights = 4;
   bool gpu = true, cpu = true;
+  std::string json;  // also write every figure to this JSON file
 };
 
 // Prints per-frame and per-stage timings; see bench.cpp.

@@ -47,7 +47,7 @@ int cmd_reference(const std::string& scene_path, const std::string& out, int spp
   Image img = pt.render();
   double t = seconds_since(t0);
   write_outputs(img, out, io, quiet);
-  std::fprintf(stderr, "reference: %dx%d, %d spp, %.2f s, %.3g rays, %.2f Mrays/s\n",
+  std::fprintf(stderr, "reference: %dx%d, %d spp, %.3f s, %.3g rays, %.2f Mrays/s\n",
                scene.film.width, scene.film.height, opt.spp, t, double(pt.rays_traced()),
                pt.rays_traced() / t * 1e-6);
   return 0;
@@ -139,8 +139,24 @@ int cmd_merge(const std::string& out, const std::vector<std::string>& parts) {
   return 0;
 }
 
-int cmd_info(const std::string& path) {
+int cmd_info(const std::string& path, int coeffs, int coeffs_m, bool json) {
   Transfer t = load_transfer(path);
+  if (json || coeffs > 0 || coeffs_m > 0) {
+    // The size the file would have with F (M) truncated to K: what `precompute --coeffs K`
+    // writes, since rows are stored most-important-first.
+    double file = static_cast<double>(fs::file_size(path));
+    double f_full = static_cast<double>(t.F.bytes()), m_full = static_cast<double>(t.M.bytes());
+    if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
+    if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
+    double size = file - f_full - m_full + t.F.bytes() + t.M.bytes();
+    if (json) {
+      std::printf("{\"file\": \"%s\", \"file_bytes\": %.0f, \"bytes\": %.0f, \"f_bytes\": %zu, \"m_bytes\": %zu, "
+                  "\"f_rows\": %zu, \"f_coefficients\": %zu, \"m_coefficients\": %zu}\n",
+                  path.c_str(), file, size, t.F.bytes(), t.M.bytes(), t.F.rows(), t.F.coefficients(), t.M.coefficients());
+      return 0;
+    }
+    std::printf("%s truncated to K = %d (F), %d (M): %.1f MiB\n", path.c_str(), coeffs, coeffs_m, size / (1 << 20));
+  }
   std::printf("%s: relight transfer, format version %u, %.1f MiB\n%s", path.c_str(), kTransferVersion,
               static_cast<double>(fs::file_size(path)) / (1 << 20), describe_transfer(t).c_str());
   return 0;
@@ -233,6 +249,11 @@ int main(int argc, char** argv) {
   auto* inf = app.add_subcommand("info", "Summarize a transfer file");
   std::string inf_path;
   inf->add_option("transfer", inf_path, "Transfer file")->required();
+  int inf_coeffs = 0, inf_coeffs_m = 0;
+  bool inf_json = false;
+  inf->add_option("--coeffs", inf_coeffs, "Also give the size with F rows truncated to K")->check(CLI::Range(1, 1 << 24));
+  inf->add_option("--coeffs-m", inf_coeffs_m, "... and M rows truncated to K")->check(CLI::Range(1, 1 << 24));
+  inf->add_flag("--json", inf_json, "Sizes as JSON");
 
   auto* dev = app.add_subcommand("devices", "List Vulkan devices, the one relight uses and why others were rejected (exit 1: none usable)");
 
@@ -287,6 +308,9 @@ int main(int argc, char** argv) {
   bch->add_option("--lights", bo.lights, "Lights moving every frame")->check(CLI::Range(1, 64))->capture_default_str();
   bch->add_option("--device", bch_device, "gpu, cpu or both")->capture_default_str();
   bch->add_option("--coeffs", bch_coeffs, "Use at most K coefficients per F row")->check(CLI::Range(1, 1 << 24));
+  int bch_coeffs_m = 0;
+  bch->add_option("--coeffs-m", bch_coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
+  bch->add_option("--json", bo.json, "Also write every figure to this JSON file");
   bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
   bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
 
@@ -310,7 +334,7 @@ int main(int argc, char** argv) {
       return cmd_samples(smp_scene, smp_spp, smp_count, smp_seed, smp_view, smp_gather, smp_ply, smp_w, smp_h);
     if (*pre) return cmd_precompute(pre_scene, pre_out, ps, pre_rows, pre_w, pre_h, pre_reuse, quiet);
     if (*mrg) return cmd_merge(mrg_out, mrg_parts);
-    if (*inf) return cmd_info(inf_path);
+    if (*inf) return cmd_info(inf_path, inf_coeffs, inf_coeffs_m, inf_json);
     if (*bch) {
       if (bch_device != "gpu" && bch_device != "cpu" && bch_device != "both")
         fail("", "--device", "'" + bch_device + "' is not one of gpu, cpu, both");
@@ -320,6 +344,7 @@ int main(int argc, char** argv) {
       Transfer t = load_transfer(bch_xfer);
       check_transfer_for(t, scene, bch_xfer);
       if (bch_coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(bch_coeffs));
+      if (bch_coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(bch_coeffs_m));
       return run_bench(scene, t, bo);
     }
     if (*cmp) return cmd_compare(ca);

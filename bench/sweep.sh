@@ -1,0 +1,111 @@
+#!/usr/bin/env bash
+# Time against error, stage by stage (issue: "Benchmark: run time against error").
+#
+#   bench/sweep.sh --quick     harness smoke test: tiny films and ranges, a few minutes
+#   bench/sweep.sh             full: 256x256-class films, the ranges below (about an hour or more
+#                              on 2 cores); SIZE=128 halves the film side
+#
+# For each bundled scene, one setting at a time is swept away from the defaults: K (coefficients
+# per F row), gather samples, paths per view sample, bounces, view samples per pixel. Each point
+# is precomputed once with no truncation (K = all for F and M) and rendered twice on the CPU path
+# with the scene's lights: truncated to the point's K (and the default K for M) and untruncated,
+# so its error is measured against a high-sample path-traced reference and against its own
+# uncompressed transfer. Its per-frame time per stage, GPU and CPU, comes from `relight bench`
+# with the scene's lights moving every frame, and both multiplies are set against the bytes they
+# stream and the bandwidth measured in the same run. The path tracer's own error-vs-time curve
+# is measured in the same run (renders at increasing spp, independent seed), giving the time it
+# needs to reach each relit frame's error. Writes $OUT/points.csv, $OUT/pathtracer.csv, and
+# (bench/plot.py) $OUT/*.png and $OUT/summary.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+R=${RELIGHT:-build/src/app/relight}
+quick=0
+[ "${1:-}" = "--quick" ] && quick=1
+if [ $quick = 1 ]; then
+  OUT=${OUT:-bench/out/sweep-quick}
+  side=32; REF_SPP=256; PT_SPP="4 16 64"
+  BASE="--gather 512 --paths 64 --gather-paths 16 --bounces 4 --view-spp 2"; BASE_K=64; KM=64
+  KS="16 64"; GATHERS="256 512"; PATHS="32 64"; BOUNCES="0 4"; VSPP="1 2"; FRAMES=3; CPU_FRAMES=2
+else
+  OUT=${OUT:-bench/out/sweep}
+  side=${SIZE:-256}; REF_SPP=${REF_SPP:-8192}; PT_SPP="16 64 256 1024"
+  BASE="--gather 8192 --paths 1024 --gather-paths 256 --bounces 16 --view-spp 4"; BASE_K=512; KM=256
+  KS="32 64 128 256 512 1024"; GATHERS="2048 4096 8192 16384"; PATHS="256 512 1024 2048"; BOUNCES="0 1 2 4 16"
+  VSPP="1 2 4 8"; FRAMES=10; CPU_FRAMES=3
+fi
+mkdir -p "$OUT"
+# scene name, film, lights moving in the frame benchmark (the scene's enabled ones)
+SCENES="cornell:scenes/cornell_box.json:${side}x${side}:2 spheres:scenes/glossy_spheres.json:${side}x$((side * 5 / 8)):3"
+
+# value of a JSON key from a flat or nested one-line-per-key dump (first match)
+jget() { sed -nE "s/.*\"$2\": *([-0-9.eE+]+).*/\1/p" "$1" | head -1; }
+rel() { "$R" compare "$1" "$2" --channels "$3" --json | sed -E 's/.*"relrmse": *([^,}]*).*/\1/'; }
+
+points=$OUT/points.csv
+ptcsv=$OUT/pathtracer.csv
+echo "scene,sweep,value,K,gather,paths,bounces,view_spp,precompute_s,xfer_mib,gpu_device,gpu_frame_ms,gpu_direct_ms,gpu_m_ms,gpu_m_bound_ms,gpu_f_ms,gpu_f_bound_ms,gpu_bw_gbs,cpu_frame_ms,cpu_direct_ms,cpu_m_ms,cpu_m_bound_ms,cpu_f_ms,cpu_f_bound_ms,cpu_bw_gbs,beauty_vs_ref,indirect_vs_ref,beauty_vs_uncompressed,indirect_vs_uncompressed" >"$points"
+echo "scene,spp,seconds,beauty_vs_ref,indirect_vs_ref" >"$ptcsv"
+
+for entry in $SCENES; do
+  IFS=: read -r name scene film lights <<<"$entry"
+  W=${film%x*}; H=${film#*x}
+  size="--width $W --height $H"
+  d=$OUT/$name
+  mkdir -p "$d"
+  # High-sample reference (reused when present) and the path tracer's error-vs-time curve.
+  [ -s "$d/ref.exr" ] || "$R" -q reference "$scene" -o "$d/ref.exr" --spp $REF_SPP --seed 101 $size --no-png
+  for spp in $PT_SPP; do
+    "$R" -q reference "$scene" -o "$d/pt_$spp.exr" --spp $spp --seed 7 $size --no-png 2>"$d/pt_$spp.log"
+    secs=$(sed -nE 's/.*spp, ([0-9.]+) s,.*/\1/p' "$d/pt_$spp.log")
+    echo "$name,$spp,$secs,$(rel "$d/pt_$spp.exr" "$d/ref.exr" beauty),$(rel "$d/pt_$spp.exr" "$d/ref.exr" indirect)" >>"$ptcsv"
+  done
+
+  # One point: sweep name, its value, precompute args (beyond BASE overrides), K.
+  point() {
+    local sweep=$1 value=$2 args=$3 K=$4 key
+    key=$(echo "$args" | tr -c 'a-z0-9' '_')
+    local x=$d/p_$key.xfer
+    if [ ! -s "$x" ] || [ ! -s "$x.seconds" ]; then
+      local t0 t1
+      t0=$(date +%s.%N)
+      # shellcheck disable=SC2086
+      "$R" -q precompute "$scene" -o "$x" $args --coeffs 0 --coeffs-m 0 $size >/dev/null 2>"$x.log"
+      t1=$(date +%s.%N)
+      echo "$t1 - $t0" | bc >"$x.seconds"
+    fi
+    "$R" info "$x" --coeffs "$K" --coeffs-m $KM --json >"$d/info.json"
+    local mib
+    mib=$(echo "$(jget "$d/info.json" bytes) / 1048576" | bc -l)
+    "$R" -q render "$scene" --transfer "$x" -o "$d/k.exr" --device cpu --coeffs "$K" --coeffs-m $KM $size --no-png 2>/dev/null
+    "$R" -q render "$scene" --transfer "$x" -o "$d/all.exr" --device cpu $size --no-png 2>/dev/null
+    "$R" -q bench "$scene" --transfer "$x" --coeffs "$K" --coeffs-m $KM --lights "$lights" --frames $FRAMES \
+      --cpu-frames $CPU_FRAMES $size --json "$d/bench.json" >"$d/bench_$key.txt"
+    local b=$d/bench.json gdev g k vals=""
+    gdev=$(sed -nE 's/.*"gpu_device": "([^"(]*[^ (]).*/\1/p' "$b")
+    g=""
+    for k in gpu_frame_ms gpu_direct_ms gpu_m_ms gpu_m_bound_ms gpu_f_ms gpu_f_bound_ms gpu_bandwidth_gbs \
+             cpu_frame_ms cpu_direct_ms cpu_m_ms cpu_m_bound_ms cpu_f_ms cpu_f_bound_ms cpu_bandwidth_gbs; do
+      g="$g${g:+,}$(jget "$b" $k)"
+    done
+    for k in --gather --paths --bounces --view-spp; do
+      vals="$vals${vals:+,}$(echo " $args " | sed -E "s/.* $k ([0-9]+) .*/\1/")"
+    done
+    echo "$name,$sweep,$value,$K,$vals,$(cat "$x.seconds"),$(printf '%.3f' "$mib"),$gdev,$g,$(rel "$d/k.exr" "$d/ref.exr" beauty),$(rel "$d/k.exr" "$d/ref.exr" indirect),$(rel "$d/k.exr" "$d/all.exr" beauty),$(rel "$d/k.exr" "$d/all.exr" indirect)" >>"$points"
+    echo "  $name $sweep=$value done" >&2
+  }
+  with() { echo " $BASE " | sed -E "s/ $1 [0-9]+ / $1 $2 /; s/^ //; s/ $//"; }  # BASE, one flag replaced
+  for K in $KS; do point K "$K" "$BASE" "$K"; done
+  for g in $GATHERS; do point gather "$g" "$(with --gather "$g")" $BASE_K; done
+  for p in $PATHS; do point paths "$p" "$(with --paths "$p")" $BASE_K; done
+  for b in $BOUNCES; do point bounces "$b" "$(with --bounces "$b")" $BASE_K; done
+  for v in $VSPP; do point view_spp "$v" "$(with --view-spp "$v")" $BASE_K; done
+  # Transfers are large at K = all; keep only their timings.
+  [ "${KEEP_XFER:-0}" = 1 ] || rm -f "$d"/p_*.xfer
+done
+
+if python3 -c 'import matplotlib' 2>/dev/null; then
+  python3 bench/plot.py "$OUT"
+else
+  echo "note: plots and summary skipped: bench/plot.py needs Python 3 with matplotlib (pip install matplotlib)"
+fi
+echo "wrote $points, $ptcsv"
