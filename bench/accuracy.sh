@@ -27,7 +27,7 @@ size="--width $W --height $H"
 declare -A scene=([bundled]=scenes/cornell_box.json [moved]=bench/scenes/cornell_moved.json)
 
 metric() {  # metric TEST REF CHANNELS FIELD
-  "$R" compare "$1" "$2" --channels "$3" --json | sed -E "s/.*\"$4\": ([^,}]*).*/\1/"
+  "$R" compare "$1" "$2" --channels "$3" --json | sed -E "s/.*\"$4\": *([^,}]*).*/\1/"
 }
 
 # References (and a low-spp one of the bundled setup to measure the reference's own noise).
