@@ -210,6 +210,11 @@ TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+void expect_near_images(const Image& a, const Image& b) {
+  ASSERT_EQ(a.data.size(), b.data.size());
+  for (size_t i = 0; i < a.data.size(); ++i) ASSERT_NEAR(a.data[i], b.data[i], 1e-6f + 1e-5f * std::fabs(b.data[i])) << i;
+}
+
 // Intensity, exposure and colour scale a light's cached unit-radiance contribution; toggling a
 // light off and on again reuses its slot; both equal from-scratch frames.
 TEST(GpuRelighter, IntensityAndToggleEditsCostNoShadowing) {
@@ -226,9 +231,7 @@ TEST(GpuRelighter, IntensityAndToggleEditsCostNoShadowing) {
   Image a = g.render(lights, {});
   EXPECT_EQ(g.lights_recomputed(), 0u);
   gpu::GpuRelighter fresh(*ctx, fc.scene, fc.t);
-  Image f = fresh.render(lights, {});
-  ASSERT_EQ(a.data.size(), f.data.size());
-  for (size_t i = 0; i < a.data.size(); ++i) ASSERT_NEAR(a.data[i], f.data[i], 1e-6f + 1e-5f * std::fabs(f.data[i]));
+  expect_near_images(a, fresh.render(lights, {}));
   lights[0].enabled = false;
   g.render(lights, {});
   EXPECT_EQ(g.lights_recomputed(), 0u);  // light 1 keeps its slot
@@ -239,8 +242,7 @@ TEST(GpuRelighter, IntensityAndToggleEditsCostNoShadowing) {
   lights[0].intensity = 0;  // zero radiance: skipped like a disabled light
   Image z = g.render(lights, {});
   lights[0].enabled = false;
-  Image d = gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, {});
-  for (size_t i = 0; i < z.data.size(); ++i) ASSERT_NEAR(z.data[i], d.data[i], 1e-6f + 1e-5f * std::fabs(d.data[i]));
+  expect_near_images(z, gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, {}));
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
