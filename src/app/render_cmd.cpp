@@ -274,6 +274,7 @@ int render_shot(const RenderArgs& a) {
     std::fprintf(stderr, "%zu of %zu frames already complete (use --force to re-render them)\n", skipped, jobs.size());
 
   std::string where = "none";
+  double loop_seconds = 0;  // the frame loop alone (transfer load and relighter set-up excluded)
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
@@ -287,6 +288,7 @@ int render_shot(const RenderArgs& a) {
     attrs.fps_numerator = static_cast<int>(std::lround(shot.rate * 1000));
     attrs.fps_denominator = 1000;
     Progress bar("frames", todo.size(), !a.quiet);
+    auto loop0 = std::chrono::steady_clock::now();
     for (const Job& j : todo) {
       auto f0 = std::chrono::steady_clock::now();
       std::string error;
@@ -320,16 +322,18 @@ int render_shot(const RenderArgs& a) {
       bar.advance();
     }
     bar.finish();
+    loop_seconds = seconds_since(loop0);
   }
   double total = seconds_since(start);
   size_t done = todo.size() - failed.size();
   std::string failed_list;
   for (int f : failed) failed_list += (failed_list.empty() ? "" : ", ") + std::to_string(f);
   lines.emit({{"event", "end"}, {"done", done}, {"skipped", skipped}, {"failed", failed.size()},
-              {"failed_frames", failed}, {"seconds", total}});
+              {"failed_frames", failed}, {"seconds", total}, {"frame_loop_seconds", loop_seconds}});
+  char rate[64] = "";
+  if (done) std::snprintf(rate, sizeof rate, ", %.3g frames/s in the frame loop", done / std::max(1e-9, loop_seconds));
   std::fprintf(stderr, "shot %s: %zu rendered, %zu already complete, %zu failed, %.2f s (%s)%s\n",
-               shot.source.c_str(), done, skipped, failed.size(), total, where.c_str(),
-               done ? (", " + std::to_string(done / std::max(1e-9, total)).substr(0, 5) + " frames/s").c_str() : "");
+               shot.source.c_str(), done, skipped, failed.size(), total, where.c_str(), rate);
   if (!failed.empty()) {
     std::fprintf(stderr, "relight: error: %zu of %zu frames of %s failed: %s\n", failed.size(), frames.size(),
                  shot.source.c_str(), failed_list.c_str());
