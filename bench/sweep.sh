@@ -3,7 +3,8 @@
 #
 #   bench/sweep.sh --quick     harness smoke test: tiny films and ranges, a few minutes
 #   bench/sweep.sh             full: 256x256-class films, the ranges below (about an hour or more
-#                              on 2 cores); SIZE=128 halves the film side
+#                              on 2 cores); SIZE=128 halves the film side, REF_SPP sets the
+#                              reference's samples, ONLY=cornell|spheres runs one scene
 #
 # For each bundled scene, one setting at a time is swept away from the defaults: K (coefficients
 # per F row), gather samples, paths per view sample, bounces, view samples per pixel. Each point
@@ -48,6 +49,7 @@ echo "scene,spp,seconds,beauty_vs_ref,indirect_vs_ref" >"$ptcsv"
 
 for entry in $SCENES; do
   IFS=: read -r name scene film lights <<<"$entry"
+  [ -z "${ONLY:-}" ] || [ "$ONLY" = "$name" ] || continue  # ONLY=cornell: one scene
   W=${film%x*}; H=${film#*x}
   size="--width $W --height $H"
   d=$OUT/$name
