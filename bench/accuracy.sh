@@ -7,6 +7,8 @@
 #
 #   bench/accuracy.sh            full: 512x512, references at 16384 spp (about 1.5 h on 2 cores)
 #   bench/accuracy.sh --quick    smoke test of the harness: 64x64, tiny settings, seconds
+#   SIDE=256 WALL=256 ...        a 256x256 film, K = all at the same size (its references are
+#                                then shared with the K rows)
 #
 # References are reused when present in $OUT (delete them to re-render). Writes
 # $OUT/accuracy.csv and $OUT/accuracy.md.
@@ -19,8 +21,8 @@ if [ $quick = 1 ]; then
   OUT=${OUT:-bench/out/accuracy-quick}; W=64; H=64; SPP=64; SPP_NOISE=16
   PRE="--gather 512 --paths 64 --gather-paths 16"; KS="64 32"; KMAX=64; WALL=32
 else
-  OUT=${OUT:-bench/out/accuracy}; W=512; H=512; SPP=${SPP_BUNDLED:-16384}; SPP_NOISE=${SPP_NOISE:-1024}
-  PRE=""; KS="1024 512 256 128 64 32"; KMAX=1024; WALL=128
+  OUT=${OUT:-bench/out/accuracy}; W=${SIDE:-512}; H=$W; SPP=${SPP_BUNDLED:-16384}; SPP_NOISE=${SPP_NOISE:-1024}
+  PRE=""; KS="1024 512 256 128 64 32"; KMAX=1024; WALL=${WALL:-128}
 fi
 mkdir -p "$OUT"
 size="--width $W --height $H"
@@ -80,6 +82,7 @@ for setup in bundled moved; do
   ref="$OUT/ref_${setup}.exr"
   [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${ref_spp[$setup]} --seed 11 $size --no-png
   ref="$OUT/ref_${setup}_small.exr"
+  [ "$WALL" = "$W" ] && [ ! -e "$ref" ] && ln -s "ref_${setup}.exr" "$ref"
   [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${SPP_SMALL:-$SPP} --seed 11 --width $WALL --height $WALL --no-png
 done
 [ -s "$OUT/ref_bundled_noise.exr" ] ||
