@@ -20,6 +20,14 @@ void ImageOptions::add(CLI::App* app) {
   app->add_option("--view", display.view, "OCIO view (default: the display's default)");
 }
 
+Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m) {
+  Transfer t = load_transfer(path);
+  check_transfer_for(t, scene, path);
+  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
+  if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
+  return t;
+}
+
 void check_exr_path(const std::string& out, const std::string& key) {
   std::string ext = fs::path(out).extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));

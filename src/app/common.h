@@ -8,6 +8,8 @@
 
 #include "core/display.h"
 #include "core/image.h"
+#include "scene/scene.h"
+#include "transfer/transfer.h"
 
 namespace relight {
 namespace gpu {
@@ -27,6 +29,10 @@ struct ImageOptions {
   DisplayOptions display;
   void add(CLI::App* app);
 };
+
+// Loads a transfer, fails unless it was made for `scene`, and truncates F (M) rows to their
+// most important `coeffs` (`coeffs_m`) coefficients when those are > 0.
+Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m);
 
 // Fails (naming `key`) unless `path` ends in .exr.
 void check_exr_path(const std::string& path, const std::string& key = "");

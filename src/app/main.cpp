@@ -1,5 +1,6 @@
 // relight: one binary, one subcommand per use. Each subcommand reads as its pipeline.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -13,8 +14,6 @@
 #include "app/common.h"
 #include "app/compare_cmd.h"
 #include "app/render_cmd.h"
-#include "core/metrics.h"
-#include "gpu/display_gpu.h"
 #include "gpu/relighter_gpu.h"
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
@@ -22,7 +21,6 @@
 #include "scene/raytracer.h"
 #include "scene/scene.h"
 #include "transfer/precompute.h"
-#include "transfer/relight_cpu.h"
 #include "transfer/transfer.h"
 
 using namespace relight;
@@ -150,9 +148,10 @@ int cmd_info(const std::string& path, int coeffs, int coeffs_m, bool json) {
     if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
     double size = file - f_full - m_full + t.F.bytes() + t.M.bytes();
     if (json) {
-      std::printf("{\"file\": \"%s\", \"file_bytes\": %.0f, \"bytes\": %.0f, \"f_bytes\": %zu, \"m_bytes\": %zu, "
-                  "\"f_rows\": %zu, \"f_coefficients\": %zu, \"m_coefficients\": %zu}\n",
-                  path.c_str(), file, size, t.F.bytes(), t.M.bytes(), t.F.rows(), t.F.coefficients(), t.M.coefficients());
+      nlohmann::json j = {{"file", path}, {"file_bytes", file}, {"bytes", size}, {"f_bytes", t.F.bytes()},
+                          {"m_bytes", t.M.bytes()}, {"f_rows", t.F.rows()}, {"f_coefficients", t.F.coefficients()},
+                          {"m_coefficients", t.M.coefficients()}};
+      std::printf("%s\n", j.dump().c_str());
       return 0;
     }
     std::printf("%s truncated to K = %d (F), %d (M): %.1f MiB\n", path.c_str(), coeffs, coeffs_m, size / (1 << 20));
@@ -341,10 +340,7 @@ int main(int argc, char** argv) {
       bo.gpu = bch_device != "cpu";
       bo.cpu = bch_device != "gpu";
       Scene scene = load_scene(bch_scene, {bo_width, bo_height, 0});
-      Transfer t = load_transfer(bch_xfer);
-      check_transfer_for(t, scene, bch_xfer);
-      if (bch_coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(bch_coeffs));
-      if (bch_coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(bch_coeffs_m));
+      Transfer t = load_checked_transfer(bch_xfer, scene, bch_coeffs, bch_coeffs_m);
       return run_bench(scene, t, bo);
     }
     if (*cmp) return cmd_compare(ca);

@@ -113,14 +113,6 @@ class FrameRenderer {
   bool first_ = true;
 };
 
-Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m) {
-  Transfer t = load_transfer(path);
-  check_transfer_for(t, scene, path);
-  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
-  if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
-  return t;
-}
-
 void make_parent(const std::string& path) {
   fs::path dir = fs::path(path).parent_path();
   if (dir.empty()) return;
@@ -213,8 +205,6 @@ int render_shot(const RenderArgs& a) {
   }
   Display display(dopt);  // a bad display fails before any frame
   std::vector<std::string> channels = aov_channels(shot.aovs, shot.source, "aovs");
-  if (!png.empty() && std::find(shot.aovs.begin(), shot.aovs.end(), "beauty") == shot.aovs.end())
-    channels.insert(channels.begin(), {"R", "G", "B", "A"}), shot.aovs.insert(shot.aovs.begin(), "beauty");
 
   Scene scene = load_scene(shot.scene, {a.io.width, a.io.height, 0});
   bind_shot(shot, scene);  // every frame of the range evaluated and checked
@@ -230,17 +220,18 @@ int render_shot(const RenderArgs& a) {
   }
 
   struct Job {
+    size_t index;  // 1-based position in the requested frames
     int frame;
     std::string exr, png, hash;
     std::vector<Light> lights;
     float exposure;
   };
-  std::vector<Job> todo;
+  std::vector<const Job*> todo;
   ProgressLines lines(a.progress_json);
   size_t skipped = 0;
   std::vector<int> failed;
-  auto frame_event = [&](const Job& j, const char* status, size_t index, double secs, const std::string& error) {
-    nlohmann::json e = {{"event", "frame"}, {"frame", j.frame}, {"status", status}, {"index", index},
+  auto frame_event = [&](const Job& j, const char* status, double secs, const std::string& error) {
+    nlohmann::json e = {{"event", "frame"}, {"frame", j.frame}, {"status", status}, {"index", j.index},
                         {"total", frames.size()}, {"seconds", secs}, {"output", j.exr}};
     if (!j.png.empty()) e["png"] = j.png;
     if (!error.empty()) e["error"] = error;
@@ -249,6 +240,7 @@ int render_shot(const RenderArgs& a) {
   std::vector<Job> jobs;
   for (int f : frames) {
     Job j;
+    j.index = jobs.size() + 1;
     j.frame = f;
     j.exr = expand_frame_pattern(shot.output, f);
     if (!png.empty()) j.png = expand_frame_pattern(png, f);
@@ -259,15 +251,14 @@ int render_shot(const RenderArgs& a) {
   }
   lines.emit({{"event", "start"}, {"shot", shot.source}, {"frames", frames.size()},
               {"first", frames.front()}, {"last", frames.back()}, {"transfer", transfer}});
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    Job& j = jobs[i];
+  for (const Job& j : jobs) {
     bool complete = !a.force && read_image_attribute(j.exr, "relight:frameHash") == j.hash &&
                     (j.png.empty() || fs::is_regular_file(j.png));
     if (complete) {
       ++skipped;
-      frame_event(j, "skipped", i + 1, 0, "");
+      frame_event(j, "skipped", 0, "");
     } else {
-      todo.push_back(j);
+      todo.push_back(&j);
     }
   }
   if (!a.quiet && skipped)
@@ -289,7 +280,8 @@ int render_shot(const RenderArgs& a) {
     attrs.fps_denominator = 1000;
     Progress bar("frames", todo.size(), !a.quiet);
     auto loop0 = std::chrono::steady_clock::now();
-    for (const Job& j : todo) {
+    for (const Job* job : todo) {
+      const Job& j = *job;
       auto f0 = std::chrono::steady_clock::now();
       std::string error;
       try {
@@ -311,13 +303,12 @@ int render_shot(const RenderArgs& a) {
         error = e.what();
       }
       double secs = seconds_since(f0);
-      size_t index = static_cast<size_t>(&j - todo.data()) + 1 + skipped;
       if (!error.empty()) {
         failed.push_back(j.frame);
         std::fprintf(stderr, "%srelight: error: frame %d: %s\n", a.quiet ? "" : "\n", j.frame, error.c_str());
-        frame_event(j, "failed", index, secs, error);
+        frame_event(j, "failed", secs, error);
       } else {
-        frame_event(j, "done", index, secs, "");
+        frame_event(j, "done", secs, "");
       }
       bar.advance();
     }
