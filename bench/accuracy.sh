@@ -77,13 +77,25 @@ fi
 # References (and a low-spp one of the bundled setup to measure the reference's own noise).
 # SPP_BUNDLED, SPP_MOVED, SPP_SMALL (the K = all film) and SPP_NOISE may lower reference sample counts to
 # fit a time budget; the report states the counts used.
+# Long references are made in steps of STEP spp with `relight reference --resume`: each step
+# leaves a complete image with its sample count in the header, so a killed run goes on from
+# the last step (and an existing reference is only ever added to).
+STEP=${STEP:-2048}
+reference() {  # reference OUT SCENE SPP SIZE_ARGS...
+  local out=$1 sc=$2 spp=$3; shift 3
+  local n
+  for ((n = STEP; ; n += STEP)); do
+    [ $n -gt "$spp" ] && n=$spp
+    "$R" -q reference "$sc" -o "$out" --spp $n --seed 11 --resume --no-png "$@" 2>>"$out.log"
+    [ $n -ge "$spp" ] && break
+  done
+}
 declare -A ref_spp=([bundled]=$SPP [moved]=${SPP_MOVED:-$SPP})
 for setup in bundled moved; do
-  ref="$OUT/ref_${setup}.exr"
-  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${ref_spp[$setup]} --seed 11 $size --no-png
+  reference "$OUT/ref_${setup}.exr" "${scene[$setup]}" ${ref_spp[$setup]} $size
   ref="$OUT/ref_${setup}_small.exr"
   [ "$WALL" = "$W" ] && [ ! -e "$ref" ] && ln -s "ref_${setup}.exr" "$ref"
-  [ -s "$ref" ] || "$R" -q reference "${scene[$setup]}" -o "$ref" --spp ${SPP_SMALL:-$SPP} --seed 11 --width $WALL --height $WALL --no-png
+  [ -L "$ref" ] || reference "$ref" "${scene[$setup]}" ${SPP_SMALL:-$SPP} --width $WALL --height $WALL
 done
 [ -s "$OUT/ref_bundled_noise.exr" ] ||
   "$R" -q reference scenes/cornell_box.json -o "$OUT/ref_bundled_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
@@ -115,6 +127,12 @@ beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty
 scale=$(echo "sqrt(${ref_spp[bundled]} / $SPP_NOISE + 1)" | bc -l)
 n_ind=$(echo "$noise / $scale" | bc -l)
 n_bty=$(echo "$beauty_noise / $scale" | bc -l)
+spp_of() {  # the sample count in a reference's header (what was rendered, whatever was asked)
+  oiiotool --info -v "$1" 2>/dev/null | sed -nE 's/.*relight:spp: "([0-9]+)".*/\1/p' | grep . || echo "$2"
+}
+ref_spp[bundled]=$(spp_of "$OUT/ref_bundled.exr" ${ref_spp[bundled]})
+ref_spp[moved]=$(spp_of "$OUT/ref_moved.exr" ${ref_spp[moved]})
+SPP_SMALL=$(spp_of "$OUT/ref_bundled_small.exr" ${SPP_SMALL:-$SPP})
 {
   echo "# Accuracy: CPU relighting vs path-traced reference"
   echo

@@ -55,6 +55,17 @@ check "no temporaries left" test -z "$(ls -A "$tmp" | grep '\.tmp')"
 # (determinism for a seed is checked pixel by pixel in Reference.DeterministicForASeed)
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/ok2.exr" --spp 2 --width 24 --height 16 --seed 3 --no-png
 check "--no-png" test ! -e "$tmp/ok2.png"
+# --resume adds samples to a reference (its spp, seed and scene hash are in the header).
+cp "$tmp/ok2.exr" "$tmp/res.exr"
+expect_ok "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 6 --width 24 --height 16 --seed 3 --no-png --resume
+check "--resume added 4 spp" grep -q '6 spp (4 added)' "$tmp/err"
+cmp -s "$tmp/res.exr" "$tmp/ok2.exr"; check "--resume changed the image" test $? -ne 0
+cp "$tmp/res.exr" "$tmp/res.before"
+expect_ok "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 6 --width 24 --height 16 --seed 3 --no-png --resume
+check "--resume at the asked count leaves the file" cmp -s "$tmp/res.exr" "$tmp/res.before"
+expect_error 'res\.exr.*--seed 3, not 4' "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 8 --width 24 --height 16 --seed 4 --no-png --resume
+expect_error 'res\.exr.*another scene' "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 8 --width 24 --height 24 --seed 3 --no-png --resume
+check "a refused --resume leaves the file" cmp -s "$tmp/res.exr" "$tmp/res.before"
 
 expect_ok "$relight" samples "$cornell" --width 16 --height 16 --view-spp 2 --gather 500 \
   --ply "$tmp/g.ply" --view-out "$tmp/v.bin" --gather-out "$tmp/g.bin"

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/fileio.h"
 #include "gpu/display_gpu.h"
 
 namespace relight {
@@ -56,14 +57,23 @@ void PngWriter::write(const std::string& path, const Image& img) {
 }
 
 void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
-                   const gpu::Context* gpu_ctx) {
+                   const gpu::Context* gpu_ctx, const ExrAttributes& attributes) {
   PngWriter pngs(io.display, io.no_png ? nullptr : gpu_ctx);  // validates the display first
-  write_exr(out, img, pngs.display().input_colorspace());
+  write_exr(out, img, pngs.display().input_colorspace(), attributes);
   if (io.no_png) return;
   std::string png = io.png.empty() ? fs::path(out).replace_extension(".png").string() : io.png;
   pngs.write(png, img);
   if (!quiet)
     std::fprintf(stderr, "wrote %s and %s (%s)\n", out.c_str(), png.c_str(), pngs.display().description().c_str());
+}
+
+void put_lights(ByteWriter& w, const std::vector<Light>& lights) {
+  w.put<uint64_t>(lights.size());
+  for (const Light& l : lights) {
+    w.put(l.type), w.put(l.position), w.put(l.direction), w.put(l.color), w.put(l.intensity);
+    w.put(l.exposure), w.put(l.cone_angle), w.put(l.softness), w.put(l.rect_u), w.put(l.rect_v);
+    w.put<uint8_t>(l.enabled), w.put<uint8_t>(l.shadows);
+  }
 }
 
 }  // namespace relight

@@ -53,6 +53,10 @@ class PngWriter {
 
 // EXR with all AOVs, then the PNG preview of the beauty beside it (unless io.no_png).
 void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
-                   const gpu::Context* gpu_ctx = nullptr);
+                   const gpu::Context* gpu_ctx = nullptr, const ExrAttributes& attributes = {});
+
+class ByteWriter;
+// Every parameter of `lights` that changes their light, in order (for content hashes).
+void put_lights(ByteWriter& w, const std::vector<Light>& lights);
 
 }  // namespace relight

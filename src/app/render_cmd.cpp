@@ -158,11 +158,7 @@ std::string frame_hash(const Scene& scene, const std::string& transfer, const Re
   std::string text = transfer + "|" + png_display;
   for (const auto& c : channels) text += "|" + c;
   w.put(fnv1a(text.data(), text.size()));
-  for (const Light& l : lights) {
-    w.put(l.type), w.put(l.position), w.put(l.direction), w.put(l.color), w.put(l.intensity);
-    w.put(l.exposure), w.put(l.cone_angle), w.put(l.softness), w.put(l.rect_u), w.put(l.rect_v);
-    w.put<uint8_t>(l.enabled), w.put<uint8_t>(l.shadows);
-  }
+  put_lights(w, lights);
   w.put(exposure), w.put(a.relight.rect_samples), w.put<uint8_t>(a.relight.multibounce);
   w.put(a.coeffs), w.put(a.coeffs_m), w.put<uint8_t>(a.shadows);
   char hex[17];

@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "core/error.h"
 #include "core/progress.h"
 #include "scene/camera.h"
 #include "scene/direct.h"
@@ -78,17 +79,22 @@ Image PathTracer::render() const {
   constexpr int kTile = 16;
   const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile;
   Progress progress("reference", static_cast<uint64_t>(tx) * ty, opt_.progress);
-  const int spp = opt_.spp;
+  const int s0 = opt_.first_sample, s1 = opt_.spp;
+  if (s0 < 0 || s0 >= s1) throw Error("reference: samples [" + std::to_string(s0) + ", " + std::to_string(s1) + ") is empty");
   tbb::parallel_for(tbb::blocked_range<int>(0, tx * ty, 1), [&](const tbb::blocked_range<int>& r) {
     for (int tile = r.begin(); tile != r.end(); ++tile) {
       const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
       for (int y = y0; y < std::min(H, y0 + kTile); ++y)
         for (int x = x0; x < std::min(W, x0 + kTile); ++x) {
           Rng rng(mix64(opt_.seed), static_cast<uint64_t>(y) * W + x);
+          // The per-pixel rotations of the low-discrepancy sequences are the same for every
+          // slice of samples, so a continuation extends the same point sets.
           Vec2 offset{rng.uniform(), rng.uniform()}, bounce{rng.uniform(), rng.uniform()},
               light{rng.uniform(), rng.uniform()};
+          if (s0 > 0) rng = Rng(mix64(mix64(opt_.seed) ^ (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(s0))),
+                                static_cast<uint64_t>(y) * W + x);
           double acc[17] = {};
-          for (int s = 0; s < spp; ++s) {
+          for (int s = s0; s < s1; ++s) {
             Vec2 j = r2_point(static_cast<uint32_t>(s), offset);
             Ray ray = camera_ray(scene.camera, scene.film, x + j.x, y + j.y);
             RadianceSample rs = radiance(ray, rng, s, bounce, light);
@@ -100,7 +106,7 @@ Image PathTracer::render() const {
                                  rs.depth};
             for (int c = 0; c < 17; ++c) acc[c] += v[c];
           }
-          for (int c = 0; c < 17; ++c) img.at(x, y, c) = static_cast<float>(acc[c] / spp);
+          for (int c = 0; c < 17; ++c) img.at(x, y, c) = static_cast<float>(acc[c] / (s1 - s0));
         }
       progress.advance();
     }

@@ -16,6 +16,12 @@ namespace relight {
 
 struct ReferenceOptions {
   int spp = 64;
+  // Render only the pixel samples [first_sample, spp) (their mean): a continuation of an
+  // earlier render of samples [0, first_sample) with the same seed, which `relight reference
+  // --resume` weights in. The low-discrepancy points go on where the earlier render stopped;
+  // the random stream of a continuation is its own (seeded by first_sample), so the two halves
+  // are independent and together are one (first_sample + n)-spp estimate.
+  int first_sample = 0;
   uint64_t seed = 0;
   int max_bounces = 64;  // surface interactions after the first; RR usually stops far earlier
   bool progress = true;

@@ -1,6 +1,7 @@
 // Known answers for the reference path tracer: its radiometry must be exact.
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "reference/pathtracer.h"
 #include "scene/camera.h"
 #include "scene/shading.h"
@@ -133,6 +134,40 @@ TEST(Reference, DeterministicForASeed) {
     const float* p = &a.data[i * a.nc()];
     EXPECT_NEAR(p[0], p[4] + p[7], 1e-5f * (1 + p[0]));
   }
+}
+
+TEST(Reference, ContinuationAddsIndependentSamples) {
+  // Samples [8, 16) continue samples [0, 8): their own random stream, the same low-discrepancy
+  // point sets, so the mean of the two halves is a 16-spp estimate like a one-shot 16-spp render.
+  Scene s = load_scene(test::source_dir() + "/scenes/cornell_box.json", {32, 32, 0});
+  RayTracer rt(s);
+  ReferenceOptions opt;
+  opt.progress = false;
+  opt.spp = 8;
+  Image first = PathTracer(rt, opt).render();
+  opt.first_sample = 8, opt.spp = 16;
+  Image second = PathTracer(rt, opt).render();
+  opt.first_sample = 0;
+  Image oneshot = PathTracer(rt, opt).render();
+  opt.seed = 5;
+  Image other = PathTracer(rt, opt).render();
+  EXPECT_NE(first.data, second.data);
+  auto mse = [&](auto value) {  // beauty MSE against the independent 16-spp render
+    double e = 0;
+    for (int i = 0; i < 32 * 32; ++i)
+      for (int c = 0; c < 3; ++c) {
+        double d = value(i * first.nc() + c) - other.data[i * first.nc() + c];
+        e += d * d;
+      }
+    return e;
+  };
+  const double merged = mse([&](int k) { return 0.5 * (first.data[k] + second.data[k]); });
+  const double single = mse([&](int k) { return oneshot.data[k]; });
+  const double half = mse([&](int k) { return first.data[k]; });
+  EXPECT_NEAR(merged / single, 1.0, 0.25);
+  EXPECT_GT(half / merged, 1.2);  // 8 spp is noisier: the continuation's samples count
+  opt.first_sample = 16;
+  EXPECT_THROW(PathTracer(rt, opt).render(), Error);  // an empty slice
 }
 
 }  // namespace
