@@ -114,15 +114,50 @@ struct GpuPoint {
 #define DIRECT_BIND_NODES 2
 #define DIRECT_BIND_TRIS 3
 #define DIRECT_BIND_OUTPUT 4
+#define DIRECT_BIND_VIEWS 5  // ShadowView[] (shadow maps)
+#define DIRECT_BIND_MAPS 6   // sampler2DArray: the light slot's depth maps (a set per slot)
+// How direct.comp decides visibility.
+#define SHADOW_NONE 0u  // unshadowed
+#define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)
+#define SHADOW_MAPS 2u  // the light slot's depth maps, rendered by the raster pipeline
 struct DirectPush {
   uint count;       // points
   uint lights;      // lights [light_first, light_first + lights) of the light buffer
   uint rect_side;   // rect lights: rect_side^2 jittered samples
-  uint shadows;     // 0: every light unshadowed
+  uint shadows;     // SHADOW_NONE, SHADOW_RAYS or SHADOW_MAPS (with lights = 1: the slot light_first's maps)
   float eps;        // RayTracer's scene-scale offset
   uint light_first;
   uint out_offset;  // output index of point 0 (a light's slot in the per-light cache)
-  uint pad;
+  uint map_size;    // shadow maps: texels per side
+  uint view_first;  // shadow maps: the light's first ShadowView
+  uint faces;       // shadow maps: views per light sample point (6: a cube; 1: orthographic)
+  uint pad0, pad1;
+};
+
+// Shadow maps (shadow.vert / shadow.frag render them; direct.comp reads them). A light sample
+// point (a point or spot light's position; the centre of each of a rect light's rect_side^2
+// strata) has a cube of six 90-degree views, faces in the order +X -X +Y -Y +Z -Z, or (a spot
+// of a narrow enough cone) one perspective view down its axis; a directional light has one
+// orthographic view covering the scene's bounding sphere. Each view
+// is one layer of its slot's depth array, storing the distance from the eye (perspective:
+// radial; orthographic: along forward) divided by depth_range().
+#define RELIGHT_CACHE_SLOTS 8
+#define RELIGHT_MAX_VIEWS_PER_SLOT 384  // 6 faces x 8 x 8 rect strata
+#define SHADOW_BIND_CORNERS 0  // vec4 per triangle corner
+#define SHADOW_BIND_VIEWS 1
+struct ShadowView {
+  RL_VEC3(eye);
+  uint layer;        // layer of the slot's depth array
+  RL_VEC3(forward);
+  float near_plane;
+  RL_VEC3(right);    // perspective: divided by tan(half the field of view) (1 for cube faces)
+  float far_plane;   // perspective: beyond every scene point; orthographic: depth of the far side
+  RL_VEC3(up);       // (as right)
+  float half_size;   // orthographic: half the side of the view; 0: perspective
+};
+struct ShadowPush {
+  uint view_first;
+  uint pad0, pad1, pad2;
 };
 
 // sum.comp: out[i] = sum over j < lights of scales[j].rgb * cache[uint(scales[j].w) * count + i].

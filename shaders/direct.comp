@@ -1,7 +1,8 @@
 #version 450
 // Shadowed direct light at view samples (full BRDF towards the fixed eye) or gather samples
-// (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored,
-// with shadow rays traversing the flat BVH of src/gpu/bvh.h.
+// (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored.
+// Visibility from the light slot's shadow maps (rendered by shadow.vert/frag) or, as the
+// fallback, shadow rays traversing the flat BVH of src/gpu/bvh.h.
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
 
@@ -13,9 +14,12 @@ struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_NODES) readonly buffer Nodes { Node nodes[]; };
 layout(std430, binding = DIRECT_BIND_TRIS) readonly buffer Tris { Tri tris[]; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
+layout(std430, binding = DIRECT_BIND_VIEWS) readonly buffer Views { ShadowView views[]; };
+layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps;
 layout(push_constant) uniform Push { DirectPush pc; };
 
 #include "shading.glsl"
+#include "shadow_common.glsl"
 
 bool box_hit(vec3 lo, vec3 hi, vec3 org, vec3 inv_dir, float tmax) {
   vec3 t0 = (lo - org) * inv_dir, t1 = (hi - org) * inv_dir;
@@ -68,8 +72,44 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
   return p + ng * (dot(dir, ng) >= 0.0 ? e : -e);
 }
 
-// direct_from_light() for one light sample.
-vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
+// Fraction of light sample point `s` (a rect stratum; 0 for other lights) that reaches q,
+// from the slot's maps: the view that sees q (cube face by major axis), the point moved off
+// its surface along ng by 1.5 texels of that view (normal offset: no acne at grazing angles,
+// where a constant depth bias is not enough), a one-texel depth bias, and 2x2 bilinear
+// percentage-closer filtering of the comparisons.
+float map_visibility(GpuPoint q, vec3 wi, uint s) {
+  uint first = pc.view_first + s * pc.faces;
+  ShadowView v = views[first];
+  vec3 ng = dot(q.ng, wi) >= 0.0 ? q.ng : -q.ng;
+  vec3 d = q.p - v.eye;
+  if (pc.faces == 6u) {
+    vec3 a = abs(d);
+    uint face = a.x >= a.y && a.x >= a.z ? (d.x >= 0.0 ? 0u : 1u) : a.y >= a.z ? (d.y >= 0.0 ? 2u : 3u) : (d.z >= 0.0 ? 4u : 5u);
+    v = views[first + face];
+  }
+  const float size = float(pc.map_size);
+  float depth = max(dot(d, v.forward), v.near_plane);
+  float texel = 2.0 * (v.half_size > 0.0 ? v.half_size : depth / length(v.right)) / size;
+  d += ng * (1.5 * texel);
+  depth = dot(d, v.forward);
+  if (v.half_size <= 0.0 && depth <= v.near_plane) return 1.0;  // at the light: nothing between
+  vec2 uv = v.half_size > 0.0 ? vec2(dot(d, v.right), dot(d, v.up)) / v.half_size
+                              : vec2(dot(d, v.right), dot(d, v.up)) / depth;
+  if (any(greaterThan(abs(uv), vec2(1.0)))) return 1.0;  // outside a spot's view: outside its cone
+  float dist = shadow_distance(v, d) - texel;
+  vec2 st = (uv * 0.5 + 0.5) * size - 0.5;
+  vec2 i0 = floor(st), f = st - i0;
+  float lit[4];
+  for (int k = 0; k < 4; ++k) {
+    ivec2 ij = clamp(ivec2(i0) + ivec2(k & 1, k >> 1), ivec2(0), ivec2(int(pc.map_size) - 1));
+    float stored = texelFetch(maps, ivec3(ij, int(v.layer)), 0).r * depth_range(v);
+    lit[k] = stored >= dist ? 1.0 : 0.0;
+  }
+  return mix(mix(lit[0], lit[1], f.x), mix(lit[2], lit[3], f.x), f.y);
+}
+
+// direct_from_light() for one light sample (of light sample point s).
+vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1, uint s) {
   vec3 wi, li;
   float dist;
   if (!sample_light(l, q.p, u0, u1, wi, dist, li)) return vec3(0.0);
@@ -77,11 +117,15 @@ vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
   if (cos_i <= 0.0 || dot(q.ng, wi) <= 0.0) return vec3(0.0);
   vec3 f = brdf_eval(b, q.ns, q.wo, wi);
   if (max_component(f) <= 0.0) return vec3(0.0);
-  if (pc.shadows != 0u && l.shadows != 0u) {
+  float visible = 1.0;
+  if (pc.shadows == SHADOW_RAYS && l.shadows != 0u) {
     float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
     if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
+  } else if (pc.shadows == SHADOW_MAPS && l.shadows != 0u) {
+    visible = map_visibility(q, wi, l.type == LIGHT_RECT ? s : 0u);
+    if (visible <= 0.0) return vec3(0.0);
   }
-  return f * li * cos_i;
+  return f * li * (cos_i * visible);
 }
 
 void main() {
@@ -98,7 +142,7 @@ void main() {
       for (uint s = 0u; s < side * side; ++s) {
         vec2 j = light_jitter(q.id, l.index, s);
         float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
-        acc += direct_from_light(l, q, b, u0, u1);
+        acc += direct_from_light(l, q, b, u0, u1, s);
       }
       sum += acc / float(side * side);
     }

@@ -76,21 +76,29 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                         {"lights", o.lights}};
   if (o.gpu) {
     gpu::Context ctx;
+    // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
+    const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     gpu::GpuRelighter relighter(ctx, scene, t);
+    gpu::GpuFrameOptions go;
+    go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
-    relighter.render(moving_lights(scene, o.lights, -1), {});  // warm-up
+    relighter.render(moving_lights(scene, o.lights, -1), go);  // warm-up
     for (int f = 0; f < o.frames; ++f) {
       std::vector<std::pair<std::string, double>> timings;
       auto t0 = std::chrono::steady_clock::now();
-      relighter.render(moving_lights(scene, o.lights, f), {}, &timings);
+      relighter.render(moving_lights(scene, o.lights, f), go, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       for (const auto& [name, ms] : timings) stages[name].push_back(ms);
     }
-    const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     const double frame_ms = median(frames);
-    std::printf("gpu (%s): frame %.2f ms median end to end (upload, all passes, read-back) = %.1f fps\n",
-                ctx.name().c_str(), frame_ms, 1000 / frame_ms);
+    const bool mapped = relighter.lights_mapped() > 0;
+    std::printf("gpu (%s, shadows: %s): frame %.2f ms median end to end (upload, all passes, read-back) = %.1f fps\n",
+                ctx.name().c_str(), mapped ? "raster shadow maps" : "shadow rays", frame_ms, 1000 / frame_ms);
+    if (mapped && ctx.cpu_device())
+      std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
+                  "   the end-to-end frame time is measured on the host)\n");
+    out["gpu_shadows"] = mapped ? "maps" : "rays";
     for (const auto& [name, v] : stages) std::printf("  %-30s %9.3f ms (median)\n", name.c_str(), median(v));
     const double f_bytes = static_cast<double>(relighter.transfer().f_stream_bytes());
     const double f_ms = median(stages["F multiply"]);

@@ -11,6 +11,7 @@ struct BenchOptions {
   int cpu_frames = 5;
   int lights = 4;
   bool gpu = true, cpu = true;
+  std::string gpu_shadows = "auto";  // auto, maps, rays
   std::string json;  // also write every figure to this JSON file
 };
 

@@ -234,6 +234,8 @@ int cmd_devices() {
   for (const auto& d : ctx.devices())
     std::printf("%s %s: %s\n", d.chosen ? "*" : " ", d.name.c_str(), d.reason.c_str());
   std::printf("subgroup size %u, timestamp period %.3g ns\n", ctx.subgroup_size(), ctx.timestamp_period_ns());
+  std::printf("shadows: %s\n", ctx.raster() ? "raster shadow maps (rays for lights whose views do not fit)"
+                                            : ("shadow rays (no raster shadow maps: " + ctx.raster_note() + ")").c_str());
   return 0;
 }
 
@@ -326,6 +328,11 @@ int main(int argc, char** argv) {
   ren->add_option("-o,--output", ra.output, "Output EXR (shots: a pattern with '#' frame padding, overrides the shot's)");
   ren->add_option("--device", ra.device, "gpu (Vulkan compute), cpu (the reference path) or auto: gpu where a Vulkan device exists")->capture_default_str();
   ren->add_flag("--no-shadows", ren_no_shadows, "No light casts shadows");
+  ren->add_option("--gpu-shadows", ra.gpu_shadows,
+                  "GPU shadows: maps (raster shadow maps), rays (shadow rays through a BVH) or auto "
+                  "(maps on GPUs, rays on CPU devices such as lavapipe)")
+      ->check(CLI::IsMember({"auto", "maps", "rays"}))
+      ->capture_default_str();
   ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(CLI::Range(-64.0, 64.0));
   ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
@@ -371,6 +378,9 @@ int main(int argc, char** argv) {
   int bch_coeffs_m = 0;
   bch->add_option("--coeffs-m", bch_coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
   bch->add_option("--json", bo.json, "Also write every figure to this JSON file");
+  bch->add_option("--gpu-shadows", bo.gpu_shadows, "GPU shadows: maps, rays or auto (as for render)")
+      ->check(CLI::IsMember({"auto", "maps", "rays"}))
+      ->capture_default_str();
   bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
   bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
 

@@ -36,7 +36,8 @@ bool choose_gpu(const std::string& device) {
 // The relighter for a run, built once.
 class FrameRenderer {
  public:
-  FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu) {
+  FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu, gpu::ShadowTechnique technique)
+      : technique_(technique) {
     auto t0 = std::chrono::steady_clock::now();
     if (use_gpu) {
       ctx_ = std::make_unique<gpu::Context>();
@@ -62,6 +63,7 @@ class FrameRenderer {
       go.multibounce = ro.multibounce;
       go.exposure = ro.exposure;
       go.shadows = shadows;
+      go.technique = technique_;
       std::vector<std::pair<std::string, double>> timings;
       img = gpu_->render(lights, go, stats ? &timings : nullptr);
       if (stats) {
@@ -75,8 +77,11 @@ class FrameRenderer {
           std::snprintf(line, sizeof line, "  %-30s %8.3f ms\n", stage.c_str(), ms);
           *stats += line;
         }
-        std::snprintf(line, sizeof line, "  lights re-shadowed this frame: %u\n", gpu_->lights_recomputed());
+        std::snprintf(line, sizeof line, "  lights re-shadowed this frame: %u (%u through shadow maps)\n",
+                      gpu_->lights_recomputed(), gpu_->lights_mapped());
         *stats += line;
+        if (gpu_->lights_mapped() && ctx_->cpu_device())
+          *stats += "  (on this CPU device, timestamps after shadow-map rendering are not reliable)\n";
       }
     } else {
       std::vector<Light> l = lights;
@@ -111,6 +116,7 @@ class FrameRenderer {
   std::string where_;
   double setup_seconds_ = 0;
   bool first_ = true;
+  gpu::ShadowTechnique technique_;
 };
 
 void make_parent(const std::string& path) {
@@ -130,7 +136,7 @@ int render_scene(const RenderArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
-  FrameRenderer fr(scene, t, choose_gpu(a.device));
+  FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows));
   std::string stats;
   t0 = std::chrono::steady_clock::now();
   Image img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
@@ -155,7 +161,7 @@ std::string frame_hash(const Scene& scene, const std::string& transfer, const Re
   auto mtime = fs::last_write_time(transfer, ec).time_since_epoch().count();
   w.put<uint64_t>(ec ? 0 : size);
   w.put<int64_t>(mtime);
-  std::string text = transfer + "|" + png_display;
+  std::string text = transfer + "|" + png_display + "|" + a.gpu_shadows;
   for (const auto& c : channels) text += "|" + c;
   w.put(fnv1a(text.data(), text.size()));
   put_lights(w, lights);
@@ -265,7 +271,7 @@ int render_shot(const RenderArgs& a) {
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
-    FrameRenderer fr(scene, t, choose_gpu(a.device));
+    FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows));
     where = fr.where();
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",

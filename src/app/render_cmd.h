@@ -12,6 +12,7 @@ struct RenderArgs {
   std::string transfer;  // scenes: required; shots: overrides the shot's
   std::string output;    // scenes: required; shots: overrides the shot's pattern (needs '#')
   std::string device = "auto";
+  std::string gpu_shadows = "auto";  // auto, maps, rays (GPU path)
   RelightOptions relight;
   int coeffs = 0, coeffs_m = 0;
   bool shadows = true, stats = false, quiet = false;

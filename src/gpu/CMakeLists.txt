@@ -4,8 +4,11 @@ set(shader_dir ${PROJECT_SOURCE_DIR}/shaders)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
 file(MAKE_DIRECTORY ${gen_dir})
 set(headers)
-foreach(name haar_forward rows direct composite sum)
-  set(src ${shader_dir}/${name}.comp)
+# Compute shaders embed as k<Name>Spv; other stages as k<Name><Stage>Spv (shadow.vert: kShadowVertSpv).
+foreach(file haar_forward.comp rows.comp direct.comp composite.comp sum.comp shadow.vert shadow.frag)
+  set(src ${shader_dir}/${file})
+  string(REGEX REPLACE "\\.comp$" "" name ${file})
+  string(REPLACE "." "_" name ${name})
   set(spv ${gen_dir}/${name}.spv)
   string(REPLACE "_" ";" parts ${name})
   set(cname "k")
@@ -20,7 +23,7 @@ foreach(name haar_forward rows direct composite sum)
     COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir} --depfile ${spv}.d
             ${src} -o ${spv}
     DEPENDS ${src} DEPFILE ${spv}.d
-    COMMENT "glslang ${name}.comp")
+    COMMENT "glslang ${file}")
   add_custom_command(OUTPUT ${spv}.h
     COMMAND ${CMAKE_COMMAND} -DINPUT=${spv} -DOUTPUT=${spv}.h -DNAME=${cname}
             -P ${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake
@@ -29,7 +32,7 @@ foreach(name haar_forward rows direct composite sum)
 endforeach()
 add_custom_target(relight_shaders DEPENDS ${headers})
 
-add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp bvh.cpp relighter_gpu.cpp display_gpu.cpp)
+add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp bvh.cpp relighter_gpu.cpp shadow_maps.cpp display_gpu.cpp)
 add_dependencies(relight_gpu relight_shaders)
 target_include_directories(relight_gpu PRIVATE ${gen_dir} ${shader_dir})
 target_link_libraries(relight_gpu PUBLIC relight_transfer Vulkan::Vulkan relight_warnings)

@@ -124,21 +124,36 @@ double differing_pixels(const Image& a, const Image& b, double tol) {
   return static_cast<double>(bad) / n;
 }
 
-void compare_frames(const std::string& scene_file, int w, int h) {
+// `enable_all`: also switch on the scene's disabled lights (the glossy scene's sun: a
+// directional light, so every light type is covered).
+void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTechnique technique,
+                    bool enable_all = false) {
   auto ctx = make_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps: " << ctx->raster_note();
   FrameCase fc = frame_case(scene_file, w, h);
+  if (enable_all)
+    for (Light& l : fc.scene.lights) l.enabled = true;
   CpuRelighter cpu(*fc.rt, fc.t);
   gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
+  gpu::GpuFrameOptions o;
+  o.technique = technique;
   // Shadows off: the two paths compute the same sums.
   std::vector<Light> unshadowed = fc.scene.lights;
   for (Light& l : unshadowed) l.shadows = false;
-  Image c0 = cpu.render(unshadowed), g0 = gpu_relight.render(unshadowed, {});
+  Image c0 = cpu.render(unshadowed), g0 = gpu_relight.render(unshadowed, o);
   EXPECT_LT(rel_rmse(g0, c0, 0), 1e-3) << "beauty, shadows off";
   EXPECT_LT(rel_rmse(g0, c0, 7), 1e-3) << "indirect, shadows off";
-  // Shadows on: the GPU's BVH shadow rays against Embree's.
-  Image c1 = cpu.render(fc.scene.lights), g1 = gpu_relight.render(fc.scene.lights, {});
+  // Shadows on: the GPU's shadow maps or BVH shadow rays against Embree's rays.
+  Image c1 = cpu.render(fc.scene.lights), g1 = gpu_relight.render(fc.scene.lights, o);
   EXPECT_LE(differing_pixels(g1, c1, 0.05), 0.01) << "direct differs by > 5% on more than 1% of pixels";
+  if (technique == gpu::ShadowTechnique::Maps) {
+    uint32_t non_rect = 0;
+    for (const Light& l : fc.scene.lights) non_rect += l.enabled && l.shadows && l.type != Light::Type::Rect;
+    EXPECT_EQ(gpu_relight.lights_mapped(), non_rect) << "every point, spot and directional light through maps";
+  } else {
+    EXPECT_EQ(gpu_relight.lights_mapped(), 0u);
+  }
   for (float v : g1.data) ASSERT_TRUE(std::isfinite(v));
   // AOVs are the same first-hit data.
   for (size_t p = 0; p < static_cast<size_t>(w) * h; ++p)
@@ -148,15 +163,36 @@ void compare_frames(const std::string& scene_file, int w, int h) {
 }
 
 TEST(GpuRelighter, MatchesCpuOnTheCornellBox) {
-  compare_frames(test::source_dir() + "/scenes/cornell_box.json", 40, 40);
+  compare_frames(test::source_dir() + "/scenes/cornell_box.json", 40, 40, gpu::ShadowTechnique::Rays);
 }
 
 TEST(GpuRelighter, MatchesCpuOnTheGlossyScene) {
-  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 48, 30);
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 48, 30, gpu::ShadowTechnique::Rays);
 }
 
 TEST(GpuRelighter, MatchesCpuWithARectLightAndMovedLights) {
-  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32);
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays);
+}
+
+// Raster shadow maps (cube maps for the point lights, a perspective map for the spots, an
+// orthographic one for the sun) against Embree's shadow rays.
+TEST(GpuRelighter, ShadowMapsMatchCpuOnTheCornellBox) {
+  compare_frames(test::source_dir() + "/scenes/cornell_box.json", 48, 48, gpu::ShadowTechnique::Maps);
+}
+
+TEST(GpuRelighter, ShadowMapsMatchCpuOnTheGlossySceneWithItsSun) {
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 48, 30, gpu::ShadowTechnique::Maps, true);
+}
+
+TEST(GpuRelighter, ShadowMapsMatchCpuWithARectLightAndMovedLights) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Maps);
+}
+
+TEST(GpuRelighter, ShadowTechniqueNames) {
+  EXPECT_EQ(gpu::parse_shadow_technique("maps"), gpu::ShadowTechnique::Maps);
+  EXPECT_EQ(gpu::parse_shadow_technique("rays"), gpu::ShadowTechnique::Rays);
+  EXPECT_EQ(gpu::parse_shadow_technique("auto"), gpu::ShadowTechnique::Auto);
+  EXPECT_THROW(gpu::parse_shadow_technique("raster"), Error);
 }
 
 TEST(GpuRelighter, NoShadowAcneAtGrazingAngles) {
@@ -178,36 +214,54 @@ TEST(GpuRelighter, NoShadowAcneAtGrazingAngles) {
   gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
   std::vector<Light> unshadowed = fc.scene.lights;
   for (Light& l : unshadowed) l.shadows = false;
-  gpu::GpuFrameOptions o;
-  Image gs = gpu_relight.render(fc.scene.lights, o), gu = gpu_relight.render(unshadowed, o);
+  for (auto technique : {gpu::ShadowTechnique::Rays, gpu::ShadowTechnique::Maps}) {
+    if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) continue;
+    gpu::GpuFrameOptions o;
+    o.technique = technique;
+    Image gs = gpu_relight.render(fc.scene.lights, o), gu = gpu_relight.render(unshadowed, o);
+    EXPECT_EQ(differing_pixels(gs, gu, 1e-4), 0.0)
+        << "GPU shadow acne (" << (technique == gpu::ShadowTechnique::Maps ? "maps" : "rays") << ")";
+  }
   Image cs = cpu.render(fc.scene.lights), cu = cpu.render(unshadowed);
-  EXPECT_EQ(differing_pixels(gs, gu, 1e-4), 0.0) << "GPU shadow acne";
   EXPECT_EQ(differing_pixels(cs, cu, 1e-4), 0.0) << "CPU shadow acne";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
-TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) {
+void expect_reshadowing_only_moved_lights(gpu::ShadowTechnique technique) {
   auto ctx = make_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  const uint32_t per_light = technique == gpu::ShadowTechnique::Maps ? 1 : 0;  // maps re-rendered per moved light
   FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
   gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  gpu::GpuFrameOptions o;
+  o.technique = technique;
   std::vector<Light> lights = fc.scene.lights;
-  Image a = g.render(lights, {});
+  Image a = g.render(lights, o);
   EXPECT_EQ(g.lights_recomputed(), 2u);
-  Image b = g.render(lights, {});
+  EXPECT_EQ(g.lights_mapped(), 2 * per_light);
+  Image b = g.render(lights, o);
   EXPECT_EQ(g.lights_recomputed(), 0u);
+  EXPECT_EQ(g.lights_mapped(), 0u);
   EXPECT_EQ(a.data, b.data);
   lights[1].position.x += 0.05f;  // move one light
-  Image c = g.render(lights, {});
+  Image c = g.render(lights, o);
   EXPECT_EQ(g.lights_recomputed(), 1u);
+  EXPECT_EQ(g.lights_mapped(), per_light);
   // The cached result equals a from-scratch frame.
   gpu::GpuRelighter fresh(*ctx, fc.scene, fc.t);
-  EXPECT_EQ(fresh.render(lights, {}).data, c.data);
-  gpu::GpuFrameOptions no_shadows;
+  EXPECT_EQ(fresh.render(lights, o).data, c.data);
+  gpu::GpuFrameOptions no_shadows = o;
   no_shadows.shadows = false;
   g.render(lights, no_shadows);
   EXPECT_EQ(g.lights_recomputed(), 2u);  // a frame setting changed: everything
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) { expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Rays); }
+
+TEST(GpuRelighter, UnchangedLightsAreNotReshadowedWithShadowMaps) {
+  expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Maps);
 }
 
 void expect_near_images(const Image& a, const Image& b) {

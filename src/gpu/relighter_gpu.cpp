@@ -8,13 +8,14 @@
 #include "direct.spv.h"
 #include "sum.spv.h"
 #include "gpu/bvh.h"
+#include "gpu/shadow_maps.h"
 #include "scene/shading.h"
 
 namespace relight::gpu {
 
 static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
-static_assert(sizeof(DirectPush) == 32);
+static_assert(sizeof(DirectPush) == 48);
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
@@ -22,7 +23,7 @@ namespace {
 constexpr uint32_t kMaxLights = 1024;
 // Lights whose contributions are cached between frames; with more enabled lights every light
 // is recomputed every frame.
-constexpr uint32_t kCacheSlots = 8;
+constexpr uint32_t kCacheSlots = RELIGHT_CACHE_SLOTS;
 uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
 }  // namespace
@@ -37,7 +38,8 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> view_cache, gather_cache;
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
-  VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
+  // One pair per cache slot: they bind the slot's shadow maps.
+  VkDescriptorSet view_cache_set[kCacheSlots] = {}, gather_cache_set[kCacheSlots] = {};
   VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
   // What each cache slot holds: the light (as uploaded) and the frame settings it was made with.
   // Slots are keyed by the light's index in the scene's list, so disabling one light does not
@@ -45,13 +47,23 @@ struct GpuRelighter::Impl {
   struct Slot {
     bool valid = false;
     GpuLight light;  // with scaled = (1, 1, 1)
-    uint32_t rect_side = 0, shadows = 0;
+    uint32_t rect_side = 0, shadows = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
     uint64_t last_used = 0;
+    std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
+    uint32_t faces = 0;
   };
   Slot slots[kCacheSlots];
   uint64_t frame = 0;
   std::unique_ptr<Buffer> scales;
-  uint32_t relit = 0;
+  uint32_t relit = 0, mapped = 0;
+  // Shadow maps: the raster pipeline (absent where the device has none), a 1x1 placeholder
+  // bound in every unused slot, and the scene bounds the views cover.
+  std::unique_ptr<ShadowRaster> raster;
+  std::unique_ptr<Buffer> no_views;
+  std::unique_ptr<DepthLayers> placeholder;
+  std::unique_ptr<Sampler> sampler;
+  SceneBounds bounds;
+  uint32_t max_layers = 0;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
 
@@ -63,10 +75,17 @@ struct GpuRelighter::Impl {
         gathers(tr.gather.samples.size()),
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
         transfer(c, tr),
-        direct(c, kDirectSpv, sizeof(kDirectSpv) / 4, 5, sizeof(DirectPush), "direct"),
+        direct(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1),
         composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite"),
         sum(c, kSumSpv, sizeof(kSumSpv) / 4, 3, sizeof(SumPush), "sum") {}
 };
+
+ShadowTechnique parse_shadow_technique(const std::string& name) {
+  if (name == "auto") return ShadowTechnique::Auto;
+  if (name == "maps") return ShadowTechnique::Maps;
+  if (name == "rays") return ShadowTechnique::Rays;
+  throw Error("--gpu-shadows: '" + name + "' is not one of auto, maps, rays");
+}
 
 GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t)
     : impl_(std::make_unique<Impl>(ctx, scene, t)) {
@@ -112,13 +131,45 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.lights = std::make_unique<Buffer>(ctx, kMaxLights * sizeof(GpuLight), true);
   m.view_direct = std::make_unique<Buffer>(ctx, m.views * 16, false);
   m.out = std::make_unique<Buffer>(ctx, m.pixels * 48, true);
-  m.view_set = m.direct.bind({m.view_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.view_direct.get()});
-  m.gather_set = m.direct.bind({m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), &m.transfer.d_buffer()});
+
+  m.bounds = {Vec3(1e30f), Vec3(-1e30f), Vec3(1e30f), Vec3(-1e30f)};
+  for (const Vec3& p : scene.positions) m.bounds.lo = vmin(m.bounds.lo, p), m.bounds.hi = vmax(m.bounds.hi, p);
+  for (const ViewSample& v : t.view.samples)
+    if (!v.background()) m.bounds.shaded_lo = vmin(m.bounds.shaded_lo, v.p), m.bounds.shaded_hi = vmax(m.bounds.shaded_hi, v.p);
+  for (const GatherSample& g : t.gather.samples)
+    m.bounds.shaded_lo = vmin(m.bounds.shaded_lo, g.p), m.bounds.shaded_hi = vmax(m.bounds.shaded_hi, g.p);
+  if (scene.positions.empty()) m.bounds = {Vec3(0), Vec3(0), Vec3(0), Vec3(0)};
+  if (m.bounds.shaded_lo.x > m.bounds.shaded_hi.x) m.bounds.shaded_lo = m.bounds.lo, m.bounds.shaded_hi = m.bounds.hi;
+  if (ctx.raster() && !idx.empty()) m.raster = std::make_unique<ShadowRaster>(ctx, scene.positions, idx);
+  m.no_views = std::make_unique<Buffer>(ctx, sizeof(ShadowView), false);
+  const Buffer* views = m.raster ? &m.raster->views() : m.no_views.get();
+  {
+    VkPhysicalDeviceProperties props;
+    vkGetPhysicalDeviceProperties(ctx.physical(), &props);
+    m.max_layers = props.limits.maxFramebufferLayers;
+  }
+  // Every slot's map binding starts at a 1x1 placeholder (in SHADER_READ_ONLY_OPTIMAL).
+  m.sampler = std::make_unique<Sampler>(ctx);
+  {
+    m.placeholder = std::make_unique<DepthLayers>(ctx, 1, 1);
+    Commands once(ctx, 0);
+    m.placeholder->to_placeholder(once.begin());
+    once.submit_and_wait();
+  }
+  auto direct_set = [&](const Buffer* points, const Buffer* out) {
+    VkDescriptorSet set = m.direct.bind({points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views});
+    m.direct.set_image(set, 0, m.placeholder->view(), m.sampler->handle());
+    return set;
+  };
+  m.view_set = direct_set(m.view_points.get(), m.view_direct.get());
+  m.gather_set = direct_set(m.gather_points.get(), &m.transfer.d_buffer());
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get()});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
-  m.view_cache_set = m.direct.bind({m.view_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.view_cache.get()});
-  m.gather_cache_set = m.direct.bind({m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), m.gather_cache.get()});
+  for (uint32_t s = 0; s < kCacheSlots; ++s) {
+    m.view_cache_set[s] = direct_set(m.view_points.get(), m.view_cache.get());
+    m.gather_cache_set[s] = direct_set(m.gather_points.get(), m.gather_cache.get());
+  }
   m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
@@ -131,6 +182,8 @@ GpuRelighter::~GpuRelighter() = default;
 const GpuTransfer& GpuRelighter::transfer() const { return impl_->transfer; }
 
 uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
+
+uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
 
 size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }
 
@@ -160,9 +213,14 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   Commands cmd(m.ctx);
   VkCommandBuffer cb = cmd.begin();
   cmd.timestamp("start");
-  const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples)), shadows = o.shadows ? 1u : 0u;
+  const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
   const uint32_t nl = static_cast<uint32_t>(gl.size());
-  m.relit = 0;
+  // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots lights).
+  const bool want_maps = o.technique == ShadowTechnique::Maps ||
+                         (o.technique == ShadowTechnique::Auto && !m.ctx.cpu_device());
+  const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
+  const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
+  m.relit = 0, m.mapped = 0;
   if (nl == 0) {
     vkCmdFillBuffer(cb, m.view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
     vkCmdFillBuffer(cb, m.transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
@@ -171,7 +229,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   } else if (nl > kCacheSlots) {
     // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
     m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
-    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0};
+    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0, 0, 0, 0, 0};
     m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
     dp.count = static_cast<uint32_t>(m.gathers);
     m.direct.dispatch(cb, m.gather_set, &dp, groups(m.gathers));
@@ -230,13 +288,48 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
     }
     m.lights->upload(slot_lights, sizeof slot_lights);
     m.scales->upload(scale, nl * 16);
+    // Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot,
+    // or exceed the device's framebuffer layers, falls back to rays).
+    uint32_t technique[kCacheSlots];
     for (uint32_t s : recompute) {
-      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, shadows, m.eps, s,
-                    s * static_cast<uint32_t>(m.views), 0};
-      m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views));
+      Impl::Slot& slot = m.slots[s];
+      technique[s] = shadows;
+      if (shadows != SHADOW_MAPS) continue;
+      if (!slot.light.shadows) {
+        technique[s] = SHADOW_NONE;
+        continue;
+      }
+      ShadowPlan plan = plan_shadow_views(slot.light, side, m.bounds);
+      if (plan.layers() == 0 || plan.layers() > m.max_layers) {
+        technique[s] = SHADOW_RAYS;
+        continue;
+      }
+      if (!slot.maps || slot.maps->size() != plan.size || slot.maps->layers() != plan.layers()) {
+        slot.maps.reset();
+        slot.maps = std::make_unique<DepthLayers>(m.ctx, plan.size, plan.layers());
+        m.direct.set_image(m.view_cache_set[s], 0, slot.maps->view(), m.sampler->handle());
+        m.direct.set_image(m.gather_cache_set[s], 0, slot.maps->view(), m.sampler->handle());
+      }
+      slot.faces = plan.faces;
+      m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
+                               sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
+      m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s);
+      ++m.mapped;
+    }
+    cmd.timestamp("shadow maps");
+    for (uint32_t s : recompute) {
+      const Impl::Slot& slot = m.slots[s];
+      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, technique[s], m.eps, s,
+                    s * static_cast<uint32_t>(m.views), 0, 0, 0, 0, 0};
+      if (technique[s] == SHADOW_MAPS) {
+        dp.map_size = slot.maps->size();
+        dp.view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
+        dp.faces = slot.faces;
+      }
+      m.direct.dispatch(cb, m.view_cache_set[s], &dp, groups(m.views));
       dp.count = static_cast<uint32_t>(m.gathers);
       dp.out_offset = s * static_cast<uint32_t>(m.gathers);
-      m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers));
+      m.direct.dispatch(cb, m.gather_cache_set[s], &dp, groups(m.gathers));
       ++m.relit;
     }
     cmd.barrier();

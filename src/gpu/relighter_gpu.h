@@ -2,8 +2,9 @@
 // A whole relit frame on the GPU, recorded into one command buffer:
 //   direct(view samples) -> direct(gather samples) = D -> transfer stage (Haar, M, Haar, F)
 //   -> composite (exposure) -> read-back.
-// Uploaded once: view and gather samples, the shadow BVH, F and M. Per frame only the light
-// parameters go up. Disabled lights are not uploaded (they cost nothing); a light whose
+// Uploaded once: view and gather samples, the scene's triangles (BVH for shadow rays, corners
+// for shadow maps), F and M. Per frame only the light parameters (and shadow views) go up.
+// Shadows: raster shadow maps per changed light (src/gpu/shadow_maps.h), else shadow rays. Disabled lights are not uploaded (they cost nothing); a light whose
 // parameters did not change since the last frame is not re-shadowed (its contribution is
 // cached); background samples are skipped; background pixels have no F rows.
 #include <memory>
@@ -18,9 +19,19 @@
 
 namespace relight::gpu {
 
+enum class ShadowTechnique { Auto, Maps, Rays };
+// "auto", "maps", "rays"; throws Error naming the value otherwise.
+ShadowTechnique parse_shadow_technique(const std::string& name);
+
 struct GpuFrameOptions {
   int rect_samples = 16;   // shadow samples per rect light per point (as the CPU path)
   bool shadows = true;     // false: no light casts shadows
+  // How shadows are made: raster shadow maps (where the device has the raster pipeline,
+  // Context::raster, and the light's views fit a slot; else rays), shadow rays through the
+  // BVH, or auto: maps on hardware GPUs, rays on CPU devices (lavapipe: llvmpipe rasterizes
+  // ~0.6 s per depth layer per 100k triangles, against ~0.5 s for all the shadow rays of the
+  // glossy spheres at 160x100; and its timestamps go wrong after raster work).
+  ShadowTechnique technique = ShadowTechnique::Auto;
   bool multibounce = true; // apply M
   float exposure = 0;      // stops, applied to beauty, direct and indirect
 };
@@ -36,6 +47,8 @@ class GpuRelighter {
   const GpuTransfer& transfer() const;
   // Lights whose direct light the last frame recomputed (the others were unchanged: cached).
   uint32_t lights_recomputed() const;
+  // Of those, the lights whose shadows came from shadow maps (the others: rays or none).
+  uint32_t lights_mapped() const;
 
  private:
   struct Impl;

@@ -47,6 +47,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::on_message(VkDebugUtilsMessageSeverityFl
 Context::Context(const ContextOptions& options) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "relight";
+  // Vulkan 1.2 with extensions: as 1.3 instances, lavapipe (Mesa 22) writes timestamps without
+  // waiting for earlier dispatches, which would make every --stats figure wrong.
   app.apiVersion = VK_API_VERSION_1_2;
   std::vector<const char*> layers, extensions;
   if (options.validation) {
@@ -97,6 +99,10 @@ Context::Context(const ContextOptions& options) {
     std::vector<VkQueueFamilyProperties> qf(nq);
     vkGetPhysicalDeviceQueueFamilyProperties(devices[i], &nq, qf.data());
     int family = -1;
+    // A queue that also does graphics (the raster shadow maps), else any compute queue.
+    for (uint32_t q = 0; q < nq; ++q)
+      if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && (qf[q].queueFlags & VK_QUEUE_GRAPHICS_BIT) && family < 0)
+        family = static_cast<int>(q);
     for (uint32_t q = 0; q < nq; ++q)
       if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && family < 0) family = static_cast<int>(q);
     VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
@@ -146,7 +152,45 @@ Context::Context(const ContextOptions& options) {
   VkPhysicalDeviceProperties props;
   vkGetPhysicalDeviceProperties(physical_, &props);
   timestamp_period_ = props.limits.timestampPeriod;
+  cpu_device_ = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+
+  // Raster shadow maps need a graphics queue, dynamic rendering (1.3), gl_Layer from vertex
+  // shaders; without them shadows are ray traced.
+  uint32_t next = 0;
+  vkEnumerateDeviceExtensionProperties(physical_, nullptr, &next, nullptr);
+  std::vector<VkExtensionProperties> exts(next);
+  vkEnumerateDeviceExtensionProperties(physical_, nullptr, &next, exts.data());
+  bool has_dynamic_rendering = false;
+  for (const auto& e : exts) has_dynamic_rendering |= std::strcmp(e.extensionName, VK_KHR_DYNAMIC_RENDERING_EXTENSION_NAME) == 0;
+  VkPhysicalDeviceDynamicRenderingFeaturesKHR f13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DYNAMIC_RENDERING_FEATURES_KHR};
+  VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  f2.pNext = &f12;
+  if (has_dynamic_rendering) f12.pNext = &f13;
+  vkGetPhysicalDeviceFeatures2(physical_, &f2);
+  uint32_t nq = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);
+  std::vector<VkQueueFamilyProperties> qf(nq);
+  vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, qf.data());
+  if (!(qf[family_].queueFlags & VK_QUEUE_GRAPHICS_BIT))
+    raster_note_ = "no queue with graphics and compute";
+  else if (!has_dynamic_rendering || !f13.dynamicRendering)
+    raster_note_ = "no VK_KHR_dynamic_rendering";
+  else if (!f12.shaderOutputLayer)
+    raster_note_ = "no shaderOutputLayer";
+  raster_ = raster_note_.empty();
+  if (raster_) raster_note_ = "raster shadow maps";
+  VkPhysicalDeviceDynamicRenderingFeaturesKHR e13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DYNAMIC_RENDERING_FEATURES_KHR};
+  const char* raster_ext = VK_KHR_DYNAMIC_RENDERING_EXTENSION_NAME;
+  VkPhysicalDeviceVulkan12Features e12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  VkPhysicalDeviceFeatures2 e2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  if (raster_) {
+    e13.dynamicRendering = VK_TRUE;
+    e12.shaderOutputLayer = VK_TRUE;
+    e12.pNext = &e13;
+    e2.pNext = &e12;
+  }
 
   float priority = 1;
   VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -154,9 +198,20 @@ Context::Context(const ContextOptions& options) {
   qci.queueCount = 1;
   qci.pQueuePriorities = &priority;
   VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  dci.pNext = raster_ ? &e2 : nullptr;
   dci.queueCreateInfoCount = 1;
   dci.pQueueCreateInfos = &qci;
+  dci.enabledExtensionCount = raster_ ? 1 : 0;
+  dci.ppEnabledExtensionNames = &raster_ext;
   RELIGHT_VK(vkCreateDevice(physical_, &dci, nullptr, &device_));
+  if (raster_) {
+    begin_rendering_ = reinterpret_cast<PFN_vkCmdBeginRenderingKHR>(vkGetDeviceProcAddr(device_, "vkCmdBeginRenderingKHR"));
+    end_rendering_ = reinterpret_cast<PFN_vkCmdEndRenderingKHR>(vkGetDeviceProcAddr(device_, "vkCmdEndRenderingKHR"));
+    if (!begin_rendering_ || !end_rendering_) {
+      raster_ = false;
+      raster_note_ = "no vkCmdBeginRenderingKHR";
+    }
+  }
   vkGetDeviceQueue(device_, family_, 0, &queue_);
   VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -228,16 +283,17 @@ void staged_copy(const Context& ctx, VkBuffer src, VkBuffer dst, VkDeviceSize by
 }
 }  // namespace
 
-void Buffer::upload(const void* data, VkDeviceSize bytes) {
-  if (bytes > size_) throw Error("Vulkan: upload larger than the buffer");
+void Buffer::upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset) {
+  if (offset + bytes > size_) throw Error("Vulkan: upload larger than the buffer");
   if (bytes == 0) return;
   if (host_visible_) {
     void* p;
-    RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, 0, bytes, 0, &p));
+    RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, offset, bytes, 0, &p));
     std::memcpy(p, data, bytes);
     vkUnmapMemory(ctx_.device(), memory_);
     return;
   }
+  if (offset != 0) throw Error("Vulkan: offset uploads need a host-visible buffer");
   Buffer staging(ctx_, bytes, true);
   staging.upload(data, bytes);
   staged_copy(ctx_, staging.handle(), buffer_, bytes);
@@ -259,8 +315,8 @@ void Buffer::download(void* data, VkDeviceSize bytes) const {
 }
 
 ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words,
-                                 uint32_t bindings, uint32_t push_bytes, const char* name)
-    : ctx_(ctx), name_(name), bindings_(bindings), push_bytes_(push_bytes) {
+                                 uint32_t bindings, uint32_t push_bytes, const char* name, uint32_t images)
+    : ctx_(ctx), name_(name), bindings_(bindings), push_bytes_(push_bytes), images_(images) {
   VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   smi.codeSize = words * 4;
   smi.pCode = spirv;
@@ -268,8 +324,10 @@ ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size
   std::vector<VkDescriptorSetLayoutBinding> b(bindings);
   for (uint32_t i = 0; i < bindings; ++i)
     b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+  if (images)
+    b.push_back({bindings, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, images, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
   VkDescriptorSetLayoutCreateInfo dli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  dli.bindingCount = bindings;
+  dli.bindingCount = static_cast<uint32_t>(b.size());
   dli.pBindings = b.data();
   RELIGHT_VK(vkCreateDescriptorSetLayout(ctx.device(), &dli, nullptr, &set_layout_));
   VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
@@ -284,11 +342,13 @@ ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size
                module_, "main", nullptr};
   cpi.layout = layout_;
   RELIGHT_VK(vkCreateComputePipelines(ctx.device(), VK_NULL_HANDLE, 1, &cpi, nullptr, &pipeline_));
-  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 16 * bindings};
+  constexpr uint32_t kSets = 32;
+  VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * bindings},
+                                {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kSets * images}};
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  dpi.maxSets = 16;
-  dpi.poolSizeCount = 1;
-  dpi.pPoolSizes = &ps;
+  dpi.maxSets = kSets;
+  dpi.poolSizeCount = images ? 2 : 1;
+  dpi.pPoolSizes = ps;
   RELIGHT_VK(vkCreateDescriptorPool(ctx.device(), &dpi, nullptr, &pool_));
 }
 
@@ -319,6 +379,101 @@ VkDescriptorSet ComputePipeline::bind(const std::vector<const Buffer*>& buffers)
   }
   vkUpdateDescriptorSets(ctx_.device(), bindings_, writes.data(), 0, nullptr);
   return set;
+}
+
+void ComputePipeline::set_image(VkDescriptorSet set, uint32_t element, VkImageView view, VkSampler sampler) const {
+  if (element >= images_) throw Error(std::string("Vulkan: ") + name_ + ": image element out of range");
+  VkDescriptorImageInfo info{sampler, view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, bindings_, element, 1,
+                         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, &info, nullptr, nullptr};
+  vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
+}
+
+DepthLayers::DepthLayers(const Context& ctx, uint32_t size, uint32_t layers)
+    : ctx_(ctx), size_(size), layers_(layers) {
+  VkImageCreateInfo ici{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+  ici.imageType = VK_IMAGE_TYPE_2D;
+  ici.format = VK_FORMAT_D32_SFLOAT;
+  ici.extent = {size, size, 1};
+  ici.mipLevels = 1;
+  ici.arrayLayers = layers;
+  ici.samples = VK_SAMPLE_COUNT_1_BIT;
+  ici.tiling = VK_IMAGE_TILING_OPTIMAL;
+  ici.usage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
+  ici.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  ici.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  RELIGHT_VK(vkCreateImage(ctx.device(), &ici, nullptr, &image_));
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(ctx.device(), image_, &req);
+  VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  mai.allocationSize = req.size;
+  mai.memoryTypeIndex = ctx.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  RELIGHT_VK(vkAllocateMemory(ctx.device(), &mai, nullptr, &memory_));
+  RELIGHT_VK(vkBindImageMemory(ctx.device(), image_, memory_, 0));
+  VkImageViewCreateInfo vci{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+  vci.image = image_;
+  vci.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
+  vci.format = VK_FORMAT_D32_SFLOAT;
+  vci.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers};
+  RELIGHT_VK(vkCreateImageView(ctx.device(), &vci, nullptr, &view_));
+}
+
+DepthLayers::~DepthLayers() {
+  if (view_) vkDestroyImageView(ctx_.device(), view_, nullptr);
+  if (image_) vkDestroyImage(ctx_.device(), image_, nullptr);
+  if (memory_) vkFreeMemory(ctx_.device(), memory_, nullptr);
+}
+
+void DepthLayers::to_attachment(VkCommandBuffer cmd) const {
+  VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+  b.srcAccessMask = VK_ACCESS_SHADER_READ_BIT;
+  b.dstAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+  b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  b.newLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+  b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.image = image_;
+  b.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers_};
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT, 0, 0,
+                       nullptr, 0, nullptr, 1, &b);
+}
+
+void DepthLayers::to_shader_read(VkCommandBuffer cmd) const {
+  VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+  b.srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+  b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+  b.oldLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+  b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+  b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.image = image_;
+  b.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers_};
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                       nullptr, 0, nullptr, 1, &b);
+}
+
+void DepthLayers::to_placeholder(VkCommandBuffer cmd) const {
+  VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+  b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+  b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+  b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.image = image_;
+  b.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers_};
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
+                       0, nullptr, 1, &b);
+}
+
+Sampler::Sampler(const Context& ctx) : ctx_(ctx) {
+  VkSamplerCreateInfo sci{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+  sci.magFilter = sci.minFilter = VK_FILTER_NEAREST;
+  sci.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+  sci.addressModeU = sci.addressModeV = sci.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  sci.maxLod = 0;
+  RELIGHT_VK(vkCreateSampler(ctx.device(), &sci, nullptr, &sampler_));
+}
+
+Sampler::~Sampler() {
+  if (sampler_) vkDestroySampler(ctx_.device(), sampler_, nullptr);
 }
 
 void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push,
@@ -371,6 +526,13 @@ void Commands::barrier() {
 
 void Commands::timestamp(const char* label) {
   if (!queries_ || labels_.size() >= max_) return;
+  // Everything before the stamp finishes first (lavapipe otherwise stamps before earlier
+  // dispatches are done once the device has graphics features enabled).
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT;
+  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 1, &mb, 0,
+                       nullptr, 0, nullptr);
   vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(labels_.size()));
   labels_.push_back(label);
 }

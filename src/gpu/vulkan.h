@@ -43,6 +43,14 @@ class Context {
   float timestamp_period_ns() const { return timestamp_period_; }
   uint32_t subgroup_size() const { return subgroup_size_; }
   const std::vector<DeviceReport>& devices() const { return reports_; }
+  // Whether the raster shadow-map pipeline can run (else shadows are ray traced), and why not.
+  bool raster() const { return raster_; }
+  // A CPU implementation (lavapipe): not a GPU.
+  bool cpu_device() const { return cpu_device_; }
+  const std::string& raster_note() const { return raster_note_; }
+  // VK_KHR_dynamic_rendering entry points (when raster()).
+  PFN_vkCmdBeginRenderingKHR begin_rendering() const { return begin_rendering_; }
+  PFN_vkCmdEndRenderingKHR end_rendering() const { return end_rendering_; }
   // Messages the validation layer reported (warnings and errors), in order.
   const std::vector<std::string>& validation_messages() const { return messages_; }
   uint32_t memory_type(uint32_t bits, VkMemoryPropertyFlags flags) const;
@@ -64,6 +72,10 @@ class Context {
   uint32_t family_ = 0;
   float timestamp_period_ = 1;
   uint32_t subgroup_size_ = 1;
+  bool raster_ = false, cpu_device_ = false;
+  std::string raster_note_;
+  PFN_vkCmdBeginRenderingKHR begin_rendering_ = nullptr;
+  PFN_vkCmdEndRenderingKHR end_rendering_ = nullptr;
   std::string name_;
   std::vector<DeviceReport> reports_;
   std::vector<std::string> messages_;
@@ -79,7 +91,7 @@ class Buffer {
   Buffer& operator=(const Buffer&) = delete;
   VkBuffer handle() const { return buffer_; }
   VkDeviceSize size() const { return size_; }
-  void upload(const void* data, VkDeviceSize bytes);  // blocking
+  void upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset = 0);  // blocking
   void download(void* data, VkDeviceSize bytes) const;  // blocking
 
  private:
@@ -90,28 +102,72 @@ class Buffer {
   bool host_visible_ = false;
 };
 
-// A compute pipeline over `bindings` storage buffers (binding i = i) and a push-constant block.
+// A compute pipeline over `bindings` storage buffers (binding i = i), optionally an array of
+// `images` combined image samplers at binding `bindings`, and a push-constant block.
 class ComputePipeline {
  public:
   ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words, uint32_t bindings,
-                  uint32_t push_bytes, const char* name);
+                  uint32_t push_bytes, const char* name, uint32_t images = 0);
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
   // A descriptor set bound to these buffers (in binding order), owned by the pipeline.
   VkDescriptorSet bind(const std::vector<const Buffer*>& buffers);
+  // Points element `element` of the set's image array at `view` (in SHADER_READ_ONLY_OPTIMAL).
+  void set_image(VkDescriptorSet set, uint32_t element, VkImageView view, VkSampler sampler) const;
   void dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups) const;
   const char* name() const { return name_; }
 
  private:
   const Context& ctx_;
   const char* name_;
-  uint32_t bindings_, push_bytes_;
+  uint32_t bindings_, push_bytes_, images_;
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
+};
+
+// A depth image of `layers` square layers (D32_SFLOAT), rendered to as a layered depth
+// attachment and read by compute shaders (texelFetch), with one 2D-array view of all layers.
+class DepthLayers {
+ public:
+  DepthLayers(const Context& ctx, uint32_t size, uint32_t layers);
+  ~DepthLayers();
+  DepthLayers(const DepthLayers&) = delete;
+  DepthLayers& operator=(const DepthLayers&) = delete;
+  VkImage image() const { return image_; }
+  VkImageView view() const { return view_; }
+  uint32_t size() const { return size_; }
+  uint32_t layers() const { return layers_; }
+  // Layout transitions (whole image): before rendering (contents discarded) and after it,
+  // for reading in compute shaders.
+  void to_attachment(VkCommandBuffer cmd) const;
+  void to_shader_read(VkCommandBuffer cmd) const;
+  // UNDEFINED to SHADER_READ_ONLY_OPTIMAL without rendering (a placeholder; any queue).
+  void to_placeholder(VkCommandBuffer cmd) const;
+
+ private:
+  const Context& ctx_;
+  VkImage image_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkImageView view_ = VK_NULL_HANDLE;
+  uint32_t size_, layers_;
+};
+
+// A nearest-texel, clamp-to-edge sampler (texelFetch ignores it; descriptors need one).
+class Sampler {
+ public:
+  explicit Sampler(const Context& ctx);
+  ~Sampler();
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
+  VkSampler handle() const { return sampler_; }
+
+ private:
+  const Context& ctx_;
+  VkSampler sampler_ = VK_NULL_HANDLE;
 };
 
 // Streaming bandwidth as the device sees it: median of `repeats` copies of a `bytes`-sized

@@ -1,0 +1,30 @@
+#version 450
+// Shadow maps: every triangle corner into every layer of a light slot's depth array, one
+// instance per layer (gl_Layer from the vertex shader), through that layer's ShadowView.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_ARB_shader_viewport_layer_array : require
+#include "common.h"
+
+layout(std430, binding = SHADOW_BIND_CORNERS) readonly buffer Corners { vec4 corners[]; };
+layout(std430, binding = SHADOW_BIND_VIEWS) readonly buffer Views { ShadowView views[]; };
+layout(push_constant) uniform Push { ShadowPush pc; };
+
+layout(location = 0) out vec3 from_eye;
+layout(location = 1) flat out uint view_index;
+
+void main() {
+  uint vi = pc.view_first + uint(gl_InstanceIndex);
+  ShadowView v = views[vi];
+  vec3 d = corners[gl_VertexIndex].xyz - v.eye;
+  float x = dot(d, v.right), y = dot(d, v.up), z = dot(d, v.forward);
+  if (v.half_size > 0.0) {
+    gl_Position = vec4(x / v.half_size, y / v.half_size, z / v.far_plane, 1.0);
+  } else {
+    // Clip at the near and far planes; the depth written is the fragment's own distance.
+    float zc = (z - v.near_plane) * v.far_plane / (v.far_plane - v.near_plane);
+    gl_Position = vec4(x, y, zc, z);
+  }
+  gl_Layer = int(v.layer);
+  from_eye = d;
+  view_index = vi;
+}

@@ -1,0 +1,244 @@
+#include "gpu/shadow_maps.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "shadow_frag.spv.h"
+#include "shadow_vert.spv.h"
+
+namespace relight::gpu {
+
+static_assert(sizeof(ShadowView) == 64);
+static_assert(sizeof(ShadowPush) == 16);
+
+namespace {
+
+void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
+Vec3 get3(const float* v) { return {v[0], v[1], v[2]}; }
+
+// The six 90-degree faces of a cube around `eye`, +X -X +Y -Y +Z -Z (direct.comp picks a face
+// by the major axis in that order), far enough to see every corner of the bounds.
+void add_cube(std::vector<ShadowView>& out, Vec3 eye, const SceneBounds& b) {
+  float far = 0;
+  for (int c = 0; c < 8; ++c) {
+    Vec3 corner((c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z);
+    far = std::max(far, length(corner - eye));
+  }
+  far = std::max(far * 1.01f, 1e-6f);
+  const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  const Vec3 ups[6] = {{0, 1, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
+  for (int f = 0; f < 6; ++f) {
+    ShadowView v;
+    std::memset(&v, 0, sizeof v);
+    Vec3 right = cross(ups[f], axes[f]);
+    put3(v.eye, eye), put3(v.forward, axes[f]), put3(v.right, right), put3(v.up, ups[f]);
+    v.near_plane = far * 1e-5f;
+    v.far_plane = far;
+    v.half_size = 0;
+    v.layer = static_cast<uint32_t>(out.size());
+    out.push_back(v);
+  }
+}
+
+}  // namespace
+
+ShadowPlan plan_shadow_views(const GpuLight& l, uint32_t rect_side, const SceneBounds& b) {
+  ShadowPlan plan;
+  const Vec3 pos = get3(l.position);
+  if (l.type == LIGHT_SPOT && l.cos_outer >= kSpotSingleViewCos) {
+    // One perspective view down the cone (just wider than it): outside it there is no light.
+    plan.size = kPointMapSize;
+    plan.faces = 1;
+    add_cube(plan.views, pos, b);
+    const Vec3 fwd = normalize(get3(l.direction));
+    Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+    Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
+    const float sin_outer = std::sqrt(std::max(0.0f, 1 - l.cos_outer * l.cos_outer));
+    const float tan_half = std::min(sin_outer / std::max(l.cos_outer, 1e-6f), 1.0f / kSpotSingleViewCos) * 1.05f + 1e-3f;
+    ShadowView v = plan.views[0];
+    put3(v.forward, fwd), put3(v.right, right * (1 / tan_half)), put3(v.up, up * (1 / tan_half));
+    plan.views.assign(1, v);
+  } else if (l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
+    plan.size = kPointMapSize;
+    plan.faces = 6;
+    add_cube(plan.views, pos, b);
+  } else if (l.type == LIGHT_RECT) {
+    if (!kRectMaps || 6 * rect_side * rect_side > RELIGHT_MAX_VIEWS_PER_SLOT) return plan;
+    plan.size = kRectMapSize;
+    plan.faces = 6;
+    const Vec3 u = get3(l.rect_u), v = get3(l.rect_v);
+    // Stratum s's centre, as direct.comp numbers strata (s % side along u, s / side along v).
+    for (uint32_t s = 0; s < rect_side * rect_side; ++s) {
+      float a = (float(s % rect_side) + 0.5f) / float(rect_side) - 0.5f;
+      float c = (float(s / rect_side) + 0.5f) / float(rect_side) - 0.5f;
+      add_cube(plan.views, pos + u * a + v * c, b);
+    }
+  } else {
+    // Orthographic along the light's direction: across, just the shaded points' footprint
+    // (every occluder of a shaded point projects inside it); in depth, the whole scene.
+    plan.size = kDirectionalMapSize;
+    plan.faces = 1;
+    const Vec3 centre = (b.lo + b.hi) * 0.5f;
+    const float radius = std::max(length(b.hi - b.lo) * 0.5f * 1.01f, 1e-6f);
+    const Vec3 fwd = normalize(get3(l.direction));
+    Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+    Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
+    float a0 = 1e30f, a1 = -1e30f, c0 = 1e30f, c1 = -1e30f;
+    for (int k = 0; k < 8; ++k) {
+      Vec3 q((k & 1) ? b.shaded_hi.x : b.shaded_lo.x, (k & 2) ? b.shaded_hi.y : b.shaded_lo.y,
+             (k & 4) ? b.shaded_hi.z : b.shaded_lo.z);
+      float a = dot(q - centre, right), c = dot(q - centre, up);
+      a0 = std::min(a0, a), a1 = std::max(a1, a), c0 = std::min(c0, c), c1 = std::max(c1, c);
+    }
+    const float half = std::min(std::max(std::max(a1 - a0, c1 - c0) * 0.5f * 1.02f, radius * 1e-4f), radius);
+    const Vec3 mid = centre + right * (0.5f * (a0 + a1)) + up * (0.5f * (c0 + c1));
+    ShadowView v;
+    std::memset(&v, 0, sizeof v);
+    put3(v.eye, mid - fwd * (radius * 1.01f)), put3(v.forward, fwd), put3(v.right, right), put3(v.up, up);
+    v.near_plane = 0;
+    v.far_plane = radius * 2.02f;
+    v.half_size = half;
+    v.layer = 0;
+    plan.views.push_back(v);
+  }
+  return plan;
+}
+
+ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& positions,
+                           const std::vector<uint32_t>& indices)
+    : ctx_(ctx) {
+  if (!ctx.raster()) throw Error("Vulkan: raster shadow maps unavailable on " + ctx.name() + ": " + ctx.raster_note());
+  std::vector<float> corners;
+  corners.reserve(indices.size() * 4);
+  for (uint32_t i : indices) corners.insert(corners.end(), {positions[i].x, positions[i].y, positions[i].z, 1.0f});
+  corner_count_ = static_cast<uint32_t>(indices.size());
+  corners_ = std::make_unique<Buffer>(ctx, corners.size() * 4, false);
+  corners_->upload(corners.data(), corners.size() * 4);
+  views_ = std::make_unique<Buffer>(ctx, sizeof(ShadowView) * RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT, true);
+
+  VkDevice d = ctx.device();
+  auto module = [&](const uint32_t* code, size_t bytes) {
+    VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    smi.codeSize = bytes;
+    smi.pCode = code;
+    VkShaderModule m;
+    RELIGHT_VK(vkCreateShaderModule(d, &smi, nullptr, &m));
+    return m;
+  };
+  vert_ = module(kShadowVertSpv, sizeof kShadowVertSpv);
+  frag_ = module(kShadowFragSpv, sizeof kShadowFragSpv);
+  VkDescriptorSetLayoutBinding b[2] = {
+      {SHADOW_BIND_CORNERS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr},
+      {SHADOW_BIND_VIEWS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1,
+       VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+  VkDescriptorSetLayoutCreateInfo dli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  dli.bindingCount = 2;
+  dli.pBindings = b;
+  RELIGHT_VK(vkCreateDescriptorSetLayout(d, &dli, nullptr, &set_layout_));
+  VkPushConstantRange range{VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(ShadowPush)};
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &set_layout_;
+  pli.pushConstantRangeCount = 1;
+  pli.pPushConstantRanges = &range;
+  RELIGHT_VK(vkCreatePipelineLayout(d, &pli, nullptr, &layout_));
+
+  VkPipelineShaderStageCreateInfo stages[2] = {
+      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert_, "main", nullptr},
+      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag_, "main", nullptr}};
+  VkPipelineVertexInputStateCreateInfo vin{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+  VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+  ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+  VkPipelineViewportStateCreateInfo vp{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+  vp.viewportCount = 1;
+  vp.scissorCount = 1;
+  VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+  rs.polygonMode = VK_POLYGON_MODE_FILL;
+  rs.cullMode = VK_CULL_MODE_NONE;  // occluders are two-sided, as for shadow rays
+  rs.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+  rs.lineWidth = 1;
+  VkPipelineMultisampleStateCreateInfo ms{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+  ms.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+  VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
+  ds.depthTestEnable = VK_TRUE;
+  ds.depthWriteEnable = VK_TRUE;
+  ds.depthCompareOp = VK_COMPARE_OP_LESS;
+  VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+  VkDynamicState dyn[2] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+  VkPipelineDynamicStateCreateInfo dy{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
+  dy.dynamicStateCount = 2;
+  dy.pDynamicStates = dyn;
+  VkPipelineRenderingCreateInfoKHR pr{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO_KHR};
+  pr.depthAttachmentFormat = VK_FORMAT_D32_SFLOAT;
+  VkGraphicsPipelineCreateInfo gpi{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
+  gpi.pNext = &pr;
+  gpi.stageCount = 2;
+  gpi.pStages = stages;
+  gpi.pVertexInputState = &vin;
+  gpi.pInputAssemblyState = &ia;
+  gpi.pViewportState = &vp;
+  gpi.pRasterizationState = &rs;
+  gpi.pMultisampleState = &ms;
+  gpi.pDepthStencilState = &ds;
+  gpi.pColorBlendState = &cb;
+  gpi.pDynamicState = &dy;
+  gpi.layout = layout_;
+  RELIGHT_VK(vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &gpi, nullptr, &pipeline_));
+
+  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2};
+  VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  dpi.maxSets = 1;
+  dpi.poolSizeCount = 1;
+  dpi.pPoolSizes = &ps;
+  RELIGHT_VK(vkCreateDescriptorPool(d, &dpi, nullptr, &pool_));
+  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  ai.descriptorPool = pool_;
+  ai.descriptorSetCount = 1;
+  ai.pSetLayouts = &set_layout_;
+  RELIGHT_VK(vkAllocateDescriptorSets(d, &ai, &set_));
+  VkDescriptorBufferInfo infos[2] = {{corners_->handle(), 0, VK_WHOLE_SIZE}, {views_->handle(), 0, VK_WHOLE_SIZE}};
+  VkWriteDescriptorSet w[2];
+  for (uint32_t i = 0; i < 2; ++i)
+    w[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set_, i, 0, 1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+            nullptr, &infos[i], nullptr};
+  vkUpdateDescriptorSets(d, 2, w, 0, nullptr);
+}
+
+ShadowRaster::~ShadowRaster() {
+  VkDevice d = ctx_.device();
+  if (pool_) vkDestroyDescriptorPool(d, pool_, nullptr);
+  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
+  if (frag_) vkDestroyShaderModule(d, frag_, nullptr);
+  if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
+}
+
+void ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first) const {
+  target.to_attachment(cmd);
+  VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
+  depth.imageView = target.view();
+  depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+  depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  depth.clearValue.depthStencil = {1.0f, 0};
+  VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
+  ri.renderArea = {{0, 0}, {target.size(), target.size()}};
+  ri.layerCount = target.layers();
+  ri.pDepthAttachment = &depth;
+  ctx_.begin_rendering()(cmd, &ri);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
+  VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
+  VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
+  vkCmdSetViewport(cmd, 0, 1, &viewport);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  ShadowPush push{view_first, 0, 0, 0};
+  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
+  vkCmdDraw(cmd, corner_count_, target.layers(), 0, 0);
+  ctx_.end_rendering()(cmd);
+  target.to_shader_read(cmd);
+}
+
+}  // namespace relight::gpu

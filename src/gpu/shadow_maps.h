@@ -1,0 +1,76 @@
+#pragma once
+// Shadow maps through the raster pipeline (shaders/shadow.vert, shadow.frag): each light slot
+// of the relighter's cache owns a layered depth image holding the views of its light sample
+// points (a cube per point or spot light and per rect-light stratum centre, one orthographic
+// view per directional light), re-rendered only when the light moves. direct.comp reads them
+// (map_visibility) in place of shadow rays. Conventions: shaders/common.h (ShadowView).
+#include <memory>
+#include <vector>
+
+#include "common.h"
+#include "core/math.h"
+#include "gpu/vulkan.h"
+
+namespace relight::gpu {
+
+// The views of one light and the depth array they need.
+struct ShadowPlan {
+  uint32_t size = 0;    // texels per side
+  uint32_t faces = 0;   // views per light sample point: 6 (cube) or 1 (orthographic)
+  std::vector<ShadowView> views;  // layer i = views[i]
+  uint32_t layers() const { return static_cast<uint32_t>(views.size()); }
+};
+
+// Scene bounds the maps must cover: all geometry (occluders), and the points that are shaded
+// (view and gather samples), which a directional light's map is fitted to.
+struct SceneBounds {
+  Vec3 lo, hi;
+  Vec3 shaded_lo, shaded_hi;
+};
+
+// Map resolutions: a point or spot light's cube faces, a directional light's view, and each
+// rect-light stratum's cube faces (a penumbra averages rect_side^2 of them, so they can be
+// coarser). Chosen on the bundled scenes against ray-traced shadows (gpu_test): the glossy
+// spheres' sun needs 4096 (at 2048, 1.7% of pixels of a 48x30 frame differ by > 5% at the
+// shadow edges on the floor; at 4096, under 1%).
+inline constexpr uint32_t kPointMapSize = 1024, kDirectionalMapSize = 4096, kRectMapSize = 256;
+// A spot light whose cone is at most 60 degrees off its axis gets one perspective view, wider
+// ones a cube.
+inline constexpr float kSpotSingleViewCos = 0.5f;
+// Rect lights: a soft shadow needs a cube per stratum (rect_side^2 of them), and rastering the
+// scene into 6 rect_side^2 layers costs more than the stratified shadow rays it replaces
+// wherever the scene has more than a few hundred triangles (glossy spheres: 8.5 s against
+// 0.4 s on lavapipe), so rect lights keep ray-traced shadows; the stratum maps stay for scenes
+// and devices where they pay (flip this and the tests hold them to the rays).
+inline constexpr bool kRectMaps = false;
+
+// The views of `light` (as uploaded; rect lights with rect_side^2 strata). Empty when the
+// light's shadows are ray traced instead (rect lights, or more views than a slot holds).
+ShadowPlan plan_shadow_views(const GpuLight& light, uint32_t rect_side, const SceneBounds& bounds);
+
+class ShadowRaster {
+ public:
+  // The scene's triangles (corners uploaded once, device-local).
+  ShadowRaster(const Context& ctx, const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices);
+  ~ShadowRaster();
+  ShadowRaster(const ShadowRaster&) = delete;
+  ShadowRaster& operator=(const ShadowRaster&) = delete;
+  // Every ShadowView of every slot (RELIGHT_CACHE_SLOTS x RELIGHT_MAX_VIEWS_PER_SLOT), host-visible.
+  Buffer& views() { return *views_; }
+  // Renders all layers of `target` through views [view_first, view_first + target.layers()),
+  // leaving it ready for compute-shader reads.
+  void record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first) const;
+
+ private:
+  const Context& ctx_;
+  std::unique_ptr<Buffer> corners_, views_;
+  uint32_t corner_count_ = 0;
+  VkShaderModule vert_ = VK_NULL_HANDLE, frag_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+};
+
+}  // namespace relight::gpu
