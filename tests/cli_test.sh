@@ -93,6 +93,12 @@ expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/auto
 check "render PNG" test -s "$tmp/cpu.png"
 expect_error 'another scene|film size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 17 --height 16
 expect_error 'device' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --device tpu
+expect_error 'gpu-shadows' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --gpu-shadows raster
+if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
+  expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps.exr" --width 16 --height 16 --no-png --gpu-shadows maps --stats
+  check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
+  check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps)' "$tmp/err"
+fi
 total=$("$relight" info "$tmp/t.xfer" | sed -nE 's/^rows: +0:([0-9]+) of.*/\1/p')
 half=$((total / 2))
 expect_ok "$relight" -q precompute "$cornell" -o "$tmp/p1.xfer" $tiny --rows 0:$half
