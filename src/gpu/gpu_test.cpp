@@ -35,6 +35,39 @@ TEST(Vulkan, DeviceSelectionExplainsEveryDevice) {
   EXPECT_FALSE(ctx->name().empty());
 }
 
+// Synchronization validation is on in tests: two writes to one buffer with no barrier between
+// them are reported; declared as passes, Commands::pass() puts the barrier in.
+TEST(Vulkan, PassesGetTheBarriersTheyNeed) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  gpu::Buffer b(*ctx, 4096, false);
+  {
+    gpu::Commands cmd(*ctx, 0);
+    VkCommandBuffer cb = cmd.begin();
+    vkCmdFillBuffer(cb, b.handle(), 0, VK_WHOLE_SIZE, 1);
+    vkCmdFillBuffer(cb, b.handle(), 0, VK_WHOLE_SIZE, 2);
+    cmd.submit_and_wait();
+  }
+  bool hazard = false;
+  for (const auto& m : ctx->validation_messages()) hazard |= m.find("WRITE_AFTER_WRITE") != std::string::npos;
+  EXPECT_TRUE(hazard) << "synchronization validation did not report a missing barrier";
+  const size_t before = ctx->validation_messages().size();
+  {
+    gpu::Commands cmd(*ctx, 0);
+    VkCommandBuffer cb = cmd.begin();
+    cmd.pass({}, {&b});
+    vkCmdFillBuffer(cb, b.handle(), 0, VK_WHOLE_SIZE, 1);
+    cmd.pass({}, {&b});
+    vkCmdFillBuffer(cb, b.handle(), 0, VK_WHOLE_SIZE, 2);
+    cmd.submit_and_wait();
+  }
+  EXPECT_EQ(ctx->validation_messages().size(), before);
+  for (size_t i = before; i < ctx->validation_messages().size(); ++i) ADD_FAILURE() << ctx->validation_messages()[i];
+  uint32_t v = 0;
+  b.download(&v, 4);
+  EXPECT_EQ(v, 2u);
+}
+
 TEST(Vulkan, ErrorsNameTheCall) {
   try {
     RELIGHT_VK(VK_ERROR_DEVICE_LOST);

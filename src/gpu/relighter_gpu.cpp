@@ -221,19 +221,21 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
   const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
   m.relit = 0, m.mapped = 0;
+  const Buffer* views_buffer = m.raster ? &m.raster->views() : m.no_views.get();
   if (nl == 0) {
+    cmd.pass({}, {m.view_direct.get(), &m.transfer.d_buffer()});
     vkCmdFillBuffer(cb, m.view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
     vkCmdFillBuffer(cb, m.transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
-    cmd.barrier();
     cmd.timestamp("direct light");
   } else if (nl > kCacheSlots) {
     // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
     m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
     DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0, 0, 0, 0, 0};
+    cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get()},
+             {m.view_direct.get(), &m.transfer.d_buffer()});
     m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
     dp.count = static_cast<uint32_t>(m.gathers);
     m.direct.dispatch(cb, m.gather_set, &dp, groups(m.gathers));
-    cmd.barrier();
     cmd.timestamp("direct light");
     m.relit = nl;
   } else {
@@ -317,6 +319,9 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");
+    // The changed lights write disjoint slots of the caches: one pass.
+    cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), views_buffer},
+             {m.view_cache.get(), m.gather_cache.get()});
     for (uint32_t s : recompute) {
       const Impl::Slot& slot = m.slots[s];
       DirectPush dp{static_cast<uint32_t>(m.views), 1, side, technique[s], m.eps, s,
@@ -332,17 +337,17 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       m.direct.dispatch(cb, m.gather_cache_set[s], &dp, groups(m.gathers));
       ++m.relit;
     }
-    cmd.barrier();
     cmd.timestamp("direct light (changed lights)");
     SumPush sp{static_cast<uint32_t>(m.views), nl, 0, 0};
+    cmd.pass({m.view_cache.get(), m.gather_cache.get(), m.scales.get()}, {m.view_direct.get(), &m.transfer.d_buffer()});
     m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views));
     sp.count = static_cast<uint32_t>(m.gathers);
     m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers));
-    cmd.barrier();
     cmd.timestamp("sum of lights");
   }
   m.transfer.record(cmd, o.multibounce);
   CompositePush cp{static_cast<uint32_t>(m.pixels), static_cast<uint32_t>(m.t.view.spp), std::exp2(o.exposure), 0};
+  cmd.pass({m.view_direct.get(), &m.transfer.indirect_buffer()}, {m.out.get()});
   m.composite.dispatch(cb, m.comp_set, &cp, groups(m.pixels));
   cmd.timestamp("composite");
   cmd.submit_and_wait();

@@ -138,31 +138,32 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
   const size_t per_group = std::max<size_t>(1, RELIGHT_WG / m.ctx.subgroup_size());
   auto row_groups = [&](size_t targets) { return static_cast<uint32_t>((targets + per_group - 1) / per_group); };
   VkCommandBuffer cb = cmd.handle();
-  auto haar = [&](VkDescriptorSet set) {
+  // Each level reads the scaling coefficients the level below wrote (a barrier between levels).
+  auto haar = [&](VkDescriptorSet set, const Buffer& in, const Buffer& coefs) {
     for (size_t l = 0; l < m.levels.size(); ++l) {
       HaarPush p{m.levels[l].first, m.levels[l].second, l == 0 ? 1u : 0u, 0};
+      cmd.pass({m.nodes.get(), m.level_list.get(), &in, m.scratch.get()}, {m.scratch.get(), &coefs});
       m.haar.dispatch(cb, set, &p, groups(p.count));
-      cmd.barrier();
     }
   };
   if (multibounce && m.m_rows > 0) {
-    haar(m.haar_d);
+    haar(m.haar_d, *m.d, *m.coef_d);
     cmd.timestamp("haar(D)");
     RowsPush mp{static_cast<uint32_t>(m.N), 0, 0, 0};
+    cmd.pass({m.m_headers.get(), m.m_words.get(), m.coef_d.get(), m.d.get(), m.m_targets.get()}, {m.dp.get()});
     m.rows.dispatch(cb, m.m_set, &mp, row_groups(m.N));
-    cmd.barrier();
     cmd.timestamp("M multiply");
   } else {
     // D' = D.
     VkBufferCopy region{0, 0, m.N * 16};
+    cmd.pass({m.d.get()}, {m.dp.get()});
     vkCmdCopyBuffer(cb, m.d->handle(), m.dp->handle(), 1, &region);
-    cmd.barrier();
   }
-  haar(m.haar_dp);
+  haar(m.haar_dp, *m.dp, *m.coef_dp);
   cmd.timestamp("haar(D')");
   RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
+  cmd.pass({m.f_headers.get(), m.f_words.get(), m.coef_dp.get(), m.d.get(), m.f_targets.get()}, {m.out.get()});
   m.rows.dispatch(cb, m.f_set, &fp, row_groups(m.pixels));
-  cmd.barrier();
   cmd.timestamp("F multiply");
 }
 

@@ -62,7 +62,14 @@ Context::Context(const ContextOptions& options) {
     layers.push_back("VK_LAYER_KHRONOS_validation");
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
   }
+  // With validation, synchronization validation too: a missing barrier between passes
+  // (Commands::pass) is reported like any other validation error.
+  VkValidationFeatureEnableEXT sync = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+  VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+  features.enabledValidationFeatureCount = 1;
+  features.pEnabledValidationFeatures = &sync;
   VkInstanceCreateInfo ici{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  if (options.validation) ici.pNext = &features;
   ici.pApplicationInfo = &app;
   ici.enabledLayerCount = static_cast<uint32_t>(layers.size());
   ici.ppEnabledLayerNames = layers.data();
@@ -515,10 +522,23 @@ VkCommandBuffer Commands::begin() {
   return cmd_;
 }
 
+void Commands::pass(std::initializer_list<const Buffer*> reads, std::initializer_list<const Buffer*> writes) {
+  bool hazard = false;
+  for (const Buffer* b : reads) hazard |= written_.count(b->handle()) > 0;  // read after write
+  for (const Buffer* b : writes)
+    hazard |= written_.count(b->handle()) > 0 || read_.count(b->handle()) > 0;  // write after write / read
+  if (hazard) barrier();
+  for (const Buffer* b : reads) read_.insert(b->handle());
+  for (const Buffer* b : writes) written_.insert(b->handle());
+}
+
 void Commands::barrier() {
+  written_.clear();
+  read_.clear();
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
+                    VK_ACCESS_TRANSFER_WRITE_BIT;
   vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
                        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0,
                        nullptr, 0, nullptr);
@@ -526,13 +546,6 @@ void Commands::barrier() {
 
 void Commands::timestamp(const char* label) {
   if (!queries_ || labels_.size() >= max_) return;
-  // Everything before the stamp finishes first (lavapipe otherwise stamps before earlier
-  // dispatches are done once the device has graphics features enabled).
-  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-  mb.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
-  mb.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT;
-  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 1, &mb, 0,
-                       nullptr, 0, nullptr);
   vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(labels_.size()));
   labels_.push_back(label);
 }

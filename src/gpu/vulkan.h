@@ -5,8 +5,10 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "core/error.h"
@@ -183,7 +185,12 @@ class Commands {
   Commands& operator=(const Commands&) = delete;
   VkCommandBuffer begin();
   VkCommandBuffer handle() const { return cmd_; }
-  void barrier();  // compute-to-compute memory barrier
+  // Declares what the work recorded next reads and writes (storage buffers; dispatches, fills
+  // and copies) and records the compute/transfer barrier it needs: when it reads or writes a
+  // buffer written since the last barrier, or writes one read since then. Dispatches that write
+  // disjoint parts of one buffer are declared as one pass.
+  void pass(std::initializer_list<const Buffer*> reads, std::initializer_list<const Buffer*> writes);
+  void barrier();  // compute-to-compute memory barrier (pass() records them where needed)
   void timestamp(const char* label);
   void submit_and_wait();
   // (label, milliseconds since the previous timestamp) after submit_and_wait.
@@ -197,6 +204,7 @@ class Commands {
   uint32_t max_ = 0;
   std::vector<std::string> labels_;
   std::vector<uint64_t> stamps_;
+  std::unordered_set<VkBuffer> written_, read_;  // since the last barrier
 };
 
 }  // namespace relight::gpu
