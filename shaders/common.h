@@ -130,19 +130,18 @@ struct DirectPush {
   uint out_offset;  // output index of point 0 (a light's slot in the per-light cache)
   uint map_size;    // shadow maps: texels per side
   uint view_first;  // shadow maps: the light's first ShadowView
-  uint faces;       // shadow maps: views per light sample point (6: a cube; 1: orthographic)
+  uint faces;       // shadow maps: the light's views (6: a cube; 1: one perspective or orthographic view)
   uint pad0, pad1;
 };
 
-// Shadow maps (shadow.vert / shadow.frag render them; direct.comp reads them). A light sample
-// point (a point or spot light's position; the centre of each of a rect light's rect_side^2
-// strata) has a cube of six 90-degree views, faces in the order +X -X +Y -Y +Z -Z, or (a spot
-// of a narrow enough cone) one perspective view down its axis; a directional light has one
-// orthographic view covering the scene's bounding sphere. Each view
-// is one layer of its slot's depth array, storing the distance from the eye (perspective:
+// Shadow maps (shadow.vert / shadow.frag render them; direct.comp reads them). A point light
+// (or a spot wider than 60 degrees) has a cube of six 90-degree views, faces in the order
+// +X -X +Y -Y +Z -Z; a narrower spot one perspective view down its axis; a directional light
+// one orthographic view fitted to the shaded points. Rect lights are ray traced. Each view is
+// one layer of its slot's depth array, storing the distance from the eye (perspective:
 // radial; orthographic: along forward) divided by depth_range().
 #define RELIGHT_CACHE_SLOTS 8
-#define RELIGHT_MAX_VIEWS_PER_SLOT 384  // 6 faces x 8 x 8 rect strata
+#define RELIGHT_MAX_VIEWS_PER_SLOT 6  // a cube
 #define SHADOW_BIND_CORNERS 0  // vec4 per triangle corner
 #define SHADOW_BIND_VIEWS 1
 struct ShadowView {

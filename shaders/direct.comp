@@ -72,13 +72,12 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
   return p + ng * (dot(dir, ng) >= 0.0 ? e : -e);
 }
 
-// Fraction of light sample point `s` (a rect stratum; 0 for other lights) that reaches q,
-// from the slot's maps: the view that sees q (cube face by major axis), the point moved off
-// its surface along ng by 1.5 texels of that view (normal offset: no acne at grazing angles,
-// where a constant depth bias is not enough), a one-texel depth bias, and 2x2 bilinear
-// percentage-closer filtering of the comparisons.
-float map_visibility(GpuPoint q, vec3 wi, uint s) {
-  uint first = pc.view_first + s * pc.faces;
+// Fraction of the light that reaches q, from the slot's maps: the view that sees q (cube face
+// by major axis), the point moved off its surface along ng by 1.5 texels of that view (normal
+// offset: no acne at grazing angles, where a constant depth bias is not enough), a one-texel
+// depth bias, and 2x2 bilinear percentage-closer filtering of the comparisons.
+float map_visibility(GpuPoint q, vec3 wi) {
+  uint first = pc.view_first;
   ShadowView v = views[first];
   vec3 ng = dot(q.ng, wi) >= 0.0 ? q.ng : -q.ng;
   vec3 d = q.p - v.eye;
@@ -108,8 +107,8 @@ float map_visibility(GpuPoint q, vec3 wi, uint s) {
   return mix(mix(lit[0], lit[1], f.x), mix(lit[2], lit[3], f.x), f.y);
 }
 
-// direct_from_light() for one light sample (of light sample point s).
-vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1, uint s) {
+// direct_from_light() for one light sample.
+vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
   vec3 wi, li;
   float dist;
   if (!sample_light(l, q.p, u0, u1, wi, dist, li)) return vec3(0.0);
@@ -122,7 +121,7 @@ vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1, uint 
     float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
     if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
   } else if (pc.shadows == SHADOW_MAPS && l.shadows != 0u) {
-    visible = map_visibility(q, wi, l.type == LIGHT_RECT ? s : 0u);
+    visible = map_visibility(q, wi);
     if (visible <= 0.0) return vec3(0.0);
   }
   return f * li * (cos_i * visible);
@@ -142,7 +141,7 @@ void main() {
       for (uint s = 0u; s < side * side; ++s) {
         vec2 j = light_jitter(q.id, l.index, s);
         float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
-        acc += direct_from_light(l, q, b, u0, u1, s);
+        acc += direct_from_light(l, q, b, u0, u1);
       }
       sum += acc / float(side * side);
     }

@@ -301,7 +301,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
         technique[s] = SHADOW_NONE;
         continue;
       }
-      ShadowPlan plan = plan_shadow_views(slot.light, side, m.bounds);
+      ShadowPlan plan = plan_shadow_views(slot.light, m.bounds);
       if (plan.layers() == 0 || plan.layers() > m.max_layers) {
         technique[s] = SHADOW_RAYS;
         continue;

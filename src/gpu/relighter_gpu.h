@@ -26,11 +26,12 @@ ShadowTechnique parse_shadow_technique(const std::string& name);
 struct GpuFrameOptions {
   int rect_samples = 16;   // shadow samples per rect light per point (as the CPU path)
   bool shadows = true;     // false: no light casts shadows
-  // How shadows are made: raster shadow maps (where the device has the raster pipeline,
-  // Context::raster, and the light's views fit a slot; else rays), shadow rays through the
-  // BVH, or auto: maps on hardware GPUs, rays on CPU devices (lavapipe: llvmpipe rasterizes
-  // ~0.6 s per depth layer per 100k triangles, against ~0.5 s for all the shadow rays of the
-  // glossy spheres at 160x100; and its timestamps go wrong after raster work).
+  // How shadows are made: Maps, raster shadow maps for point, spot and directional lights
+  // (where the device has the raster pipeline, Context::raster; rect lights always use rays,
+  // see shadow_maps.h); Rays, shadow rays through the BVH; Auto: maps on hardware GPUs, rays on
+  // CPU devices (llvmpipe rasterizes ~0.6 s per depth layer per 100k triangles, against
+  // ~0.5 s for all the shadow rays of the glossy spheres at 160x100, and its timestamps go
+  // wrong after raster work).
   ShadowTechnique technique = ShadowTechnique::Auto;
   bool multibounce = true; // apply M
   float exposure = 0;      // stops, applied to beauty, direct and indirect

@@ -43,7 +43,7 @@ void add_cube(std::vector<ShadowView>& out, Vec3 eye, const SceneBounds& b) {
 
 }  // namespace
 
-ShadowPlan plan_shadow_views(const GpuLight& l, uint32_t rect_side, const SceneBounds& b) {
+ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b) {
   ShadowPlan plan;
   const Vec3 pos = get3(l.position);
   if (l.type == LIGHT_SPOT && l.cos_outer >= kSpotSingleViewCos) {
@@ -64,16 +64,7 @@ ShadowPlan plan_shadow_views(const GpuLight& l, uint32_t rect_side, const SceneB
     plan.faces = 6;
     add_cube(plan.views, pos, b);
   } else if (l.type == LIGHT_RECT) {
-    if (!kRectMaps || 6 * rect_side * rect_side > RELIGHT_MAX_VIEWS_PER_SLOT) return plan;
-    plan.size = kRectMapSize;
-    plan.faces = 6;
-    const Vec3 u = get3(l.rect_u), v = get3(l.rect_v);
-    // Stratum s's centre, as direct.comp numbers strata (s % side along u, s / side along v).
-    for (uint32_t s = 0; s < rect_side * rect_side; ++s) {
-      float a = (float(s % rect_side) + 0.5f) / float(rect_side) - 0.5f;
-      float c = (float(s / rect_side) + 0.5f) / float(rect_side) - 0.5f;
-      add_cube(plan.views, pos + u * a + v * c, b);
-    }
+    return plan;  // ray traced
   } else {
     // Orthographic along the light's direction: across, just the shaded points' footprint
     // (every occluder of a shaded point projects inside it); in depth, the whole scene.

@@ -1,8 +1,8 @@
 #pragma once
 // Shadow maps through the raster pipeline (shaders/shadow.vert, shadow.frag): each light slot
-// of the relighter's cache owns a layered depth image holding the views of its light sample
-// points (a cube per point or spot light and per rect-light stratum centre, one orthographic
-// view per directional light), re-rendered only when the light moves. direct.comp reads them
+// of the relighter's cache owns a layered depth image holding the views of its light (a cube
+// per point light or wide spot, one perspective view per narrower spot, one orthographic view
+// per directional light), re-rendered only when the light moves. direct.comp reads them
 // (map_visibility) in place of shadow rays. Conventions: shaders/common.h (ShadowView).
 #include <memory>
 #include <vector>
@@ -28,25 +28,21 @@ struct SceneBounds {
   Vec3 shaded_lo, shaded_hi;
 };
 
-// Map resolutions: a point or spot light's cube faces, a directional light's view, and each
-// rect-light stratum's cube faces (a penumbra averages rect_side^2 of them, so they can be
-// coarser). Chosen on the bundled scenes against ray-traced shadows (gpu_test): the glossy
+// Map resolutions: a point or spot light's views, a directional light's view. Chosen on the bundled scenes against ray-traced shadows (gpu_test): the glossy
 // spheres' sun needs 4096 (at 2048, 1.7% of pixels of a 48x30 frame differ by > 5% at the
 // shadow edges on the floor; at 4096, under 1%).
-inline constexpr uint32_t kPointMapSize = 1024, kDirectionalMapSize = 4096, kRectMapSize = 256;
+inline constexpr uint32_t kPointMapSize = 1024, kDirectionalMapSize = 4096;
 // A spot light whose cone is at most 60 degrees off its axis gets one perspective view, wider
 // ones a cube.
 inline constexpr float kSpotSingleViewCos = 0.5f;
-// Rect lights: a soft shadow needs a cube per stratum (rect_side^2 of them), and rastering the
-// scene into 6 rect_side^2 layers costs more than the stratified shadow rays it replaces
-// wherever the scene has more than a few hundred triangles (glossy spheres: 8.5 s against
-// 0.4 s on lavapipe), so rect lights keep ray-traced shadows; the stratum maps stay for scenes
-// and devices where they pay (flip this and the tests hold them to the rays).
-inline constexpr bool kRectMaps = false;
-
-// The views of `light` (as uploaded; rect lights with rect_side^2 strata). Empty when the
-// light's shadows are ray traced instead (rect lights, or more views than a slot holds).
-ShadowPlan plan_shadow_views(const GpuLight& light, uint32_t rect_side, const SceneBounds& bounds);
+// Rect lights keep ray-traced shadows (their stratified samples, as on the CPU path). Measured
+// against that, a cube map per stratum centre (16 cubes of 512^2: 96 layers to rasterize)
+// differs by more than 5% on 2-3% of the pixels of the bundled scenes (penumbrae quantized to
+// 16 points against jittered samples), over the 1% allowed, and costs more than the rays
+// wherever the scene has more than a few hundred triangles.
+// The views of a point, spot or directional `light` (as uploaded). Empty for rect lights
+// (ray traced).
+ShadowPlan plan_shadow_views(const GpuLight& light, const SceneBounds& bounds);
 
 class ShadowRaster {
  public:
