@@ -97,8 +97,10 @@ for setup in bundled moved; do
   [ "$WALL" = "$W" ] && [ ! -e "$ref" ] && ln -s "ref_${setup}.exr" "$ref"
   [ -L "$ref" ] || reference "$ref" "${scene[$setup]}" ${SPP_SMALL:-$SPP} --width $WALL --height $WALL
 done
-[ -s "$OUT/ref_bundled_noise.exr" ] ||
-  "$R" -q reference scenes/cornell_box.json -o "$OUT/ref_bundled_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
+for setup in bundled moved; do
+  [ -s "$OUT/ref_${setup}_noise.exr" ] ||
+    "$R" -q reference "${scene[$setup]}" -o "$OUT/ref_${setup}_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
+done
 
 csv="$OUT/accuracy.csv"
 echo "setup,variant,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib,negative_pixels,negative_energy_pct" >"$csv"
@@ -120,35 +122,37 @@ for v in $variants "all_${WALL}px"; do
   done
 done
 
-noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" indirect relrmse)
-beauty_noise=$(metric "$OUT/ref_bundled_noise.exr" "$OUT/ref_bundled.exr" beauty relrmse)
-# The two references are independent: their difference has variance sigma^2 (1/n_ref + 1/n_noise),
-# so the reference's own relRMSE is diff / sqrt(n_ref / n_noise + 1).
-scale=$(echo "sqrt(${ref_spp[bundled]} / $SPP_NOISE + 1)" | bc -l)
-n_ind=$(echo "$noise / $scale" | bc -l)
-n_bty=$(echo "$beauty_noise / $scale" | bc -l)
 spp_of() {  # the sample count in a reference's header (what was rendered, whatever was asked)
   oiiotool --info -v "$1" 2>/dev/null | sed -nE 's/.*relight:spp: "([0-9]+)".*/\1/p' | grep . || echo "$2"
 }
 ref_spp[bundled]=$(spp_of "$OUT/ref_bundled.exr" ${ref_spp[bundled]})
 ref_spp[moved]=$(spp_of "$OUT/ref_moved.exr" ${ref_spp[moved]})
 SPP_SMALL=$(spp_of "$OUT/ref_bundled_small.exr" ${SPP_SMALL:-$SPP})
+SPP_NOISE=$(spp_of "$OUT/ref_bundled_noise.exr" $SPP_NOISE)
+# Each reference's own noise, from an independent low-spp render: their difference has variance
+# sigma^2 (1/n_ref + 1/n_noise), so the reference's own relRMSE is diff / sqrt(n_ref / n_noise + 1).
+declare -A n_bty n_ind
+for setup in bundled moved; do
+  scale=$(echo "sqrt(${ref_spp[$setup]} / $SPP_NOISE + 1)" | bc -l)
+  n_ind[$setup]=$(echo "$(metric "$OUT/ref_${setup}_noise.exr" "$OUT/ref_${setup}.exr" indirect relrmse) / $scale" | bc -l)
+  n_bty[$setup]=$(echo "$(metric "$OUT/ref_${setup}_noise.exr" "$OUT/ref_${setup}.exr" beauty relrmse) / $scale" | bc -l)
+done
 {
   echo "# Accuracy: CPU relighting vs path-traced reference"
   echo
   echo "Cornell box ${W}x${H}; references: bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
   echo "(K = all: ${WALL}x${WALL}, ${SPP_SMALL:-$SPP} spp); machine: $(nproc) cores, $(uname -m)."
-  printf 'Bundled reference noise (relRMSE, measured against an independent %s-spp render): beauty %.4f, indirect %.4f.\n' \
-    "$SPP_NOISE" "$n_bty" "$n_ind"
+  printf 'Reference noise (relRMSE, measured against an independent %s-spp render): bundled beauty %.4f, indirect %.4f; moved beauty %.4f, indirect %.4f.\n' \
+    "$SPP_NOISE" "${n_bty[bundled]}" "${n_ind[bundled]}" "${n_bty[moved]}" "${n_ind[moved]}"
   echo "The 'noise removed' columns subtract it in quadrature: sqrt(e^2 - noise^2), the error against a converged reference."
   echo
   echo "| setup | variant | beauty relRMSE | (noise removed) | direct | indirect | (noise removed) | indirect mean ratio | precompute s | render s (cpu, incl. load) | .xfer MiB | negative px (energy %) |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
   tail -n +2 "$csv" | while IFS=, read -r setup v b d i m p f x np ne; do
     bc_=- ic_=-
-    if [ "$setup" = bundled ] && [ "${v#all_}" = "$v" ]; then
-      bc_=$(awk -v e="$b" -v n="$n_bty" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
-      ic_=$(awk -v e="$i" -v n="$n_ind" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
+    if [ "${v#all_}" = "$v" ]; then
+      bc_=$(awk -v e="$b" -v n="${n_bty[$setup]}" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
+      ic_=$(awk -v e="$i" -v n="${n_ind[$setup]}" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
     fi
     printf '| %s | %s | %.4f | %s | %.4f | %.4f | %s | %.4f | %.0f | %.2f | %s | %s (%s) |\n' \
       "$setup" "$v" "$b" "$bc_" "$d" "$i" "$ic_" "$m" "$p" "$f" "$x" "$np" "$ne"
