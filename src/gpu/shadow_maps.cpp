@@ -19,13 +19,18 @@ Vec3 get3(const float* v) { return {v[0], v[1], v[2]}; }
 
 // The six 90-degree faces of a cube around `eye`, +X -X +Y -Y +Z -Z (direct.comp picks a face
 // by the major axis in that order), far enough to see every corner of the bounds.
-void add_cube(std::vector<ShadowView>& out, Vec3 eye, const SceneBounds& b) {
+// Just beyond the farthest corner of the bounds from `eye`.
+float far_plane_from(Vec3 eye, const SceneBounds& b) {
   float far = 0;
   for (int c = 0; c < 8; ++c) {
     Vec3 corner((c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z);
     far = std::max(far, length(corner - eye));
   }
-  far = std::max(far * 1.01f, 1e-6f);
+  return std::max(far * 1.01f, 1e-6f);
+}
+
+void add_cube(std::vector<ShadowView>& out, Vec3 eye, const SceneBounds& b) {
+  const float far = far_plane_from(eye, b);
   const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
   const Vec3 ups[6] = {{0, 1, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
   for (int f = 0; f < 6; ++f) {
@@ -50,15 +55,18 @@ ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b) {
     // One perspective view down the cone (just wider than it): outside it there is no light.
     plan.size = kPointMapSize;
     plan.faces = 1;
-    add_cube(plan.views, pos, b);
     const Vec3 fwd = normalize(get3(l.direction));
     Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
     Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
     const float sin_outer = std::sqrt(std::max(0.0f, 1 - l.cos_outer * l.cos_outer));
     const float tan_half = std::min(sin_outer / std::max(l.cos_outer, 1e-6f), 1.0f / kSpotSingleViewCos) * 1.05f + 1e-3f;
-    ShadowView v = plan.views[0];
-    put3(v.forward, fwd), put3(v.right, right * (1 / tan_half)), put3(v.up, up * (1 / tan_half));
-    plan.views.assign(1, v);
+    const float far = far_plane_from(pos, b);
+    ShadowView v;
+    std::memset(&v, 0, sizeof v);
+    put3(v.eye, pos), put3(v.forward, fwd), put3(v.right, right * (1 / tan_half)), put3(v.up, up * (1 / tan_half));
+    v.near_plane = far * 1e-5f;
+    v.far_plane = far;
+    plan.views.push_back(v);
   } else if (l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
     plan.size = kPointMapSize;
     plan.faces = 6;

@@ -151,6 +151,8 @@ class DepthLayers {
   void to_placeholder(VkCommandBuffer cmd) const;
 
  private:
+  void transition(VkCommandBuffer cmd, VkImageLayout from, VkImageLayout to, VkAccessFlags src_access,
+                  VkAccessFlags dst_access, VkPipelineStageFlags src_stages, VkPipelineStageFlags dst_stages) const;
   const Context& ctx_;
   VkImage image_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
