@@ -7,16 +7,56 @@
 #include "common.h"
 
 layout(local_size_x = RELIGHT_WG) in;
-layout(std430, binding = DIRECT_BIND_POINTS) readonly buffer Points { GpuPoint points[]; };
-layout(std430, binding = DIRECT_BIND_LIGHTS) readonly buffer Lights { GpuLight lights[]; };
 struct Node { vec3 lo; uint index; vec3 hi; uint count; };
 struct Tri { vec4 v0, e1, e2; };
-layout(std430, binding = DIRECT_BIND_NODES) readonly buffer Nodes { Node nodes[]; };
-layout(std430, binding = DIRECT_BIND_TRIS) readonly buffer Tris { Tri tris[]; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
-layout(std430, binding = DIRECT_BIND_VIEWS) readonly buffer Views { ShadowView views[]; };
 layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps;
 layout(push_constant) uniform Push { DirectPush pc; };
+#ifdef RELIGHT_TEXEL
+// The texel-buffer variant (CPU devices, see ComputePipeline): the same arrays read as
+// RGBA32UI texels, one per 16-byte slot of the std430 structs (integer texels keep every bit).
+layout(binding = DIRECT_BIND_POINTS) uniform usamplerBuffer points_t;
+layout(binding = DIRECT_BIND_LIGHTS) uniform usamplerBuffer lights_t;
+layout(binding = DIRECT_BIND_NODES) uniform usamplerBuffer nodes_t;
+layout(binding = DIRECT_BIND_TRIS) uniform usamplerBuffer tris_t;
+layout(binding = DIRECT_BIND_VIEWS) uniform usamplerBuffer views_t;
+vec4 f4(usamplerBuffer b, uint i) { return uintBitsToFloat(texelFetch(b, int(i))); }
+GpuPoint load_point(uint i) {
+  uvec4 a = texelFetch(points_t, int(6u * i)), b = texelFetch(points_t, int(6u * i + 1u)),
+        c = texelFetch(points_t, int(6u * i + 2u)), d = texelFetch(points_t, int(6u * i + 3u)),
+        e = texelFetch(points_t, int(6u * i + 4u)), f = texelFetch(points_t, int(6u * i + 5u));
+  return GpuPoint(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz), uintBitsToFloat(b.w),
+                  uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), uintBitsToFloat(d.xyz), d.w,
+                  uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(f.xyz), f.w);
+}
+GpuLight load_light(uint k) {
+  uvec4 a = texelFetch(lights_t, int(5u * k)), b = texelFetch(lights_t, int(5u * k + 1u)),
+        c = texelFetch(lights_t, int(5u * k + 2u)), d = texelFetch(lights_t, int(5u * k + 3u)),
+        e = texelFetch(lights_t, int(5u * k + 4u));
+  return GpuLight(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w, uintBitsToFloat(c.xyz),
+                  uintBitsToFloat(c.w), uintBitsToFloat(d.xyz), uintBitsToFloat(d.w), uintBitsToFloat(e.xyz), e.w);
+}
+Node load_node(uint i) {
+  uvec4 a = texelFetch(nodes_t, int(2u * i)), b = texelFetch(nodes_t, int(2u * i + 1u));
+  return Node(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w);
+}
+Tri load_tri(uint i) { return Tri(f4(tris_t, 3u * i), f4(tris_t, 3u * i + 1u), f4(tris_t, 3u * i + 2u)); }
+ShadowView load_view(uint i) {
+  vec4 a = f4(views_t, 4u * i), b = f4(views_t, 4u * i + 1u), c = f4(views_t, 4u * i + 2u), d = f4(views_t, 4u * i + 3u);
+  return ShadowView(a.xyz, floatBitsToUint(a.w), b.xyz, b.w, c.xyz, c.w, d.xyz, d.w);
+}
+#else
+layout(std430, binding = DIRECT_BIND_POINTS) readonly buffer Points { GpuPoint points[]; };
+layout(std430, binding = DIRECT_BIND_LIGHTS) readonly buffer Lights { GpuLight lights[]; };
+layout(std430, binding = DIRECT_BIND_NODES) readonly buffer Nodes { Node nodes[]; };
+layout(std430, binding = DIRECT_BIND_TRIS) readonly buffer Tris { Tri tris[]; };
+layout(std430, binding = DIRECT_BIND_VIEWS) readonly buffer Views { ShadowView views[]; };
+GpuPoint load_point(uint i) { return points[i]; }
+GpuLight load_light(uint k) { return lights[k]; }
+Node load_node(uint i) { return nodes[i]; }
+Tri load_tri(uint i) { return tris[i]; }
+ShadowView load_view(uint i) { return views[i]; }
+#endif
 
 #include "shading.glsl"
 #include "shadow_common.glsl"
@@ -37,7 +77,7 @@ bool occluded(vec3 org, vec3 dir, float tmax) {
   stack[sp++] = 0u;
   while (sp > 0) {
     uint id = stack[--sp];
-    Node n = nodes[id];
+    Node n = load_node(id);
     if (!box_hit(n.lo, n.hi, org, inv_dir, tmax)) continue;
     if (n.count == 0u) {
       if (sp <= 62) {
@@ -47,7 +87,7 @@ bool occluded(vec3 org, vec3 dir, float tmax) {
       continue;
     }
     for (uint i = n.index; i < n.index + n.count; ++i) {
-      Tri t = tris[i];
+      Tri t = load_tri(i);
       vec3 pv = cross(dir, t.e2.xyz);
       float det = dot(t.e1.xyz, pv);
       if (det == 0.0) continue;
@@ -78,13 +118,13 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
 // depth bias, and 2x2 bilinear percentage-closer filtering of the comparisons.
 float map_visibility(GpuPoint q, vec3 wi) {
   uint first = pc.view_first;
-  ShadowView v = views[first];
+  ShadowView v = load_view(first);
   vec3 ng = dot(q.ng, wi) >= 0.0 ? q.ng : -q.ng;
   vec3 d = q.p - v.eye;
   if (pc.faces == 6u) {
     vec3 a = abs(d);
     uint face = a.x >= a.y && a.x >= a.z ? (d.x >= 0.0 ? 0u : 1u) : a.y >= a.z ? (d.y >= 0.0 ? 2u : 3u) : (d.z >= 0.0 ? 4u : 5u);
-    v = views[first + face];
+    v = load_view(first + face);
   }
   const float size = float(pc.map_size);
   float depth = max(dot(d, v.forward), v.near_plane);
@@ -130,12 +170,12 @@ vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
-  GpuPoint q = points[i];
+  GpuPoint q = load_point(i);
   vec3 sum = vec3(0.0);
   if (q.background == 0u) {
     Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
     for (uint k = pc.light_first; k < pc.light_first + pc.lights; ++k) {
-      GpuLight l = lights[k];
+      GpuLight l = load_light(k);
       uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
       vec3 acc = vec3(0.0);
       for (uint s = 0u; s < side * side; ++s) {

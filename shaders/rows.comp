@@ -11,33 +11,53 @@
 #include "common.h"
 
 layout(local_size_x = RELIGHT_WG) in;
+layout(std430, binding = ROWS_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
+layout(std430, binding = ROWS_BIND_ADDEND) readonly buffer Addend { vec4 addend[]; };
+layout(push_constant) uniform Push { RowsPush pc; };
+#ifdef RELIGHT_TEXEL
+// The texel-buffer variant (CPU devices, see ComputePipeline): the same data read as texels,
+// headers as two RGBA32UI texels each.
+layout(binding = ROWS_BIND_HEADERS) uniform usamplerBuffer headers_t;
+layout(binding = ROWS_BIND_WORDS) uniform usamplerBuffer words_t;
+layout(binding = ROWS_BIND_COEFS) uniform samplerBuffer coef_t;
+layout(binding = ROWS_BIND_TARGET_ROWS) uniform usamplerBuffer target_rows_t;
+#define WORD(i) texelFetch(words_t, int(i)).x
+#define COEF(i) texelFetch(coef_t, int(i)).xyz
+#define TARGET_ROWS(i) texelFetch(target_rows_t, int(i)).x
+RowHeader header(uint r) {
+  uvec4 a = texelFetch(headers_t, int(2u * r)), b = texelFetch(headers_t, int(2u * r + 1u));
+  return RowHeader(a.x, a.y, a.z, a.w, uintBitsToFloat(b.x), uintBitsToFloat(b.y), uintBitsToFloat(b.z), 0u);
+}
+#else
 layout(std430, binding = ROWS_BIND_HEADERS) readonly buffer Headers { RowHeader rows[]; };
 layout(std430, binding = ROWS_BIND_WORDS) readonly buffer Words { uint words[]; };
 layout(std430, binding = ROWS_BIND_COEFS) readonly buffer Coefs { vec4 coef[]; };
-layout(std430, binding = ROWS_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
-layout(std430, binding = ROWS_BIND_ADDEND) readonly buffer Addend { vec4 addend[]; };
 layout(std430, binding = ROWS_BIND_TARGET_ROWS) readonly buffer TargetRows { uint target_rows[]; };
-layout(push_constant) uniform Push { RowsPush pc; };
+#define WORD(i) words[i]
+#define COEF(i) coef[i].xyz
+#define TARGET_ROWS(i) target_rows[i]
+RowHeader header(uint r) { return rows[r]; }
+#endif
 
 void main() {
   uint lane = gl_SubgroupInvocationID, width = gl_SubgroupSize;
   uint t = gl_WorkGroupID.x * gl_NumSubgroups + gl_SubgroupID;
   if (t >= pc.targets) return;  // uniform across the subgroup
   vec3 total = vec3(0.0);
-  for (uint r = target_rows[t]; r < target_rows[t + 1u]; ++r) {
-    RowHeader h = rows[r];
+  for (uint r = TARGET_ROWS(t), r_end = TARGET_ROWS(t + 1u); r < r_end; ++r) {
+    RowHeader h = header(r);
     vec3 acc = vec3(0.0);
     if (h.channels == 1u) {
       for (uint w = h.word_begin + lane; w < h.word_end; w += width) {
-        uint a = words[w];
-        acc += coef[a >> 16].xyz * unpackHalf2x16(a & 0xffffu).x;
+        uint a = WORD(w);
+        acc += COEF(a >> 16) * unpackHalf2x16(a & 0xffffu).x;
       }
     } else {
       for (uint w = h.word_begin + 2u * lane; w < h.word_end; w += 2u * width) {
-        uint a = words[w], b = words[w + 1u];
+        uint a = WORD(w), b = WORD(w + 1u);
         vec3 v = vec3(unpackHalf2x16(a & 0xffffu).x, unpackHalf2x16(b >> 16).x,
                       unpackHalf2x16(b & 0xffffu).x);
-        acc += coef[a >> 16].xyz * v;
+        acc += COEF(a >> 16) * v;
       }
     }
     total += subgroupAdd(acc) * vec3(h.mr, h.mg, h.mb);

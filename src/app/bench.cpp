@@ -75,7 +75,9 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                         {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
                         {"lights", o.lights}};
   if (o.gpu) {
-    gpu::Context ctx;
+    gpu::ContextOptions co;
+    co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
+    gpu::Context ctx(co);
     // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
     const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     gpu::GpuRelighter relighter(ctx, scene, t);
@@ -93,12 +95,15 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     }
     const double frame_ms = median(frames);
     const bool mapped = relighter.lights_mapped() > 0;
-    std::printf("gpu (%s, shadows: %s): frame %.2f ms median end to end (upload, all passes, read-back) = %.1f fps\n",
-                ctx.name().c_str(), mapped ? "raster shadow maps" : "shadow rays", frame_ms, 1000 / frame_ms);
+    std::printf("gpu (%s, shadows: %s, loads: %s): frame %.2f ms median end to end (upload, all passes, read-back) = "
+                "%.1f fps\n",
+                ctx.name().c_str(), mapped ? "raster shadow maps" : "shadow rays",
+                ctx.texel_loads() ? "texel buffers" : "storage buffers", frame_ms, 1000 / frame_ms);
     if (mapped && ctx.cpu_device())
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
                   "   the end-to-end frame time is measured on the host)\n");
     out["gpu_shadows"] = mapped ? "maps" : "rays";
+    out["gpu_loads"] = ctx.texel_loads() ? "texels" : "storage";
     for (const auto& [name, v] : stages) std::printf("  %-30s %9.3f ms (median)\n", name.c_str(), median(v));
     const double f_bytes = static_cast<double>(relighter.transfer().f_stream_bytes());
     const double f_ms = median(stages["F multiply"]);

@@ -12,6 +12,7 @@ struct BenchOptions {
   int lights = 4;
   bool gpu = true, cpu = true;
   std::string gpu_shadows = "auto";  // auto, maps, rays
+  std::string gpu_loads = "auto";    // auto, storage, texels (gpu::Loads)
   std::string json;  // also write every figure to this JSON file
 };
 

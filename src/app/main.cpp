@@ -236,6 +236,9 @@ int cmd_devices() {
   std::printf("subgroup size %u, timestamp period %.3g ns\n", ctx.subgroup_size(), ctx.timestamp_period_ns());
   std::printf("shadows: %s\n", ctx.raster() ? "raster shadow maps (rays for lights whose views do not fit)"
                                             : ("shadow rays (no raster shadow maps: " + ctx.raster_note() + ")").c_str());
+  std::printf("loads: %s (max %u texels per buffer)\n",
+              ctx.texel_loads() ? "texel buffers (a CPU device: storage-buffer loads are lane by lane)" : "storage buffers",
+              ctx.max_texel_elements());
   return 0;
 }
 
@@ -380,6 +383,11 @@ int main(int argc, char** argv) {
   bch->add_option("--json", bo.json, "Also write every figure to this JSON file");
   bch->add_option("--gpu-shadows", bo.gpu_shadows, "GPU shadows: maps, rays or auto (as for render)")
       ->check(CLI::IsMember({"auto", "maps", "rays"}))
+      ->capture_default_str();
+  bch->add_option("--gpu-loads", bo.gpu_loads,
+                  "How GPU shaders read their arrays: storage (storage buffers), texels (texel buffers) or auto "
+                  "(texels on CPU devices)")
+      ->check(CLI::IsMember({"auto", "storage", "texels"}))
       ->capture_default_str();
   bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
   bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));

@@ -5,10 +5,23 @@ set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
 file(MAKE_DIRECTORY ${gen_dir})
 set(headers)
 # Compute shaders embed as k<Name>Spv; other stages as k<Name><Stage>Spv (shadow.vert: kShadowVertSpv).
-foreach(file haar_forward.comp rows.comp direct.comp composite.comp sum.comp shadow.vert shadow.frag)
+# FILE:variant compiles FILE again with -DRELIGHT_<VARIANT> as k<Name><Variant>Spv (rows.comp:texel:
+# kRowsTexelSpv, the texel-buffer variant for CPU devices).
+foreach(entry haar_forward.comp rows.comp rows.comp:texel direct.comp direct.comp:texel composite.comp sum.comp
+        shadow.vert shadow.frag)
+  string(REPLACE ":" ";" entry_parts ${entry})
+  list(GET entry_parts 0 file)
+  set(defines)
   set(src ${shader_dir}/${file})
   string(REGEX REPLACE "\\.comp$" "" name ${file})
   string(REPLACE "." "_" name ${name})
+  list(LENGTH entry_parts entry_n)
+  if(entry_n GREATER 1)
+    list(GET entry_parts 1 variant)
+    string(TOUPPER ${variant} variant_upper)
+    set(defines -DRELIGHT_${variant_upper})
+    string(APPEND name "_${variant}")
+  endif()
   set(spv ${gen_dir}/${name}.spv)
   string(REPLACE "_" ";" parts ${name})
   set(cname "k")
@@ -20,10 +33,10 @@ foreach(file haar_forward.comp rows.comp direct.comp composite.comp sum.comp sha
   endforeach()
   string(APPEND cname "Spv")
   add_custom_command(OUTPUT ${spv}
-    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir} --depfile ${spv}.d
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir} ${defines} --depfile ${spv}.d
             ${src} -o ${spv}
     DEPENDS ${src} DEPFILE ${spv}.d
-    COMMENT "glslang ${file}")
+    COMMENT "glslang ${entry}")
   add_custom_command(OUTPUT ${spv}.h
     COMMAND ${CMAKE_COMMAND} -DINPUT=${spv} -DOUTPUT=${spv}.h -DNAME=${cname}
             -P ${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake

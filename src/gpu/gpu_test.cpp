@@ -15,11 +15,12 @@
 namespace relight {
 namespace {
 
-std::unique_ptr<gpu::Context> make_context() {
+std::unique_ptr<gpu::Context> make_context(gpu::Loads loads = gpu::Loads::Auto) {
   std::string why;
   if (!gpu::Context::available(&why)) return nullptr;
   gpu::ContextOptions o;
   o.validation = true;
+  o.loads = loads;
   return std::make_unique<gpu::Context>(o);
 }
 
@@ -77,8 +78,8 @@ TEST(Vulkan, ErrorsNameTheCall) {
   }
 }
 
-void compare_stage(bool multibounce, int coeffs) {
-  auto ctx = make_context();
+void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::Auto) {
+  auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   Scene s = load_scene(test::source_dir() + "/scenes/cornell_box.json", {24, 20, 0});
   RayTracer rt(s);
@@ -94,6 +95,7 @@ void compare_stage(bool multibounce, int coeffs) {
   std::vector<Vec3> D = cpu.gather_direct(s.lights, {}, rays);
   std::vector<Vec3> want = cpu.indirect(multibounce ? cpu.multibounce(D) : D);
   gpu::GpuTransfer g(*ctx, t);
+  if (loads != gpu::Loads::Auto) EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
   std::vector<std::pair<std::string, double>> timings;
   std::vector<Vec3> got = g.indirect(D, multibounce, &timings);
   ASSERT_EQ(got.size(), want.size());
@@ -113,6 +115,10 @@ void compare_stage(bool multibounce, int coeffs) {
 
 TEST(GpuTransfer, MatchesCpuWithMultibounce) { compare_stage(true, 64); }
 TEST(GpuTransfer, MatchesCpuSingleBounceAllCoefficients) { compare_stage(false, 0); }
+// Both ways of reading the rows (storage buffers: GPUs; texel buffers: CPU devices), whatever
+// the device here prefers.
+TEST(GpuTransfer, MatchesCpuThroughStorageBuffers) { compare_stage(true, 64, gpu::Loads::Storage); }
+TEST(GpuTransfer, MatchesCpuThroughTexelBuffers) { compare_stage(true, 64, gpu::Loads::Texels); }
 
 // Full frames: GPU vs the CPU reference path on the same transfer file.
 struct FrameCase {
@@ -160,8 +166,8 @@ double differing_pixels(const Image& a, const Image& b, double tol) {
 // `enable_all`: also switch on the scene's disabled lights (the glossy scene's sun: a
 // directional light, so every light type is covered).
 void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTechnique technique,
-                    bool enable_all = false) {
-  auto ctx = make_context();
+                    bool enable_all = false, gpu::Loads loads = gpu::Loads::Auto) {
+  auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps: " << ctx->raster_note();
   FrameCase fc = frame_case(scene_file, w, h);
@@ -169,6 +175,10 @@ void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTech
     for (Light& l : fc.scene.lights) l.enabled = true;
   CpuRelighter cpu(*fc.rt, fc.t);
   gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
+  if (loads != gpu::Loads::Auto) {
+    EXPECT_EQ(gpu_relight.texel_loads(), loads == gpu::Loads::Texels);
+    EXPECT_EQ(gpu_relight.transfer().texel_loads(), loads == gpu::Loads::Texels);
+  }
   gpu::GpuFrameOptions o;
   o.technique = technique;
   // Shadows off: the two paths compute the same sums.
@@ -205,6 +215,22 @@ TEST(GpuRelighter, MatchesCpuOnTheGlossyScene) {
 
 TEST(GpuRelighter, MatchesCpuWithARectLightAndMovedLights) {
   compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays);
+}
+
+// The direct pass through storage buffers and through texel buffers (one of them is what
+// the device here uses by default), every light type, rays and maps.
+TEST(GpuRelighter, MatchesCpuThroughStorageBuffers) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Storage);
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 40, 24, gpu::ShadowTechnique::Maps, true,
+                 gpu::Loads::Storage);
+}
+
+TEST(GpuRelighter, MatchesCpuThroughTexelBuffers) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Texels);
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 40, 24, gpu::ShadowTechnique::Maps, true,
+                 gpu::Loads::Texels);
 }
 
 // Raster shadow maps (cube maps for the point lights, a perspective map for the spots, an

@@ -6,6 +6,7 @@
 #include "common.h"
 #include "composite.spv.h"
 #include "direct.spv.h"
+#include "direct_texel.spv.h"
 #include "sum.spv.h"
 #include "gpu/bvh.h"
 #include "gpu/shadow_maps.h"
@@ -34,6 +35,7 @@ struct GpuRelighter::Impl {
   float eps;
   size_t views, gathers, pixels;
   GpuTransfer transfer;
+  bool texels = false;  // direct reads through texel buffers (set by make_direct)
   ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> view_cache, gather_cache;
@@ -75,9 +77,22 @@ struct GpuRelighter::Impl {
         gathers(tr.gather.samples.size()),
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
         transfer(c, tr),
-        direct(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1),
+        texels(false),
+        direct(make_direct(c, scene, tr, texels)),
         composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite"),
         sum(c, kSumSpv, sizeof(kSumSpv) / 4, 3, sizeof(SumPush), "sum") {}
+
+  // direct.comp or, where the context reads through texel buffers and every array fits (a
+  // BVH has fewer than 2 nodes per triangle), its texel variant: one RGBA32UI texel per
+  // 16 bytes of each struct, the output still a storage buffer.
+  static ComputePipeline make_direct(const Context& c, const Scene& scene, const Transfer& tr, bool& texel) {
+    const size_t limit = c.max_texel_elements(), points = std::max(tr.view.samples.size(), tr.gather.samples.size());
+    texel = c.texel_loads() && 6 * points <= limit && 3 * scene.triangles.size() + 8 <= limit;
+    if (!texel) return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1);
+    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT;
+    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 6, sizeof(DirectPush), "direct (texels)", 1,
+                           {u4, u4, u4, u4, VK_FORMAT_UNDEFINED, u4});
+  }
 };
 
 ShadowTechnique parse_shadow_technique(const std::string& name) {
@@ -184,6 +199,7 @@ const GpuTransfer& GpuRelighter::transfer() const { return impl_->transfer; }
 uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
+bool GpuRelighter::texel_loads() const { return impl_->texels; }
 
 size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }
 

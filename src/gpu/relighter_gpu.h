@@ -50,6 +50,8 @@ class GpuRelighter {
   uint32_t lights_recomputed() const;
   // Of those, the lights whose shadows came from shadow maps (the others: rays or none).
   uint32_t lights_mapped() const;
+  // Whether the direct-light pass reads its arrays through texel buffers (Context::texel_loads).
+  bool texel_loads() const;
 
  private:
   struct Impl;

@@ -7,6 +7,7 @@
 #include "transfer/haar.h"
 #include "haar_forward.spv.h"
 #include "rows.spv.h"
+#include "rows_texel.spv.h"
 
 namespace relight::gpu {
 
@@ -43,6 +44,7 @@ RowUpload row_headers(const RowSet& rows, size_t targets) {
 struct GpuTransfer::Impl {
   const Context& ctx;
   size_t N, pixels;
+  bool texels = false;  // rows reads through texel buffers (initialized by make_rows)
   std::vector<std::pair<uint32_t, uint32_t>> levels;  // (first, count) leaves first, then deepest up
   ComputePipeline haar, rows;
   std::unique_ptr<Buffer> nodes, level_list, d, scratch, coef_d, dp, coef_dp, out;
@@ -55,8 +57,23 @@ struct GpuTransfer::Impl {
       : ctx(c),
         N(t.gather.samples.size()),
         pixels(static_cast<size_t>(t.view.width) * t.view.height),
+        texels(false),
         haar(c, kHaarForwardSpv, sizeof(kHaarForwardSpv) / 4, 5, sizeof(HaarPush), "haar_forward"),
-        rows(c, kRowsSpv, sizeof(kRowsSpv) / 4, 6, sizeof(RowsPush), "rows") {}
+        rows(make_rows(c, t, texels)) {}
+
+  // rows.comp or, where the context reads through texel buffers and every array fits, its
+  // texel variant (the same arithmetic; headers as two RGBA32UI texels).
+  static ComputePipeline make_rows(const Context& c, const Transfer& t, bool& texel) {
+    const size_t limit = c.max_texel_elements();
+    auto fits = [&](const RowSet& r) { return r.words.size() <= limit && 2 * r.rows() <= limit; };
+    texel = c.texel_loads() && fits(t.F) && fits(t.M) && t.gather.samples.size() <= limit &&
+            static_cast<size_t>(t.view.width) * t.view.height < limit;
+    if (!texel) return ComputePipeline(c, kRowsSpv, sizeof(kRowsSpv) / 4, 6, sizeof(RowsPush), "rows");
+    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT, u1 = VK_FORMAT_R32_UINT,
+                   none = VK_FORMAT_UNDEFINED;
+    return ComputePipeline(c, kRowsTexelSpv, sizeof(kRowsTexelSpv) / 4, 6, sizeof(RowsPush), "rows (texels)", 0,
+                           {u4, u1, f4, none, none, u1});
+  }
 };
 
 GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::make_unique<Impl>(ctx, t)) {
@@ -129,6 +146,7 @@ size_t GpuTransfer::m_stream_bytes() const {
   return m.m_headers->size() + m.m_words->size() + m.m_targets->size() + m.N * 32;
 }
 
+bool GpuTransfer::texel_loads() const { return impl_->texels; }
 const Buffer& GpuTransfer::d_buffer() const { return *impl_->d; }
 const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
 

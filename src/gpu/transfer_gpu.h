@@ -25,6 +25,8 @@ class GpuTransfer {
   // the output), not counting the Haar coefficients it gathers from (they stay in cache).
   size_t f_stream_bytes() const;
   size_t m_stream_bytes() const;
+  // Whether the row multiplies read through texel buffers (Context::texel_loads, if they fit).
+  bool texel_loads() const;
 
   // For a frame recorded by the caller: D lives in d_buffer() (vec4 per gather sample); record()
   // appends the transfer stage; indirect_buffer() then holds vec4 indirect radiance per pixel.

@@ -159,7 +159,9 @@ Context::Context(const ContextOptions& options) {
   VkPhysicalDeviceProperties props;
   vkGetPhysicalDeviceProperties(physical_, &props);
   timestamp_period_ = props.limits.timestampPeriod;
+  max_texels_ = props.limits.maxTexelBufferElements;
   cpu_device_ = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  texel_loads_ = options.loads == Loads::Texels || (options.loads == Loads::Auto && cpu_device_);
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 
   // Raster shadow maps need a graphics queue, dynamic rendering (1.3), gl_Layer from vertex
@@ -260,7 +262,8 @@ Buffer::Buffer(const Context& ctx, VkDeviceSize size, bool host_visible)
     : ctx_(ctx), size_(std::max<VkDeviceSize>(size, 16)), host_visible_(host_visible) {
   VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bci.size = size_;
-  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+              VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   RELIGHT_VK(vkCreateBuffer(ctx.device(), &bci, nullptr, &buffer_));
   VkMemoryRequirements req;
@@ -275,8 +278,39 @@ Buffer::Buffer(const Context& ctx, VkDeviceSize size, bool host_visible)
 }
 
 Buffer::~Buffer() {
+  for (auto& v : views_) vkDestroyBufferView(ctx_.device(), v.second, nullptr);
   if (buffer_) vkDestroyBuffer(ctx_.device(), buffer_, nullptr);
   if (memory_) vkFreeMemory(ctx_.device(), memory_, nullptr);
+}
+
+namespace {
+VkDeviceSize texel_bytes(VkFormat format) {
+  switch (format) {
+    case VK_FORMAT_R32_UINT:
+    case VK_FORMAT_R32_SFLOAT: return 4;
+    case VK_FORMAT_R32G32B32A32_UINT:
+    case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
+    default: throw Error("Vulkan: unsupported texel buffer format " + std::to_string(format));
+  }
+}
+}  // namespace
+
+VkBufferView Buffer::texel_view(VkFormat format) const {
+  for (auto& v : views_)
+    if (v.first == format) return v.second;
+  const VkDeviceSize texel = texel_bytes(format), count = size_ / texel;
+  if (count > ctx_.max_texel_elements())
+    throw Error("Vulkan: buffer of " + std::to_string(count) + " texels exceeds the device's maxTexelBufferElements (" +
+                std::to_string(ctx_.max_texel_elements()) + ")");
+  VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  vi.buffer = buffer_;
+  vi.format = format;
+  vi.offset = 0;
+  vi.range = count * texel;
+  VkBufferView view;
+  RELIGHT_VK(vkCreateBufferView(ctx_.device(), &vi, nullptr, &view));
+  views_.emplace_back(format, view);
+  return view;
 }
 
 namespace {
@@ -322,15 +356,20 @@ void Buffer::download(void* data, VkDeviceSize bytes) const {
 }
 
 ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words,
-                                 uint32_t bindings, uint32_t push_bytes, const char* name, uint32_t images)
-    : ctx_(ctx), name_(name), bindings_(bindings), push_bytes_(push_bytes), images_(images) {
+                                 uint32_t bindings, uint32_t push_bytes, const char* name, uint32_t images,
+                                 std::vector<VkFormat> texels)
+    : ctx_(ctx), name_(name), bindings_(bindings), push_bytes_(push_bytes), images_(images), texels_(std::move(texels)) {
+  texels_.resize(bindings, VK_FORMAT_UNDEFINED);
+  auto type = [&](uint32_t i) {
+    return texels_[i] == VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  };
   VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   smi.codeSize = words * 4;
   smi.pCode = spirv;
   RELIGHT_VK(vkCreateShaderModule(ctx.device(), &smi, nullptr, &module_));
   std::vector<VkDescriptorSetLayoutBinding> b(bindings);
   for (uint32_t i = 0; i < bindings; ++i)
-    b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    b[i] = {i, type(i), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   if (images)
     b.push_back({bindings, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, images, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
   VkDescriptorSetLayoutCreateInfo dli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
@@ -350,12 +389,16 @@ ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size
   cpi.layout = layout_;
   RELIGHT_VK(vkCreateComputePipelines(ctx.device(), VK_NULL_HANDLE, 1, &cpi, nullptr, &pipeline_));
   constexpr uint32_t kSets = 32;
-  VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * bindings},
-                                {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kSets * images}};
+  uint32_t texel_count = 0;
+  for (uint32_t i = 0; i < bindings; ++i) texel_count += type(i) == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  std::vector<VkDescriptorPoolSize> ps;
+  if (bindings > texel_count) ps.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * (bindings - texel_count)});
+  if (texel_count) ps.push_back({VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kSets * texel_count});
+  if (images) ps.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kSets * images});
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   dpi.maxSets = kSets;
-  dpi.poolSizeCount = images ? 2 : 1;
-  dpi.pPoolSizes = ps;
+  dpi.poolSizeCount = static_cast<uint32_t>(ps.size());
+  dpi.pPoolSizes = ps.data();
   RELIGHT_VK(vkCreateDescriptorPool(ctx.device(), &dpi, nullptr, &pool_));
 }
 
@@ -378,8 +421,15 @@ VkDescriptorSet ComputePipeline::bind(const std::vector<const Buffer*>& buffers)
   VkDescriptorSet set;
   RELIGHT_VK(vkAllocateDescriptorSets(ctx_.device(), &ai, &set));
   std::vector<VkDescriptorBufferInfo> infos(bindings_);
+  std::vector<VkBufferView> views(bindings_);
   std::vector<VkWriteDescriptorSet> writes(bindings_);
   for (uint32_t i = 0; i < bindings_; ++i) {
+    if (texels_[i] != VK_FORMAT_UNDEFINED) {
+      views[i] = buffers[i]->texel_view(texels_[i]);
+      writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, i, 0, 1,
+                   VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, nullptr, nullptr, &views[i]};
+      continue;
+    }
     infos[i] = {buffers[i]->handle(), 0, VK_WHOLE_SIZE};
     writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, i, 0, 1,
                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, nullptr, &infos[i], nullptr};

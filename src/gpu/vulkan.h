@@ -24,9 +24,16 @@ struct DeviceReport {
   std::string reason;  // why it was rejected, or why it was chosen
 };
 
+// How shaders read their large read-only arrays: storage buffers, or uniform texel buffers.
+// CPU implementations (lavapipe) gather texel-buffer reads across the SIMD lanes but load
+// storage buffers one lane at a time, with a branch per lane and component; GPUs do both well
+// and have larger storage-buffer limits. Auto: texels on CPU devices, storage on GPUs.
+enum class Loads { Auto, Storage, Texels };
+
 struct ContextOptions {
   bool validation = false;  // enable VK_LAYER_KHRONOS_validation and capture its messages
   std::string device;       // substring of the device name to prefer; empty: best available
+  Loads loads = Loads::Auto;
 };
 
 class Context {
@@ -44,6 +51,10 @@ class Context {
   const std::string& name() const { return name_; }
   float timestamp_period_ns() const { return timestamp_period_; }
   uint32_t subgroup_size() const { return subgroup_size_; }
+  uint32_t max_texel_elements() const { return max_texels_; }
+  // Whether pipelines should read through texel buffers (ContextOptions::loads resolved);
+  // a pipeline whose arrays exceed max_texel_elements() falls back to storage buffers.
+  bool texel_loads() const { return texel_loads_; }
   const std::vector<DeviceReport>& devices() const { return reports_; }
   // Whether the raster shadow-map pipeline can run (else shadows are ray traced), and why not.
   bool raster() const { return raster_; }
@@ -74,6 +85,8 @@ class Context {
   uint32_t family_ = 0;
   float timestamp_period_ = 1;
   uint32_t subgroup_size_ = 1;
+  uint32_t max_texels_ = 0;
+  bool texel_loads_ = false;
   bool raster_ = false, cpu_device_ = false;
   std::string raster_note_;
   PFN_vkCmdBeginRenderingKHR begin_rendering_ = nullptr;
@@ -84,7 +97,8 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_{};
 };
 
-// A storage buffer. Device-local buffers are filled and read through a staging copy.
+// A storage buffer (also usable as a uniform texel buffer). Device-local buffers are filled
+// and read through a staging copy.
 class Buffer {
  public:
   Buffer(const Context& ctx, VkDeviceSize size, bool host_visible);
@@ -95,21 +109,29 @@ class Buffer {
   VkDeviceSize size() const { return size_; }
   void upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset = 0);  // blocking
   void download(void* data, VkDeviceSize bytes) const;  // blocking
+  // A view of the whole buffer as texels of `format` (made once per format, owned here);
+  // throws when the buffer has more texels than the device's maxTexelBufferElements.
+  VkBufferView texel_view(VkFormat format) const;
 
  private:
   const Context& ctx_;
+  mutable std::vector<std::pair<VkFormat, VkBufferView>> views_;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkDeviceSize size_ = 0;
   bool host_visible_ = false;
 };
 
-// A compute pipeline over `bindings` storage buffers (binding i = i), optionally an array of
-// `images` combined image samplers at binding `bindings`, and a push-constant block.
+// A compute pipeline over `bindings` buffers (binding i = i), optionally an array of `images`
+// combined image samplers at binding `bindings`, and a push-constant block. Binding i is a
+// storage buffer, or a uniform texel buffer of format texels[i] where texels has an entry
+// other than VK_FORMAT_UNDEFINED (CPU implementations gather texels in SIMD but load storage
+// buffers lane by lane).
 class ComputePipeline {
  public:
   ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words, uint32_t bindings,
-                  uint32_t push_bytes, const char* name, uint32_t images = 0);
+                  uint32_t push_bytes, const char* name, uint32_t images = 0,
+                  std::vector<VkFormat> texels = {});
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
@@ -124,6 +146,7 @@ class ComputePipeline {
   const Context& ctx_;
   const char* name_;
   uint32_t bindings_, push_bytes_, images_;
+  std::vector<VkFormat> texels_;
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
