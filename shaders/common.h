@@ -142,7 +142,8 @@ struct DirectPush {
 // radial; orthographic: along forward) divided by depth_range().
 #define RELIGHT_CACHE_SLOTS 8
 #define RELIGHT_MAX_VIEWS_PER_SLOT 6  // a cube
-#define SHADOW_BIND_CORNERS 0  // vec4 per triangle corner
+#define SHADOW_BIND_CORNERS 0  // vertex attribute location (and binding 0): vec4 per triangle corner
+// SHADOW_BIND_VIEWS: the uniform block of ShadowView[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT]
 #define SHADOW_BIND_VIEWS 1
 struct ShadowView {
   RL_VEC3(eye);

@@ -5,8 +5,17 @@
 #include "common.h"
 
 layout(local_size_x = RELIGHT_WG) in;
+#ifdef RELIGHT_TEXEL  // the texel-buffer variant (CPU devices, see ComputePipeline)
+layout(binding = COMP_BIND_DIRECT) uniform samplerBuffer direct_t;
+layout(binding = COMP_BIND_INDIRECT) uniform samplerBuffer indirect_t;
+#define DIRECT(i) texelFetch(direct_t, int(i))
+#define INDIRECT(i) texelFetch(indirect_t, int(i))
+#else
 layout(std430, binding = COMP_BIND_DIRECT) readonly buffer Direct { vec4 direct[]; };
 layout(std430, binding = COMP_BIND_INDIRECT) readonly buffer Indirect { vec4 indirect[]; };
+#define DIRECT(i) direct[i]
+#define INDIRECT(i) indirect[i]
+#endif
 layout(std430, binding = COMP_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
 layout(push_constant) uniform Push { CompositePush pc; };
 
@@ -14,9 +23,9 @@ void main() {
   uint p = gl_GlobalInvocationID.x;
   if (p >= pc.pixels) return;
   vec3 d = vec3(0.0);
-  for (uint s = 0u; s < pc.spp; ++s) d += direct[p * pc.spp + s].xyz;
+  for (uint s = 0u; s < pc.spp; ++s) d += DIRECT(p * pc.spp + s).xyz;
   d /= float(pc.spp);
-  vec3 ind = indirect[p].xyz;
+  vec3 ind = INDIRECT(p).xyz;
   result[3u * p] = vec4((d + ind) * pc.exposure_scale, 1.0);
   result[3u * p + 1u] = vec4(d * pc.exposure_scale, 0.0);
   result[3u * p + 2u] = vec4(ind * pc.exposure_scale, 0.0);

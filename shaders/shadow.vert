@@ -1,21 +1,28 @@
 #version 450
 // Shadow maps: every triangle corner into every layer of a light slot's depth array, one
 // instance per layer (gl_Layer from the vertex shader), through that layer's ShadowView.
+// Corners come in as a vertex attribute and the views as a uniform block: CPU devices fetch
+// both across SIMD lanes (they load storage buffers lane by lane).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shader_viewport_layer_array : require
 #include "common.h"
 
-layout(std430, binding = SHADOW_BIND_CORNERS) readonly buffer Corners { vec4 corners[]; };
-layout(std430, binding = SHADOW_BIND_VIEWS) readonly buffer Views { ShadowView views[]; };
+layout(location = SHADOW_BIND_CORNERS) in vec4 corner;
+layout(std140, binding = SHADOW_BIND_VIEWS) uniform Views {
+  ShadowView views[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT];
+};
 layout(push_constant) uniform Push { ShadowPush pc; };
 
 layout(location = 0) out vec3 from_eye;
-layout(location = 1) flat out uint view_index;
+layout(location = 1) flat out vec4 axis;   // the view's forward, 1 / depth_range
+layout(location = 2) flat out uint ortho;  // 1: orthographic view
+
+#include "shadow_common.glsl"
 
 void main() {
   uint vi = pc.view_first + uint(gl_InstanceIndex);
   ShadowView v = views[vi];
-  vec3 d = corners[gl_VertexIndex].xyz - v.eye;
+  vec3 d = corner.xyz - v.eye;
   float x = dot(d, v.right), y = dot(d, v.up), z = dot(d, v.forward);
   if (v.half_size > 0.0) {
     gl_Position = vec4(x / v.half_size, y / v.half_size, z / v.far_plane, 1.0);
@@ -26,5 +33,6 @@ void main() {
   }
   gl_Layer = int(v.layer);
   from_eye = d;
-  view_index = vi;
+  axis = vec4(v.forward, 1.0 / depth_range(v));
+  ortho = v.half_size > 0.0 ? 1u : 0u;
 }

@@ -5,9 +5,15 @@
 #include "common.h"
 
 layout(local_size_x = RELIGHT_WG) in;
-layout(std430, binding = SUM_BIND_CACHE) readonly buffer Cache { vec4 cache[]; };
 layout(std430, binding = SUM_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
 layout(std430, binding = SUM_BIND_SCALES) readonly buffer Scales { vec4 scales[]; };
+#ifdef RELIGHT_TEXEL  // the texel-buffer variant (CPU devices, see ComputePipeline)
+layout(binding = SUM_BIND_CACHE) uniform samplerBuffer cache_t;
+#define CACHE(i) texelFetch(cache_t, int(i))
+#else
+layout(std430, binding = SUM_BIND_CACHE) readonly buffer Cache { vec4 cache[]; };
+#define CACHE(i) cache[i]
+#endif
 layout(push_constant) uniform Push { SumPush pc; };
 
 void main() {
@@ -16,7 +22,7 @@ void main() {
   vec3 s = vec3(0.0);
   for (uint j = 0u; j < pc.lights; ++j) {
     vec4 sc = scales[j];
-    s += sc.xyz * cache[uint(sc.w) * pc.count + i].xyz;
+    s += sc.xyz * CACHE(uint(sc.w) * pc.count + i).xyz;
   }
   result[i] = vec4(s, 0.0);
 }

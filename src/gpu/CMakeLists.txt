@@ -7,7 +7,8 @@ set(headers)
 # Compute shaders embed as k<Name>Spv; other stages as k<Name><Stage>Spv (shadow.vert: kShadowVertSpv).
 # FILE:variant compiles FILE again with -DRELIGHT_<VARIANT> as k<Name><Variant>Spv (rows.comp:texel:
 # kRowsTexelSpv, the texel-buffer variant for CPU devices).
-foreach(entry haar_forward.comp rows.comp rows.comp:texel direct.comp direct.comp:texel composite.comp sum.comp
+foreach(entry haar_forward.comp rows.comp rows.comp:texel direct.comp direct.comp:texel composite.comp
+        composite.comp:texel sum.comp sum.comp:texel
         shadow.vert shadow.frag)
   string(REPLACE ":" ";" entry_parts ${entry})
   list(GET entry_parts 0 file)

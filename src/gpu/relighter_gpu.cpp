@@ -7,6 +7,8 @@
 #include "composite.spv.h"
 #include "direct.spv.h"
 #include "direct_texel.spv.h"
+#include "composite_texel.spv.h"
+#include "sum_texel.spv.h"
 #include "sum.spv.h"
 #include "gpu/bvh.h"
 #include "gpu/shadow_maps.h"
@@ -79,15 +81,23 @@ struct GpuRelighter::Impl {
         transfer(c, tr),
         texels(false),
         direct(make_direct(c, scene, tr, texels)),
-        composite(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush), "composite"),
-        sum(c, kSumSpv, sizeof(kSumSpv) / 4, 3, sizeof(SumPush), "sum") {}
+        composite(texels ? ComputePipeline(c, kCompositeTexelSpv, sizeof(kCompositeTexelSpv) / 4, 3,
+                                           sizeof(CompositePush), "composite (texels)", 0,
+                                           {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT})
+                         : ComputePipeline(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush),
+                                           "composite")),
+        sum(texels ? ComputePipeline(c, kSumTexelSpv, sizeof(kSumTexelSpv) / 4, 3, sizeof(SumPush), "sum (texels)", 0,
+                                     {VK_FORMAT_R32G32B32A32_SFLOAT})
+                   : ComputePipeline(c, kSumSpv, sizeof(kSumSpv) / 4, 3, sizeof(SumPush), "sum")) {}
 
   // direct.comp or, where the context reads through texel buffers and every array fits (a
   // BVH has fewer than 2 nodes per triangle), its texel variant: one RGBA32UI texel per
   // 16 bytes of each struct, the output still a storage buffer.
   static ComputePipeline make_direct(const Context& c, const Scene& scene, const Transfer& tr, bool& texel) {
     const size_t limit = c.max_texel_elements(), points = std::max(tr.view.samples.size(), tr.gather.samples.size());
-    texel = c.texel_loads() && 6 * points <= limit && 3 * scene.triangles.size() + 8 <= limit;
+    // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
+    texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
+            3 * scene.triangles.size() + 8 <= limit;
     if (!texel) return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1);
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT;
     return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 6, sizeof(DirectPush), "direct (texels)", 1,

@@ -127,12 +127,10 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   };
   vert_ = module(kShadowVertSpv, sizeof kShadowVertSpv);
   frag_ = module(kShadowFragSpv, sizeof kShadowFragSpv);
-  VkDescriptorSetLayoutBinding b[2] = {
-      {SHADOW_BIND_CORNERS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr},
-      {SHADOW_BIND_VIEWS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1,
-       VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+  VkDescriptorSetLayoutBinding b[1] = {
+      {SHADOW_BIND_VIEWS, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr}};
   VkDescriptorSetLayoutCreateInfo dli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  dli.bindingCount = 2;
+  dli.bindingCount = 1;
   dli.pBindings = b;
   RELIGHT_VK(vkCreateDescriptorSetLayout(d, &dli, nullptr, &set_layout_));
   VkPushConstantRange range{VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(ShadowPush)};
@@ -147,6 +145,12 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
       {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert_, "main", nullptr},
       {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag_, "main", nullptr}};
   VkPipelineVertexInputStateCreateInfo vin{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+  VkVertexInputBindingDescription vb{0, 16, VK_VERTEX_INPUT_RATE_VERTEX};
+  VkVertexInputAttributeDescription va{SHADOW_BIND_CORNERS, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0};
+  vin.vertexBindingDescriptionCount = 1;
+  vin.pVertexBindingDescriptions = &vb;
+  vin.vertexAttributeDescriptionCount = 1;
+  vin.pVertexAttributeDescriptions = &va;
   VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
   ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
   VkPipelineViewportStateCreateInfo vp{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
@@ -185,7 +189,7 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   gpi.layout = layout_;
   RELIGHT_VK(vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &gpi, nullptr, &pipeline_));
 
-  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2};
+  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1};
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   dpi.maxSets = 1;
   dpi.poolSizeCount = 1;
@@ -196,12 +200,10 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   ai.descriptorSetCount = 1;
   ai.pSetLayouts = &set_layout_;
   RELIGHT_VK(vkAllocateDescriptorSets(d, &ai, &set_));
-  VkDescriptorBufferInfo infos[2] = {{corners_->handle(), 0, VK_WHOLE_SIZE}, {views_->handle(), 0, VK_WHOLE_SIZE}};
-  VkWriteDescriptorSet w[2];
-  for (uint32_t i = 0; i < 2; ++i)
-    w[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set_, i, 0, 1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-            nullptr, &infos[i], nullptr};
-  vkUpdateDescriptorSets(d, 2, w, 0, nullptr);
+  VkDescriptorBufferInfo info{views_->handle(), 0, VK_WHOLE_SIZE};
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set_, SHADOW_BIND_VIEWS, 0, 1,
+                         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, nullptr, &info, nullptr};
+  vkUpdateDescriptorSets(d, 1, &w, 0, nullptr);
 }
 
 ShadowRaster::~ShadowRaster() {
@@ -229,6 +231,9 @@ void ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32
   ctx_.begin_rendering()(cmd, &ri);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
+  const VkBuffer vertex_buffer = corners_->handle();
+  const VkDeviceSize vertex_offset = 0;
+  vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &vertex_offset);
   VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
   VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
   vkCmdSetViewport(cmd, 0, 1, &viewport);
