@@ -333,7 +333,7 @@ int main(int argc, char** argv) {
   ren->add_flag("--no-shadows", ren_no_shadows, "No light casts shadows");
   ren->add_option("--gpu-shadows", ra.gpu_shadows,
                   "GPU shadows: maps (raster shadow maps), rays (shadow rays through a BVH) or auto "
-                  "(maps on GPUs, rays on CPU devices such as lavapipe)")
+                  "(maps on GPUs; on CPU devices such as lavapipe, per light whichever its estimated cost favours)")
       ->check(CLI::IsMember({"auto", "maps", "rays"}))
       ->capture_default_str();
   ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(CLI::Range(-64.0, 64.0));

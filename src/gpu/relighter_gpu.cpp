@@ -31,6 +31,14 @@ uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / 
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
 }  // namespace
 
+bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_t points) {
+  const double texels = static_cast<double>(size) * size;
+  const double raster_s = layers * (6e-9 * texels + 2e-6 * static_cast<double>(triangles));
+  const double depth = std::max(1.0, std::log2(std::max<double>(static_cast<double>(triangles), 2)) / 5);
+  const double rays_s = static_cast<double>(points) * 0.35e-6 * depth;
+  return raster_s < rays_s;
+}
+
 struct GpuRelighter::Impl {
   const Context& ctx;
   const Transfer& t;
@@ -68,6 +76,7 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Sampler> sampler;
   SceneBounds bounds;
   uint32_t max_layers = 0;
+  size_t triangles = 0;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
 
@@ -172,6 +181,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     VkPhysicalDeviceProperties props;
     vkGetPhysicalDeviceProperties(ctx.physical(), &props);
     m.max_layers = props.limits.maxFramebufferLayers;
+    m.triangles = scene.triangles.size();
   }
   // Every slot's map binding starts at a 1x1 placeholder (in SHADER_READ_ONLY_OPTIMAL).
   m.sampler = std::make_unique<Sampler>(ctx);
@@ -241,9 +251,10 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   cmd.timestamp("start");
   const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
   const uint32_t nl = static_cast<uint32_t>(gl.size());
-  // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots lights).
-  const bool want_maps = o.technique == ShadowTechnique::Maps ||
-                         (o.technique == ShadowTechnique::Auto && !m.ctx.cpu_device());
+  // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots
+  // lights). Auto on a CPU device: per light, whichever costs less (maps_pay_off_on_cpu).
+  const bool want_maps = o.technique == ShadowTechnique::Maps || o.technique == ShadowTechnique::Auto;
+  const bool weigh_maps = o.technique == ShadowTechnique::Auto && m.ctx.cpu_device();
   const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
   const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
   m.relit = 0, m.mapped = 0;
@@ -328,7 +339,8 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
         continue;
       }
       ShadowPlan plan = plan_shadow_views(slot.light, m.bounds);
-      if (plan.layers() == 0 || plan.layers() > m.max_layers) {
+      if (plan.layers() == 0 || plan.layers() > m.max_layers ||
+          (weigh_maps && !maps_pay_off_on_cpu(plan.layers(), plan.size, m.triangles, m.views + m.gathers))) {
         technique[s] = SHADOW_RAYS;
         continue;
       }

@@ -28,14 +28,22 @@ struct GpuFrameOptions {
   bool shadows = true;     // false: no light casts shadows
   // How shadows are made: Maps, raster shadow maps for point, spot and directional lights
   // (where the device has the raster pipeline, Context::raster; rect lights always use rays,
-  // see shadow_maps.h); Rays, shadow rays through the BVH; Auto: maps on hardware GPUs, rays on
-  // CPU devices (llvmpipe rasterizes ~0.6 s per depth layer per 100k triangles, against
-  // ~0.5 s for all the shadow rays of the glossy spheres at 160x100, and its timestamps go
-  // wrong after raster work).
+  // see shadow_maps.h); Rays, shadow rays through the BVH; Auto: maps on hardware GPUs; on CPU
+  // devices, per light, maps only where rendering them is estimated to cost less than the
+  // rays they replace (maps_pay_off_on_cpu: the Cornell box at 640x480 yes, the ~100k-triangle
+  // glossy spheres at 160x100 no). On lavapipe, timestamps go wrong after raster work.
   ShadowTechnique technique = ShadowTechnique::Auto;
   bool multibounce = true; // apply M
   float exposure = 0;      // stops, applied to beauty, direct and indirect
 };
+
+// ShadowTechnique::Auto on a CPU device: whether a light's maps (`layers` of size^2 texels) cost less to render
+// than the shadow rays they replace at `points` shaded points. Llvmpipe rasterizes slowly but
+// traces slower still once there are many points; the constants are its costs measured on the
+// 2-core development VM (Cornell box, 30 triangles; glossy spheres, ~100k): a depth layer ~6 ns
+// per texel plus ~2 us per triangle, a shadow ray ~0.35 us more than a map lookup in a small
+// scene, growing with the BVH's depth.
+bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_t points);
 
 class GpuRelighter {
  public:
