@@ -95,7 +95,9 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   std::vector<Vec3> D = cpu.gather_direct(s.lights, {}, rays);
   std::vector<Vec3> want = cpu.indirect(multibounce ? cpu.multibounce(D) : D);
   gpu::GpuTransfer g(*ctx, t);
-  if (loads != gpu::Loads::Auto) EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
+  if (loads != gpu::Loads::Auto) {
+    EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
+  }
   std::vector<std::pair<std::string, double>> timings;
   std::vector<Vec3> got = g.indirect(D, multibounce, &timings);
   ASSERT_EQ(got.size(), want.size());
