@@ -25,6 +25,13 @@ else
   PRE=""; KS="1024 512 256 128 64 32"; KMAX=1024; WALL=${WALL:-128}
 fi
 mkdir -p "$OUT"
+# The quick run is a smoke test of the harness: it starts from nothing, so outputs left by an
+# older build (a reference without the headers --resume needs, a transfer of another format)
+# cannot fail it. Only the files it makes are removed.
+if [ $quick = 1 ]; then
+  rm -f "$OUT"/*.exr "$OUT"/*.exr.log "$OUT"/*.xfer "$OUT"/*.xfer.seconds "$OUT"/*.log "$OUT"/*.seconds \
+    "$OUT"/accuracy.csv "$OUT"/accuracy.md
+fi
 size="--width $W --height $H"
 declare -A scene=([bundled]=scenes/cornell_box.json [moved]=bench/scenes/cornell_moved.json)
 
