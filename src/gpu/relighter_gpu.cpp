@@ -88,16 +88,23 @@ struct GpuRelighter::Impl {
         gathers(tr.gather.samples.size()),
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
         transfer(c, tr),
-        texels(false),
         direct(make_direct(c, scene, tr, texels)),
-        composite(texels ? ComputePipeline(c, kCompositeTexelSpv, sizeof(kCompositeTexelSpv) / 4, 3,
-                                           sizeof(CompositePush), "composite (texels)", 0,
-                                           {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT})
-                         : ComputePipeline(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 3, sizeof(CompositePush),
-                                           "composite")),
-        sum(texels ? ComputePipeline(c, kSumTexelSpv, sizeof(kSumTexelSpv) / 4, 3, sizeof(SumPush), "sum (texels)", 0,
-                                     {VK_FORMAT_R32G32B32A32_SFLOAT})
-                   : ComputePipeline(c, kSumSpv, sizeof(kSumSpv) / 4, 3, sizeof(SumPush), "sum")) {}
+        composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
+                                 sizeof(kCompositeTexelSpv), 3, 2, sizeof(CompositePush), "composite",
+                                 "composite (texels)")),
+        sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3, 1, sizeof(SumPush),
+                           "sum", "sum (texels)")) {}
+
+  // The storage-buffer shader, or its texel variant, whose first `texel_bindings` bindings
+  // (vec4 arrays) are RGBA32F texel buffers.
+  static ComputePipeline plain_or_texel(const Context& c, bool texel, const uint32_t* plain, size_t plain_bytes,
+                                        const uint32_t* texel_spv, size_t texel_bytes, uint32_t bindings,
+                                        uint32_t texel_bindings, uint32_t push_bytes, const char* name,
+                                        const char* texel_name) {
+    if (!texel) return ComputePipeline(c, plain, plain_bytes / 4, bindings, push_bytes, name);
+    return ComputePipeline(c, texel_spv, texel_bytes / 4, bindings, push_bytes, texel_name, 0,
+                           std::vector<VkFormat>(texel_bindings, VK_FORMAT_R32G32B32A32_SFLOAT));
+  }
 
   // direct.comp or, where the context reads through texel buffers and every array fits (a
   // BVH has fewer than 2 nodes per triangle), its texel variant: one RGBA32UI texel per

@@ -57,7 +57,6 @@ struct GpuTransfer::Impl {
       : ctx(c),
         N(t.gather.samples.size()),
         pixels(static_cast<size_t>(t.view.width) * t.view.height),
-        texels(false),
         haar(c, kHaarForwardSpv, sizeof(kHaarForwardSpv) / 4, 5, sizeof(HaarPush), "haar_forward"),
         rows(make_rows(c, t, texels)) {}
 
