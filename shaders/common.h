@@ -114,12 +114,19 @@ struct GpuPoint {
 #define DIRECT_BIND_NODES 2
 #define DIRECT_BIND_TRIS 3
 #define DIRECT_BIND_OUTPUT 4
-#define DIRECT_BIND_VIEWS 5  // ShadowView[] (shadow maps)
+#define DIRECT_BIND_VIEWS 5  // uniform block of ShadowView[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT]
 #define DIRECT_BIND_MAPS 6   // sampler2DArray: the light slot's depth maps (a set per slot)
 // How direct.comp decides visibility.
 #define SHADOW_NONE 0u  // unshadowed
 #define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)
 #define SHADOW_MAPS 2u  // the light slot's depth maps, rendered by the raster pipeline
+// Specialization constants of direct.comp (constant_id), set per dispatch by relighter_gpu.cpp;
+// the defaults (RELIGHT_ANY) give the general shader that reads every choice at run time.
+#define RELIGHT_ANY 0xffffffffu
+#define DIRECT_SPEC_LIGHT 0     // LIGHT_* of pc.light (the one light shaded), or ANY: lights from the buffer
+#define DIRECT_SPEC_SHADOWS 1   // SHADOW_* for that light, or ANY: pc.shadows where a light casts shadows
+#define DIRECT_SPEC_SPECULAR 2  // 0: no point shaded has a specular lobe; otherwise 1
+#define DIRECT_SPEC_FACES 3     // shadow maps: the light's views (1 or 6), or ANY: pc.faces
 struct DirectPush {
   uint count;       // points
   uint lights;      // lights [light_first, light_first + lights) of the light buffer
@@ -132,6 +139,7 @@ struct DirectPush {
   uint view_first;  // shadow maps: the light's first ShadowView
   uint faces;       // shadow maps: the light's views (6: a cube; 1: one perspective or orthographic view)
   uint pad0, pad1;
+  GpuLight light;   // with DIRECT_SPEC_LIGHT set: the light shaded (uniform: no per-point loads)
 };
 
 // Shadow maps (shadow.vert / shadow.frag render them; direct.comp reads them). A point light

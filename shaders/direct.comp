@@ -12,6 +12,18 @@ struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
 layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps;
 layout(push_constant) uniform Push { DirectPush pc; };
+// Shadow views: uniform, so selecting a cube face per point costs no per-point loads.
+layout(std140, binding = DIRECT_BIND_VIEWS) uniform Views {
+  ShadowView views[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT];
+};
+// Specialization (DIRECT_SPEC_* in common.h): a variant for one light type, one shadow
+// technique, one view count, with or without specular lobes, keeps only the code it needs.
+layout(constant_id = DIRECT_SPEC_LIGHT) const uint kLight = RELIGHT_ANY;
+layout(constant_id = DIRECT_SPEC_SHADOWS) const uint kShadows = RELIGHT_ANY;
+layout(constant_id = DIRECT_SPEC_SPECULAR) const uint kSpecular = 1u;
+layout(constant_id = DIRECT_SPEC_FACES) const uint kFaces = RELIGHT_ANY;
+#define LIGHT_IS(l, T) (kLight == RELIGHT_ANY ? (l).type == (T) : kLight == (T))
+#define ANY_SPECULAR (kSpecular != 0u)
 #ifdef RELIGHT_TEXEL
 // The texel-buffer variant (CPU devices, see ComputePipeline): the same arrays read as
 // RGBA32UI texels, one per 16-byte slot of the std430 structs (integer texels keep every bit).
@@ -19,7 +31,6 @@ layout(binding = DIRECT_BIND_POINTS) uniform usamplerBuffer points_t;
 layout(binding = DIRECT_BIND_LIGHTS) uniform usamplerBuffer lights_t;
 layout(binding = DIRECT_BIND_NODES) uniform usamplerBuffer nodes_t;
 layout(binding = DIRECT_BIND_TRIS) uniform usamplerBuffer tris_t;
-layout(binding = DIRECT_BIND_VIEWS) uniform usamplerBuffer views_t;
 vec4 f4(usamplerBuffer b, uint i) { return uintBitsToFloat(texelFetch(b, int(i))); }
 GpuPoint load_point(uint i) {
   uvec4 a = texelFetch(points_t, int(6u * i)), b = texelFetch(points_t, int(6u * i + 1u)),
@@ -41,21 +52,15 @@ Node load_node(uint i) {
   return Node(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w);
 }
 Tri load_tri(uint i) { return Tri(f4(tris_t, 3u * i), f4(tris_t, 3u * i + 1u), f4(tris_t, 3u * i + 2u)); }
-ShadowView load_view(uint i) {
-  vec4 a = f4(views_t, 4u * i), b = f4(views_t, 4u * i + 1u), c = f4(views_t, 4u * i + 2u), d = f4(views_t, 4u * i + 3u);
-  return ShadowView(a.xyz, floatBitsToUint(a.w), b.xyz, b.w, c.xyz, c.w, d.xyz, d.w);
-}
 #else
 layout(std430, binding = DIRECT_BIND_POINTS) readonly buffer Points { GpuPoint points[]; };
 layout(std430, binding = DIRECT_BIND_LIGHTS) readonly buffer Lights { GpuLight lights[]; };
 layout(std430, binding = DIRECT_BIND_NODES) readonly buffer Nodes { Node nodes[]; };
 layout(std430, binding = DIRECT_BIND_TRIS) readonly buffer Tris { Tri tris[]; };
-layout(std430, binding = DIRECT_BIND_VIEWS) readonly buffer Views { ShadowView views[]; };
 GpuPoint load_point(uint i) { return points[i]; }
 GpuLight load_light(uint k) { return lights[k]; }
 Node load_node(uint i) { return nodes[i]; }
 Tri load_tri(uint i) { return tris[i]; }
-ShadowView load_view(uint i) { return views[i]; }
 #endif
 
 #include "shading.glsl"
@@ -118,13 +123,21 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
 // depth bias, and 2x2 bilinear percentage-closer filtering of the comparisons.
 float map_visibility(GpuPoint q, vec3 wi) {
   uint first = pc.view_first;
-  ShadowView v = load_view(first);
+  ShadowView v = views[first];
   vec3 ng = dot(q.ng, wi) >= 0.0 ? q.ng : -q.ng;
   vec3 d = q.p - v.eye;
-  if (pc.faces == 6u) {
+  if (kFaces == RELIGHT_ANY ? pc.faces == 6u : kFaces == 6u) {
     vec3 a = abs(d);
-    uint face = a.x >= a.y && a.x >= a.z ? (d.x >= 0.0 ? 0u : 1u) : a.y >= a.z ? (d.y >= 0.0 ? 2u : 3u) : (d.z >= 0.0 ? 4u : 5u);
-    v = load_view(first + face);
+    // The face of the major axis, built as add_cube() (shadow_maps.cpp) builds it: forward
+    // that axis, up +Y (+Z for the +-Y faces), right = cross(up, forward); eye, planes and
+    // range are the cube's. (Per point arithmetic: no view is selected or loaded per point.)
+    uint axis = a.x >= a.y && a.x >= a.z ? 0u : a.y >= a.z ? 1u : 2u;
+    float major = axis == 0u ? d.x : axis == 1u ? d.y : d.z;
+    float s = major >= 0.0 ? 1.0 : -1.0;
+    v.forward = axis == 0u ? vec3(s, 0.0, 0.0) : axis == 1u ? vec3(0.0, s, 0.0) : vec3(0.0, 0.0, s);
+    v.up = axis == 1u ? vec3(0.0, 0.0, 1.0) : vec3(0.0, 1.0, 0.0);
+    v.right = cross(v.up, v.forward);
+    v.layer += 2u * axis + (major >= 0.0 ? 0u : 1u);
   }
   const float size = float(pc.map_size);
   float depth = max(dot(d, v.forward), v.near_plane);
@@ -138,13 +151,12 @@ float map_visibility(GpuPoint q, vec3 wi) {
   float dist = shadow_distance(v, d) - texel;
   vec2 st = (uv * 0.5 + 0.5) * size - 0.5;
   vec2 i0 = floor(st), f = st - i0;
-  float lit[4];
-  for (int k = 0; k < 4; ++k) {
-    ivec2 ij = clamp(ivec2(i0) + ivec2(k & 1, k >> 1), ivec2(0), ivec2(int(pc.map_size) - 1));
-    float stored = texelFetch(maps, ivec3(ij, int(v.layer)), 0).r * depth_range(v);
-    lit[k] = stored >= dist ? 1.0 : 0.0;
-  }
-  return mix(mix(lit[0], lit[1], f.x), mix(lit[2], lit[3], f.x), f.y);
+  // The 2x2 texels from i0 in one gather (sampled at their shared corner, so the footprint is
+  // exactly i0..i0+1; clamp-to-edge as the texel indices would be clamped): w (i0, j0),
+  // z (i0+1, j0), x (i0, j0+1), y (i0+1, j0+1).
+  vec4 stored = textureGather(maps, vec3((i0 + 1.0) / size, float(v.layer))) * depth_range(v);
+  vec4 lit = vec4(greaterThanEqual(stored, vec4(dist)));
+  return mix(mix(lit.w, lit.z, f.x), mix(lit.x, lit.y, f.x), f.y);
 }
 
 // direct_from_light() for one light sample.
@@ -157,10 +169,11 @@ vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
   vec3 f = brdf_eval(b, q.ns, q.wo, wi);
   if (max_component(f) <= 0.0) return vec3(0.0);
   float visible = 1.0;
-  if (pc.shadows == SHADOW_RAYS && l.shadows != 0u) {
+  uint shadows = kShadows != RELIGHT_ANY ? kShadows : l.shadows != 0u ? pc.shadows : SHADOW_NONE;
+  if (shadows == SHADOW_RAYS) {
     float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
     if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
-  } else if (pc.shadows == SHADOW_MAPS && l.shadows != 0u) {
+  } else if (shadows == SHADOW_MAPS) {
     visible = map_visibility(q, wi);
     if (visible <= 0.0) return vec3(0.0);
   }
@@ -175,8 +188,12 @@ void main() {
   if (q.background == 0u) {
     Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
     for (uint k = pc.light_first; k < pc.light_first + pc.lights; ++k) {
-      GpuLight l = load_light(k);
-      uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
+      GpuLight l;
+      if (kLight == RELIGHT_ANY)
+        l = load_light(k);
+      else
+        l = pc.light;
+      uint side = LIGHT_IS(l, LIGHT_RECT) ? pc.rect_side : 1u;
       vec3 acc = vec3(0.0);
       for (uint s = 0u; s < side * side; ++s) {
         vec2 j = light_jitter(q.id, l.index, s);

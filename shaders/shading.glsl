@@ -7,6 +7,14 @@
 const float kPi = 3.14159265358979323846;
 const float kInvPi = 0.31830988618379067154;
 float inf() { return uintBitsToFloat(0x7f800000u); }
+// Whether light l is of type T; a shader may define it from a specialization constant.
+#ifndef LIGHT_IS
+#define LIGHT_IS(l, T) ((l).type == (T))
+#endif
+// Whether the BRDF's specular lobe can be non-zero anywhere (as LIGHT_IS).
+#ifndef ANY_SPECULAR
+#define ANY_SPECULAR true
+#endif
 
 float clamp01(float v) { return min(1.0, max(0.0, v)); }
 float max_component(vec3 v) { return max(v.x, max(v.y, v.z)); }
@@ -40,7 +48,7 @@ vec3 brdf_eval(Brdf b, vec3 n, vec3 wo, vec3 wi) {
   float voh = clamp01(dot(wo, h));
   float fw = pow5(1.0 - voh);
   vec3 f = b.diffuse * (kInvPi * (1.0 - b.spec_d * (0.04 + 0.96 * fw)));
-  if (has_specular(b)) {
+  if (ANY_SPECULAR && has_specular(b)) {
     float a2 = b.alpha * b.alpha;
     vec3 F = b.f0 + (vec3(b.f90) - b.f0) * fw;
     f += F * (ggx_d(clamp01(dot(n, h)), a2) * smith_vis(nol, nov, a2));
@@ -62,16 +70,16 @@ bool sample_light(GpuLight l, vec3 p, float u0, float u1, out vec3 wi, out float
   wi = vec3(0.0);
   dist = 0.0;
   radiance = vec3(0.0);
-  if (l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
+  if (LIGHT_IS(l, LIGHT_POINT) || LIGHT_IS(l, LIGHT_SPOT)) {
     vec3 d = l.position - p;
     float d2 = dot(d, d);
     if (!(d2 > kMinDist2)) return false;
     dist = sqrt(d2);
     wi = d / dist;
-    float att = l.type == LIGHT_SPOT ? spot_falloff(l, -wi) : 1.0;
+    float att = LIGHT_IS(l, LIGHT_SPOT) ? spot_falloff(l, -wi) : 1.0;
     if (att <= 0.0) return false;
     radiance = l.scaled * (att / d2);
-  } else if (l.type == LIGHT_DIRECTIONAL) {
+  } else if (LIGHT_IS(l, LIGHT_DIRECTIONAL)) {
     wi = -l.direction;
     dist = inf();
     radiance = l.scaled;

@@ -2,6 +2,8 @@
 // validation message fails the test.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "core/rng.h"
 
 #include "gpu/display_gpu.h"
@@ -168,13 +170,15 @@ double differing_pixels(const Image& a, const Image& b, double tol) {
 // `enable_all`: also switch on the scene's disabled lights (the glossy scene's sun: a
 // directional light, so every light type is covered).
 void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTechnique technique,
-                    bool enable_all = false, gpu::Loads loads = gpu::Loads::Auto) {
+                    bool enable_all = false, gpu::Loads loads = gpu::Loads::Auto,
+                    const std::function<void(Scene&)>& edit = {}) {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps: " << ctx->raster_note();
   FrameCase fc = frame_case(scene_file, w, h);
   if (enable_all)
     for (Light& l : fc.scene.lights) l.enabled = true;
+  if (edit) edit(fc.scene);
   CpuRelighter cpu(*fc.rt, fc.t);
   gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
   if (loads != gpu::Loads::Auto) {
@@ -192,7 +196,13 @@ void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTech
   // Shadows on: the GPU's shadow maps or BVH shadow rays against Embree's rays.
   Image c1 = cpu.render(fc.scene.lights), g1 = gpu_relight.render(fc.scene.lights, o);
   EXPECT_LE(differing_pixels(g1, c1, 0.05), 0.01) << "direct differs by > 5% on more than 1% of pixels";
-  if (technique == gpu::ShadowTechnique::Maps) {
+  uint32_t enabled = 0;
+  for (const Light& l : fc.scene.lights) enabled += l.enabled;
+  if (enabled <= gpu::kLightCacheSlots) {
+    // Cached lights are shaded by variants specialized to their type and shadows.
+    EXPECT_GT(gpu_relight.direct_variants(), 0u);
+  }
+  if (technique == gpu::ShadowTechnique::Maps && enabled <= gpu::kLightCacheSlots) {
     uint32_t non_rect = 0;
     for (const Light& l : fc.scene.lights) non_rect += l.enabled && l.shadows && l.type != Light::Type::Rect;
     EXPECT_EQ(gpu_relight.lights_mapped(), non_rect) << "every point, spot and directional light through maps";
@@ -233,6 +243,27 @@ TEST(GpuRelighter, MatchesCpuThroughTexelBuffers) {
                  gpu::Loads::Texels);
   compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 40, 24, gpu::ShadowTechnique::Maps, true,
                  gpu::Loads::Texels);
+}
+
+// More enabled lights than cache slots: every light every frame, through the general shader
+// (light types and shadows read at run time), each light type once.
+TEST(GpuRelighter, MatchesCpuWithMoreLightsThanCacheSlots) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Auto, [](Scene& scene) {
+                   const std::vector<Light> base = scene.lights;
+                   for (int k = 0; scene.lights.size() <= gpu::kLightCacheSlots; ++k) {
+                     Light l = base[k % base.size()];
+                     l.position = l.position + Vec3(0.03f * (k % 3) - 0.03f, -0.02f * (k % 2), 0.02f * (k % 4));
+                     l.intensity *= 0.5f;
+                     l.shadows = k % 4 != 3;
+                     scene.lights.push_back(l);
+                   }
+                   Light sun;
+                   sun.type = Light::Type::Directional;
+                   sun.direction = normalize(Vec3(0.3f, -1, 0.4f));
+                   sun.intensity = 0.5f;
+                   scene.lights.push_back(sun);
+                 });
 }
 
 // Raster shadow maps (cube maps for the point lights, a perspective map for the spots, an

@@ -18,7 +18,7 @@ namespace relight::gpu {
 
 static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
-static_assert(sizeof(DirectPush) == 48);
+static_assert(sizeof(DirectPush) == 128);  // Vulkan's guaranteed push-constant space
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
@@ -27,6 +27,7 @@ constexpr uint32_t kMaxLights = 1024;
 // Lights whose contributions are cached between frames; with more enabled lights every light
 // is recomputed every frame.
 constexpr uint32_t kCacheSlots = RELIGHT_CACHE_SLOTS;
+static_assert(kCacheSlots == kLightCacheSlots);
 uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
 }  // namespace
@@ -77,6 +78,8 @@ struct GpuRelighter::Impl {
   SceneBounds bounds;
   uint32_t max_layers = 0;
   size_t triangles = 0;
+  // Whether any view (gather) point has a specular lobe: DIRECT_SPEC_SPECULAR of their passes.
+  uint32_t view_specular = 1, gather_specular = 1;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
 
@@ -114,10 +117,12 @@ struct GpuRelighter::Impl {
     // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
     texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
-    if (!texel) return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1);
+    const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS;
+    if (!texel)
+      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1, {}, uniforms);
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT;
     return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 6, sizeof(DirectPush), "direct (texels)", 1,
-                           {u4, u4, u4, u4, VK_FORMAT_UNDEFINED, u4});
+                           {u4, u4, u4, u4, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED}, uniforms);
   }
 };
 
@@ -139,6 +144,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   };
   // View samples as points (full BRDF), gather samples as Lambertian points.
   std::vector<GpuPoint> vp(m.views);
+  bool any_specular = false;
   for (size_t i = 0; i < m.views; ++i) {
     const ViewSample& v = t.view.samples[i];
     GpuPoint& q = vp[i];
@@ -148,7 +154,10 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     q.f90 = v.f90, q.spec_d = v.spec_d, q.alpha = v.alpha;
     q.background = v.background() ? 1u : 0u;
     q.id = view_point_id(i);
+    if (!v.background() && (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0)) any_specular = true;
   }
+  m.view_specular = any_specular ? 1u : 0u;
+  m.gather_specular = 0;  // Lambertian
   std::vector<GpuPoint> gp(m.gathers);
   for (size_t g = 0; g < m.gathers; ++g) {
     const GatherSample& s = t.gather.samples[g];
@@ -182,7 +191,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   if (scene.positions.empty()) m.bounds = {Vec3(0), Vec3(0), Vec3(0), Vec3(0)};
   if (m.bounds.shaded_lo.x > m.bounds.shaded_hi.x) m.bounds.shaded_lo = m.bounds.lo, m.bounds.shaded_hi = m.bounds.hi;
   if (ctx.raster() && !idx.empty()) m.raster = std::make_unique<ShadowRaster>(ctx, scene.positions, idx);
-  m.no_views = std::make_unique<Buffer>(ctx, sizeof(ShadowView), false);
+  m.no_views = std::make_unique<Buffer>(ctx, sizeof(ShadowView) * RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT, false);
   const Buffer* views = m.raster ? &m.raster->views() : m.no_views.get();
   {
     VkPhysicalDeviceProperties props;
@@ -227,6 +236,7 @@ uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
+size_t GpuRelighter::direct_variants() const { return impl_->direct.variants(); }
 
 size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }
 
@@ -274,7 +284,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   } else if (nl > kCacheSlots) {
     // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
     m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
-    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0, 0, 0, 0, 0};
+    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0, 0, 0, 0, 0, {}};
     cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get()},
              {m.view_direct.get(), &m.transfer.d_buffer()});
     m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
@@ -369,17 +379,23 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
              {m.view_cache.get(), m.gather_cache.get()});
     for (uint32_t s : recompute) {
       const Impl::Slot& slot = m.slots[s];
-      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, technique[s], m.eps, s,
-                    s * static_cast<uint32_t>(m.views), 0, 0, 0, 0, 0};
-      if (technique[s] == SHADOW_MAPS) {
+      // A shader variant for this light's type and shadows (DIRECT_SPEC_*), the light itself
+      // in the push constants.
+      const uint32_t visibility = slot.light.shadows ? technique[s] : SHADOW_NONE;
+      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, visibility, m.eps, s,
+                    s * static_cast<uint32_t>(m.views), 0, 0, 0, 0, 0, slot.light};
+      if (visibility == SHADOW_MAPS) {
         dp.map_size = slot.maps->size();
         dp.view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
         dp.faces = slot.faces;
       }
-      m.direct.dispatch(cb, m.view_cache_set[s], &dp, groups(m.views));
+      std::vector<uint32_t> spec = {slot.light.type, visibility, m.view_specular,
+                                    visibility == SHADOW_MAPS ? slot.faces : RELIGHT_ANY};
+      m.direct.dispatch(cb, m.view_cache_set[s], &dp, groups(m.views), spec);
       dp.count = static_cast<uint32_t>(m.gathers);
       dp.out_offset = s * static_cast<uint32_t>(m.gathers);
-      m.direct.dispatch(cb, m.gather_cache_set[s], &dp, groups(m.gathers));
+      spec[DIRECT_SPEC_SPECULAR] = m.gather_specular;
+      m.direct.dispatch(cb, m.gather_cache_set[s], &dp, groups(m.gathers), spec);
       ++m.relit;
     }
     cmd.timestamp("direct light (changed lights)");

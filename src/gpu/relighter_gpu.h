@@ -19,6 +19,11 @@
 
 namespace relight::gpu {
 
+// Lights whose per-light contributions are kept between frames (up to this many enabled
+// lights are shaded one by one, each by a specialized shader variant; with more, every light
+// is shaded every frame by the general shader).
+inline constexpr uint32_t kLightCacheSlots = 8;
+
 enum class ShadowTechnique { Auto, Maps, Rays };
 // "auto", "maps", "rays"; throws Error naming the value otherwise.
 ShadowTechnique parse_shadow_technique(const std::string& name);
@@ -60,6 +65,9 @@ class GpuRelighter {
   uint32_t lights_mapped() const;
   // Whether the direct-light pass reads its arrays through texel buffers (Context::texel_loads).
   bool texel_loads() const;
+  // Specialized variants of the direct-light shader compiled so far (one per light type,
+  // shadow technique and view count seen, for view and gather points).
+  size_t direct_variants() const;
 
  private:
   struct Impl;

@@ -358,12 +358,18 @@ void Buffer::download(void* data, VkDeviceSize bytes) const {
 
 ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words,
                                  uint32_t bindings, uint32_t push_bytes, const char* name, uint32_t images,
-                                 std::vector<VkFormat> texels)
-    : ctx_(ctx), name_(name), bindings_(bindings), push_bytes_(push_bytes), images_(images), texels_(std::move(texels)) {
+                                 std::vector<VkFormat> texels, uint32_t uniforms)
+    : ctx_(ctx),
+      name_(name),
+      bindings_(bindings),
+      push_bytes_(push_bytes),
+      images_(images),
+      texels_(std::move(texels)),
+      uniforms_(uniforms) {
   texels_.resize(bindings, VK_FORMAT_UNDEFINED);
-  auto type = [&](uint32_t i) {
-    return texels_[i] == VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-  };
+  for (uint32_t i = 0; i < bindings; ++i)
+    if ((uniforms >> i & 1u) && texels_[i] != VK_FORMAT_UNDEFINED)
+      throw Error(std::string("Vulkan: ") + name + ": binding " + std::to_string(i) + " is both uniform and texel");
   VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   smi.codeSize = words * 4;
   smi.pCode = spirv;
@@ -384,17 +390,18 @@ ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size
   pli.pushConstantRangeCount = push_bytes ? 1 : 0;
   pli.pPushConstantRanges = &range;
   RELIGHT_VK(vkCreatePipelineLayout(ctx.device(), &pli, nullptr, &layout_));
-  VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-  cpi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT,
-               module_, "main", nullptr};
-  cpi.layout = layout_;
-  RELIGHT_VK(vkCreateComputePipelines(ctx.device(), VK_NULL_HANDLE, 1, &cpi, nullptr, &pipeline_));
+  pipeline_ = create({});
   constexpr uint32_t kSets = 32;
-  uint32_t texel_count = 0;
-  for (uint32_t i = 0; i < bindings; ++i) texel_count += type(i) == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  uint32_t texel_count = 0, uniform_count = 0;
+  for (uint32_t i = 0; i < bindings; ++i) {
+    texel_count += type(i) == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    uniform_count += type(i) == VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  }
   std::vector<VkDescriptorPoolSize> ps;
-  if (bindings > texel_count) ps.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * (bindings - texel_count)});
+  if (bindings > texel_count + uniform_count)
+    ps.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * (bindings - texel_count - uniform_count)});
   if (texel_count) ps.push_back({VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kSets * texel_count});
+  if (uniform_count) ps.push_back({VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kSets * uniform_count});
   if (images) ps.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kSets * images});
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   dpi.maxSets = kSets;
@@ -403,8 +410,27 @@ ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size
   RELIGHT_VK(vkCreateDescriptorPool(ctx.device(), &dpi, nullptr, &pool_));
 }
 
+VkDescriptorType ComputePipeline::type(uint32_t i) const {
+  if (uniforms_ >> i & 1u) return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  return texels_[i] == VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+}
+
+VkPipeline ComputePipeline::create(const std::vector<uint32_t>& spec) const {
+  std::vector<VkSpecializationMapEntry> entries(spec.size());
+  for (uint32_t i = 0; i < spec.size(); ++i) entries[i] = {i, 4 * i, 4};
+  VkSpecializationInfo si{static_cast<uint32_t>(entries.size()), entries.data(), spec.size() * 4, spec.data()};
+  VkComputePipelineCreateInfo cpi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  cpi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT,
+               module_, "main", spec.empty() ? nullptr : &si};
+  cpi.layout = layout_;
+  VkPipeline p;
+  RELIGHT_VK(vkCreateComputePipelines(ctx_.device(), VK_NULL_HANDLE, 1, &cpi, nullptr, &p));
+  return p;
+}
+
 ComputePipeline::~ComputePipeline() {
   VkDevice d = ctx_.device();
+  for (auto& [spec, p] : variants_) vkDestroyPipeline(d, p, nullptr);
   if (pool_) vkDestroyDescriptorPool(d, pool_, nullptr);
   if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
   if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
@@ -432,8 +458,7 @@ VkDescriptorSet ComputePipeline::bind(const std::vector<const Buffer*>& buffers)
       continue;
     }
     infos[i] = {buffers[i]->handle(), 0, VK_WHOLE_SIZE};
-    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, i, 0, 1,
-                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, nullptr, &infos[i], nullptr};
+    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, i, 0, 1, type(i), nullptr, &infos[i], nullptr};
   }
   vkUpdateDescriptorSets(ctx_.device(), bindings_, writes.data(), 0, nullptr);
   return set;
@@ -530,6 +555,17 @@ Sampler::~Sampler() {
 void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push,
                                uint32_t groups) const {
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
+  if (push_bytes_) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes_, push);
+  if (groups) vkCmdDispatch(cmd, groups, 1, 1);
+}
+
+void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups,
+                               const std::vector<uint32_t>& spec) const {
+  if (spec.empty()) return dispatch(cmd, set, push, groups);
+  auto it = variants_.find(spec);
+  if (it == variants_.end()) it = variants_.emplace(spec, create(spec)).first;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, it->second);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
   if (push_bytes_) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes_, push);
   if (groups) vkCmdDispatch(cmd, groups, 1, 1);

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <map>
 #include <memory>
 #include <string>
 #include <unordered_set>
@@ -129,9 +130,12 @@ class Buffer {
 // buffers lane by lane).
 class ComputePipeline {
  public:
+  // Bindings 0..bindings-1 are storage buffers, except those whose `texels` entry names a
+  // format (uniform texel buffers of it) and those whose bit is set in `uniforms` (uniform
+  // buffers); `images` combined image samplers follow at binding `bindings`.
   ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words, uint32_t bindings,
                   uint32_t push_bytes, const char* name, uint32_t images = 0,
-                  std::vector<VkFormat> texels = {});
+                  std::vector<VkFormat> texels = {}, uint32_t uniforms = 0);
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
@@ -140,6 +144,14 @@ class ComputePipeline {
   // Points element `element` of the set's image array at `view` (in SHADER_READ_ONLY_OPTIMAL).
   void set_image(VkDescriptorSet set, uint32_t element, VkImageView view, VkSampler sampler) const;
   void dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups) const;
+  // The same with the shader specialized: constant_id i takes spec[i] (32-bit constants).
+  // Each distinct `spec` is compiled once, on first use, and kept: the driver folds the
+  // constants, so code a variant cannot reach costs it nothing (CPU devices run both sides
+  // of every branch, masked).
+  void dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups,
+                const std::vector<uint32_t>& spec) const;
+  // Specialized variants compiled so far.
+  size_t variants() const { return variants_.size(); }
   const char* name() const { return name_; }
 
  private:
@@ -152,6 +164,10 @@ class ComputePipeline {
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  uint32_t uniforms_ = 0;
+  mutable std::map<std::vector<uint32_t>, VkPipeline> variants_;
+  VkPipeline create(const std::vector<uint32_t>& spec) const;
+  VkDescriptorType type(uint32_t binding) const;
 };
 
 // A depth image of `layers` square layers (D32_SFLOAT), rendered to as a layered depth
