@@ -174,7 +174,8 @@ struct ShadowPush {
 // re-shadowed nor re-shaded, and changing only its intensity, exposure or colour is free.
 #define SUM_BIND_CACHE 0
 #define SUM_BIND_OUTPUT 1
-#define SUM_BIND_SCALES 2
+#define SUM_BIND_SCALES 2  // uniform block: vec4 scales[RELIGHT_CACHE_SLOTS]
+#define SUM_SPEC_LIGHTS 0  // specialization constant: lights summed, or RELIGHT_ANY (pc.lights)
 struct SumPush {
   uint count;
   uint lights;

@@ -96,17 +96,17 @@ struct GpuRelighter::Impl {
                                  sizeof(kCompositeTexelSpv), 3, 2, sizeof(CompositePush), "composite",
                                  "composite (texels)")),
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3, 1, sizeof(SumPush),
-                           "sum", "sum (texels)")) {}
+                           "sum", "sum (texels)", 1u << SUM_BIND_SCALES)) {}
 
   // The storage-buffer shader, or its texel variant, whose first `texel_bindings` bindings
   // (vec4 arrays) are RGBA32F texel buffers.
   static ComputePipeline plain_or_texel(const Context& c, bool texel, const uint32_t* plain, size_t plain_bytes,
                                         const uint32_t* texel_spv, size_t texel_bytes, uint32_t bindings,
                                         uint32_t texel_bindings, uint32_t push_bytes, const char* name,
-                                        const char* texel_name) {
-    if (!texel) return ComputePipeline(c, plain, plain_bytes / 4, bindings, push_bytes, name);
+                                        const char* texel_name, uint32_t uniforms = 0) {
+    if (!texel) return ComputePipeline(c, plain, plain_bytes / 4, bindings, push_bytes, name, 0, {}, uniforms);
     return ComputePipeline(c, texel_spv, texel_bytes / 4, bindings, push_bytes, texel_name, 0,
-                           std::vector<VkFormat>(texel_bindings, VK_FORMAT_R32G32B32A32_SFLOAT));
+                           std::vector<VkFormat>(texel_bindings, VK_FORMAT_R32G32B32A32_SFLOAT), uniforms);
   }
 
   // direct.comp or, where the context reads through texel buffers and every array fits (a
@@ -401,9 +401,10 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
     cmd.timestamp("direct light (changed lights)");
     SumPush sp{static_cast<uint32_t>(m.views), nl, 0, 0};
     cmd.pass({m.view_cache.get(), m.gather_cache.get(), m.scales.get()}, {m.view_direct.get(), &m.transfer.d_buffer()});
-    m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views));
+    const std::vector<uint32_t> sum_spec = {nl};
+    m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views), sum_spec);
     sp.count = static_cast<uint32_t>(m.gathers);
-    m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers));
+    m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers), sum_spec);
     cmd.timestamp("sum of lights");
   }
   m.transfer.record(cmd, o.multibounce);
