@@ -142,12 +142,12 @@ struct DirectPush {
   GpuLight light;   // with DIRECT_SPEC_LIGHT set: the light shaded (uniform: no per-point loads)
 };
 
-// Shadow maps (shadow.vert / shadow.frag render them; direct.comp reads them). A point light
-// (or a spot wider than 60 degrees) has a cube of six 90-degree views, faces in the order
-// +X -X +Y -Y +Z -Z; a narrower spot one perspective view down its axis; a directional light
-// one orthographic view fitted to the shaded points. Rect lights are ray traced. Each view is
-// one layer of its slot's depth array, storing the distance from the eye (perspective:
-// radial; orthographic: along forward) divided by depth_range().
+// Shadow maps (shadow.vert renders them; direct.comp reads them). A point light (or a spot
+// wider than 60 degrees) has a cube of six 90-degree views, faces in the order +X -X +Y -Y
+// +Z -Z; a narrower spot one perspective view down its axis; a directional light one
+// orthographic view fitted to the shaded points. Rect lights are ray traced. Each view is one
+// layer of its slot's depth array, storing the occluders' depth along forward as
+// shadow_common.glsl encodes it (reversed).
 #define RELIGHT_CACHE_SLOTS 8
 #define RELIGHT_MAX_VIEWS_PER_SLOT 6  // a cube
 #define SHADOW_BIND_CORNERS 0  // vertex attribute location (and binding 0): vec4 per triangle corner

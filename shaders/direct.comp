@@ -148,14 +148,14 @@ float map_visibility(GpuPoint q, vec3 wi) {
   vec2 uv = v.half_size > 0.0 ? vec2(dot(d, v.right), dot(d, v.up)) / v.half_size
                               : vec2(dot(d, v.right), dot(d, v.up)) / depth;
   if (any(greaterThan(abs(uv), vec2(1.0)))) return 1.0;  // outside a spot's view: outside its cone
-  float dist = shadow_distance(v, d) - texel;
+  float dist = dot(d, v.forward) - texel;
   vec2 st = (uv * 0.5 + 0.5) * size - 0.5;
   vec2 i0 = floor(st), f = st - i0;
   // The 2x2 texels from i0 in one gather (sampled at their shared corner, so the footprint is
   // exactly i0..i0+1; clamp-to-edge as the texel indices would be clamped): w (i0, j0),
   // z (i0+1, j0), x (i0, j0+1), y (i0+1, j0+1).
-  vec4 stored = textureGather(maps, vec3((i0 + 1.0) / size, float(v.layer))) * depth_range(v);
-  vec4 lit = vec4(greaterThanEqual(stored, vec4(dist)));
+  vec4 stored = textureGather(maps, vec3((i0 + 1.0) / size, float(v.layer)));
+  vec4 lit = vec4(lessThanEqual(stored, vec4(shadow_stored(v, max(dist, v.near_plane)))));
   return mix(mix(lit.w, lit.z, f.x), mix(lit.x, lit.y, f.x), f.y);
 }
 

@@ -1,6 +1,7 @@
 #version 450
 // Shadow maps: every triangle corner into every layer of a light slot's depth array, one
-// instance per layer (gl_Layer from the vertex shader), through that layer's ShadowView.
+// instance per layer (gl_Layer from the vertex shader), through that layer's ShadowView; the
+// depth stored is shadow_common.glsl's (no fragment shader: depth only).
 // Corners come in as a vertex attribute and the views as a uniform block: CPU devices fetch
 // both across SIMD lanes (they load storage buffers lane by lane).
 #extension GL_GOOGLE_include_directive : require
@@ -13,10 +14,6 @@ layout(std140, binding = SHADOW_BIND_VIEWS) uniform Views {
 };
 layout(push_constant) uniform Push { ShadowPush pc; };
 
-layout(location = 0) out vec3 from_eye;
-layout(location = 1) flat out vec4 axis;   // the view's forward, 1 / depth_range
-layout(location = 2) flat out uint ortho;  // 1: orthographic view
-
 #include "shadow_common.glsl"
 
 void main() {
@@ -24,15 +21,9 @@ void main() {
   ShadowView v = views[vi];
   vec3 d = corner.xyz - v.eye;
   float x = dot(d, v.right), y = dot(d, v.up), z = dot(d, v.forward);
-  if (v.half_size > 0.0) {
-    gl_Position = vec4(x / v.half_size, y / v.half_size, z / v.far_plane, 1.0);
-  } else {
-    // Clip at the near and far planes; the depth written is the fragment's own distance.
-    float zc = (z - v.near_plane) * v.far_plane / (v.far_plane - v.near_plane);
-    gl_Position = vec4(x, y, zc, z);
-  }
+  if (v.half_size > 0.0)
+    gl_Position = vec4(x / v.half_size, y / v.half_size, shadow_clip_z(v, z), 1.0);
+  else
+    gl_Position = vec4(x, y, shadow_clip_z(v, z), z);  // clipped at the near and far planes
   gl_Layer = int(v.layer);
-  from_eye = d;
-  axis = vec4(v.forward, 1.0 / depth_range(v));
-  ortho = v.half_size > 0.0 ? 1u : 0u;
 }

@@ -9,7 +9,7 @@ set(headers)
 # kRowsTexelSpv, the texel-buffer variant for CPU devices).
 foreach(entry haar_forward.comp rows.comp rows.comp:texel direct.comp direct.comp:texel composite.comp
         composite.comp:texel sum.comp sum.comp:texel
-        shadow.vert shadow.frag)
+        shadow.vert)
   string(REPLACE ":" ";" entry_parts ${entry})
   list(GET entry_parts 0 file)
   set(defines)

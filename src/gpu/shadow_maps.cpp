@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstring>
 
-#include "shadow_frag.spv.h"
 #include "shadow_vert.spv.h"
 
 namespace relight::gpu {
@@ -127,7 +126,6 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
     return m;
   };
   vert_ = module(kShadowVertSpv, sizeof kShadowVertSpv);
-  frag_ = module(kShadowFragSpv, sizeof kShadowFragSpv);
   VkDescriptorSetLayoutBinding b[1] = {
       {SHADOW_BIND_VIEWS, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr}};
   VkDescriptorSetLayoutCreateInfo dli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
@@ -142,9 +140,9 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   pli.pPushConstantRanges = &range;
   RELIGHT_VK(vkCreatePipelineLayout(d, &pli, nullptr, &layout_));
 
-  VkPipelineShaderStageCreateInfo stages[2] = {
-      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert_, "main", nullptr},
-      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag_, "main", nullptr}};
+  // No fragment stage: the rasterizer writes the depth of shadow.vert's clip z.
+  VkPipelineShaderStageCreateInfo stages[1] = {
+      {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert_, "main", nullptr}};
   VkPipelineVertexInputStateCreateInfo vin{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
   VkVertexInputBindingDescription vb{0, 16, VK_VERTEX_INPUT_RATE_VERTEX};
   VkVertexInputAttributeDescription va{SHADOW_BIND_CORNERS, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0};
@@ -167,7 +165,7 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
   ds.depthTestEnable = VK_TRUE;
   ds.depthWriteEnable = VK_TRUE;
-  ds.depthCompareOp = VK_COMPARE_OP_LESS;
+  ds.depthCompareOp = VK_COMPARE_OP_GREATER;  // reversed depth (shadow_common.glsl)
   VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
   VkDynamicState dyn[2] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
   VkPipelineDynamicStateCreateInfo dy{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
@@ -177,7 +175,7 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   pr.depthAttachmentFormat = VK_FORMAT_D32_SFLOAT;
   VkGraphicsPipelineCreateInfo gpi{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
   gpi.pNext = &pr;
-  gpi.stageCount = 2;
+  gpi.stageCount = 1;
   gpi.pStages = stages;
   gpi.pVertexInputState = &vin;
   gpi.pInputAssemblyState = &ia;
@@ -213,7 +211,6 @@ ShadowRaster::~ShadowRaster() {
   if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
   if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
   if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
-  if (frag_) vkDestroyShaderModule(d, frag_, nullptr);
   if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
 }
 
@@ -224,7 +221,7 @@ void ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32
   depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
   depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
   depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  depth.clearValue.depthStencil = {1.0f, 0};
+  depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
   VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
   ri.renderArea = {{0, 0}, {target.size(), target.size()}};
   ri.layerCount = target.layers();

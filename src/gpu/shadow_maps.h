@@ -1,5 +1,5 @@
 #pragma once
-// Shadow maps through the raster pipeline (shaders/shadow.vert, shadow.frag): each light slot
+// Shadow maps through the raster pipeline (shaders/shadow.vert, depth only): each light slot
 // of the relighter's cache owns a layered depth image holding the views of its light (a cube
 // per point light or wide spot, one perspective view per narrower spot, one orthographic view
 // per directional light), re-rendered only when the light moves. direct.comp reads them
@@ -61,7 +61,7 @@ class ShadowRaster {
   const Context& ctx_;
   std::unique_ptr<Buffer> corners_, views_;
   uint32_t corner_count_ = 0;
-  VkShaderModule vert_ = VK_NULL_HANDLE, frag_ = VK_NULL_HANDLE;
+  VkShaderModule vert_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
