@@ -186,6 +186,7 @@ struct SumPush {
 #define COMP_BIND_DIRECT 0
 #define COMP_BIND_INDIRECT 1
 #define COMP_BIND_OUTPUT 2
+#define COMP_BIND_FIRST 3  // uint per pixel + 1: the pixel's first shaded view sample
 struct CompositePush {
   uint pixels;
   uint spp;

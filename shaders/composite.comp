@@ -1,5 +1,6 @@
 #version 450
-// Per pixel: direct = mean of its S sub-samples, indirect from the F multiply, beauty = sum;
+// Per pixel: direct = mean of its S sub-samples (those not background are the pixel's shaded
+// view samples [first[p], first[p + 1])), indirect from the F multiply, beauty = sum;
 // exposure applied to all three.
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
@@ -8,12 +9,16 @@ layout(local_size_x = RELIGHT_WG) in;
 #ifdef RELIGHT_TEXEL  // the texel-buffer variant (CPU devices, see ComputePipeline)
 layout(binding = COMP_BIND_DIRECT) uniform samplerBuffer direct_t;
 layout(binding = COMP_BIND_INDIRECT) uniform samplerBuffer indirect_t;
+layout(binding = COMP_BIND_FIRST) uniform usamplerBuffer first_t;
 #define DIRECT(i) texelFetch(direct_t, int(i))
+#define FIRST(p) texelFetch(first_t, int(p)).x
 #define INDIRECT(i) texelFetch(indirect_t, int(i))
 #else
 layout(std430, binding = COMP_BIND_DIRECT) readonly buffer Direct { vec4 direct[]; };
 layout(std430, binding = COMP_BIND_INDIRECT) readonly buffer Indirect { vec4 indirect[]; };
+layout(std430, binding = COMP_BIND_FIRST) readonly buffer First { uint first[]; };
 #define DIRECT(i) direct[i]
+#define FIRST(p) first[p]
 #define INDIRECT(i) indirect[i]
 #endif
 layout(std430, binding = COMP_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
@@ -23,7 +28,7 @@ void main() {
   uint p = gl_GlobalInvocationID.x;
   if (p >= pc.pixels) return;
   vec3 d = vec3(0.0);
-  for (uint s = 0u; s < pc.spp; ++s) d += DIRECT(p * pc.spp + s).xyz;
+  for (uint i = FIRST(p), end = FIRST(p + 1u); i < end; ++i) d += DIRECT(i).xyz;  // background: 0
   d /= float(pc.spp);
   vec3 ind = INDIRECT(p).xyz;
   result[3u * p] = vec4((d + ind) * pc.exposure_scale, 1.0);

@@ -44,11 +44,12 @@ struct GpuRelighter::Impl {
   const Context& ctx;
   const Transfer& t;
   float eps;
-  size_t views, gathers, pixels;
+  size_t views, gathers, pixels;  // views: the shaded (not background) view samples
   GpuTransfer transfer;
   bool texels = false;  // direct reads through texel buffers (set by make_direct)
   ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
+  std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view sample (pixels + 1)
   std::unique_ptr<Buffer> view_cache, gather_cache;
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
   // One pair per cache slot: they bind the slot's shadow maps.
@@ -87,14 +88,17 @@ struct GpuRelighter::Impl {
       : ctx(c),
         t(tr),
         eps(scene.ray_epsilon()),
-        views(tr.view.samples.size()),
+        views(0),
         gathers(tr.gather.samples.size()),
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
         transfer(c, tr),
         direct(make_direct(c, scene, tr, texels)),
-        composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
-                                 sizeof(kCompositeTexelSpv), 3, 2, sizeof(CompositePush), "composite",
-                                 "composite (texels)")),
+        composite(texels ? ComputePipeline(c, kCompositeTexelSpv, sizeof(kCompositeTexelSpv) / 4, 4,
+                                           sizeof(CompositePush), "composite (texels)", 0,
+                                           {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                            VK_FORMAT_UNDEFINED, VK_FORMAT_R32_UINT})
+                         : ComputePipeline(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 4, sizeof(CompositePush),
+                                           "composite")),
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3, 1, sizeof(SumPush),
                            "sum", "sum (texels)", 1u << SUM_BIND_SCALES)) {}
 
@@ -142,12 +146,19 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     m.uploaded += bytes;
     return b;
   };
-  // View samples as points (full BRDF), gather samples as Lambertian points.
-  std::vector<GpuPoint> vp(m.views);
+  // View samples as points (full BRDF), gather samples as Lambertian points. Background view
+  // samples have no direct light: they are left out (every per-view-sample pass runs over the
+  // shaded ones), and the composite finds a pixel's shaded samples by `pixel_first`.
+  std::vector<GpuPoint> vp;
+  vp.reserve(t.view.samples.size());
+  std::vector<uint32_t> first(m.pixels + 1, 0);
+  const size_t spp = static_cast<size_t>(t.view.spp);
   bool any_specular = false;
-  for (size_t i = 0; i < m.views; ++i) {
+  for (size_t i = 0; i < t.view.samples.size(); ++i) {
+    if (i % spp == 0 && i / spp < m.pixels) first[i / spp] = static_cast<uint32_t>(vp.size());
     const ViewSample& v = t.view.samples[i];
-    GpuPoint& q = vp[i];
+    if (v.background()) continue;
+    GpuPoint& q = vp.emplace_back();
     std::memset(&q, 0, sizeof q);
     put3(q.p, v.p), put3(q.ng, v.ng), put3(q.ns, v.ns), put3(q.wo, v.wo);
     put3(q.diffuse, v.diffuse), put3(q.f0, v.f0);
@@ -156,6 +167,9 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     q.id = view_point_id(i);
     if (!v.background() && (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0)) any_specular = true;
   }
+  first[m.pixels] = static_cast<uint32_t>(vp.size());
+  m.views = vp.size();
+  m.pixel_first = upload(first.data(), first.size() * 4);
   m.view_specular = any_specular ? 1u : 0u;
   m.gather_specular = 0;  // Lambertian
   std::vector<GpuPoint> gp(m.gathers);
@@ -214,7 +228,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   };
   m.view_set = direct_set(m.view_points.get(), m.view_direct.get());
   m.gather_set = direct_set(m.gather_points.get(), &m.transfer.d_buffer());
-  m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get()});
+  m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get()});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
   for (uint32_t s = 0; s < kCacheSlots; ++s) {
