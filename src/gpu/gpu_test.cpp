@@ -284,9 +284,9 @@ TEST(GpuRelighter, ShadowMapsMatchCpuWithARectLightAndMovedLights) {
 // measured on (lavapipe, bench/README.md) come out as measured.
 TEST(GpuRelighter, AutoShadowsWeighMapsAgainstRaysOnCpuDevices) {
   // Cornell box (30 triangles), a point light's cube of 1024^2 faces.
-  EXPECT_TRUE(gpu::maps_pay_off_on_cpu(6, 1024, 30, 640 * 480 * 4 + 8192)) << "640x480: maps (measured 1.6x faster)";
+  EXPECT_TRUE(gpu::maps_pay_off_on_cpu(6, 1024, 30, 640 * 480 * 4 + 8192)) << "640x480: maps (measured 1.5x faster)";
   EXPECT_FALSE(gpu::maps_pay_off_on_cpu(6, 1024, 30, 48 * 48 * 4 + 1000)) << "48x48: rays";
-  // Glossy spheres (~100k triangles) at 160x100: rays (measured 1.5 s against 2.6 s for the maps).
+  // Glossy spheres (~100k triangles) at 160x100: rays (measured 0.68 s against 0.75 s a frame for the maps).
   EXPECT_FALSE(gpu::maps_pay_off_on_cpu(6, 1024, 100000, 160 * 100 * 4 + 1000));
   // A sun's single 4096^2 orthographic view over a small scene at 1080p: the map.
   EXPECT_TRUE(gpu::maps_pay_off_on_cpu(1, 4096, 30, 1920 * 1080 * 4));

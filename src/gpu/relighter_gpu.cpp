@@ -34,9 +34,9 @@ void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z;
 
 bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_t points) {
   const double texels = static_cast<double>(size) * size;
-  const double raster_s = layers * (6e-9 * texels + 2e-6 * static_cast<double>(triangles));
+  const double raster_s = layers * (3.5e-9 * texels + 0.26e-6 * static_cast<double>(triangles));
   const double depth = std::max(1.0, std::log2(std::max<double>(static_cast<double>(triangles), 2)) / 5);
-  const double rays_s = static_cast<double>(points) * 0.35e-6 * depth;
+  const double rays_s = static_cast<double>(points) * 0.17e-6 * depth * depth;
   return raster_s < rays_s;
 }
 

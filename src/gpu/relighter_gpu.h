@@ -45,9 +45,10 @@ struct GpuFrameOptions {
 // ShadowTechnique::Auto on a CPU device: whether a light's maps (`layers` of size^2 texels) cost less to render
 // than the shadow rays they replace at `points` shaded points. Llvmpipe rasterizes slowly but
 // traces slower still once there are many points; the constants are its costs measured on the
-// 2-core development VM (Cornell box, 30 triangles; glossy spheres, ~100k): a depth layer ~6 ns
-// per texel plus ~2 us per triangle, a shadow ray ~0.35 us more than a map lookup in a small
-// scene, growing with the BVH's depth.
+// 2-core development VM (bench, 4 lights; Cornell box, 30 triangles, at 640x480; glossy
+// spheres, ~100k, at 160x100): a depth layer ~3.5 ns per texel plus ~0.26 us per triangle, a
+// shadow ray ~0.17 us more than a map lookup in a small scene, growing with the square of the
+// BVH's depth (~2.5 us through the spheres' 100k triangles).
 bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_t points);
 
 class GpuRelighter {
