@@ -1,7 +1,7 @@
 #version 450
 // Shadowed direct light at view samples (full BRDF towards the fixed eye) or gather samples
 // (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored.
-// Visibility from the light slot's shadow maps (rendered by shadow.vert/frag) or, as the
+// Visibility from the light slot's shadow maps (rendered by shadow.vert) or, as the
 // fallback, shadow rays traversing the flat BVH of src/gpu/bvh.h.
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
@@ -12,7 +12,7 @@ struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
 layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps;
 layout(push_constant) uniform Push { DirectPush pc; };
-// Shadow views: uniform, so selecting a cube face per point costs no per-point loads.
+// Shadow views: a uniform block (uniform loads, no per-point ones).
 layout(std140, binding = DIRECT_BIND_VIEWS) uniform Views {
   ShadowView views[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT];
 };
