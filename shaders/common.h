@@ -91,8 +91,8 @@ struct GpuLight {
   uint index;      // index in the scene's light list (for light_jitter)
 };
 
-// Points to shade (direct.comp): view samples (6 vec4) or gather samples (same layout:
-// ns = n, wo = n, diffuse = albedo, no specular).
+// Points to shade (direct.comp): the view samples that are not background (6 vec4) or gather
+// samples (same layout: ns = n, wo = n, diffuse = albedo, no specular).
 struct GpuPoint {
   RL_VEC3(p);
   float f90;
@@ -101,11 +101,11 @@ struct GpuPoint {
   RL_VEC3(ns);
   float alpha;
   RL_VEC3(wo);
-  uint background;  // 1: nothing to shade
+  uint pad0;
   RL_VEC3(diffuse);
   uint id;          // light_jitter point id
   RL_VEC3(f0);
-  uint pad;
+  uint pad1;
 };
 
 // direct.comp bindings and push constants.

@@ -185,23 +185,21 @@ void main() {
   if (i >= pc.count) return;
   GpuPoint q = load_point(i);
   vec3 sum = vec3(0.0);
-  if (q.background == 0u) {
-    Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
-    for (uint k = pc.light_first; k < pc.light_first + pc.lights; ++k) {
-      GpuLight l;
-      if (kLight == RELIGHT_ANY)
-        l = load_light(k);
-      else
-        l = pc.light;
-      uint side = LIGHT_IS(l, LIGHT_RECT) ? pc.rect_side : 1u;
-      vec3 acc = vec3(0.0);
-      for (uint s = 0u; s < side * side; ++s) {
-        vec2 j = light_jitter(q.id, l.index, s);
-        float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
-        acc += direct_from_light(l, q, b, u0, u1);
-      }
-      sum += acc / float(side * side);
+  Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
+  for (uint k = pc.light_first; k < pc.light_first + pc.lights; ++k) {
+    GpuLight l;
+    if (kLight == RELIGHT_ANY)
+      l = load_light(k);
+    else
+      l = pc.light;
+    uint side = LIGHT_IS(l, LIGHT_RECT) ? pc.rect_side : 1u;
+    vec3 acc = vec3(0.0);
+    for (uint s = 0u; s < side * side; ++s) {
+      vec2 j = light_jitter(q.id, l.index, s);
+      float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
+      acc += direct_from_light(l, q, b, u0, u1);
     }
+    sum += acc / float(side * side);
   }
   radiance[pc.out_offset + i] = vec4(sum, 0.0);
 }

@@ -14,7 +14,4 @@ float shadow_clip_z(ShadowView v, float z) {
 
 // The value stored for an occluder at depth z (decreasing in z: a point at depth z is lit by
 // a texel whose stored value is at most this).
-float shadow_stored(ShadowView v, float z) {
-  return v.half_size > 0.0 ? 1.0 - z / v.far_plane
-                           : v.near_plane * (v.far_plane - z) / ((v.far_plane - v.near_plane) * z);
-}
+float shadow_stored(ShadowView v, float z) { return v.half_size > 0.0 ? shadow_clip_z(v, z) : shadow_clip_z(v, z) / z; }

@@ -79,8 +79,9 @@ struct GpuRelighter::Impl {
   SceneBounds bounds;
   uint32_t max_layers = 0;
   size_t triangles = 0;
-  // Whether any view (gather) point has a specular lobe: DIRECT_SPEC_SPECULAR of their passes.
-  uint32_t view_specular = 1, gather_specular = 1;
+  // Whether any view point has a specular lobe: DIRECT_SPEC_SPECULAR of their passes (gather
+  // points are Lambertian: 0).
+  uint32_t view_specular = 1;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
 
@@ -93,24 +94,24 @@ struct GpuRelighter::Impl {
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
         transfer(c, tr),
         direct(make_direct(c, scene, tr, texels)),
-        composite(texels ? ComputePipeline(c, kCompositeTexelSpv, sizeof(kCompositeTexelSpv) / 4, 4,
-                                           sizeof(CompositePush), "composite (texels)", 0,
-                                           {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT,
-                                            VK_FORMAT_UNDEFINED, VK_FORMAT_R32_UINT})
-                         : ComputePipeline(c, kCompositeSpv, sizeof(kCompositeSpv) / 4, 4, sizeof(CompositePush),
-                                           "composite")),
-        sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3, 1, sizeof(SumPush),
-                           "sum", "sum (texels)", 1u << SUM_BIND_SCALES)) {}
+        composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
+                                 sizeof(kCompositeTexelSpv), 4,
+                                 {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_UNDEFINED,
+                                  VK_FORMAT_R32_UINT},
+                                 sizeof(CompositePush), "composite", "composite (texels)")),
+        sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3,
+                           {VK_FORMAT_R32G32B32A32_SFLOAT}, sizeof(SumPush), "sum", "sum (texels)",
+                           1u << SUM_BIND_SCALES)) {}
 
-  // The storage-buffer shader, or its texel variant, whose first `texel_bindings` bindings
-  // (vec4 arrays) are RGBA32F texel buffers.
+  // The storage-buffer shader, or its texel variant, whose bindings read as texel buffers of
+  // `texel_formats` (ComputePipeline's `texels`).
   static ComputePipeline plain_or_texel(const Context& c, bool texel, const uint32_t* plain, size_t plain_bytes,
                                         const uint32_t* texel_spv, size_t texel_bytes, uint32_t bindings,
-                                        uint32_t texel_bindings, uint32_t push_bytes, const char* name,
+                                        std::vector<VkFormat> texel_formats, uint32_t push_bytes, const char* name,
                                         const char* texel_name, uint32_t uniforms = 0) {
     if (!texel) return ComputePipeline(c, plain, plain_bytes / 4, bindings, push_bytes, name, 0, {}, uniforms);
     return ComputePipeline(c, texel_spv, texel_bytes / 4, bindings, push_bytes, texel_name, 0,
-                           std::vector<VkFormat>(texel_bindings, VK_FORMAT_R32G32B32A32_SFLOAT), uniforms);
+                           std::move(texel_formats), uniforms);
   }
 
   // direct.comp or, where the context reads through texel buffers and every array fits (a
@@ -163,15 +164,13 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     put3(q.p, v.p), put3(q.ng, v.ng), put3(q.ns, v.ns), put3(q.wo, v.wo);
     put3(q.diffuse, v.diffuse), put3(q.f0, v.f0);
     q.f90 = v.f90, q.spec_d = v.spec_d, q.alpha = v.alpha;
-    q.background = v.background() ? 1u : 0u;
     q.id = view_point_id(i);
-    if (!v.background() && (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0)) any_specular = true;
+    if (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0) any_specular = true;
   }
   first[m.pixels] = static_cast<uint32_t>(vp.size());
   m.views = vp.size();
   m.pixel_first = upload(first.data(), first.size() * 4);
   m.view_specular = any_specular ? 1u : 0u;
-  m.gather_specular = 0;  // Lambertian
   std::vector<GpuPoint> gp(m.gathers);
   for (size_t g = 0; g < m.gathers; ++g) {
     const GatherSample& s = t.gather.samples[g];
@@ -408,7 +407,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       m.direct.dispatch(cb, m.view_cache_set[s], &dp, groups(m.views), spec);
       dp.count = static_cast<uint32_t>(m.gathers);
       dp.out_offset = s * static_cast<uint32_t>(m.gathers);
-      spec[DIRECT_SPEC_SPECULAR] = m.gather_specular;
+      spec[DIRECT_SPEC_SPECULAR] = 0;  // gather points are Lambertian
       m.direct.dispatch(cb, m.gather_cache_set[s], &dp, groups(m.gathers), spec);
       ++m.relit;
     }

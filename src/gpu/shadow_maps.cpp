@@ -16,9 +16,6 @@ namespace {
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
 Vec3 get3(const float* v) { return {v[0], v[1], v[2]}; }
 
-// The six 90-degree faces of a cube around `eye`, +X -X +Y -Y +Z -Z, far enough to see every
-// corner of the bounds. direct.comp rebuilds a face's axes from the major axis of the
-// direction (map_visibility): change both together.
 // Just beyond the farthest corner of the bounds from `eye`.
 float far_plane_from(Vec3 eye, const SceneBounds& b) {
   float far = 0;
@@ -29,6 +26,9 @@ float far_plane_from(Vec3 eye, const SceneBounds& b) {
   return std::max(far * 1.01f, 1e-6f);
 }
 
+// The six 90-degree faces of a cube around `eye`, +X -X +Y -Y +Z -Z, far enough to see every
+// corner of the bounds. direct.comp rebuilds a face's axes from the major axis of the
+// direction (map_visibility): change both together.
 void add_cube(std::vector<ShadowView>& out, Vec3 eye, const SceneBounds& b) {
   const float far = far_plane_from(eye, b);
   const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};

@@ -554,10 +554,7 @@ Sampler::~Sampler() {
 
 void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push,
                                uint32_t groups) const {
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
-  if (push_bytes_) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes_, push);
-  if (groups) vkCmdDispatch(cmd, groups, 1, 1);
+  record(cmd, pipeline_, set, push, groups);
 }
 
 void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups,
@@ -565,7 +562,12 @@ void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const v
   if (spec.empty()) return dispatch(cmd, set, push, groups);
   auto it = variants_.find(spec);
   if (it == variants_.end()) it = variants_.emplace(spec, create(spec)).first;
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, it->second);
+  record(cmd, it->second, set, push, groups);
+}
+
+void ComputePipeline::record(VkCommandBuffer cmd, VkPipeline pipeline, VkDescriptorSet set, const void* push,
+                             uint32_t groups) const {
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
   if (push_bytes_) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes_, push);
   if (groups) vkCmdDispatch(cmd, groups, 1, 1);

@@ -168,6 +168,7 @@ class ComputePipeline {
   mutable std::map<std::vector<uint32_t>, VkPipeline> variants_;
   VkPipeline create(const std::vector<uint32_t>& spec) const;
   VkDescriptorType type(uint32_t binding) const;
+  void record(VkCommandBuffer cmd, VkPipeline pipeline, VkDescriptorSet set, const void* push, uint32_t groups) const;
 };
 
 // A depth image of `layers` square layers (D32_SFLOAT), rendered to as a layered depth
