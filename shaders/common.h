@@ -194,6 +194,15 @@ struct CompositePush {
   uint pad;
 };
 
+// stream.comp (the bench's shader streaming-read probe): 16-byte texels in, one word out per
+// invocation.
+#define STREAM_BIND_INPUT 0
+#define STREAM_BIND_OUTPUT 1
+struct StreamPush {
+  uint per_lane;  // texels each invocation reads
+  uint pad0, pad1, pad2;
+};
+
 #ifdef __cplusplus
 }  // namespace relight::gpu
 #endif

@@ -80,6 +80,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     gpu::Context ctx(co);
     // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
     const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
+    const double read_bw = gpu::measure_shader_read_bandwidth(ctx, size_t(256) << 20, 5);
     gpu::GpuRelighter relighter(ctx, scene, t);
     gpu::GpuFrameOptions go;
     go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
@@ -111,6 +112,10 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::printf("  streaming bandwidth (device buffer copy, median of 5): %.2f GB/s\n", bw * 1e-9);
     std::printf("  F multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %.2fx the bound\n",
                 f_bytes * 1e-6, bound_ms, f_ms, bound_ms > 0 ? f_ms / bound_ms : 0.0);
+    const double read_bound_ms = read_bw > 0 ? f_bytes / read_bw * 1e3 : 0;
+    std::printf("  shader streaming read (stream.comp, 16-byte loads, median of 5): %.2f GB/s: F's bytes in %.3f ms,\n"
+                "    the F multiply = %.2fx that\n",
+                read_bw * 1e-9, read_bound_ms, read_bound_ms > 0 ? f_ms / read_bound_ms : 0.0);
     const double m_bytes = static_cast<double>(relighter.transfer().m_stream_bytes());
     const double m_ms = median(stages["M multiply"]);
     const double m_bound_ms = bw > 0 ? m_bytes / bw * 1e3 : 0;
@@ -125,6 +130,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     out["gpu_bandwidth_gbs"] = bw * 1e-9, out["gpu_f_bytes"] = f_bytes, out["gpu_f_ms"] = f_ms;
     out["gpu_f_bound_ms"] = bound_ms, out["gpu_m_bytes"] = m_bytes, out["gpu_m_ms"] = m_ms;
     out["gpu_m_bound_ms"] = m_bound_ms;
+    out["gpu_shader_read_gbs"] = read_bw * 1e-9, out["gpu_f_shader_read_ms"] = read_bound_ms;
     for (const auto& [name, v] : stages) out["gpu_stages"][name] = median(v);
   }
   if (o.cpu) {

@@ -22,17 +22,30 @@ uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / 
 struct RowUpload {
   std::vector<RowHeader> headers;
   std::vector<uint32_t> target_rows;
+  std::vector<uint32_t> padded;  // with pad4: the words, each row starting at a multiple of 4
 };
 
-RowUpload row_headers(const RowSet& rows, size_t targets) {
+// Row headers and target ranges; with pad4 (rows_cpu.comp reads four words per fetch) also a
+// copy of the words with every row padded to a multiple of four words with zero coefficients
+// (index 0, value +0, which add nothing: the coefficients of D' are finite).
+RowUpload row_headers(const RowSet& rows, size_t targets, bool pad4) {
   RowUpload u;
   u.headers.resize(rows.rows());
   u.target_rows.assign(targets + 1, 0);
+  if (pad4) u.padded.reserve(rows.words.size() + 3 * rows.rows());
   for (size_t r = 0; r < rows.rows(); ++r) {
     const RowInfo& ri = rows.info[r];
-    if (rows.wbegin[r + 1] > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit word offsets");
-    u.headers[r] = {static_cast<uint32_t>(rows.wbegin[r]), static_cast<uint32_t>(rows.wbegin[r + 1]),
-                    ri.channels, ri.target, ri.multiplier.x, ri.multiplier.y, ri.multiplier.z, 0};
+    uint64_t begin = rows.wbegin[r], end = rows.wbegin[r + 1];
+    if (pad4) {
+      begin = u.padded.size();
+      u.padded.insert(u.padded.end(), rows.words.begin() + static_cast<ptrdiff_t>(rows.wbegin[r]),
+                      rows.words.begin() + static_cast<ptrdiff_t>(rows.wbegin[r + 1]));
+      u.padded.resize((u.padded.size() + 3) / 4 * 4, 0u);
+      end = u.padded.size();
+    }
+    if (end > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit word offsets");
+    u.headers[r] = {static_cast<uint32_t>(begin), static_cast<uint32_t>(end), ri.channels, ri.target,
+                    ri.multiplier.x, ri.multiplier.y, ri.multiplier.z, 0};
     if (r > 0 && ri.target < rows.info[r - 1].target) throw Error("GPU: rows are not in target order");
     u.target_rows[ri.target + 1]++;
   }
@@ -61,17 +74,18 @@ struct GpuTransfer::Impl {
         rows(make_rows(c, t, texels)) {}
 
   // rows.comp or, where the context reads through texel buffers and every array fits, its
-  // texel variant (the same arithmetic; headers as two RGBA32UI texels).
+  // texel variant (the same arithmetic, one invocation per target; headers as two RGBA32UI
+  // texels, words four to an RGBA32UI texel, rows padded to multiples of four words).
   static ComputePipeline make_rows(const Context& c, const Transfer& t, bool& texel) {
     const size_t limit = c.max_texel_elements();
-    auto fits = [&](const RowSet& r) { return r.words.size() <= limit && 2 * r.rows() <= limit; };
+    auto fits = [&](const RowSet& r) { return (r.words.size() + 3 * r.rows()) / 4 <= limit && 2 * r.rows() <= limit; };
     texel = c.texel_loads() && fits(t.F) && fits(t.M) && t.gather.samples.size() <= limit &&
             static_cast<size_t>(t.view.width) * t.view.height < limit;
     if (!texel) return ComputePipeline(c, kRowsSpv, sizeof(kRowsSpv) / 4, 6, sizeof(RowsPush), "rows");
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT, u1 = VK_FORMAT_R32_UINT,
                    none = VK_FORMAT_UNDEFINED;
     return ComputePipeline(c, kRowsTexelSpv, sizeof(kRowsTexelSpv) / 4, 6, sizeof(RowsPush), "rows (texels)", 0,
-                           {u4, u1, f4, none, none, u1});
+                           {u4, u4, f4, none, none, u1});
   }
 };
 
@@ -119,13 +133,15 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::mak
   m.coef_dp = std::make_unique<Buffer>(ctx, m.N * v4, false);
   m.out = std::make_unique<Buffer>(ctx, m.pixels * v4, true);
 
-  RowUpload mu = row_headers(t.M, m.N), fu = row_headers(t.F, m.pixels);
+  RowUpload mu = row_headers(t.M, m.N, m.texels), fu = row_headers(t.F, m.pixels, m.texels);
   m.m_rows = static_cast<uint32_t>(t.M.rows());
   m.m_headers = upload(mu.headers.data(), mu.headers.size() * sizeof(RowHeader));
-  m.m_words = upload(t.M.words.data(), t.M.words.size() * 4);
+  const std::vector<uint32_t>& m_words = m.texels ? mu.padded : t.M.words;
+  m.m_words = upload(m_words.data(), m_words.size() * 4);
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
   m.f_headers = upload(fu.headers.data(), fu.headers.size() * sizeof(RowHeader));
-  m.f_words = upload(t.F.words.data(), t.F.words.size() * 4);
+  const std::vector<uint32_t>& f_words = m.texels ? fu.padded : t.F.words;
+  m.f_words = upload(f_words.data(), f_words.size() * 4);
   m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
 
   m.haar_d = m.haar.bind({m.nodes.get(), m.level_list.get(), m.d.get(), m.scratch.get(), m.coef_d.get()});
@@ -151,9 +167,11 @@ const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
 
 void GpuTransfer::record(Commands& cmd, bool multibounce) {
   Impl& m = *impl_;
-  // rows.comp: one subgroup per target.
+  // rows.comp: one subgroup per target (its texel variant: one invocation per target).
   const size_t per_group = std::max<size_t>(1, RELIGHT_WG / m.ctx.subgroup_size());
-  auto row_groups = [&](size_t targets) { return static_cast<uint32_t>((targets + per_group - 1) / per_group); };
+  auto row_groups = [&](size_t targets) {
+    return m.texels ? groups(targets) : static_cast<uint32_t>((targets + per_group - 1) / per_group);
+  };
   VkCommandBuffer cb = cmd.handle();
   // Each level reads the scaling coefficients the level below wrote (a barrier between levels).
   auto haar = [&](VkDescriptorSet set, const Buffer& in, const Buffer& coefs) {

@@ -1,6 +1,8 @@
 #include "gpu/vulkan.h"
 
 #include "common.h"
+#include "stream.spv.h"
+#include "stream_texel.spv.h"
 
 #include <algorithm>
 #include <cstring>
@@ -667,6 +669,40 @@ double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats) {
     cmd.submit_and_wait();
     double ms = cmd.timings().at(0).second;
     if (r > 0 && ms > 0) rates.push_back(2.0 * bytes / (ms * 1e-3));  // first run warms up
+  }
+  if (rates.empty()) return 0;
+  std::sort(rates.begin(), rates.end());
+  return rates[rates.size() / 2];
+}
+
+double measure_shader_read_bandwidth(const Context& ctx, size_t bytes, int repeats) {
+  static_assert(sizeof(StreamPush) == 16);
+  constexpr uint32_t kPerLane = 16;  // the best of 1-1024 on lavapipe (grid-strided)
+  const bool texel = ctx.texel_loads();
+  size_t texels = bytes / 16;
+  if (texel) texels = std::min<size_t>(texels, ctx.max_texel_elements());
+  const uint32_t groups = static_cast<uint32_t>(texels / (size_t(RELIGHT_WG) * kPerLane));
+  if (groups == 0) return 0;
+  texels = size_t(groups) * RELIGHT_WG * kPerLane;
+  Buffer in(ctx, texels * 16, false), out(ctx, size_t(groups) * RELIGHT_WG * 4, false);
+  ComputePipeline pipe = texel ? ComputePipeline(ctx, kStreamTexelSpv, sizeof(kStreamTexelSpv) / 4, 2,
+                                                 sizeof(StreamPush), "stream (texels)", 0,
+                                                 {VK_FORMAT_R32G32B32A32_UINT, VK_FORMAT_UNDEFINED})
+                               : ComputePipeline(ctx, kStreamSpv, sizeof(kStreamSpv) / 4, 2, sizeof(StreamPush),
+                                                 "stream");
+  VkDescriptorSet set = pipe.bind({&in, &out});
+  const StreamPush push{kPerLane, 0, 0, 0};
+  std::vector<double> rates;
+  for (int r = 0; r < repeats + 1; ++r) {
+    Commands cmd(ctx, 4);
+    VkCommandBuffer cb = cmd.begin();
+    if (r == 0) vkCmdFillBuffer(cb, in.handle(), 0, VK_WHOLE_SIZE, 0x3c003c00u), cmd.barrier();
+    cmd.timestamp("start");
+    pipe.dispatch(cb, set, &push, groups);
+    cmd.timestamp("read");
+    cmd.submit_and_wait();
+    const double ms = cmd.timings().at(0).second;
+    if (r > 0 && ms > 0) rates.push_back(static_cast<double>(texels) * 16 / (ms * 1e-3));  // bytes read
   }
   if (rates.empty()) return 0;
   std::sort(rates.begin(), rates.end());

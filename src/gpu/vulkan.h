@@ -217,6 +217,11 @@ class Sampler {
 // Streaming bandwidth as the device sees it: median of `repeats` copies of a `bytes`-sized
 // device-local buffer, timed with GPU timestamps; returns bytes moved (read + write) per second.
 double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats);
+// The fastest a compute shader on this device streams memory in: median of `repeats` passes
+// of stream.comp over `bytes` (16-byte loads, through texel buffers where the context reads
+// that way); returns bytes read per second. On CPU devices (lavapipe) this is well below the
+// copy bandwidth: shader loads are per-lane gathers.
+double measure_shader_read_bandwidth(const Context& ctx, size_t bytes, int repeats);
 
 // Records one command buffer, submits it and waits. Timestamps mark named stages.
 class Commands {
