@@ -110,36 +110,43 @@ struct GpuPoint {
 
 // direct.comp bindings and push constants.
 #define DIRECT_BIND_POINTS 0
-#define DIRECT_BIND_LIGHTS 1
+#define DIRECT_BIND_LIGHTS 1  // the general shader's lights (GpuLight[])
 #define DIRECT_BIND_NODES 2
 #define DIRECT_BIND_TRIS 3
 #define DIRECT_BIND_OUTPUT 4
 #define DIRECT_BIND_VIEWS 5  // uniform block of ShadowView[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT]
-#define DIRECT_BIND_MAPS 6   // sampler2DArray: the light slot's depth maps (a set per slot)
+#define DIRECT_BIND_FUSED 6  // uniform block of FusedLight[RELIGHT_CACHE_SLOTS]: the lights a fused pass shades
+#define DIRECT_BIND_MAPS 7   // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
 // How direct.comp decides visibility.
 #define SHADOW_NONE 0u  // unshadowed
 #define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)
-#define SHADOW_MAPS 2u  // the light slot's depth maps, rendered by the raster pipeline
-// Specialization constants of direct.comp (constant_id), set per dispatch by relighter_gpu.cpp;
-// the defaults (RELIGHT_ANY) give the general shader that reads every choice at run time.
+#define SHADOW_MAPS 2u  // the light's depth maps, rendered by the raster pipeline
+// Specialization constants of direct.comp (constant_id), set per dispatch by relighter_gpu.cpp.
+// A fused pass shades DIRECT_SPEC_FUSED lights (1..RELIGHT_CACHE_SLOTS: the cached lights that
+// changed) in one dispatch, each light fixed in the variant (its type, shadow technique and view
+// count), so a point is loaded once for all of them and the code a light cannot reach is
+// compiled out. DIRECT_SPEC_FUSED = 0 (the default) is the general shader: lights from the
+// light buffer, every choice read at run time (more enabled lights than cache slots).
 #define RELIGHT_ANY 0xffffffffu
-#define DIRECT_SPEC_LIGHT 0     // LIGHT_* of pc.light (the one light shaded), or ANY: lights from the buffer
-#define DIRECT_SPEC_SHADOWS 1   // SHADOW_* for that light, or ANY: pc.shadows where a light casts shadows
-#define DIRECT_SPEC_SPECULAR 2  // 0: no point shaded has a specular lobe; otherwise 1
-#define DIRECT_SPEC_FACES 3     // shadow maps: the light's views (1 or 6), or ANY: pc.faces
+#define DIRECT_SPEC_SPECULAR 0     // 0: no point shaded has a specular lobe; otherwise 1
+#define DIRECT_SPEC_FUSED 1        // lights in the fused pass, or 0: the general shader
+#define DIRECT_SPEC_FUSED_LIGHT 2  // fused light j: constant_id 2 + 3j its LIGHT_*, 3 + 3j its
+                                   // SHADOW_*, 4 + 3j its shadow views (1 or 6)
+#define DIRECT_SPEC_COUNT (DIRECT_SPEC_FUSED_LIGHT + 3 * RELIGHT_CACHE_SLOTS)
 struct DirectPush {
-  uint count;       // points
-  uint lights;      // lights [light_first, light_first + lights) of the light buffer
-  uint rect_side;   // rect lights: rect_side^2 jittered samples
-  uint shadows;     // SHADOW_NONE, SHADOW_RAYS or SHADOW_MAPS (with lights = 1: the slot light_first's maps)
-  float eps;        // RayTracer's scene-scale offset
-  uint light_first;
-  uint out_offset;  // output index of point 0 (a light's slot in the per-light cache)
+  uint count;      // points
+  uint lights;     // general shader: lights [0, lights) of the light buffer
+  uint rect_side;  // rect lights: rect_side^2 jittered samples
+  uint shadows;    // general shader: SHADOW_NONE or SHADOW_RAYS for the lights that cast shadows
+  float eps;       // RayTracer's scene-scale offset
+  uint pad0, pad1, pad2;
+};
+struct FusedLight {
+  GpuLight light;   // at unit radiance (scaled = 1); its type also fixed by the variant
+  uint slot;        // its cache slot: the output of point i goes to slot * count + i
+  uint view_first;  // shadow maps: its first ShadowView
   uint map_size;    // shadow maps: texels per side
-  uint view_first;  // shadow maps: the light's first ShadowView
-  uint faces;       // shadow maps: the light's views (6: a cube; 1: one perspective or orthographic view)
-  uint pad0, pad1;
-  GpuLight light;   // with DIRECT_SPEC_LIGHT set: the light shaded (uniform: no per-point loads)
+  uint pad;
 };
 
 // Shadow maps (shadow.vert renders them; direct.comp reads them). A point light (or a spot

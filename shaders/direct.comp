@@ -1,8 +1,9 @@
 #version 450
 // Shadowed direct light at view samples (full BRDF towards the fixed eye) or gather samples
 // (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored.
-// Visibility from the light slot's shadow maps (rendered by shadow.vert) or, as the
-// fallback, shadow rays traversing the flat BVH of src/gpu/bvh.h.
+// Visibility from the light's shadow maps (rendered by shadow.vert) or, as the fallback,
+// shadow rays traversing the flat BVH of src/gpu/bvh.h. A fused variant shades every changed
+// cached light in one pass, each into its cache slot; the general shader sums every light.
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
 
@@ -10,19 +11,25 @@ layout(local_size_x = RELIGHT_WG) in;
 struct Node { vec3 lo; uint index; vec3 hi; uint count; };
 struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
-layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps;
+layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps[RELIGHT_CACHE_SLOTS];
 layout(push_constant) uniform Push { DirectPush pc; };
-// Shadow views: a uniform block (uniform loads, no per-point ones).
+// Shadow views and the fused lights: uniform blocks (uniform loads, no per-point ones).
 layout(std140, binding = DIRECT_BIND_VIEWS) uniform Views {
   ShadowView views[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT];
 };
-// Specialization (DIRECT_SPEC_* in common.h): a variant for one light type, one shadow
-// technique, one view count, with or without specular lobes, keeps only the code it needs.
-layout(constant_id = DIRECT_SPEC_LIGHT) const uint kLight = RELIGHT_ANY;
-layout(constant_id = DIRECT_SPEC_SHADOWS) const uint kShadows = RELIGHT_ANY;
+layout(std140, binding = DIRECT_BIND_FUSED) uniform Fused { FusedLight fused[RELIGHT_CACHE_SLOTS]; };
+// Specialization (DIRECT_SPEC_* in common.h).
 layout(constant_id = DIRECT_SPEC_SPECULAR) const uint kSpecular = 1u;
-layout(constant_id = DIRECT_SPEC_FACES) const uint kFaces = RELIGHT_ANY;
-#define LIGHT_IS(l, T) (kLight == RELIGHT_ANY ? (l).type == (T) : kLight == (T))
+layout(constant_id = DIRECT_SPEC_FUSED) const uint kFused = 0u;
+#define FUSED_CONSTANTS(J)                                                                    \
+  layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J) const uint kType##J = LIGHT_POINT;    \
+  layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J + 1) const uint kShadows##J = SHADOW_NONE; \
+  layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J + 2) const uint kFaces##J = 1u;
+#if RELIGHT_CACHE_SLOTS != 8
+#error "direct.comp declares and shades eight fused lights"
+#endif
+FUSED_CONSTANTS(0) FUSED_CONSTANTS(1) FUSED_CONSTANTS(2) FUSED_CONSTANTS(3)
+FUSED_CONSTANTS(4) FUSED_CONSTANTS(5) FUSED_CONSTANTS(6) FUSED_CONSTANTS(7)
 #define ANY_SPECULAR (kSpecular != 0u)
 #ifdef RELIGHT_TEXEL
 // The texel-buffer variant (CPU devices, see ComputePipeline): the same arrays read as
@@ -121,12 +128,12 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
 // by major axis), the point moved off its surface along ng by 1.5 texels of that view (normal
 // offset: no acne at grazing angles, where a constant depth bias is not enough), a one-texel
 // depth bias, and 2x2 bilinear percentage-closer filtering of the comparisons.
-float map_visibility(GpuPoint q, vec3 wi) {
-  uint first = pc.view_first;
-  ShadowView v = views[first];
+// (faces: the light's view count, fixed by the variant.)
+float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, uint faces, GpuPoint q, vec3 wi) {
+  ShadowView v = views[view_first];
   vec3 ng = dot(q.ng, wi) >= 0.0 ? q.ng : -q.ng;
   vec3 d = q.p - v.eye;
-  if (kFaces == RELIGHT_ANY ? pc.faces == 6u : kFaces == 6u) {
+  if (faces == 6u) {
     vec3 a = abs(d);
     // The face of the major axis, built as add_cube() (shadow_maps.cpp) builds it: forward
     // that axis, up +Y (+Z for the +-Y faces), right = cross(up, forward); eye, planes and
@@ -139,7 +146,7 @@ float map_visibility(GpuPoint q, vec3 wi) {
     v.right = cross(v.up, v.forward);
     v.layer += 2u * axis + (major >= 0.0 ? 0u : 1u);
   }
-  const float size = float(pc.map_size);
+  const float size = float(map_size);
   float depth = max(dot(d, v.forward), v.near_plane);
   float texel = 2.0 * (v.half_size > 0.0 ? v.half_size : depth / length(v.right)) / size;
   d += ng * (1.5 * texel);
@@ -154,13 +161,19 @@ float map_visibility(GpuPoint q, vec3 wi) {
   // The 2x2 texels from i0 in one gather (sampled at their shared corner, so the footprint is
   // exactly i0..i0+1; clamp-to-edge as the texel indices would be clamped): w (i0, j0),
   // z (i0+1, j0), x (i0, j0+1), y (i0+1, j0+1).
-  vec4 stored = textureGather(maps, vec3((i0 + 1.0) / size, float(v.layer)));
+  vec4 stored = textureGather(light_maps, vec3((i0 + 1.0) / size, float(v.layer)));
   vec4 lit = vec4(lessThanEqual(stored, vec4(shadow_stored(v, max(dist, v.near_plane)))));
   return mix(mix(lit.w, lit.z, f.x), mix(lit.x, lit.y, f.x), f.y);
 }
 
+// A light's shadow technique and, with shadow maps, where its maps are.
+struct Visibility {
+  uint technique;  // SHADOW_*
+  uint view_first, map_size, faces;
+};
+
 // direct_from_light() for one light sample.
-vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
+vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b, float u0, float u1) {
   vec3 wi, li;
   float dist;
   if (!sample_light(l, q.p, u0, u1, wi, dist, li)) return vec3(0.0);
@@ -169,37 +182,54 @@ vec3 direct_from_light(GpuLight l, GpuPoint q, Brdf b, float u0, float u1) {
   vec3 f = brdf_eval(b, q.ns, q.wo, wi);
   if (max_component(f) <= 0.0) return vec3(0.0);
   float visible = 1.0;
-  uint shadows = kShadows != RELIGHT_ANY ? kShadows : l.shadows != 0u ? pc.shadows : SHADOW_NONE;
-  if (shadows == SHADOW_RAYS) {
+  if (vis.technique == SHADOW_RAYS) {
     float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
     if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
-  } else if (shadows == SHADOW_MAPS) {
-    visible = map_visibility(q, wi);
+  } else if (vis.technique == SHADOW_MAPS) {
+    visible = map_visibility(light_maps, vis.view_first, vis.map_size, vis.faces, q, wi);
     if (visible <= 0.0) return vec3(0.0);
   }
   return f * li * (cos_i * visible);
 }
 
+// direct_from_light() averaged over the light's samples (rect lights: rect_side^2 jittered).
+vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b) {
+  uint side = LIGHT_IS(l, LIGHT_RECT) ? pc.rect_side : 1u;
+  vec3 acc = vec3(0.0);
+  for (uint s = 0u; s < side * side; ++s) {
+    vec2 j = light_jitter(q.id, l.index, s);
+    float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
+    acc += direct_from_light(l, vis, light_maps, q, b, u0, u1);
+  }
+  return acc / float(side * side);
+}
+
+// Fused light J: its type and technique are constants of the variant (the light's own type
+// field is replaced by it, so every LIGHT_IS folds), its cache slot and maps uniform.
+#define SHADE_FUSED(J)                                                                 \
+  if (kFused > J) {                                                                    \
+    FusedLight f = fused[J];                                                           \
+    f.light.type = kType##J;                                                           \
+    Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J);     \
+    radiance[f.slot * pc.count + i] = vec4(shade(f.light, vis, maps[J], q, b), 0.0);   \
+  }
+
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
   GpuPoint q = load_point(i);
-  vec3 sum = vec3(0.0);
   Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
-  for (uint k = pc.light_first; k < pc.light_first + pc.lights; ++k) {
-    GpuLight l;
-    if (kLight == RELIGHT_ANY)
-      l = load_light(k);
-    else
-      l = pc.light;
-    uint side = LIGHT_IS(l, LIGHT_RECT) ? pc.rect_side : 1u;
-    vec3 acc = vec3(0.0);
-    for (uint s = 0u; s < side * side; ++s) {
-      vec2 j = light_jitter(q.id, l.index, s);
-      float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
-      acc += direct_from_light(l, q, b, u0, u1);
+  if (kFused == 0u) {
+    // The general shader: every light of the buffer, summed (shadow rays or none).
+    vec3 sum = vec3(0.0);
+    for (uint k = 0u; k < pc.lights; ++k) {
+      GpuLight l = load_light(k);
+      Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u);
+      sum += shade(l, vis, maps[0], q, b);
     }
-    sum += acc / float(side * side);
+    radiance[i] = vec4(sum, 0.0);
+    return;
   }
-  radiance[pc.out_offset + i] = vec4(sum, 0.0);
+  SHADE_FUSED(0) SHADE_FUSED(1) SHADE_FUSED(2) SHADE_FUSED(3)
+  SHADE_FUSED(4) SHADE_FUSED(5) SHADE_FUSED(6) SHADE_FUSED(7)
 }

@@ -1,7 +1,9 @@
 #include "gpu/relighter_gpu.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 #include "common.h"
 #include "composite.spv.h"
@@ -18,7 +20,8 @@ namespace relight::gpu {
 
 static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
-static_assert(sizeof(DirectPush) == 128);  // Vulkan's guaranteed push-constant space
+static_assert(sizeof(DirectPush) == 32);
+static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
@@ -51,9 +54,10 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view sample (pixels + 1)
   std::unique_ptr<Buffer> view_cache, gather_cache;
+  std::unique_ptr<Buffer> fused;  // FusedLight[kCacheSlots]: the lights of this frame's fused pass
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
-  // One pair per cache slot: they bind the slot's shadow maps.
-  VkDescriptorSet view_cache_set[kCacheSlots] = {}, gather_cache_set[kCacheSlots] = {};
+  // The fused pass's sets (output: the caches); map element j is fused light j's maps.
+  VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
   VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
   // What each cache slot holds: the light (as uploaded) and the frame settings it was made with.
   // Slots are keyed by the light's index in the scene's list, so disabling one light does not
@@ -122,12 +126,14 @@ struct GpuRelighter::Impl {
     // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
     texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
-    const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS;
+    const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED;
+    static_assert(DIRECT_BIND_MAPS == 7);  // after the 7 buffer bindings
     if (!texel)
-      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 6, sizeof(DirectPush), "direct", 1, {}, uniforms);
+      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 7, sizeof(DirectPush), "direct", kCacheSlots, {},
+                             uniforms);
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT;
-    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 6, sizeof(DirectPush), "direct (texels)", 1,
-                           {u4, u4, u4, u4, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED}, uniforms);
+    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 7, sizeof(DirectPush), "direct (texels)",
+                           kCacheSlots, {u4, u4, u4, u4}, uniforms);
   }
 };
 
@@ -220,9 +226,10 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     m.placeholder->to_placeholder(once.begin());
     once.submit_and_wait();
   }
+  m.fused = std::make_unique<Buffer>(ctx, kCacheSlots * sizeof(FusedLight), true);
   auto direct_set = [&](const Buffer* points, const Buffer* out) {
-    VkDescriptorSet set = m.direct.bind({points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views});
-    m.direct.set_image(set, 0, m.placeholder->view(), m.sampler->handle());
+    VkDescriptorSet set = m.direct.bind({points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get()});
+    for (uint32_t j = 0; j < kCacheSlots; ++j) m.direct.set_image(set, j, m.placeholder->view(), m.sampler->handle());
     return set;
   };
   m.view_set = direct_set(m.view_points.get(), m.view_direct.get());
@@ -230,10 +237,8 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get()});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
-  for (uint32_t s = 0; s < kCacheSlots; ++s) {
-    m.view_cache_set[s] = direct_set(m.view_points.get(), m.view_cache.get());
-    m.gather_cache_set[s] = direct_set(m.gather_points.get(), m.gather_cache.get());
-  }
+  m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get());
+  m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get());
   m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
@@ -297,7 +302,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   } else if (nl > kCacheSlots) {
     // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
     m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
-    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0, 0, 0, 0, 0, {}};
+    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0};
     cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get()},
              {m.view_direct.get(), &m.transfer.d_buffer()});
     m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
@@ -333,9 +338,6 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       m.slots[best].valid = false;
     }
     // Shade at unit radiance; re-shadow only the lights whose geometry changed.
-    GpuLight slot_lights[kCacheSlots];
-    std::memset(slot_lights, 0, sizeof slot_lights);
-    for (uint32_t s = 0; s < kCacheSlots; ++s) slot_lights[s] = m.slots[s].light;
     float scale[kCacheSlots * 4];
     std::vector<uint32_t> recompute;
     for (uint32_t k = 0; k < nl; ++k) {
@@ -351,11 +353,9 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       slot.rect_side = side;
       slot.shadows = shadows;
       slot.last_used = m.frame;
-      slot_lights[s] = unit;
       scale[4 * k + 0] = gl[k].scaled[0], scale[4 * k + 1] = gl[k].scaled[1];
       scale[4 * k + 2] = gl[k].scaled[2], scale[4 * k + 3] = static_cast<float>(s);
     }
-    m.lights->upload(slot_lights, sizeof slot_lights);
     m.scales->upload(scale, nl * 16);
     // Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot,
     // or exceed the device's framebuffer layers, falls back to rays).
@@ -377,8 +377,6 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       if (!slot.maps || slot.maps->size() != plan.size || slot.maps->layers() != plan.layers()) {
         slot.maps.reset();
         slot.maps = std::make_unique<DepthLayers>(m.ctx, plan.size, plan.layers());
-        m.direct.set_image(m.view_cache_set[s], 0, slot.maps->view(), m.sampler->handle());
-        m.direct.set_image(m.gather_cache_set[s], 0, slot.maps->view(), m.sampler->handle());
       }
       slot.faces = plan.faces;
       m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
@@ -387,29 +385,56 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");
-    // The changed lights write disjoint slots of the caches: one pass.
-    cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get(), views_buffer},
-             {m.view_cache.get(), m.gather_cache.get()});
+    // The changed lights, all in one fused pass (DIRECT_SPEC_FUSED): each point is loaded
+    // once and shaded for every one of them, each light's code specialized (type, shadow
+    // technique, view count), each writing its own cache slot. Sorted by that specialization,
+    // so the same kinds of lights give the same variant whichever slots they hold.
+    struct Fuse {
+      uint32_t type, technique, faces, slot;
+      bool operator<(const Fuse& o) const {
+        return std::tie(type, technique, faces, slot) < std::tie(o.type, o.technique, o.faces, o.slot);
+      }
+    };
+    std::vector<Fuse> fuse;
     for (uint32_t s : recompute) {
       const Impl::Slot& slot = m.slots[s];
-      // A shader variant for this light's type and shadows (DIRECT_SPEC_*), the light itself
-      // in the push constants.
       const uint32_t visibility = slot.light.shadows ? technique[s] : SHADOW_NONE;
-      DirectPush dp{static_cast<uint32_t>(m.views), 1, side, visibility, m.eps, s,
-                    s * static_cast<uint32_t>(m.views), 0, 0, 0, 0, 0, slot.light};
-      if (visibility == SHADOW_MAPS) {
-        dp.map_size = slot.maps->size();
-        dp.view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
-        dp.faces = slot.faces;
+      fuse.push_back({slot.light.type, visibility, visibility == SHADOW_MAPS ? slot.faces : 1u, s});
+    }
+    std::sort(fuse.begin(), fuse.end());
+    FusedLight fl[kCacheSlots];
+    std::memset(fl, 0, sizeof fl);
+    std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
+    spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
+    spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
+    for (uint32_t j = 0; j < kCacheSlots; ++j) {
+      uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
+      c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
+      VkImageView maps_view = m.placeholder->view();
+      if (j < fuse.size()) {
+        const Impl::Slot& slot = m.slots[fuse[j].slot];
+        c[0] = fuse[j].type, c[1] = fuse[j].technique, c[2] = fuse[j].faces;
+        fl[j].light = slot.light;
+        fl[j].slot = fuse[j].slot;
+        if (fuse[j].technique == SHADOW_MAPS) {
+          fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * fuse[j].slot;
+          fl[j].map_size = slot.maps->size();
+          maps_view = slot.maps->view();
+        }
       }
-      std::vector<uint32_t> spec = {slot.light.type, visibility, m.view_specular,
-                                    visibility == SHADOW_MAPS ? slot.faces : RELIGHT_ANY};
-      m.direct.dispatch(cb, m.view_cache_set[s], &dp, groups(m.views), spec);
+      m.direct.set_image(m.view_cache_set, j, maps_view, m.sampler->handle());
+      m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
+    }
+    if (!fuse.empty()) {
+      m.fused->upload(fl, sizeof fl);
+      cmd.pass({m.view_points.get(), m.gather_points.get(), m.nodes.get(), m.tris.get(), views_buffer, m.fused.get()},
+               {m.view_cache.get(), m.gather_cache.get()});
+      DirectPush dp{static_cast<uint32_t>(m.views), 0, side, SHADOW_NONE, m.eps, 0, 0, 0};
+      m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views), spec);
       dp.count = static_cast<uint32_t>(m.gathers);
-      dp.out_offset = s * static_cast<uint32_t>(m.gathers);
       spec[DIRECT_SPEC_SPECULAR] = 0;  // gather points are Lambertian
-      m.direct.dispatch(cb, m.gather_cache_set[s], &dp, groups(m.gathers), spec);
-      ++m.relit;
+      m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers), spec);
+      m.relit = static_cast<uint32_t>(fuse.size());
     }
     cmd.timestamp("direct light (changed lights)");
     SumPush sp{static_cast<uint32_t>(m.views), nl, 0, 0};

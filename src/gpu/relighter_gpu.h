@@ -19,9 +19,10 @@
 
 namespace relight::gpu {
 
-// Lights whose per-light contributions are kept between frames (up to this many enabled
-// lights are shaded one by one, each by a specialized shader variant; with more, every light
-// is shaded every frame by the general shader).
+// Lights whose per-light contributions are kept between frames (with up to this many enabled
+// lights, the ones that changed are shaded together in one fused pass, by a shader variant
+// specialized for their types and shadow techniques; with more, every light is shaded every
+// frame by the general shader).
 inline constexpr uint32_t kLightCacheSlots = 8;
 
 enum class ShadowTechnique { Auto, Maps, Rays };
@@ -66,8 +67,8 @@ class GpuRelighter {
   uint32_t lights_mapped() const;
   // Whether the direct-light pass reads its arrays through texel buffers (Context::texel_loads).
   bool texel_loads() const;
-  // Specialized variants of the direct-light shader compiled so far (one per light type,
-  // shadow technique and view count seen, for view and gather points).
+  // Specialized variants of the direct-light shader compiled so far (one per combination of
+  // changed lights' types, shadow techniques and view counts seen, for view and gather points).
   size_t direct_variants() const;
 
  private:
