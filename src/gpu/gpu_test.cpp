@@ -266,6 +266,29 @@ TEST(GpuRelighter, MatchesCpuWithMoreLightsThanCacheSlots) {
                  });
 }
 
+// Exactly as many lights as cache slots, every light type, shadow maps (rays for the rect
+// lights) and one light without shadows: all of them shaded by one fused pass, each light
+// specialized in it (fused lights 0..7), against the CPU path.
+TEST(GpuRelighter, MatchesCpuWithEveryCacheSlotInOneFusedPass) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Maps, false,
+                 gpu::Loads::Auto, [](Scene& scene) {
+                   const std::vector<Light> base = scene.lights;
+                   for (int k = 0; scene.lights.size() + 1 < gpu::kLightCacheSlots; ++k) {
+                     Light l = base[k % base.size()];
+                     l.position = l.position + Vec3(0.03f * (k % 3) - 0.03f, -0.02f * (k % 2), 0.02f * (k % 4));
+                     l.intensity *= 0.5f;
+                     l.shadows = k != 2;
+                     scene.lights.push_back(l);
+                   }
+                   Light sun;
+                   sun.type = Light::Type::Directional;
+                   sun.direction = normalize(Vec3(0.3f, -1, 0.4f));
+                   sun.intensity = 0.5f;
+                   scene.lights.push_back(sun);
+                   ASSERT_EQ(scene.lights.size(), gpu::kLightCacheSlots);
+                 });
+}
+
 // Raster shadow maps (cube maps for the point lights, a perspective map for the spots, an
 // orthographic one for the sun) against Embree's shadow rays.
 TEST(GpuRelighter, ShadowMapsMatchCpuOnTheCornellBox) {
