@@ -22,27 +22,25 @@ uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / 
 struct RowUpload {
   std::vector<RowHeader> headers;
   std::vector<uint32_t> target_rows;
-  std::vector<uint32_t> padded;  // with pad4: the words, each row starting at a multiple of 4
+  uint64_t words = 0;  // words uploaded (with pad4: the padded rows)
 };
 
-// Row headers and target ranges; with pad4 (rows_cpu.comp reads four words per fetch) also a
-// copy of the words with every row padded to a multiple of four words with zero coefficients
-// (index 0, value +0, which add nothing: the coefficients of D' are finite).
+// Row headers and target ranges. With pad4 (the texel variant of rows.comp reads four words a
+// fetch), every row starts at a multiple of four words and is padded to one with zero
+// coefficients (index 0, value +0, which add nothing: the coefficients of D' are finite);
+// write_words() lays the words out that way.
 RowUpload row_headers(const RowSet& rows, size_t targets, bool pad4) {
   RowUpload u;
   u.headers.resize(rows.rows());
   u.target_rows.assign(targets + 1, 0);
-  if (pad4) u.padded.reserve(rows.words.size() + 3 * rows.rows());
   for (size_t r = 0; r < rows.rows(); ++r) {
     const RowInfo& ri = rows.info[r];
     uint64_t begin = rows.wbegin[r], end = rows.wbegin[r + 1];
     if (pad4) {
-      begin = u.padded.size();
-      u.padded.insert(u.padded.end(), rows.words.begin() + static_cast<ptrdiff_t>(rows.wbegin[r]),
-                      rows.words.begin() + static_cast<ptrdiff_t>(rows.wbegin[r + 1]));
-      u.padded.resize((u.padded.size() + 3) / 4 * 4, 0u);
-      end = u.padded.size();
+      begin = u.words;
+      end = begin + (rows.wbegin[r + 1] - rows.wbegin[r] + 3) / 4 * 4;
     }
+    u.words = end;
     if (end > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit word offsets");
     u.headers[r] = {static_cast<uint32_t>(begin), static_cast<uint32_t>(end), ri.channels, ri.target,
                     ri.multiplier.x, ri.multiplier.y, ri.multiplier.z, 0};
@@ -51,6 +49,14 @@ RowUpload row_headers(const RowSet& rows, size_t targets, bool pad4) {
   }
   for (size_t t = 0; t < targets; ++t) u.target_rows[t + 1] += u.target_rows[t];
   return u;
+}
+
+// The rows' words at the offsets of `u`'s headers, zeros between.
+void write_words(const RowSet& rows, const RowUpload& u, uint32_t* dst) {
+  std::memset(dst, 0, u.words * 4);
+  for (size_t r = 0; r < rows.rows(); ++r)
+    std::memcpy(dst + u.headers[r].word_begin, rows.words.data() + rows.wbegin[r],
+                (rows.wbegin[r + 1] - rows.wbegin[r]) * 4);
 }
 }  // namespace
 
@@ -136,12 +142,16 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::mak
   RowUpload mu = row_headers(t.M, m.N, m.texels), fu = row_headers(t.F, m.pixels, m.texels);
   m.m_rows = static_cast<uint32_t>(t.M.rows());
   m.m_headers = upload(mu.headers.data(), mu.headers.size() * sizeof(RowHeader));
-  const std::vector<uint32_t>& m_words = m.texels ? mu.padded : t.M.words;
-  m.m_words = upload(m_words.data(), m_words.size() * 4);
+  auto upload_words = [&](const RowSet& rows, const RowUpload& u) {
+    auto b = std::make_unique<Buffer>(ctx, u.words * 4, false);
+    b->upload_fill(u.words * 4, [&](void* p) { write_words(rows, u, static_cast<uint32_t*>(p)); });
+    uploaded_ += u.words * 4;
+    return b;
+  };
+  m.m_words = upload_words(t.M, mu);
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
   m.f_headers = upload(fu.headers.data(), fu.headers.size() * sizeof(RowHeader));
-  const std::vector<uint32_t>& f_words = m.texels ? fu.padded : t.F.words;
-  m.f_words = upload(f_words.data(), f_words.size() * 4);
+  m.f_words = upload_words(t.F, fu);
   m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
 
   m.haar_d = m.haar.bind({m.nodes.get(), m.level_list.get(), m.d.get(), m.scratch.get(), m.coef_d.get()});

@@ -343,6 +343,21 @@ void Buffer::upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset) {
   staged_copy(ctx_, staging.handle(), buffer_, bytes);
 }
 
+void Buffer::upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill) {
+  if (bytes > size_) throw Error("Vulkan: upload larger than the buffer");
+  if (bytes == 0) return;
+  if (host_visible_) {
+    void* p;
+    RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, 0, bytes, 0, &p));
+    fill(p);
+    vkUnmapMemory(ctx_.device(), memory_);
+    return;
+  }
+  Buffer staging(ctx_, bytes, true);
+  staging.upload_fill(bytes, fill);
+  staged_copy(ctx_, staging.handle(), buffer_, bytes);
+}
+
 void Buffer::download(void* data, VkDeviceSize bytes) const {
   if (bytes > size_) throw Error("Vulkan: download larger than the buffer");
   if (bytes == 0) return;

@@ -5,6 +5,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <map>
 #include <memory>
@@ -109,6 +110,9 @@ class Buffer {
   VkBuffer handle() const { return buffer_; }
   VkDeviceSize size() const { return size_; }
   void upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset = 0);  // blocking
+  // The same, `fill` writing the first `bytes` straight into the mapped (staging) memory: no
+  // host copy of data that is made only to be uploaded.
+  void upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill);
   void download(void* data, VkDeviceSize bytes) const;  // blocking
   // A view of the whole buffer as texels of `format` (made once per format, owned here);
   // throws when the buffer has more texels than the device's maxTexelBufferElements.
