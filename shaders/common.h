@@ -127,7 +127,6 @@ struct GpuPoint {
 // count), so a point is loaded once for all of them and the code a light cannot reach is
 // compiled out. DIRECT_SPEC_FUSED = 0 (the default) is the general shader: lights from the
 // light buffer, every choice read at run time (more enabled lights than cache slots).
-#define RELIGHT_ANY 0xffffffffu
 #define DIRECT_SPEC_SPECULAR 0     // 0: no point shaded has a specular lobe; otherwise 1
 #define DIRECT_SPEC_FUSED 1        // lights in the fused pass, or 0: the general shader
 #define DIRECT_SPEC_FUSED_LIGHT 2  // fused light j: constant_id 2 + 3j its LIGHT_*, 3 + 3j its
@@ -182,11 +181,10 @@ struct ShadowPush {
 #define SUM_BIND_CACHE 0
 #define SUM_BIND_OUTPUT 1
 #define SUM_BIND_SCALES 2  // uniform block: vec4 scales[RELIGHT_CACHE_SLOTS]
-#define SUM_SPEC_LIGHTS 0  // specialization constant: lights summed, or RELIGHT_ANY (pc.lights)
+#define SUM_SPEC_LIGHTS 0  // specialization constant: the lights summed (every dispatch sets it)
 struct SumPush {
   uint count;
-  uint lights;
-  uint pad0, pad1;
+  uint pad0, pad1, pad2;
 };
 
 // composite.comp: pixel = mean of its S sub-samples' direct + indirect.

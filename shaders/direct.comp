@@ -194,7 +194,7 @@ vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, Gp
 
 // direct_from_light() averaged over the light's samples (rect lights: rect_side^2 jittered).
 vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b) {
-  uint side = LIGHT_IS(l, LIGHT_RECT) ? pc.rect_side : 1u;
+  uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
   vec3 acc = vec3(0.0);
   for (uint s = 0u; s < side * side; ++s) {
     vec2 j = light_jitter(q.id, l.index, s);
@@ -205,7 +205,7 @@ vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Br
 }
 
 // Fused light J: its type and technique are constants of the variant (the light's own type
-// field is replaced by it, so every LIGHT_IS folds), its cache slot and maps uniform.
+// field is replaced by it, so every type test folds), its cache slot and maps uniform.
 #define SHADE_FUSED(J)                                                                 \
   if (kFused > J) {                                                                    \
     FusedLight f = fused[J];                                                           \

@@ -40,6 +40,14 @@ layout(std430, binding = ROWS_BIND_TARGET_ROWS) readonly buffer TargetRows { uin
 RowHeader header(uint r) { return rows[r]; }
 #endif
 
+// Target t's result: indirect radiance (clamped at 0) or D' (the addend plus the sum).
+void store(uint t, vec3 total) {
+  if (pc.clamp_negative != 0u)
+    result[t] = vec4(max(total, vec3(0.0)), 0.0);
+  else
+    result[t] = vec4(addend[t].xyz + total, 0.0);
+}
+
 #ifdef RELIGHT_TEXEL
 // CPU devices: one invocation per target, each walking its own rows (CSR-scalar), four words
 // a fetch (each row padded to a multiple of four words with zero coefficients on upload): a
@@ -69,10 +77,7 @@ void main() {
     }
     total += acc * vec3(h.mr, h.mg, h.mb);
   }
-  if (pc.clamp_negative != 0u)
-    result[t] = vec4(max(total, vec3(0.0)), 0.0);
-  else
-    result[t] = vec4(addend[t].xyz + total, 0.0);
+  store(t, total);
 }
 #else
 void main() {
@@ -98,10 +103,6 @@ void main() {
     }
     total += subgroupAdd(acc) * vec3(h.mr, h.mg, h.mb);
   }
-  if (lane != 0u) return;
-  if (pc.clamp_negative != 0u)
-    result[t] = vec4(max(total, vec3(0.0)), 0.0);
-  else
-    result[t] = vec4(addend[t].xyz + total, 0.0);
+  if (lane == 0u) store(t, total);
 }
 #endif

@@ -7,11 +7,8 @@
 const float kPi = 3.14159265358979323846;
 const float kInvPi = 0.31830988618379067154;
 float inf() { return uintBitsToFloat(0x7f800000u); }
-// Whether light l is of type T; a shader may define it from a specialization constant.
-#ifndef LIGHT_IS
-#define LIGHT_IS(l, T) ((l).type == (T))
-#endif
-// Whether the BRDF's specular lobe can be non-zero anywhere (as LIGHT_IS).
+// Whether the BRDF's specular lobe can be non-zero anywhere (a shader may define it from a
+// specialization constant).
 #ifndef ANY_SPECULAR
 #define ANY_SPECULAR true
 #endif
@@ -70,16 +67,16 @@ bool sample_light(GpuLight l, vec3 p, float u0, float u1, out vec3 wi, out float
   wi = vec3(0.0);
   dist = 0.0;
   radiance = vec3(0.0);
-  if (LIGHT_IS(l, LIGHT_POINT) || LIGHT_IS(l, LIGHT_SPOT)) {
+  if (l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
     vec3 d = l.position - p;
     float d2 = dot(d, d);
     if (!(d2 > kMinDist2)) return false;
     dist = sqrt(d2);
     wi = d / dist;
-    float att = LIGHT_IS(l, LIGHT_SPOT) ? spot_falloff(l, -wi) : 1.0;
+    float att = l.type == LIGHT_SPOT ? spot_falloff(l, -wi) : 1.0;
     if (att <= 0.0) return false;
     radiance = l.scaled * (att / d2);
-  } else if (LIGHT_IS(l, LIGHT_DIRECTIONAL)) {
+  } else if (l.type == LIGHT_DIRECTIONAL) {
     wi = -l.direction;
     dist = inf();
     radiance = l.scaled;

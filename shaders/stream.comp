@@ -1,6 +1,6 @@
 #version 450
-// Streaming-read probe (relight bench): every invocation reads STREAM_PER_LANE consecutive
-// groups of the input, grid-strided so a subgroup's lanes read adjacent texels, and writes one
+// Streaming-read probe (relight bench): every invocation reads pc.per_lane texels of the
+// input, grid-strided so a subgroup's lanes read adjacent texels, and writes one
 // word derived from all of them (so nothing is optimized away). The time it takes is the
 // fastest a shader on this device streams memory, the bound a multiply's loads can reach.
 #extension GL_GOOGLE_include_directive : require

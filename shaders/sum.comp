@@ -8,8 +8,8 @@ layout(local_size_x = RELIGHT_WG) in;
 layout(std430, binding = SUM_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
 layout(std140, binding = SUM_BIND_SCALES) uniform Scales { vec4 scales[RELIGHT_CACHE_SLOTS]; };
 // The number of lights, fixed per variant (SUM_SPEC_LIGHTS): the loop unrolls, every scale
-// a uniform load. RELIGHT_ANY: pc.lights.
-layout(constant_id = SUM_SPEC_LIGHTS) const uint kLights = RELIGHT_ANY;
+// a uniform load.
+layout(constant_id = SUM_SPEC_LIGHTS) const uint kLights = 0u;
 #ifdef RELIGHT_TEXEL  // the texel-buffer variant (CPU devices, see ComputePipeline)
 layout(binding = SUM_BIND_CACHE) uniform samplerBuffer cache_t;
 #define CACHE(i) texelFetch(cache_t, int(i))
@@ -23,7 +23,7 @@ void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
   vec3 s = vec3(0.0);
-  for (uint j = 0u; j < (kLights == RELIGHT_ANY ? pc.lights : kLights); ++j) {
+  for (uint j = 0u; j < kLights; ++j) {
     vec4 sc = scales[j];
     s += sc.xyz * CACHE(uint(sc.w) * pc.count + i).xyz;
   }

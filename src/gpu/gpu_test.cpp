@@ -245,24 +245,31 @@ TEST(GpuRelighter, MatchesCpuThroughTexelBuffers) {
                  gpu::Loads::Texels);
 }
 
+// Grows the scene's lights to `total`: moved, dimmer copies of its own lights (copy k casts
+// shadows unless unshadowed(k)), then a sun, so every light type is present.
+void add_light_copies(Scene& scene, size_t total, const std::function<bool(int)>& unshadowed) {
+  const std::vector<Light> base = scene.lights;
+  for (int k = 0; scene.lights.size() + 1 < total; ++k) {
+    Light l = base[k % base.size()];
+    l.position = l.position + Vec3(0.03f * (k % 3) - 0.03f, -0.02f * (k % 2), 0.02f * (k % 4));
+    l.intensity *= 0.5f;
+    l.shadows = !unshadowed(k);
+    scene.lights.push_back(l);
+  }
+  Light sun;
+  sun.type = Light::Type::Directional;
+  sun.direction = normalize(Vec3(0.3f, -1, 0.4f));
+  sun.intensity = 0.5f;
+  scene.lights.push_back(sun);
+}
+
 // More enabled lights than cache slots: every light every frame, through the general shader
 // (light types and shadows read at run time), each light type once.
 TEST(GpuRelighter, MatchesCpuWithMoreLightsThanCacheSlots) {
   compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
                  gpu::Loads::Auto, [](Scene& scene) {
-                   const std::vector<Light> base = scene.lights;
-                   for (int k = 0; scene.lights.size() <= gpu::kLightCacheSlots; ++k) {
-                     Light l = base[k % base.size()];
-                     l.position = l.position + Vec3(0.03f * (k % 3) - 0.03f, -0.02f * (k % 2), 0.02f * (k % 4));
-                     l.intensity *= 0.5f;
-                     l.shadows = k % 4 != 3;
-                     scene.lights.push_back(l);
-                   }
-                   Light sun;
-                   sun.type = Light::Type::Directional;
-                   sun.direction = normalize(Vec3(0.3f, -1, 0.4f));
-                   sun.intensity = 0.5f;
-                   scene.lights.push_back(sun);
+                   add_light_copies(scene, gpu::kLightCacheSlots + 2, [](int k) { return k % 4 == 3; });
+                   ASSERT_GT(scene.lights.size(), gpu::kLightCacheSlots);
                  });
 }
 
@@ -272,19 +279,7 @@ TEST(GpuRelighter, MatchesCpuWithMoreLightsThanCacheSlots) {
 TEST(GpuRelighter, MatchesCpuWithEveryCacheSlotInOneFusedPass) {
   compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Maps, false,
                  gpu::Loads::Auto, [](Scene& scene) {
-                   const std::vector<Light> base = scene.lights;
-                   for (int k = 0; scene.lights.size() + 1 < gpu::kLightCacheSlots; ++k) {
-                     Light l = base[k % base.size()];
-                     l.position = l.position + Vec3(0.03f * (k % 3) - 0.03f, -0.02f * (k % 2), 0.02f * (k % 4));
-                     l.intensity *= 0.5f;
-                     l.shadows = k != 2;
-                     scene.lights.push_back(l);
-                   }
-                   Light sun;
-                   sun.type = Light::Type::Directional;
-                   sun.direction = normalize(Vec3(0.3f, -1, 0.4f));
-                   sun.intensity = 0.5f;
-                   scene.lights.push_back(sun);
+                   add_light_copies(scene, gpu::kLightCacheSlots, [](int k) { return k == 2; });
                    ASSERT_EQ(scene.lights.size(), gpu::kLightCacheSlots);
                  });
 }

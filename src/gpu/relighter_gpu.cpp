@@ -402,30 +402,30 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       fuse.push_back({slot.light.type, visibility, visibility == SHADOW_MAPS ? slot.faces : 1u, s});
     }
     std::sort(fuse.begin(), fuse.end());
-    FusedLight fl[kCacheSlots];
-    std::memset(fl, 0, sizeof fl);
-    std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
-    spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
-    spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
-    for (uint32_t j = 0; j < kCacheSlots; ++j) {
-      uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
-      c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
-      VkImageView maps_view = m.placeholder->view();
-      if (j < fuse.size()) {
-        const Impl::Slot& slot = m.slots[fuse[j].slot];
-        c[0] = fuse[j].type, c[1] = fuse[j].technique, c[2] = fuse[j].faces;
-        fl[j].light = slot.light;
-        fl[j].slot = fuse[j].slot;
-        if (fuse[j].technique == SHADOW_MAPS) {
-          fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * fuse[j].slot;
-          fl[j].map_size = slot.maps->size();
-          maps_view = slot.maps->view();
-        }
-      }
-      m.direct.set_image(m.view_cache_set, j, maps_view, m.sampler->handle());
-      m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
-    }
     if (!fuse.empty()) {
+      FusedLight fl[kCacheSlots];
+      std::memset(fl, 0, sizeof fl);
+      std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
+      spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
+      spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
+      for (uint32_t j = 0; j < kCacheSlots; ++j) {
+        uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
+        c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
+        VkImageView maps_view = m.placeholder->view();      // (every element stays valid)
+        if (j < fuse.size()) {
+          const Impl::Slot& slot = m.slots[fuse[j].slot];
+          c[0] = fuse[j].type, c[1] = fuse[j].technique, c[2] = fuse[j].faces;
+          fl[j].light = slot.light;
+          fl[j].slot = fuse[j].slot;
+          if (fuse[j].technique == SHADOW_MAPS) {
+            fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * fuse[j].slot;
+            fl[j].map_size = slot.maps->size();
+            maps_view = slot.maps->view();
+          }
+        }
+        m.direct.set_image(m.view_cache_set, j, maps_view, m.sampler->handle());
+        m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
+      }
       m.fused->upload(fl, sizeof fl);
       cmd.pass({m.view_points.get(), m.gather_points.get(), m.nodes.get(), m.tris.get(), views_buffer, m.fused.get()},
                {m.view_cache.get(), m.gather_cache.get()});
@@ -437,7 +437,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       m.relit = static_cast<uint32_t>(fuse.size());
     }
     cmd.timestamp("direct light (changed lights)");
-    SumPush sp{static_cast<uint32_t>(m.views), nl, 0, 0};
+    SumPush sp{static_cast<uint32_t>(m.views), 0, 0, 0};
     cmd.pass({m.view_cache.get(), m.gather_cache.get(), m.scales.get()}, {m.view_direct.get(), &m.transfer.d_buffer()});
     const std::vector<uint32_t> sum_spec = {nl};
     m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views), sum_spec);

@@ -328,31 +328,20 @@ void staged_copy(const Context& ctx, VkBuffer src, VkBuffer dst, VkDeviceSize by
 }  // namespace
 
 void Buffer::upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset) {
+  upload_fill(bytes, [&](void* p) { std::memcpy(p, data, bytes); }, offset);
+}
+
+void Buffer::upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill, VkDeviceSize offset) {
   if (offset + bytes > size_) throw Error("Vulkan: upload larger than the buffer");
   if (bytes == 0) return;
   if (host_visible_) {
     void* p;
     RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, offset, bytes, 0, &p));
-    std::memcpy(p, data, bytes);
-    vkUnmapMemory(ctx_.device(), memory_);
-    return;
-  }
-  if (offset != 0) throw Error("Vulkan: offset uploads need a host-visible buffer");
-  Buffer staging(ctx_, bytes, true);
-  staging.upload(data, bytes);
-  staged_copy(ctx_, staging.handle(), buffer_, bytes);
-}
-
-void Buffer::upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill) {
-  if (bytes > size_) throw Error("Vulkan: upload larger than the buffer");
-  if (bytes == 0) return;
-  if (host_visible_) {
-    void* p;
-    RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, 0, bytes, 0, &p));
     fill(p);
     vkUnmapMemory(ctx_.device(), memory_);
     return;
   }
+  if (offset != 0) throw Error("Vulkan: offset uploads need a host-visible buffer");
   Buffer staging(ctx_, bytes, true);
   staging.upload_fill(bytes, fill);
   staged_copy(ctx_, staging.handle(), buffer_, bytes);
@@ -671,23 +660,33 @@ std::vector<std::pair<std::string, double>> Commands::timings() const {
   return out;
 }
 
-double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats) {
-  Buffer a(ctx, bytes, false), b(ctx, bytes, false);
+namespace {
+// Median over `repeats` submissions (after one to warm up) of `bytes_moved` per second of the
+// work `record` puts between two timestamps; 0 when no submission timed.
+double median_rate(const Context& ctx, int repeats, double bytes_moved, const std::function<void(Commands&, int)>& record) {
   std::vector<double> rates;
   for (int r = 0; r < repeats + 1; ++r) {
     Commands cmd(ctx, 4);
-    VkCommandBuffer cb = cmd.begin();
-    cmd.timestamp("start");
-    VkBufferCopy region{0, 0, bytes};
-    vkCmdCopyBuffer(cb, a.handle(), b.handle(), 1, &region);
-    cmd.timestamp("copy");
+    cmd.begin();
+    record(cmd, r);
     cmd.submit_and_wait();
-    double ms = cmd.timings().at(0).second;
-    if (r > 0 && ms > 0) rates.push_back(2.0 * bytes / (ms * 1e-3));  // first run warms up
+    const double ms = cmd.timings().at(0).second;
+    if (r > 0 && ms > 0) rates.push_back(bytes_moved / (ms * 1e-3));
   }
   if (rates.empty()) return 0;
   std::sort(rates.begin(), rates.end());
   return rates[rates.size() / 2];
+}
+}  // namespace
+
+double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats) {
+  Buffer a(ctx, bytes, false), b(ctx, bytes, false);
+  return median_rate(ctx, repeats, 2.0 * static_cast<double>(bytes), [&](Commands& cmd, int) {
+    cmd.timestamp("start");
+    VkBufferCopy region{0, 0, bytes};
+    vkCmdCopyBuffer(cmd.handle(), a.handle(), b.handle(), 1, &region);
+    cmd.timestamp("copy");
+  });
 }
 
 double measure_shader_read_bandwidth(const Context& ctx, size_t bytes, int repeats) {
@@ -707,21 +706,12 @@ double measure_shader_read_bandwidth(const Context& ctx, size_t bytes, int repea
                                                  "stream");
   VkDescriptorSet set = pipe.bind({&in, &out});
   const StreamPush push{kPerLane, 0, 0, 0};
-  std::vector<double> rates;
-  for (int r = 0; r < repeats + 1; ++r) {
-    Commands cmd(ctx, 4);
-    VkCommandBuffer cb = cmd.begin();
-    if (r == 0) vkCmdFillBuffer(cb, in.handle(), 0, VK_WHOLE_SIZE, 0x3c003c00u), cmd.barrier();
+  return median_rate(ctx, repeats, static_cast<double>(texels) * 16, [&](Commands& cmd, int r) {
+    if (r == 0) vkCmdFillBuffer(cmd.handle(), in.handle(), 0, VK_WHOLE_SIZE, 0x3c003c00u), cmd.barrier();
     cmd.timestamp("start");
-    pipe.dispatch(cb, set, &push, groups);
+    pipe.dispatch(cmd.handle(), set, &push, groups);
     cmd.timestamp("read");
-    cmd.submit_and_wait();
-    const double ms = cmd.timings().at(0).second;
-    if (r > 0 && ms > 0) rates.push_back(static_cast<double>(texels) * 16 / (ms * 1e-3));  // bytes read
-  }
-  if (rates.empty()) return 0;
-  std::sort(rates.begin(), rates.end());
-  return rates[rates.size() / 2];
+  });
 }
 
 }  // namespace relight::gpu

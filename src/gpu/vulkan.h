@@ -109,10 +109,11 @@ class Buffer {
   Buffer& operator=(const Buffer&) = delete;
   VkBuffer handle() const { return buffer_; }
   VkDeviceSize size() const { return size_; }
-  void upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset = 0);  // blocking
-  // The same, `fill` writing the first `bytes` straight into the mapped (staging) memory: no
-  // host copy of data that is made only to be uploaded.
-  void upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill);
+  // Blocking; an offset needs a host-visible buffer.
+  void upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset = 0);
+  // The same, `fill` writing the `bytes` straight into the mapped (staging) memory: no host
+  // copy of data that is made only to be uploaded.
+  void upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill, VkDeviceSize offset = 0);
   void download(void* data, VkDeviceSize bytes) const;  // blocking
   // A view of the whole buffer as texels of `format` (made once per format, owned here);
   // throws when the buffer has more texels than the device's maxTexelBufferElements.
