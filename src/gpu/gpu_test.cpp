@@ -38,6 +38,18 @@ TEST(Vulkan, DeviceSelectionExplainsEveryDevice) {
   EXPECT_FALSE(ctx->name().empty());
 }
 
+// The bench's two bandwidth probes (buffer copy; stream.comp through both load paths) give a
+// rate, with no validation message.
+TEST(Vulkan, BandwidthProbesMeasureARate) {
+  for (gpu::Loads loads : {gpu::Loads::Storage, gpu::Loads::Texels}) {
+    auto ctx = make_context(loads);
+    if (!ctx) GTEST_SKIP() << "no Vulkan device";
+    EXPECT_GT(gpu::measure_copy_bandwidth(*ctx, size_t(8) << 20, 2), 0.0);
+    EXPECT_GT(gpu::measure_shader_read_bandwidth(*ctx, size_t(8) << 20, 2), 0.0);
+    for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+  }
+}
+
 // Synchronization validation is on in tests: two writes to one buffer with no barrier between
 // them are reported; declared as passes, Commands::pass() puts the barrier in.
 TEST(Vulkan, PassesGetTheBarriersTheyNeed) {

@@ -707,7 +707,11 @@ double measure_shader_read_bandwidth(const Context& ctx, size_t bytes, int repea
   VkDescriptorSet set = pipe.bind({&in, &out});
   const StreamPush push{kPerLane, 0, 0, 0};
   return median_rate(ctx, repeats, static_cast<double>(texels) * 16, [&](Commands& cmd, int r) {
-    if (r == 0) vkCmdFillBuffer(cmd.handle(), in.handle(), 0, VK_WHOLE_SIZE, 0x3c003c00u), cmd.barrier();
+    if (r == 0) {  // the input's contents, once (before the warm-up pass, which is not counted)
+      cmd.pass({}, {&in});
+      vkCmdFillBuffer(cmd.handle(), in.handle(), 0, VK_WHOLE_SIZE, 0x3c003c00u);
+    }
+    cmd.pass({&in}, {&out});
     cmd.timestamp("start");
     pipe.dispatch(cmd.handle(), set, &push, groups);
     cmd.timestamp("read");
