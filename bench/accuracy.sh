@@ -68,13 +68,18 @@ render() {  # render NAME XFER SIZE_ARGS [args...]: writes $OUT/SETUP_NAME.exr a
   done
 }
 
-variants="default"
+# Also the default and K = 128 at the pixel shading rate (direct light once per pixel and
+# surface, for previews): what it costs in error against the same reference.
+variants="default default_pixel"
 for K in $KS; do variants="$variants K$K"; done
+case " $KS " in *" 128 "*) variants="$variants K128_pixel" ;; esac
 if [ "$PHASE" != report ]; then
   precompute "$OUT/default.xfer" $size
   render default "$OUT/default.xfer" "$size"
+  render default_pixel "$OUT/default.xfer" "$size" --shading-rate pixel
   precompute "$OUT/kmax.xfer" $size --coeffs $KMAX
   for K in $KS; do render "K$K" "$OUT/kmax.xfer" "$size" --coeffs $K; done
+  case " $KS " in *" 128 "*) render K128_pixel "$OUT/kmax.xfer" "$size" --coeffs 128 --shading-rate pixel ;; esac
   small="--width $WALL --height $WALL"
   precompute "$OUT/all.xfer" $small --coeffs 0 --coeffs-m 0
   render "all_${WALL}px" "$OUT/all.xfer" "$small"
@@ -113,7 +118,7 @@ csv="$OUT/accuracy.csv"
 echo "setup,variant,beauty_relrmse,direct_relrmse,indirect_relrmse,indirect_mean_ratio,precompute_s,frame_s,xfer_mib,negative_pixels,negative_energy_pct" >"$csv"
 for v in $variants "all_${WALL}px"; do
   case $v in
-    default) xfer=default; suffix="" ;;
+    default | default_*) xfer=default; suffix="" ;;
     all_*) xfer=all; suffix="_small" ;;
     *) xfer=kmax; suffix="" ;;
   esac

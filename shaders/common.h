@@ -101,7 +101,7 @@ struct GpuPoint {
   RL_VEC3(ns);
   float alpha;
   RL_VEC3(wo);
-  uint pad0;
+  float weight;     // the sub-samples a view point stands for (ShadingPoints), 1 for gather points
   RL_VEC3(diffuse);
   uint id;          // light_jitter point id
   RL_VEC3(f0);

@@ -44,7 +44,7 @@ GpuPoint load_point(uint i) {
         c = texelFetch(points_t, int(6u * i + 2u)), d = texelFetch(points_t, int(6u * i + 3u)),
         e = texelFetch(points_t, int(6u * i + 4u)), f = texelFetch(points_t, int(6u * i + 5u));
   return GpuPoint(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz), uintBitsToFloat(b.w),
-                  uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), uintBitsToFloat(d.xyz), d.w,
+                  uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), uintBitsToFloat(d.xyz), uintBitsToFloat(d.w),
                   uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(f.xyz), f.w);
 }
 GpuLight load_light(uint k) {
@@ -211,7 +211,7 @@ vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Br
     FusedLight f = fused[J];                                                           \
     f.light.type = kType##J;                                                           \
     Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J);     \
-    radiance[f.slot * pc.count + i] = vec4(shade(f.light, vis, maps[J], q, b), 0.0);   \
+    radiance[f.slot * pc.count + i] = vec4(shade(f.light, vis, maps[J], q, b) * q.weight, 0.0); \
   }
 
 void main() {
@@ -227,7 +227,7 @@ void main() {
       Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u);
       sum += shade(l, vis, maps[0], q, b);
     }
-    radiance[i] = vec4(sum, 0.0);
+    radiance[i] = vec4(sum * q.weight, 0.0);
     return;
   }
   SHADE_FUSED(0) SHADE_FUSED(1) SHADE_FUSED(2) SHADE_FUSED(3)

@@ -94,6 +94,13 @@ check "render PNG" test -s "$tmp/cpu.png"
 expect_error 'another scene|film size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 17 --height 16
 expect_error 'device' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --device tpu
 expect_error 'gpu-shadows' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --gpu-shadows raster
+expect_error 'shading-rate' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shading-rate half
+for d in cpu auto; do
+  expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/px_$d.exr" --width 16 --height 16 --no-png --device $d --shading-rate pixel
+done
+check "--shading-rate pixel: cpu and auto agree" "$relight" compare "$tmp/px_auto.exr" "$tmp/px_cpu.exr" --channels beauty --failrelative 0.05
+"$relight" compare "$tmp/px_cpu.exr" "$tmp/cpu.exr" --channels direct --failrelative 0 >/dev/null 2>&1
+check "--shading-rate pixel changes the direct light" test $? -eq 1
 if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps.exr" --width 16 --height 16 --no-png --gpu-shadows maps --stats
   check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
@@ -143,6 +150,9 @@ check "shot: --force re-renders" grep -q '"frame":2.*"status":"done"' "$tmp/line
 sed 's/"value": 0.05/"value": 0.5/' "$tmp/shot.json" >"$tmp/shot2.json"
 "$relight" -q render "$tmp/shot2.json" --width 16 --height 16 --progress-json >"$tmp/lines" 2>&1
 check "shot: a changed rig re-renders the frames it changes" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 5
+"$relight" -q render "$tmp/shot2.json" --width 16 --height 16 --frames 1-2 --shading-rate pixel --progress-json >"$tmp/lines" 2>&1
+check "shot: another shading rate re-renders" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 2
+check "shot: the shading rate is in the EXR header" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seq/f.0001.exr' | grep -Eq 'relight:shadingRate string +pixel'"
 rm "$tmp/seq/f.0004.exr"; mkdir "$tmp/seq/f.0004.exr"  # frame 4 cannot be written
 "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force >"$tmp/out" 2>"$tmp/err"
 check "shot: a failed frame gives a non-zero exit" test $? -ne 0

@@ -66,14 +66,17 @@ double host_copy_bandwidth(size_t bytes, int repeats) {
 }  // namespace
 
 int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
-  std::printf("relight bench: %s, %dx%d, %d view samples/pixel, %zu gather samples, %zu F rows (%zu coefficients), "
-              "%d lights moving every frame, %d frames\n",
-              scene.source.c_str(), t.view.width, t.view.height, t.view.spp, t.gather.samples.size(),
-              t.F.rows(), t.F.coefficients(), o.lights, o.frames);
+  const ShadingRate rate = parse_shading_rate(o.shading_rate);
+  const ShadingPoints sp = shading_points(t.view, rate);
+  std::printf("relight bench: %s, %dx%d, %d view samples/pixel, shading rate %s (%zu shaded view points), "
+              "%zu gather samples, %zu F rows (%zu coefficients), %d lights moving every frame, %d frames\n",
+              scene.source.c_str(), t.view.width, t.view.height, t.view.spp, shading_rate_name(rate), sp.size(),
+              t.gather.samples.size(), t.F.rows(), t.F.coefficients(), o.lights, o.frames);
   nlohmann::json out = {{"scene", scene.source}, {"width", t.view.width}, {"height", t.view.height},
                         {"view_spp", t.view.spp}, {"gather", t.gather.samples.size()}, {"f_rows", t.F.rows()},
                         {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
-                        {"lights", o.lights}};
+                        {"lights", o.lights}, {"shading_rate", shading_rate_name(rate)},
+                        {"view_points", sp.size()}};
   if (o.gpu) {
     gpu::ContextOptions co;
     co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
@@ -81,7 +84,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
     const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     const double read_bw = gpu::measure_shader_read_bandwidth(ctx, size_t(256) << 20, 5);
-    gpu::GpuRelighter relighter(ctx, scene, t);
+    gpu::GpuRelighter relighter(ctx, scene, t, rate);
     gpu::GpuFrameOptions go;
     go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
     std::map<std::string, std::vector<double>> stages;
@@ -136,11 +139,13 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   if (o.cpu) {
     RayTracer rt(scene);
     CpuRelighter cpu(rt, t);
+    RelightOptions ro;
+    ro.shading_rate = rate;
     std::vector<double> frames, dv, dg, m, fm;
     for (int f = 0; f < o.cpu_frames; ++f) {
       RelightStats st;
       auto t0 = std::chrono::steady_clock::now();
-      cpu.render(moving_lights(scene, o.lights, f), {}, &st);
+      cpu.render(moving_lights(scene, o.lights, f), ro, &st);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       dv.push_back(st.seconds_direct_view * 1e3), dg.push_back(st.seconds_direct_gather * 1e3);
       m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3);

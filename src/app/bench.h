@@ -13,6 +13,7 @@ struct BenchOptions {
   bool gpu = true, cpu = true;
   std::string gpu_shadows = "auto";  // auto, maps, rays
   std::string gpu_loads = "auto";    // auto, storage, texels (gpu::Loads)
+  std::string shading_rate = "sample";  // sample, pixel (ShadingRate)
   std::string json;  // also write every figure to this JSON file
 };
 

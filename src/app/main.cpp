@@ -326,6 +326,7 @@ int main(int argc, char** argv) {
   auto* ren = app.add_subcommand("render", "Relight a scene, or every frame of a shot, from a transfer file");
   RenderArgs ra;
   bool ren_no_shadows = false, ren_single = false;
+  std::string ren_rate = "sample";
   ren->add_option("input", ra.input, "Scene file (its lights are used) or shot file (a light rig over frames)")->required();
   ren->add_option("--transfer", ra.transfer, "Transfer file from relight precompute (shots: overrides the shot's)");
   ren->add_option("-o,--output", ra.output, "Output EXR (shots: a pattern with '#' frame padding, overrides the shot's)");
@@ -337,6 +338,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "maps", "rays"}))
       ->capture_default_str();
   ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(CLI::Range(-64.0, 64.0));
+  ren->add_option("--shading-rate", ren_rate,
+                  "Where direct light is shaded: sample (every view sample: the reference) or pixel (once per "
+                  "pixel and surface, as multisampling does: faster, for previews)")
+      ->check(CLI::IsMember({"sample", "pixel"}))
+      ->capture_default_str();
   ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
   ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
@@ -389,6 +395,9 @@ int main(int argc, char** argv) {
                   "(texels on CPU devices)")
       ->check(CLI::IsMember({"auto", "storage", "texels"}))
       ->capture_default_str();
+  bch->add_option("--shading-rate", bo.shading_rate, "Where direct light is shaded: sample or pixel (as for render)")
+      ->check(CLI::IsMember({"sample", "pixel"}))
+      ->capture_default_str();
   bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
   bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
 
@@ -426,6 +435,7 @@ int main(int argc, char** argv) {
     if (*dev) return cmd_devices();
     if (*ren) {
       ra.relight.multibounce = !ren_single;
+      ra.relight.shading_rate = parse_shading_rate(ren_rate);
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;
       return cmd_render(ra);

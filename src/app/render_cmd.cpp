@@ -36,12 +36,13 @@ bool choose_gpu(const std::string& device) {
 // The relighter for a run, built once.
 class FrameRenderer {
  public:
-  FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu, gpu::ShadowTechnique technique)
+  FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu, gpu::ShadowTechnique technique,
+                ShadingRate rate)
       : technique_(technique) {
     auto t0 = std::chrono::steady_clock::now();
     if (use_gpu) {
       ctx_ = std::make_unique<gpu::Context>();
-      gpu_ = std::make_unique<gpu::GpuRelighter>(*ctx_, scene, t);
+      gpu_ = std::make_unique<gpu::GpuRelighter>(*ctx_, scene, t, rate);
       where_ = "gpu: " + ctx_->name();
     } else {
       rt_ = std::make_unique<RayTracer>(scene);
@@ -136,7 +137,7 @@ int render_scene(const RenderArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
-  FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows));
+  FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.relight.shading_rate);
   std::string stats;
   t0 = std::chrono::steady_clock::now();
   Image img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
@@ -167,6 +168,7 @@ std::string frame_hash(const Scene& scene, const std::string& transfer, const Re
   put_lights(w, lights);
   w.put(exposure), w.put(a.relight.rect_samples), w.put<uint8_t>(a.relight.multibounce);
   w.put(a.coeffs), w.put(a.coeffs_m), w.put<uint8_t>(a.shadows);
+  w.put<uint8_t>(a.relight.shading_rate == ShadingRate::Pixel);
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a(w.bytes().data(), w.bytes().size()));
   return hex;
@@ -271,7 +273,7 @@ int render_shot(const RenderArgs& a) {
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
-    FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows));
+    FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.relight.shading_rate);
     where = fr.where();
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",
@@ -293,7 +295,8 @@ int render_shot(const RenderArgs& a) {
         Image img = fr.render(j.lights, ro, a.shadows, a.stats ? &stats : nullptr);
         if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
-                      {"relight:shot", shot.source}, {"relight:transfer", transfer}};
+                      {"relight:shot", shot.source}, {"relight:transfer", transfer},
+                      {"relight:shadingRate", shading_rate_name(a.relight.shading_rate)}};
         make_parent(j.exr);
         // The PNG first: the EXR carries the completion hash, so it is the last thing written.
         if (!j.png.empty()) {

@@ -146,5 +146,49 @@ TEST(ViewSamples, StratifiedDeepFramebufferRoundTrip) {
   EXPECT_THROW(load_view_samples(dir / "v.bin"), Error);
 }
 
+// Shading points: at the sample rate every surface sub-sample with weight 1; at the pixel rate
+// one per pixel and triangle (its first sub-sample there), weighted by the sub-samples on it.
+TEST(ViewSamples, ShadingPointsPerSampleAndPerPixel) {
+  Scene s = cornell(16, 16);
+  RayTracer rt(s);
+  ViewSamples vs = make_view_samples(rt, 4, 0);
+  const size_t pixels = 16 * 16;
+  ShadingPoints all = shading_points(vs, ShadingRate::Sample), px = shading_points(vs, ShadingRate::Pixel);
+  ASSERT_EQ(all.first.size(), pixels + 1);
+  ASSERT_EQ(px.first.size(), pixels + 1);
+  EXPECT_EQ(all.size(), vs.samples.size() - vs.background_count());
+  EXPECT_LT(px.size(), all.size() / 2);  // most pixels lie on one triangle
+  size_t split = 0;
+  for (size_t p = 0; p < pixels; ++p) {
+    float hits = 0;
+    std::vector<uint32_t> prims;
+    for (size_t k = 0; k < 4; ++k) {
+      const ViewSample& v = vs.samples[p * 4 + k];
+      if (v.background()) continue;
+      hits += 1;
+      if (std::find(prims.begin(), prims.end(), v.prim) == prims.end()) prims.push_back(v.prim);
+    }
+    EXPECT_EQ(all.first[p + 1] - all.first[p], hits);
+    ASSERT_EQ(px.first[p + 1] - px.first[p], prims.size()) << "pixel " << p;
+    float weights = 0;
+    for (uint32_t k = px.first[p]; k < px.first[p + 1]; ++k) {
+      const uint32_t i = px.sample[k];
+      EXPECT_EQ(i / 4, p);
+      EXPECT_EQ(vs.samples[i].prim, prims[k - px.first[p]]);  // the first sub-sample on it
+      float on_prim = 0;
+      for (size_t j = 0; j < 4; ++j) on_prim += vs.samples[p * 4 + j].prim == vs.samples[i].prim;
+      EXPECT_EQ(px.weight[k], on_prim);
+      weights += px.weight[k];
+    }
+    EXPECT_EQ(weights, hits);
+    split += prims.size() > 1;
+  }
+  EXPECT_GT(split, 0u);  // edges between surfaces keep a point per surface
+  for (float w : all.weight) EXPECT_EQ(w, 1.0f);
+  EXPECT_EQ(parse_shading_rate("pixel"), ShadingRate::Pixel);
+  EXPECT_STREQ(shading_rate_name(ShadingRate::Sample), "sample");
+  EXPECT_THROW(parse_shading_rate("half"), Error);
+}
+
 }  // namespace
 }  // namespace relight

@@ -20,6 +20,43 @@ size_t ViewSamples::background_count() const {
   return n;
 }
 
+ShadingRate parse_shading_rate(const std::string& name) {
+  if (name == "sample") return ShadingRate::Sample;
+  if (name == "pixel") return ShadingRate::Pixel;
+  throw Error("--shading-rate: '" + name + "' is not one of sample, pixel");
+}
+
+const char* shading_rate_name(ShadingRate rate) { return rate == ShadingRate::Pixel ? "pixel" : "sample"; }
+
+ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
+  ShadingPoints sp;
+  const size_t pixels = static_cast<size_t>(vs.width) * vs.height, S = static_cast<size_t>(vs.spp);
+  sp.first.assign(pixels + 1, 0);
+  sp.sample.reserve(rate == ShadingRate::Pixel ? pixels : vs.samples.size());
+  sp.weight.reserve(sp.sample.capacity());
+  for (size_t p = 0; p < pixels; ++p) {
+    sp.first[p] = static_cast<uint32_t>(sp.sample.size());
+    for (size_t s = 0; s < S; ++s) {
+      const size_t i = p * S + s;
+      const ViewSample& v = vs.samples[i];
+      if (v.background()) continue;
+      size_t k = sp.first[p];
+      if (rate == ShadingRate::Pixel)
+        while (k < sp.sample.size() && vs.samples[sp.sample[k]].prim != v.prim) ++k;
+      else
+        k = sp.sample.size();
+      if (k < sp.sample.size()) {
+        sp.weight[k] += 1.0f;
+      } else {
+        sp.sample.push_back(static_cast<uint32_t>(i));
+        sp.weight.push_back(1.0f);
+      }
+    }
+  }
+  sp.first[pixels] = static_cast<uint32_t>(sp.sample.size());
+  return sp;
+}
+
 ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
   const Scene& scene = rt.scene();
   if (spp <= 0) fail("", "view samples per pixel", "must be positive");

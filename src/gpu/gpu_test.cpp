@@ -183,7 +183,7 @@ double differing_pixels(const Image& a, const Image& b, double tol) {
 // directional light, so every light type is covered).
 void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTechnique technique,
                     bool enable_all = false, gpu::Loads loads = gpu::Loads::Auto,
-                    const std::function<void(Scene&)>& edit = {}) {
+                    const std::function<void(Scene&)>& edit = {}, ShadingRate rate = ShadingRate::Sample) {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps: " << ctx->raster_note();
@@ -192,7 +192,11 @@ void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTech
     for (Light& l : fc.scene.lights) l.enabled = true;
   if (edit) edit(fc.scene);
   CpuRelighter cpu(*fc.rt, fc.t);
-  gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t);
+  gpu::GpuRelighter gpu_relight(*ctx, fc.scene, fc.t, rate);
+  EXPECT_EQ(gpu_relight.shading_rate(), rate);
+  EXPECT_EQ(gpu_relight.view_points(), shading_points(fc.t.view, rate).size());
+  RelightOptions ro;
+  ro.shading_rate = rate;
   if (loads != gpu::Loads::Auto) {
     EXPECT_EQ(gpu_relight.texel_loads(), loads == gpu::Loads::Texels);
     EXPECT_EQ(gpu_relight.transfer().texel_loads(), loads == gpu::Loads::Texels);
@@ -202,11 +206,11 @@ void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTech
   // Shadows off: the two paths compute the same sums.
   std::vector<Light> unshadowed = fc.scene.lights;
   for (Light& l : unshadowed) l.shadows = false;
-  Image c0 = cpu.render(unshadowed), g0 = gpu_relight.render(unshadowed, o);
+  Image c0 = cpu.render(unshadowed, ro), g0 = gpu_relight.render(unshadowed, o);
   EXPECT_LT(rel_rmse(g0, c0, 0), 1e-3) << "beauty, shadows off";
   EXPECT_LT(rel_rmse(g0, c0, 7), 1e-3) << "indirect, shadows off";
   // Shadows on: the GPU's shadow maps or BVH shadow rays against Embree's rays.
-  Image c1 = cpu.render(fc.scene.lights), g1 = gpu_relight.render(fc.scene.lights, o);
+  Image c1 = cpu.render(fc.scene.lights, ro), g1 = gpu_relight.render(fc.scene.lights, o);
   EXPECT_LE(differing_pixels(g1, c1, 0.05), 0.01) << "direct differs by > 5% on more than 1% of pixels";
   uint32_t enabled = 0;
   for (const Light& l : fc.scene.lights) enabled += l.enabled;
@@ -239,6 +243,15 @@ TEST(GpuRelighter, MatchesCpuOnTheGlossyScene) {
 
 TEST(GpuRelighter, MatchesCpuWithARectLightAndMovedLights) {
   compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays);
+}
+
+// At the pixel shading rate (direct light once per pixel and surface) the two paths shade the
+// same points with the same weights: rays and maps, every light type (the glossy scene's sun).
+TEST(GpuRelighter, MatchesCpuAtThePixelShadingRate) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Auto, {}, ShadingRate::Pixel);
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 40, 24, gpu::ShadowTechnique::Maps, true,
+                 gpu::Loads::Auto, {}, ShadingRate::Pixel);
 }
 
 // The direct pass through storage buffers and through texel buffers (one of them is what

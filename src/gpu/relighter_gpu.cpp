@@ -47,12 +47,13 @@ struct GpuRelighter::Impl {
   const Context& ctx;
   const Transfer& t;
   float eps;
-  size_t views, gathers, pixels;  // views: the shaded (not background) view samples
+  size_t views, gathers, pixels;  // views: the shaded view points (shading_points())
+  ShadingRate rate;
   GpuTransfer transfer;
   bool texels = false;  // direct reads through texel buffers (set by make_direct)
   ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
-  std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view sample (pixels + 1)
+  std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1)
   std::unique_ptr<Buffer> view_cache, gather_cache;
   std::unique_ptr<Buffer> fused;  // FusedLight[kCacheSlots]: the lights of this frame's fused pass
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
@@ -144,38 +145,36 @@ ShadowTechnique parse_shadow_technique(const std::string& name) {
   throw Error("--gpu-shadows: '" + name + "' is not one of auto, maps, rays");
 }
 
-GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t)
+GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t, ShadingRate rate)
     : impl_(std::make_unique<Impl>(ctx, scene, t)) {
   Impl& m = *impl_;
+  m.rate = rate;
   auto upload = [&](const void* data, size_t bytes) {
     auto b = std::make_unique<Buffer>(ctx, bytes, false);
     b->upload(data, bytes);
     m.uploaded += bytes;
     return b;
   };
-  // View samples as points (full BRDF), gather samples as Lambertian points. Background view
-  // samples have no direct light: they are left out (every per-view-sample pass runs over the
-  // shaded ones), and the composite finds a pixel's shaded samples by `pixel_first`.
-  std::vector<GpuPoint> vp;
-  vp.reserve(t.view.samples.size());
-  std::vector<uint32_t> first(m.pixels + 1, 0);
-  const size_t spp = static_cast<size_t>(t.view.spp);
+  // The shaded view points (full BRDF; shading_points(): every view sample that is not
+  // background, or one per pixel and surface) with their weights, gather samples as Lambertian
+  // points of weight 1. Every per-view-point pass runs over the shaded ones, and the composite
+  // finds a pixel's by `pixel_first`.
+  const ShadingPoints sp = shading_points(t.view, rate);
+  std::vector<GpuPoint> vp(sp.size());
   bool any_specular = false;
-  for (size_t i = 0; i < t.view.samples.size(); ++i) {
-    if (i % spp == 0 && i / spp < m.pixels) first[i / spp] = static_cast<uint32_t>(vp.size());
-    const ViewSample& v = t.view.samples[i];
-    if (v.background()) continue;
-    GpuPoint& q = vp.emplace_back();
+  for (size_t k = 0; k < sp.size(); ++k) {
+    const ViewSample& v = t.view.samples[sp.sample[k]];
+    GpuPoint& q = vp[k];
     std::memset(&q, 0, sizeof q);
     put3(q.p, v.p), put3(q.ng, v.ng), put3(q.ns, v.ns), put3(q.wo, v.wo);
     put3(q.diffuse, v.diffuse), put3(q.f0, v.f0);
     q.f90 = v.f90, q.spec_d = v.spec_d, q.alpha = v.alpha;
-    q.id = view_point_id(i);
+    q.id = view_point_id(sp.sample[k]);
+    q.weight = sp.weight[k];
     if (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0) any_specular = true;
   }
-  first[m.pixels] = static_cast<uint32_t>(vp.size());
   m.views = vp.size();
-  m.pixel_first = upload(first.data(), first.size() * 4);
+  m.pixel_first = upload(sp.first.data(), sp.first.size() * 4);
   m.view_specular = any_specular ? 1u : 0u;
   std::vector<GpuPoint> gp(m.gathers);
   for (size_t g = 0; g < m.gathers; ++g) {
@@ -186,6 +185,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     std::memset(&q, 0, sizeof q);
     put3(q.p, s.p), put3(q.ng, ng), put3(q.ns, s.n), put3(q.wo, s.n), put3(q.diffuse, s.albedo);
     q.alpha = 1;
+    q.weight = 1;
     q.id = gather_point_id(g);
   }
   m.view_points = upload(vp.data(), vp.size() * sizeof(GpuPoint));
@@ -253,6 +253,8 @@ const GpuTransfer& GpuRelighter::transfer() const { return impl_->transfer; }
 uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
+ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
+size_t GpuRelighter::view_points() const { return impl_->views; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
 size_t GpuRelighter::direct_variants() const { return impl_->direct.variants(); }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "gather/view_samples.h"
 #include "gpu/transfer_gpu.h"
 #include "gpu/vulkan.h"
 #include "scene/scene.h"
@@ -54,7 +55,9 @@ bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_
 
 class GpuRelighter {
  public:
-  GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& transfer);
+  // `rate`: where direct light is shaded (view_samples.h), fixed for the relighter's life.
+  GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& transfer,
+               ShadingRate rate = ShadingRate::Sample);
   ~GpuRelighter();
   // Channels: render_channels(). `timings`: (stage, ms) from GPU timestamps.
   Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,
@@ -65,6 +68,9 @@ class GpuRelighter {
   uint32_t lights_recomputed() const;
   // Of those, the lights whose shadows came from shadow maps (the others: rays or none).
   uint32_t lights_mapped() const;
+  ShadingRate shading_rate() const;
+  // Points whose direct light a frame shades: view points (ShadingRate) and gather samples.
+  size_t view_points() const;
   // Whether the direct-light pass reads its arrays through texel buffers (Context::texel_loads).
   bool texel_loads() const;
   // Specialized variants of the direct-light shader compiled so far (one per combination of

@@ -38,7 +38,11 @@ Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec
 }  // namespace
 
 CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
-    : rt_(rt), t_(transfer), haar_(transfer.gather.nodes), aovs_(first_hit_image(transfer.view)) {}
+    : rt_(rt),
+      t_(transfer),
+      haar_(transfer.gather.nodes),
+      aovs_(first_hit_image(transfer.view)),
+      points_{shading_points(transfer.view, ShadingRate::Sample), shading_points(transfer.view, ShadingRate::Pixel)} {}
 
 std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
                                               const RelightOptions& o, uint64_t& rays) const {
@@ -143,19 +147,21 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   const int W = vs.width, H = vs.height, S = vs.spp;
   Image img = aovs_;
 
-  // 1. Direct light at view samples, averaged per pixel.
+  // 1. Direct light at the shaded points (view samples or one per pixel and surface),
+  // averaged per pixel.
   auto t0 = clock::now();
   std::atomic<uint64_t> rays{0};
+  const ShadingPoints& sp = points_[o.shading_rate == ShadingRate::Pixel ? 1 : 0];
   tbb::parallel_for(0, H, [&](int y) {
     uint64_t local = 0;
     for (int x = 0; x < W; ++x) {
       Vec3 direct(0);
-      for (int s = 0; s < S; ++s) {
-        size_t i = (static_cast<size_t>(y) * W + x) * S + s;
+      const size_t px = static_cast<size_t>(y) * W + x;
+      for (uint32_t k = sp.first[px]; k < sp.first[px + 1]; ++k) {
+        const uint32_t i = sp.sample[k];
         const ViewSample& v = vs.samples[i];
-        if (v.background()) continue;
         direct += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i),
-                             o.rect_samples, local);
+                             o.rect_samples, local) * sp.weight[k];
       }
       float* p = &img.at(x, y, 0);
       for (int c = 0; c < 3; ++c) p[4 + c] = direct[c] / S;

@@ -25,6 +25,7 @@ struct RelightOptions {
   int rect_samples = 16;  // shadow samples per rect light per point (a square number)
   bool multibounce = true;  // apply M (D' = D + M D); false: D' = D
   float exposure = 0;       // stops, applied to beauty, direct and indirect
+  ShadingRate shading_rate = ShadingRate::Sample;  // where direct light is shaded (view_samples.h)
 };
 
 class CpuRelighter {
@@ -52,6 +53,7 @@ class CpuRelighter {
   const Transfer& t_;
   HaarBasis haar_;
   Image aovs_;  // first_hit_image(): light-independent, made once
+  ShadingPoints points_[2];  // shading_points() per ShadingRate
 };
 
 }  // namespace relight
