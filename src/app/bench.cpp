@@ -28,8 +28,8 @@ double median(std::vector<double> v) {
 }
 
 // `count` lights: the scene's, then point lights added around the scene centre; frame f moves
-// every one of them on a small circle.
-std::vector<Light> moving_lights(const Scene& scene, int count, int frame) {
+// the first `moving` of them on a small circle (the others stay where frame -1 put them).
+std::vector<Light> moving_lights(const Scene& scene, int count, int moving, int frame) {
   std::vector<Light> base = scene.lights;
   const Vec3 c = (scene.bounds_min + scene.bounds_max) * 0.5f;
   const float r = scene.extent() * 0.15f;
@@ -43,7 +43,7 @@ std::vector<Light> moving_lights(const Scene& scene, int count, int frame) {
   }
   base.resize(count);
   for (int i = 0; i < count; ++i) {
-    float a = 0.35f * frame + 1.3f * i;
+    float a = 0.35f * static_cast<float>(i < moving ? frame : -1) + 1.3f * i;
     base[i].position += Vec3(std::cos(a), 0, std::sin(a)) * (scene.extent() * 0.02f);
     base[i].enabled = true;
   }
@@ -68,14 +68,15 @@ double host_copy_bandwidth(size_t bytes, int repeats) {
 int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   const ShadingRate rate = parse_shading_rate(o.shading_rate);
   const ShadingPoints sp = shading_points(t.view, rate);
+  const int moving = o.moving > 0 ? std::min(o.moving, o.lights) : o.lights;
   std::printf("relight bench: %s, %dx%d, %d view samples/pixel, shading rate %s (%zu shaded view points), "
-              "%zu gather samples, %zu F rows (%zu coefficients), %d lights moving every frame, %d frames\n",
+              "%zu gather samples, %zu F rows (%zu coefficients), %d lights, %d moving every frame, %d frames\n",
               scene.source.c_str(), t.view.width, t.view.height, t.view.spp, shading_rate_name(rate), sp.size(),
-              t.gather.samples.size(), t.F.rows(), t.F.coefficients(), o.lights, o.frames);
+              t.gather.samples.size(), t.F.rows(), t.F.coefficients(), o.lights, moving, o.frames);
   nlohmann::json out = {{"scene", scene.source}, {"width", t.view.width}, {"height", t.view.height},
                         {"view_spp", t.view.spp}, {"gather", t.gather.samples.size()}, {"f_rows", t.F.rows()},
                         {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
-                        {"lights", o.lights}, {"shading_rate", shading_rate_name(rate)},
+                        {"lights", o.lights}, {"moving", moving}, {"shading_rate", shading_rate_name(rate)},
                         {"view_points", sp.size()}};
   if (o.gpu) {
     gpu::ContextOptions co;
@@ -89,11 +90,11 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
-    relighter.render(moving_lights(scene, o.lights, -1), go);  // warm-up
+    relighter.render(moving_lights(scene, o.lights, moving, -1), go);  // warm-up
     for (int f = 0; f < o.frames; ++f) {
       std::vector<std::pair<std::string, double>> timings;
       auto t0 = std::chrono::steady_clock::now();
-      relighter.render(moving_lights(scene, o.lights, f), go, &timings);
+      relighter.render(moving_lights(scene, o.lights, moving, f), go, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       for (const auto& [name, ms] : timings) stages[name].push_back(ms);
     }
@@ -145,7 +146,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     for (int f = 0; f < o.cpu_frames; ++f) {
       RelightStats st;
       auto t0 = std::chrono::steady_clock::now();
-      cpu.render(moving_lights(scene, o.lights, f), ro, &st);
+      cpu.render(moving_lights(scene, o.lights, moving, f), ro, &st);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       dv.push_back(st.seconds_direct_view * 1e3), dg.push_back(st.seconds_direct_gather * 1e3);
       m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3);

@@ -10,6 +10,7 @@ struct BenchOptions {
   int frames = 20;
   int cpu_frames = 5;
   int lights = 4;
+  int moving = 0;  // of the lights, how many move every frame (0: all); the others stay put
   bool gpu = true, cpu = true;
   std::string gpu_shadows = "auto";  // auto, maps, rays
   std::string gpu_loads = "auto";    // auto, storage, texels (gpu::Loads)

@@ -381,7 +381,10 @@ int main(int argc, char** argv) {
   bch->add_option("--transfer", bch_xfer, "Transfer file")->required();
   bch->add_option("--frames", bo.frames, "GPU frames to time")->check(CLI::Range(1, 100000))->capture_default_str();
   bch->add_option("--cpu-frames", bo.cpu_frames, "CPU frames to time")->check(CLI::Range(1, 100000))->capture_default_str();
-  bch->add_option("--lights", bo.lights, "Lights moving every frame")->check(CLI::Range(1, 64))->capture_default_str();
+  bch->add_option("--lights", bo.lights, "Lights (the scene's, then added point lights)")->check(CLI::Range(1, 64))->capture_default_str();
+  bch->add_option("--moving", bo.moving, "Of the lights, how many move every frame (default: all); the others stay put, "
+                  "so the GPU path keeps their shadows and direct light cached (an artist dragging one light)")
+      ->check(CLI::Range(1, 64));
   bch->add_option("--device", bch_device, "gpu, cpu or both")->capture_default_str();
   bch->add_option("--coeffs", bch_coeffs, "Use at most K coefficients per F row")->check(CLI::Range(1, 1 << 24));
   int bch_coeffs_m = 0;
