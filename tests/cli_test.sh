@@ -106,6 +106,13 @@ if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
   check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps)' "$tmp/err"
 fi
+expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 3 --moving 1 --frames 2 \
+  --cpu-frames 1 --shading-rate pixel --json "$tmp/bench.json"
+check "bench --json: the lights that move" grep -q '"moving": 1' "$tmp/bench.json"
+check "bench --json: the shading rate" grep -q '"shading_rate": "pixel"' "$tmp/bench.json"
+if grep -q '"gpu_fps"' "$tmp/bench.json"; then
+  check "bench --moving 1: one light re-shadowed a frame, the others cached" grep -q '"gpu_lights_recomputed": 1' "$tmp/bench.json"
+fi
 total=$("$relight" info "$tmp/t.xfer" | sed -nE 's/^rows: +0:([0-9]+) of.*/\1/p')
 half=$((total / 2))
 expect_ok "$relight" -q precompute "$cornell" -o "$tmp/p1.xfer" $tiny --rows 0:$half

@@ -100,10 +100,12 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     }
     const double frame_ms = median(frames);
     const bool mapped = relighter.lights_mapped() > 0;
+    const uint32_t recomputed = relighter.lights_recomputed();  // the last frame's: the moving ones
     std::printf("gpu (%s, shadows: %s, loads: %s): frame %.2f ms median end to end (upload, all passes, read-back) = "
                 "%.1f fps\n",
                 ctx.name().c_str(), mapped ? "raster shadow maps" : "shadow rays",
                 ctx.texel_loads() ? "texel buffers" : "storage buffers", frame_ms, 1000 / frame_ms);
+    std::printf("  lights re-shadowed each frame: %u of %d (the others cached)\n", recomputed, o.lights);
     if (mapped && ctx.cpu_device())
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
                   "   the end-to-end frame time is measured on the host)\n");
@@ -130,6 +132,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     for (const auto& [name, v] : stages)
       if (name.rfind("direct", 0) == 0 || name.rfind("sum", 0) == 0) direct_ms += median(v);
     out["gpu_device"] = ctx.name();
+    out["gpu_lights_recomputed"] = recomputed;
     out["gpu_frame_ms"] = frame_ms, out["gpu_fps"] = 1000 / frame_ms, out["gpu_direct_ms"] = direct_ms;
     out["gpu_bandwidth_gbs"] = bw * 1e-9, out["gpu_f_bytes"] = f_bytes, out["gpu_f_ms"] = f_ms;
     out["gpu_f_bound_ms"] = bound_ms, out["gpu_m_bytes"] = m_bytes, out["gpu_m_ms"] = m_ms;
