@@ -81,6 +81,8 @@ class FrameRenderer {
         std::snprintf(line, sizeof line, "  lights re-shadowed this frame: %u (%u through shadow maps)\n",
                       gpu_->lights_recomputed(), gpu_->lights_mapped());
         *stats += line;
+        if (gpu_->composited_only())
+          *stats += "  lights and settings as in the last frame: only the composite ran\n";
         if (gpu_->lights_mapped() && ctx_->cpu_device())
           *stats += "  (on this CPU device, timestamps after shadow-map rendering are not reliable)\n";
       }

@@ -447,6 +447,44 @@ TEST(GpuRelighter, IntensityAndToggleEditsCostNoShadowing) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// A frame with the last frame's lights and settings runs only the composite: an exposure edit
+// scales every light channel exactly, and any other change (a light, a setting) recomputes.
+TEST(GpuRelighter, AnExposureEditRunsOnlyTheComposite) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
+  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  std::vector<Light> lights = fc.scene.lights;
+  gpu::GpuFrameOptions o;
+  Image a = g.render(lights, o);
+  EXPECT_FALSE(g.composited_only());
+  o.exposure = 1;
+  std::vector<std::pair<std::string, double>> timings;
+  Image b = g.render(lights, o, &timings);
+  EXPECT_TRUE(g.composited_only());
+  EXPECT_EQ(g.lights_recomputed(), 0u);
+  for (const auto& [stage, ms] : timings) EXPECT_TRUE(stage == "start" || stage == "composite") << stage;
+  for (size_t p = 0; p < static_cast<size_t>(a.width) * a.height; ++p)
+    for (int c : {0, 1, 2, 4, 5, 6, 7, 8, 9})
+      ASSERT_EQ(b.data[p * b.nc() + c], 2 * a.data[p * a.nc() + c]) << "pixel " << p << " channel " << c;
+  // The same frame again: composite only, the same image.
+  EXPECT_EQ(g.render(lights, o).data, b.data);
+  EXPECT_TRUE(g.composited_only());
+  // Anything else recomputes: an intensity, a setting.
+  lights[0].intensity *= 0.5f;
+  Image c = g.render(lights, o);
+  EXPECT_FALSE(g.composited_only());
+  expect_near_images(c, gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, o));
+  o.multibounce = false;
+  Image d = g.render(lights, o);
+  EXPECT_FALSE(g.composited_only());
+  expect_near_images(d, gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, o));
+  o.shadows = false;
+  g.render(lights, o);
+  EXPECT_FALSE(g.composited_only());
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 void check_display(const DisplayOptions& o) {
   auto ctx = make_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";

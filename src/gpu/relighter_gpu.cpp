@@ -75,6 +75,10 @@ struct GpuRelighter::Impl {
   uint64_t frame = 0;
   std::unique_ptr<Buffer> scales;
   uint32_t relit = 0, mapped = 0;
+  // The last complete frame's lights and settings (frame_key()); a frame with the same key
+  // needs only the composite.
+  std::vector<uint8_t> last_key;
+  bool composited_only = false;  // whether the last frame was such a frame
   // Shadow maps: the raster pipeline (absent where the device has none), a 1x1 placeholder
   // bound in every unused slot, and the scene bounds the views cover.
   std::unique_ptr<ShadowRaster> raster;
@@ -88,6 +92,7 @@ struct GpuRelighter::Impl {
   // points are Lambertian: 0).
   uint32_t view_specular = 1;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
+  std::vector<float> readback;  // the composite's output, kept between frames (no allocation per frame)
   size_t uploaded = 0;
 
   Impl(const Context& c, const Scene& scene, const Transfer& tr)
@@ -254,6 +259,7 @@ uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
 ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
+bool GpuRelighter::composited_only() const { return impl_->composited_only; }
 size_t GpuRelighter::view_points() const { return impl_->views; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
 size_t GpuRelighter::direct_variants() const { return impl_->direct.variants(); }
@@ -282,6 +288,17 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   }
   if (gl.size() > kMaxLights) throw Error("GPU: more than " + std::to_string(kMaxLights) + " enabled lights");
   ++m.frame;
+  // Everything up to the composite depends only on the uploaded lights and these settings; when
+  // they equal the last complete frame's (an exposure edit, or the same frame again), direct
+  // light, D and the indirect light are still in their buffers: only the composite runs.
+  const uint32_t settings[4] = {static_cast<uint32_t>(rect_side(o.rect_samples)), o.shadows ? 1u : 0u,
+                                static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u};
+  std::vector<uint8_t> key(sizeof settings + gl.size() * sizeof(GpuLight));
+  std::memcpy(key.data(), settings, sizeof settings);
+  if (!gl.empty()) std::memcpy(key.data() + sizeof settings, gl.data(), gl.size() * sizeof(GpuLight));
+  const bool unchanged = !m.last_key.empty() && key == m.last_key;
+  m.last_key.clear();  // until this frame completes
+  m.composited_only = unchanged;
 
   Commands cmd(m.ctx);
   VkCommandBuffer cb = cmd.begin();
@@ -296,7 +313,9 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
   m.relit = 0, m.mapped = 0;
   const Buffer* views_buffer = m.raster ? &m.raster->views() : m.no_views.get();
-  if (nl == 0) {
+  if (unchanged) {
+    // (Nothing to recompute.)
+  } else if (nl == 0) {
     cmd.pass({}, {m.view_direct.get(), &m.transfer.d_buffer()});
     vkCmdFillBuffer(cb, m.view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
     vkCmdFillBuffer(cb, m.transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
@@ -447,15 +466,17 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
     m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers), sum_spec);
     cmd.timestamp("sum of lights");
   }
-  m.transfer.record(cmd, o.multibounce);
+  if (!unchanged) m.transfer.record(cmd, o.multibounce);
   CompositePush cp{static_cast<uint32_t>(m.pixels), static_cast<uint32_t>(m.t.view.spp), std::exp2(o.exposure), 0};
   cmd.pass({m.view_direct.get(), &m.transfer.indirect_buffer()}, {m.out.get()});
   m.composite.dispatch(cb, m.comp_set, &cp, groups(m.pixels));
   cmd.timestamp("composite");
   cmd.submit_and_wait();
+  m.last_key = std::move(key);
   if (timings) *timings = cmd.timings();
 
-  std::vector<float> px(m.pixels * 12);
+  std::vector<float>& px = m.readback;
+  px.resize(m.pixels * 12);
   m.out->download(px.data(), px.size() * 4);
   Image img = m.aovs;
   for (size_t p = 0; p < m.pixels; ++p) {

@@ -6,7 +6,8 @@
 // for shadow maps), F and M. Per frame only the light parameters (and shadow views) go up.
 // Shadows: raster shadow maps per changed light (src/gpu/shadow_maps.h), else shadow rays. Disabled lights are not uploaded (they cost nothing); a light whose
 // parameters did not change since the last frame is not re-shadowed (its contribution is
-// cached); background samples are skipped; background pixels have no F rows.
+// cached); a frame whose lights and settings equal the last one's (an exposure edit) runs only
+// the composite; background samples are skipped; background pixels have no F rows.
 #include <memory>
 #include <string>
 #include <utility>
@@ -68,6 +69,9 @@ class GpuRelighter {
   uint32_t lights_recomputed() const;
   // Of those, the lights whose shadows came from shadow maps (the others: rays or none).
   uint32_t lights_mapped() const;
+  // Whether the last frame ran only the composite: its lights and settings (all but the
+  // exposure) were the previous frame's, so its direct and indirect light were still current.
+  bool composited_only() const;
   ShadingRate shading_rate() const;
   // Points whose direct light a frame shades: view points (ShadingRate) and gather samples.
   size_t view_points() const;
