@@ -75,8 +75,8 @@ struct GpuRelighter::Impl {
   uint64_t frame = 0;
   std::unique_ptr<Buffer> scales;
   uint32_t relit = 0, mapped = 0;
-  // The last complete frame's lights and settings (frame_key()); a frame with the same key
-  // needs only the composite.
+  // The last complete frame's key (its lights as uploaded and the frame settings that shape
+  // them, render()); a frame with the same key needs only the composite.
   std::vector<uint8_t> last_key;
   bool composited_only = false;  // whether the last frame was such a frame
   // Shadow maps: the raster pipeline (absent where the device has none), a 1x1 placeholder
@@ -291,8 +291,8 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   // Everything up to the composite depends only on the uploaded lights and these settings; when
   // they equal the last complete frame's (an exposure edit, or the same frame again), direct
   // light, D and the indirect light are still in their buffers: only the composite runs.
-  const uint32_t settings[4] = {static_cast<uint32_t>(rect_side(o.rect_samples)), o.shadows ? 1u : 0u,
-                                static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u};
+  const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
+  const uint32_t settings[4] = {side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u};
   std::vector<uint8_t> key(sizeof settings + gl.size() * sizeof(GpuLight));
   std::memcpy(key.data(), settings, sizeof settings);
   if (!gl.empty()) std::memcpy(key.data() + sizeof settings, gl.data(), gl.size() * sizeof(GpuLight));
@@ -303,7 +303,6 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   Commands cmd(m.ctx);
   VkCommandBuffer cb = cmd.begin();
   cmd.timestamp("start");
-  const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
   const uint32_t nl = static_cast<uint32_t>(gl.size());
   // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots
   // lights). Auto on a CPU device: per light, whichever costs less (maps_pay_off_on_cpu).
