@@ -133,6 +133,15 @@ void check_light(const Light& l, const std::string& file, const std::string& key
   if (!std::isfinite(l.exposure)) fail(file, key + ".exposure", "must be finite");
   if (l.color.x < 0 || l.color.y < 0 || l.color.z < 0)
     fail(file, key + ".color", "must not be negative");
+  const Vec3 radiance = l.scaled();
+  if (!is_finite(radiance) || max_component(radiance) > kMaxLightRadiance) {
+    char v[32];
+    std::snprintf(v, sizeof v, "%g", static_cast<double>(l.intensity) * std::exp2(static_cast<double>(l.exposure)) *
+                                         static_cast<double>(max_component(l.color)));
+    fail(file, key + ".intensity",
+         std::string("intensity x 2^exposure x color is ") + v + ", over the largest supported, 1e18 (frames are "
+         "computed in float; in the scene's units no light comes near it)");
+  }
   if (l.type != Light::Type::Point && length2(l.direction) < 0.5f)
     fail(file, key + ".direction", "must be a non-zero vector");
   if (l.type == Light::Type::Spot) {

@@ -140,6 +140,16 @@ TEST(SceneErrors, NegativeIntensity) {
       R"({ "type": "point", "position": [0, 1, 0], "intensity": -2 })")), {"lights[0].intensity", "negative"});
 }
 
+// A light so strong (intensity, exposure) that frames would overflow float: an error that names
+// its key, not a frame of infinities.
+TEST(SceneErrors, LightBeyondTheFloatRange) {
+  test::TempDir dir;
+  expect_error(dir.write("s.json", scene_json("", "",
+      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1e38 })")), {"lights[0].intensity", "1e+38", "1e18"});
+  expect_error(dir.write("t.json", scene_json("", "",
+      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1, "exposure": 200 })")), {"lights[0].intensity", "1e18"});
+}
+
 TEST(SceneErrors, FovOutOfRange) {
   test::TempDir dir;
   expect_error(dir.write("a.json", scene_json("0")), {"camera.fov", "(0, 180)"});
