@@ -109,6 +109,7 @@ fi
 expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 3 --moving 1 --frames 2 \
   --cpu-frames 1 --shading-rate pixel --json "$tmp/bench.json"
 check "bench --json: the lights that move" grep -q '"moving": 1' "$tmp/bench.json"
+expect_error 'moving.*more than the 2 lights' "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 2 --moving 3
 check "bench --json: the shading rate" grep -q '"shading_rate": "pixel"' "$tmp/bench.json"
 if grep -q '"gpu_fps"' "$tmp/bench.json"; then
   check "bench --moving 1: one light re-shadowed a frame, the others cached" grep -q '"gpu_lights_recomputed": 1' "$tmp/bench.json"

@@ -68,7 +68,9 @@ double host_copy_bandwidth(size_t bytes, int repeats) {
 int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   const ShadingRate rate = parse_shading_rate(o.shading_rate);
   const ShadingPoints sp = shading_points(t.view, rate);
-  const int moving = o.moving > 0 ? std::min(o.moving, o.lights) : o.lights;
+  if (o.moving > o.lights)
+    fail("", "--moving", std::to_string(o.moving) + " is more than the " + std::to_string(o.lights) + " lights (--lights)");
+  const int moving = o.moving > 0 ? o.moving : o.lights;
   std::printf("relight bench: %s, %dx%d, %d view samples/pixel, shading rate %s (%zu shaded view points), "
               "%zu gather samples, %zu F rows (%zu coefficients), %d lights, %d moving every frame, %d frames\n",
               scene.source.c_str(), t.view.width, t.view.height, t.view.spp, shading_rate_name(rate), sp.size(),
