@@ -245,15 +245,6 @@ TEST(GpuRelighter, MatchesCpuWithARectLightAndMovedLights) {
   compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays);
 }
 
-// At the pixel shading rate (direct light once per pixel and surface) the two paths shade the
-// same points with the same weights: rays and maps, every light type (the glossy scene's sun).
-TEST(GpuRelighter, MatchesCpuAtThePixelShadingRate) {
-  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
-                 gpu::Loads::Auto, {}, ShadingRate::Pixel);
-  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 40, 24, gpu::ShadowTechnique::Maps, true,
-                 gpu::Loads::Auto, {}, ShadingRate::Pixel);
-}
-
 // The direct pass through storage buffers and through texel buffers (one of them is what
 // the device here uses by default), every light type, rays and maps.
 TEST(GpuRelighter, MatchesCpuThroughStorageBuffers) {
@@ -286,6 +277,22 @@ void add_light_copies(Scene& scene, size_t total, const std::function<bool(int)>
   sun.direction = normalize(Vec3(0.3f, -1, 0.4f));
   sun.intensity = 0.5f;
   scene.lights.push_back(sun);
+}
+
+// At the pixel shading rate (direct light once per pixel and surface) the two paths shade the
+// same points with the same weights: rays and maps, every light type (the glossy scene's sun).
+TEST(GpuRelighter, MatchesCpuAtThePixelShadingRate) {
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Auto, {}, ShadingRate::Pixel);
+  compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 40, 24, gpu::ShadowTechnique::Maps, true,
+                 gpu::Loads::Auto, {}, ShadingRate::Pixel);
+  // The weight read through the other load path too, and by the general shader (more lights
+  // than cache slots).
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Storage, {}, ShadingRate::Pixel);
+  compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays, false,
+                 gpu::Loads::Auto, [](Scene& scene) { add_light_copies(scene, gpu::kLightCacheSlots + 2, [](int) { return false; }); },
+                 ShadingRate::Pixel);
 }
 
 // More enabled lights than cache slots: every light every frame, through the general shader
