@@ -161,6 +161,11 @@ check "shot: a changed rig re-renders the frames it changes" test "$(grep -c '"s
 "$relight" -q render "$tmp/shot2.json" --width 16 --height 16 --frames 1-2 --shading-rate pixel --progress-json >"$tmp/lines" 2>&1
 check "shot: another shading rate re-renders" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 2
 check "shot: the shading rate is in the EXR header" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seq/f.0001.exr' | grep -Eq 'relight:shadingRate string +pixel'"
+sed 's|"lights"|"shadingRate": "pixel", "lights"|; s|seq/f|seqp/f|' "$tmp/shot.json" >"$tmp/shotp.json"
+expect_ok "$relight" -q render "$tmp/shotp.json" --width 16 --height 16 --frames 1 --no-png
+check "shot: its shadingRate key is used" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqp/f.0001.exr' | grep -Eq 'relight:shadingRate string +pixel'"
+expect_ok "$relight" -q render "$tmp/shotp.json" --width 16 --height 16 --frames 1 --no-png --shading-rate sample
+check "shot: --shading-rate overrides the shot's" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqp/f.0001.exr' | grep -Eq 'relight:shadingRate string +sample'"
 rm "$tmp/seq/f.0004.exr"; mkdir "$tmp/seq/f.0004.exr"  # frame 4 cannot be written
 "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force >"$tmp/out" 2>"$tmp/err"
 check "shot: a failed frame gives a non-zero exit" test $? -ne 0

@@ -439,6 +439,7 @@ int main(int argc, char** argv) {
     if (*ren) {
       ra.relight.multibounce = !ren_single;
       ra.relight.shading_rate = parse_shading_rate(ren_rate);
+      ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;
       return cmd_render(ra);

@@ -189,9 +189,12 @@ class ProgressLines {
   bool on_;
 };
 
-int render_shot(const RenderArgs& a) {
+int render_shot(const RenderArgs& args) {
   auto start = std::chrono::steady_clock::now();
-  Shot shot = load_shot(a.input);
+  Shot shot = load_shot(args.input);
+  // The shot's own settings where the command line did not give them.
+  RenderArgs a = args;
+  if (!a.shading_rate_given && shot.shading_rate) a.relight.shading_rate = *shot.shading_rate;
   if (!a.output.empty()) {
     check_frame_pattern(a.output, "", "-o/--output");
     check_exr_path(a.output, "-o/--output");

@@ -14,6 +14,7 @@ struct RenderArgs {
   std::string device = "auto";
   std::string gpu_shadows = "auto";  // auto, maps, rays (GPU path)
   RelightOptions relight;
+  bool shading_rate_given = false;  // --shading-rate was given (it overrides a shot's shadingRate)
   int coeffs = 0, coeffs_m = 0;
   bool shadows = true, stats = false, quiet = false;
   ImageOptions io;

@@ -20,14 +20,6 @@ size_t ViewSamples::background_count() const {
   return n;
 }
 
-ShadingRate parse_shading_rate(const std::string& name) {
-  if (name == "sample") return ShadingRate::Sample;
-  if (name == "pixel") return ShadingRate::Pixel;
-  throw Error("--shading-rate: '" + name + "' is not one of sample, pixel");
-}
-
-const char* shading_rate_name(ShadingRate rate) { return rate == ShadingRate::Pixel ? "pixel" : "sample"; }
-
 ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
   ShadingPoints sp;
   const size_t pixels = static_cast<size_t>(vs.width) * vs.height, S = static_cast<size_t>(vs.spp);

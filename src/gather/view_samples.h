@@ -3,7 +3,6 @@
 // primary hit of a camera ray with everything later stages need to shade it for a fixed view.
 #include <cstdint>
 #include <filesystem>
-#include <string>
 #include <vector>
 
 #include "core/image.h"
@@ -39,19 +38,7 @@ struct ViewSamples {
   size_t background_count() const;
 };
 
-// Where direct light is shaded (the same on the CPU and GPU paths):
-//   sample: at every sub-sample that hits a surface (the reference; shadow edges, highlights
-//           and falloff inside a pixel are antialiased);
-//   pixel:  once per pixel and surface, as multisampling does: at the first of the pixel's
-//           sub-samples on each triangle, standing for all of them (its weight). Edges between
-//           surfaces stay antialiased and coverage is exact, but lighting detail inside one
-//           triangle's part of a pixel is shaded once: for interactive work, where direct light
-//           is the largest per-frame cost and scales with the shaded points.
-enum class ShadingRate { Sample, Pixel };
-ShadingRate parse_shading_rate(const std::string& name);  // "sample" or "pixel"
-const char* shading_rate_name(ShadingRate rate);
-
-// The shaded points of a frame, pixel by pixel: pixel p's are [first[p], first[p + 1]); point k
+// The shaded points of a frame (ShadingRate: scene/shading.h), pixel by pixel: pixel p's are [first[p], first[p + 1]); point k
 // is view sample sample[k] (never background), standing for weight[k] of the pixel's S
 // sub-samples (the pixel's direct light: sum of weight * radiance, over S).
 struct ShadingPoints {

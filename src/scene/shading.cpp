@@ -1,6 +1,16 @@
 #include "scene/shading.h"
 
+#include "core/error.h"
+
 namespace relight {
+
+ShadingRate parse_shading_rate(const std::string& name) {
+  if (name == "sample") return ShadingRate::Sample;
+  if (name == "pixel") return ShadingRate::Pixel;
+  throw Error("--shading-rate: '" + name + "' is not one of sample, pixel");
+}
+
+const char* shading_rate_name(ShadingRate rate) { return rate == ShadingRate::Pixel ? "pixel" : "sample"; }
 
 Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv) {
   const Material& m = scene.materials[material];

@@ -2,10 +2,25 @@
 // The shading math, written once: the BRDF (glTF metallic-roughness: Lambert + GGX/Smith,
 // Schlick Fresnel) and the incident light of each light type. The reference path tracer, the
 // precompute and the relighting paths all call these; the GPU shaders mirror them term by term.
+#include <string>
+
 #include "core/math.h"
 #include "scene/scene.h"
 
 namespace relight {
+
+// Where direct light is shaded (the same on the CPU and GPU paths; the points: shading_points()
+// in gather/view_samples.h):
+//   sample: at every sub-sample that hits a surface (the reference; shadow edges, highlights
+//           and falloff inside a pixel are antialiased);
+//   pixel:  once per pixel and surface, as multisampling does: at the first of the pixel's
+//           sub-samples on each triangle, standing for all of them (its weight). Edges between
+//           surfaces stay antialiased and coverage is exact, but lighting detail inside one
+//           triangle's part of a pixel is shaded once: for interactive work, where direct light
+//           is the largest per-frame cost and scales with the shaded points.
+enum class ShadingRate { Sample, Pixel };
+ShadingRate parse_shading_rate(const std::string& name);  // "sample" or "pixel"; else throws Error
+const char* shading_rate_name(ShadingRate rate);
 
 // The BRDF at one point, in the form every stage stores (a view sample keeps exactly this).
 //   f(wo, wi) = diffuse/pi * (1 - F_d(wo.h)) + F(wo.h) D(h) Vis(wo, wi)

@@ -11,6 +11,7 @@
 
 #include "core/display.h"
 #include "scene/scene.h"
+#include "scene/shading.h"
 
 namespace relight {
 
@@ -55,6 +56,7 @@ struct Shot {
   std::vector<std::string> aovs;       // AOV groups to write (see aov_channels)
   std::optional<DisplayOptions> display;
   std::optional<Curve> exposure;       // camera exposure in stops, keyframable
+  std::optional<ShadingRate> shading_rate;  // "shadingRate" (render --shading-rate overrides it)
   bool keep_scene_lights = true;       // false: only the rig's lights are used
   std::vector<RigLight> rig;
 

@@ -175,6 +175,9 @@ TEST(Shot, BadInputNamesTheKey) {
   expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": { "keys": [], "interpolation": "cubic" } })"),
                     {"interpolation", "cubic"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "brightness": 1 })"), {"lights[0].brightness", "unknown key"});
+  expect_shot_error(dir, shot_text(R"({ "name": "key" })", R"(, "shadingRate": "half")"), {"shot.json", "shadingRate", "half"});
+  EXPECT_EQ(load(dir, shot_text(R"({ "name": "key" })", R"(, "shadingRate": "pixel")")).shot.shading_rate, ShadingRate::Pixel);
+  EXPECT_FALSE(load(dir, shot_text(R"({ "name": "key" })")).shot.shading_rate.has_value());
   expect_shot_error(dir, shot_text(R"({ "name": "spot", "type": "point" })"), {"lights[0].type", "differs"});
   expect_shot_error(dir, shot_text(R"({ "name": "new", "type": "spot", "position": [0, 1, 0], "intensity": 1 })"),
                     {"lights[0].direction", "missing"});
