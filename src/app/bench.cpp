@@ -66,20 +66,18 @@ double host_copy_bandwidth(size_t bytes, int repeats) {
 }  // namespace
 
 int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
-  const ShadingRate rate = parse_shading_rate(o.shading_rate);
-  const ShadingPoints sp = shading_points(t.view, rate);
+  const ShadingRate rate = parse_shading_rate(o.shading_rate, "", "--shading-rate");
   if (o.moving > o.lights)
     fail("", "--moving", std::to_string(o.moving) + " is more than the " + std::to_string(o.lights) + " lights (--lights)");
   const int moving = o.moving > 0 ? o.moving : o.lights;
-  std::printf("relight bench: %s, %dx%d, %d view samples/pixel, shading rate %s (%zu shaded view points), "
-              "%zu gather samples, %zu F rows (%zu coefficients), %d lights, %d moving every frame, %d frames\n",
-              scene.source.c_str(), t.view.width, t.view.height, t.view.spp, shading_rate_name(rate), sp.size(),
+  std::printf("relight bench: %s, %dx%d, %d view samples/pixel, shading rate %s, %zu gather samples, %zu F rows "
+              "(%zu coefficients), %d lights, %d moving every frame, %d frames\n",
+              scene.source.c_str(), t.view.width, t.view.height, t.view.spp, shading_rate_name(rate),
               t.gather.samples.size(), t.F.rows(), t.F.coefficients(), o.lights, moving, o.frames);
   nlohmann::json out = {{"scene", scene.source}, {"width", t.view.width}, {"height", t.view.height},
                         {"view_spp", t.view.spp}, {"gather", t.gather.samples.size()}, {"f_rows", t.F.rows()},
                         {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
-                        {"lights", o.lights}, {"moving", moving}, {"shading_rate", shading_rate_name(rate)},
-                        {"view_points", sp.size()}};
+                        {"lights", o.lights}, {"moving", moving}, {"shading_rate", shading_rate_name(rate)}};
   if (o.gpu) {
     gpu::ContextOptions co;
     co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
@@ -107,7 +105,9 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                 "%.1f fps\n",
                 ctx.name().c_str(), mapped ? "raster shadow maps" : "shadow rays",
                 ctx.texel_loads() ? "texel buffers" : "storage buffers", frame_ms, 1000 / frame_ms);
-    std::printf("  lights re-shadowed each frame: %u of %d (the others cached)\n", recomputed, o.lights);
+    std::printf("  shaded view points: %zu; lights re-shadowed each frame: %u of %d (the others cached)\n",
+                relighter.view_points(), recomputed, o.lights);
+    out["view_points"] = relighter.view_points();
     if (mapped && ctx.cpu_device())
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
                   "   the end-to-end frame time is measured on the host)\n");
@@ -147,6 +147,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     CpuRelighter cpu(rt, t);
     RelightOptions ro;
     ro.shading_rate = rate;
+    out["view_points"] = cpu.view_points(rate);
     std::vector<double> frames, dv, dg, m, fm;
     for (int f = 0; f < o.cpu_frames; ++f) {
       RelightStats st;

@@ -438,7 +438,7 @@ int main(int argc, char** argv) {
     if (*dev) return cmd_devices();
     if (*ren) {
       ra.relight.multibounce = !ren_single;
-      ra.relight.shading_rate = parse_shading_rate(ren_rate);
+      ra.relight.shading_rate = parse_shading_rate(ren_rate, "", "--shading-rate");
       ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;

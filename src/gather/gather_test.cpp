@@ -185,9 +185,16 @@ TEST(ViewSamples, ShadingPointsPerSampleAndPerPixel) {
   }
   EXPECT_GT(split, 0u);  // edges between surfaces keep a point per surface
   for (float w : all.weight) EXPECT_EQ(w, 1.0f);
-  EXPECT_EQ(parse_shading_rate("pixel"), ShadingRate::Pixel);
+  EXPECT_EQ(parse_shading_rate("pixel", "", "--shading-rate"), ShadingRate::Pixel);
   EXPECT_STREQ(shading_rate_name(ShadingRate::Sample), "sample");
-  EXPECT_THROW(parse_shading_rate("half"), Error);
+  try {
+    parse_shading_rate("half", "s.json", "shadingRate");
+    ADD_FAILURE() << "no error for 'half'";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("s.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("shadingRate"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'half'"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

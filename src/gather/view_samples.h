@@ -38,9 +38,9 @@ struct ViewSamples {
   size_t background_count() const;
 };
 
-// The shaded points of a frame (ShadingRate: scene/shading.h), pixel by pixel: pixel p's are [first[p], first[p + 1]); point k
-// is view sample sample[k] (never background), standing for weight[k] of the pixel's S
-// sub-samples (the pixel's direct light: sum of weight * radiance, over S).
+// The shaded points of a frame at a ShadingRate (scene/shading.h), pixel by pixel: pixel p's
+// are [first[p], first[p + 1]); point k is view sample sample[k] (never background), standing
+// for weight[k] of the pixel's S sub-samples (its direct light: sum of weight * radiance, / S).
 struct ShadingPoints {
   std::vector<uint32_t> sample;
   std::vector<float> weight;

@@ -14,10 +14,10 @@
 #include <vector>
 
 #include "core/image.h"
-#include "gather/view_samples.h"
 #include "gpu/transfer_gpu.h"
 #include "gpu/vulkan.h"
 #include "scene/scene.h"
+#include "scene/shading.h"
 
 namespace relight::gpu {
 
@@ -56,7 +56,7 @@ bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_
 
 class GpuRelighter {
  public:
-  // `rate`: where direct light is shaded (view_samples.h), fixed for the relighter's life.
+  // `rate`: where direct light is shaded (scene/shading.h), fixed for the relighter's life.
   GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& transfer,
                ShadingRate rate = ShadingRate::Sample);
   ~GpuRelighter();
@@ -73,7 +73,7 @@ class GpuRelighter {
   // exposure) were the previous frame's, so its direct and indirect light were still current.
   bool composited_only() const;
   ShadingRate shading_rate() const;
-  // Points whose direct light a frame shades: view points (ShadingRate) and gather samples.
+  // The view points whose direct light a frame shades (shading_points() for the rate).
   size_t view_points() const;
   // Whether the direct-light pass reads its arrays through texel buffers (Context::texel_loads).
   bool texel_loads() const;

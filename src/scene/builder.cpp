@@ -135,12 +135,13 @@ void check_light(const Light& l, const std::string& file, const std::string& key
     fail(file, key + ".color", "must not be negative");
   const Vec3 radiance = l.scaled();
   if (!is_finite(radiance) || max_component(radiance) > kMaxLightRadiance) {
-    char v[32];
+    char v[32], limit[32];
     std::snprintf(v, sizeof v, "%g", static_cast<double>(l.intensity) * std::exp2(static_cast<double>(l.exposure)) *
                                          static_cast<double>(max_component(l.color)));
+    std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxLightRadiance));
     fail(file, key + ".intensity",
-         std::string("intensity x 2^exposure x color is ") + v + ", over the largest supported, 1e18 (frames are "
-         "computed in float; in the scene's units no light comes near it)");
+         std::string("intensity x 2^exposure x color is ") + v + ", over the largest supported, " + limit +
+             " (frames are computed in float; in the scene's units no light comes near it)");
   }
   if (l.type != Light::Type::Point && length2(l.direction) < 0.5f)
     fail(file, key + ".direction", "must be a non-zero vector");

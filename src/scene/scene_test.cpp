@@ -145,9 +145,9 @@ TEST(SceneErrors, NegativeIntensity) {
 TEST(SceneErrors, LightBeyondTheFloatRange) {
   test::TempDir dir;
   expect_error(dir.write("s.json", scene_json("", "",
-      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1e38 })")), {"lights[0].intensity", "1e+38", "1e18"});
+      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1e38 })")), {"lights[0].intensity", "1e+38", "1e+18"});
   expect_error(dir.write("t.json", scene_json("", "",
-      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1, "exposure": 200 })")), {"lights[0].intensity", "1e18"});
+      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1, "exposure": 200 })")), {"lights[0].intensity", "1e+18"});
 }
 
 TEST(SceneErrors, FovOutOfRange) {

@@ -4,10 +4,10 @@
 
 namespace relight {
 
-ShadingRate parse_shading_rate(const std::string& name) {
+ShadingRate parse_shading_rate(const std::string& name, const std::string& file, const std::string& key) {
   if (name == "sample") return ShadingRate::Sample;
   if (name == "pixel") return ShadingRate::Pixel;
-  throw Error("--shading-rate: '" + name + "' is not one of sample, pixel");
+  fail(file, key, "'" + name + "' is not one of sample, pixel");
 }
 
 const char* shading_rate_name(ShadingRate rate) { return rate == ShadingRate::Pixel ? "pixel" : "sample"; }

@@ -19,7 +19,8 @@ namespace relight {
 //           triangle's part of a pixel is shaded once: for interactive work, where direct light
 //           is the largest per-frame cost and scales with the shaded points.
 enum class ShadingRate { Sample, Pixel };
-ShadingRate parse_shading_rate(const std::string& name);  // "sample" or "pixel"; else throws Error
+// "sample" or "pixel"; anything else fails naming `file` (may be empty) and `key`.
+ShadingRate parse_shading_rate(const std::string& name, const std::string& file, const std::string& key);
 const char* shading_rate_name(ShadingRate rate);
 
 // The BRDF at one point, in the form every stage stores (a view sample keeps exactly this).

@@ -338,11 +338,7 @@ Shot load_shot(const std::filesystem::path& path_in) {
     s.display = o;
   }
   if (root.has("exposure")) s.exposure = parse_curve(root, "exposure", Kind::Number, Interpolation::Linear, s.first, s.rate);
-  if (root.has("shadingRate")) {
-    const std::string r = root.string("shadingRate");
-    if (r != "sample" && r != "pixel") fail(path, "shadingRate", "'" + r + "' is not one of sample, pixel");
-    s.shading_rate = parse_shading_rate(r);
-  }
+  if (root.has("shadingRate")) s.shading_rate = parse_shading_rate(root.string("shadingRate"), path, "shadingRate");
   s.keep_scene_lights = root.boolean("sceneLights", true);
   if (root.has("lights")) {
     const auto& lights = root.array("lights");

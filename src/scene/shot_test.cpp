@@ -167,7 +167,7 @@ TEST(Shot, BadInputNamesTheKey) {
   expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": { "keys": [ { "frame": 1, "value": 1 },
       { "frame": 9, "value": -1 } ] } })"), {"frame 6", "intensity", "negative"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "exposure": { "keys": [ { "frame": 1, "value": 0 },
-      { "frame": 9, "value": 400 } ] } })"), {"frame 3", "intensity", "1e18"});
+      { "frame": 9, "value": 400 } ] } })"), {"frame 3", "intensity", "1e+18"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": { "keys": [ { "frame": 5, "value": 1 },
       { "frame": 2, "value": 1 } ] } })"), {"lights[0].intensity.keys[1].frame", "increasing"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "enabled": { "keys": [ { "frame": 1, "value": true } ],

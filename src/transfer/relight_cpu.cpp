@@ -151,7 +151,7 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   // averaged per pixel.
   auto t0 = clock::now();
   std::atomic<uint64_t> rays{0};
-  const ShadingPoints& sp = points_[o.shading_rate == ShadingRate::Pixel ? 1 : 0];
+  const ShadingPoints& sp = points(o.shading_rate);
   tbb::parallel_for(0, H, [&](int y) {
     uint64_t local = 0;
     for (int x = 0; x < W; ++x) {

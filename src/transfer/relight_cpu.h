@@ -25,7 +25,7 @@ struct RelightOptions {
   int rect_samples = 16;  // shadow samples per rect light per point (a square number)
   bool multibounce = true;  // apply M (D' = D + M D); false: D' = D
   float exposure = 0;       // stops, applied to beauty, direct and indirect
-  ShadingRate shading_rate = ShadingRate::Sample;  // where direct light is shaded (view_samples.h)
+  ShadingRate shading_rate = ShadingRate::Sample;  // where direct light is shaded (scene/shading.h)
 };
 
 class CpuRelighter {
@@ -43,6 +43,8 @@ class CpuRelighter {
   std::vector<Vec3> multibounce(const std::vector<Vec3>& D) const;
   // Indirect radiance per pixel (before clamping) from D'.
   std::vector<Vec3> indirect(const std::vector<Vec3>& Dp) const;
+  // The view points whose direct light render() shades at `rate` (shading_points()).
+  size_t view_points(ShadingRate rate) const { return points(rate).size(); }
   // Per F row (before the multiplier): sum_g F[row, g] D'_g for the row's first channel.
   std::vector<float> apply_f_rows(const std::vector<Vec3>& Dp) const;
 
@@ -54,6 +56,7 @@ class CpuRelighter {
   HaarBasis haar_;
   Image aovs_;  // first_hit_image(): light-independent, made once
   ShadingPoints points_[2];  // shading_points() per ShadingRate
+  const ShadingPoints& points(ShadingRate rate) const { return points_[rate == ShadingRate::Pixel ? 1 : 0]; }
 };
 
 }  // namespace relight
