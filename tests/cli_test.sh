@@ -95,6 +95,7 @@ expect_error 'another scene|film size' "$relight" -q render "$cornell" --transfe
 expect_error 'device' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --device tpu
 expect_error 'gpu-shadows' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --gpu-shadows raster
 expect_error 'shading-rate' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shading-rate half
+expect_error 'shadow-map-size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shadow-map-size 32
 for d in cpu auto; do
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/px_$d.exr" --width 16 --height 16 --no-png --device $d --shading-rate pixel
 done
@@ -105,6 +106,12 @@ if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps.exr" --width 16 --height 16 --no-png --gpu-shadows maps --stats
   check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
   check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps)' "$tmp/err"
+  expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64
+  "$relight" compare "$tmp/maps64.exr" "$tmp/maps.exr" --channels direct --failrelative 0 >/dev/null 2>&1
+  check "--shadow-map-size changes the shadow maps" test $? -eq 1
+  expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 2 --frames 1 --device gpu \
+    --gpu-shadows maps --shadow-map-size 256 --json "$tmp/bench_maps.json"
+  check "bench --json: the shadow-map size" grep -q '"shadow_map_size": 256' "$tmp/bench_maps.json"
 fi
 expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 3 --moving 1 --frames 2 \
   --cpu-frames 1 --shading-rate pixel --json "$tmp/bench.json"
@@ -166,6 +173,14 @@ expect_ok "$relight" -q render "$tmp/shotp.json" --width 16 --height 16 --frames
 check "shot: its shadingRate key is used" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqp/f.0001.exr' | grep -Eq 'relight:shadingRate string +pixel'"
 expect_ok "$relight" -q render "$tmp/shotp.json" --width 16 --height 16 --frames 1 --no-png --shading-rate sample
 check "shot: --shading-rate overrides the shot's" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqp/f.0001.exr' | grep -Eq 'relight:shadingRate string +sample'"
+if "$relight" devices >/dev/null 2>&1; then  # rendered on the GPU: the map size is in the header
+  sed 's|"lights"|"shadowMapSize": 256, "lights"|; s|seq/f|seqm/f|' "$tmp/shot.json" >"$tmp/shotm.json"
+  expect_ok "$relight" -q render "$tmp/shotm.json" --width 16 --height 16 --frames 1 --no-png
+  check "shot: its shadowMapSize key is used" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqm/f.0001.exr' | grep -Eq 'relight:shadowMapSize string +256'"
+  "$relight" -q render "$tmp/shotm.json" --width 16 --height 16 --frames 1 --no-png --shadow-map-size 512 --progress-json >"$tmp/lines" 2>&1
+  check "shot: another shadow-map size re-renders" grep -q '"status":"done"' "$tmp/lines"
+  check "shot: --shadow-map-size overrides the shot's" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqm/f.0001.exr' | grep -Eq 'relight:shadowMapSize string +512'"
+fi
 rm "$tmp/seq/f.0004.exr"; mkdir "$tmp/seq/f.0004.exr"  # frame 4 cannot be written
 "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force >"$tmp/out" 2>"$tmp/err"
 check "shot: a failed frame gives a non-zero exit" test $? -ne 0

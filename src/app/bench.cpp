@@ -88,6 +88,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     gpu::GpuRelighter relighter(ctx, scene, t, rate);
     gpu::GpuFrameOptions go;
     go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
+    go.map_size = o.shadow_map_size;
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
     relighter.render(moving_lights(scene, o.lights, moving, -1), go);  // warm-up
@@ -101,9 +102,10 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     const double frame_ms = median(frames);
     const bool mapped = relighter.lights_mapped() > 0;
     const uint32_t recomputed = relighter.lights_recomputed();  // the last frame's: the moving ones
+    const std::string maps = "raster shadow maps (" + std::to_string(o.shadow_map_size) + "^2 faces)";
     std::printf("gpu (%s, shadows: %s, loads: %s): frame %.2f ms median end to end (upload, all passes, read-back) = "
                 "%.1f fps\n",
-                ctx.name().c_str(), mapped ? "raster shadow maps" : "shadow rays",
+                ctx.name().c_str(), mapped ? maps.c_str() : "shadow rays",
                 ctx.texel_loads() ? "texel buffers" : "storage buffers", frame_ms, 1000 / frame_ms);
     std::printf("  shaded view points: %zu; lights re-shadowed each frame: %u of %d (the others cached)\n",
                 relighter.view_points(), recomputed, o.lights);
@@ -112,6 +114,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
                   "   the end-to-end frame time is measured on the host)\n");
     out["gpu_shadows"] = mapped ? "maps" : "rays";
+    if (mapped) out["shadow_map_size"] = o.shadow_map_size;
     out["gpu_loads"] = ctx.texel_loads() ? "texels" : "storage";
     for (const auto& [name, v] : stages) std::printf("  %-30s %9.3f ms (median)\n", name.c_str(), median(v));
     const double f_bytes = static_cast<double>(relighter.transfer().f_stream_bytes());

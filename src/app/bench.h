@@ -2,6 +2,7 @@
 #include <string>
 
 #include "scene/scene.h"
+#include "scene/shading.h"
 #include "transfer/transfer.h"
 
 namespace relight {
@@ -15,6 +16,7 @@ struct BenchOptions {
   std::string gpu_shadows = "auto";  // auto, maps, rays
   std::string gpu_loads = "auto";    // auto, storage, texels (gpu::Loads)
   std::string shading_rate = "sample";  // sample, pixel (ShadingRate)
+  uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps: texels per side
   std::string json;  // also write every figure to this JSON file
 };
 

@@ -343,6 +343,11 @@ int main(int argc, char** argv) {
                   "pixel and surface, as multisampling does: faster, for previews)")
       ->check(CLI::IsMember({"sample", "pixel"}))
       ->capture_default_str();
+  ren->add_option("--shadow-map-size", ra.shadow_map_size,
+                  "GPU shadow maps: texels per side of a point or spot light's views (a sun's: 4x that); "
+                  "512 for interactive previews (shots: overrides the shot's shadowMapSize)")
+      ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+      ->capture_default_str();
   ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
   ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
@@ -401,6 +406,9 @@ int main(int argc, char** argv) {
   bch->add_option("--shading-rate", bo.shading_rate, "Where direct light is shaded: sample or pixel (as for render)")
       ->check(CLI::IsMember({"sample", "pixel"}))
       ->capture_default_str();
+  bch->add_option("--shadow-map-size", bo.shadow_map_size, "GPU shadow maps: texels per side (as for render)")
+      ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+      ->capture_default_str();
   bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
   bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
 
@@ -440,6 +448,7 @@ int main(int argc, char** argv) {
       ra.relight.multibounce = !ren_single;
       ra.relight.shading_rate = parse_shading_rate(ren_rate, "", "--shading-rate");
       ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
+      ra.shadow_map_size_given = ren->get_option("--shadow-map-size")->count() > 0;
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;
       return cmd_render(ra);

@@ -37,8 +37,8 @@ bool choose_gpu(const std::string& device) {
 class FrameRenderer {
  public:
   FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu, gpu::ShadowTechnique technique,
-                ShadingRate rate)
-      : technique_(technique) {
+                uint32_t map_size, ShadingRate rate)
+      : technique_(technique), map_size_(map_size) {
     auto t0 = std::chrono::steady_clock::now();
     if (use_gpu) {
       ctx_ = std::make_unique<gpu::Context>();
@@ -52,6 +52,7 @@ class FrameRenderer {
     setup_seconds_ = seconds_since(t0);
   }
   const gpu::Context* context() const { return ctx_.get(); }
+  bool on_gpu() const { return gpu_ != nullptr; }
   const std::string& where() const { return where_; }
 
   // One frame; `stats`: per-stage times appended as text lines.
@@ -65,6 +66,7 @@ class FrameRenderer {
       go.exposure = ro.exposure;
       go.shadows = shadows;
       go.technique = technique_;
+      go.map_size = map_size_;
       std::vector<std::pair<std::string, double>> timings;
       img = gpu_->render(lights, go, stats ? &timings : nullptr);
       if (stats) {
@@ -120,6 +122,7 @@ class FrameRenderer {
   double setup_seconds_ = 0;
   bool first_ = true;
   gpu::ShadowTechnique technique_;
+  uint32_t map_size_;
 };
 
 void make_parent(const std::string& path) {
@@ -139,7 +142,8 @@ int render_scene(const RenderArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
-  FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.relight.shading_rate);
+  FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size,
+                   a.relight.shading_rate);
   std::string stats;
   t0 = std::chrono::steady_clock::now();
   Image img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
@@ -171,6 +175,7 @@ std::string frame_hash(const Scene& scene, const std::string& transfer, const Re
   w.put(exposure), w.put(a.relight.rect_samples), w.put<uint8_t>(a.relight.multibounce);
   w.put(a.coeffs), w.put(a.coeffs_m), w.put<uint8_t>(a.shadows);
   w.put<uint8_t>(a.relight.shading_rate == ShadingRate::Pixel);
+  w.put<uint32_t>(a.shadow_map_size);
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a(w.bytes().data(), w.bytes().size()));
   return hex;
@@ -195,6 +200,7 @@ int render_shot(const RenderArgs& args) {
   // The shot's own settings where the command line did not give them.
   RenderArgs a = args;
   if (!a.shading_rate_given && shot.shading_rate) a.relight.shading_rate = *shot.shading_rate;
+  if (!a.shadow_map_size_given && shot.shadow_map_size) a.shadow_map_size = *shot.shadow_map_size;
   if (!a.output.empty()) {
     check_frame_pattern(a.output, "", "-o/--output");
     check_exr_path(a.output, "-o/--output");
@@ -278,7 +284,8 @@ int render_shot(const RenderArgs& args) {
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
-    FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.relight.shading_rate);
+    FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size,
+                     a.relight.shading_rate);
     where = fr.where();
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",
@@ -302,6 +309,7 @@ int render_shot(const RenderArgs& args) {
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
                       {"relight:shot", shot.source}, {"relight:transfer", transfer},
                       {"relight:shadingRate", shading_rate_name(a.relight.shading_rate)}};
+        if (fr.on_gpu()) attrs.text.emplace_back("relight:shadowMapSize", std::to_string(a.shadow_map_size));
         make_parent(j.exr);
         // The PNG first: the EXR carries the completion hash, so it is the last thing written.
         if (!j.png.empty()) {

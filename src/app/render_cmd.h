@@ -3,6 +3,7 @@
 #include <string>
 
 #include "app/common.h"
+#include "scene/shading.h"
 #include "transfer/relight_cpu.h"
 
 namespace relight {
@@ -15,6 +16,8 @@ struct RenderArgs {
   std::string gpu_shadows = "auto";  // auto, maps, rays (GPU path)
   RelightOptions relight;
   bool shading_rate_given = false;  // --shading-rate was given (it overrides a shot's shadingRate)
+  uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps (GpuFrameOptions::map_size)
+  bool shadow_map_size_given = false;  // --shadow-map-size was given (it overrides a shot's shadowMapSize)
   int coeffs = 0, coeffs_m = 0;
   bool shadows = true, stats = false, quiet = false;
   ImageOptions io;

@@ -418,6 +418,43 @@ TEST(GpuRelighter, UnchangedLightsAreNotReshadowedWithShadowMaps) {
   expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Maps);
 }
 
+// The shadow-map size is a frame setting: a new size re-renders the maps of every mapped light,
+// its frames equal a fresh relighter's at that size, and a size outside the range is an error.
+TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 48, 48);
+  CpuRelighter cpu(*fc.rt, fc.t);
+  const Image rays = cpu.render(fc.scene.lights, {});
+  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  gpu::GpuFrameOptions o;
+  o.technique = gpu::ShadowTechnique::Maps;
+  EXPECT_EQ(o.map_size, kDefaultShadowMapSize);
+  const Image big = g.render(fc.scene.lights, o);
+  EXPECT_EQ(g.lights_mapped(), 2u);
+  o.map_size = 512;
+  const Image small = g.render(fc.scene.lights, o);
+  EXPECT_FALSE(g.composited_only());
+  EXPECT_EQ(g.lights_recomputed(), 2u);
+  EXPECT_EQ(g.lights_mapped(), 2u);
+  EXPECT_NE(small.data, big.data) << "the maps' resolution shows at shadow edges";
+  EXPECT_LE(differing_pixels(small, rays, 0.05), 0.01) << "512^2 faces on the Cornell box";
+  EXPECT_EQ(gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(fc.scene.lights, o).data, small.data);
+  g.render(fc.scene.lights, o);
+  EXPECT_TRUE(g.composited_only());
+
+  o.map_size = kMinShadowMapSize;
+  const Image coarse = g.render(fc.scene.lights, o);
+  EXPECT_EQ(g.lights_mapped(), 2u);
+  EXPECT_GT(differing_pixels(coarse, rays, 0.05), differing_pixels(small, rays, 0.05));
+  o.map_size = kMinShadowMapSize - 1;
+  EXPECT_THROW(g.render(fc.scene.lights, o), Error);
+  o.map_size = kMaxShadowMapSize + 1;
+  EXPECT_THROW(g.render(fc.scene.lights, o), Error);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 void expect_near_images(const Image& a, const Image& b) {
   ASSERT_EQ(a.data.size(), b.data.size());
   for (size_t i = 0; i < a.data.size(); ++i) ASSERT_NEAR(a.data[i], b.data[i], 1e-6f + 1e-5f * std::fabs(b.data[i])) << i;

@@ -66,7 +66,7 @@ struct GpuRelighter::Impl {
   struct Slot {
     bool valid = false;
     GpuLight light;  // with scaled = (1, 1, 1)
-    uint32_t rect_side = 0, shadows = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
+    uint32_t rect_side = 0, shadows = 0, map_size = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
     uint64_t last_used = 0;
     std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
     uint32_t faces = 0;
@@ -86,7 +86,7 @@ struct GpuRelighter::Impl {
   std::unique_ptr<DepthLayers> placeholder;
   std::unique_ptr<Sampler> sampler;
   SceneBounds bounds;
-  uint32_t max_layers = 0;
+  uint32_t max_layers = 0, max_map = 0;  // framebuffer layers; texels per side of one map
   size_t triangles = 0;
   // Whether any view point has a specular lobe: DIRECT_SPEC_SPECULAR of their passes (gather
   // points are Lambertian: 0).
@@ -221,6 +221,8 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     VkPhysicalDeviceProperties props;
     vkGetPhysicalDeviceProperties(ctx.physical(), &props);
     m.max_layers = props.limits.maxFramebufferLayers;
+    m.max_map = std::min({props.limits.maxFramebufferWidth, props.limits.maxFramebufferHeight,
+                          props.limits.maxImageDimension2D});
     m.triangles = scene.triangles.size();
   }
   // Every slot's map binding starts at a 1x1 placeholder (in SHADER_READ_ONLY_OPTIMAL).
@@ -292,7 +294,9 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   // they equal the last complete frame's (an exposure edit, or the same frame again), direct
   // light, D and the indirect light are still in their buffers: only the composite runs.
   const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
-  const uint32_t settings[4] = {side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u};
+  check_shadow_map_size(o.map_size, "", "GpuFrameOptions::map_size");
+  const uint32_t settings[5] = {side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u,
+                                o.map_size};
   std::vector<uint8_t> key(sizeof settings + gl.size() * sizeof(GpuLight));
   std::memcpy(key.data(), settings, sizeof settings);
   if (!gl.empty()) std::memcpy(key.data() + sizeof settings, gl.data(), gl.size() * sizeof(GpuLight));
@@ -365,13 +369,14 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
       GpuLight unit = gl[k];
       put3(unit.scaled, Vec3(1));
       Impl::Slot& slot = m.slots[s];
-      bool hit = slot.valid && slot.rect_side == side && slot.shadows == shadows &&
+      bool hit = slot.valid && slot.rect_side == side && slot.shadows == shadows && slot.map_size == o.map_size &&
                  std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
       if (!hit) recompute.push_back(s);
       slot.valid = true;
       slot.light = unit;
       slot.rect_side = side;
       slot.shadows = shadows;
+      slot.map_size = o.map_size;
       slot.last_used = m.frame;
       scale[4 * k + 0] = gl[k].scaled[0], scale[4 * k + 1] = gl[k].scaled[1];
       scale[4 * k + 2] = gl[k].scaled[2], scale[4 * k + 3] = static_cast<float>(s);
@@ -388,7 +393,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
         technique[s] = SHADOW_NONE;
         continue;
       }
-      ShadowPlan plan = plan_shadow_views(slot.light, m.bounds);
+      ShadowPlan plan = plan_shadow_views(slot.light, m.bounds, o.map_size, std::min(m.max_map, kMaxShadowMapSize * kDirectionalMapScale));
       if (plan.layers() == 0 || plan.layers() > m.max_layers ||
           (weigh_maps && !maps_pay_off_on_cpu(plan.layers(), plan.size, m.triangles, m.views + m.gathers))) {
         technique[s] = SHADOW_RAYS;

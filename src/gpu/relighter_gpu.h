@@ -27,6 +27,16 @@ namespace relight::gpu {
 // frame by the general shader).
 inline constexpr uint32_t kLightCacheSlots = 8;
 
+// Shadow-map resolution: `map_size` texels per side of a point or spot light's views (GpuFrameOptions::
+// map_size, `render --shadow-map-size`), kDirectionalMapScale times that for a directional
+// light's one view across the shaded points (clamped to the device's framebuffer limit;
+// src/gpu/shadow_maps.h).
+// The default was chosen on the bundled scenes against ray-traced shadows (gpu_test) at the
+// tests' small frames, where shadow edges cross a large share of the pixels: the glossy
+// spheres' sun needs 4096 (at 2048, 1.7% of pixels of a 48x30 frame differ by > 5% at the
+// shadow edges on the floor; at 4096, under 1%). At 640x480, 512 meets the same criterion on
+// both scenes (0.3-0.7% of pixels, bench/README.md): a setting for interactive previews.
+inline constexpr uint32_t kDirectionalMapScale = 4;
 enum class ShadowTechnique { Auto, Maps, Rays };
 // "auto", "maps", "rays"; throws Error naming the value otherwise.
 ShadowTechnique parse_shadow_technique(const std::string& name);
@@ -41,6 +51,10 @@ struct GpuFrameOptions {
   // rays they replace (maps_pay_off_on_cpu: the Cornell box at 640x480 yes, the ~100k-triangle
   // glossy spheres at 160x100 no). On lavapipe, timestamps go wrong after raster work.
   ShadowTechnique technique = ShadowTechnique::Auto;
+  // Shadow-map resolution: texels per side of a point or spot light's views (a directional
+  // light's view: kDirectionalMapScale times that), in [kMinShadowMapSize, kMaxShadowMapSize]
+  // (scene/shading.h).
+  uint32_t map_size = kDefaultShadowMapSize;
   bool multibounce = true; // apply M
   float exposure = 0;      // stops, applied to beauty, direct and indirect
 };

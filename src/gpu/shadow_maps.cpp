@@ -48,12 +48,12 @@ void add_cube(std::vector<ShadowView>& out, Vec3 eye, const SceneBounds& b) {
 
 }  // namespace
 
-ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b) {
+ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b, uint32_t map_size, uint32_t max_size) {
   ShadowPlan plan;
   const Vec3 pos = get3(l.position);
   if (l.type == LIGHT_SPOT && l.cos_outer >= kSpotSingleViewCos) {
     // One perspective view down the cone (just wider than it): outside it there is no light.
-    plan.size = kPointMapSize;
+    plan.size = map_size;
     plan.faces = 1;
     const Vec3 fwd = normalize(get3(l.direction));
     Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
@@ -68,7 +68,7 @@ ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b) {
     v.far_plane = far;
     plan.views.push_back(v);
   } else if (l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
-    plan.size = kPointMapSize;
+    plan.size = map_size;
     plan.faces = 6;
     add_cube(plan.views, pos, b);
   } else if (l.type == LIGHT_RECT) {
@@ -76,7 +76,7 @@ ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b) {
   } else {
     // Orthographic along the light's direction: across, just the shaded points' footprint
     // (every occluder of a shaded point projects inside it); in depth, the whole scene.
-    plan.size = kDirectionalMapSize;
+    plan.size = std::min(map_size * kDirectionalMapScale, max_size);
     plan.faces = 1;
     const Vec3 centre = (b.lo + b.hi) * 0.5f;
     const float radius = std::max(length(b.hi - b.lo) * 0.5f * 1.01f, 1e-6f);

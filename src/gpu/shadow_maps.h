@@ -9,6 +9,7 @@
 
 #include "common.h"
 #include "core/math.h"
+#include "gpu/relighter_gpu.h"
 #include "gpu/vulkan.h"
 
 namespace relight::gpu {
@@ -28,10 +29,6 @@ struct SceneBounds {
   Vec3 shaded_lo, shaded_hi;
 };
 
-// Map resolutions: a point or spot light's views, a directional light's view. Chosen on the bundled scenes against ray-traced shadows (gpu_test): the glossy
-// spheres' sun needs 4096 (at 2048, 1.7% of pixels of a 48x30 frame differ by > 5% at the
-// shadow edges on the floor; at 4096, under 1%).
-inline constexpr uint32_t kPointMapSize = 1024, kDirectionalMapSize = 4096;
 // A spot light whose cone is at most 60 degrees off its axis gets one perspective view, wider
 // ones a cube.
 inline constexpr float kSpotSingleViewCos = 0.5f;
@@ -40,9 +37,9 @@ inline constexpr float kSpotSingleViewCos = 0.5f;
 // differs by more than 5% on 2-3% of the pixels of the bundled scenes (penumbrae quantized to
 // 16 points against jittered samples), over the 1% allowed, and costs more than the rays
 // wherever the scene has more than a few hundred triangles.
-// The views of a point, spot or directional `light` (as uploaded). Empty for rect lights
-// (ray traced).
-ShadowPlan plan_shadow_views(const GpuLight& light, const SceneBounds& bounds);
+// The views of a point, spot or directional `light` (as uploaded) at `map_size` (in [kMinShadowMapSize,
+// kMaxShadowMapSize], relighter_gpu.h; a directional view at most `max_size`). Empty for rect lights (ray traced).
+ShadowPlan plan_shadow_views(const GpuLight& light, const SceneBounds& bounds, uint32_t map_size, uint32_t max_size);
 
 class ShadowRaster {
  public:

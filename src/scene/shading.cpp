@@ -12,6 +12,13 @@ ShadingRate parse_shading_rate(const std::string& name, const std::string& file,
 
 const char* shading_rate_name(ShadingRate rate) { return rate == ShadingRate::Pixel ? "pixel" : "sample"; }
 
+uint32_t check_shadow_map_size(int64_t size, const std::string& file, const std::string& key) {
+  if (size < kMinShadowMapSize || size > kMaxShadowMapSize)
+    fail(file, key, std::to_string(size) + " is outside [" + std::to_string(kMinShadowMapSize) + ", " +
+                        std::to_string(kMaxShadowMapSize) + "] (texels per side of a shadow map)");
+  return static_cast<uint32_t>(size);
+}
+
 Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv) {
   const Material& m = scene.materials[material];
   Vec3 c = m.base_color;

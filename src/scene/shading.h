@@ -2,6 +2,7 @@
 // The shading math, written once: the BRDF (glTF metallic-roughness: Lambert + GGX/Smith,
 // Schlick Fresnel) and the incident light of each light type. The reference path tracer, the
 // precompute and the relighting paths all call these; the GPU shaders mirror them term by term.
+#include <cstdint>
 #include <string>
 
 #include "core/math.h"
@@ -22,6 +23,13 @@ enum class ShadingRate { Sample, Pixel };
 // "sample" or "pixel"; anything else fails naming `file` (may be empty) and `key`.
 ShadingRate parse_shading_rate(const std::string& name, const std::string& file, const std::string& key);
 const char* shading_rate_name(ShadingRate rate);
+
+// The GPU path's shadow-map resolution: texels per side of a point or spot light's views
+// (render --shadow-map-size, a shot's "shadowMapSize"; the CPU path traces rays). Why this
+// default: gpu/relighter_gpu.h (GpuFrameOptions::map_size).
+inline constexpr uint32_t kDefaultShadowMapSize = 1024, kMinShadowMapSize = 64, kMaxShadowMapSize = 4096;
+// `size` when it lies in [kMinShadowMapSize, kMaxShadowMapSize]; else fails naming `file` and `key`.
+uint32_t check_shadow_map_size(int64_t size, const std::string& file, const std::string& key);
 
 // The BRDF at one point, in the form every stage stores (a view sample keeps exactly this).
 //   f(wo, wi) = diffuse/pi * (1 - F_d(wo.h)) + F(wo.h) D(h) Vis(wo, wi)

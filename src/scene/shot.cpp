@@ -339,6 +339,8 @@ Shot load_shot(const std::filesystem::path& path_in) {
   }
   if (root.has("exposure")) s.exposure = parse_curve(root, "exposure", Kind::Number, Interpolation::Linear, s.first, s.rate);
   if (root.has("shadingRate")) s.shading_rate = parse_shading_rate(root.string("shadingRate"), path, "shadingRate");
+  if (root.has("shadowMapSize"))
+    s.shadow_map_size = check_shadow_map_size(root.integer("shadowMapSize"), path, "shadowMapSize");
   s.keep_scene_lights = root.boolean("sceneLights", true);
   if (root.has("lights")) {
     const auto& lights = root.array("lights");

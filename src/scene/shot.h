@@ -57,6 +57,7 @@ struct Shot {
   std::optional<DisplayOptions> display;
   std::optional<Curve> exposure;       // camera exposure in stops, keyframable
   std::optional<ShadingRate> shading_rate;  // "shadingRate" (render --shading-rate overrides it)
+  std::optional<uint32_t> shadow_map_size;  // "shadowMapSize" (render --shadow-map-size overrides it)
   bool keep_scene_lights = true;       // false: only the rig's lights are used
   std::vector<RigLight> rig;
 

@@ -177,6 +177,10 @@ TEST(Shot, BadInputNamesTheKey) {
   expect_shot_error(dir, shot_text(R"({ "name": "key", "brightness": 1 })"), {"lights[0].brightness", "unknown key"});
   expect_shot_error(dir, shot_text(R"({ "name": "key" })", R"(, "shadingRate": "half")"), {"shot.json", "shadingRate", "half"});
   EXPECT_EQ(load(dir, shot_text(R"({ "name": "key" })", R"(, "shadingRate": "pixel")")).shot.shading_rate, ShadingRate::Pixel);
+  expect_shot_error(dir, shot_text(R"({ "name": "key" })", R"(, "shadowMapSize": 32)"), {"shot.json", "shadowMapSize", "32", "[64, 4096]"});
+  expect_shot_error(dir, shot_text(R"({ "name": "key" })", R"(, "shadowMapSize": 512.5)"), {"shot.json", "shadowMapSize", "integer"});
+  EXPECT_EQ(load(dir, shot_text(R"({ "name": "key" })", R"(, "shadowMapSize": 512)")).shot.shadow_map_size, 512u);
+  EXPECT_FALSE(load(dir, shot_text(R"({ "name": "key" })", "")).shot.shadow_map_size);
   EXPECT_FALSE(load(dir, shot_text(R"({ "name": "key" })")).shot.shading_rate.has_value());
   expect_shot_error(dir, shot_text(R"({ "name": "spot", "type": "point" })"), {"lights[0].type", "differs"});
   expect_shot_error(dir, shot_text(R"({ "name": "new", "type": "spot", "position": [0, 1, 0], "intensity": 1 })"),
