@@ -61,7 +61,7 @@ render() {  # render NAME XFER SIZE_ARGS [args...]: writes $OUT/SETUP_NAME.exr a
     local out="$OUT/${setup}_${name}.exr" t0 t1
     [ -s "$out" ] && continue
     t0=$(date +%s.%N)
-    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --device cpu --no-png --stats "$@" $sz \
+    "$R" -q render "${scene[$setup]}" --transfer "$xfer" -o "$out" --device "${DEVICE:-cpu}" --no-png --stats "$@" $sz \
       2>"$OUT/${setup}_${name}.log"
     t1=$(date +%s.%N)
     echo "$t1 - $t0" | bc >"$OUT/${setup}_${name}.seconds"
@@ -69,17 +69,25 @@ render() {  # render NAME XFER SIZE_ARGS [args...]: writes $OUT/SETUP_NAME.exr a
 }
 
 # Also the default and K = 128 at the pixel shading rate (direct light once per pixel and
-# surface, for previews): what it costs in error against the same reference.
+# surface, for previews): what it costs in error against the same reference. And K = 128 at
+# the pixel rate on the GPU path (Vulkan: lavapipe here) with raster shadow maps at the
+# default 1024^2 and at 512^2 faces (the interactive preview the bench's fps figures are
+# for): what the maps cost in error (the CPU rows trace shadow rays).
 variants="default default_pixel"
 for K in $KS; do variants="$variants K$K"; done
-case " $KS " in *" 128 "*) variants="$variants K128_pixel" ;; esac
+case " $KS " in *" 128 "*) variants="$variants K128_pixel K128_pixel_gpu K128_pixel_gpu512" ;; esac
 if [ "$PHASE" != report ]; then
   precompute "$OUT/default.xfer" $size
   render default "$OUT/default.xfer" "$size"
   render default_pixel "$OUT/default.xfer" "$size" --shading-rate pixel
   precompute "$OUT/kmax.xfer" $size --coeffs $KMAX
   for K in $KS; do render "K$K" "$OUT/kmax.xfer" "$size" --coeffs $K; done
-  case " $KS " in *" 128 "*) render K128_pixel "$OUT/kmax.xfer" "$size" --coeffs 128 --shading-rate pixel ;; esac
+  case " $KS " in *" 128 "*)
+    render K128_pixel "$OUT/kmax.xfer" "$size" --coeffs 128 --shading-rate pixel
+    DEVICE=gpu render K128_pixel_gpu "$OUT/kmax.xfer" "$size" --coeffs 128 --shading-rate pixel --gpu-shadows maps
+    DEVICE=gpu render K128_pixel_gpu512 "$OUT/kmax.xfer" "$size" --coeffs 128 --shading-rate pixel --gpu-shadows maps \
+      --shadow-map-size 512 ;;
+  esac
   small="--width $WALL --height $WALL"
   precompute "$OUT/all.xfer" $small --coeffs 0 --coeffs-m 0
   render "all_${WALL}px" "$OUT/all.xfer" "$small"
@@ -150,7 +158,7 @@ for setup in bundled moved; do
   n_bty[$setup]=$(echo "$(metric "$OUT/ref_${setup}_noise.exr" "$OUT/ref_${setup}.exr" beauty relrmse) / $scale" | bc -l)
 done
 {
-  echo "# Accuracy: CPU relighting vs path-traced reference"
+  echo "# Accuracy: relighting vs path-traced reference (CPU path; rows *_gpu*: the GPU path)"
   echo
   echo "Cornell box ${W}x${H}; references: bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
   echo "(K = all: ${WALL}x${WALL}, ${SPP_SMALL:-$SPP} spp); machine: $(nproc) cores, $(uname -m)."
@@ -158,7 +166,7 @@ done
     "$SPP_NOISE" "${n_bty[bundled]}" "${n_ind[bundled]}" "${n_bty[moved]}" "${n_ind[moved]}"
   echo "The 'noise removed' columns subtract it in quadrature: sqrt(e^2 - noise^2), the error against a converged reference."
   echo
-  echo "| setup | variant | beauty relRMSE | (noise removed) | direct | indirect | (noise removed) | indirect mean ratio | precompute s | render s (cpu, incl. load) | .xfer MiB | negative px (energy %) |"
+  echo "| setup | variant | beauty relRMSE | (noise removed) | direct | indirect | (noise removed) | indirect mean ratio | precompute s | render s (incl. load) | .xfer MiB | negative px (energy %) |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
   tail -n +2 "$csv" | while IFS=, read -r setup v b d i m p f x np ne; do
     bc_=- ic_=-
@@ -167,7 +175,7 @@ done
       ic_=$(awk -v e="$i" -v n="${n_ind[$setup]}" 'BEGIN { d = e * e - n * n; printf "%.4f", (d > 0 ? sqrt(d) : 0) }')
     fi
     printf '| %s | %s | %.4f | %s | %.4f | %.4f | %s | %.4f | %.0f | %.2f | %s | %s (%s) |\n' \
-      "$setup" "$v" "$b" "$bc_" "$d" "$i" "$ic_" "$m" "$p" "$f" "$x" "$np" "$ne"
+      "$setup" "$v" "$b" "$bc_" "$d" "$i" "$ic_" "$m" "$p" "$f" "$x" "${np:--}" "${ne:--}"
   done
 } >"$OUT/accuracy.md"
 cat "$OUT/accuracy.md"

@@ -91,11 +91,12 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     go.map_size = o.shadow_map_size;
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
-    relighter.render(moving_lights(scene, o.lights, moving, -1), go);  // warm-up
+    Image frame;  // reused, as in a frame loop
+    relighter.render_into(frame, moving_lights(scene, o.lights, moving, -1), go);  // warm-up
     for (int f = 0; f < o.frames; ++f) {
       std::vector<std::pair<std::string, double>> timings;
       auto t0 = std::chrono::steady_clock::now();
-      relighter.render(moving_lights(scene, o.lights, moving, f), go, &timings);
+      relighter.render_into(frame, moving_lights(scene, o.lights, moving, f), go, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       for (const auto& [name, ms] : timings) stages[name].push_back(ms);
     }

@@ -51,7 +51,7 @@ add_dependencies(relight_gpu relight_shaders)
 target_include_directories(relight_gpu PRIVATE ${gen_dir} ${shader_dir})
 target_link_libraries(relight_gpu PUBLIC relight_transfer Vulkan::Vulkan relight_warnings)
 target_compile_definitions(relight_gpu PRIVATE RELIGHT_GPU_INTERNAL=1)
-target_link_libraries(relight_gpu PRIVATE glslang::glslang glslang::SPIRV
+target_link_libraries(relight_gpu PRIVATE TBB::tbb glslang::glslang glslang::SPIRV
   glslang::glslang-default-resource-limits)
 # For Vec3 and the transfer's plain data only: the GPU library never calls into Embree.
 target_include_directories(relight_gpu PUBLIC ${PROJECT_SOURCE_DIR}/src)

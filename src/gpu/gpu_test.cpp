@@ -529,6 +529,28 @@ TEST(GpuRelighter, AnExposureEditRunsOnlyTheComposite) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// render_into reuses a frame's storage and rewrites every channel, the static AOVs included.
+TEST(GpuRelighter, RenderIntoReusesAFrameAndRewritesEveryChannel) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
+  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  std::vector<Light> lights = fc.scene.lights;
+  Image frame = g.render(lights, {});
+  std::fill(frame.data.begin(), frame.data.end(), -1.0f);
+  const float* storage = frame.data.data();
+  lights[0].intensity *= 0.5f;
+  const Image expected = gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, {});
+  g.render_into(frame, lights, {});
+  EXPECT_EQ(frame.data.data(), storage) << "storage reused";
+  EXPECT_EQ(frame.channels, render_channels());
+  expect_near_images(frame, expected);
+  Image empty;
+  g.render_into(empty, lights, {});
+  EXPECT_EQ(empty.data, frame.data);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 void check_display(const DisplayOptions& o) {
   auto ctx = make_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";

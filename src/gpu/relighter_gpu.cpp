@@ -5,6 +5,9 @@
 #include <cstring>
 #include <tuple>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "common.h"
 #include "composite.spv.h"
 #include "direct.spv.h"
@@ -92,7 +95,6 @@ struct GpuRelighter::Impl {
   // points are Lambertian: 0).
   uint32_t view_specular = 1;
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
-  std::vector<float> readback;  // the composite's output, kept between frames (no allocation per frame)
   size_t uploaded = 0;
 
   Impl(const Context& c, const Scene& scene, const Transfer& tr)
@@ -270,6 +272,13 @@ size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->tr
 
 Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptions& o,
                            std::vector<std::pair<std::string, double>>* timings) {
+  Image img;
+  render_into(img, lights, o, timings);
+  return img;
+}
+
+void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, const GpuFrameOptions& o,
+                               std::vector<std::pair<std::string, double>>* timings) {
   Impl& m = *impl_;
   // Only enabled lights with non-zero radiance go up: the others cost nothing.
   std::vector<GpuLight> gl;
@@ -479,19 +488,23 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   m.last_key = std::move(key);
   if (timings) *timings = cmd.timings();
 
-  std::vector<float>& px = m.readback;
-  px.resize(m.pixels * 12);
-  m.out->download(px.data(), px.size() * 4);
-  Image img = m.aovs;
-  for (size_t p = 0; p < m.pixels; ++p) {
-    float* d = &img.data[p * img.nc()];
-    for (int c = 0; c < 3; ++c) {
-      d[c] = px[p * 12 + c];
-      d[4 + c] = px[p * 12 + 4 + c];
-      d[7 + c] = px[p * 12 + 8 + c];
-    }
-  }
-  return img;
+  // The composite's beauty, direct and indirect (three vec4 a pixel) beside the static AOVs,
+  // read in place from the mapped buffer, in parallel blocks of rows.
+  const bool fresh = img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels;
+  if (fresh) img = m.aovs;
+  const size_t nc = m.aovs.channels.size();
+  m.out->read(m.pixels * 48, [&](const void* mapped) {
+    const float* px = static_cast<const float*>(mapped);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, m.pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
+      if (!fresh)
+        std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
+      for (size_t p = r.begin(); p < r.end(); ++p) {
+        float* d = &img.data[p * nc];
+        const float* s = px + p * 12;
+        for (int c = 0; c < 3; ++c) d[c] = s[c], d[4 + c] = s[4 + c], d[7 + c] = s[8 + c];
+      }
+    });
+  });
 }
 
 }  // namespace relight::gpu

@@ -77,6 +77,10 @@ class GpuRelighter {
   // Channels: render_channels(). `timings`: (stage, ms) from GPU timestamps.
   Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,
                std::vector<std::pair<std::string, double>>* timings = nullptr);
+  // The same frame into `frame`, whose storage is reused when it already has this relighter's
+  // size and channels (a frame loop then allocates nothing); every channel is rewritten.
+  void render_into(Image& frame, const std::vector<Light>& lights, const GpuFrameOptions& options,
+                   std::vector<std::pair<std::string, double>>* timings = nullptr);
   size_t uploaded_bytes() const;
   const GpuTransfer& transfer() const;
   // Lights whose direct light the last frame recomputed (the others were unchanged: cached).

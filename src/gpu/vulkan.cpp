@@ -348,18 +348,27 @@ void Buffer::upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& f
 }
 
 void Buffer::download(void* data, VkDeviceSize bytes) const {
+  read(bytes, [&](const void* p) { std::memcpy(data, p, bytes); });
+}
+
+void Buffer::read(VkDeviceSize bytes, const std::function<void(const void*)>& use) const {
   if (bytes > size_) throw Error("Vulkan: download larger than the buffer");
   if (bytes == 0) return;
   if (host_visible_) {
     void* p;
     RELIGHT_VK(vkMapMemory(ctx_.device(), memory_, 0, bytes, 0, &p));
-    std::memcpy(data, p, bytes);
+    try {
+      use(p);
+    } catch (...) {
+      vkUnmapMemory(ctx_.device(), memory_);
+      throw;
+    }
     vkUnmapMemory(ctx_.device(), memory_);
     return;
   }
   Buffer staging(ctx_, bytes, true);
   staged_copy(ctx_, buffer_, staging.handle(), bytes);
-  staging.download(data, bytes);
+  staging.read(bytes, use);
 }
 
 ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size_t words,

@@ -115,6 +115,9 @@ class Buffer {
   // copy of data that is made only to be uploaded.
   void upload_fill(VkDeviceSize bytes, const std::function<void(void*)>& fill, VkDeviceSize offset = 0);
   void download(void* data, VkDeviceSize bytes) const;  // blocking
+  // Blocking: `use` reads the first `bytes` in place (the mapped memory of a host-visible
+  // buffer, else a staging copy), valid only during the call.
+  void read(VkDeviceSize bytes, const std::function<void(const void*)>& use) const;
   // A view of the whole buffer as texels of `format` (made once per format, owned here);
   // throws when the buffer has more texels than the device's maxTexelBufferElements.
   VkBufferView texel_view(VkFormat format) const;
