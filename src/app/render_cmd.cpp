@@ -55,10 +55,11 @@ class FrameRenderer {
   bool on_gpu() const { return gpu_ != nullptr; }
   const std::string& where() const { return where_; }
 
-  // One frame; `stats`: per-stage times appended as text lines.
-  Image render(const std::vector<Light>& lights, const RelightOptions& ro, bool shadows,
-               std::string* stats) {
-    Image img;
+  // One frame (valid until the next; the GPU path reuses its storage); `stats`: per-stage times
+  // appended as text lines.
+  const Image& render(const std::vector<Light>& lights, const RelightOptions& ro, bool shadows,
+                      std::string* stats) {
+    Image& img = frame_;
     if (gpu_) {
       gpu::GpuFrameOptions go;
       go.rect_samples = ro.rect_samples;
@@ -68,7 +69,7 @@ class FrameRenderer {
       go.technique = technique_;
       go.map_size = map_size_;
       std::vector<std::pair<std::string, double>> timings;
-      img = gpu_->render(lights, go, stats ? &timings : nullptr);
+      gpu_->render_into(img, lights, go, stats ? &timings : nullptr);
       if (stats) {
         char line[160];
         if (first_) {
@@ -119,6 +120,7 @@ class FrameRenderer {
   std::unique_ptr<RayTracer> rt_;
   std::unique_ptr<CpuRelighter> cpu_;
   std::string where_;
+  Image frame_;
   double setup_seconds_ = 0;
   bool first_ = true;
   gpu::ShadowTechnique technique_;
@@ -146,7 +148,7 @@ int render_scene(const RenderArgs& a) {
                    a.relight.shading_rate);
   std::string stats;
   t0 = std::chrono::steady_clock::now();
-  Image img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
+  const Image& img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
   double frame = seconds_since(t0);
   std::fputs(stats.c_str(), stderr);
   make_parent(a.output);
@@ -304,7 +306,7 @@ int render_shot(const RenderArgs& args) {
         RelightOptions ro = a.relight;
         ro.exposure = j.exposure;
         std::string stats;
-        Image img = fr.render(j.lights, ro, a.shadows, a.stats ? &stats : nullptr);
+        const Image& img = fr.render(j.lights, ro, a.shadows, a.stats ? &stats : nullptr);
         if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
                       {"relight:shot", shot.source}, {"relight:transfer", transfer},
