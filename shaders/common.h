@@ -187,7 +187,8 @@ struct SumPush {
   uint pad0, pad1, pad2;
 };
 
-// composite.comp: pixel = mean of its S sub-samples' direct + indirect.
+// composite.comp: per pixel, the mean of its S sub-samples' direct light and its indirect light
+// (two vec4 at COMP_BIND_OUTPUT; the read-back sums them into beauty).
 #define COMP_BIND_DIRECT 0
 #define COMP_BIND_INDIRECT 1
 #define COMP_BIND_OUTPUT 2

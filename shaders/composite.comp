@@ -1,7 +1,7 @@
 #version 450
 // Per pixel: direct = mean of its S sub-samples (those not background are the pixel's shaded
-// view samples [first[p], first[p + 1])), indirect from the F multiply, beauty = sum;
-// exposure applied to all three.
+// view samples [first[p], first[p + 1])) and indirect from the F multiply, exposure applied;
+// the read-back adds them into beauty (one store fewer a pixel: CPU devices store lane by lane).
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
 
@@ -31,7 +31,6 @@ void main() {
   for (uint i = FIRST(p), end = FIRST(p + 1u); i < end; ++i) d += DIRECT(i).xyz;  // background: 0
   d /= float(pc.spp);
   vec3 ind = INDIRECT(p).xyz;
-  result[3u * p] = vec4((d + ind) * pc.exposure_scale, 1.0);
-  result[3u * p + 1u] = vec4(d * pc.exposure_scale, 0.0);
-  result[3u * p + 2u] = vec4(ind * pc.exposure_scale, 0.0);
+  result[2u * p] = vec4(d * pc.exposure_scale, 0.0);
+  result[2u * p + 1u] = vec4(ind * pc.exposure_scale, 0.0);
 }

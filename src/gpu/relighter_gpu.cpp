@@ -206,7 +206,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.tris = upload(bvh.triangles.data(), bvh.triangles.size() * sizeof(BvhTriangle));
   m.lights = std::make_unique<Buffer>(ctx, kMaxLights * sizeof(GpuLight), true);
   m.view_direct = std::make_unique<Buffer>(ctx, m.views * 16, false);
-  m.out = std::make_unique<Buffer>(ctx, m.pixels * 48, true);
+  m.out = std::make_unique<Buffer>(ctx, m.pixels * 32, true);
 
   m.bounds = {Vec3(1e30f), Vec3(-1e30f), Vec3(1e30f), Vec3(-1e30f)};
   for (const Vec3& p : scene.positions) m.bounds.lo = vmin(m.bounds.lo, p), m.bounds.hi = vmax(m.bounds.hi, p);
@@ -488,20 +488,20 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   m.last_key = std::move(key);
   if (timings) *timings = cmd.timings();
 
-  // The composite's beauty, direct and indirect (three vec4 a pixel) beside the static AOVs,
-  // read in place from the mapped buffer, in parallel blocks of rows.
+  // The composite's direct and indirect (two vec4 a pixel; beauty is their sum) beside the
+  // static AOVs, read in place from the mapped buffer, in parallel blocks of rows.
   const bool fresh = img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels;
   if (fresh) img = m.aovs;
   const size_t nc = m.aovs.channels.size();
-  m.out->read(m.pixels * 48, [&](const void* mapped) {
+  m.out->read(m.pixels * 32, [&](const void* mapped) {
     const float* px = static_cast<const float*>(mapped);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, m.pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
       if (!fresh)
         std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
       for (size_t p = r.begin(); p < r.end(); ++p) {
         float* d = &img.data[p * nc];
-        const float* s = px + p * 12;
-        for (int c = 0; c < 3; ++c) d[c] = s[c], d[4 + c] = s[4 + c], d[7 + c] = s[8 + c];
+        const float* s = px + p * 8;
+        for (int c = 0; c < 3; ++c) d[c] = s[c] + s[4 + c], d[4 + c] = s[c], d[7 + c] = s[4 + c];
       }
     });
   });
