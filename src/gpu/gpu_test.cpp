@@ -443,7 +443,7 @@ TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
   EXPECT_EQ(gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(fc.scene.lights, o).data, small.data);
   g.render(fc.scene.lights, o);
   EXPECT_TRUE(g.composited_only());
-
+  // 64^2 faces put more shadow edges off the rays'.
   o.map_size = kMinShadowMapSize;
   const Image coarse = g.render(fc.scene.lights, o);
   EXPECT_EQ(g.lights_mapped(), 2u);
