@@ -66,6 +66,26 @@ struct RowsPush {
   uint pad1;
 };
 
+// rows_tiles.comp: the F multiply on CPU devices in tiles of RELIGHT_F_TILE consecutive pixels
+// (src/gpu/transfer_gpu.cpp, make_f_tiles). A tile's entries are the union of its pixels' row
+// indices (padded to a multiple of 8), each with one value per pixel: a Haar coefficient is
+// fetched once per tile instead of once per pixel that uses it.
+#define RELIGHT_F_TILE 8
+#define TILE_BIND_HEADERS 0   // RGBA32UI a tile: first pixel, first entry, entries, 0
+#define TILE_BIND_INDICES 1   // RGBA32UI: eight 16-bit indices a texel
+#define TILE_BIND_VALUES_H 2  // scalar tiles, RGBA32UI an entry: the pixels' halves, pixel j in half j
+#define TILE_BIND_VALUES_F 3  // RGB tiles, RGBA32F an (entry, pixel): multiplier times the row's value
+#define TILE_BIND_MULT 4      // scalar tiles, RGBA32F a (tile, pixel): the pixel's row multiplier
+#define TILE_BIND_COEFS 5     // RGBA32F: the Haar coefficients of D'
+#define TILE_BIND_OUTPUT 6    // vec4 a pixel: indirect radiance, clamped at 0
+#define TILE_SPEC_RGB 0       // specialization: 0 scalar tiles, 1 RGB tiles
+struct TilesPush {
+  uint tiles;
+  uint pixels;
+  uint pad0;
+  uint pad1;
+};
+
 // A 3-vector member followed by a 4-byte scalar: std430 puts both in one 16-byte slot.
 #ifdef __cplusplus
 #define RL_VEC3(name) float name[3]

@@ -92,10 +92,13 @@ TEST(Vulkan, ErrorsNameTheCall) {
   }
 }
 
-void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::Auto) {
+// `f_tiles`: let the texel path run F in pixel tiles (rows_tiles.comp); `scene`: its glossy
+// materials give RGB rows (RGB tiles), the Cornell box's mostly scalar ones.
+void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::Auto, bool f_tiles = true,
+                   const std::string& scene = "cornell_box.json") {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  Scene s = load_scene(test::source_dir() + "/scenes/cornell_box.json", {24, 20, 0});
+  Scene s = load_scene(test::source_dir() + "/scenes/" + scene, {24, 20, 0});
   RayTracer rt(s);
   PrecomputeSettings ps;
   ps.gather_count = 700;  // not a power of two
@@ -108,9 +111,14 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   uint64_t rays = 0;
   std::vector<Vec3> D = cpu.gather_direct(s.lights, {}, rays);
   std::vector<Vec3> want = cpu.indirect(multibounce ? cpu.multibounce(D) : D);
-  gpu::GpuTransfer g(*ctx, t);
+  gpu::GpuTransfer g(*ctx, t, f_tiles);
   if (loads != gpu::Loads::Auto) {
     EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
+  }
+  EXPECT_EQ(g.f_tiles(), g.texel_loads() && f_tiles);
+  if (g.f_tiles()) {
+    const auto [scalar, rgb] = g.f_tile_kinds();
+    EXPECT_GT(scene == "cornell_box.json" ? scalar : rgb, 0u);
   }
   std::vector<std::pair<std::string, double>> timings;
   std::vector<Vec3> got = g.indirect(D, multibounce, &timings);
@@ -135,6 +143,12 @@ TEST(GpuTransfer, MatchesCpuSingleBounceAllCoefficients) { compare_stage(false, 
 // the device here prefers.
 TEST(GpuTransfer, MatchesCpuThroughStorageBuffers) { compare_stage(true, 64, gpu::Loads::Storage); }
 TEST(GpuTransfer, MatchesCpuThroughTexelBuffers) { compare_stage(true, 64, gpu::Loads::Texels); }
+// The texel path's F multiply in pixel tiles (scalar tiles on the Cornell box, RGB tiles on the
+// glossy scene's RGB rows) and row by row.
+TEST(GpuTransfer, MatchesCpuThroughTexelBuffersRowByRow) { compare_stage(true, 64, gpu::Loads::Texels, false); }
+TEST(GpuTransfer, MatchesCpuThroughTexelBuffersInRgbTiles) {
+  compare_stage(true, 64, gpu::Loads::Texels, true, "glossy_spheres.json");
+}
 
 // Full frames: GPU vs the CPU reference path on the same transfer file.
 struct FrameCase {

@@ -3,11 +3,16 @@
 #include <algorithm>
 #include <cstring>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "common.h"
+#include "transfer/half.h"
 #include "transfer/haar.h"
 #include "haar_forward.spv.h"
 #include "rows.spv.h"
 #include "rows_texel.spv.h"
+#include "rows_tiles.spv.h"
 
 namespace relight::gpu {
 
@@ -15,6 +20,8 @@ static_assert(sizeof(HaarNode) == 32);
 static_assert(sizeof(HaarPush) == 16);
 static_assert(sizeof(RowHeader) == 32);
 static_assert(sizeof(RowsPush) == 16);
+static_assert(sizeof(TilesPush) == 16);
+static_assert(RELIGHT_F_TILE == 8, "rows_tiles.comp unpacks eight halves an entry");
 
 namespace {
 uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
@@ -51,6 +58,122 @@ RowUpload row_headers(const RowSet& rows, size_t targets, bool pad4) {
   return u;
 }
 
+// F in tiles of RELIGHT_F_TILE consecutive pixels for rows_tiles.comp (CPU devices; layout in
+// common.h). A tile is scalar when each of its pixels has at most one row and that row is
+// scalar (its values stay halves, its multiplier apart), else RGB (each pixel's rows summed
+// into multiplier-times-value floats). Tiles of background pixels alone are left out (their
+// indirect light stays 0).
+struct FTiles {
+  struct Kind {
+    std::vector<uint32_t> headers;  // four words a tile: first pixel, first entry, entries, 0
+    std::vector<uint32_t> indices;  // two 16-bit indices a word
+    uint64_t entries = 0;           // a multiple of 8
+    size_t tiles() const { return headers.size() / 4; }
+  } kind[2];                        // scalar, RGB
+  std::vector<uint32_t> values_h;  // scalar: four words (eight halves) an entry
+  std::vector<float> mult;         // scalar: four floats a (tile, pixel)
+  std::vector<float> values_f;     // RGB: four floats an (entry, pixel)
+  size_t bytes() const {
+    return 4 * (kind[0].headers.size() + kind[1].headers.size() + kind[0].indices.size() + kind[1].indices.size() +
+                values_h.size() + mult.size() + values_f.size());
+  }
+};
+
+FTiles make_f_tiles(const RowSet& F, size_t pixels) {
+  constexpr size_t T = RELIGHT_F_TILE;
+  std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
+  for (const RowInfo& ri : F.info) first[ri.target + 1]++;
+  for (size_t p = 0; p < pixels; ++p) first[p + 1] += first[p];
+  const size_t tiles = (pixels + T - 1) / T;
+  // Runs body(tile, entry) over every tile in parallel; entry(index) numbers the tile's
+  // distinct indices in order of first appearance (the same order on every run).
+  auto for_tiles = [&](const auto& body) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 256), [&](const tbb::blocked_range<size_t>& range) {
+      std::vector<int32_t> slot(65536, -1);
+      std::vector<uint32_t> used;
+      auto entry = [&](uint32_t index) {
+        if (slot[index] < 0) {
+          slot[index] = static_cast<int32_t>(used.size());
+          used.push_back(index);
+        }
+        return static_cast<uint32_t>(slot[index]);
+      };
+      for (size_t tile = range.begin(); tile < range.end(); ++tile) {
+        body(tile, entry);
+        for (uint32_t i : used) slot[i] = -1;
+        used.clear();
+      }
+    });
+  };
+  auto step = [&](size_t r) -> uint64_t { return F.info[r].channels == 1 ? 1 : 2; };
+  // Pass 1: each tile's kind (-1: background only) and entry count.
+  std::vector<int8_t> kind(tiles, -1);
+  std::vector<uint32_t> count(tiles, 0);
+  for_tiles([&](size_t tile, const auto& entry) {
+    const size_t p0 = tile * T, p1 = std::min(pixels, p0 + T);
+    if (first[p1] == first[p0]) return;
+    bool scalar = true;
+    uint32_t distinct = 0;
+    for (size_t p = p0; p < p1; ++p) {
+      scalar = scalar && first[p + 1] - first[p] <= 1;
+      for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
+        scalar = scalar && F.info[r].channels == 1;
+        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) distinct = std::max(distinct, entry(F.words[w] >> 16) + 1);
+      }
+    }
+    kind[tile] = scalar ? 0 : 1;
+    count[tile] = (distinct + 7) / 8 * 8;
+  });
+  FTiles out;
+  std::vector<uint32_t> in_kind(tiles, 0);
+  std::vector<uint64_t> entry_begin(tiles, 0);
+  for (size_t tile = 0; tile < tiles; ++tile) {
+    if (kind[tile] < 0) continue;
+    FTiles::Kind& k = out.kind[kind[tile]];
+    if (k.entries + count[tile] > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit tile offsets");
+    in_kind[tile] = static_cast<uint32_t>(k.tiles());
+    entry_begin[tile] = k.entries;
+    k.headers.insert(k.headers.end(), {static_cast<uint32_t>(tile * T), static_cast<uint32_t>(k.entries), count[tile], 0u});
+    k.entries += count[tile];
+  }
+  for (FTiles::Kind& k : out.kind) k.indices.assign(k.entries / 2, 0);
+  out.values_h.assign(out.kind[0].entries * 4, 0);
+  out.mult.assign(out.kind[0].tiles() * T * 4, 0.0f);
+  out.values_f.assign(out.kind[1].entries * T * 4, 0.0f);
+  // Pass 2: indices and values (tiles write disjoint ranges).
+  for_tiles([&](size_t tile, const auto& entry) {
+    if (kind[tile] < 0) return;
+    const bool scalar = kind[tile] == 0;
+    FTiles::Kind& k = out.kind[kind[tile]];
+    const size_t p0 = tile * T, p1 = std::min(pixels, p0 + T);
+    for (size_t p = p0; p < p1; ++p) {
+      const size_t j = p - p0;
+      for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
+        const RowInfo& ri = F.info[r];
+        if (scalar)
+          for (int c = 0; c < 3; ++c) out.mult[(in_kind[tile] * T + j) * 4 + c] = ri.multiplier[c];
+        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
+          const uint32_t a = F.words[w], index = a >> 16;
+          const uint64_t e = entry_begin[tile] + entry(index);
+          k.indices[e / 2] |= index << (16 * (e & 1));
+          if (scalar) {
+            out.values_h[e * 4 + j / 2] |= (a & 0xffffu) << (16 * (j & 1));
+          } else {
+            Vec3 v(half_to_float(static_cast<uint16_t>(a & 0xffffu)));
+            if (ri.channels != 1) {
+              const uint32_t b = F.words[w + 1];
+              v.y = half_to_float(static_cast<uint16_t>(b >> 16));
+              v.z = half_to_float(static_cast<uint16_t>(b & 0xffffu));
+            }
+            for (int c = 0; c < 3; ++c) out.values_f[(e * T + j) * 4 + c] += v[c] * ri.multiplier[c];
+          }
+        }
+      }
+    }
+  });
+  return out;
+}
+
 // The rows' words at the offsets of `u`'s headers, zeros between.
 void write_words(const RowSet& rows, const RowUpload& u, uint32_t* dst) {
   std::memset(dst, 0, u.words * 4);
@@ -71,6 +194,13 @@ struct GpuTransfer::Impl {
   VkDescriptorSet haar_d = VK_NULL_HANDLE, haar_dp = VK_NULL_HANDLE, m_set = VK_NULL_HANDLE,
                   f_set = VK_NULL_HANDLE;
   uint32_t m_rows = 0;
+  // F through pixel tiles (rows_tiles.comp): per kind (scalar, RGB) its headers and indices,
+  // the values, the scalar tiles' multipliers; `none` stands in for a binding a kind leaves unused.
+  std::unique_ptr<ComputePipeline> tiles;
+  std::unique_ptr<Buffer> tile_headers[2], tile_indices[2], values_h, values_f, mult, none;
+  VkDescriptorSet tile_set[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+  uint32_t tile_count[2] = {0, 0};
+  size_t tile_bytes = 0;
 
   Impl(const Context& c, const Transfer& t)
       : ctx(c),
@@ -95,7 +225,7 @@ struct GpuTransfer::Impl {
   }
 };
 
-GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::make_unique<Impl>(ctx, t)) {
+GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : impl_(std::make_unique<Impl>(ctx, t)) {
   Impl& m = *impl_;
   // Haar tree: the CPU basis's own node records (one numbering, one set of weights), and the
   // node ids of each level, leaves first then bottom-up.
@@ -150,20 +280,57 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t) : impl_(std::mak
   };
   m.m_words = upload_words(t.M, mu);
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
-  m.f_headers = upload(fu.headers.data(), fu.headers.size() * sizeof(RowHeader));
-  m.f_words = upload_words(t.F, fu);
-  m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
+  FTiles ft;
+  if (m.texels && f_tiles) {
+    ft = make_f_tiles(t.F, m.pixels);
+    const size_t limit = ctx.max_texel_elements();
+    for (const FTiles::Kind& k : ft.kind) f_tiles = f_tiles && k.tiles() <= limit && k.entries / 8 <= limit;
+    f_tiles = f_tiles && ft.kind[0].entries <= limit && ft.kind[1].entries * RELIGHT_F_TILE <= limit &&
+              ft.kind[0].tiles() * RELIGHT_F_TILE <= limit;
+  }
+  if (m.texels && f_tiles) {
+    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT;
+    m.tiles = std::make_unique<ComputePipeline>(ctx, kRowsTilesSpv, sizeof(kRowsTilesSpv) / 4, 7, sizeof(TilesPush),
+                                                "rows (tiles)", 0, std::vector<VkFormat>{u4, u4, u4, f4, f4, f4, VK_FORMAT_UNDEFINED});
+    auto upload_or_none = [&](const void* data, size_t bytes) { return upload(data, std::max<size_t>(bytes, 16)); };
+    static const uint32_t zeros[4] = {0, 0, 0, 0};
+    m.none = upload(zeros, sizeof zeros);
+    for (int k = 0; k < 2; ++k) {
+      m.tile_count[k] = static_cast<uint32_t>(ft.kind[k].tiles());
+      m.tile_headers[k] = upload_or_none(ft.kind[k].headers.empty() ? zeros : (const void*)ft.kind[k].headers.data(),
+                                         ft.kind[k].headers.size() * 4);
+      m.tile_indices[k] = upload_or_none(ft.kind[k].indices.empty() ? zeros : (const void*)ft.kind[k].indices.data(),
+                                         ft.kind[k].indices.size() * 4);
+    }
+    m.values_h = upload_or_none(ft.values_h.empty() ? zeros : (const void*)ft.values_h.data(), ft.values_h.size() * 4);
+    m.mult = upload_or_none(ft.mult.empty() ? zeros : (const void*)ft.mult.data(), ft.mult.size() * 4);
+    m.values_f = upload_or_none(ft.values_f.empty() ? zeros : (const void*)ft.values_f.data(), ft.values_f.size() * 4);
+    m.tile_bytes = ft.bytes();
+    m.tile_set[0] = m.tiles->bind({m.tile_headers[0].get(), m.tile_indices[0].get(), m.values_h.get(), m.none.get(),
+                                   m.mult.get(), m.coef_dp.get(), m.out.get()});
+    m.tile_set[1] = m.tiles->bind({m.tile_headers[1].get(), m.tile_indices[1].get(), m.none.get(), m.values_f.get(),
+                                   m.none.get(), m.coef_dp.get(), m.out.get()});
+    // Pixels in no tile (background only) keep indirect light 0.
+    std::vector<float> zero_image(m.pixels * 4, 0.0f);
+    m.out->upload(zero_image.data(), zero_image.size() * 4);
+  } else {
+    m.f_headers = upload(fu.headers.data(), fu.headers.size() * sizeof(RowHeader));
+    m.f_words = upload_words(t.F, fu);
+    m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
+  }
 
   m.haar_d = m.haar.bind({m.nodes.get(), m.level_list.get(), m.d.get(), m.scratch.get(), m.coef_d.get()});
   m.haar_dp = m.haar.bind({m.nodes.get(), m.level_list.get(), m.dp.get(), m.scratch.get(), m.coef_dp.get()});
   m.m_set = m.rows.bind({m.m_headers.get(), m.m_words.get(), m.coef_d.get(), m.dp.get(), m.d.get(), m.m_targets.get()});
-  m.f_set = m.rows.bind({m.f_headers.get(), m.f_words.get(), m.coef_dp.get(), m.out.get(), m.d.get(), m.f_targets.get()});
+  if (!m.tiles)
+    m.f_set = m.rows.bind({m.f_headers.get(), m.f_words.get(), m.coef_dp.get(), m.out.get(), m.d.get(), m.f_targets.get()});
 }
 
 GpuTransfer::~GpuTransfer() = default;
 
 size_t GpuTransfer::f_stream_bytes() const {
   const Impl& m = *impl_;
+  if (m.tiles) return m.tile_bytes + m.pixels * 16;
   return m.f_headers->size() + m.f_words->size() + m.f_targets->size() + m.pixels * 16;
 }
 size_t GpuTransfer::m_stream_bytes() const {
@@ -172,6 +339,8 @@ size_t GpuTransfer::m_stream_bytes() const {
 }
 
 bool GpuTransfer::texel_loads() const { return impl_->texels; }
+bool GpuTransfer::f_tiles() const { return impl_->tiles != nullptr; }
+std::pair<uint32_t, uint32_t> GpuTransfer::f_tile_kinds() const { return {impl_->tile_count[0], impl_->tile_count[1]}; }
 const Buffer& GpuTransfer::d_buffer() const { return *impl_->d; }
 const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
 
@@ -206,9 +375,20 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
   }
   haar(m.haar_dp, *m.dp, *m.coef_dp);
   cmd.timestamp("haar(D')");
-  RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
-  cmd.pass({m.f_headers.get(), m.f_words.get(), m.coef_dp.get(), m.d.get(), m.f_targets.get()}, {m.out.get()});
-  m.rows.dispatch(cb, m.f_set, &fp, row_groups(m.pixels));
+  if (m.tiles) {
+    for (uint32_t k = 0; k < 2; ++k) {
+      if (m.tile_count[k] == 0) continue;
+      TilesPush tp{m.tile_count[k], static_cast<uint32_t>(m.pixels), 0, 0};
+      cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.values_h.get(), m.values_f.get(), m.mult.get(),
+                m.coef_dp.get()},
+               {m.out.get()});
+      m.tiles->dispatch(cb, m.tile_set[k], &tp, groups(m.tile_count[k]), {k});
+    }
+  } else {
+    RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};
+    cmd.pass({m.f_headers.get(), m.f_words.get(), m.coef_dp.get(), m.d.get(), m.f_targets.get()}, {m.out.get()});
+    m.rows.dispatch(cb, m.f_set, &fp, row_groups(m.pixels));
+  }
   cmd.timestamp("F multiply");
 }
 

@@ -14,7 +14,10 @@ namespace relight::gpu {
 
 class GpuTransfer {
  public:
-  GpuTransfer(const Context& ctx, const Transfer& transfer);
+  // Where the row multiplies read through texel buffers (CPU devices), F goes through pixel
+  // tiles (shaders/rows_tiles.comp) unless `f_tiles` is false (then through rows.comp's texel
+  // variant, as M always does).
+  GpuTransfer(const Context& ctx, const Transfer& transfer, bool f_tiles = true);
   ~GpuTransfer();
   // D: direct radiance at gather samples -> indirect radiance per pixel (clamped at 0).
   // `timings` (optional) gets (stage, ms) from GPU timestamps.
@@ -27,6 +30,10 @@ class GpuTransfer {
   size_t m_stream_bytes() const;
   // Whether the row multiplies read through texel buffers (Context::texel_loads, if they fit).
   bool texel_loads() const;
+  // Whether the F multiply runs in pixel tiles (rows_tiles.comp), and how many of them are
+  // scalar and RGB tiles.
+  bool f_tiles() const;
+  std::pair<uint32_t, uint32_t> f_tile_kinds() const;
 
   // For a frame recorded by the caller: D lives in d_buffer() (vec4 per gather sample); record()
   // appends the transfer stage; indirect_buffer() then holds vec4 indirect radiance per pixel.
