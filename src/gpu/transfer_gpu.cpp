@@ -114,11 +114,21 @@ FTiles make_f_tiles(const RowSet& F, size_t pixels) {
     if (first[p1] == first[p0]) return;
     bool scalar = true;
     uint32_t distinct = 0;
+    std::vector<uint8_t> pixels_of;  // per entry, the tile's pixels that use it (a bit each)
     for (size_t p = p0; p < p1; ++p) {
       scalar = scalar && first[p + 1] - first[p] <= 1;
       for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
         scalar = scalar && F.info[r].channels == 1;
-        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) distinct = std::max(distinct, entry(F.words[w] >> 16) + 1);
+        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
+          const uint32_t e = entry(F.words[w] >> 16);
+          distinct = std::max(distinct, e + 1);
+          if (pixels_of.size() < distinct) pixels_of.resize(distinct, 0);
+          // A pixel using an index twice (not made by the precompute, but valid) needs its
+          // values summed: an RGB tile.
+          const uint8_t bit = static_cast<uint8_t>(1u << (p - p0));
+          scalar = scalar && !(pixels_of[e] & bit);
+          pixels_of[e] |= bit;
+        }
       }
     }
     kind[tile] = scalar ? 0 : 1;
