@@ -79,7 +79,8 @@ struct FTiles {
   }
 };
 
-FTiles make_f_tiles(const RowSet& F, size_t pixels) {
+// Empty (no tiles of either kind) when an array would exceed `limit` texels: F then stays rows.
+FTiles make_f_tiles(const RowSet& F, size_t pixels, size_t limit) {
   constexpr size_t T = RELIGHT_F_TILE;
   std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
   for (const RowInfo& ri : F.info) first[ri.target + 1]++;
@@ -146,6 +147,11 @@ FTiles make_f_tiles(const RowSet& F, size_t pixels) {
     k.headers.insert(k.headers.end(), {static_cast<uint32_t>(tile * T), static_cast<uint32_t>(k.entries), count[tile], 0u});
     k.entries += count[tile];
   }
+  // Every array within the texel limit, checked before anything large is allocated.
+  bool fits = true;
+  for (const FTiles::Kind& k : out.kind) fits = fits && k.tiles() <= limit && k.entries / 8 <= limit;
+  fits = fits && out.kind[0].entries <= limit && out.kind[1].entries * T <= limit && out.kind[0].tiles() * T <= limit;
+  if (!fits) return {};
   for (FTiles::Kind& k : out.kind) k.indices.assign(k.entries / 2, 0);
   out.values_h.assign(out.kind[0].entries * 4, 0);
   out.mult.assign(out.kind[0].tiles() * T * 4, 0.0f);
@@ -292,11 +298,8 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
   FTiles ft;
   if (m.texels && f_tiles) {
-    ft = make_f_tiles(t.F, m.pixels);
-    const size_t limit = ctx.max_texel_elements();
-    for (const FTiles::Kind& k : ft.kind) f_tiles = f_tiles && k.tiles() <= limit && k.entries / 8 <= limit;
-    f_tiles = f_tiles && ft.kind[0].entries <= limit && ft.kind[1].entries * RELIGHT_F_TILE <= limit &&
-              ft.kind[0].tiles() * RELIGHT_F_TILE <= limit;
+    ft = make_f_tiles(t.F, m.pixels, ctx.max_texel_elements());
+    f_tiles = ft.kind[0].tiles() + ft.kind[1].tiles() > 0 || t.F.rows() == 0;
   }
   if (m.texels && f_tiles) {
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT;
