@@ -395,34 +395,48 @@ TEST(GpuRelighter, NoShadowAcneAtGrazingAngles) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// The Cornell box at w x h with its transfer, and a GPU relighter over it under a validation-
+// layer context (ctx and g null where there is no Vulkan device: the caller skips): the set-up
+// of the tests that edit lights frame by frame. fresh(): the same frame from a new relighter.
+struct CornellRelighter {
+  CornellRelighter(int w, int h)
+      : ctx(make_context()), fc(frame_case(test::source_dir() + "/scenes/cornell_box.json", w, h)), lights(fc.scene.lights) {
+    if (ctx) g = std::make_unique<gpu::GpuRelighter>(*ctx, fc.scene, fc.t);
+  }
+  Image fresh(const std::vector<Light>& l, const gpu::GpuFrameOptions& o = {}) const {
+    return gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(l, o);
+  }
+  std::unique_ptr<gpu::Context> ctx;
+  FrameCase fc;  // (its ray tracer refers to its scene: built in place, never moved)
+  std::unique_ptr<gpu::GpuRelighter> g;
+  std::vector<Light> lights;  // the scene's, to edit
+};
+
 void expect_reshadowing_only_moved_lights(gpu::ShadowTechnique technique) {
-  auto ctx = make_context();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
   if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
   const uint32_t per_light = technique == gpu::ShadowTechnique::Maps ? 1 : 0;  // maps re-rendered per moved light
-  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
-  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
   gpu::GpuFrameOptions o;
   o.technique = technique;
-  std::vector<Light> lights = fc.scene.lights;
-  Image a = g.render(lights, o);
-  EXPECT_EQ(g.lights_recomputed(), 2u);
-  EXPECT_EQ(g.lights_mapped(), 2 * per_light);
-  Image b = g.render(lights, o);
-  EXPECT_EQ(g.lights_recomputed(), 0u);
-  EXPECT_EQ(g.lights_mapped(), 0u);
+  Image a = g->render(lights, o);
+  EXPECT_EQ(g->lights_recomputed(), 2u);
+  EXPECT_EQ(g->lights_mapped(), 2 * per_light);
+  Image b = g->render(lights, o);
+  EXPECT_EQ(g->lights_recomputed(), 0u);
+  EXPECT_EQ(g->lights_mapped(), 0u);
   EXPECT_EQ(a.data, b.data);
   lights[1].position.x += 0.05f;  // move one light
-  Image c = g.render(lights, o);
-  EXPECT_EQ(g.lights_recomputed(), 1u);
-  EXPECT_EQ(g.lights_mapped(), per_light);
+  Image c = g->render(lights, o);
+  EXPECT_EQ(g->lights_recomputed(), 1u);
+  EXPECT_EQ(g->lights_mapped(), per_light);
   // The cached result equals a from-scratch frame.
-  gpu::GpuRelighter fresh(*ctx, fc.scene, fc.t);
-  EXPECT_EQ(fresh.render(lights, o).data, c.data);
+  EXPECT_EQ(box.fresh(lights, o).data, c.data);
   gpu::GpuFrameOptions no_shadows = o;
   no_shadows.shadows = false;
-  g.render(lights, no_shadows);
-  EXPECT_EQ(g.lights_recomputed(), 2u);  // a frame setting changed: everything
+  g->render(lights, no_shadows);
+  EXPECT_EQ(g->lights_recomputed(), 2u);  // a frame setting changed: everything
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
@@ -435,37 +449,36 @@ TEST(GpuRelighter, UnchangedLightsAreNotReshadowedWithShadowMaps) {
 // The shadow-map size is a frame setting: a new size re-renders the maps of every mapped light,
 // its frames equal a fresh relighter's at that size, and a size outside the range is an error.
 TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
-  auto ctx = make_context();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  CornellRelighter box(48, 48);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
   if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
-  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 48, 48);
   CpuRelighter cpu(*fc.rt, fc.t);
   const Image rays = cpu.render(fc.scene.lights, {});
-  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
   gpu::GpuFrameOptions o;
   o.technique = gpu::ShadowTechnique::Maps;
   EXPECT_EQ(o.map_size, kDefaultShadowMapSize);
-  const Image big = g.render(fc.scene.lights, o);
-  EXPECT_EQ(g.lights_mapped(), 2u);
+  const Image big = g->render(fc.scene.lights, o);
+  EXPECT_EQ(g->lights_mapped(), 2u);
   o.map_size = 512;
-  const Image small = g.render(fc.scene.lights, o);
-  EXPECT_FALSE(g.composited_only());
-  EXPECT_EQ(g.lights_recomputed(), 2u);
-  EXPECT_EQ(g.lights_mapped(), 2u);
+  const Image small = g->render(fc.scene.lights, o);
+  EXPECT_FALSE(g->composited_only());
+  EXPECT_EQ(g->lights_recomputed(), 2u);
+  EXPECT_EQ(g->lights_mapped(), 2u);
   EXPECT_NE(small.data, big.data) << "the maps' resolution shows at shadow edges";
   EXPECT_LE(differing_pixels(small, rays, 0.05), 0.01) << "512^2 faces on the Cornell box";
-  EXPECT_EQ(gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(fc.scene.lights, o).data, small.data);
-  g.render(fc.scene.lights, o);
-  EXPECT_TRUE(g.composited_only());
+  EXPECT_EQ(box.fresh(fc.scene.lights, o).data, small.data);
+  g->render(fc.scene.lights, o);
+  EXPECT_TRUE(g->composited_only());
   // 64^2 faces put more shadow edges off the rays'.
   o.map_size = kMinShadowMapSize;
-  const Image coarse = g.render(fc.scene.lights, o);
-  EXPECT_EQ(g.lights_mapped(), 2u);
+  const Image coarse = g->render(fc.scene.lights, o);
+  EXPECT_EQ(g->lights_mapped(), 2u);
   EXPECT_GT(differing_pixels(coarse, rays, 0.05), differing_pixels(small, rays, 0.05));
   o.map_size = kMinShadowMapSize - 1;
-  EXPECT_THROW(g.render(fc.scene.lights, o), Error);
+  EXPECT_THROW(g->render(fc.scene.lights, o), Error);
   o.map_size = kMaxShadowMapSize + 1;
-  EXPECT_THROW(g.render(fc.scene.lights, o), Error);
+  EXPECT_THROW(g->render(fc.scene.lights, o), Error);
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
@@ -477,90 +490,83 @@ void expect_near_images(const Image& a, const Image& b) {
 // Intensity, exposure and colour scale a light's cached unit-radiance contribution; toggling a
 // light off and on again reuses its slot; both equal from-scratch frames.
 TEST(GpuRelighter, IntensityAndToggleEditsCostNoShadowing) {
-  auto ctx = make_context();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
-  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
-  std::vector<Light> lights = fc.scene.lights;
-  g.render(lights, {});
-  EXPECT_EQ(g.lights_recomputed(), 2u);
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  g->render(lights, {});
+  EXPECT_EQ(g->lights_recomputed(), 2u);
   lights[0].intensity *= 0.3f;
   lights[1].exposure = 1.5f;
   lights[1].color = Vec3(0.2f, 0.9f, 0.4f);
-  Image a = g.render(lights, {});
-  EXPECT_EQ(g.lights_recomputed(), 0u);
-  gpu::GpuRelighter fresh(*ctx, fc.scene, fc.t);
-  expect_near_images(a, fresh.render(lights, {}));
+  Image a = g->render(lights, {});
+  EXPECT_EQ(g->lights_recomputed(), 0u);
+  expect_near_images(a, box.fresh(lights));
   lights[0].enabled = false;
-  g.render(lights, {});
-  EXPECT_EQ(g.lights_recomputed(), 0u);  // light 1 keeps its slot
+  g->render(lights, {});
+  EXPECT_EQ(g->lights_recomputed(), 0u);  // light 1 keeps its slot
   lights[0].enabled = true;
-  Image b = g.render(lights, {});
-  EXPECT_EQ(g.lights_recomputed(), 0u);  // light 0's slot survived the frame it was off
+  Image b = g->render(lights, {});
+  EXPECT_EQ(g->lights_recomputed(), 0u);  // light 0's slot survived the frame it was off
   EXPECT_EQ(a.data, b.data);
   lights[0].intensity = 0;  // zero radiance: skipped like a disabled light
-  Image z = g.render(lights, {});
+  Image z = g->render(lights, {});
   lights[0].enabled = false;
-  expect_near_images(z, gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, {}));
+  expect_near_images(z, box.fresh(lights, {}));
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
 // A frame with the last frame's lights and settings runs only the composite: an exposure edit
 // scales every light channel exactly, and any other change (a light, a setting) recomputes.
 TEST(GpuRelighter, AnExposureEditRunsOnlyTheComposite) {
-  auto ctx = make_context();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
-  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
-  std::vector<Light> lights = fc.scene.lights;
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
   gpu::GpuFrameOptions o;
-  Image a = g.render(lights, o);
-  EXPECT_FALSE(g.composited_only());
+  Image a = g->render(lights, o);
+  EXPECT_FALSE(g->composited_only());
   o.exposure = 1;
   std::vector<std::pair<std::string, double>> timings;
-  Image b = g.render(lights, o, &timings);
-  EXPECT_TRUE(g.composited_only());
-  EXPECT_EQ(g.lights_recomputed(), 0u);
+  Image b = g->render(lights, o, &timings);
+  EXPECT_TRUE(g->composited_only());
+  EXPECT_EQ(g->lights_recomputed(), 0u);
   for (const auto& [stage, ms] : timings) EXPECT_TRUE(stage == "start" || stage == "composite") << stage;
   for (size_t p = 0; p < static_cast<size_t>(a.width) * a.height; ++p)
     for (int c : {0, 1, 2, 4, 5, 6, 7, 8, 9})
       ASSERT_EQ(b.data[p * b.nc() + c], 2 * a.data[p * a.nc() + c]) << "pixel " << p << " channel " << c;
   // The same frame again: composite only, the same image.
-  EXPECT_EQ(g.render(lights, o).data, b.data);
-  EXPECT_TRUE(g.composited_only());
+  EXPECT_EQ(g->render(lights, o).data, b.data);
+  EXPECT_TRUE(g->composited_only());
   // Anything else recomputes: an intensity, a setting.
   lights[0].intensity *= 0.5f;
-  Image c = g.render(lights, o);
-  EXPECT_FALSE(g.composited_only());
-  expect_near_images(c, gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, o));
+  Image c = g->render(lights, o);
+  EXPECT_FALSE(g->composited_only());
+  expect_near_images(c, box.fresh(lights, o));
   o.multibounce = false;
-  Image d = g.render(lights, o);
-  EXPECT_FALSE(g.composited_only());
-  expect_near_images(d, gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, o));
+  Image d = g->render(lights, o);
+  EXPECT_FALSE(g->composited_only());
+  expect_near_images(d, box.fresh(lights, o));
   o.shadows = false;
-  g.render(lights, o);
-  EXPECT_FALSE(g.composited_only());
+  g->render(lights, o);
+  EXPECT_FALSE(g->composited_only());
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
 // render_into reuses a frame's storage and rewrites every channel, the static AOVs included.
 TEST(GpuRelighter, RenderIntoReusesAFrameAndRewritesEveryChannel) {
-  auto ctx = make_context();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 20, 20);
-  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
-  std::vector<Light> lights = fc.scene.lights;
-  Image frame = g.render(lights, {});
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  Image frame = g->render(lights, {});
   std::fill(frame.data.begin(), frame.data.end(), -1.0f);
   const float* storage = frame.data.data();
   lights[0].intensity *= 0.5f;
-  const Image expected = gpu::GpuRelighter(*ctx, fc.scene, fc.t).render(lights, {});
-  g.render_into(frame, lights, {});
+  const Image expected = box.fresh(lights, {});
+  g->render_into(frame, lights, {});
   EXPECT_EQ(frame.data.data(), storage) << "storage reused";
   EXPECT_EQ(frame.channels, render_channels());
   expect_near_images(frame, expected);
   Image empty;
-  g.render_into(empty, lights, {});
+  g->render_into(empty, lights, {});
   EXPECT_EQ(empty.data, frame.data);
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
@@ -598,13 +604,12 @@ TEST(GpuDisplay, StudioAcesViewMatchesOcioCpu) {
 }
 
 TEST(GpuRelighter, DisabledAndZeroLightsGiveBlackFrames) {
-  auto ctx = make_context();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  FrameCase fc = frame_case(test::source_dir() + "/scenes/cornell_box.json", 16, 16);
-  gpu::GpuRelighter g(*ctx, fc.scene, fc.t);
+  CornellRelighter box(16, 16);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
   std::vector<Light> off = fc.scene.lights;
   for (Light& l : off) l.enabled = false;
-  Image img = g.render(off, {});
+  Image img = g->render(off, {});
   for (size_t p = 0; p < 16 * 16; ++p) {
     for (int c = 0; c < 10; ++c) {
       if (c == 3) continue;

@@ -89,7 +89,8 @@ struct GpuRelighter::Impl {
   std::unique_ptr<DepthLayers> placeholder;
   std::unique_ptr<Sampler> sampler;
   SceneBounds bounds;
-  uint32_t max_layers = 0, max_map = 0;  // framebuffer layers; texels per side of one map
+  // Framebuffer layers; texels per side of one map (a directional view's largest size).
+  uint32_t max_layers = 0, max_map = 0;
   size_t triangles = 0;
   // Whether any view point has a specular lobe: DIRECT_SPEC_SPECULAR of their passes (gather
   // points are Lambertian: 0).
@@ -224,7 +225,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     vkGetPhysicalDeviceProperties(ctx.physical(), &props);
     m.max_layers = props.limits.maxFramebufferLayers;
     m.max_map = std::min({props.limits.maxFramebufferWidth, props.limits.maxFramebufferHeight,
-                          props.limits.maxImageDimension2D});
+                          props.limits.maxImageDimension2D, kMaxShadowMapSize * kDirectionalMapScale});
     m.triangles = scene.triangles.size();
   }
   // Every slot's map binding starts at a 1x1 placeholder (in SHADER_READ_ONLY_OPTIMAL).
@@ -402,7 +403,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
         technique[s] = SHADOW_NONE;
         continue;
       }
-      ShadowPlan plan = plan_shadow_views(slot.light, m.bounds, o.map_size, std::min(m.max_map, kMaxShadowMapSize * kDirectionalMapScale));
+      ShadowPlan plan = plan_shadow_views(slot.light, m.bounds, o.map_size, m.max_map);
       if (plan.layers() == 0 || plan.layers() > m.max_layers ||
           (weigh_maps && !maps_pay_off_on_cpu(plan.layers(), plan.size, m.triangles, m.views + m.gathers))) {
         technique[s] = SHADOW_RAYS;
@@ -488,16 +489,17 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   m.last_key = std::move(key);
   if (timings) *timings = cmd.timings();
 
-  // The composite's direct and indirect (two vec4 a pixel; beauty is their sum) beside the
-  // static AOVs, read in place from the mapped buffer, in parallel blocks of rows.
-  const bool fresh = img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels;
-  if (fresh) img = m.aovs;
+  // The static AOVs and the composite's direct and indirect (two vec4 a pixel; beauty is their
+  // sum), read in place from the mapped buffer, in parallel blocks of pixels.
+  if (img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels) {
+    img.width = m.aovs.width, img.height = m.aovs.height, img.channels = m.aovs.channels;
+    img.data.resize(m.aovs.data.size());
+  }
   const size_t nc = m.aovs.channels.size();
   m.out->read(m.pixels * 32, [&](const void* mapped) {
     const float* px = static_cast<const float*>(mapped);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, m.pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
-      if (!fresh)
-        std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
+      std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
       for (size_t p = r.begin(); p < r.end(); ++p) {
         float* d = &img.data[p * nc];
         const float* s = px + p * 8;

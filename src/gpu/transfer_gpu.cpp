@@ -285,7 +285,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   m.coef_dp = std::make_unique<Buffer>(ctx, m.N * v4, false);
   m.out = std::make_unique<Buffer>(ctx, m.pixels * v4, true);
 
-  RowUpload mu = row_headers(t.M, m.N, m.texels), fu = row_headers(t.F, m.pixels, m.texels);
+  RowUpload mu = row_headers(t.M, m.N, m.texels);
   m.m_rows = static_cast<uint32_t>(t.M.rows());
   m.m_headers = upload(mu.headers.data(), mu.headers.size() * sizeof(RowHeader));
   auto upload_words = [&](const RowSet& rows, const RowUpload& u) {
@@ -299,25 +299,25 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   FTiles ft;
   if (m.texels && f_tiles) {
     ft = make_f_tiles(t.F, m.pixels, ctx.max_texel_elements());
+    // No tiles: they would not fit (F stays rows), unless F has no rows (the output stays 0).
     f_tiles = ft.kind[0].tiles() + ft.kind[1].tiles() > 0 || t.F.rows() == 0;
   }
   if (m.texels && f_tiles) {
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT;
     m.tiles = std::make_unique<ComputePipeline>(ctx, kRowsTilesSpv, sizeof(kRowsTilesSpv) / 4, 7, sizeof(TilesPush),
                                                 "rows (tiles)", 0, std::vector<VkFormat>{u4, u4, u4, f4, f4, f4, VK_FORMAT_UNDEFINED});
-    auto upload_or_none = [&](const void* data, size_t bytes) { return upload(data, std::max<size_t>(bytes, 16)); };
+    // Each array as a buffer of at least one zero texel (a kind without tiles still binds one).
     static const uint32_t zeros[4] = {0, 0, 0, 0};
+    auto upload_array = [&](const auto& v) { return v.empty() ? upload(zeros, sizeof zeros) : upload(v.data(), v.size() * 4); };
     m.none = upload(zeros, sizeof zeros);
     for (int k = 0; k < 2; ++k) {
       m.tile_count[k] = static_cast<uint32_t>(ft.kind[k].tiles());
-      m.tile_headers[k] = upload_or_none(ft.kind[k].headers.empty() ? zeros : (const void*)ft.kind[k].headers.data(),
-                                         ft.kind[k].headers.size() * 4);
-      m.tile_indices[k] = upload_or_none(ft.kind[k].indices.empty() ? zeros : (const void*)ft.kind[k].indices.data(),
-                                         ft.kind[k].indices.size() * 4);
+      m.tile_headers[k] = upload_array(ft.kind[k].headers);
+      m.tile_indices[k] = upload_array(ft.kind[k].indices);
     }
-    m.values_h = upload_or_none(ft.values_h.empty() ? zeros : (const void*)ft.values_h.data(), ft.values_h.size() * 4);
-    m.mult = upload_or_none(ft.mult.empty() ? zeros : (const void*)ft.mult.data(), ft.mult.size() * 4);
-    m.values_f = upload_or_none(ft.values_f.empty() ? zeros : (const void*)ft.values_f.data(), ft.values_f.size() * 4);
+    m.values_h = upload_array(ft.values_h);
+    m.mult = upload_array(ft.mult);
+    m.values_f = upload_array(ft.values_f);
     m.tile_bytes = ft.bytes();
     m.tile_set[0] = m.tiles->bind({m.tile_headers[0].get(), m.tile_indices[0].get(), m.values_h.get(), m.none.get(),
                                    m.mult.get(), m.coef_dp.get(), m.out.get()});
@@ -327,6 +327,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
     std::vector<float> zero_image(m.pixels * 4, 0.0f);
     m.out->upload(zero_image.data(), zero_image.size() * 4);
   } else {
+    RowUpload fu = row_headers(t.F, m.pixels, m.texels);
     m.f_headers = upload(fu.headers.data(), fu.headers.size() * sizeof(RowHeader));
     m.f_words = upload_words(t.F, fu);
     m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
