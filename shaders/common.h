@@ -136,7 +136,9 @@ struct GpuPoint {
 #define DIRECT_BIND_OUTPUT 4
 #define DIRECT_BIND_VIEWS 5  // uniform block of ShadowView[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT]
 #define DIRECT_BIND_FUSED 6  // uniform block of FusedLight[RELIGHT_CACHE_SLOTS]: the lights a fused pass shades
-#define DIRECT_BIND_MAPS 7   // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
+#define DIRECT_BIND_TOTAL 7  // fused pass with DIRECT_SPEC_TOTAL: the scaled sum of its lights (vec4[])
+#define DIRECT_BIND_SCALES 8 // uniform block of vec4[RELIGHT_CACHE_SLOTS]: fused light j's radiance (as sum.comp's)
+#define DIRECT_BIND_MAPS 9   // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
 // How direct.comp decides visibility.
 #define SHADOW_NONE 0u  // unshadowed
 #define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)
@@ -151,7 +153,11 @@ struct GpuPoint {
 #define DIRECT_SPEC_FUSED 1        // lights in the fused pass, or 0: the general shader
 #define DIRECT_SPEC_FUSED_LIGHT 2  // fused light j: constant_id 2 + 3j its LIGHT_*, 3 + 3j its
                                    // SHADOW_*, 4 + 3j its shadow views (1 or 6)
-#define DIRECT_SPEC_COUNT (DIRECT_SPEC_FUSED_LIGHT + 3 * RELIGHT_CACHE_SLOTS)
+// 1: the fused lights are all of the frame's lights, and the pass also writes their sum, each
+// scaled by its light's radiance (DIRECT_BIND_TOTAL, in the order of DIRECT_BIND_SCALES), which
+// the sum pass would otherwise read back from the cache: the same sum to the bit (light_sum.glsl).
+#define DIRECT_SPEC_TOTAL (DIRECT_SPEC_FUSED_LIGHT + 3 * RELIGHT_CACHE_SLOTS)
+#define DIRECT_SPEC_COUNT (DIRECT_SPEC_TOTAL + 1)
 struct DirectPush {
   uint count;      // points
   uint lights;     // general shader: lights [0, lights) of the light buffer
@@ -194,7 +200,9 @@ struct ShadowPush {
   uint pad0, pad1, pad2;
 };
 
-// sum.comp: out[i] = sum over j < lights of scales[j].rgb * cache[uint(scales[j].w) * count + i].
+// sum.comp: out[i] = sum over j < lights of scales[j].rgb * cache[uint(scales[j].w) * count + i]
+// (a frame where some lights were cached; where every light changed, the fused direct pass
+// writes the same sum itself).
 // The cache holds each light's contribution at unit radiance (scaled = 1) in its slot, kept
 // between frames: a light whose position, aim, cone or shadows did not change is neither
 // re-shadowed nor re-shaded, and changing only its intensity, exposure or colour is free.

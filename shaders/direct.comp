@@ -3,7 +3,8 @@
 // (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored.
 // Visibility from the light's shadow maps (rendered by shadow.vert) or, as the fallback,
 // shadow rays traversing the flat BVH of src/gpu/bvh.h. A fused variant shades every changed
-// cached light in one pass, each into its cache slot; the general shader sums every light.
+// cached light in one pass, each into its cache slot (and, where they are all of the frame's
+// lights, their sum too: DIRECT_SPEC_TOTAL); the general shader sums every light.
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
 
@@ -11,6 +12,7 @@ layout(local_size_x = RELIGHT_WG) in;
 struct Node { vec3 lo; uint index; vec3 hi; uint count; };
 struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
+layout(std430, binding = DIRECT_BIND_TOTAL) writeonly buffer Total { vec4 total[]; };
 layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps[RELIGHT_CACHE_SLOTS];
 layout(push_constant) uniform Push { DirectPush pc; };
 // Shadow views and the fused lights: uniform blocks (uniform loads, no per-point ones).
@@ -18,9 +20,11 @@ layout(std140, binding = DIRECT_BIND_VIEWS) uniform Views {
   ShadowView views[RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT];
 };
 layout(std140, binding = DIRECT_BIND_FUSED) uniform Fused { FusedLight fused[RELIGHT_CACHE_SLOTS]; };
+layout(std140, binding = DIRECT_BIND_SCALES) uniform Scales { vec4 scales[RELIGHT_CACHE_SLOTS]; };
 // Specialization (DIRECT_SPEC_* in common.h).
 layout(constant_id = DIRECT_SPEC_SPECULAR) const uint kSpecular = 1u;
 layout(constant_id = DIRECT_SPEC_FUSED) const uint kFused = 0u;
+layout(constant_id = DIRECT_SPEC_TOTAL) const uint kTotal = 0u;
 #define FUSED_CONSTANTS(J)                                                                    \
   layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J) const uint kType##J = LIGHT_POINT;    \
   layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J + 1) const uint kShadows##J = SHADOW_NONE; \
@@ -72,6 +76,7 @@ Tri load_tri(uint i) { return tris[i]; }
 
 #include "shading.glsl"
 #include "shadow_common.glsl"
+#include "light_sum.glsl"
 
 bool box_hit(vec3 lo, vec3 hi, vec3 org, vec3 inv_dir, float tmax) {
   vec3 t0 = (lo - org) * inv_dir, t1 = (hi - org) * inv_dir;
@@ -205,13 +210,17 @@ vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Br
 }
 
 // Fused light J: its type and technique are constants of the variant (the light's own type
-// field is replaced by it, so every type test folds), its cache slot and maps uniform.
+// field is replaced by it, so every type test folds), its cache slot and maps uniform; with
+// kTotal, its radiance-scaled contribution is added to `sum` (the fused lights come in the
+// order of the scales).
 #define SHADE_FUSED(J)                                                                 \
   if (kFused > J) {                                                                    \
     FusedLight f = fused[J];                                                           \
     f.light.type = kType##J;                                                           \
     Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J);     \
-    radiance[f.slot * pc.count + i] = vec4(shade(f.light, vis, maps[J], q, b) * q.weight, 0.0); \
+    vec3 r = shade(f.light, vis, maps[J], q, b) * q.weight;                            \
+    radiance[f.slot * pc.count + i] = vec4(r, 0.0);                                    \
+    if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                \
   }
 
 void main() {
@@ -230,6 +239,8 @@ void main() {
     radiance[i] = vec4(sum * q.weight, 0.0);
     return;
   }
+  vec3 sum = vec3(0.0);
   SHADE_FUSED(0) SHADE_FUSED(1) SHADE_FUSED(2) SHADE_FUSED(3)
   SHADE_FUSED(4) SHADE_FUSED(5) SHADE_FUSED(6) SHADE_FUSED(7)
+  if (kTotal != 0u) total[i] = vec4(sum, 0.0);
 }

@@ -3,6 +3,7 @@
 // radiance (see SumPush).
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
+#include "light_sum.glsl"
 
 layout(local_size_x = RELIGHT_WG) in;
 layout(std430, binding = SUM_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
@@ -25,7 +26,7 @@ void main() {
   vec3 s = vec3(0.0);
   for (uint j = 0u; j < kLights; ++j) {
     vec4 sc = scales[j];
-    s += sc.xyz * CACHE(uint(sc.w) * pc.count + i).xyz;
+    add_light(s, sc.xyz, CACHE(uint(sc.w) * pc.count + i).xyz);
   }
   result[i] = vec4(s, 0.0);
 }

@@ -482,6 +482,38 @@ TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// A frame whose lights all changed sums them in its fused direct pass; one where some were
+// cached sums them in the sum pass, from the cache. Both add the lights in one order, each term
+// as written: the frames are the same to the bit whichever lights were cached (four lights,
+// where the order of the additions shows).
+TEST(GpuRelighter, TheSumOfLightsDoesNotDependOnWhichWereCached) {
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  for (float dx : {-0.12f, 0.1f}) {
+    Light l = lights[0];
+    l.position.x += dx;
+    l.intensity *= 0.7f - dx;
+    lights.push_back(l);
+  }
+  auto summed_in_sum_pass = [](const std::vector<std::pair<std::string, double>>& timings) {
+    return std::any_of(timings.begin(), timings.end(), [](const auto& t) { return t.first == "sum of lights"; });
+  };
+  std::vector<std::pair<std::string, double>> timings;
+  const Image all = g->render(lights, {}, &timings);
+  EXPECT_EQ(g->lights_recomputed(), 4u);
+  EXPECT_FALSE(summed_in_sum_pass(timings)) << "every light changed: the fused pass sums them";
+  for (size_t moved : {2u, 1u}) {
+    lights[moved].position.z -= 0.03f;
+    const Image some = g->render(lights, {}, &timings);
+    EXPECT_EQ(g->lights_recomputed(), 1u);
+    EXPECT_TRUE(summed_in_sum_pass(timings)) << "three lights cached";
+    EXPECT_EQ(box.fresh(lights).data, some.data) << "light " << moved << " moved";
+  }
+  EXPECT_NE(all.data, g->render(lights, {}).data);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 void expect_near_images(const Image& a, const Image& b) {
   ASSERT_EQ(a.data.size(), b.data.size());
   for (size_t i = 0; i < a.data.size(); ++i) ASSERT_NEAR(a.data[i], b.data[i], 1e-6f + 1e-5f * std::fabs(b.data[i])) << i;

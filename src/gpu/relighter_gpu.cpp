@@ -72,7 +72,8 @@ struct GpuRelighter::Impl {
     uint32_t rect_side = 0, shadows = 0, map_size = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
     uint64_t last_used = 0;
     std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
-    uint32_t faces = 0;
+    // How it was shaded: SHADOW_* (rays where its maps would not fit), and its views (1 or 6).
+    uint32_t visibility = 0, faces = 1;
   };
   Slot slots[kCacheSlots];
   uint64_t frame = 0;
@@ -135,13 +136,13 @@ struct GpuRelighter::Impl {
     // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
     texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
-    const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED;
-    static_assert(DIRECT_BIND_MAPS == 7);  // after the 7 buffer bindings
+    const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES;
+    static_assert(DIRECT_BIND_MAPS == 9);  // after the 9 buffer bindings
     if (!texel)
-      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 7, sizeof(DirectPush), "direct", kCacheSlots, {},
+      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 9, sizeof(DirectPush), "direct", kCacheSlots, {},
                              uniforms);
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT;
-    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 7, sizeof(DirectPush), "direct (texels)",
+    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 9, sizeof(DirectPush), "direct (texels)",
                            kCacheSlots, {u4, u4, u4, u4}, uniforms);
   }
 };
@@ -237,19 +238,22 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     once.submit_and_wait();
   }
   m.fused = std::make_unique<Buffer>(ctx, kCacheSlots * sizeof(FusedLight), true);
-  auto direct_set = [&](const Buffer* points, const Buffer* out) {
-    VkDescriptorSet set = m.direct.bind({points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get()});
+  m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
+  // (total: where a fused pass that shades every light writes their sum; the general shader's
+  // sets name their output, unused.)
+  auto direct_set = [&](const Buffer* points, const Buffer* out, const Buffer* total) {
+    VkDescriptorSet set = m.direct.bind(
+        {points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get(), total, m.scales.get()});
     for (uint32_t j = 0; j < kCacheSlots; ++j) m.direct.set_image(set, j, m.placeholder->view(), m.sampler->handle());
     return set;
   };
-  m.view_set = direct_set(m.view_points.get(), m.view_direct.get());
-  m.gather_set = direct_set(m.gather_points.get(), &m.transfer.d_buffer());
+  m.view_set = direct_set(m.view_points.get(), m.view_direct.get(), m.view_direct.get());
+  m.gather_set = direct_set(m.gather_points.get(), &m.transfer.d_buffer(), &m.transfer.d_buffer());
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get()});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
-  m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get());
-  m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get());
-  m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
+  m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get());
+  m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get(), &m.transfer.d_buffer());
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
 
@@ -372,7 +376,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       m.slots[best].valid = false;
     }
     // Shade at unit radiance; re-shadow only the lights whose geometry changed.
-    float scale[kCacheSlots * 4];
+    bool fresh[kCacheSlots] = {};
     std::vector<uint32_t> recompute;
     for (uint32_t k = 0; k < nl; ++k) {
       uint32_t s = slot_of[k];
@@ -381,32 +385,25 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       Impl::Slot& slot = m.slots[s];
       bool hit = slot.valid && slot.rect_side == side && slot.shadows == shadows && slot.map_size == o.map_size &&
                  std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
-      if (!hit) recompute.push_back(s);
+      if (!hit) recompute.push_back(s), fresh[s] = true;
       slot.valid = true;
       slot.light = unit;
       slot.rect_side = side;
       slot.shadows = shadows;
       slot.map_size = o.map_size;
       slot.last_used = m.frame;
-      scale[4 * k + 0] = gl[k].scaled[0], scale[4 * k + 1] = gl[k].scaled[1];
-      scale[4 * k + 2] = gl[k].scaled[2], scale[4 * k + 3] = static_cast<float>(s);
     }
-    m.scales->upload(scale, nl * 16);
     // Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot,
     // or exceed the device's framebuffer layers, falls back to rays).
-    uint32_t technique[kCacheSlots];
     for (uint32_t s : recompute) {
       Impl::Slot& slot = m.slots[s];
-      technique[s] = shadows;
-      if (shadows != SHADOW_MAPS) continue;
-      if (!slot.light.shadows) {
-        technique[s] = SHADOW_NONE;
-        continue;
-      }
+      slot.visibility = slot.light.shadows ? shadows : SHADOW_NONE;
+      slot.faces = 1;
+      if (slot.visibility != SHADOW_MAPS) continue;
       ShadowPlan plan = plan_shadow_views(slot.light, m.bounds, o.map_size, m.max_map);
       if (plan.layers() == 0 || plan.layers() > m.max_layers ||
           (weigh_maps && !maps_pay_off_on_cpu(plan.layers(), plan.size, m.triangles, m.views + m.gathers))) {
-        technique[s] = SHADOW_RAYS;
+        slot.visibility = SHADOW_RAYS;
         continue;
       }
       if (!slot.maps || slot.maps->size() != plan.size || slot.maps->layers() != plan.layers()) {
@@ -420,40 +417,54 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");
-    // The changed lights, all in one fused pass (DIRECT_SPEC_FUSED): each point is loaded
-    // once and shaded for every one of them, each light's code specialized (type, shadow
-    // technique, view count), each writing its own cache slot. Sorted by that specialization,
-    // so the same kinds of lights give the same variant whichever slots they hold.
-    struct Fuse {
-      uint32_t type, technique, faces, slot;
-      bool operator<(const Fuse& o) const {
-        return std::tie(type, technique, faces, slot) < std::tie(o.type, o.technique, o.faces, o.slot);
+    // Every light in one order: by its shading variant (type, visibility, views), then by its
+    // place in the frame's list. The changed lights are shaded in it, all in one fused pass
+    // (DIRECT_SPEC_FUSED: each point is loaded once and shaded for every one of them, each
+    // light's code specialized, each writing its own cache slot; the same kinds of lights give
+    // the same variant whichever slots they hold), and the sum of lights adds them up in it, so
+    // a frame's image does not depend on which of its lights were cached.
+    struct Term {
+      uint32_t type, visibility, faces, k;
+      bool operator<(const Term& o) const {
+        return std::tie(type, visibility, faces, k) < std::tie(o.type, o.visibility, o.faces, o.k);
       }
     };
-    std::vector<Fuse> fuse;
-    for (uint32_t s : recompute) {
-      const Impl::Slot& slot = m.slots[s];
-      const uint32_t visibility = slot.light.shadows ? technique[s] : SHADOW_NONE;
-      fuse.push_back({slot.light.type, visibility, visibility == SHADOW_MAPS ? slot.faces : 1u, s});
+    std::vector<Term> order, fuse;
+    for (uint32_t k = 0; k < nl; ++k) {
+      const Impl::Slot& slot = m.slots[slot_of[k]];
+      order.push_back({slot.light.type, slot.visibility, slot.faces, k});
     }
-    std::sort(fuse.begin(), fuse.end());
+    std::sort(order.begin(), order.end());
+    float scale[kCacheSlots * 4];
+    for (uint32_t j = 0; j < nl; ++j) {
+      const uint32_t k = order[j].k;
+      scale[4 * j + 0] = gl[k].scaled[0], scale[4 * j + 1] = gl[k].scaled[1];
+      scale[4 * j + 2] = gl[k].scaled[2], scale[4 * j + 3] = static_cast<float>(slot_of[k]);
+      if (fresh[slot_of[k]]) fuse.push_back(order[j]);
+    }
+    m.scales->upload(scale, nl * 16);
+    // When every light changed, the fused pass also writes their sum (DIRECT_SPEC_TOTAL, the
+    // scales in fused order), in place of the sum pass reading every slot back.
+    const bool total = fuse.size() == nl;
     if (!fuse.empty()) {
       FusedLight fl[kCacheSlots];
       std::memset(fl, 0, sizeof fl);
       std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
       spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
       spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
+      spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
       for (uint32_t j = 0; j < kCacheSlots; ++j) {
         uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
         c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
         VkImageView maps_view = m.placeholder->view();      // (every element stays valid)
         if (j < fuse.size()) {
-          const Impl::Slot& slot = m.slots[fuse[j].slot];
-          c[0] = fuse[j].type, c[1] = fuse[j].technique, c[2] = fuse[j].faces;
+          const uint32_t s = slot_of[fuse[j].k];
+          const Impl::Slot& slot = m.slots[s];
+          c[0] = fuse[j].type, c[1] = fuse[j].visibility, c[2] = fuse[j].faces;
           fl[j].light = slot.light;
-          fl[j].slot = fuse[j].slot;
-          if (fuse[j].technique == SHADOW_MAPS) {
-            fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * fuse[j].slot;
+          fl[j].slot = s;
+          if (fuse[j].visibility == SHADOW_MAPS) {
+            fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
             fl[j].map_size = slot.maps->size();
             maps_view = slot.maps->view();
           }
@@ -462,8 +473,10 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
         m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
       }
       m.fused->upload(fl, sizeof fl);
-      cmd.pass({m.view_points.get(), m.gather_points.get(), m.nodes.get(), m.tris.get(), views_buffer, m.fused.get()},
-               {m.view_cache.get(), m.gather_cache.get()});
+      // (The sums are declared written either way: without the total, the sum pass writes them.)
+      cmd.pass({m.view_points.get(), m.gather_points.get(), m.nodes.get(), m.tris.get(), views_buffer, m.fused.get(),
+                m.scales.get()},
+               {m.view_cache.get(), m.gather_cache.get(), m.view_direct.get(), &m.transfer.d_buffer()});
       DirectPush dp{static_cast<uint32_t>(m.views), 0, side, SHADOW_NONE, m.eps, 0, 0, 0};
       m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views), spec);
       dp.count = static_cast<uint32_t>(m.gathers);
@@ -472,13 +485,16 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       m.relit = static_cast<uint32_t>(fuse.size());
     }
     cmd.timestamp("direct light (changed lights)");
-    SumPush sp{static_cast<uint32_t>(m.views), 0, 0, 0};
-    cmd.pass({m.view_cache.get(), m.gather_cache.get(), m.scales.get()}, {m.view_direct.get(), &m.transfer.d_buffer()});
-    const std::vector<uint32_t> sum_spec = {nl};
-    m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views), sum_spec);
-    sp.count = static_cast<uint32_t>(m.gathers);
-    m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers), sum_spec);
-    cmd.timestamp("sum of lights");
+    if (!total) {
+      SumPush sp{static_cast<uint32_t>(m.views), 0, 0, 0};
+      cmd.pass({m.view_cache.get(), m.gather_cache.get(), m.scales.get()},
+               {m.view_direct.get(), &m.transfer.d_buffer()});
+      const std::vector<uint32_t> sum_spec = {nl};
+      m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views), sum_spec);
+      sp.count = static_cast<uint32_t>(m.gathers);
+      m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers), sum_spec);
+      cmd.timestamp("sum of lights");
+    }
   }
   if (!unchanged) m.transfer.record(cmd, o.multibounce);
   CompositePush cp{static_cast<uint32_t>(m.pixels), static_cast<uint32_t>(m.t.view.spp), std::exp2(o.exposure), 0};
