@@ -23,6 +23,8 @@ relight_test(transfer_test ${PROJECT_SOURCE_DIR}/src/transfer/transfer_test.cpp)
 target_link_libraries(scene_test PRIVATE PkgConfig::OIIO)
 relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)
+# (gpu/shadow_maps.h, tested directly, includes the shaders' shared header)
+target_include_directories(gpu_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)
 set_tests_properties(cli PROPERTIES LABELS e2e)
 
 # The benchmark harness itself (quick mode, tiny sizes): a smoke test, not a timed test.

@@ -111,6 +111,12 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::printf("  shaded view points: %zu; lights re-shadowed each frame: %u of %d (the others cached)\n",
                 relighter.view_points(), recomputed, o.lights);
     out["view_points"] = relighter.view_points();
+    if (mapped) {
+      std::printf("  triangles drawn into the shadow maps: %zu over %u lights, of %zu each (the others shadow no "
+                  "shaded point from the light)\n",
+                  relighter.shadow_triangles(), relighter.lights_mapped(), scene.triangles.size());
+      out["shadow_triangles"] = relighter.shadow_triangles();
+    }
     if (mapped && ctx.cpu_device())
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
                   "   the end-to-end frame time is measured on the host)\n");

@@ -81,8 +81,9 @@ class FrameRenderer {
           std::snprintf(line, sizeof line, "  %-30s %8.3f ms\n", stage.c_str(), ms);
           *stats += line;
         }
-        std::snprintf(line, sizeof line, "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces)\n",
-                      gpu_->lights_recomputed(), gpu_->lights_mapped(), map_size_);
+        std::snprintf(line, sizeof line,
+                      "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces, %zu triangles drawn)\n",
+                      gpu_->lights_recomputed(), gpu_->lights_mapped(), map_size_, gpu_->shadow_triangles());
         *stats += line;
         if (gpu_->composited_only())
           *stats += "  lights and settings as in the last frame: only the composite ran\n";

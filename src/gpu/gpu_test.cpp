@@ -8,6 +8,7 @@
 
 #include "gpu/display_gpu.h"
 #include "gpu/relighter_gpu.h"
+#include "gpu/shadow_maps.h"
 #include "gpu/transfer_gpu.h"
 #include "gpu/vulkan.h"
 #include "transfer/precompute.h"
@@ -441,6 +442,46 @@ void expect_reshadowing_only_moved_lights(gpu::ShadowTechnique technique) {
 }
 
 TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) { expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Rays); }
+
+// A triangle with every shaded point on one side of its plane can shadow none of them from a
+// light on that side: occluder_sides says which side (a room's floor and ceiling), and 0 where
+// points lie on both sides, on the plane only, or the triangle is degenerate.
+TEST(ShadowMaps, OccluderSidesFindTrianglesThatShadowNoShadedPoint) {
+  const std::vector<Vec3> positions = {
+      {0, 0, 0}, {0, 0, 1}, {1, 0, 0},        // floor, normal +y (points above it)
+      {0, 2, 0}, {1, 2, 0}, {0, 2, 1},        // ceiling, normal -y (points below it)
+      {0, 0.5f, 0}, {1, 0.5f, 0}, {0, 0.5f, 1},  // a shelf halfway up: points on both sides
+      {0, 1, 0}, {1, 1, 0}, {2, 1, 0}};       // degenerate
+  const std::vector<uint32_t> indices = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+  std::vector<Vec3> shaded;
+  for (int i = 0; i < 1000; ++i) shaded.push_back({0.001f * i, 2.0f * (i % 7) / 6, 0.3f});  // floor to ceiling
+  const float tol = 1e-5f;
+  EXPECT_EQ(gpu::occluder_sides(positions, indices, shaded, tol), (std::vector<int8_t>{1, 1, 0, 0}));
+  // A point below the floor (beyond the tolerance) makes the floor a possible occluder.
+  shaded.push_back({0.5f, -0.01f, 0.5f});
+  EXPECT_EQ(gpu::occluder_sides(positions, indices, shaded, tol)[0], 0);
+  // Only points on the floor's plane: 0 (nothing to gain, nothing assumed).
+  EXPECT_EQ(gpu::occluder_sides(positions, indices, {{0.2f, 0, 0.2f}, {0.7f, 0, 0.1f}}, tol)[0], 0);
+}
+
+// In the Cornell box the walls, floor and ceiling have every shaded point on the lights' side:
+// they are not drawn into the maps (the blocks are), and the shadows still hold the 1% / 5%
+// criterion against the rays.
+TEST(GpuRelighter, ShadowMapsLeaveOutTrianglesThatShadowNoShadedPoint) {
+  CornellRelighter box(32, 32);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  gpu::GpuFrameOptions o;
+  o.technique = gpu::ShadowTechnique::Maps;
+  const Image maps = g->render(lights, o);
+  ASSERT_EQ(g->lights_mapped(), 2u);
+  EXPECT_GT(g->shadow_triangles(), 0u);
+  EXPECT_LE(g->shadow_triangles() + 2 * 8, 2 * fc.scene.triangles.size()) << "four walls a light at least";
+  CpuRelighter cpu(*fc.rt, fc.t);
+  EXPECT_LE(differing_pixels(maps, cpu.render(lights, {}), 0.05), 0.01);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
 
 TEST(GpuRelighter, UnchangedLightsAreNotReshadowedWithShadowMaps) {
   expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Maps);

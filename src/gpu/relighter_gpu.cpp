@@ -79,6 +79,7 @@ struct GpuRelighter::Impl {
   uint64_t frame = 0;
   std::unique_ptr<Buffer> scales;
   uint32_t relit = 0, mapped = 0;
+  size_t shadow_triangles = 0;  // drawn into the last frame's maps, over its mapped lights
   // The last complete frame's key (its lights as uploaded and the frame settings that shape
   // them, render()); a frame with the same key needs only the composite.
   std::vector<uint8_t> last_key;
@@ -218,7 +219,13 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     m.bounds.shaded_lo = vmin(m.bounds.shaded_lo, g.p), m.bounds.shaded_hi = vmax(m.bounds.shaded_hi, g.p);
   if (scene.positions.empty()) m.bounds = {Vec3(0), Vec3(0), Vec3(0), Vec3(0)};
   if (m.bounds.shaded_lo.x > m.bounds.shaded_hi.x) m.bounds.shaded_lo = m.bounds.lo, m.bounds.shaded_hi = m.bounds.hi;
-  if (ctx.raster() && !idx.empty()) m.raster = std::make_unique<ShadowRaster>(ctx, scene.positions, idx);
+  if (ctx.raster() && !idx.empty()) {
+    std::vector<Vec3> shaded;  // the points the maps are for
+    shaded.reserve(sp.size() + m.gathers);
+    for (uint32_t k : sp.sample) shaded.push_back(t.view.samples[k].p);
+    for (const GatherSample& g : t.gather.samples) shaded.push_back(g.p);
+    m.raster = std::make_unique<ShadowRaster>(ctx, scene.positions, idx, shaded, m.eps);
+  }
   m.no_views = std::make_unique<Buffer>(ctx, sizeof(ShadowView) * RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT, false);
   const Buffer* views = m.raster ? &m.raster->views() : m.no_views.get();
   {
@@ -267,6 +274,7 @@ const GpuTransfer& GpuRelighter::transfer() const { return impl_->transfer; }
 uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
+size_t GpuRelighter::shadow_triangles() const { return impl_->shadow_triangles; }
 ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
 bool GpuRelighter::composited_only() const { return impl_->composited_only; }
 size_t GpuRelighter::view_points() const { return impl_->views; }
@@ -328,7 +336,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   const bool weigh_maps = o.technique == ShadowTechnique::Auto && m.ctx.cpu_device();
   const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
   const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
-  m.relit = 0, m.mapped = 0;
+  m.relit = 0, m.mapped = 0, m.shadow_triangles = 0;
   const Buffer* views_buffer = m.raster ? &m.raster->views() : m.no_views.get();
   if (unchanged) {
     // (Nothing to recompute.)
@@ -413,7 +421,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       slot.faces = plan.faces;
       m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
                                sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
-      m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s);
+      m.shadow_triangles += m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light);
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");

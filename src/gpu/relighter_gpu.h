@@ -87,6 +87,10 @@ class GpuRelighter {
   uint32_t lights_recomputed() const;
   // Of those, the lights whose shadows came from shadow maps (the others: rays or none).
   uint32_t lights_mapped() const;
+  // Triangles drawn into those lights' maps, summed over them: a triangle with every shaded
+  // point on its light's side of its plane (a wall, a floor) shadows none of them and is left
+  // out (ShadowRaster).
+  size_t shadow_triangles() const;
   // Whether the last frame ran only the composite: its lights and settings (all but the
   // exposure) were the previous frame's, so its direct and indirect light were still current.
   bool composited_only() const;

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
+
+#include <tbb/parallel_for.h>
 
 #include "shadow_vert.spv.h"
 
@@ -104,14 +107,79 @@ ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b, uint32_t m
   return plan;
 }
 
+std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices,
+                                   const std::vector<Vec3>& shaded, float tol) {
+  const size_t tris = indices.size() / 3;
+  std::vector<int8_t> sides(tris, 0);
+  if (shaded.empty()) return sides;
+  // Boxes of kRun consecutive points (neighbours on the film or in the gather hierarchy), and a
+  // sparse set of the points themselves: two of them on either side settle most triangles.
+  constexpr size_t kRun = 256, kSparse = 4096;
+  struct Box {
+    Vec3 lo, hi;
+  };
+  std::vector<Box> boxes;
+  for (size_t i = 0; i < shaded.size(); i += kRun) {
+    Box b{shaded[i], shaded[i]};
+    for (size_t j = i + 1; j < std::min(shaded.size(), i + kRun); ++j) b.lo = vmin(b.lo, shaded[j]), b.hi = vmax(b.hi, shaded[j]);
+    boxes.push_back(b);
+  }
+  std::vector<Vec3> sparse;
+  for (size_t i = 0; i < shaded.size(); i += kSparse) sparse.push_back(shaded[i]);
+  tbb::parallel_for(size_t(0), tris, [&](size_t t) {
+    const Vec3 &a = positions[indices[3 * t]], &b = positions[indices[3 * t + 1]], &c = positions[indices[3 * t + 2]];
+    const Vec3 cr = cross(b - a, c - a);
+    const float len = length(cr);
+    if (!(len > 0) || !std::isfinite(len)) return;
+    const Vec3 n = cr / len;
+    const float d = dot(n, a);
+    bool below = false, above = false;
+    for (const Vec3& p : sparse) {
+      const float s = dot(n, p) - d;
+      below |= s < -tol, above |= s > tol;
+    }
+    for (size_t k = 0; k < boxes.size() && !(below && above); ++k) {
+      const Box& bx = boxes[k];
+      // The box's corners nearest and farthest along n.
+      const Vec3 lo(n.x >= 0 ? bx.lo.x : bx.hi.x, n.y >= 0 ? bx.lo.y : bx.hi.y, n.z >= 0 ? bx.lo.z : bx.hi.z);
+      const Vec3 hi(n.x >= 0 ? bx.hi.x : bx.lo.x, n.y >= 0 ? bx.hi.y : bx.lo.y, n.z >= 0 ? bx.hi.z : bx.lo.z);
+      below |= dot(n, lo) - d < -tol, above |= dot(n, hi) - d > tol;
+    }
+    if (below != above) sides[t] = above ? 1 : -1;
+  });
+  return sides;
+}
+
 ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& positions,
-                           const std::vector<uint32_t>& indices)
-    : ctx_(ctx) {
+                           const std::vector<uint32_t>& indices, const std::vector<Vec3>& shaded, float tol)
+    : ctx_(ctx), tol_(tol) {
   if (!ctx.raster()) throw Error("Vulkan: raster shadow maps unavailable on " + ctx.name() + ": " + ctx.raster_note());
+  // The triangles that may shadow from anywhere first, then the one-sided ones by plane.
+  const std::vector<int8_t> sides = occluder_sides(positions, indices, shaded, tol);
+  std::vector<uint32_t> order;
+  for (size_t t = 0; t < sides.size(); ++t)
+    if (sides[t] == 0) order.push_back(static_cast<uint32_t>(t));
+  always_ = static_cast<uint32_t>(order.size());
+  std::vector<std::pair<OneSided, uint32_t>> one_sided;
+  for (size_t t = 0; t < sides.size(); ++t) {
+    if (sides[t] == 0) continue;
+    const Vec3 &a = positions[indices[3 * t]], &b = positions[indices[3 * t + 1]], &c = positions[indices[3 * t + 2]];
+    const Vec3 n = normalize(cross(b - a, c - a));
+    one_sided.push_back({{n, dot(n, a), sides[t]}, static_cast<uint32_t>(t)});
+  }
+  std::sort(one_sided.begin(), one_sided.end(), [](const auto& x, const auto& y) {
+    return std::tie(x.first.side, x.first.n.x, x.first.n.y, x.first.n.z, x.first.d) <
+           std::tie(y.first.side, y.first.n.x, y.first.n.y, y.first.n.z, y.first.d);
+  });
+  for (const auto& [plane, t] : one_sided) one_sided_.push_back(plane), order.push_back(t);
   std::vector<float> corners;
   corners.reserve(indices.size() * 4);
-  for (uint32_t i : indices) corners.insert(corners.end(), {positions[i].x, positions[i].y, positions[i].z, 1.0f});
-  corner_count_ = static_cast<uint32_t>(indices.size());
+  for (uint32_t t : order)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = positions[indices[3 * t + k]];
+      corners.insert(corners.end(), {p.x, p.y, p.z, 1.0f});
+    }
+  corner_count_ = static_cast<uint32_t>(corners.size() / 4);
   corners_ = std::make_unique<Buffer>(ctx, corners.size() * 4, false);
   corners_->upload(corners.data(), corners.size() * 4);
   views_ = std::make_unique<Buffer>(ctx, sizeof(ShadowView) * RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT, true);
@@ -214,7 +282,8 @@ ShadowRaster::~ShadowRaster() {
   if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
 }
 
-void ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first) const {
+size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first,
+                            const GpuLight& light) const {
   target.to_attachment(cmd);
   VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
   depth.imageView = target.view();
@@ -238,9 +307,33 @@ void ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32
   vkCmdSetScissor(cmd, 0, 1, &scissor);
   ShadowPush push{view_first, 0, 0, 0};
   vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
-  vkCmdDraw(cmd, corner_count_, target.layers(), 0, 0);
+  // The one-sided triangles facing the shaded points away from the light, in runs (at most
+  // kMaxRuns draws: past that, every one-sided triangle in one draw).
+  const Vec3 pos = get3(light.position), towards = -get3(light.direction);
+  const bool directional = light.type == LIGHT_DIRECTIONAL;
+  std::vector<std::pair<uint32_t, uint32_t>> runs;  // [first, end) triangles
+  constexpr size_t kMaxRuns = 64;
+  for (uint32_t i = 0; i < one_sided_.size(); ++i) {
+    const OneSided& o = one_sided_[i];
+    // The light's side of the plane: strictly the points' side, and it shadows none of them.
+    const float s = directional ? dot(o.n, towards) : dot(o.n, pos) - o.d;
+    if (o.side > 0 ? s > (directional ? 0.0f : tol_) : s < (directional ? 0.0f : -tol_)) continue;
+    const uint32_t t = always_ + i;
+    if (!runs.empty() && runs.back().second == t)
+      ++runs.back().second;
+    else
+      runs.push_back({t, t + 1});
+  }
+  if (runs.size() > kMaxRuns) runs = {{always_, always_ + static_cast<uint32_t>(one_sided_.size())}};
+  if (always_ > 0) runs.insert(runs.begin(), {0u, always_});
+  size_t drawn = 0;
+  for (const auto& [first, end] : runs) {
+    vkCmdDraw(cmd, 3 * (end - first), target.layers(), 3 * first, 0);
+    drawn += end - first;
+  }
   ctx_.end_rendering()(cmd);
   target.to_shader_read(cmd);
+  return drawn;
 }
 
 }  // namespace relight::gpu

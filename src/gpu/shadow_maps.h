@@ -41,23 +41,48 @@ inline constexpr float kSpotSingleViewCos = 0.5f;
 // kMaxShadowMapSize], relighter_gpu.h; a directional view at most `max_size`). Empty for rect lights (ray traced).
 ShadowPlan plan_shadow_views(const GpuLight& light, const SceneBounds& bounds, uint32_t map_size, uint32_t max_size);
 
+// Which side of each triangle's plane every shaded point lies on, within `tol` of the plane:
+// +1 the side its normal (v1 - v0) x (v2 - v0) points to, -1 the other, 0 both (or a degenerate
+// triangle, or every point on the plane). A triangle with every shaded point on one side
+// shadows none of them from a light on that side: the segment from the light to a point never
+// crosses the plane. (Conservative: points are bounded by boxes of consecutive ones, so a
+// triangle may get 0 where the points themselves are all on one side.)
+std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices,
+                                   const std::vector<Vec3>& shaded, float tol);
+
 class ShadowRaster {
  public:
-  // The scene's triangles (corners uploaded once, device-local).
-  ShadowRaster(const Context& ctx, const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices);
+  // The scene's triangles (corners uploaded once, device-local) and the points whose shadows the
+  // maps are for (view and gather samples): a triangle that can shadow none of them from a
+  // light (occluder_sides) is not drawn into that light's maps; `tol`: the scene's ray offset.
+  ShadowRaster(const Context& ctx, const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices,
+               const std::vector<Vec3>& shaded, float tol);
   ~ShadowRaster();
   ShadowRaster(const ShadowRaster&) = delete;
   ShadowRaster& operator=(const ShadowRaster&) = delete;
   // Every ShadowView of every slot (RELIGHT_CACHE_SLOTS x RELIGHT_MAX_VIEWS_PER_SLOT), host-visible.
   Buffer& views() { return *views_; }
   // Renders all layers of `target` through views [view_first, view_first + target.layers()),
-  // leaving it ready for compute-shader reads.
-  void record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first) const;
+  // the triangles that can shadow a shaded point from `light` (as uploaded), leaving it ready
+  // for compute-shader reads. Returns the triangles drawn.
+  size_t record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first, const GpuLight& light) const;
+  size_t triangles() const { return corner_count_ / 3; }
 
  private:
   const Context& ctx_;
   std::unique_ptr<Buffer> corners_, views_;
   uint32_t corner_count_ = 0;
+  // Triangles [0, always_) may shadow a shaded point from anywhere; each one after them has
+  // every shaded point on one side (side_ +-1, plane n.x = d): it is drawn only for a light
+  // strictly on the other side. Sorted by plane, so the triangles of one wall are one run.
+  uint32_t always_ = 0;
+  struct OneSided {
+    Vec3 n;
+    float d;
+    int side;
+  };
+  std::vector<OneSided> one_sided_;
+  float tol_ = 0;
   VkShaderModule vert_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
