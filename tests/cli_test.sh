@@ -105,7 +105,10 @@ check "--shading-rate pixel changes the direct light" test $? -eq 1
 if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps.exr" --width 16 --height 16 --no-png --gpu-shadows maps --stats
   check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
-  check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps, 1024^2 faces)' "$tmp/err"
+  check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps, 1024^2 faces, ' "$tmp/err"
+  # Walls, floor and ceiling shadow no shaded point: fewer than the 2 x 30 triangles drawn.
+  drawn=$(sed -n 's/.*faces, \([0-9]*\) triangles drawn).*/\1/p' "$tmp/err" | head -1)
+  check "--stats: the triangles drawn into the maps, walls left out ($drawn)" test "${drawn:-0}" -gt 0 -a "${drawn:-0}" -lt 60
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64
   "$relight" compare "$tmp/maps64.exr" "$tmp/maps.exr" --channels direct --failrelative 0 >/dev/null 2>&1
   check "--shadow-map-size changes the shadow maps" test $? -eq 1
