@@ -134,8 +134,8 @@ std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std
     const Vec3 n = cr / len;
     const float d = dot(n, a);
     bool below = false, above = false;
-    for (const Vec3& p : sparse) {
-      const float s = dot(n, p) - d;
+    for (size_t k = 0; k < sparse.size() && !(below && above); ++k) {
+      const float s = dot(n, sparse[k]) - d;
       below |= s < -tol, above |= s > tol;
     }
     for (size_t k = 0; k < boxes.size() && !(below && above); ++k) {
