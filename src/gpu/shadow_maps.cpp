@@ -107,6 +107,21 @@ ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b, uint32_t m
   return plan;
 }
 
+namespace {
+// Triangle t's unit normal ((v1 - v0) x (v2 - v0)) and offset (n.x = d on its plane); false
+// where it is degenerate or not finite.
+bool triangle_plane(const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices, size_t t, Vec3& n,
+                    float& d) {
+  const Vec3 &a = positions[indices[3 * t]], &b = positions[indices[3 * t + 1]], &c = positions[indices[3 * t + 2]];
+  const Vec3 cr = cross(b - a, c - a);
+  const float len = length(cr);
+  if (!(len > 0) || !std::isfinite(len)) return false;
+  n = cr / len;
+  d = dot(n, a);
+  return std::isfinite(d);
+}
+}  // namespace
+
 std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices,
                                    const std::vector<Vec3>& shaded, float tol) {
   const size_t tris = indices.size() / 3;
@@ -127,12 +142,9 @@ std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std
   std::vector<Vec3> sparse;
   for (size_t i = 0; i < shaded.size(); i += kSparse) sparse.push_back(shaded[i]);
   tbb::parallel_for(size_t(0), tris, [&](size_t t) {
-    const Vec3 &a = positions[indices[3 * t]], &b = positions[indices[3 * t + 1]], &c = positions[indices[3 * t + 2]];
-    const Vec3 cr = cross(b - a, c - a);
-    const float len = length(cr);
-    if (!(len > 0) || !std::isfinite(len)) return;
-    const Vec3 n = cr / len;
-    const float d = dot(n, a);
+    Vec3 n;
+    float d;
+    if (!triangle_plane(positions, indices, t, n, d)) return;
     bool below = false, above = false;
     for (size_t k = 0; k < sparse.size() && !(below && above); ++k) {
       const float s = dot(n, sparse[k]) - d;
@@ -163,9 +175,9 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   std::vector<std::pair<OneSided, uint32_t>> one_sided;
   for (size_t t = 0; t < sides.size(); ++t) {
     if (sides[t] == 0) continue;
-    const Vec3 &a = positions[indices[3 * t]], &b = positions[indices[3 * t + 1]], &c = positions[indices[3 * t + 2]];
-    const Vec3 n = normalize(cross(b - a, c - a));
-    one_sided.push_back({{n, dot(n, a), sides[t]}, static_cast<uint32_t>(t)});
+    OneSided o{Vec3(0), 0, sides[t]};
+    triangle_plane(positions, indices, t, o.n, o.d);  // (not degenerate: it has a side)
+    one_sided.push_back({o, static_cast<uint32_t>(t)});
   }
   std::sort(one_sided.begin(), one_sided.end(), [](const auto& x, const auto& y) {
     return std::tie(x.first.side, x.first.n.x, x.first.n.y, x.first.n.z, x.first.d) <
