@@ -483,6 +483,29 @@ TEST(GpuRelighter, ShadowMapsLeaveOutTrianglesThatShadowNoShadedPoint) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// A light behind the Cornell box's back wall: the points are all on the wall's other side, so
+// the wall is drawn into its maps, and it keeps the light out of the box, as the rays say.
+TEST(GpuRelighter, AWallBetweenTheLightAndThePointsIsDrawn) {
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  Light l = lights[0];
+  l.position = Vec3(0.278f, 0.27f, 0.65f);  // the back wall is at z = 0.559
+  l.intensity = 1;
+  gpu::GpuFrameOptions o;
+  o.technique = gpu::ShadowTechnique::Maps;
+  const Image maps = g->render({l}, o);
+  ASSERT_EQ(g->lights_mapped(), 1u);
+  CpuRelighter cpu(*fc.rt, fc.t);
+  const Image rays = cpu.render({l}, {});
+  double lit = 0;
+  for (size_t p = 0; p < static_cast<size_t>(maps.width) * maps.height; ++p) lit += maps.data[p * maps.nc() + 4];
+  EXPECT_EQ(lit, 0.0) << "light leaks through the back wall";
+  EXPECT_LE(differing_pixels(maps, rays, 0.05), 0.01);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 TEST(GpuRelighter, UnchangedLightsAreNotReshadowedWithShadowMaps) {
   expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Maps);
 }
