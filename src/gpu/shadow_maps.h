@@ -66,7 +66,6 @@ class ShadowRaster {
   // the triangles that can shadow a shaded point from `light` (as uploaded), leaving it ready
   // for compute-shader reads. Returns the triangles drawn.
   size_t record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first, const GpuLight& light) const;
-  size_t triangles() const { return corner_count_ / 3; }
 
  private:
   const Context& ctx_;
