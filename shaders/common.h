@@ -125,7 +125,7 @@ struct GpuPoint {
   RL_VEC3(diffuse);
   uint id;          // light_jitter point id
   RL_VEC3(f0);
-  uint pad1;
+  uint surface;     // view points: its surface (ShadingPoints::surface_first), for DIRECT_SPEC_SURFACES
 };
 
 // direct.comp bindings and push constants.
@@ -138,11 +138,19 @@ struct GpuPoint {
 #define DIRECT_BIND_FUSED 6  // uniform block of FusedLight[RELIGHT_CACHE_SLOTS]: the lights a fused pass shades
 #define DIRECT_BIND_TOTAL 7  // fused pass with DIRECT_SPEC_TOTAL: the scaled sum of its lights (vec4[])
 #define DIRECT_BIND_SCALES 8 // uniform block of vec4[RELIGHT_CACHE_SLOTS]: fused light j's radiance (as sum.comp's)
-#define DIRECT_BIND_MAPS 9   // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
+#define DIRECT_BIND_SURFACES 9     // DIRECT_SPEC_SURFACES: the view points' surfaces (GpuSurface[])
+#define DIRECT_BIND_SURFACE_VIS 10 // ... their visibility from each fused light (2 vec4 a surface: lights 0-3, 4-7)
+#define DIRECT_BIND_MAPS 11  // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
 // How direct.comp decides visibility.
 #define SHADOW_NONE 0u  // unshadowed
 #define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)
 #define SHADOW_MAPS 2u  // the light's depth maps, rendered by the raster pipeline
+#define SHADOW_SURFACE 3u  // its maps, looked up once per surface of view points (DIRECT_SPEC_SURFACES;
+                           // share_surface_lookups in src/gpu/shadow_maps.h decides), else as SHADOW_MAPS
+// DIRECT_SPEC_SURFACES: how the fused SHADOW_SURFACE lights' visibility is found.
+#define SURFACES_NONE 0u    // every point looks it up itself (gather points; no such light)
+#define SURFACES_LOOKUP 1u  // one invocation per surface: looked up at its centroid, into DIRECT_BIND_SURFACE_VIS
+#define SURFACES_READ 2u    // view points: read from DIRECT_BIND_SURFACE_VIS by the point's surface
 // Specialization constants of direct.comp (constant_id), set per dispatch by relighter_gpu.cpp.
 // A fused pass shades DIRECT_SPEC_FUSED lights (1..RELIGHT_CACHE_SLOTS: the cached lights that
 // changed) in one dispatch, each light fixed in the variant (its type, shadow technique and view
@@ -157,14 +165,29 @@ struct GpuPoint {
 // scaled by its light's radiance (DIRECT_BIND_TOTAL, in the order of DIRECT_BIND_SCALES), which
 // the sum pass would otherwise read back from the cache: the same sum to the bit (light_sum.glsl).
 #define DIRECT_SPEC_TOTAL (DIRECT_SPEC_FUSED_LIGHT + 3 * RELIGHT_CACHE_SLOTS)
-#define DIRECT_SPEC_COUNT (DIRECT_SPEC_TOTAL + 1)
+// SURFACES_*: the maps of the fused SHADOW_SURFACE lights are looked up once per surface (a
+// pixel's sample-rate view points on one triangle, ShadingPoints), at its centroid, by a
+// SURFACES_LOOKUP dispatch over the surfaces; the shading dispatch (SURFACES_READ) shades each
+// point with its surface's visibility. The lookups are most of the pass's cost. Each point
+// keeps its own position, normals, BRDF and light direction; SHADOW_MAPS lights and rays (rect
+// lights, the fallback) stay per point.
+#define DIRECT_SPEC_SURFACES (DIRECT_SPEC_TOTAL + 1)
+#define DIRECT_SPEC_COUNT (DIRECT_SPEC_SURFACES + 1)
+// A pixel's view points on one triangle (ShadingPoints::surface_first), for DIRECT_SPEC_SURFACES.
+struct GpuSurface {
+  RL_VEC3(p);   // the centroid of its points' positions
+  uint pad0;
+  RL_VEC3(ng);  // the triangle's geometric normal, as its points hold it
+  uint pad1;
+};
 struct DirectPush {
   uint count;      // points
   uint lights;     // general shader: lights [0, lights) of the light buffer
   uint rect_side;  // rect lights: rect_side^2 jittered samples
   uint shadows;    // general shader: SHADOW_NONE or SHADOW_RAYS for the lights that cast shadows
   float eps;       // RayTracer's scene-scale offset
-  uint pad0, pad1, pad2;
+  uint surfaces;   // SURFACES_LOOKUP: the surfaces dispatched
+  uint pad1, pad2;
 };
 struct FusedLight {
   GpuLight light;   // at unit radiance (scaled = 1); its type also fixed by the variant

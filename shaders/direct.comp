@@ -13,6 +13,8 @@ struct Node { vec3 lo; uint index; vec3 hi; uint count; };
 struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
 layout(std430, binding = DIRECT_BIND_TOTAL) writeonly buffer Total { vec4 total[]; };
+// Written by SURFACES_LOOKUP dispatches, read by SURFACES_READ ones.
+layout(std430, binding = DIRECT_BIND_SURFACE_VIS) buffer SurfaceVis { vec4 surface_vis[]; };
 layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps[RELIGHT_CACHE_SLOTS];
 layout(push_constant) uniform Push { DirectPush pc; };
 // Shadow views and the fused lights: uniform blocks (uniform loads, no per-point ones).
@@ -25,6 +27,7 @@ layout(std140, binding = DIRECT_BIND_SCALES) uniform Scales { vec4 scales[RELIGH
 layout(constant_id = DIRECT_SPEC_SPECULAR) const uint kSpecular = 1u;
 layout(constant_id = DIRECT_SPEC_FUSED) const uint kFused = 0u;
 layout(constant_id = DIRECT_SPEC_TOTAL) const uint kTotal = 0u;
+layout(constant_id = DIRECT_SPEC_SURFACES) const uint kSurfaces = 0u;
 #define FUSED_CONSTANTS(J)                                                                    \
   layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J) const uint kType##J = LIGHT_POINT;    \
   layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J + 1) const uint kShadows##J = SHADOW_NONE; \
@@ -42,6 +45,7 @@ layout(binding = DIRECT_BIND_POINTS) uniform usamplerBuffer points_t;
 layout(binding = DIRECT_BIND_LIGHTS) uniform usamplerBuffer lights_t;
 layout(binding = DIRECT_BIND_NODES) uniform usamplerBuffer nodes_t;
 layout(binding = DIRECT_BIND_TRIS) uniform usamplerBuffer tris_t;
+layout(binding = DIRECT_BIND_SURFACES) uniform usamplerBuffer surfaces_t;
 vec4 f4(usamplerBuffer b, uint i) { return uintBitsToFloat(texelFetch(b, int(i))); }
 GpuPoint load_point(uint i) {
   uvec4 a = texelFetch(points_t, int(6u * i)), b = texelFetch(points_t, int(6u * i + 1u)),
@@ -63,15 +67,21 @@ Node load_node(uint i) {
   return Node(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w);
 }
 Tri load_tri(uint i) { return Tri(f4(tris_t, 3u * i), f4(tris_t, 3u * i + 1u), f4(tris_t, 3u * i + 2u)); }
+GpuSurface load_surface(uint g) {
+  uvec4 a = texelFetch(surfaces_t, int(2u * g)), b = texelFetch(surfaces_t, int(2u * g + 1u));
+  return GpuSurface(uintBitsToFloat(a.xyz), 0u, uintBitsToFloat(b.xyz), 0u);
+}
 #else
 layout(std430, binding = DIRECT_BIND_POINTS) readonly buffer Points { GpuPoint points[]; };
 layout(std430, binding = DIRECT_BIND_LIGHTS) readonly buffer Lights { GpuLight lights[]; };
 layout(std430, binding = DIRECT_BIND_NODES) readonly buffer Nodes { Node nodes[]; };
 layout(std430, binding = DIRECT_BIND_TRIS) readonly buffer Tris { Tri tris[]; };
+layout(std430, binding = DIRECT_BIND_SURFACES) readonly buffer Surfaces { GpuSurface surfaces[]; };
 GpuPoint load_point(uint i) { return points[i]; }
 GpuLight load_light(uint k) { return lights[k]; }
 Node load_node(uint i) { return nodes[i]; }
 Tri load_tri(uint i) { return tris[i]; }
+GpuSurface load_surface(uint g) { return surfaces[g]; }
 #endif
 
 #include "shading.glsl"
@@ -129,15 +139,15 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
   return p + ng * (dot(dir, ng) >= 0.0 ? e : -e);
 }
 
-// Fraction of the light that reaches q, from the slot's maps: the view that sees q (cube face
+// Fraction of the light that reaches p (on a surface of geometric normal n), from the slot's maps: the view that sees q (cube face
 // by major axis), the point moved off its surface along ng by 1.5 texels of that view (normal
 // offset: no acne at grazing angles, where a constant depth bias is not enough), a one-texel
 // depth bias, and 2x2 bilinear percentage-closer filtering of the comparisons.
 // (faces: the light's view count, fixed by the variant.)
-float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, uint faces, GpuPoint q, vec3 wi) {
+float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, uint faces, vec3 p, vec3 n, vec3 wi) {
   ShadowView v = views[view_first];
-  vec3 ng = dot(q.ng, wi) >= 0.0 ? q.ng : -q.ng;
-  vec3 d = q.p - v.eye;
+  vec3 ng = dot(n, wi) >= 0.0 ? n : -n;
+  vec3 d = p - v.eye;
   if (faces == 6u) {
     vec3 a = abs(d);
     // The face of the major axis, built as add_cube() (shadow_maps.cpp) builds it: forward
@@ -175,6 +185,7 @@ float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, 
 struct Visibility {
   uint technique;  // SHADOW_*
   uint view_first, map_size, faces;
+  float value;     // SHADOW_SURFACE with SURFACES_READ: the visibility looked up at the point's surface
 };
 
 // direct_from_light() for one light sample.
@@ -190,8 +201,10 @@ vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, Gp
   if (vis.technique == SHADOW_RAYS) {
     float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
     if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
-  } else if (vis.technique == SHADOW_MAPS) {
-    visible = map_visibility(light_maps, vis.view_first, vis.map_size, vis.faces, q, wi);
+  } else if (vis.technique == SHADOW_MAPS || vis.technique == SHADOW_SURFACE) {
+    visible = vis.technique == SHADOW_SURFACE && kSurfaces == SURFACES_READ
+                  ? vis.value
+                  : map_visibility(light_maps, vis.view_first, vis.map_size, vis.faces, q.p, q.ng, wi);
     if (visible <= 0.0) return vec3(0.0);
   }
   return f * li * (cos_i * visible);
@@ -212,33 +225,68 @@ vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Br
 // Fused light J: its type and technique are constants of the variant (the light's own type
 // field is replaced by it, so every type test folds), its cache slot and maps uniform; with
 // kTotal, its radiance-scaled contribution is added to `sum` (the fused lights come in the
-// order of the scales).
-#define SHADE_FUSED(J)                                                                 \
-  if (kFused > J) {                                                                    \
-    FusedLight f = fused[J];                                                           \
-    f.light.type = kType##J;                                                           \
-    Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J);     \
-    vec3 r = shade(f.light, vis, maps[J], q, b) * q.weight;                            \
-    radiance[f.slot * pc.count + i] = vec4(r, 0.0);                                    \
-    if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                \
+// order of the scales). vis##J: its visibility at the point's surface (SURFACES_READ).
+FusedLight fused_light(uint j, uint type) {
+  FusedLight f = fused[j];
+  f.light.type = type;
+  return f;
+}
+#define SHADE_FUSED(J)                                                                      \
+  if (kFused > J) {                                                                         \
+    FusedLight f = fused_light(J, kType##J);                                                \
+    Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J, vis##J);  \
+    vec3 r = shade(f.light, vis, maps[J], q, b) * q.weight;                                 \
+    radiance[f.slot * pc.count + i] = vec4(r, 0.0);                                         \
+    if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                     \
+  }
+
+// SURFACES_LOOKUP: fused SHADOW_SURFACE light J's visibility at surface s, from its maps (1 for
+// the others).
+// The direction is the one towards the light from the centroid (a rect light is ray traced).
+#define SURFACE_VISIBILITY(J)                                                             \
+  float vis##J = 1.0;                                                                     \
+  if (kSurfaces == SURFACES_LOOKUP && kFused > J && kShadows##J == SHADOW_SURFACE) {      \
+    FusedLight f = fused_light(J, kType##J);                                              \
+    vec3 wi = f.light.type == LIGHT_DIRECTIONAL ? -f.light.direction                      \
+                                                : safe_normalize(f.light.position - s.p); \
+    vis##J = map_visibility(maps[J], f.view_first, f.map_size, kFaces##J, s.p, s.ng, wi); \
   }
 
 void main() {
+  if (kSurfaces == SURFACES_LOOKUP) {
+    // One surface: the visibility of each fused SHADOW_SURFACE light at its centroid.
+    uint g = gl_GlobalInvocationID.x;
+    if (g >= pc.surfaces) return;
+    GpuSurface s = load_surface(g);
+    SURFACE_VISIBILITY(0) SURFACE_VISIBILITY(1) SURFACE_VISIBILITY(2) SURFACE_VISIBILITY(3)
+    SURFACE_VISIBILITY(4) SURFACE_VISIBILITY(5) SURFACE_VISIBILITY(6) SURFACE_VISIBILITY(7)
+    surface_vis[2u * g] = vec4(vis0, vis1, vis2, vis3);
+    if (kFused > 4u) surface_vis[2u * g + 1u] = vec4(vis4, vis5, vis6, vis7);
+    return;
+  }
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
-  GpuPoint q = load_point(i);
-  Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
   if (kFused == 0u) {
     // The general shader: every light of the buffer, summed (shadow rays or none).
+    GpuPoint q = load_point(i);
+    Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
     vec3 sum = vec3(0.0);
     for (uint k = 0u; k < pc.lights; ++k) {
       GpuLight l = load_light(k);
-      Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u);
+      Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u, 1.0);
       sum += shade(l, vis, maps[0], q, b);
     }
     radiance[i] = vec4(sum * q.weight, 0.0);
     return;
   }
+  GpuPoint q = load_point(i);
+  Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
+  vec4 sv0 = vec4(1.0), sv1 = vec4(1.0);
+  if (kSurfaces == SURFACES_READ) {
+    sv0 = surface_vis[2u * q.surface];
+    if (kFused > 4u) sv1 = surface_vis[2u * q.surface + 1u];
+  }
+  float vis0 = sv0.x, vis1 = sv0.y, vis2 = sv0.z, vis3 = sv0.w, vis4 = sv1.x, vis5 = sv1.y, vis6 = sv1.z, vis7 = sv1.w;
   vec3 sum = vec3(0.0);
   SHADE_FUSED(0) SHADE_FUSED(1) SHADE_FUSED(2) SHADE_FUSED(3)
   SHADE_FUSED(4) SHADE_FUSED(5) SHADE_FUSED(6) SHADE_FUSED(7)

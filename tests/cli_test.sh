@@ -96,6 +96,7 @@ expect_error 'device' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -
 expect_error 'gpu-shadows' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --gpu-shadows raster
 expect_error 'shading-rate' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shading-rate half
 expect_error 'shadow-map-size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shadow-map-size 32
+expect_error 'map-lookups' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --map-lookups pixel
 for d in cpu auto; do
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/px_$d.exr" --width 16 --height 16 --no-png --device $d --shading-rate pixel
 done
@@ -109,9 +110,18 @@ if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   # Walls, floor and ceiling shadow no shaded point: fewer than the 2 x 30 triangles drawn.
   drawn=$(sed -n 's/.*faces, \([0-9]*\) triangles drawn).*/\1/p' "$tmp/err" | head -1)
   check "--stats: the triangles drawn into the maps, walls left out ($drawn)" test "${drawn:-0}" -gt 0 -a "${drawn:-0}" -lt 60
+  check "--stats at 1024^2 faces: every sample looks up its own" sh -c "! grep -q 'once per surface' '$tmp/err'"
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64
   "$relight" compare "$tmp/maps64.exr" "$tmp/maps.exr" --channels direct --failrelative 0 >/dev/null 2>&1
   check "--shadow-map-size changes the shadow maps" test $? -eq 1
+  # 64^2 texels span these pixels' samples: looked up once per pixel and surface, unless
+  # --map-lookups sample.
+  expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64 --stats
+  check "--stats: the maps looked up once per surface" grep -q 'shadow maps looked up once per surface: [0-9]* surfaces' "$tmp/err"
+  expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64s.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64 --map-lookups sample --stats
+  check "--map-lookups sample: no surface lookups" sh -c "! grep -q 'once per surface' '$tmp/err'"
+  "$relight" compare "$tmp/maps64s.exr" "$tmp/maps64.exr" --channels direct --failrelative 0 >/dev/null 2>&1
+  check "--map-lookups sample changes the shadow edges" test $? -eq 1
   expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 2 --frames 1 --device gpu \
     --gpu-shadows maps --shadow-map-size 256 --json "$tmp/bench_maps.json"
   check "bench --json: the shadow-map size" grep -q '"shadow_map_size": 256' "$tmp/bench_maps.json"

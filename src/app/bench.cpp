@@ -89,6 +89,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     gpu::GpuFrameOptions go;
     go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
     go.map_size = o.shadow_map_size;
+    go.surface_lookups = o.map_lookups != "sample";
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
     Image frame;  // reused, as in a frame loop
@@ -116,6 +117,13 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                   "shaded point from the light)\n",
                   relighter.shadow_triangles(), relighter.lights_mapped(), scene.triangles.size());
       out["shadow_triangles"] = relighter.shadow_triangles();
+      if (relighter.lookup_surfaces() > 0)
+        std::printf("  shadow-map lookups: once per surface (a pixel's points on one triangle), %zu surfaces for %zu "
+                    "view points\n",
+                    relighter.lookup_surfaces(), relighter.view_points());
+      else
+        std::printf("  shadow-map lookups: at every shaded view point\n");
+      out["lookup_surfaces"] = relighter.lookup_surfaces();
     }
     if (mapped && ctx.cpu_device())
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"

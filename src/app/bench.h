@@ -17,6 +17,7 @@ struct BenchOptions {
   std::string gpu_loads = "auto";    // auto, storage, texels (gpu::Loads)
   std::string shading_rate = "sample";  // sample, pixel (ShadingRate)
   uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps: texels per side
+  std::string map_lookups = "surface";  // surface, sample (GpuFrameOptions::surface_lookups)
   std::string json;  // also write every figure to this JSON file
 };
 

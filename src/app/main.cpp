@@ -348,6 +348,12 @@ int main(int argc, char** argv) {
                   "512 for interactive previews (shots: overrides the shot's shadowMapSize)")
       ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
       ->capture_default_str();
+  std::string ren_lookups = "surface";
+  ren->add_option("--map-lookups", ren_lookups,
+                  "GPU shadow maps at the sample rate: surface (a light's maps looked up once per pixel and "
+                  "surface where its texels span the pixel's samples there) or sample (at every sample)")
+      ->check(CLI::IsMember({"surface", "sample"}))
+      ->capture_default_str();
   ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
   ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
@@ -409,6 +415,10 @@ int main(int argc, char** argv) {
   bch->add_option("--shadow-map-size", bo.shadow_map_size, "GPU shadow maps: texels per side (as for render)")
       ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
       ->capture_default_str();
+  bch->add_option("--map-lookups", bo.map_lookups,
+                  "GPU shadow maps at the sample rate: surface or sample (as for render)")
+      ->check(CLI::IsMember({"surface", "sample"}))
+      ->capture_default_str();
   bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
   bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
 
@@ -449,6 +459,7 @@ int main(int argc, char** argv) {
       ra.relight.shading_rate = parse_shading_rate(ren_rate, "", "--shading-rate");
       ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
       ra.shadow_map_size_given = ren->get_option("--shadow-map-size")->count() > 0;
+      ra.surface_lookups = ren_lookups == "surface";
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;
       return cmd_render(ra);

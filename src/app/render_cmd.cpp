@@ -37,8 +37,8 @@ bool choose_gpu(const std::string& device) {
 class FrameRenderer {
  public:
   FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu, gpu::ShadowTechnique technique,
-                uint32_t map_size, ShadingRate rate)
-      : technique_(technique), map_size_(map_size) {
+                uint32_t map_size, bool surface_lookups, ShadingRate rate)
+      : technique_(technique), map_size_(map_size), surface_lookups_(surface_lookups) {
     auto t0 = std::chrono::steady_clock::now();
     if (use_gpu) {
       ctx_ = std::make_unique<gpu::Context>();
@@ -68,6 +68,7 @@ class FrameRenderer {
       go.shadows = shadows;
       go.technique = technique_;
       go.map_size = map_size_;
+      go.surface_lookups = surface_lookups_;
       std::vector<std::pair<std::string, double>> timings;
       gpu_->render_into(img, lights, go, stats ? &timings : nullptr);
       if (stats) {
@@ -85,6 +86,11 @@ class FrameRenderer {
                       "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces, %zu triangles drawn)\n",
                       gpu_->lights_recomputed(), gpu_->lights_mapped(), map_size_, gpu_->shadow_triangles());
         *stats += line;
+        if (gpu_->lookup_surfaces() > 0) {
+          std::snprintf(line, sizeof line, "  shadow maps looked up once per surface: %zu surfaces for %zu view points\n",
+                        gpu_->lookup_surfaces(), gpu_->view_points());
+          *stats += line;
+        }
         if (gpu_->composited_only())
           *stats += "  lights and settings as in the last frame: only the composite ran\n";
         if (gpu_->lights_mapped() && ctx_->cpu_device())
@@ -126,6 +132,7 @@ class FrameRenderer {
   bool first_ = true;
   gpu::ShadowTechnique technique_;
   uint32_t map_size_;
+  bool surface_lookups_;
 };
 
 void make_parent(const std::string& path) {
@@ -146,7 +153,7 @@ int render_scene(const RenderArgs& a) {
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
   FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size,
-                   a.relight.shading_rate);
+                   a.surface_lookups, a.relight.shading_rate);
   std::string stats;
   t0 = std::chrono::steady_clock::now();
   const Image& img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
@@ -179,6 +186,7 @@ std::string frame_hash(const Scene& scene, const std::string& transfer, const Re
   w.put(a.coeffs), w.put(a.coeffs_m), w.put<uint8_t>(a.shadows);
   w.put<uint8_t>(a.relight.shading_rate == ShadingRate::Pixel);
   w.put<uint32_t>(a.shadow_map_size);
+  w.put<uint8_t>(a.surface_lookups);
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a(w.bytes().data(), w.bytes().size()));
   return hex;
@@ -288,7 +296,7 @@ int render_shot(const RenderArgs& args) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
     FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size,
-                     a.relight.shading_rate);
+                     a.surface_lookups, a.relight.shading_rate);
     where = fr.where();
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",

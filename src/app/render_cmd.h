@@ -18,6 +18,7 @@ struct RenderArgs {
   bool shading_rate_given = false;  // --shading-rate was given (it overrides a shot's shadingRate)
   uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps (GpuFrameOptions::map_size)
   bool shadow_map_size_given = false;  // --shadow-map-size was given (it overrides a shot's shadowMapSize)
+  bool surface_lookups = true;  // --map-lookups surface (GpuFrameOptions::surface_lookups); sample: false
   int coeffs = 0, coeffs_m = 0;
   bool shadows = true, stats = false, quiet = false;
   ImageOptions io;

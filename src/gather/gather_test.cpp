@@ -185,6 +185,28 @@ TEST(ViewSamples, ShadingPointsPerSampleAndPerPixel) {
   }
   EXPECT_GT(split, 0u);  // edges between surfaces keep a point per surface
   for (float w : all.weight) EXPECT_EQ(w, 1.0f);
+  // Surfaces: at the pixel rate each point; at the sample rate a pixel's points on one triangle,
+  // consecutive, as many as the pixel rate has points (and in the same order of triangles).
+  ASSERT_EQ(px.surfaces(), px.size());
+  for (size_t g = 0; g <= px.size(); ++g) EXPECT_EQ(px.surface_first[g], g);
+  ASSERT_EQ(all.surfaces(), px.size());
+  EXPECT_EQ(all.surface_first.front(), 0u);
+  EXPECT_EQ(all.surface_first.back(), all.size());
+  std::vector<bool> seen(all.size(), false);
+  for (size_t g = 0; g < all.surfaces(); ++g) {
+    const uint32_t a = all.surface_first[g], b = all.surface_first[g + 1];
+    ASSERT_LT(a, b) << "surface " << g << " is empty";
+    const ViewSample& first = vs.samples[all.sample[a]];
+    EXPECT_EQ(first.prim, vs.samples[px.sample[g]].prim) << "surface " << g;
+    EXPECT_EQ(all.sample[a] / 4, px.sample[g] / 4) << "surface " << g << ": another pixel";
+    EXPECT_EQ(static_cast<float>(b - a), px.weight[g]) << "surface " << g << ": every sub-sample on the triangle";
+    for (uint32_t k = a; k < b; ++k) {
+      EXPECT_EQ(vs.samples[all.sample[k]].prim, first.prim);
+      EXPECT_EQ(all.sample[k] / 4, all.sample[a] / 4);
+      seen[k] = true;
+    }
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), false), 0);
   EXPECT_EQ(parse_shading_rate("pixel", "", "--shading-rate"), ShadingRate::Pixel);
   EXPECT_STREQ(shading_rate_name(ShadingRate::Sample), "sample");
   try {

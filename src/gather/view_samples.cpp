@@ -1,5 +1,7 @@
 #include "gather/view_samples.h"
 
+#include <algorithm>
+
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
@@ -26,26 +28,31 @@ ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
   sp.first.assign(pixels + 1, 0);
   sp.sample.reserve(rate == ShadingRate::Pixel ? pixels : vs.samples.size());
   sp.weight.reserve(sp.sample.capacity());
+  sp.surface_first.reserve(pixels + 1);
+  std::vector<uint32_t> prims;  // the pixel's triangles, in the order they first appear
   for (size_t p = 0; p < pixels; ++p) {
     sp.first[p] = static_cast<uint32_t>(sp.sample.size());
+    prims.clear();
     for (size_t s = 0; s < S; ++s) {
-      const size_t i = p * S + s;
-      const ViewSample& v = vs.samples[i];
-      if (v.background()) continue;
-      size_t k = sp.first[p];
-      if (rate == ShadingRate::Pixel)
-        while (k < sp.sample.size() && vs.samples[sp.sample[k]].prim != v.prim) ++k;
-      else
-        k = sp.sample.size();
-      if (k < sp.sample.size()) {
-        sp.weight[k] += 1.0f;
-      } else {
-        sp.sample.push_back(static_cast<uint32_t>(i));
-        sp.weight.push_back(1.0f);
+      const uint32_t prim = vs.samples[p * S + s].prim;
+      if (prim != UINT32_MAX && std::find(prims.begin(), prims.end(), prim) == prims.end()) prims.push_back(prim);
+    }
+    for (uint32_t prim : prims) {
+      sp.surface_first.push_back(static_cast<uint32_t>(sp.sample.size()));
+      for (size_t s = 0; s < S; ++s) {
+        const size_t i = p * S + s;
+        if (vs.samples[i].prim != prim) continue;
+        if (rate == ShadingRate::Pixel && sp.surface_first.back() < sp.sample.size()) {
+          sp.weight.back() += 1.0f;  // the surface's point: its first sub-sample
+        } else {
+          sp.sample.push_back(static_cast<uint32_t>(i));
+          sp.weight.push_back(1.0f);
+        }
       }
     }
   }
   sp.first[pixels] = static_cast<uint32_t>(sp.sample.size());
+  sp.surface_first.push_back(static_cast<uint32_t>(sp.sample.size()));
   return sp;
 }
 

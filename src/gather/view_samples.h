@@ -41,11 +41,17 @@ struct ViewSamples {
 // The shaded points of a frame at a ShadingRate (scene/shading.h), pixel by pixel: pixel p's
 // are [first[p], first[p + 1]); point k is view sample sample[k] (never background), standing
 // for weight[k] of the pixel's S sub-samples (its direct light: sum of weight * radiance, / S).
+// The points come in surfaces, each a pixel's points on one triangle, consecutive (at the
+// sample rate a pixel's points are ordered by the triangle, in the order their triangles first
+// appear; at the pixel rate each point is a surface): surface g's points are
+// [surface_first[g], surface_first[g + 1]). The GPU looks up shadow maps once per surface.
 struct ShadingPoints {
   std::vector<uint32_t> sample;
   std::vector<float> weight;
   std::vector<uint32_t> first;
+  std::vector<uint32_t> surface_first;
   size_t size() const { return sample.size(); }
+  size_t surfaces() const { return surface_first.empty() ? 0 : surface_first.size() - 1; }
 };
 ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate);
 

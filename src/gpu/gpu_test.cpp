@@ -546,6 +546,66 @@ TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// Shadow maps at the sample rate: a light whose map texels span a pixel's sub-samples on one
+// triangle has its maps looked up once per such surface (share_surface_lookups); one whose
+// texels are finer, at every sub-sample. Both hold the 1% / 5% criterion against the rays.
+TEST(GpuRelighter, SurfacesShareMapLookupsWhereTexelsSpanThem) {
+  CornellRelighter box(320, 240);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  const ShadingPoints sp = shading_points(fc.t.view, ShadingRate::Sample);
+  ASSERT_LT(sp.surfaces(), sp.size());
+  CpuRelighter cpu(*fc.rt, fc.t);
+  const Image rays = cpu.render(lights, {});
+  gpu::GpuFrameOptions o;
+  o.technique = gpu::ShadowTechnique::Maps;
+  const Image fine = g->render(lights, o);  // 1024^2 faces: texels far finer than these pixels
+  EXPECT_EQ(g->lookup_surfaces(), 0u);
+  o.map_size = 512;
+  const Image shared = g->render(lights, o);
+  EXPECT_EQ(g->lights_mapped(), 2u);
+  EXPECT_EQ(g->lookup_surfaces(), sp.surfaces());
+  EXPECT_LE(differing_pixels(shared, rays, 0.05), 0.01);
+  EXPECT_EQ(box.fresh(lights, o).data, shared.data);
+  o.surface_lookups = false;  // the same maps, looked up at every sub-sample
+  const Image each = g->render(lights, o);
+  EXPECT_EQ(g->lights_recomputed(), 2u) << "a frame setting: the cached lights are re-shaded";
+  EXPECT_EQ(g->lookup_surfaces(), 0u);
+  EXPECT_LE(differing_pixels(each, rays, 0.05), 0.01);
+  EXPECT_NE(each.data, shared.data) << "shadow edges inside pixels";
+  const double apart = rel_rmse(shared, each, 4);
+  EXPECT_GT(apart, 0.0);
+  EXPECT_LT(apart, 0.05) << "direct light, shared against per-sample lookups";
+  std::printf("direct: per-sample vs rays %.4f (%.2f%% of pixels > 5%%), shared vs rays %.4f (%.2f%%), apart %.4f\n",
+              rel_rmse(each, rays, 4), 100 * differing_pixels(each, rays, 0.05), rel_rmse(shared, rays, 4),
+              100 * differing_pixels(shared, rays, 0.05), apart);
+  // More than four fused lights (the second vec4 of a surface's visibility): seven, a sun among
+  // them, every shadowed one through maps. (At 512^2, seven lights' shadow edges put this
+  // frame at the criterion's edge either way: the shared lookups are held to the per-sample
+  // ones instead.)
+  {
+    Scene more = fc.scene;
+    add_light_copies(more, 7, [](int) { return false; });
+    const Image seven_rays = cpu.render(more.lights, {});
+    o.surface_lookups = true;
+    const Image seven = g->render(more.lights, o);
+    EXPECT_EQ(g->lights_mapped(), 7u);
+    EXPECT_EQ(g->lookup_surfaces(), sp.surfaces());
+    o.surface_lookups = false;
+    const Image seven_each = g->render(more.lights, o);
+    EXPECT_LT(rel_rmse(seven, seven_each, 4), 0.05) << "seven lights, shared against per-sample lookups";
+    EXPECT_LE(differing_pixels(seven, seven_rays, 0.05), differing_pixels(seven_each, seven_rays, 0.05) + 0.005);
+  }
+  // Unshadowed lights are the same either way (their points are shaded as before).
+  o.surface_lookups = true;
+  o.shadows = false;
+  const Image flat_shared = g->render(lights, o);
+  o.surface_lookups = false;
+  EXPECT_EQ(g->render(lights, o).data, flat_shared.data);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 // A frame whose lights all changed sums them in its fused direct pass; one where some were
 // cached sums them in the sum pass, from the cache. Both add the lights in one order, each term
 // as written: the frames are the same to the bit whichever lights were cached (four lights,

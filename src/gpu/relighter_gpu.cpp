@@ -24,6 +24,7 @@ namespace relight::gpu {
 static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
 static_assert(sizeof(DirectPush) == 32);
+static_assert(sizeof(GpuSurface) == 32);
 static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
@@ -57,6 +58,11 @@ struct GpuRelighter::Impl {
   ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1)
+  // The view points' surfaces (GpuSurface[], DIRECT_SPEC_SURFACES) and their visibility where
+  // some has more than one point (the sample rate), else placeholders and surface_count = 0.
+  std::unique_ptr<Buffer> surfaces, surface_vis;
+  size_t surface_count = 0, lookup_surfaces = 0;  // lookup_surfaces: the last frame's
+  std::vector<SurfaceSpread> surface_sample;      // for share_surface_lookups
   std::unique_ptr<Buffer> view_cache, gather_cache;
   std::unique_ptr<Buffer> fused;  // FusedLight[kCacheSlots]: the lights of this frame's fused pass
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
@@ -70,6 +76,7 @@ struct GpuRelighter::Impl {
     bool valid = false;
     GpuLight light;  // with scaled = (1, 1, 1)
     uint32_t rect_side = 0, shadows = 0, map_size = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
+    bool surface_lookups = false;  // GpuFrameOptions::surface_lookups
     uint64_t last_used = 0;
     std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
     // How it was shaded: SHADOW_* (rays where its maps would not fit), and its views (1 or 6).
@@ -138,13 +145,14 @@ struct GpuRelighter::Impl {
     texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
     const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES;
-    static_assert(DIRECT_BIND_MAPS == 9);  // after the 9 buffer bindings
+    static_assert(DIRECT_BIND_SURFACES == 9 && DIRECT_BIND_SURFACE_VIS == 10);
+    static_assert(DIRECT_BIND_MAPS == 11);  // after the 11 buffer bindings
     if (!texel)
-      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 9, sizeof(DirectPush), "direct", kCacheSlots, {},
+      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 11, sizeof(DirectPush), "direct", kCacheSlots, {},
                              uniforms);
-    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT;
-    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 9, sizeof(DirectPush), "direct (texels)",
-                           kCacheSlots, {u4, u4, u4, u4}, uniforms);
+    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, none = VK_FORMAT_UNDEFINED;
+    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 11, sizeof(DirectPush), "direct (texels)",
+                           kCacheSlots, {u4, u4, u4, u4, none, none, none, none, none, u4, none}, uniforms);
   }
 };
 
@@ -171,6 +179,9 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   // finds a pixel's by `pixel_first`.
   const ShadingPoints sp = shading_points(t.view, rate);
   std::vector<GpuPoint> vp(sp.size());
+  std::vector<uint32_t> surface_of(sp.size());
+  for (size_t g = 0; g < sp.surfaces(); ++g)
+    for (uint32_t k = sp.surface_first[g]; k < sp.surface_first[g + 1]; ++k) surface_of[k] = static_cast<uint32_t>(g);
   bool any_specular = false;
   for (size_t k = 0; k < sp.size(); ++k) {
     const ViewSample& v = t.view.samples[sp.sample[k]];
@@ -181,10 +192,36 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     q.f90 = v.f90, q.spec_d = v.spec_d, q.alpha = v.alpha;
     q.id = view_point_id(sp.sample[k]);
     q.weight = sp.weight[k];
+    q.surface = surface_of[k];
     if (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0) any_specular = true;
   }
   m.views = vp.size();
   m.pixel_first = upload(sp.first.data(), sp.first.size() * 4);
+  if (sp.surfaces() < sp.size()) {
+    std::vector<GpuSurface> surfaces(sp.surfaces());
+    const size_t step = std::max<size_t>(1, surfaces.size() / 4096);  // the sample share_surface_lookups weighs
+    for (size_t g = 0; g < surfaces.size(); ++g) {
+      const uint32_t first = sp.surface_first[g], end = sp.surface_first[g + 1];
+      Vec3 c(0);
+      for (uint32_t k = first; k < end; ++k) c += t.view.samples[sp.sample[k]].p;
+      c /= static_cast<float>(end - first);
+      const Vec3 ng = t.view.samples[sp.sample[first]].ng;
+      GpuSurface& s = surfaces[g];
+      std::memset(&s, 0, sizeof s);
+      put3(s.p, c), put3(s.ng, ng);
+      if (g % step) continue;
+      SurfaceSpread ss{c, ng, 0.0f};
+      for (uint32_t k = first; k < end; ++k) ss.radius = std::max(ss.radius, length(t.view.samples[sp.sample[k]].p - c));
+      m.surface_sample.push_back(ss);
+    }
+    m.surface_count = surfaces.size();
+    m.surfaces = upload(surfaces.data(), surfaces.size() * sizeof(GpuSurface));
+    m.surface_vis = std::make_unique<Buffer>(ctx, surfaces.size() * 32, false);
+  } else {
+    const GpuSurface none{};
+    m.surfaces = upload(&none, sizeof none);
+    m.surface_vis = std::make_unique<Buffer>(ctx, 32, false);
+  }
   m.view_specular = any_specular ? 1u : 0u;
   std::vector<GpuPoint> gp(m.gathers);
   for (size_t g = 0; g < m.gathers; ++g) {
@@ -250,7 +287,8 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   // sets name their output, unused.)
   auto direct_set = [&](const Buffer* points, const Buffer* out, const Buffer* total) {
     VkDescriptorSet set = m.direct.bind(
-        {points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get(), total, m.scales.get()});
+        {points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get(), total, m.scales.get(),
+         m.surfaces.get(), m.surface_vis.get()});
     for (uint32_t j = 0; j < kCacheSlots; ++j) m.direct.set_image(set, j, m.placeholder->view(), m.sampler->handle());
     return set;
   };
@@ -278,6 +316,7 @@ size_t GpuRelighter::shadow_triangles() const { return impl_->shadow_triangles; 
 ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
 bool GpuRelighter::composited_only() const { return impl_->composited_only; }
 size_t GpuRelighter::view_points() const { return impl_->views; }
+size_t GpuRelighter::lookup_surfaces() const { return impl_->lookup_surfaces; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
 size_t GpuRelighter::direct_variants() const { return impl_->direct.variants(); }
 
@@ -317,8 +356,8 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   // light, D and the indirect light are still in their buffers: only the composite runs.
   const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
   check_shadow_map_size(o.map_size, "", "GpuFrameOptions::map_size");
-  const uint32_t settings[5] = {side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u,
-                                o.map_size};
+  const uint32_t settings[6] = {side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u,
+                                o.map_size, o.surface_lookups ? 1u : 0u};
   std::vector<uint8_t> key(sizeof settings + gl.size() * sizeof(GpuLight));
   std::memcpy(key.data(), settings, sizeof settings);
   if (!gl.empty()) std::memcpy(key.data() + sizeof settings, gl.data(), gl.size() * sizeof(GpuLight));
@@ -337,6 +376,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
   const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
   m.relit = 0, m.mapped = 0, m.shadow_triangles = 0;
+  if (!unchanged) m.lookup_surfaces = 0;
   const Buffer* views_buffer = m.raster ? &m.raster->views() : m.no_views.get();
   if (unchanged) {
     // (Nothing to recompute.)
@@ -392,13 +432,14 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       put3(unit.scaled, Vec3(1));
       Impl::Slot& slot = m.slots[s];
       bool hit = slot.valid && slot.rect_side == side && slot.shadows == shadows && slot.map_size == o.map_size &&
-                 std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
+                 slot.surface_lookups == o.surface_lookups && std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
       if (!hit) recompute.push_back(s), fresh[s] = true;
       slot.valid = true;
       slot.light = unit;
       slot.rect_side = side;
       slot.shadows = shadows;
       slot.map_size = o.map_size;
+      slot.surface_lookups = o.surface_lookups;
       slot.last_used = m.frame;
     }
     // Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot,
@@ -419,6 +460,8 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
         slot.maps = std::make_unique<DepthLayers>(m.ctx, plan.size, plan.layers());
       }
       slot.faces = plan.faces;
+      if (o.surface_lookups && m.surface_count > 0 && share_surface_lookups(plan, slot.light, m.surface_sample))
+        slot.visibility = SHADOW_SURFACE;
       m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
                                sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
       m.shadow_triangles += m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light);
@@ -471,7 +514,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
           c[0] = fuse[j].type, c[1] = fuse[j].visibility, c[2] = fuse[j].faces;
           fl[j].light = slot.light;
           fl[j].slot = s;
-          if (fuse[j].visibility == SHADOW_MAPS) {
+          if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
             fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
             fl[j].map_size = slot.maps->size();
             maps_view = slot.maps->view();
@@ -481,14 +524,29 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
         m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
       }
       m.fused->upload(fl, sizeof fl);
+      // Where a changed light shares its lookups by surface (SHADOW_SURFACE), they come first,
+      // one invocation per surface; the view points then read them. Gather points look up
+      // their own.
+      bool by_surface = false;
+      for (const Term& f : fuse) by_surface |= f.visibility == SHADOW_SURFACE;
+      DirectPush dp{static_cast<uint32_t>(m.views), 0, side, SHADOW_NONE, m.eps, static_cast<uint32_t>(m.surface_count),
+                    0, 0};
+      if (by_surface) {
+        spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP;
+        cmd.pass({m.surfaces.get(), views_buffer, m.fused.get()}, {m.surface_vis.get()});
+        m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.surface_count), spec);
+        cmd.timestamp("direct light: surface lookups");
+        spec[DIRECT_SPEC_SURFACES] = SURFACES_READ;
+      }
       // (The sums are declared written either way: without the total, the sum pass writes them.)
       cmd.pass({m.view_points.get(), m.gather_points.get(), m.nodes.get(), m.tris.get(), views_buffer, m.fused.get(),
-                m.scales.get()},
+                m.scales.get(), m.surface_vis.get()},
                {m.view_cache.get(), m.gather_cache.get(), m.view_direct.get(), &m.transfer.d_buffer()});
-      DirectPush dp{static_cast<uint32_t>(m.views), 0, side, SHADOW_NONE, m.eps, 0, 0, 0};
       m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views), spec);
+      m.lookup_surfaces = by_surface ? m.surface_count : 0;
       dp.count = static_cast<uint32_t>(m.gathers);
       spec[DIRECT_SPEC_SPECULAR] = 0;  // gather points are Lambertian
+      spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
       m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers), spec);
       m.relit = static_cast<uint32_t>(fuse.size());
     }

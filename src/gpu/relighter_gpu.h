@@ -57,6 +57,11 @@ struct GpuFrameOptions {
   uint32_t map_size = kDefaultShadowMapSize;
   bool multibounce = true; // apply M
   float exposure = 0;      // stops, applied to beauty, direct and indirect
+  // Shadow maps at the sample rate: looked up once per pixel and surface, at the centroid of
+  // its sub-samples there, the visibility shared by them (DIRECT_SPEC_SURFACES in
+  // shaders/common.h); false: at every sub-sample (about three times the lookups, which are
+  // most of the direct pass's cost; for measuring what sharing them changes, relight bench).
+  bool surface_lookups = true;
 };
 
 // ShadowTechnique::Auto on a CPU device: whether a light's maps (`layers` of size^2 texels) cost less to render
@@ -97,6 +102,10 @@ class GpuRelighter {
   ShadingRate shading_rate() const;
   // The view points whose direct light a frame shades (shading_points() for the rate).
   size_t view_points() const;
+  // The surfaces (a pixel's view points on one triangle) where the last frame looked up its
+  // shadow maps once for all their points (GpuFrameOptions::surface_lookups); 0 where every
+  // point looked up its own (no maps, the pixel rate, or surface_lookups off).
+  size_t lookup_surfaces() const;
   // Whether the direct-light pass reads its arrays through texel buffers (Context::texel_loads).
   bool texel_loads() const;
   // Specialized variants of the direct-light shader compiled so far (one per combination of

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <tuple>
 
@@ -105,6 +106,36 @@ ShadowPlan plan_shadow_views(const GpuLight& l, const SceneBounds& b, uint32_t m
     plan.views.push_back(v);
   }
   return plan;
+}
+
+bool share_surface_lookups(const ShadowPlan& plan, const GpuLight& light, const std::vector<SurfaceSpread>& sample) {
+  if (plan.views.empty()) return false;
+  const bool directional = light.type == LIGHT_DIRECTIONAL;
+  const Vec3 pos = get3(light.position), towards = -get3(light.direction);
+  size_t reached = 0, within = 0;
+  for (const SurfaceSpread& s : sample) {
+    if (!(s.radius > 0)) continue;  // one point (or all at one place): its lookup is its own
+    const Vec3 wi = directional ? towards : normalize(pos - s.p);
+    if (!(dot(s.ng, wi) > 0)) continue;
+    const ShadowView& v0 = plan.views[0];
+    const Vec3 d = s.p - get3(v0.eye);
+    float texel;
+    if (plan.faces == 6) {
+      const float depth = std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z), v0.near_plane});
+      texel = 2 * depth / static_cast<float>(plan.size);  // a cube face's right is a unit vector
+    } else if (v0.half_size > 0) {
+      texel = 2 * v0.half_size / static_cast<float>(plan.size);
+    } else {
+      const float depth = dot(d, get3(v0.forward));
+      if (depth <= v0.near_plane) continue;
+      const Vec3 right = get3(v0.right), up = get3(v0.up);
+      if (std::fabs(dot(d, right)) > depth || std::fabs(dot(d, up)) > depth) continue;  // outside the cone
+      texel = 2 * depth / (length(right) * static_cast<float>(plan.size));
+    }
+    ++reached;
+    within += s.radius <= kSharedLookupTexels * texel;
+  }
+  return reached > 0 && static_cast<double>(within) >= kSharedLookupFraction * static_cast<double>(reached);
 }
 
 namespace {

@@ -41,6 +41,29 @@ inline constexpr float kSpotSingleViewCos = 0.5f;
 // kMaxShadowMapSize], relighter_gpu.h; a directional view at most `max_size`). Empty for rect lights (ray traced).
 ShadowPlan plan_shadow_views(const GpuLight& light, const SceneBounds& bounds, uint32_t map_size, uint32_t max_size);
 
+// A pixel's view points on one triangle (ShadingPoints' surfaces): their centroid, the
+// triangle's geometric normal, and the largest distance of a point from the centroid.
+struct SurfaceSpread {
+  Vec3 p, ng;
+  float radius = 0;
+};
+
+// Whether a light's shadow-map lookups may be shared by each surface's points (looked up once,
+// at the centroid: SHADOW_SURFACE). True where, of the sampled surfaces of more than one point
+// that `light` reaches through `plan`'s views (inside a view, facing it), at least
+// kSharedLookupFraction lie within
+// kSharedLookupTexels map texels of their centroid (the texel size as map_visibility computes
+// it): a shadow edge through such a surface is then resolved to a pixel, not to the texel; a
+// penumbra that sharp is rare at that resolution, and the lookups are most of the direct pass's
+// cost. False where the map's texels are finer (small frames, lights near the points): there
+// shadow edges cross many pixels and sub-sample lookups resolve them. Chosen on the bundled
+// Cornell box against ray-traced shadows (bench/README.md): at 640x480 with 1024^2 faces the
+// median surface spans ~2.6 texels and sharing moves the pixels that differ by > 5% from 0.26%
+// to 0.26% (relRMSE of direct 0.42% to 0.66%); at the tests' 64x48 frames it spans ~20 and
+// sharing would fail the 1% criterion (2.8%).
+inline constexpr float kSharedLookupTexels = 4.0f, kSharedLookupFraction = 0.5f;
+bool share_surface_lookups(const ShadowPlan& plan, const GpuLight& light, const std::vector<SurfaceSpread>& sample);
+
 // Which side of each triangle's plane every shaded point lies on, within `tol` of the plane:
 // +1 the side its normal (v1 - v0) x (v2 - v0) points to, -1 the other, 0 both (or a degenerate
 // triangle, or every point on the plane). A triangle with every shaded point on one side
