@@ -139,10 +139,11 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
   return p + ng * (dot(dir, ng) >= 0.0 ? e : -e);
 }
 
-// Fraction of the light that reaches p (on a surface of geometric normal n), from the slot's maps: the view that sees q (cube face
-// by major axis), the point moved off its surface along ng by 1.5 texels of that view (normal
-// offset: no acne at grazing angles, where a constant depth bias is not enough), a one-texel
-// depth bias, and 2x2 bilinear percentage-closer filtering of the comparisons.
+// Fraction of the light that reaches p (on a surface of geometric normal n), from the slot's
+// maps: the view that sees p (cube face by major axis), p moved off its surface along n by 1.5
+// texels of that view (normal offset: no acne at grazing angles, where a constant depth bias is
+// not enough), a one-texel depth bias, and 2x2 bilinear percentage-closer filtering of the
+// comparisons.
 // (faces: the light's view count, fixed by the variant.)
 float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, uint faces, vec3 p, vec3 n, vec3 wi) {
   ShadowView v = views[view_first];
