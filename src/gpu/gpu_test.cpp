@@ -2,6 +2,7 @@
 // validation message fails the test.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <functional>
 
 #include "core/rng.h"
@@ -442,6 +443,57 @@ void expect_reshadowing_only_moved_lights(gpu::ShadowTechnique technique) {
 }
 
 TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) { expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Rays); }
+
+// share_surface_lookups: a light's maps are looked up once per surface where at least half of
+// the multi-point surfaces it reaches lie within 4 texels of their centroid, the texel size as
+// map_visibility computes it (cube faces: 2 x depth / size; an orthographic view: 2 x
+// half-size / size).
+TEST(ShadowMaps, SurfacesShareLookupsWhereTheMapsTexelsSpanThem) {
+  using gpu::SurfaceSpread;
+  gpu::SceneBounds b{Vec3(-10), Vec3(10), Vec3(-10), Vec3(10)};
+  gpu::GpuLight point;
+  std::memset(&point, 0, sizeof point);
+  point.type = LIGHT_POINT;
+  const gpu::ShadowPlan cube = gpu::plan_shadow_views(point, b, 1024, 4096);
+  ASSERT_EQ(cube.faces, 6u);
+  const float texel = 2.0f / 1024;  // at depth 1
+  auto at = [](Vec3 p, Vec3 ng, float r) { return SurfaceSpread{p, ng, r}; };
+  const Vec3 px(1, 0, 0), facing(-1, 0, 0);
+  EXPECT_TRUE(gpu::share_surface_lookups(cube, point, {at(px, facing, 3 * texel)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(cube, point, {at(px, facing, 5 * texel)}));
+  // Twice as far, texels twice as large; along another axis (its major one sets the depth).
+  EXPECT_TRUE(gpu::share_surface_lookups(cube, point, {at(Vec3(0.5f, -2, 0.3f), Vec3(0, 1, 0), 7 * texel)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(cube, point, {at(Vec3(0.5f, -2, 0.3f), Vec3(0, 1, 0), 9 * texel)}));
+  // Half of them within: shared; fewer: not.
+  EXPECT_TRUE(gpu::share_surface_lookups(cube, point, {at(px, facing, texel), at(px, facing, 10 * texel)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(
+      cube, point, {at(px, facing, texel), at(px, facing, 10 * texel), at(px, facing, 10 * texel)}));
+  // Only the surfaces that sharing changes and the light reaches count: one point (radius 0),
+  // facing away; none left: not shared.
+  EXPECT_FALSE(gpu::share_surface_lookups(cube, point, {at(px, facing, 0)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(cube, point, {at(px, Vec3(1, 0, 0), texel)}));
+  EXPECT_TRUE(gpu::share_surface_lookups(cube, point, {at(px, Vec3(1, 0, 0), 10 * texel), at(px, facing, texel)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(cube, point, {}));
+  // A narrow spot: one perspective view; outside its cone a surface does not count.
+  gpu::GpuLight spot = point;
+  spot.type = LIGHT_SPOT;
+  spot.direction[0] = 1;
+  spot.cos_outer = std::cos(0.3f), spot.cos_inner = std::cos(0.2f);
+  const gpu::ShadowPlan persp = gpu::plan_shadow_views(spot, b, 1024, 4096);
+  ASSERT_EQ(persp.faces, 1u);
+  ASSERT_EQ(persp.views[0].half_size, 0.0f);
+  EXPECT_TRUE(gpu::share_surface_lookups(persp, spot, {at(px, facing, 0.5f * texel)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(persp, spot, {at(Vec3(-1, 0, 0), Vec3(1, 0, 0), 0.5f * texel)}));
+  // A sun: one orthographic view, texels the same everywhere.
+  gpu::GpuLight sun = point;
+  sun.type = LIGHT_DIRECTIONAL;
+  sun.direction[0] = 0, sun.direction[1] = -1;
+  const gpu::ShadowPlan ortho = gpu::plan_shadow_views(sun, b, 1024, 4096);
+  ASSERT_GT(ortho.views[0].half_size, 0.0f);
+  const float sun_texel = 2 * ortho.views[0].half_size / static_cast<float>(ortho.size);
+  EXPECT_TRUE(gpu::share_surface_lookups(ortho, sun, {at(Vec3(3, 0, 1), Vec3(0, 1, 0), 3.9f * sun_texel)}));
+  EXPECT_FALSE(gpu::share_surface_lookups(ortho, sun, {at(Vec3(3, 0, 1), Vec3(0, 1, 0), 4.1f * sun_texel)}));
+}
 
 // A triangle with every shaded point on one side of its plane can shadow none of them from a
 // light on that side: occluder_sides says which side (a room's floor and ceiling), and 0 where
