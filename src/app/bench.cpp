@@ -5,13 +5,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "core/fileio.h"
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "gpu/relighter_gpu.h"
@@ -63,6 +69,72 @@ double host_copy_bandwidth(size_t bytes, int repeats) {
   }
   return median(gbs);
 }
+// A sum of n words (n a multiple of 32, w 64-byte aligned): the host's fastest streaming read,
+// in the widest vectors the processor has (a read-only stream on this VM is bound by the core,
+// not by memory: 20 GB/s in 16-byte vectors, 24 in 32-byte ones, 32 in 64-byte ones).
+uint64_t sum_scalar(const uint64_t* w, size_t n) {
+  uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  for (size_t i = 0; i < n; i += 4) s0 += w[i], s1 += w[i + 1], s2 += w[i + 2], s3 += w[i + 3];
+  return s0 + s1 + s2 + s3;
+}
+#if defined(__x86_64__)
+__attribute__((target("avx2"))) uint64_t sum_avx2(const uint64_t* w, size_t n) {
+  __m256i a0 = _mm256_setzero_si256(), a1 = a0, a2 = a0, a3 = a0;
+  for (size_t i = 0; i < n; i += 16) {
+    a0 = _mm256_add_epi64(a0, _mm256_load_si256(reinterpret_cast<const __m256i*>(w + i)));
+    a1 = _mm256_add_epi64(a1, _mm256_load_si256(reinterpret_cast<const __m256i*>(w + i + 4)));
+    a2 = _mm256_add_epi64(a2, _mm256_load_si256(reinterpret_cast<const __m256i*>(w + i + 8)));
+    a3 = _mm256_add_epi64(a3, _mm256_load_si256(reinterpret_cast<const __m256i*>(w + i + 12)));
+  }
+  alignas(32) uint64_t t[4];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(t), _mm256_add_epi64(_mm256_add_epi64(a0, a1), _mm256_add_epi64(a2, a3)));
+  return t[0] + t[1] + t[2] + t[3];
+}
+__attribute__((target("avx512f"))) uint64_t sum_avx512(const uint64_t* w, size_t n) {
+  __m512i a0 = _mm512_setzero_si512(), a1 = a0, a2 = a0, a3 = a0;
+  for (size_t i = 0; i < n; i += 32) {
+    a0 = _mm512_add_epi64(a0, _mm512_load_si512(w + i));
+    a1 = _mm512_add_epi64(a1, _mm512_load_si512(w + i + 8));
+    a2 = _mm512_add_epi64(a2, _mm512_load_si512(w + i + 16));
+    a3 = _mm512_add_epi64(a3, _mm512_load_si512(w + i + 24));
+  }
+  alignas(64) uint64_t t[8];
+  _mm512_store_si512(t, _mm512_add_epi64(_mm512_add_epi64(a0, a1), _mm512_add_epi64(a2, a3)));
+  return t[0] + t[1] + t[2] + t[3] + t[4] + t[5] + t[6] + t[7];
+}
+#endif
+uint64_t (*fastest_sum())(const uint64_t*, size_t) {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) return sum_avx512;
+  if (__builtin_cpu_supports("avx2")) return sum_avx2;
+#endif
+  return sum_scalar;
+}
+
+// The machine's read-only streaming bandwidth: fastest_sum() over `bytes`, the best of `repeats`
+// (as STREAM reports: the rate the machine can reach), on one thread per core. On a CPU device (lavapipe) its memory is this memory, and a kernel that
+// only reads (the F multiply) is bound by this rate rather than by a copy's.
+double host_read_bandwidth(size_t bytes, int repeats) {
+  const size_t chunk = size_t(1) << 19;  // words: 4 MiB
+  const size_t chunks = std::max<size_t>(1, bytes / 8 / chunk);
+  std::unique_ptr<uint64_t[], void (*)(void*)> a(static_cast<uint64_t*>(std::aligned_alloc(64, chunks * chunk * 8)),
+                                                 std::free);
+  if (!a) return 0;
+  for (size_t i = 0; i < chunks * chunk; ++i) a[i] = i;
+  const auto sum = fastest_sum();
+  std::vector<double> gbs;
+  std::vector<uint64_t> sums(chunks);
+  for (int r = 0; r < repeats; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) { sums[c] = sum(&a[c * chunk], chunk); });
+    double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    gbs.push_back(static_cast<double>(chunks * chunk * 8) / sec);
+  }
+  uint64_t total = 0;
+  for (uint64_t v : sums) total += v;
+  if (total != chunks * chunk * (chunks * chunk - 1) / 2) return 0;  // (the sums are used, and right)
+  return *std::max_element(gbs.begin(), gbs.end());
+}
 }  // namespace
 
 int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
@@ -81,7 +153,10 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   if (o.gpu) {
     gpu::ContextOptions co;
     co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
+    // (Before any Vulkan device is made: on a CPU device its threads share these cores.)
+    const double host_read = host_read_bandwidth(size_t(256) << 20, 9);
     gpu::Context ctx(co);
+    const double host_read_bw = ctx.cpu_device() ? host_read : 0;
     // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
     const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     const double read_bw = gpu::measure_shader_read_bandwidth(ctx, size_t(256) << 20, 5);
@@ -142,6 +217,12 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::printf("  shader streaming read (stream.comp, 16-byte loads, median of 5): %.2f GB/s: F's bytes in %.3f ms,\n"
                 "    the F multiply = %.2fx that\n",
                 read_bw * 1e-9, read_bound_ms, read_bound_ms > 0 ? f_ms / read_bound_ms : 0.0);
+    const double host_read_ms = host_read_bw > 0 ? f_bytes / host_read_bw * 1e3 : 0;
+    if (host_read_bw > 0)
+      std::printf("  host streaming read (this CPU device's memory: a sum in the widest vectors, one thread per core,\n"
+                  "    best of 9): %.2f GB/s:"
+                  " F's bytes in %.3f ms, the F multiply = %.2fx that\n",
+                  host_read_bw * 1e-9, host_read_ms, f_ms / host_read_ms);
     const double m_bytes = static_cast<double>(relighter.transfer().m_stream_bytes());
     const double m_ms = median(stages["M multiply"]);
     const double m_bound_ms = bw > 0 ? m_bytes / bw * 1e3 : 0;
@@ -158,6 +239,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     out["gpu_f_bound_ms"] = bound_ms, out["gpu_m_bytes"] = m_bytes, out["gpu_m_ms"] = m_ms;
     out["gpu_m_bound_ms"] = m_bound_ms;
     out["gpu_shader_read_gbs"] = read_bw * 1e-9, out["gpu_f_shader_read_ms"] = read_bound_ms;
+    if (host_read_bw > 0) out["gpu_host_read_gbs"] = host_read_bw * 1e-9, out["gpu_f_host_read_ms"] = host_read_ms;
     for (const auto& [name, v] : stages) out["gpu_stages"][name] = median(v);
   }
   if (o.cpu) {
