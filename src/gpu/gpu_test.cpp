@@ -392,6 +392,16 @@ TEST(GpuRelighter, NoShadowAcneAtGrazingAngles) {
     EXPECT_EQ(differing_pixels(gs, gu, 1e-4), 0.0)
         << "GPU shadow acne (" << (technique == gpu::ShadowTechnique::Maps ? "maps" : "rays") << ")";
   }
+  if (ctx->raster()) {
+    // The coarsest maps, whose texels span the pixels' samples: looked up once per surface, at
+    // the centroid, with that texel size's offset.
+    gpu::GpuFrameOptions o;
+    o.technique = gpu::ShadowTechnique::Maps;
+    o.map_size = kMinShadowMapSize;
+    Image gs = gpu_relight.render(fc.scene.lights, o);
+    EXPECT_GT(gpu_relight.lookup_surfaces(), 0u);
+    EXPECT_EQ(differing_pixels(gs, gpu_relight.render(unshadowed, o), 1e-4), 0.0) << "GPU shadow acne (surfaces)";
+  }
   Image cs = cpu.render(fc.scene.lights), cu = cpu.render(unshadowed);
   EXPECT_EQ(differing_pixels(cs, cu, 1e-4), 0.0) << "CPU shadow acne";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
