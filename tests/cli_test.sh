@@ -193,6 +193,10 @@ if "$relight" devices >/dev/null 2>&1; then  # rendered on the GPU: the map size
   "$relight" -q render "$tmp/shotm.json" --width 16 --height 16 --frames 1 --no-png --shadow-map-size 512 --progress-json >"$tmp/lines" 2>&1
   check "shot: another shadow-map size re-renders" grep -q '"status":"done"' "$tmp/lines"
   check "shot: --shadow-map-size overrides the shot's" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqm/f.0001.exr' | grep -Eq 'relight:shadowMapSize string +512'"
+  check "shot: the map lookups in the header" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqm/f.0001.exr' | grep -Eq 'relight:mapLookups string +surface'"
+  "$relight" -q render "$tmp/shotm.json" --width 16 --height 16 --frames 1 --no-png --shadow-map-size 512 --map-lookups sample --progress-json >"$tmp/lines" 2>&1
+  check "shot: --map-lookups sample re-renders" grep -q '"status":"done"' "$tmp/lines"
+  check "shot: --map-lookups sample in the header" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqm/f.0001.exr' | grep -Eq 'relight:mapLookups string +sample'"
 fi
 rm "$tmp/seq/f.0004.exr"; mkdir "$tmp/seq/f.0004.exr"  # frame 4 cannot be written
 "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force >"$tmp/out" 2>"$tmp/err"

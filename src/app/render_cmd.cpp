@@ -320,7 +320,10 @@ int render_shot(const RenderArgs& args) {
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
                       {"relight:shot", shot.source}, {"relight:transfer", transfer},
                       {"relight:shadingRate", shading_rate_name(a.relight.shading_rate)}};
-        if (fr.on_gpu()) attrs.text.emplace_back("relight:shadowMapSize", std::to_string(a.shadow_map_size));
+        if (fr.on_gpu()) {
+          attrs.text.emplace_back("relight:shadowMapSize", std::to_string(a.shadow_map_size));
+          attrs.text.emplace_back("relight:mapLookups", a.surface_lookups ? "surface" : "sample");
+        }
         make_parent(j.exr);
         // The PNG first: the EXR carries the completion hash, so it is the last thing written.
         if (!j.png.empty()) {
