@@ -69,6 +69,7 @@ double host_copy_bandwidth(size_t bytes, int repeats) {
   }
   return median(gbs);
 }
+
 // A sum of n words (n a multiple of 32, w 64-byte aligned): the host's fastest streaming read,
 // in the widest vectors the processor has (a read-only stream on this VM is bound by the core,
 // not by memory: 20 GB/s in 16-byte vectors, 24 in 32-byte ones, 32 in 64-byte ones).
@@ -112,8 +113,9 @@ uint64_t (*fastest_sum())(const uint64_t*, size_t) {
 }
 
 // The machine's read-only streaming bandwidth: fastest_sum() over `bytes`, the best of `repeats`
-// (as STREAM reports: the rate the machine can reach), on one thread per core. On a CPU device (lavapipe) its memory is this memory, and a kernel that
-// only reads (the F multiply) is bound by this rate rather than by a copy's.
+// (as STREAM reports: the rate the machine can reach), on one thread per core. On a CPU device
+// (lavapipe) its memory is this memory, and a kernel that only reads (the F multiply) is bound
+// by this rate rather than by a copy's.
 double host_read_bandwidth(size_t bytes, int repeats) {
   const size_t chunk = size_t(1) << 19;  // words: 4 MiB
   const size_t chunks = std::max<size_t>(1, bytes / 8 / chunk);

@@ -51,16 +51,16 @@ struct SurfaceSpread {
 // Whether a light's shadow-map lookups may be shared by each surface's points (looked up once,
 // at the centroid: SHADOW_SURFACE). True where, of the sampled surfaces of more than one point
 // that `light` reaches through `plan`'s views (inside a view, facing it), at least
-// kSharedLookupFraction lie within
-// kSharedLookupTexels map texels of their centroid (the texel size as map_visibility computes
-// it): a shadow edge through such a surface is then resolved to a pixel, not to the texel; a
-// penumbra that sharp is rare at that resolution, and the lookups are most of the direct pass's
-// cost. False where the map's texels are finer (small frames, lights near the points): there
-// shadow edges cross many pixels and sub-sample lookups resolve them. Chosen on the bundled
-// Cornell box against ray-traced shadows (bench/README.md): at 640x480 with 1024^2 faces the
-// median surface spans ~2.6 texels and sharing moves the pixels that differ by > 5% from 0.26%
-// to 0.26% (relRMSE of direct 0.42% to 0.66%); at the tests' 64x48 frames it spans ~20 and
-// sharing would fail the 1% criterion (2.8%).
+// kSharedLookupFraction lie within kSharedLookupTexels map texels of their centroid (the texel
+// size as map_visibility computes it): a shadow edge through such a surface is then resolved
+// to the pixel rather than to the texel, and the lookups are most of the direct pass's cost.
+// False where the texels are finer (small frames, lights near the points): there shadow edges
+// cross many pixels and sub-sample lookups resolve them. Chosen on the bundled scenes against
+// ray-traced shadows (bench/results/frames-cornell-640x480-lavapipe-surface-lookups.txt): on
+// the Cornell box at 640x480 with 1024^2 faces the median surface spans ~2.6 texels, and sharing
+// moves the pixels whose direct light differs by > 5% from 0.256% to 0.263% (direct relRMSE
+// 0.0042 to 0.0066); at the tests' 32x32 to 48x48 frames it spans ~20, and sharing there would
+// fail the 1% criterion (2.8-4.8% of pixels).
 inline constexpr float kSharedLookupTexels = 4.0f, kSharedLookupFraction = 0.5f;
 bool share_surface_lookups(const ShadowPlan& plan, const GpuLight& light, const std::vector<SurfaceSpread>& sample);
 
