@@ -630,6 +630,17 @@ TEST(GpuRelighter, SurfacesShareMapLookupsWhereTexelsSpanThem) {
   EXPECT_EQ(g->lookup_surfaces(), sp.surfaces());
   EXPECT_LE(differing_pixels(shared, rays, 0.05), 0.01);
   EXPECT_EQ(box.fresh(lights, o).data, shared.data);
+  {
+    // The other way of reading the arrays (storage buffers or texel buffers): the same frame.
+    const gpu::Loads other = ctx->texel_loads() ? gpu::Loads::Storage : gpu::Loads::Texels;
+    auto ctx2 = make_context(other);
+    gpu::GpuRelighter g2(*ctx2, fc.scene, fc.t);
+    const Image shared2 = g2.render(lights, o);
+    EXPECT_NE(g2.texel_loads(), g->texel_loads());
+    EXPECT_EQ(g2.lookup_surfaces(), sp.surfaces());
+    EXPECT_LT(rel_rmse(shared2, shared, 0), 1e-6) << "beauty, storage against texel buffers";
+    for (const auto& m : ctx2->validation_messages()) ADD_FAILURE() << "validation: " << m;
+  }
   o.surface_lookups = false;  // the same maps, looked up at every sub-sample
   const Image each = g->render(lights, o);
   EXPECT_EQ(g->lights_recomputed(), 2u) << "a frame setting: the cached lights are re-shaded";
