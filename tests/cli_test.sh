@@ -125,6 +125,8 @@ if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 2 --frames 1 --device gpu \
     --gpu-shadows maps --shadow-map-size 256 --json "$tmp/bench_maps.json"
   check "bench --json: the shadow-map size" grep -q '"shadow_map_size": 256' "$tmp/bench_maps.json"
+  check "bench --json: the GPU frame's error against the CPU path" grep -q '"gpu_vs_cpu_direct_over_5pct": ' "$tmp/bench_maps.json"
+  check "bench: the GPU frame's error printed" grep -q 'against the CPU path (Embree.s shadow rays)' "$tmp/out"
 fi
 expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 3 --moving 1 --frames 2 \
   --cpu-frames 1 --shading-rate pixel --json "$tmp/bench.json"

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "core/image.h"
+#include "core/error.h"
 #include "core/metrics.h"
 #include "test_util.h"
 
@@ -148,6 +149,26 @@ TEST(Metrics, OverFractionAndDifference) {
   Image d = difference_image(a, b, {"G"});
   EXPECT_NEAR(d.at(0, 0, 0), 0.2f, 1e-6);
   EXPECT_EQ(d.nc(), 1);
+}
+
+// The share of pixels whose luminance differs by more than a fraction of the reference's.
+TEST(Metrics, LuminanceOverFraction) {
+  Image a = flat(1), b = flat(1);
+  const std::vector<std::string> rgb = {"R", "G", "B"};
+  a.at(0, 0, 1) = 1.2f;   // luminance +0.7152 * 0.2 = +14%
+  a.at(9, 9, 0) = 0.95f;  // -0.2126 * 0.05: -1.1%
+  a.at(5, 5, 2) = 0.0f;   // -7.2%
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(a, b, rgb, 0.05), 0.02);
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(a, b, rgb, 0.01), 0.03);
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(a, b, rgb, 0.1), 0.01);
+  a.at(3, 3, 0) = NAN;
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(a, b, rgb, 0.1), 0.02) << "a NaN pixel counts as over";
+  // A black reference: any difference above 1e-6 of luminance counts.
+  Image z = flat(0), w = flat(0);
+  w.at(1, 1, 1) = 1e-3f;
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(w, z, rgb, 0.05), 0.01);
+  EXPECT_THROW(luminance_over_fraction(a, b, {"R", "G"}, 0.05), Error);
+  EXPECT_THROW(luminance_over_fraction(a, b, {"R", "G", "direct.B"}, 0.05), Error);
 }
 
 }  // namespace

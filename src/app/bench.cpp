@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/fileio.h"
+#include "core/metrics.h"
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -170,11 +171,13 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
     Image frame;  // reused, as in a frame loop
-    relighter.render_into(frame, moving_lights(scene, o.lights, moving, -1), go);  // warm-up
+    std::vector<Light> lights = moving_lights(scene, o.lights, moving, -1);
+    relighter.render_into(frame, lights, go);  // warm-up
     for (int f = 0; f < o.frames; ++f) {
       std::vector<std::pair<std::string, double>> timings;
+      lights = moving_lights(scene, o.lights, moving, f);
       auto t0 = std::chrono::steady_clock::now();
-      relighter.render_into(frame, moving_lights(scene, o.lights, moving, f), go, &timings);
+      relighter.render_into(frame, lights, go, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       for (const auto& [name, ms] : timings) stages[name].push_back(ms);
     }
@@ -205,6 +208,23 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     if (mapped && ctx.cpu_device())
       std::printf("  (on this CPU device the per-stage timestamps after shadow-map rendering are not reliable;\n"
                   "   the end-to-end frame time is measured on the host)\n");
+    {
+      // Run time against error: the last frame against the CPU path's (Embree's shadow rays).
+      RayTracer rt(scene);
+      CpuRelighter cpu(rt, t);
+      RelightOptions ro;
+      ro.shading_rate = rate;
+      const Image ref = cpu.render(lights, ro);
+      const std::vector<std::string> direct = {"direct.R", "direct.G", "direct.B"};
+      const double over = luminance_over_fraction(frame, ref, direct, 0.05);
+      const double direct_rel = compare_images(frame, ref, direct).rel_rmse;
+      const double beauty_rel = compare_images(frame, ref, {"R", "G", "B"}).rel_rmse;
+      std::printf("  against the CPU path (Embree's shadow rays), the last frame: direct light differs by > 5%% on "
+                  "%.3f%% of pixels\n    (1%% allowed), direct relRMSE %.4f, beauty relRMSE %.4f\n",
+                  100 * over, direct_rel, beauty_rel);
+      out["gpu_vs_cpu_direct_over_5pct"] = over;
+      out["gpu_vs_cpu_direct_rel_rmse"] = direct_rel, out["gpu_vs_cpu_beauty_rel_rmse"] = beauty_rel;
+    }
     out["gpu_shadows"] = mapped ? "maps" : "rays";
     if (mapped) out["shadow_map_size"] = o.shadow_map_size;
     out["gpu_loads"] = ctx.texel_loads() ? "texels" : "storage";

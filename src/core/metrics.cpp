@@ -1,8 +1,10 @@
 #include "core/metrics.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
+#include "core/math.h"
 
 namespace relight {
 
@@ -25,6 +27,22 @@ std::pair<std::vector<int>, std::vector<int>> channel_indices(const Image& a, co
   return {ia, ib};
 }
 }  // namespace
+
+double luminance_over_fraction(const Image& a, const Image& b, const std::vector<std::string>& rgb, double tol) {
+  check_sizes(a, b);
+  if (rgb.size() != 3) throw Error("luminance: three channels (red, green, blue) needed");
+  auto [ia, ib] = channel_indices(a, b, rgb);
+  const size_t n = static_cast<size_t>(a.width) * a.height;
+  size_t over = 0;
+  for (size_t p = 0; p < n; ++p) {
+    const float* x = &a.data[p * a.nc()];
+    const float* y = &b.data[p * b.nc()];
+    const double lx = luminance(Vec3(x[ia[0]], x[ia[1]], x[ia[2]]));
+    const double ly = luminance(Vec3(y[ib[0]], y[ib[1]], y[ib[2]]));
+    if (!(std::fabs(lx - ly) <= tol * std::max(ly, 1e-6))) ++over;  // (NaN counts as over)
+  }
+  return n ? static_cast<double>(over) / static_cast<double>(n) : 0.0;
+}
 
 Image difference_image(const Image& a, const Image& b, const std::vector<std::string>& channels) {
   check_sizes(a, b);

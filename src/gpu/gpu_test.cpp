@@ -5,6 +5,7 @@
 #include <cstring>
 #include <functional>
 
+#include "core/metrics.h"
 #include "core/rng.h"
 
 #include "gpu/display_gpu.h"
@@ -184,15 +185,7 @@ double rel_rmse(const Image& a, const Image& b, int first_channel) {
 
 // Fraction of pixels whose direct luminance differs by more than `tol` relatively.
 double differing_pixels(const Image& a, const Image& b, double tol) {
-  size_t n = 0, bad = 0;
-  for (size_t p = 0; p < static_cast<size_t>(a.width) * a.height; ++p) {
-    const float* x = &a.data[p * a.nc() + 4];
-    const float* y = &b.data[p * b.nc() + 4];
-    double lx = luminance(Vec3(x[0], x[1], x[2])), ly = luminance(Vec3(y[0], y[1], y[2]));
-    ++n;
-    if (std::fabs(lx - ly) > tol * std::max(ly, 1e-6)) ++bad;
-  }
-  return static_cast<double>(bad) / n;
+  return luminance_over_fraction(a, b, {"direct.R", "direct.G", "direct.B"}, tol);
 }
 
 // `enable_all`: also switch on the scene's disabled lights (the glossy scene's sun: a
