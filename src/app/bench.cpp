@@ -153,11 +153,13 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                         {"view_spp", t.view.spp}, {"gather", t.gather.samples.size()}, {"f_rows", t.F.rows()},
                         {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
                         {"lights", o.lights}, {"moving", moving}, {"shading_rate", shading_rate_name(rate)}};
+  // The host's read-only streaming rate, before any Vulkan device is made (on a CPU device its
+  // threads share these cores): the bound of a kernel that only reads, on the CPU path and on a
+  // CPU device.
+  const double host_read = host_read_bandwidth(size_t(256) << 20, 9);
   if (o.gpu) {
     gpu::ContextOptions co;
     co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
-    // (Before any Vulkan device is made: on a CPU device its threads share these cores.)
-    const double host_read = host_read_bandwidth(size_t(256) << 20, 9);
     gpu::Context ctx(co);
     const double host_read_bw = ctx.cpu_device() ? host_read : 0;
     // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
@@ -289,12 +291,17 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                 "  F rows %.1f MB: bound %.3f ms, F + composite %.3f ms = %.2fx; M rows %.1f MB: bound %.3f ms, M %.3f ms = %.2fx\n",
                 hbw * 1e-9, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm), median(fm) / (f_bytes / hbw * 1e3),
                 m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m), median(m) / std::max(1e-9, m_bytes / hbw * 1e3));
+    if (host_read > 0)
+      std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F rows in %.3f ms, F + "
+                  "composite = %.2fx that\n",
+                  host_read * 1e-9, f_bytes / host_read * 1e3, median(fm) / (f_bytes / host_read * 1e3));
     out["cpu_frame_ms"] = median(frames), out["cpu_fps"] = 1000 / median(frames);
     out["cpu_direct_view_ms"] = median(dv), out["cpu_direct_gather_ms"] = median(dg);
     out["cpu_direct_ms"] = median(dv) + median(dg);
     out["cpu_bandwidth_gbs"] = hbw * 1e-9, out["cpu_f_bytes"] = f_bytes, out["cpu_f_ms"] = median(fm);
     out["cpu_f_bound_ms"] = f_bytes / hbw * 1e3, out["cpu_m_bytes"] = m_bytes, out["cpu_m_ms"] = median(m);
     out["cpu_m_bound_ms"] = m_bytes / hbw * 1e3;
+    if (host_read > 0) out["cpu_host_read_gbs"] = host_read * 1e-9, out["cpu_f_host_read_ms"] = f_bytes / host_read * 1e3;
   }
   if (!o.json.empty())
     atomic_write(o.json, [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << out.dump(2) << "\n"; });
