@@ -351,7 +351,8 @@ int main(int argc, char** argv) {
   std::string ren_lookups = "surface";
   ren->add_option("--map-lookups", ren_lookups,
                   "GPU shadow maps at the sample rate: surface (a light's maps looked up once per pixel and "
-                  "surface where its texels span the pixel's samples there) or sample (at every sample)")
+                  "surface where the pixel's samples on a surface lie within a few of its texels) or sample (at "
+                  "every sample)")
       ->check(CLI::IsMember({"surface", "sample"}))
       ->capture_default_str();
   ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();

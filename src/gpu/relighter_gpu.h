@@ -57,9 +57,10 @@ struct GpuFrameOptions {
   uint32_t map_size = kDefaultShadowMapSize;
   bool multibounce = true; // apply M
   float exposure = 0;      // stops, applied to beauty, direct and indirect
-  // Shadow maps at the sample rate: a light whose texels span a pixel's sub-samples on one
-  // triangle (share_surface_lookups, shadow_maps.h) has its maps looked up once per such
-  // surface, at their centroid, the visibility shared by them (SHADOW_SURFACE, shaders/common.h);
+  // Shadow maps at the sample rate: a light whose texels are coarse against a pixel's
+  // sub-samples on one triangle (within 4 texels: share_surface_lookups, shadow_maps.h) has its
+  // maps looked up once per such surface, at their centroid, the visibility shared by them
+  // (SHADOW_SURFACE, shaders/common.h);
   // false: at every sub-sample (at 4 samples a pixel ~4x the lookups, which are most of the
   // direct pass's cost). `render`/`bench --map-lookups surface|sample`.
   bool surface_lookups = true;
