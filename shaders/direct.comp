@@ -241,9 +241,8 @@ FusedLight fused_light(uint j, uint type) {
     if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                     \
   }
 
-// SURFACES_LOOKUP: fused SHADOW_SURFACE light J's visibility at surface s, from its maps (1 for
-// the others).
-// The direction is the one towards the light from the centroid (a rect light is ray traced).
+// SURFACES_LOOKUP: fused SHADOW_SURFACE light J's visibility at surface s, from its maps, in the
+// direction of the light from the centroid (1 for the other lights).
 #define SURFACE_VISIBILITY(J)                                                             \
   float vis##J = 1.0;                                                                     \
   if (kSurfaces == SURFACES_LOOKUP && kFused > J && kShadows##J == SHADOW_SURFACE) {      \

@@ -603,7 +603,8 @@ TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
 
 // Shadow maps at the sample rate: a light whose map texels are coarse against a pixel's
 // sub-samples on one triangle has its maps looked up once per such surface
-// (share_surface_lookups); one whose texels are finer, at every sub-sample. Both hold the 1% / 5% criterion against the rays.
+// (share_surface_lookups); one whose texels are finer, at every sub-sample. Both hold the 1% / 5%
+// criterion against the rays.
 TEST(GpuRelighter, SurfacesShareMapLookupsWhereTexelsSpanThem) {
   CornellRelighter box(320, 240);
   if (!box.ctx) GTEST_SKIP() << "no Vulkan device";

@@ -179,9 +179,6 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   // finds a pixel's by `pixel_first`.
   const ShadingPoints sp = shading_points(t.view, rate);
   std::vector<GpuPoint> vp(sp.size());
-  std::vector<uint32_t> surface_of(sp.size());
-  for (size_t g = 0; g < sp.surfaces(); ++g)
-    for (uint32_t k = sp.surface_first[g]; k < sp.surface_first[g + 1]; ++k) surface_of[k] = static_cast<uint32_t>(g);
   bool any_specular = false;
   for (size_t k = 0; k < sp.size(); ++k) {
     const ViewSample& v = t.view.samples[sp.sample[k]];
@@ -192,18 +189,17 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     q.f90 = v.f90, q.spec_d = v.spec_d, q.alpha = v.alpha;
     q.id = view_point_id(sp.sample[k]);
     q.weight = sp.weight[k];
-    q.surface = surface_of[k];
     if (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0) any_specular = true;
   }
   m.views = vp.size();
   m.pixel_first = upload(sp.first.data(), sp.first.size() * 4);
-  if (sp.surfaces() < sp.size()) {
+  if (sp.surfaces() < sp.size()) {  // (else no point reads its surface)
     std::vector<GpuSurface> surfaces(sp.surfaces());
     const size_t step = std::max<size_t>(1, surfaces.size() / 4096);  // the sample share_surface_lookups weighs
     for (size_t g = 0; g < surfaces.size(); ++g) {
       const uint32_t first = sp.surface_first[g], end = sp.surface_first[g + 1];
       Vec3 c(0);
-      for (uint32_t k = first; k < end; ++k) c += t.view.samples[sp.sample[k]].p;
+      for (uint32_t k = first; k < end; ++k) c += t.view.samples[sp.sample[k]].p, vp[k].surface = static_cast<uint32_t>(g);
       c /= static_cast<float>(end - first);
       const Vec3 ng = t.view.samples[sp.sample[first]].ng;
       GpuSurface& s = surfaces[g];
