@@ -66,12 +66,14 @@ struct RowsPush {
   uint pad1;
 };
 
-// rows_tiles.comp: the F multiply on CPU devices in tiles of RELIGHT_F_TILE consecutive pixels
-// (src/gpu/transfer_gpu.cpp, make_f_tiles). A tile's entries are the union of its pixels' row
+// rows_tiles.comp: the F multiply on CPU devices in tiles of RELIGHT_F_TILE pixels, a block
+// RELIGHT_F_TILE_W wide (src/gpu/transfer_gpu.cpp, make_f_tiles). A tile's entries are the union of its pixels' row
 // indices (padded to a multiple of 8), each with one value per pixel: a Haar coefficient is
 // fetched once per tile instead of once per pixel that uses it.
 #define RELIGHT_F_TILE 8
-#define TILE_BIND_HEADERS 0   // RGBA32UI a tile: first pixel, first entry, entries, 0
+#define RELIGHT_F_TILE_W 2  // 2x4 blocks: as many entries a tile as 8x1 rows, fewer RGB tiles
+#define TILE_BIND_HEADERS 0   // RGBA32UI a tile: first pixel, first entry, entries, a bit per
+                              // pixel inside the image (pixel j: x + j % W, y + j / W)
 #define TILE_BIND_INDICES 1   // RGBA32UI: eight 16-bit indices a texel
 #define TILE_BIND_VALUES_H 2  // scalar tiles, RGBA32UI an entry: the pixels' halves, pixel j in half j
 #define TILE_BIND_VALUES_F 3  // RGB tiles, RGBA32F an (entry, pixel): multiplier times the row's value
@@ -82,7 +84,7 @@ struct RowsPush {
 struct TilesPush {
   uint tiles;
   uint pixels;
-  uint pad0;
+  uint width;  // the image's, in pixels
   uint pad1;
 };
 

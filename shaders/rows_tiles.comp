@@ -1,11 +1,10 @@
 #version 450
-// The F multiply on CPU devices, one invocation per tile of RELIGHT_F_TILE consecutive pixels
-// (common.h): for each of the tile's entries (an index into the Haar coefficients of D' and one
+// The F multiply on CPU devices, one invocation per tile of RELIGHT_F_TILE pixels, a block of
+// 2x4 (common.h): for each of the tile's entries (an index into the Haar coefficients of D' and one
 // value per pixel), one coefficient fetch serves all eight pixels. Per pixel the same sum as
 // rows.comp's (indirect = max(multiplier * sum_k value_k * coef[index_k], 0)), in another order:
 // llvmpipe pays per fetch, and neighbouring pixels' rows share most of their indices (640x480
-// Cornell box, K = 128: 260 entries a tile against 1000 coefficients, 33 coefficient fetches a
-// pixel instead of 128). RGB tiles (a pixel with several rows, or an RGB row) hold each pixel's
+// Cornell box, K = 128: 263 entries a tile, 33 coefficient fetches a pixel instead of 128). RGB tiles (a pixel with several rows, or an RGB row) hold each pixel's
 // multiplier times its rows' values as RGB floats.
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
@@ -40,7 +39,7 @@ vec3 coef(uint word, uint half_index) { return texelFetch(coef_t, int((word >> (
 void main() {
   uint tile = gl_GlobalInvocationID.x;
   if (tile >= pc.tiles) return;
-  uvec4 h = texelFetch(headers_t, int(tile));  // first pixel, first entry, entries (a multiple of 8)
+  uvec4 h = texelFetch(headers_t, int(tile));  // first pixel, first entry, entries (a multiple of 8), mask
   for (int j = 0; j < RELIGHT_F_TILE; ++j) acc[j] = vec3(0.0);
   for (uint e = h.y; e < h.y + h.z; e += 8u) {
     uvec4 ip = texelFetch(indices_t, int(e / 8u));
@@ -54,8 +53,8 @@ void main() {
     add_entry(e + 7u, coef(ip.w, 1u));
   }
   for (int j = 0; j < RELIGHT_F_TILE; ++j) {
-    uint p = h.x + uint(j);
-    if (p >= pc.pixels) break;
+    if ((h.w & (1u << j)) == 0u) continue;
+    uint p = h.x + uint(j % RELIGHT_F_TILE_W) + uint(j / RELIGHT_F_TILE_W) * pc.width;
     vec3 m = kRgb == 0u ? texelFetch(mult_t, int(tile) * RELIGHT_F_TILE + j).xyz : vec3(1.0);
     result[p] = vec4(max(acc[j] * m, vec3(0.0)), 0.0);
   }

@@ -194,6 +194,15 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     std::printf("  shaded view points: %zu; lights re-shadowed each frame: %u of %d (the others cached)\n",
                 relighter.view_points(), recomputed, o.lights);
     out["view_points"] = relighter.view_points();
+    if (relighter.transfer().f_tiles()) {
+      const auto [scalar, rgb] = relighter.transfer().f_tile_kinds();
+      const double per_tile = double(relighter.transfer().f_tile_entries()) / std::max(1u, scalar + rgb);
+      const auto [tw, th] = gpu::GpuTransfer::f_tile_size();
+      std::printf("  F multiply in pixel tiles of %dx%d: %u (%u of them RGB), %.1f entries a tile = %.1f coefficient "
+                  "fetches a pixel\n",
+                  tw, th, scalar + rgb, rgb, per_tile, per_tile / (tw * th));
+      out["gpu_f_tiles"] = scalar + rgb, out["gpu_f_tile_entries"] = relighter.transfer().f_tile_entries();
+    }
     if (mapped) {
       std::printf("  triangles drawn into the shadow maps: %zu over %u lights, of %zu each (the others shadow no "
                   "shaded point from the light)\n",

@@ -98,10 +98,10 @@ TEST(Vulkan, ErrorsNameTheCall) {
 // `f_tiles`: let the texel path run F in pixel tiles (rows_tiles.comp); `scene`: its glossy
 // materials give RGB rows (RGB tiles), the Cornell box's mostly scalar ones.
 void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::Auto, bool f_tiles = true,
-                   const std::string& scene = "cornell_box.json") {
+                   const std::string& scene = "cornell_box.json", int width = 24, int height = 20) {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  Scene s = load_scene(test::source_dir() + "/scenes/" + scene, {24, 20, 0});
+  Scene s = load_scene(test::source_dir() + "/scenes/" + scene, {width, height, 0});
   RayTracer rt(s);
   PrecomputeSettings ps;
   ps.gather_count = 700;  // not a power of two
@@ -151,6 +151,13 @@ TEST(GpuTransfer, MatchesCpuThroughTexelBuffers) { compare_stage(true, 64, gpu::
 TEST(GpuTransfer, MatchesCpuThroughTexelBuffersRowByRow) { compare_stage(true, 64, gpu::Loads::Texels, false); }
 TEST(GpuTransfer, MatchesCpuThroughTexelBuffersInRgbTiles) {
   compare_stage(true, 64, gpu::Loads::Texels, true, "glossy_spheres.json");
+}
+// Tiles cut by the image's right and bottom edges (neither side a multiple of the tile's).
+TEST(GpuTransfer, MatchesCpuInTilesCutByTheImageEdges) {
+  const auto [tw, th] = gpu::GpuTransfer::f_tile_size();
+  ASSERT_GT(th, 1) << "a tile one pixel high cannot be cut by the bottom edge";
+  compare_stage(true, 64, gpu::Loads::Texels, true, "cornell_box.json", 8 * tw + 1, 5 * th - 1);
+  compare_stage(true, 64, gpu::Loads::Texels, true, "glossy_spheres.json", 7 * tw + 1, 4 * th + 1);
 }
 
 // Full frames: GPU vs the CPU reference path on the same transfer file.

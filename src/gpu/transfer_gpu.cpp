@@ -58,14 +58,14 @@ RowUpload row_headers(const RowSet& rows, size_t targets, bool pad4) {
   return u;
 }
 
-// F in tiles of RELIGHT_F_TILE consecutive pixels for rows_tiles.comp (CPU devices; layout in
-// common.h). A tile is scalar when each of its pixels has at most one row and that row is
+// F in tiles of RELIGHT_F_TILE pixels, RELIGHT_F_TILE_W wide, for rows_tiles.comp (CPU devices;
+// layout in common.h). A tile is scalar when each of its pixels has at most one row and that row is
 // scalar (its values stay halves, its multiplier apart), else RGB (each pixel's rows summed
 // into multiplier-times-value floats). Tiles of background pixels alone are left out (their
-// indirect light stays 0).
+// indirect light stays 0), and so are a tile's pixels outside the image (its header's mask).
 struct FTiles {
   struct Kind {
-    std::vector<uint32_t> headers;  // four words a tile: first pixel, first entry, entries, 0
+    std::vector<uint32_t> headers;  // four words a tile: first pixel, first entry, entries, mask
     std::vector<uint32_t> indices;  // two 16-bit indices a word
     uint64_t entries = 0;           // a multiple of 8
     size_t tiles() const { return headers.size() / 4; }
@@ -80,12 +80,19 @@ struct FTiles {
 };
 
 // Empty (no tiles of either kind) when an array would exceed `limit` texels: F then stays rows.
-FTiles make_f_tiles(const RowSet& F, size_t pixels, size_t limit) {
-  constexpr size_t T = RELIGHT_F_TILE;
+FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit) {
+  constexpr size_t T = RELIGHT_F_TILE, TW = RELIGHT_F_TILE_W, TH = T / TW;
+  const size_t pixels = width * height;
+  const size_t tiles_x = (width + TW - 1) / TW, tiles_y = (height + TH - 1) / TH;
+  // Tile t's pixel j (row-major within the tile), or `pixels` outside the image.
+  auto pixel_of = [&](size_t tile, size_t j) {
+    const size_t x = tile % tiles_x * TW + j % TW, y = tile / tiles_x * TH + j / TW;
+    return x < width && y < height ? y * width + x : pixels;
+  };
   std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
   for (const RowInfo& ri : F.info) first[ri.target + 1]++;
   for (size_t p = 0; p < pixels; ++p) first[p + 1] += first[p];
-  const size_t tiles = (pixels + T - 1) / T;
+  const size_t tiles = tiles_x * tiles_y;
   // Runs body(tile, entry) over every tile in parallel; entry(index) numbers the tile's
   // distinct indices in order of first appearance (the same order on every run).
   auto for_tiles = [&](const auto& body) {
@@ -111,12 +118,18 @@ FTiles make_f_tiles(const RowSet& F, size_t pixels, size_t limit) {
   std::vector<int8_t> kind(tiles, -1);
   std::vector<uint32_t> count(tiles, 0);
   for_tiles([&](size_t tile, const auto& entry) {
-    const size_t p0 = tile * T, p1 = std::min(pixels, p0 + T);
-    if (first[p1] == first[p0]) return;
+    bool any = false;
+    for (size_t j = 0; j < T; ++j) {
+      const size_t p = pixel_of(tile, j);
+      any = any || (p < pixels && first[p + 1] > first[p]);
+    }
+    if (!any) return;
     bool scalar = true;
     uint32_t distinct = 0;
     std::vector<uint8_t> pixels_of;  // per entry, the tile's pixels that use it (a bit each)
-    for (size_t p = p0; p < p1; ++p) {
+    for (size_t j = 0; j < T; ++j) {
+      const size_t p = pixel_of(tile, j);
+      if (p >= pixels) continue;
       scalar = scalar && first[p + 1] - first[p] <= 1;
       for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
         scalar = scalar && F.info[r].channels == 1;
@@ -126,7 +139,7 @@ FTiles make_f_tiles(const RowSet& F, size_t pixels, size_t limit) {
           if (pixels_of.size() < distinct) pixels_of.resize(distinct, 0);
           // A pixel using an index twice (not made by the precompute, but valid) needs its
           // values summed: an RGB tile.
-          const uint8_t bit = static_cast<uint8_t>(1u << (p - p0));
+          const uint8_t bit = static_cast<uint8_t>(1u << j);
           scalar = scalar && !(pixels_of[e] & bit);
           pixels_of[e] |= bit;
         }
@@ -144,7 +157,9 @@ FTiles make_f_tiles(const RowSet& F, size_t pixels, size_t limit) {
     if (k.entries + count[tile] > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit tile offsets");
     in_kind[tile] = static_cast<uint32_t>(k.tiles());
     entry_begin[tile] = k.entries;
-    k.headers.insert(k.headers.end(), {static_cast<uint32_t>(tile * T), static_cast<uint32_t>(k.entries), count[tile], 0u});
+    uint32_t inside = 0;  // the tile's pixels inside the image, a bit each
+    for (size_t j = 0; j < T; ++j) inside |= pixel_of(tile, j) < pixels ? 1u << j : 0u;
+    k.headers.insert(k.headers.end(), {static_cast<uint32_t>(pixel_of(tile, 0)), static_cast<uint32_t>(k.entries), count[tile], inside});
     k.entries += count[tile];
   }
   // Every array within the texel limit, checked before anything large is allocated.
@@ -161,9 +176,9 @@ FTiles make_f_tiles(const RowSet& F, size_t pixels, size_t limit) {
     if (kind[tile] < 0) return;
     const bool scalar = kind[tile] == 0;
     FTiles::Kind& k = out.kind[kind[tile]];
-    const size_t p0 = tile * T, p1 = std::min(pixels, p0 + T);
-    for (size_t p = p0; p < p1; ++p) {
-      const size_t j = p - p0;
+    for (size_t j = 0; j < T; ++j) {
+      const size_t p = pixel_of(tile, j);
+      if (p >= pixels) continue;
       for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
         const RowInfo& ri = F.info[r];
         if (scalar)
@@ -202,6 +217,7 @@ void write_words(const RowSet& rows, const RowUpload& u, uint32_t* dst) {
 struct GpuTransfer::Impl {
   const Context& ctx;
   size_t N, pixels;
+  uint32_t width;
   bool texels = false;  // rows reads through texel buffers (initialized by make_rows)
   std::vector<std::pair<uint32_t, uint32_t>> levels;  // (first, count) leaves first, then deepest up
   ComputePipeline haar, rows;
@@ -216,12 +232,14 @@ struct GpuTransfer::Impl {
   std::unique_ptr<Buffer> tile_headers[2], tile_indices[2], values_h, values_f, mult, none;
   VkDescriptorSet tile_set[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
   uint32_t tile_count[2] = {0, 0};
+  uint64_t tile_entries = 0;
   size_t tile_bytes = 0;
 
   Impl(const Context& c, const Transfer& t)
       : ctx(c),
         N(t.gather.samples.size()),
         pixels(static_cast<size_t>(t.view.width) * t.view.height),
+        width(static_cast<uint32_t>(t.view.width)),
         haar(c, kHaarForwardSpv, sizeof(kHaarForwardSpv) / 4, 5, sizeof(HaarPush), "haar_forward"),
         rows(make_rows(c, t, texels)) {}
 
@@ -298,7 +316,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
   FTiles ft;
   if (m.texels && f_tiles) {
-    ft = make_f_tiles(t.F, m.pixels, ctx.max_texel_elements());
+    ft = make_f_tiles(t.F, t.view.width, t.view.height, ctx.max_texel_elements());
     // No tiles: they would not fit (F stays rows), unless F has no rows (the output stays 0).
     f_tiles = ft.kind[0].tiles() + ft.kind[1].tiles() > 0 || t.F.rows() == 0;
   }
@@ -319,6 +337,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
     m.mult = upload_array(ft.mult);
     m.values_f = upload_array(ft.values_f);
     m.tile_bytes = ft.bytes();
+    m.tile_entries = ft.kind[0].entries + ft.kind[1].entries;
     m.tile_set[0] = m.tiles->bind({m.tile_headers[0].get(), m.tile_indices[0].get(), m.values_h.get(), m.none.get(),
                                    m.mult.get(), m.coef_dp.get(), m.out.get()});
     m.tile_set[1] = m.tiles->bind({m.tile_headers[1].get(), m.tile_indices[1].get(), m.none.get(), m.values_f.get(),
@@ -355,6 +374,8 @@ size_t GpuTransfer::m_stream_bytes() const {
 bool GpuTransfer::texel_loads() const { return impl_->texels; }
 bool GpuTransfer::f_tiles() const { return impl_->tiles != nullptr; }
 std::pair<uint32_t, uint32_t> GpuTransfer::f_tile_kinds() const { return {impl_->tile_count[0], impl_->tile_count[1]}; }
+uint64_t GpuTransfer::f_tile_entries() const { return impl_->tile_entries; }
+std::pair<int, int> GpuTransfer::f_tile_size() { return {RELIGHT_F_TILE_W, RELIGHT_F_TILE / RELIGHT_F_TILE_W}; }
 const Buffer& GpuTransfer::d_buffer() const { return *impl_->d; }
 const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
 
@@ -392,7 +413,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
   if (m.tiles) {
     for (uint32_t k = 0; k < 2; ++k) {
       if (m.tile_count[k] == 0) continue;
-      TilesPush tp{m.tile_count[k], static_cast<uint32_t>(m.pixels), 0, 0};
+      TilesPush tp{m.tile_count[k], static_cast<uint32_t>(m.pixels), m.width, 0};
       cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.values_h.get(), m.values_f.get(), m.mult.get(),
                 m.coef_dp.get()},
                {m.out.get()});

@@ -30,10 +30,12 @@ class GpuTransfer {
   size_t m_stream_bytes() const;
   // Whether the row multiplies read through texel buffers (Context::texel_loads, if they fit).
   bool texel_loads() const;
-  // Whether the F multiply runs in pixel tiles (rows_tiles.comp), and how many of them are
-  // scalar and RGB tiles.
+  // Whether the F multiply runs in pixel tiles (rows_tiles.comp), how many of them are scalar
+  // and RGB tiles, and their entries (distinct row indices, padded to multiples of 8) in all.
   bool f_tiles() const;
   std::pair<uint32_t, uint32_t> f_tile_kinds() const;
+  uint64_t f_tile_entries() const;
+  static std::pair<int, int> f_tile_size();  // a tile's width and height in pixels
 
   // For a frame recorded by the caller: D lives in d_buffer() (vec4 per gather sample); record()
   // appends the transfer stage; indirect_buffer() then holds vec4 indirect radiance per pixel.
