@@ -66,20 +66,20 @@ struct RowsPush {
   uint pad1;
 };
 
-// rows_tiles.comp: the F multiply on CPU devices in tiles of RELIGHT_F_TILE pixels, a block
-// RELIGHT_F_TILE_W wide (src/gpu/transfer_gpu.cpp, make_f_tiles). A tile's entries are the union of its pixels' row
-// indices (padded to a multiple of 8), each with one value per pixel: a Haar coefficient is
-// fetched once per tile instead of once per pixel that uses it.
+// rows_tiles.comp: the F multiply on CPU devices in tiles of up to RELIGHT_F_TILE rows ("slots")
+// of the pixels of one block RELIGHT_F_TILE_W wide (src/gpu/transfer_gpu.cpp, make_f_tiles). A
+// tile's entries are the union of its slots' indices (padded to a multiple of 8), each with one
+// value per slot: a Haar coefficient is fetched once per tile instead of once per row using it.
 #define RELIGHT_F_TILE 8
-#define RELIGHT_F_TILE_W 2  // 2x4 blocks: as many entries a tile as 8x1 rows, fewer RGB tiles
-#define TILE_BIND_HEADERS 0   // RGBA32UI a tile: first pixel, first entry, entries, a bit per
-                              // pixel inside the image (pixel j: x + j % W, y + j / W)
+#define RELIGHT_F_TILE_W 2    // 2x4 blocks (fewer blocks over two materials than 8x1 rows)
+#define TILE_BIND_HEADERS 0   // RGBA32UI a tile: the block's first pixel, first entry, entries, and
+                              // slot j's pixel n (x + n % W, y + n / W) in bits 4j..4j+3, 15: none
 #define TILE_BIND_INDICES 1   // RGBA32UI: eight 16-bit indices a texel
-#define TILE_BIND_VALUES_H 2  // scalar tiles, RGBA32UI an entry: the pixels' halves, pixel j in half j
-#define TILE_BIND_VALUES_F 3  // RGB tiles, RGBA32F an (entry, pixel): multiplier times the row's value
-#define TILE_BIND_MULT 4      // scalar tiles, RGBA32F a (tile, pixel): the pixel's row multiplier
-#define TILE_BIND_COEFS 5     // RGBA32F: the Haar coefficients of D'
-#define TILE_BIND_OUTPUT 6    // vec4 a pixel: indirect radiance, clamped at 0
+#define TILE_BIND_VALUES 2    // RGBA32UI: the slots' halves, slot j in half j; per entry one texel
+                              // in scalar tiles, three (R, G, B) in RGB tiles
+#define TILE_BIND_MULT 3      // RGBA32F a (tile, slot): the slot's row multiplier
+#define TILE_BIND_COEFS 4     // RGBA32F: the Haar coefficients of D'
+#define TILE_BIND_OUTPUT 5    // vec4 a pixel: indirect radiance, clamped at 0
 #define TILE_SPEC_RGB 0       // specialization: 0 scalar tiles, 1 RGB tiles
 struct TilesPush {
   uint tiles;

@@ -96,9 +96,12 @@ TEST(Vulkan, ErrorsNameTheCall) {
 }
 
 // `f_tiles`: let the texel path run F in pixel tiles (rows_tiles.comp); `scene`: its glossy
-// materials give RGB rows (RGB tiles), the Cornell box's mostly scalar ones.
+// materials give RGB rows (RGB tiles), the Cornell box's mostly scalar ones; `edit` changes the
+// transfer before both paths use it; `kinds` (optional) gets the F tiles' kinds (scalar, RGB).
 void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::Auto, bool f_tiles = true,
-                   const std::string& scene = "cornell_box.json", int width = 24, int height = 20) {
+                   const std::string& scene = "cornell_box.json", int width = 24, int height = 20,
+                   const std::function<void(Transfer&)>& edit = {},
+                   std::pair<uint32_t, uint32_t>* kinds = nullptr) {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   Scene s = load_scene(test::source_dir() + "/scenes/" + scene, {width, height, 0});
@@ -110,6 +113,7 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   ps.coeffs = coeffs;
   ps.coeffs_m = coeffs;
   Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  if (edit) edit(t);
   CpuRelighter cpu(rt, t);
   uint64_t rays = 0;
   std::vector<Vec3> D = cpu.gather_direct(s.lights, {}, rays);
@@ -119,7 +123,7 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
     EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
   }
   EXPECT_EQ(g.f_tiles(), g.texel_loads() && f_tiles);
-  if (g.f_tiles()) {
+  if (g.f_tiles() && !edit) {
     const auto [scalar, rgb] = g.f_tile_kinds();
     EXPECT_GT(scene == "cornell_box.json" ? scalar : rgb, 0u);
   }
@@ -138,6 +142,7 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   EXPECT_LT(std::sqrt(num / den), 1e-5) << "GPU vs CPU relRMSE of the indirect";
   EXPECT_FALSE(timings.empty());
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+  if (kinds) *kinds = g.f_tile_kinds();
 }
 
 TEST(GpuTransfer, MatchesCpuWithMultibounce) { compare_stage(true, 64); }
@@ -158,6 +163,51 @@ TEST(GpuTransfer, MatchesCpuInTilesCutByTheImageEdges) {
   ASSERT_GT(th, 1) << "a tile one pixel high cannot be cut by the bottom edge";
   compare_stage(true, 64, gpu::Loads::Texels, true, "cornell_box.json", 8 * tw + 1, 5 * th - 1);
   compare_stage(true, 64, gpu::Loads::Texels, true, "glossy_spheres.json", 7 * tw + 1, 4 * th + 1);
+}
+// Rows the precompute does not make but a transfer may hold: pixels with up to three rows (so
+// a block's pixels have more rows than a tile has slots and it is split), scalar and RGB rows
+// mixed in one pixel, and rows that use an index twice (each use its own entry).
+TEST(GpuTransfer, MatchesCpuWithManyRowsAPixelAndRepeatedIndices) {
+  size_t extra = 0, repeated = 0;
+  std::pair<uint32_t, uint32_t> kinds;
+  compare_stage(true, 64, gpu::Loads::Texels, true, "cornell_box.json", 24, 20, [&](Transfer& t) {
+    RowSet F;
+    for (size_t r = 0; r < t.F.rows(); ++r) {
+      RowInfo ri = t.F.info[r];
+      std::vector<uint32_t> w(t.F.words.begin() + t.F.wbegin[r], t.F.words.begin() + t.F.wbegin[r + 1]);
+      const bool last = r + 1 == t.F.rows() || t.F.info[r + 1].target != ri.target;
+      if (r % 3 == 0 && ri.channels == 1 && w.size() >= 2) {  // the first index again, another value
+        w.push_back((w[0] & 0xffff0000u) | (w[1] & 0xffffu));
+        ++repeated;
+      }
+      F.append(ri, w);
+      if (!last) continue;
+      // After a pixel's last row: one or two more, a scalar row and (every other pixel) an RGB
+      // one, made from this row's indices with other values.
+      for (int k = 0; k < 1 + int(ri.target % 2); ++k) {
+        RowInfo x = ri;
+        x.channels = k == 0 ? 1 : 3;
+        x.multiplier = k == 0 ? Vec3(0.3f, 0.5f, 0.7f) : Vec3(0.25f);
+        std::vector<uint32_t> xw;
+        const uint64_t step = ri.channels == 1 ? 1 : 2;
+        for (uint64_t i = t.F.wbegin[r]; i < t.F.wbegin[r + 1]; i += step) {
+          const uint32_t index = t.F.words[i] & 0xffff0000u, v = t.F.words[i] & 0xffffu;
+          xw.push_back(index | (v ^ 0x0400u));  // another exponent: half or double the value
+          if (x.channels == 3) xw.push_back(v << 16 | (v ^ 0x0800u));
+        }
+        F.append(x, xw);
+        ++extra;
+      }
+    }
+    t.F = std::move(F);
+  }, &kinds);
+  const auto [scalar, rgb] = kinds;
+  EXPECT_GT(extra, 0u);
+  EXPECT_GT(repeated, 0u);
+  // 12 x 5 blocks of 2 x 4, each of more than 8 rows: split.
+  const auto [tw, th] = gpu::GpuTransfer::f_tile_size();
+  EXPECT_GT(scalar + rgb, uint32_t(24 / tw * (20 / th)));
+  EXPECT_GT(rgb, 0u);
 }
 
 // Full frames: GPU vs the CPU reference path on the same transfer file.

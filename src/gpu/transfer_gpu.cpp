@@ -1,6 +1,7 @@
 #include "gpu/transfer_gpu.h"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 
 #include <tbb/blocked_range.h>
@@ -58,149 +59,190 @@ RowUpload row_headers(const RowSet& rows, size_t targets, bool pad4) {
   return u;
 }
 
-// F in tiles of RELIGHT_F_TILE pixels, RELIGHT_F_TILE_W wide, for rows_tiles.comp (CPU devices;
-// layout in common.h). A tile is scalar when each of its pixels has at most one row and that row is
-// scalar (its values stay halves, its multiplier apart), else RGB (each pixel's rows summed
-// into multiplier-times-value floats). Tiles of background pixels alone are left out (their
-// indirect light stays 0), and so are a tile's pixels outside the image (its header's mask).
+// F in tiles for rows_tiles.comp (CPU devices; layout in common.h). A tile holds up to
+// RELIGHT_F_TILE rows ("slots") of the pixels of one block of RELIGHT_F_TILE_W x (RELIGHT_F_TILE /
+// RELIGHT_F_TILE_W) pixels, every row of a pixel in the same tile (so a pixel's rows are summed
+// where they are computed); a block whose pixels have more rows than that is split, in pixel
+// order, into several tiles. A tile's entries are the union of its slots' indices (a row that
+// uses an index twice gets a second entry for it), each with the slots' values as halves, as
+// stored in the rows: one RGBA32UI texel an entry in a scalar tile (every slot a scalar row),
+// three (R, G, B) in an RGB tile, where a scalar row's value stands in all three. Background
+// pixels take no slots, and blocks of background alone no tile (their indirect light stays 0).
 struct FTiles {
   struct Kind {
-    std::vector<uint32_t> headers;  // four words a tile: first pixel, first entry, entries, mask
+    std::vector<uint32_t> headers;  // four words a tile: block origin, first entry, entries, slot pixels
     std::vector<uint32_t> indices;  // two 16-bit indices a word
+    std::vector<uint32_t> values;   // four words (eight halves) a texel, one or three texels an entry
+    std::vector<float> mult;        // four floats a (tile, slot): the slot's row multiplier
     uint64_t entries = 0;           // a multiple of 8
     size_t tiles() const { return headers.size() / 4; }
   } kind[2];                        // scalar, RGB
-  std::vector<uint32_t> values_h;  // scalar: four words (eight halves) an entry
-  std::vector<float> mult;         // scalar: four floats a (tile, pixel)
-  std::vector<float> values_f;     // RGB: four floats an (entry, pixel)
   size_t bytes() const {
-    return 4 * (kind[0].headers.size() + kind[1].headers.size() + kind[0].indices.size() + kind[1].indices.size() +
-                values_h.size() + mult.size() + values_f.size());
+    size_t b = 0;
+    for (const Kind& k : kind) b += 4 * (k.headers.size() + k.indices.size() + k.values.size() + k.mult.size());
+    return b;
   }
 };
 
-// Empty (no tiles of either kind) when an array would exceed `limit` texels: F then stays rows.
+// Numbers the distinct (index, occurrence in the slot) pairs of one tile's slots in order of first
+// appearance (the same order on every run). Reused from tile to tile.
+class TileEntries {
+ public:
+  // The entry of `index` at its next occurrence in the current slot.
+  uint32_t entry(uint32_t index) {
+    const uint32_t k = seen_[index]++;
+    if (k == 0) seen_list_.push_back(index);
+    if (k == 0) {
+      if (first_[index] < 0) {
+        first_[index] = static_cast<int32_t>(count_++);
+        used_.push_back(index);
+      }
+      return static_cast<uint32_t>(first_[index]);
+    }
+    for (const auto& x : extra_)
+      if (x[0] == index && x[1] == k) return x[2];
+    extra_.push_back({index, k, count_});
+    return count_++;
+  }
+  uint32_t count() const { return count_; }
+  void next_slot() {
+    for (uint32_t i : seen_list_) seen_[i] = 0;
+    seen_list_.clear();
+  }
+  void next_tile() {
+    next_slot();
+    for (uint32_t i : used_) first_[i] = -1;
+    used_.clear();
+    extra_.clear();
+    count_ = 0;
+  }
+
+ private:
+  std::vector<int32_t> first_ = std::vector<int32_t>(65536, -1);
+  std::vector<uint32_t> seen_ = std::vector<uint32_t>(65536, 0);
+  std::vector<uint32_t> used_, seen_list_;
+  std::vector<std::array<uint32_t, 3>> extra_;  // (index, occurrence, entry) beyond the first
+  uint32_t count_ = 0;
+};
+
+// Empty (no tiles of either kind) when an array would exceed `limit` texels or a pixel has more
+// rows than a tile has slots: F then stays rows.
 FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit) {
-  constexpr size_t T = RELIGHT_F_TILE, TW = RELIGHT_F_TILE_W, TH = T / TW;
+  constexpr uint32_t T = RELIGHT_F_TILE, TW = RELIGHT_F_TILE_W, TH = T / TW;
+  static_assert(T == 8, "a tile's slot pixels are eight nibbles of one word");
   const size_t pixels = width * height;
-  const size_t tiles_x = (width + TW - 1) / TW, tiles_y = (height + TH - 1) / TH;
-  // Tile t's pixel j (row-major within the tile), or `pixels` outside the image.
-  auto pixel_of = [&](size_t tile, size_t j) {
-    const size_t x = tile % tiles_x * TW + j % TW, y = tile / tiles_x * TH + j / TW;
+  const size_t blocks_x = (width + TW - 1) / TW, blocks_y = (height + TH - 1) / TH;
+  // Block b's pixel n (row-major within the block), or `pixels` outside the image.
+  auto pixel_of = [&](size_t b, uint32_t n) {
+    const size_t x = b % blocks_x * TW + n % TW, y = b / blocks_x * TH + n / TW;
     return x < width && y < height ? y * width + x : pixels;
   };
   std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
   for (const RowInfo& ri : F.info) first[ri.target + 1]++;
-  for (size_t p = 0; p < pixels; ++p) first[p + 1] += first[p];
-  const size_t tiles = tiles_x * tiles_y;
-  // Runs body(tile, entry) over every tile in parallel; entry(index) numbers the tile's
-  // distinct indices in order of first appearance (the same order on every run).
+  for (size_t p = 0; p < pixels; ++p) {
+    if (first[p + 1] > T) return {};
+    first[p + 1] += first[p];
+  }
+  // The tiles: a block and its slots' pixels, a nibble a slot (kNoSlot: unused, at the end).
+  constexpr uint32_t kNoSlot = 15;
+  struct Tile {
+    uint32_t block, slots;
+  };
+  std::vector<Tile> tiles;
+  for (size_t b = 0; b < blocks_x * blocks_y; ++b) {
+    uint32_t slots = ~0u, used = 0;
+    for (uint32_t n = 0; n < T; ++n) {
+      const size_t p = pixel_of(b, n);
+      const uint32_t rows = p < pixels ? first[p + 1] - first[p] : 0;
+      if (used + rows > T) {
+        tiles.push_back({static_cast<uint32_t>(b), slots});
+        slots = ~0u, used = 0;
+      }
+      for (uint32_t r = 0; r < rows; ++r, ++used) slots = (slots & ~(15u << (4 * used))) | n << (4 * used);
+    }
+    if (used > 0) tiles.push_back({static_cast<uint32_t>(b), slots});
+  }
+  static_assert(kNoSlot == 15);
+  // Calls f(slot, row) for each of the tile's slots.
+  auto for_slots = [&](const Tile& t, const auto& f) {
+    for (uint32_t j = 0; j < T;) {
+      const uint32_t n = t.slots >> (4 * j) & 15u;
+      if (n == kNoSlot) break;
+      const size_t p = pixel_of(t.block, n);
+      for (uint32_t r = first[p]; r < first[p + 1]; ++r, ++j) f(j, r);
+    }
+  };
+  auto step = [&](uint32_t r) -> uint64_t { return F.info[r].channels == 1 ? 1 : 2; };
+  // Runs body(tile index, entries) over every tile in parallel, entries fresh for each tile.
   auto for_tiles = [&](const auto& body) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 256), [&](const tbb::blocked_range<size_t>& range) {
-      std::vector<int32_t> slot(65536, -1);
-      std::vector<uint32_t> used;
-      auto entry = [&](uint32_t index) {
-        if (slot[index] < 0) {
-          slot[index] = static_cast<int32_t>(used.size());
-          used.push_back(index);
-        }
-        return static_cast<uint32_t>(slot[index]);
-      };
-      for (size_t tile = range.begin(); tile < range.end(); ++tile) {
-        body(tile, entry);
-        for (uint32_t i : used) slot[i] = -1;
-        used.clear();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size(), 256), [&](const tbb::blocked_range<size_t>& range) {
+      TileEntries entries;
+      for (size_t i = range.begin(); i < range.end(); ++i) {
+        body(i, entries);
+        entries.next_tile();
       }
     });
   };
-  auto step = [&](size_t r) -> uint64_t { return F.info[r].channels == 1 ? 1 : 2; };
-  // Pass 1: each tile's kind (-1: background only) and entry count.
-  std::vector<int8_t> kind(tiles, -1);
-  std::vector<uint32_t> count(tiles, 0);
-  for_tiles([&](size_t tile, const auto& entry) {
-    bool any = false;
-    for (size_t j = 0; j < T; ++j) {
-      const size_t p = pixel_of(tile, j);
-      any = any || (p < pixels && first[p + 1] > first[p]);
-    }
-    if (!any) return;
-    bool scalar = true;
-    uint32_t distinct = 0;
-    std::vector<uint8_t> pixels_of;  // per entry, the tile's pixels that use it (a bit each)
-    for (size_t j = 0; j < T; ++j) {
-      const size_t p = pixel_of(tile, j);
-      if (p >= pixels) continue;
-      scalar = scalar && first[p + 1] - first[p] <= 1;
-      for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
-        scalar = scalar && F.info[r].channels == 1;
-        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
-          const uint32_t e = entry(F.words[w] >> 16);
-          distinct = std::max(distinct, e + 1);
-          if (pixels_of.size() < distinct) pixels_of.resize(distinct, 0);
-          // A pixel using an index twice (not made by the precompute, but valid) needs its
-          // values summed: an RGB tile.
-          const uint8_t bit = static_cast<uint8_t>(1u << j);
-          scalar = scalar && !(pixels_of[e] & bit);
-          pixels_of[e] |= bit;
-        }
-      }
-    }
-    kind[tile] = scalar ? 0 : 1;
-    count[tile] = (distinct + 7) / 8 * 8;
+  // Pass 1: each tile's kind and entry count.
+  std::vector<uint8_t> kind(tiles.size(), 0);
+  std::vector<uint32_t> count(tiles.size(), 0);
+  for_tiles([&](size_t i, TileEntries& entries) {
+    for_slots(tiles[i], [&](uint32_t, uint32_t r) {
+      if (F.info[r].channels != 1) kind[i] = 1;
+      entries.next_slot();
+      for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) entries.entry(F.words[w] >> 16);
+    });
+    count[i] = (entries.count() + 7) / 8 * 8;
   });
   FTiles out;
-  std::vector<uint32_t> in_kind(tiles, 0);
-  std::vector<uint64_t> entry_begin(tiles, 0);
-  for (size_t tile = 0; tile < tiles; ++tile) {
-    if (kind[tile] < 0) continue;
-    FTiles::Kind& k = out.kind[kind[tile]];
-    if (k.entries + count[tile] > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit tile offsets");
-    in_kind[tile] = static_cast<uint32_t>(k.tiles());
-    entry_begin[tile] = k.entries;
-    uint32_t inside = 0;  // the tile's pixels inside the image, a bit each
-    for (size_t j = 0; j < T; ++j) inside |= pixel_of(tile, j) < pixels ? 1u << j : 0u;
-    k.headers.insert(k.headers.end(), {static_cast<uint32_t>(pixel_of(tile, 0)), static_cast<uint32_t>(k.entries), count[tile], inside});
-    k.entries += count[tile];
+  std::vector<uint32_t> in_kind(tiles.size(), 0);
+  std::vector<uint64_t> entry_begin(tiles.size(), 0);
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    FTiles::Kind& k = out.kind[kind[i]];
+    if (k.entries + count[i] > UINT32_MAX) throw Error("GPU: transfer too large for 32-bit tile offsets");
+    in_kind[i] = static_cast<uint32_t>(k.tiles());
+    entry_begin[i] = k.entries;
+    k.headers.insert(k.headers.end(), {static_cast<uint32_t>(pixel_of(tiles[i].block, 0)),
+                                       static_cast<uint32_t>(k.entries), count[i], tiles[i].slots});
+    k.entries += count[i];
   }
   // Every array within the texel limit, checked before anything large is allocated.
   bool fits = true;
-  for (const FTiles::Kind& k : out.kind) fits = fits && k.tiles() <= limit && k.entries / 8 <= limit;
-  fits = fits && out.kind[0].entries <= limit && out.kind[1].entries * T <= limit && out.kind[0].tiles() * T <= limit;
+  for (int c = 0; c < 2; ++c) {
+    const FTiles::Kind& k = out.kind[c];
+    fits = fits && k.tiles() <= limit && k.entries / 8 <= limit && k.entries * (c == 0 ? 1 : 3) <= limit &&
+           k.tiles() * T <= limit;
+  }
   if (!fits) return {};
-  for (FTiles::Kind& k : out.kind) k.indices.assign(k.entries / 2, 0);
-  out.values_h.assign(out.kind[0].entries * 4, 0);
-  out.mult.assign(out.kind[0].tiles() * T * 4, 0.0f);
-  out.values_f.assign(out.kind[1].entries * T * 4, 0.0f);
-  // Pass 2: indices and values (tiles write disjoint ranges).
-  for_tiles([&](size_t tile, const auto& entry) {
-    if (kind[tile] < 0) return;
-    const bool scalar = kind[tile] == 0;
-    FTiles::Kind& k = out.kind[kind[tile]];
-    for (size_t j = 0; j < T; ++j) {
-      const size_t p = pixel_of(tile, j);
-      if (p >= pixels) continue;
-      for (uint32_t r = first[p]; r < first[p + 1]; ++r) {
-        const RowInfo& ri = F.info[r];
-        if (scalar)
-          for (int c = 0; c < 3; ++c) out.mult[(in_kind[tile] * T + j) * 4 + c] = ri.multiplier[c];
-        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
-          const uint32_t a = F.words[w], index = a >> 16;
-          const uint64_t e = entry_begin[tile] + entry(index);
-          k.indices[e / 2] |= index << (16 * (e & 1));
-          if (scalar) {
-            out.values_h[e * 4 + j / 2] |= (a & 0xffffu) << (16 * (j & 1));
-          } else {
-            Vec3 v(half_to_float(static_cast<uint16_t>(a & 0xffffu)));
-            if (ri.channels != 1) {
-              const uint32_t b = F.words[w + 1];
-              v.y = half_to_float(static_cast<uint16_t>(b >> 16));
-              v.z = half_to_float(static_cast<uint16_t>(b & 0xffffu));
-            }
-            for (int c = 0; c < 3; ++c) out.values_f[(e * T + j) * 4 + c] += v[c] * ri.multiplier[c];
-          }
+  for (int c = 0; c < 2; ++c) {
+    FTiles::Kind& k = out.kind[c];
+    k.indices.assign(k.entries / 2, 0);
+    k.values.assign(k.entries * (c == 0 ? 4 : 12), 0);
+    k.mult.assign(k.tiles() * T * 4, 0.0f);
+  }
+  // Pass 2: indices, values and multipliers (tiles write disjoint ranges).
+  for_tiles([&](size_t i, TileEntries& entries) {
+    const bool rgb = kind[i] == 1;
+    FTiles::Kind& k = out.kind[kind[i]];
+    for_slots(tiles[i], [&](uint32_t j, uint32_t r) {
+      const RowInfo& ri = F.info[r];
+      for (int c = 0; c < 3; ++c) k.mult[(size_t(in_kind[i]) * T + j) * 4 + c] = ri.multiplier[c];
+      entries.next_slot();
+      for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
+        const uint32_t a = F.words[w], index = a >> 16;
+        const uint64_t e = entry_begin[i] + entries.entry(index);
+        k.indices[e / 2] |= index << (16 * (e & 1));
+        const uint32_t shift = 16 * (j & 1);
+        if (!rgb) {
+          k.values[e * 4 + j / 2] |= (a & 0xffffu) << shift;
+          continue;
         }
+        const uint32_t b = ri.channels == 1 ? 0 : F.words[w + 1];
+        const uint32_t h[3] = {a & 0xffffu, ri.channels == 1 ? a & 0xffffu : b >> 16,
+                               ri.channels == 1 ? a & 0xffffu : b & 0xffffu};
+        for (int c = 0; c < 3; ++c) k.values[(e * 3 + c) * 4 + j / 2] |= h[c] << shift;
       }
-    }
+    });
   });
   return out;
 }
@@ -226,10 +268,10 @@ struct GpuTransfer::Impl {
   VkDescriptorSet haar_d = VK_NULL_HANDLE, haar_dp = VK_NULL_HANDLE, m_set = VK_NULL_HANDLE,
                   f_set = VK_NULL_HANDLE;
   uint32_t m_rows = 0;
-  // F through pixel tiles (rows_tiles.comp): per kind (scalar, RGB) its headers and indices,
-  // the values, the scalar tiles' multipliers; `none` stands in for a binding a kind leaves unused.
+  // F through pixel tiles (rows_tiles.comp): per kind (scalar, RGB) its headers, indices,
+  // values and slot multipliers.
   std::unique_ptr<ComputePipeline> tiles;
-  std::unique_ptr<Buffer> tile_headers[2], tile_indices[2], values_h, values_f, mult, none;
+  std::unique_ptr<Buffer> tile_headers[2], tile_indices[2], tile_values[2], tile_mult[2];
   VkDescriptorSet tile_set[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
   uint32_t tile_count[2] = {0, 0};
   uint64_t tile_entries = 0;
@@ -322,26 +364,23 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   }
   if (m.texels && f_tiles) {
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT;
-    m.tiles = std::make_unique<ComputePipeline>(ctx, kRowsTilesSpv, sizeof(kRowsTilesSpv) / 4, 7, sizeof(TilesPush),
-                                                "rows (tiles)", 0, std::vector<VkFormat>{u4, u4, u4, f4, f4, f4, VK_FORMAT_UNDEFINED});
+    static_assert(TILE_BIND_OUTPUT == 5);
+    m.tiles = std::make_unique<ComputePipeline>(ctx, kRowsTilesSpv, sizeof(kRowsTilesSpv) / 4, 6, sizeof(TilesPush),
+                                                "rows (tiles)", 0, std::vector<VkFormat>{u4, u4, u4, f4, f4, VK_FORMAT_UNDEFINED});
     // Each array as a buffer of at least one zero texel (a kind without tiles still binds one).
     static const uint32_t zeros[4] = {0, 0, 0, 0};
     auto upload_array = [&](const auto& v) { return v.empty() ? upload(zeros, sizeof zeros) : upload(v.data(), v.size() * 4); };
-    m.none = upload(zeros, sizeof zeros);
     for (int k = 0; k < 2; ++k) {
       m.tile_count[k] = static_cast<uint32_t>(ft.kind[k].tiles());
       m.tile_headers[k] = upload_array(ft.kind[k].headers);
       m.tile_indices[k] = upload_array(ft.kind[k].indices);
+      m.tile_values[k] = upload_array(ft.kind[k].values);
+      m.tile_mult[k] = upload_array(ft.kind[k].mult);
+      m.tile_set[k] = m.tiles->bind({m.tile_headers[k].get(), m.tile_indices[k].get(), m.tile_values[k].get(),
+                                     m.tile_mult[k].get(), m.coef_dp.get(), m.out.get()});
     }
-    m.values_h = upload_array(ft.values_h);
-    m.mult = upload_array(ft.mult);
-    m.values_f = upload_array(ft.values_f);
     m.tile_bytes = ft.bytes();
     m.tile_entries = ft.kind[0].entries + ft.kind[1].entries;
-    m.tile_set[0] = m.tiles->bind({m.tile_headers[0].get(), m.tile_indices[0].get(), m.values_h.get(), m.none.get(),
-                                   m.mult.get(), m.coef_dp.get(), m.out.get()});
-    m.tile_set[1] = m.tiles->bind({m.tile_headers[1].get(), m.tile_indices[1].get(), m.none.get(), m.values_f.get(),
-                                   m.none.get(), m.coef_dp.get(), m.out.get()});
     // Pixels in no tile (background only) keep indirect light 0.
     std::vector<float> zero_image(m.pixels * 4, 0.0f);
     m.out->upload(zero_image.data(), zero_image.size() * 4);
@@ -414,7 +453,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
     for (uint32_t k = 0; k < 2; ++k) {
       if (m.tile_count[k] == 0) continue;
       TilesPush tp{m.tile_count[k], static_cast<uint32_t>(m.pixels), m.width, 0};
-      cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.values_h.get(), m.values_f.get(), m.mult.get(),
+      cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.tile_values[k].get(), m.tile_mult[k].get(),
                 m.coef_dp.get()},
                {m.out.get()});
       m.tiles->dispatch(cb, m.tile_set[k], &tp, groups(m.tile_count[k]), {k});
