@@ -189,7 +189,8 @@ struct DirectPush {
   uint shadows;    // general shader: SHADOW_NONE or SHADOW_RAYS for the lights that cast shadows
   float eps;       // RayTracer's scene-scale offset
   uint surfaces;   // SURFACES_LOOKUP: the surfaces dispatched
-  uint pad1, pad2;
+  uint nodes;      // the shadow BVH's (src/gpu/bvh.h)
+  uint pad2;
 };
 struct FusedLight {
   GpuLight light;   // at unit radiance (scaled = 1); its type also fixed by the variant

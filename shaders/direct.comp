@@ -96,23 +96,21 @@ bool box_hit(vec3 lo, vec3 hi, vec3 org, vec3 inv_dir, float tmax) {
   return a <= b;
 }
 
-// Any hit with 0 < t < tmax (Moller-Trumbore); internal node i has children i + 1 and index.
+// Any hit with 0 < t < tmax (Moller-Trumbore), walking the nodes in their depth-first order
+// without a stack (src/gpu/bvh.h: a missed internal node skips to the node after its subtree).
+// Any hit will do, so the order does not matter, and a stack indexed per lane costs a CPU
+// device a scatter or gather a push or pop.
 bool occluded(vec3 org, vec3 dir, float tmax) {
   vec3 inv_dir = 1.0 / dir;
-  uint stack[64];
-  int sp = 0;
-  stack[sp++] = 0u;
-  while (sp > 0) {
-    uint id = stack[--sp];
+  for (uint id = 0u; id < pc.nodes;) {
     Node n = load_node(id);
-    if (!box_hit(n.lo, n.hi, org, inv_dir, tmax)) continue;
+    bool hit = box_hit(n.lo, n.hi, org, inv_dir, tmax);
     if (n.count == 0u) {
-      if (sp <= 62) {
-        stack[sp++] = n.index;
-        stack[sp++] = id + 1u;
-      }
+      id = hit ? id + 1u : n.index;
       continue;
     }
+    id += 1u;
+    if (!hit) continue;
     for (uint i = n.index; i < n.index + n.count; ++i) {
       Tri t = load_tri(i);
       vec3 pv = cross(dir, t.e2.xyz);

@@ -71,10 +71,10 @@ struct Builder {
                               [&](uint32_t t) { return bin_of(t) < split; });
     uint32_t nl = static_cast<uint32_t>(mid - (order.begin() + first));
     build(first, nl, depth + 1);
-    int right = build(first + nl, count - nl, depth + 1);
+    build(first + nl, count - nl, depth + 1);
     BvhNode& n = out.nodes[id];
     for (int k = 0; k < 3; ++k) n.lo[k] = bounds.lo[k], n.hi[k] = bounds.hi[k];
-    n.index = static_cast<uint32_t>(right);
+    n.index = static_cast<uint32_t>(out.nodes.size());  // past its subtree
     n.count = 0;
     return static_cast<int>(id);
   }

@@ -8,8 +8,10 @@
 
 namespace relight::gpu {
 
-// 32 bytes. Internal: count == 0, left child = this + 1, right child = `index`.
-// Leaf: triangles [index, index + count).
+// 32 bytes, in depth-first order (a node, its left subtree, its right subtree), so that shadow
+// rays walk it without a stack: internal (count == 0): on a box hit go on to this + 1 (the left
+// child), on a miss to `index`, the node after its subtree; leaf: triangles [index, index +
+// count), then this + 1 either way. The walk ends at the node count.
 struct BvhNode {
   float lo[3];
   uint32_t index;

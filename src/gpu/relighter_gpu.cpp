@@ -52,6 +52,7 @@ struct GpuRelighter::Impl {
   const Transfer& t;
   float eps;
   size_t views, gathers, pixels;  // views: the shaded view points (shading_points())
+  uint32_t bvh_nodes = 0;        // the shadow BVH's node count (DirectPush::nodes)
   ShadingRate rate;
   GpuTransfer transfer;
   bool texels = false;  // direct reads through texel buffers (set by make_direct)
@@ -237,7 +238,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   idx.reserve(scene.triangles.size() * 3);
   for (const Triangle& tri : scene.triangles) idx.insert(idx.end(), {tri.v[0], tri.v[1], tri.v[2]});
   Bvh bvh = build_bvh(scene.positions, idx);
-  if (bvh.depth > 60) throw Error("GPU: shadow BVH deeper than the traversal stack");
+  m.bvh_nodes = static_cast<uint32_t>(bvh.nodes.size());
   m.nodes = upload(bvh.nodes.data(), bvh.nodes.size() * sizeof(BvhNode));
   m.tris = upload(bvh.triangles.data(), bvh.triangles.size() * sizeof(BvhTriangle));
   m.lights = std::make_unique<Buffer>(ctx, kMaxLights * sizeof(GpuLight), true);
@@ -384,7 +385,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   } else if (nl > kCacheSlots) {
     // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
     m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
-    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, 0, 0};
+    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, m.bvh_nodes, 0};
     cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get()},
              {m.view_direct.get(), &m.transfer.d_buffer()});
     m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
@@ -526,7 +527,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       bool by_surface = false;
       for (const Term& f : fuse) by_surface |= f.visibility == SHADOW_SURFACE;
       DirectPush dp{static_cast<uint32_t>(m.views), 0, side, SHADOW_NONE, m.eps, static_cast<uint32_t>(m.surface_count),
-                    0, 0};
+                    m.bvh_nodes, 0};
       if (by_surface) {
         spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP;
         cmd.pass({m.surfaces.get(), views_buffer, m.fused.get()}, {m.surface_vis.get()});
