@@ -8,6 +8,7 @@
 #include "core/metrics.h"
 #include "core/rng.h"
 
+#include "gpu/bvh.h"
 #include "gpu/display_gpu.h"
 #include "gpu/relighter_gpu.h"
 #include "gpu/shadow_maps.h"
@@ -27,6 +28,88 @@ std::unique_ptr<gpu::Context> make_context(gpu::Loads loads = gpu::Loads::Auto) 
   o.validation = true;
   o.loads = loads;
   return std::make_unique<gpu::Context>(o);
+}
+
+// The shadow BVH's stackless order (bvh.h), walked on the host as direct.comp walks it: every
+// node once when every box is hit, every triangle in exactly one leaf, a subtree's boxes inside
+// its root's, and any-hit answers equal to testing every triangle.
+bool ray_hits(const gpu::BvhTriangle& t, Vec3 org, Vec3 dir, float tmax) {
+  const Vec3 v0(t.v0[0], t.v0[1], t.v0[2]), e1(t.e1[0], t.e1[1], t.e1[2]), e2(t.e2[0], t.e2[1], t.e2[2]);
+  const Vec3 pv = cross(dir, e2);
+  const float det = dot(e1, pv);
+  if (det == 0) return false;
+  const float inv = 1 / det;
+  const Vec3 tv = org - v0;
+  const float u = dot(tv, pv) * inv;
+  if (u < 0 || u > 1) return false;
+  const Vec3 qv = cross(tv, e1);
+  const float v = dot(dir, qv) * inv;
+  if (v < 0 || u + v > 1) return false;
+  const float th = dot(e2, qv) * inv;
+  return th > 0 && th < tmax;
+}
+bool box_hit(const gpu::BvhNode& n, Vec3 org, Vec3 dir, float tmax) {
+  float a = 0, b = tmax;
+  for (int k = 0; k < 3; ++k) {
+    const float inv = 1 / dir[k], t0 = (n.lo[k] - org[k]) * inv, t1 = (n.hi[k] - org[k]) * inv;
+    a = std::max(a, std::min(t0, t1)), b = std::min(b, std::max(t0, t1));
+  }
+  return a <= b;
+}
+TEST(ShadowBvh, WalksWithoutAStackInDepthFirstOrder) {
+  Rng rng(7, 3);
+  std::vector<Vec3> pos;
+  std::vector<uint32_t> idx;
+  for (uint32_t t = 0; t < 2000; ++t) {
+    const Vec3 c(rng.uniform() * 10, rng.uniform() * 10, rng.uniform() * 10);
+    for (int k = 0; k < 3; ++k) {
+      pos.push_back(c + Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 0.6f);
+      idx.push_back(static_cast<uint32_t>(pos.size() - 1));
+    }
+  }
+  const gpu::Bvh bvh = gpu::build_bvh(pos, idx);
+  const uint32_t n = static_cast<uint32_t>(bvh.nodes.size());
+  ASSERT_GT(n, 100u);
+  std::vector<int> tri_seen(bvh.triangles.size(), 0);
+  for (uint32_t id = 0; id < n; ++id) {
+    const gpu::BvhNode& node = bvh.nodes[id];
+    if (node.count > 0) {
+      for (uint32_t i = node.index; i < node.index + node.count; ++i) tri_seen.at(i)++;
+      continue;
+    }
+    ASSERT_GT(node.index, id + 2) << "an internal node's subtree holds both its children";
+    ASSERT_LE(node.index, n);
+    for (uint32_t d = id + 1; d < node.index; ++d)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_LE(node.lo[k], bvh.nodes[d].lo[k]);
+        EXPECT_GE(node.hi[k], bvh.nodes[d].hi[k]);
+      }
+  }
+  for (int c : tri_seen) ASSERT_EQ(c, 1);
+  int hits = 0;
+  for (int r = 0; r < 500; ++r) {
+    const Vec3 org(rng.uniform() * 12 - 1, rng.uniform() * 12 - 1, rng.uniform() * 12 - 1);
+    const Vec3 to(rng.uniform() * 12 - 1, rng.uniform() * 12 - 1, rng.uniform() * 12 - 1);
+    const float tmax = length(to - org);
+    const Vec3 dir = (to - org) / tmax;
+    bool walked = false;
+    for (uint32_t id = 0; id < n && !walked;) {
+      const gpu::BvhNode& node = bvh.nodes[id];
+      const bool hit = box_hit(node, org, dir, tmax);
+      if (node.count == 0) {
+        id = hit ? id + 1 : node.index;
+        continue;
+      }
+      id += 1;
+      for (uint32_t i = node.index; hit && i < node.index + node.count; ++i) walked = walked || ray_hits(bvh.triangles[i], org, dir, tmax);
+    }
+    bool brute = false;
+    for (const gpu::BvhTriangle& t : bvh.triangles) brute = brute || ray_hits(t, org, dir, tmax);
+    EXPECT_EQ(walked, brute) << "ray " << r;
+    hits += brute;
+  }
+  EXPECT_GT(hits, 50);
+  EXPECT_LT(hits, 450);
 }
 
 TEST(Vulkan, DeviceSelectionExplainsEveryDevice) {
