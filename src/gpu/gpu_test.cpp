@@ -205,7 +205,7 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   if (loads != gpu::Loads::Auto) {
     EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
   }
-  EXPECT_EQ(g.f_tiles(), g.texel_loads() && f_tiles);
+  if (!edit) EXPECT_EQ(g.f_tiles(), g.texel_loads() && f_tiles);
   if (g.f_tiles() && !edit) {
     const auto [scalar, rgb] = g.f_tile_kinds();
     EXPECT_GT(scene == "cornell_box.json" ? scalar : rgb, 0u);
@@ -291,6 +291,23 @@ TEST(GpuTransfer, MatchesCpuWithManyRowsAPixelAndRepeatedIndices) {
   const auto [tw, th] = gpu::GpuTransfer::f_tile_size();
   EXPECT_GT(scalar + rgb, uint32_t(24 / tw * (20 / th)));
   EXPECT_GT(rgb, 0u);
+}
+// A pixel with more rows than a tile has slots: F stays rows (and still matches).
+TEST(GpuTransfer, MatchesCpuWithMoreRowsAPixelThanATileHolds) {
+  std::pair<uint32_t, uint32_t> kinds{1, 1};
+  compare_stage(true, 64, gpu::Loads::Texels, true, "cornell_box.json", 24, 20, [&](Transfer& t) {
+    RowSet F;
+    bool done = false;
+    for (size_t r = 0; r < t.F.rows(); ++r) {
+      F.append(t.F, r);
+      if (done || t.F.info[r].channels != 1) continue;
+      for (int k = 0; k < 8; ++k) F.append(t.F, r);  // nine rows for this pixel
+      done = true;
+    }
+    ASSERT_TRUE(done);
+    t.F = std::move(F);
+  }, &kinds);
+  EXPECT_EQ(kinds, std::make_pair(0u, 0u));
 }
 
 // Full frames: GPU vs the CPU reference path on the same transfer file.
