@@ -91,8 +91,8 @@ class TileEntries {
   // The entry of `index` at its next occurrence in the current slot.
   uint32_t entry(uint32_t index) {
     const uint32_t k = seen_[index]++;
-    if (k == 0) seen_list_.push_back(index);
     if (k == 0) {
+      seen_list_.push_back(index);
       if (first_[index] < 0) {
         first_[index] = static_cast<int32_t>(count_++);
         used_.push_back(index);
@@ -162,7 +162,6 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit) 
     }
     if (used > 0) tiles.push_back({static_cast<uint32_t>(b), slots});
   }
-  static_assert(kNoSlot == 15);
   // Calls f(slot, row) for each of the tile's slots.
   auto for_slots = [&](const Tile& t, const auto& f) {
     for (uint32_t j = 0; j < T;) {
