@@ -205,10 +205,12 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   if (loads != gpu::Loads::Auto) {
     EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
   }
-  if (!edit) EXPECT_EQ(g.f_tiles(), g.texel_loads() && f_tiles);
-  if (g.f_tiles() && !edit) {
+  if (!edit) {  // (an edited transfer may not fit tiles, nor have both kinds)
+    EXPECT_EQ(g.f_tiles(), g.texel_loads() && f_tiles);
     const auto [scalar, rgb] = g.f_tile_kinds();
-    EXPECT_GT(scene == "cornell_box.json" ? scalar : rgb, 0u);
+    if (g.f_tiles()) {
+      EXPECT_GT(scene == "cornell_box.json" ? scalar : rgb, 0u);
+    }
   }
   std::vector<std::pair<std::string, double>> timings;
   std::vector<Vec3> got = g.indirect(D, multibounce, &timings);
