@@ -63,14 +63,14 @@ float spot_falloff(GpuLight l, vec3 light_to_point) {
 // sample_light(): wi, distance, L_i / pdf; valid when the radiance is positive.
 bool sample_light(GpuLight l, vec3 p, float u0, float u1, out vec3 wi, out float dist,
                   out vec3 radiance) {
-  const float kMinDist2 = 1e-16;
+  const float kMaxRadiance = 1e24;  // as on the CPU (src/scene/shading.cpp): no distance floor
   wi = vec3(0.0);
   dist = 0.0;
   radiance = vec3(0.0);
   if (l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
     vec3 d = l.position - p;
     float d2 = dot(d, d);
-    if (!(d2 > kMinDist2)) return false;
+    if (!(d2 > 0.0)) return false;
     dist = sqrt(d2);
     wi = d / dist;
     float att = l.type == LIGHT_SPOT ? spot_falloff(l, -wi) : 1.0;
@@ -84,7 +84,7 @@ bool sample_light(GpuLight l, vec3 p, float u0, float u1, out vec3 wi, out float
     vec3 q = l.position + l.rect_u * (u0 - 0.5) + l.rect_v * (u1 - 0.5);
     vec3 d = q - p;
     float d2 = dot(d, d);
-    if (!(d2 > kMinDist2)) return false;
+    if (!(d2 > 0.0)) return false;
     dist = sqrt(d2);
     wi = d / dist;
     float cos_l = -dot(wi, l.direction);
@@ -92,7 +92,11 @@ bool sample_light(GpuLight l, vec3 p, float u0, float u1, out vec3 wi, out float
     float area = length(cross(l.rect_u, l.rect_v));
     radiance = l.scaled * (cos_l * area / d2);
   }
-  return max_component(radiance) > 0.0;
+  if (!(max_component(radiance) > 0.0 && max_component(radiance) <= kMaxRadiance)) {
+    radiance = vec3(0.0);
+    return false;
+  }
+  return true;
 }
 
 uint hash32(uint x) {

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <string>
 
+#include "scene/scene.h"
+
 namespace relight::test {
 
 // A fresh directory under the build tree's temp area, removed at the end of the test.
@@ -32,5 +34,20 @@ class TempDir {
 };
 
 inline std::string source_dir() { return RELIGHT_SOURCE_DIR; }
+
+// The same scene `k` times the size, lit the same: geometry, camera and lights scaled about the
+// origin, point and spot intensities by k^2 (radiance falls off as 1 / r^2; a rect light's
+// radiance and a sun's irradiance do not change).
+inline Scene scaled(Scene s, float k) {
+  for (Vec3& p : s.positions) p = p * k;
+  s.bounds_min = s.bounds_min * k, s.bounds_max = s.bounds_max * k;
+  s.total_area *= double(k) * k;
+  s.camera.position = s.camera.position * k;
+  for (Light& l : s.lights) {
+    l.position = l.position * k, l.rect_u = l.rect_u * k, l.rect_v = l.rect_v * k;
+    if (l.type == Light::Type::Point || l.type == Light::Type::Spot) l.intensity *= k * k;
+  }
+  return s;
+}
 
 }  // namespace relight::test

@@ -319,8 +319,8 @@ struct FrameCase {
   Transfer t;
 };
 
-FrameCase frame_case(const std::string& scene_file, int w, int h) {
-  FrameCase fc{load_scene(scene_file, {w, h, 0}), nullptr, {}};
+FrameCase frame_case(const std::string& scene_file, int w, int h, float scale = 1) {
+  FrameCase fc{test::scaled(load_scene(scene_file, {w, h, 0}), scale), nullptr, {}};
   fc.rt = std::make_unique<RayTracer>(fc.scene);
   PrecomputeSettings ps;
   ps.gather_count = 1000;
@@ -351,11 +351,12 @@ double differing_pixels(const Image& a, const Image& b, double tol) {
 // directional light, so every light type is covered).
 void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTechnique technique,
                     bool enable_all = false, gpu::Loads loads = gpu::Loads::Auto,
-                    const std::function<void(Scene&)>& edit = {}, ShadingRate rate = ShadingRate::Sample) {
+                    const std::function<void(Scene&)>& edit = {}, ShadingRate rate = ShadingRate::Sample,
+                    float scale = 1) {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps: " << ctx->raster_note();
-  FrameCase fc = frame_case(scene_file, w, h);
+  FrameCase fc = frame_case(scene_file, w, h, scale);
   if (enable_all)
     for (Light& l : fc.scene.lights) l.enabled = true;
   if (edit) edit(fc.scene);
@@ -411,6 +412,17 @@ TEST(GpuRelighter, MatchesCpuOnTheGlossyScene) {
 
 TEST(GpuRelighter, MatchesCpuWithARectLightAndMovedLights) {
   compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 32, 32, gpu::ShadowTechnique::Rays);
+}
+
+// Scenes far smaller and larger than a room (the moved-lights Cornell box, rect light included,
+// at 5.6 nm and at 5600 km): rays and maps as at 1:1.
+TEST(GpuRelighter, MatchesCpuAtAnySceneScale) {
+  for (float k : {1e-8f, 1e7f})
+    for (gpu::ShadowTechnique t : {gpu::ShadowTechnique::Rays, gpu::ShadowTechnique::Maps}) {
+      SCOPED_TRACE("scale " + std::to_string(k));
+      compare_frames(test::source_dir() + "/bench/scenes/cornell_moved.json", 24, 24, t, false, gpu::Loads::Auto, {},
+                     ShadingRate::Sample, k);
+    }
 }
 
 // The direct pass through storage buffers and through texel buffers (one of them is what

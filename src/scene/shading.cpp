@@ -151,14 +151,16 @@ float spot_falloff(const Light& l, const Vec3& light_to_point) {
 
 LightSample sample_light(const Light& l, const Vec3& p, float u0, float u1) {
   LightSample s;
-  // Lights closer than this to the point contribute nothing rather than an infinity.
-  constexpr float kMinDist2 = 1e-16f;
+  // A light so close to the point that its radiance there would leave the range frames are
+  // computed in contributes nothing rather than an infinity. A bound on the radiance, not on the
+  // distance, so that it holds at any scene scale (a 56 nm box as a 560,000 km one).
+  constexpr float kMaxRadiance = 1e24f;
   switch (l.type) {
     case Light::Type::Point:
     case Light::Type::Spot: {
       Vec3 d = l.position - p;
       float d2 = length2(d);
-      if (!(d2 > kMinDist2)) return s;
+      if (!(d2 > 0)) return s;
       s.distance = std::sqrt(d2);
       s.wi = d / s.distance;
       float att = l.type == Light::Type::Spot ? spot_falloff(l, -s.wi) : 1.0f;
@@ -175,7 +177,7 @@ LightSample sample_light(const Light& l, const Vec3& p, float u0, float u1) {
       Vec3 q = l.position + l.rect_u * (u0 - 0.5f) + l.rect_v * (u1 - 0.5f);
       Vec3 d = q - p;
       float d2 = length2(d);
-      if (!(d2 > kMinDist2)) return s;
+      if (!(d2 > 0)) return s;
       s.distance = std::sqrt(d2);
       s.wi = d / s.distance;
       float cos_l = -dot(s.wi, l.direction);
@@ -185,7 +187,8 @@ LightSample sample_light(const Light& l, const Vec3& p, float u0, float u1) {
       break;
     }
   }
-  s.valid = max_component(s.radiance) > 0;
+  s.valid = max_component(s.radiance) > 0 && max_component(s.radiance) <= kMaxRadiance;
+  if (!s.valid) s.radiance = Vec3(0);
   return s;
 }
 

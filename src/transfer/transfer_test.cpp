@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "core/metrics.h"
 #include "core/rng.h"
 #include "transfer/half.h"
 #include "transfer/haar.h"
@@ -285,6 +286,27 @@ TEST(CpuRelight, FiniteForExtremeAndDegenerateLights) {
   Image img = relight.render(lights, {}, &st);
   for (float v : img.data) ASSERT_TRUE(std::isfinite(v));
   for (int i = 0; i < 16 * 16; ++i) EXPECT_GE(img.data[i * img.nc() + 7], 0.0f);  // clamped
+}
+
+// Direct light does not depend on the scene's scale: the Cornell box (0.56 m) at 56 nm and at
+// 5600 km gives the same direct light (no absolute distance threshold in the light samples).
+TEST(CpuRelight, DirectLightIsTheSameAtAnySceneScale) {
+  auto direct = [](float k) {
+    Scene s = test::scaled(cornell(16, 16), k);
+    RayTracer rt(s);
+    PrecomputeSettings ps;
+    ps.gather_count = 64;
+    ps.paths = 2;
+    ps.gather_paths = 2;
+    Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+    return CpuRelighter(rt, t).render(s.lights, {});
+  };
+  const Image one = direct(1);
+  for (float k : {1e-7f, 1e7f}) {
+    const Image other = direct(k);
+    const double rel = compare_images(other, one, {"direct.R", "direct.G", "direct.B"}).rel_rmse;
+    EXPECT_LT(rel, 1e-4) << "scale " << k;
+  }
 }
 
 }  // namespace
