@@ -672,6 +672,37 @@ TEST(ShadowMaps, SurfacesShareLookupsWhereTheMapsTexelsSpanThem) {
 // A triangle with every shaded point on one side of its plane can shadow none of them from a
 // light on that side: occluder_sides says which side (a room's floor and ceiling), and 0 where
 // points lie on both sides, on the plane only, or the triangle is degenerate.
+// A cube map's faces a triangle may cover: every face whose frustum holds a point of the
+// triangle is among them (so leaving the triangle out of the others' draws changes no depth),
+// and a small triangle is drawn into little more than one face.
+TEST(ShadowMaps, CubeFacesHoldEveryFaceATriangleReaches) {
+  Rng rng(11, 5);
+  auto u = [&] { return rng.uniform() * 2 - 1; };
+  double faces_small = 0;
+  int small = 0;
+  for (int t = 0; t < 3000; ++t) {
+    const Vec3 eye(u(), u(), u());
+    const float size = t % 3 == 0 ? 4.0f : t % 3 == 1 ? 0.5f : 0.02f;  // spanning faces .. tiny
+    const Vec3 c(u() * 2, u() * 2, u() * 2);
+    const Vec3 a = c + Vec3(u(), u(), u()) * size, b = c + Vec3(u(), u(), u()) * size,
+               d = c + Vec3(u(), u(), u()) * size;
+    const uint32_t mask = gpu::cube_faces(eye, a, b, d);
+    for (int s = 0; s < 400; ++s) {
+      float x = rng.uniform(), y = rng.uniform();
+      if (x + y > 1) x = 1 - x, y = 1 - y;
+      const Vec3 p = a + (b - a) * x + (d - a) * y - eye;
+      for (int axis = 0; axis < 3; ++axis)
+        for (int f = 0; f < 2; ++f) {
+          const float m = (f == 0 ? 1.0f : -1.0f) * p[axis];
+          const bool reaches = m > 0 && m >= std::fabs(p[(axis + 1) % 3]) && m >= std::fabs(p[(axis + 2) % 3]);
+          ASSERT_TRUE(!reaches || (mask >> (2 * axis + f) & 1u)) << "triangle " << t << " reaches face " << 2 * axis + f;
+        }
+    }
+    if (size < 0.1f) faces_small += __builtin_popcount(mask), ++small;
+  }
+  EXPECT_LT(faces_small / small, 1.3);
+}
+
 TEST(ShadowMaps, OccluderSidesFindTrianglesThatShadowNoShadedPoint) {
   const std::vector<Vec3> positions = {
       {0, 0, 0}, {0, 0, 1}, {1, 0, 0},        // floor, normal +y (points above it)

@@ -216,10 +216,12 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
   for (const auto& [plane, t] : one_sided) one_sided_.push_back(plane), order.push_back(t);
   std::vector<float> corners;
   corners.reserve(indices.size() * 4);
+  corners_host_.reserve(indices.size());
   for (uint32_t t : order)
     for (int k = 0; k < 3; ++k) {
       const Vec3& p = positions[indices[3 * t + k]];
       corners.insert(corners.end(), {p.x, p.y, p.z, 1.0f});
+      corners_host_.push_back(p);
     }
   corner_count_ = static_cast<uint32_t>(corners.size() / 4);
   corners_ = std::make_unique<Buffer>(ctx, corners.size() * 4, false);
@@ -324,6 +326,38 @@ ShadowRaster::~ShadowRaster() {
   if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
 }
 
+uint32_t cube_faces(Vec3 eye, Vec3 a, Vec3 b, Vec3 c) {
+  const Vec3 d[3] = {a - eye, b - eye, c - eye};
+  // Most triangles lie inside one face's frustum (a convex cone), clear of its planes.
+  auto inside = [](const Vec3& p) -> int {
+    const Vec3 q(std::fabs(p.x), std::fabs(p.y), std::fabs(p.z));
+    const int axis = q.x >= q.y && q.x >= q.z ? 0 : q.y >= q.z ? 1 : 2;
+    const float others = std::max(q[(axis + 1) % 3], q[(axis + 2) % 3]);
+    if (!(q[axis] - others > 1e-4f * (q.x + q.y + q.z))) return -1;
+    return 2 * axis + (p[axis] >= 0 ? 0 : 1);
+  };
+  const int f0 = inside(d[0]);
+  if (f0 >= 0 && inside(d[1]) == f0 && inside(d[2]) == f0) return 1u << f0;
+  uint32_t faces = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    for (int f = 0; f < 2; ++f) {
+      const float s = f == 0 ? 1.0f : -1.0f;
+      // Face (axis, s) sees s d[axis] >= |d[u]|, |d[v]|: outside where every corner is beyond
+      // one plane (the four sides, or behind the eye), by more than the margin.
+      bool out[5] = {true, true, true, true, true};
+      for (const Vec3& p : d) {
+        const float m = s * p[axis], e = 1e-4f * (std::fabs(p[axis]) + std::fabs(p[u]) + std::fabs(p[v]));
+        out[0] = out[0] && m - p[u] < -e, out[1] = out[1] && m + p[u] < -e;
+        out[2] = out[2] && m - p[v] < -e, out[3] = out[3] && m + p[v] < -e;
+        out[4] = out[4] && m < -e;
+      }
+      if (!(out[0] || out[1] || out[2] || out[3] || out[4])) faces |= 1u << (2 * axis + f);
+    }
+  }
+  return faces;
+}
+
 size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first,
                             const GpuLight& light) const {
   target.to_attachment(cmd);
@@ -369,9 +403,38 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   if (runs.size() > kMaxRuns) runs = {{always_, always_ + static_cast<uint32_t>(one_sided_.size())}};
   if (always_ > 0) runs.insert(runs.begin(), {0u, always_});
   size_t drawn = 0;
-  for (const auto& [first, end] : runs) {
-    vkCmdDraw(cmd, 3 * (end - first), target.layers(), 3 * first, 0);
-    drawn += end - first;
+  for (const auto& [first, end] : runs) drawn += end - first;
+  const uint32_t slot = view_first / RELIGHT_MAX_VIEWS_PER_SLOT;
+  if (target.layers() == 6 && !directional && slot < RELIGHT_CACHE_SLOTS) {
+    // A cube (add_cube's faces around the light): each triangle into the faces it may cover,
+    // not into all six (a triangle is drawn into ~1.2 of them; the others would clip it whole).
+    std::vector<uint32_t> face[6];
+    for (auto& f : face) f.reserve(3 * drawn / 4);
+    for (const auto& [first, end] : runs)
+      for (uint32_t t = first; t < end; ++t) {
+        const uint32_t faces = cube_faces(pos, corners_host_[3 * t], corners_host_[3 * t + 1], corners_host_[3 * t + 2]);
+        for (int f = 0; f < 6; ++f)
+          if (faces >> f & 1u) face[f].insert(face[f].end(), {3 * t, 3 * t + 1, 3 * t + 2});
+      }
+    size_t total = 0;
+    for (const auto& f : face) total += f.size();
+    std::unique_ptr<Buffer>& buffer = face_indices_[slot];
+    if (!buffer || buffer->size() < std::max<size_t>(total, 1) * 4)
+      buffer = std::make_unique<Buffer>(ctx_, std::max<size_t>(total, 1024) * 4 * 5 / 4, true);
+    size_t offset = 0;
+    for (const auto& f : face) {
+      if (!f.empty()) buffer->upload(f.data(), f.size() * 4, offset * 4);
+      offset += f.size();
+    }
+    vkCmdBindIndexBuffer(cmd, buffer->handle(), 0, VK_INDEX_TYPE_UINT32);
+    offset = 0;
+    for (uint32_t f = 0; f < 6; ++f) {
+      // gl_InstanceIndex = f: face f's view (shadow.vert).
+      if (!face[f].empty()) vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(offset), 0, f);
+      offset += face[f].size();
+    }
+  } else {
+    for (const auto& [first, end] : runs) vkCmdDraw(cmd, 3 * (end - first), target.layers(), 3 * first, 0);
   }
   ctx_.end_rendering()(cmd);
   target.to_shader_read(cmd);

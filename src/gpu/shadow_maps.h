@@ -73,6 +73,12 @@ bool share_surface_lookups(const ShadowPlan& plan, const GpuLight& light, const 
 std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std::vector<uint32_t>& indices,
                                    const std::vector<Vec3>& shaded, float tol);
 
+// The faces of a cube map around `eye` (bit f: add_cube's face f, +X -X +Y -Y +Z -Z) that the
+// triangle (a, b, c) may cover: conservative (a face is left out only where the triangle lies
+// wholly outside one of its frustum's planes, with a margin for rounding), so leaving the
+// triangle out of the other faces' draws changes no depth.
+uint32_t cube_faces(Vec3 eye, Vec3 a, Vec3 b, Vec3 c);
+
 class ShadowRaster {
  public:
   // The scene's triangles (corners uploaded once, device-local) and the points whose shadows the
@@ -94,6 +100,11 @@ class ShadowRaster {
   const Context& ctx_;
   std::unique_ptr<Buffer> corners_, views_;
   uint32_t corner_count_ = 0;
+  // The corners as uploaded, for cube_faces(); per cache slot, the corner indices of the
+  // triangles each face of its cube draws (host-visible, grown on demand: a frame's draws are
+  // recorded and waited for before the next frame's).
+  std::vector<Vec3> corners_host_;
+  mutable std::unique_ptr<Buffer> face_indices_[RELIGHT_CACHE_SLOTS];
   // Triangles [0, always_) may shadow a shaded point from anywhere; each one after them has
   // every shaded point on one side (side_ +-1, plane n.x = d): it is drawn only for a light
   // strictly on the other side. Sorted by plane, so the triangles of one wall are one run.
