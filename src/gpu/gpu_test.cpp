@@ -703,6 +703,42 @@ TEST(ShadowMaps, CubeFacesHoldEveryFaceATriangleReaches) {
   EXPECT_LT(faces_small / small, 1.3);
 }
 
+// The same for a single view, perspective and orthographic: a triangle with a point in the view
+// is kept, and some that have none are left out.
+TEST(ShadowMaps, SingleViewsKeepEveryTriangleThatReachesThem) {
+  Rng rng(13, 2);
+  auto u = [&] { return rng.uniform() * 2 - 1; };
+  int culled = 0;
+  for (int t = 0; t < 3000; ++t) {
+    gpu::ShadowView v;
+    std::memset(&v, 0, sizeof v);
+    const Vec3 fwd = normalize(Vec3(u(), u(), u()) + Vec3(0, 0, 1e-3f));
+    const Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+    const Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
+    const bool ortho = t % 2 == 1;
+    const float scale = ortho ? 1.0f : 1.0f / (0.2f + rng.uniform());  // 1 / tan(half field)
+    auto put = [](float* dst, Vec3 x) { dst[0] = x.x, dst[1] = x.y, dst[2] = x.z; };
+    const Vec3 eye(u(), u(), u());
+    put(v.eye, eye), put(v.forward, fwd), put(v.right, right * scale), put(v.up, up * scale);
+    v.half_size = ortho ? 0.2f + rng.uniform() : 0.0f;
+    const float size = t % 3 == 0 ? 4.0f : t % 3 == 1 ? 0.5f : 0.02f;
+    const Vec3 c(u() * 2, u() * 2, u() * 2);
+    const Vec3 a = c + Vec3(u(), u(), u()) * size, b = c + Vec3(u(), u(), u()) * size,
+               d = c + Vec3(u(), u(), u()) * size;
+    const bool kept = gpu::view_may_cover(v, a, b, d);
+    culled += !kept;
+    for (int s = 0; s < 400 && !kept; ++s) {
+      float x = rng.uniform(), y = rng.uniform();
+      if (x + y > 1) x = 1 - x, y = 1 - y;
+      const Vec3 q = a + (b - a) * x + (d - a) * y - eye;
+      const float qx = dot(q, right * scale), qy = dot(q, up * scale), qz = dot(q, fwd);
+      const float w = ortho ? v.half_size : qz;
+      ASSERT_FALSE(std::fabs(qx) <= w && std::fabs(qy) <= w && (ortho || qz >= 0)) << "triangle " << t;
+    }
+  }
+  EXPECT_GT(culled, 300);
+}
+
 TEST(ShadowMaps, OccluderSidesFindTrianglesThatShadowNoShadedPoint) {
   const std::vector<Vec3> positions = {
       {0, 0, 0}, {0, 0, 1}, {1, 0, 0},        // floor, normal +y (points above it)

@@ -461,7 +461,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
         slot.visibility = SHADOW_SURFACE;
       m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
                                sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
-      m.shadow_triangles += m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light);
+      m.shadow_triangles += m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light, plan.views);
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");

@@ -358,8 +358,25 @@ uint32_t cube_faces(Vec3 eye, Vec3 a, Vec3 b, Vec3 c) {
   return faces;
 }
 
+bool view_may_cover(const ShadowView& v, Vec3 a, Vec3 b, Vec3 c) {
+  const Vec3 eye = get3(v.eye), fwd = get3(v.forward), right = get3(v.right), up = get3(v.up);
+  // The view sees |x|, |y| <= z (perspective: right and up divided by the half-field's tangent)
+  // or <= half_size (orthographic), z >= 0.
+  bool out[5] = {true, true, true, true, true};
+  for (const Vec3& p : {a, b, c}) {
+    const Vec3 d = p - eye;
+    const float x = dot(d, right), y = dot(d, up), z = dot(d, fwd);
+    const float w = v.half_size > 0 ? v.half_size : z;
+    const float e = 1e-4f * (std::fabs(x) + std::fabs(y) + std::fabs(w));
+    out[0] = out[0] && x > w + e, out[1] = out[1] && x < -w - e;
+    out[2] = out[2] && y > w + e, out[3] = out[3] && y < -w - e;
+    out[4] = out[4] && v.half_size <= 0 && z < -e;
+  }
+  return !(out[0] || out[1] || out[2] || out[3] || out[4]);
+}
+
 size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first,
-                            const GpuLight& light) const {
+                            const GpuLight& light, const std::vector<ShadowView>& views) const {
   target.to_attachment(cmd);
   VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
   depth.imageView = target.view();
@@ -405,14 +422,17 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   size_t drawn = 0;
   for (const auto& [first, end] : runs) drawn += end - first;
   const uint32_t slot = view_first / RELIGHT_MAX_VIEWS_PER_SLOT;
-  if (target.layers() == 6 && !directional && slot < RELIGHT_CACHE_SLOTS) {
-    // A cube (add_cube's faces around the light): each triangle into the faces it may cover,
-    // not into all six (a triangle is drawn into ~1.2 of them; the others would clip it whole).
+  const bool cube = target.layers() == 6 && !directional;
+  if ((cube || target.layers() == 1) && views.size() == target.layers() && slot < RELIGHT_CACHE_SLOTS) {
+    // Each triangle only into the layers it may cover: of a cube (add_cube's faces around the
+    // light) ~1.2 of six; of a single view, none where it lies outside (the rasterizer would
+    // clip it whole either way).
     std::vector<uint32_t> face[6];
-    for (auto& f : face) f.reserve(3 * drawn / 4);
+    for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * drawn);
     for (const auto& [first, end] : runs)
       for (uint32_t t = first; t < end; ++t) {
-        const uint32_t faces = cube_faces(pos, corners_host_[3 * t], corners_host_[3 * t + 1], corners_host_[3 * t + 2]);
+        const Vec3 &a = corners_host_[3 * t], &b = corners_host_[3 * t + 1], &c = corners_host_[3 * t + 2];
+        const uint32_t faces = cube ? cube_faces(pos, a, b, c) : view_may_cover(views[0], a, b, c) ? 1u : 0u;
         for (int f = 0; f < 6; ++f)
           if (faces >> f & 1u) face[f].insert(face[f].end(), {3 * t, 3 * t + 1, 3 * t + 2});
       }

@@ -78,6 +78,10 @@ std::vector<int8_t> occluder_sides(const std::vector<Vec3>& positions, const std
 // wholly outside one of its frustum's planes, with a margin for rounding), so leaving the
 // triangle out of the other faces' draws changes no depth.
 uint32_t cube_faces(Vec3 eye, Vec3 a, Vec3 b, Vec3 c);
+// Whether the triangle (a, b, c) may cover some of a single view (a narrow spot's perspective
+// view or a sun's orthographic one, as plan_shadow_views makes them): false only where it lies
+// wholly beyond one side of the view or behind its eye, with a margin for rounding.
+bool view_may_cover(const ShadowView& v, Vec3 a, Vec3 b, Vec3 c);
 
 class ShadowRaster {
  public:
@@ -91,10 +95,12 @@ class ShadowRaster {
   ShadowRaster& operator=(const ShadowRaster&) = delete;
   // Every ShadowView of every slot (RELIGHT_CACHE_SLOTS x RELIGHT_MAX_VIEWS_PER_SLOT), host-visible.
   Buffer& views() { return *views_; }
-  // Renders all layers of `target` through views [view_first, view_first + target.layers()),
-  // the triangles that can shadow a shaded point from `light` (as uploaded), leaving it ready
-  // for compute-shader reads. Returns the triangles drawn.
-  size_t record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first, const GpuLight& light) const;
+  // Renders all layers of `target` through views [view_first, view_first + target.layers()) (as
+  // uploaded: `views`, the light's plan), the triangles that can shadow a shaded point from
+  // `light` (as uploaded), each only into the layers it may cover, leaving it ready for
+  // compute-shader reads. Returns the triangles that can shadow a shaded point from the light.
+  size_t record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first, const GpuLight& light,
+                const std::vector<ShadowView>& views) const;
 
  private:
   const Context& ctx_;
