@@ -83,8 +83,8 @@ struct RowsPush {
 #define TILE_SPEC_RGB 0       // specialization: 0 scalar tiles, 1 RGB tiles
 struct TilesPush {
   uint tiles;
-  uint pixels;
   uint width;  // the image's, in pixels
+  uint pad0;
   uint pad1;
 };
 

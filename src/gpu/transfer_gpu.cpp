@@ -451,7 +451,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
   if (m.tiles) {
     for (uint32_t k = 0; k < 2; ++k) {
       if (m.tile_count[k] == 0) continue;
-      TilesPush tp{m.tile_count[k], static_cast<uint32_t>(m.pixels), m.width, 0};
+      TilesPush tp{m.tile_count[k], m.width, 0, 0};
       cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.tile_values[k].get(), m.tile_mult[k].get(),
                 m.coef_dp.get()},
                {m.out.get()});
