@@ -157,6 +157,9 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   // threads share these cores): the bound of a kernel that only reads, on the CPU path and on a
   // CPU device.
   const double host_read = host_read_bandwidth(size_t(256) << 20, 9);
+  // The CPU path: the reference for the GPU's last frame and the path `--device cpu` times.
+  RayTracer rt(scene);
+  CpuRelighter cpu(rt, t);
   if (o.gpu) {
     gpu::ContextOptions co;
     co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
@@ -221,8 +224,6 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                   "   the end-to-end frame time is measured on the host)\n");
     {
       // Run time against error: the last frame against the CPU path's (Embree's shadow rays).
-      RayTracer rt(scene);
-      CpuRelighter cpu(rt, t);
       RelightOptions ro;
       ro.shading_rate = rate;
       const Image ref = cpu.render(lights, ro);
@@ -276,8 +277,6 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     for (const auto& [name, v] : stages) out["gpu_stages"][name] = median(v);
   }
   if (o.cpu) {
-    RayTracer rt(scene);
-    CpuRelighter cpu(rt, t);
     RelightOptions ro;
     ro.shading_rate = rate;
     out["view_points"] = cpu.view_points(rate);

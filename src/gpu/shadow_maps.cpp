@@ -223,7 +223,6 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
       corners.insert(corners.end(), {p.x, p.y, p.z, 1.0f});
       corners_host_.push_back(p);
     }
-  corner_count_ = static_cast<uint32_t>(corners.size() / 4);
   corners_ = std::make_unique<Buffer>(ctx, corners.size() * 4, false);
   corners_->upload(corners.data(), corners.size() * 4);
   views_ = std::make_unique<Buffer>(ctx, sizeof(ShadowView) * RELIGHT_CACHE_SLOTS * RELIGHT_MAX_VIEWS_PER_SLOT, true);
@@ -423,19 +422,32 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   for (const auto& [first, end] : runs) drawn += end - first;
   const uint32_t slot = view_first / RELIGHT_MAX_VIEWS_PER_SLOT;
   const bool cube = target.layers() == 6 && !directional;
-  if ((cube || target.layers() == 1) && views.size() == target.layers() && slot < RELIGHT_CACHE_SLOTS) {
-    // Each triangle only into the layers it may cover: of a cube (add_cube's faces around the
-    // light) ~1.2 of six; of a single view, none where it lies outside (the rasterizer would
-    // clip it whole either way).
-    std::vector<uint32_t> face[6];
-    for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * drawn);
+  // Each triangle only into the layers it may cover: of a cube (add_cube's faces around the
+  // light) ~1.2 of six; of a single view, none where it lies outside (the rasterizer would clip
+  // it whole either way).
+  const bool per_layer =
+      (cube || target.layers() == 1) && views.size() == target.layers() && slot < RELIGHT_CACHE_SLOTS;
+  std::vector<uint8_t> layers;  // per triangle of the runs, in order: a bit per layer
+  size_t kept = drawn;
+  if (per_layer) {
+    layers.reserve(drawn);
+    kept = 0;
     for (const auto& [first, end] : runs)
       for (uint32_t t = first; t < end; ++t) {
         const Vec3 &a = corners_host_[3 * t], &b = corners_host_[3 * t + 1], &c = corners_host_[3 * t + 2];
-        const uint32_t faces = cube ? cube_faces(pos, a, b, c) : view_may_cover(views[0], a, b, c) ? 1u : 0u;
-        for (int f = 0; f < 6; ++f)
-          if (faces >> f & 1u) face[f].insert(face[f].end(), {3 * t, 3 * t + 1, 3 * t + 2});
+        layers.push_back(static_cast<uint8_t>(cube ? cube_faces(pos, a, b, c) : view_may_cover(views[0], a, b, c)));
+        kept += layers.back() != 0;
       }
+  }
+  // (A single view that sees every triangle keeps the plain draws: no index list to upload.)
+  if (per_layer && (cube || kept < drawn)) {
+    std::vector<uint32_t> face[6];
+    for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * kept);
+    size_t i = 0;
+    for (const auto& [first, end] : runs)
+      for (uint32_t t = first; t < end; ++t, ++i)
+        for (int f = 0; f < 6; ++f)
+          if (layers[i] >> f & 1u) face[f].insert(face[f].end(), {3 * t, 3 * t + 1, 3 * t + 2});
     size_t total = 0;
     for (const auto& f : face) total += f.size();
     std::unique_ptr<Buffer>& buffer = face_indices_[slot];

@@ -105,10 +105,9 @@ class ShadowRaster {
  private:
   const Context& ctx_;
   std::unique_ptr<Buffer> corners_, views_;
-  uint32_t corner_count_ = 0;
-  // The corners as uploaded, for cube_faces(); per cache slot, the corner indices of the
-  // triangles each face of its cube draws (host-visible, grown on demand: a frame's draws are
-  // recorded and waited for before the next frame's).
+  // The corners as uploaded, for cube_faces() and view_may_cover(); per cache slot, the corner
+  // indices of the triangles each of its layers draws (host-visible, grown on demand: a frame's
+  // draws are recorded and waited for before the next frame's).
   std::vector<Vec3> corners_host_;
   mutable std::unique_ptr<Buffer> face_indices_[RELIGHT_CACHE_SLOTS];
   // Triangles [0, always_) may shadow a shaded point from anywhere; each one after them has
