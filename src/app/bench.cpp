@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "core/fileio.h"
 #include "core/metrics.h"
@@ -32,6 +33,29 @@ double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
+}
+
+// The processor the figures came from, as Linux names it ("AMD EPYC (family 25, model 1, 2445
+// MHz)"): "AMD EPYC" alone names several generations, and llvmpipe's run time differs twofold
+// between two of them on the same benchmark. Empty where /proc/cpuinfo says nothing.
+std::string host_cpu() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line, name, family, model, mhz;
+  auto value = [&](const char* key, std::string& v) {
+    if (!v.empty() || line.rfind(key, 0) != 0) return;
+    const size_t colon = line.find(':');
+    if (colon != std::string::npos && colon + 2 <= line.size()) v = line.substr(colon + 2);
+  };
+  while (std::getline(in, line)) {
+    value("model name", name), value("cpu family", family), value("model\t", model), value("cpu MHz", mhz);
+    if (line.empty() && !name.empty()) break;  // the first processor's block
+  }
+  if (name.empty()) return "";
+  std::string extra;
+  if (!family.empty()) extra += "family " + family;
+  if (!model.empty()) extra += (extra.empty() ? "" : ", ") + std::string("model ") + model;
+  if (!mhz.empty()) extra += (extra.empty() ? "" : ", ") + mhz.substr(0, mhz.find('.')) + " MHz";
+  return extra.empty() ? name : name + " (" + extra + ")";
 }
 
 // `count` lights: the scene's, then point lights added around the scene centre; frame f moves
@@ -153,6 +177,10 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                         {"view_spp", t.view.spp}, {"gather", t.gather.samples.size()}, {"f_rows", t.F.rows()},
                         {"f_coefficients", t.F.coefficients()}, {"m_coefficients", t.M.coefficients()},
                         {"lights", o.lights}, {"moving", moving}, {"shading_rate", shading_rate_name(rate)}};
+  const std::string cpu_name = host_cpu();
+  const unsigned cores = std::thread::hardware_concurrency();
+  std::printf("host: %s, %u hardware threads\n", cpu_name.empty() ? "processor not named" : cpu_name.c_str(), cores);
+  out["host_cpu"] = cpu_name, out["host_threads"] = cores;
   // The host's read-only streaming rate, before any Vulkan device is made (on a CPU device its
   // threads share these cores): the bound of a kernel that only reads, on the CPU path and on a
   // CPU device.
