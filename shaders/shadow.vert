@@ -1,11 +1,12 @@
 #version 450
-// Shadow maps: every triangle corner into every layer of a light slot's depth array, one
-// instance per layer (gl_Layer from the vertex shader), through that layer's ShadowView; the
-// depth stored is shadow_common.glsl's (no fragment shader: depth only).
+// Shadow maps: triangle corners into one layer of a light slot's depth array (each layer is
+// its own rendering), through that layer's ShadowView, the draw's instance (firstInstance =
+// the layer); the depth stored is shadow_common.glsl's (no fragment shader: depth only).
+// (Not gl_Layer from the vertex shader into every layer at once: it needs shaderOutputLayer,
+// and lavapipe at 128-bit vectors, a CPU without AVX2, corrupts its heap with it.)
 // Corners come in as a vertex attribute and the views as a uniform block: CPU devices fetch
 // both across SIMD lanes (they load storage buffers lane by lane).
 #extension GL_GOOGLE_include_directive : require
-#extension GL_ARB_shader_viewport_layer_array : require
 #include "common.h"
 
 layout(location = SHADOW_BIND_CORNERS) in vec4 corner;
@@ -25,5 +26,4 @@ void main() {
     gl_Position = vec4(x / v.half_size, y / v.half_size, shadow_clip_z(v, z), 1.0);
   else
     gl_Position = vec4(x, y, shadow_clip_z(v, z), z);  // clipped at the near and far planes
-  gl_Layer = int(v.layer);
 }

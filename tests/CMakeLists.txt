@@ -25,6 +25,12 @@ relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)
 # (gpu/shadow_maps.h, tested directly, includes the shaders' shared header)
 target_include_directories(gpu_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)
+# Lavapipe as it runs on a CPU without AVX2 (LP_NATIVE_VECTOR_WIDTH=128: 4-lane SIMD and
+# subgroups, other generated code): the shadow maps (gl_Layer from the vertex shader corrupted
+# its heap there), their shared lookups and the F multiply. A real GPU ignores the variable.
+add_test(NAME gpu_lavapipe_128bit COMMAND gpu_test
+  --gtest_filter=GpuRelighter.ShadowMaps*:GpuRelighter.SurfacesShare*:GpuTransfer.*)
+set_tests_properties(gpu_lavapipe_128bit PROPERTIES LABELS unit ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128")
 set_tests_properties(cli PROPERTIES LABELS e2e)
 
 # The benchmark harness itself (quick mode, tiny sizes): a smoke test, not a timed test.

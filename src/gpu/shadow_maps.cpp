@@ -376,29 +376,6 @@ bool view_may_cover(const ShadowView& v, Vec3 a, Vec3 b, Vec3 c) {
 
 size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first,
                             const GpuLight& light, const std::vector<ShadowView>& views) const {
-  target.to_attachment(cmd);
-  VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
-  depth.imageView = target.view();
-  depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-  depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-  depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
-  VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
-  ri.renderArea = {{0, 0}, {target.size(), target.size()}};
-  ri.layerCount = target.layers();
-  ri.pDepthAttachment = &depth;
-  ctx_.begin_rendering()(cmd, &ri);
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
-  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
-  const VkBuffer vertex_buffer = corners_->handle();
-  const VkDeviceSize vertex_offset = 0;
-  vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &vertex_offset);
-  VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
-  VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
-  vkCmdSetViewport(cmd, 0, 1, &viewport);
-  vkCmdSetScissor(cmd, 0, 1, &scissor);
-  ShadowPush push{view_first, 0, 0, 0};
-  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
   // The one-sided triangles facing the shaded points away from the light, in runs (at most
   // kMaxRuns draws: past that, every one-sided triangle in one draw).
   const Vec3 pos = get3(light.position), towards = -get3(light.direction);
@@ -440,8 +417,9 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
       }
   }
   // (A single view that sees every triangle keeps the plain draws: no index list to upload.)
-  if (per_layer && (cube || kept < drawn)) {
-    std::vector<uint32_t> face[6];
+  const bool indexed = per_layer && (cube || kept < drawn);
+  std::vector<uint32_t> face[6];
+  if (indexed) {
     for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * kept);
     size_t i = 0;
     for (const auto& [first, end] : runs)
@@ -458,17 +436,45 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
       if (!f.empty()) buffer->upload(f.data(), f.size() * 4, offset * 4);
       offset += f.size();
     }
-    vkCmdBindIndexBuffer(cmd, buffer->handle(), 0, VK_INDEX_TYPE_UINT32);
-    offset = 0;
-    for (uint32_t f = 0; f < 6; ++f) {
-      // gl_InstanceIndex = f: face f's view (shadow.vert).
-      if (!face[f].empty()) vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(offset), 0, f);
-      offset += face[f].size();
-    }
-  } else {
-    for (const auto& [first, end] : runs) vkCmdDraw(cmd, 3 * (end - first), target.layers(), 3 * first, 0);
   }
-  ctx_.end_rendering()(cmd);
+
+  target.to_attachment(cmd);
+  // One rendering per layer (cleared to the far plane), its view's draws with firstInstance =
+  // the layer: shadow.vert's view is view_first + gl_InstanceIndex.
+  size_t index_offset = 0;
+  for (uint32_t f = 0; f < target.layers(); ++f) {
+    VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
+    depth.imageView = target.layer_view(f);
+    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+    depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
+    VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
+    ri.renderArea = {{0, 0}, {target.size(), target.size()}};
+    ri.layerCount = 1;
+    ri.pDepthAttachment = &depth;
+    ctx_.begin_rendering()(cmd, &ri);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
+    const VkBuffer vertex_buffer = corners_->handle();
+    const VkDeviceSize vertex_offset = 0;
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &vertex_offset);
+    VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
+    VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
+    vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    ShadowPush push{view_first, 0, 0, 0};
+    vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
+    if (indexed) {
+      vkCmdBindIndexBuffer(cmd, face_indices_[slot]->handle(), 0, VK_INDEX_TYPE_UINT32);
+      if (!face[f].empty())
+        vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(index_offset), 0, f);
+      index_offset += face[f].size();
+    } else {
+      for (const auto& [first, end] : runs) vkCmdDraw(cmd, 3 * (end - first), 1, 3 * first, f);
+    }
+    ctx_.end_rendering()(cmd);
+  }
   target.to_shader_read(cmd);
   return drawn;
 }

@@ -166,8 +166,9 @@ Context::Context(const ContextOptions& options) {
   texel_loads_ = options.loads == Loads::Texels || (options.loads == Loads::Auto && cpu_device_);
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 
-  // Raster shadow maps need a graphics queue, dynamic rendering (1.3), gl_Layer from vertex
-  // shaders; without them shadows are ray traced.
+  // Raster shadow maps need a graphics queue and dynamic rendering (1.3; each layer of a
+  // light's depth array is its own rendering, so no gl_Layer from vertex shaders); without them
+  // shadows are ray traced.
   uint32_t next = 0;
   vkEnumerateDeviceExtensionProperties(physical_, nullptr, &next, nullptr);
   std::vector<VkExtensionProperties> exts(next);
@@ -175,10 +176,8 @@ Context::Context(const ContextOptions& options) {
   bool has_dynamic_rendering = false;
   for (const auto& e : exts) has_dynamic_rendering |= std::strcmp(e.extensionName, VK_KHR_DYNAMIC_RENDERING_EXTENSION_NAME) == 0;
   VkPhysicalDeviceDynamicRenderingFeaturesKHR f13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DYNAMIC_RENDERING_FEATURES_KHR};
-  VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-  f2.pNext = &f12;
-  if (has_dynamic_rendering) f12.pNext = &f13;
+  if (has_dynamic_rendering) f2.pNext = &f13;
   vkGetPhysicalDeviceFeatures2(physical_, &f2);
   uint32_t nq = 0;
   vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);
@@ -188,19 +187,14 @@ Context::Context(const ContextOptions& options) {
     raster_note_ = "no queue with graphics and compute";
   else if (!has_dynamic_rendering || !f13.dynamicRendering)
     raster_note_ = "no VK_KHR_dynamic_rendering";
-  else if (!f12.shaderOutputLayer)
-    raster_note_ = "no shaderOutputLayer";
   raster_ = raster_note_.empty();
   if (raster_) raster_note_ = "raster shadow maps";
   VkPhysicalDeviceDynamicRenderingFeaturesKHR e13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DYNAMIC_RENDERING_FEATURES_KHR};
   const char* raster_ext = VK_KHR_DYNAMIC_RENDERING_EXTENSION_NAME;
-  VkPhysicalDeviceVulkan12Features e12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
   VkPhysicalDeviceFeatures2 e2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   if (raster_) {
     e13.dynamicRendering = VK_TRUE;
-    e12.shaderOutputLayer = VK_TRUE;
-    e12.pNext = &e13;
-    e2.pNext = &e12;
+    e2.pNext = &e13;
   }
 
   float priority = 1;
@@ -514,9 +508,17 @@ DepthLayers::DepthLayers(const Context& ctx, uint32_t size, uint32_t layers)
   vci.format = VK_FORMAT_D32_SFLOAT;
   vci.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers};
   RELIGHT_VK(vkCreateImageView(ctx.device(), &vci, nullptr, &view_));
+  vci.viewType = VK_IMAGE_VIEW_TYPE_2D;
+  layer_views_.resize(layers, VK_NULL_HANDLE);
+  for (uint32_t i = 0; i < layers; ++i) {
+    vci.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, i, 1};
+    RELIGHT_VK(vkCreateImageView(ctx.device(), &vci, nullptr, &layer_views_[i]));
+  }
 }
 
 DepthLayers::~DepthLayers() {
+  for (VkImageView v : layer_views_)
+    if (v) vkDestroyImageView(ctx_.device(), v, nullptr);
   if (view_) vkDestroyImageView(ctx_.device(), view_, nullptr);
   if (image_) vkDestroyImage(ctx_.device(), image_, nullptr);
   if (memory_) vkFreeMemory(ctx_.device(), memory_, nullptr);

@@ -188,7 +188,8 @@ class DepthLayers {
   DepthLayers(const DepthLayers&) = delete;
   DepthLayers& operator=(const DepthLayers&) = delete;
   VkImage image() const { return image_; }
-  VkImageView view() const { return view_; }
+  VkImageView view() const { return view_; }       // every layer, for sampling
+  VkImageView layer_view(uint32_t i) const { return layer_views_[i]; }  // one, to render into
   uint32_t size() const { return size_; }
   uint32_t layers() const { return layers_; }
   // Layout transitions (whole image): before rendering (contents discarded) and after it,
@@ -205,6 +206,7 @@ class DepthLayers {
   VkImage image_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkImageView view_ = VK_NULL_HANDLE;
+  std::vector<VkImageView> layer_views_;
   uint32_t size_, layers_;
 };
 
