@@ -99,7 +99,8 @@ struct GpuRelighter::Impl {
   std::unique_ptr<DepthLayers> placeholder;
   std::unique_ptr<Sampler> sampler;
   SceneBounds bounds;
-  // Framebuffer layers; texels per side of one map (a directional view's largest size).
+  // Layers of a depth array (each rendered on its own); texels per side of one map (a
+  // directional view's largest size).
   uint32_t max_layers = 0, max_map = 0;
   size_t triangles = 0;
   // Whether any view point has a specular lobe: DIRECT_SPEC_SPECULAR of their passes (gather
@@ -265,7 +266,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   {
     VkPhysicalDeviceProperties props;
     vkGetPhysicalDeviceProperties(ctx.physical(), &props);
-    m.max_layers = props.limits.maxFramebufferLayers;
+    m.max_layers = props.limits.maxImageArrayLayers;
     m.max_map = std::min({props.limits.maxFramebufferWidth, props.limits.maxFramebufferHeight,
                           props.limits.maxImageDimension2D, kMaxShadowMapSize * kDirectionalMapScale});
     m.triangles = scene.triangles.size();
@@ -440,7 +441,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       slot.last_used = m.frame;
     }
     // Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot,
-    // or exceed the device's framebuffer layers, falls back to rays).
+    // or exceed the device's image array layers, falls back to rays).
     for (uint32_t s : recompute) {
       Impl::Slot& slot = m.slots[s];
       slot.visibility = slot.light.shadows ? shadows : SHADOW_NONE;
