@@ -174,7 +174,11 @@ struct GpuPoint {
 // keeps its own position, normals, BRDF and light direction; SHADOW_MAPS lights and rays (rect
 // lights, the fallback) stay per point.
 #define DIRECT_SPEC_SURFACES (DIRECT_SPEC_TOTAL + 1)
-#define DIRECT_SPEC_COUNT (DIRECT_SPEC_SURFACES + 1)
+// With DIRECT_SPEC_TOTAL, bit j set: fused light j's contribution is not written to its cache
+// slot (a light that changed in this frame and the one before it, most likely to change again:
+// only the total uses it, and a frame that finds it unchanged shades it again).
+#define DIRECT_SPEC_UNCACHED (DIRECT_SPEC_SURFACES + 1)
+#define DIRECT_SPEC_COUNT (DIRECT_SPEC_UNCACHED + 1)
 // A pixel's view points on one triangle (ShadingPoints::surface_first), for DIRECT_SPEC_SURFACES.
 struct GpuSurface {
   RL_VEC3(p);   // the centroid of its points' positions

@@ -28,6 +28,7 @@ layout(constant_id = DIRECT_SPEC_SPECULAR) const uint kSpecular = 1u;
 layout(constant_id = DIRECT_SPEC_FUSED) const uint kFused = 0u;
 layout(constant_id = DIRECT_SPEC_TOTAL) const uint kTotal = 0u;
 layout(constant_id = DIRECT_SPEC_SURFACES) const uint kSurfaces = 0u;
+layout(constant_id = DIRECT_SPEC_UNCACHED) const uint kUncached = 0u;
 #define FUSED_CONSTANTS(J)                                                                    \
   layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J) const uint kType##J = LIGHT_POINT;    \
   layout(constant_id = DIRECT_SPEC_FUSED_LIGHT + 3 * J + 1) const uint kShadows##J = SHADOW_NONE; \
@@ -235,7 +236,7 @@ FusedLight fused_light(uint j, uint type) {
     FusedLight f = fused_light(J, kType##J);                                                \
     Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J, vis##J);  \
     vec3 r = shade(f.light, vis, maps[J], q, b) * q.weight;                                 \
-    radiance[f.slot * pc.count + i] = vec4(r, 0.0);                                         \
+    if ((kUncached >> J & 1u) == 0u) radiance[f.slot * pc.count + i] = vec4(r, 0.0);        \
     if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                     \
   }
 

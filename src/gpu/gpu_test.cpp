@@ -618,6 +618,45 @@ void expect_reshadowing_only_moved_lights(gpu::ShadowTechnique technique) {
 
 TEST(GpuRelighter, UnchangedLightsAreNotReshadowed) { expect_reshadowing_only_moved_lights(gpu::ShadowTechnique::Rays); }
 
+// A frame that changes every light, each of them also changed in the frame before, writes only
+// their total (DIRECT_SPEC_UNCACHED): a light of them that then stays is shaded again, and every
+// frame equals a from-scratch one to the bit.
+void expect_moving_lights_uncached(gpu::ShadowTechnique technique) {
+  CornellRelighter box(20, 20);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  if (technique == gpu::ShadowTechnique::Maps && !ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  gpu::GpuFrameOptions o;
+  o.technique = technique;
+  auto frame = [&](uint32_t recomputed, const char* what) {
+    const Image img = g->render(lights, o);
+    EXPECT_EQ(g->lights_recomputed(), recomputed) << what;
+    EXPECT_EQ(box.fresh(lights, o).data, img.data) << what;
+  };
+  frame(2, "first frame");
+  frame(0, "the same lights: only the composite");
+  // Both move after a still frame: cached as usual.
+  lights[0].position.x += 0.02f, lights[1].position.x -= 0.02f;
+  frame(2, "both moved after a still frame");
+  lights[1].position.z += 0.02f;
+  frame(1, "light 1 moved: light 0 from its cache");
+  // Both move in two frames running: the second leaves them out of the cache.
+  lights[0].position.x += 0.02f, lights[1].position.x -= 0.02f;
+  frame(2, "both moved");
+  lights[0].position.y -= 0.02f, lights[1].position.y -= 0.02f;
+  frame(2, "both moved again");
+  lights[1].intensity *= 2;  // nothing moves
+  frame(2, "light 1's intensity: neither light was cached, both shaded again");
+  lights[1].position.z -= 0.02f;
+  frame(1, "light 1 moved: light 0 cached by the frame before");
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+TEST(GpuRelighter, LightsMovingEveryFrameAreNotCached) { expect_moving_lights_uncached(gpu::ShadowTechnique::Rays); }
+TEST(GpuRelighter, LightsMovingEveryFrameAreNotCachedWithShadowMaps) {
+  expect_moving_lights_uncached(gpu::ShadowTechnique::Maps);
+}
+
 // share_surface_lookups: a light's maps are looked up once per surface where at least half of
 // the multi-point surfaces it reaches lie within 4 texels of their centroid, the texel size as
 // map_visibility computes it (cube faces: 2 x depth / size; an orthographic view: 2 x

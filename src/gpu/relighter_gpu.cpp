@@ -75,6 +75,10 @@ struct GpuRelighter::Impl {
   // move the others; a slot not used by this frame keeps its content for when the light returns.
   struct Slot {
     bool valid = false;
+    // Whether its cache holds the light's contribution: not where a frame that changed every
+    // light left it out (DIRECT_SPEC_UNCACHED); such a light is shaded again when it stays.
+    bool cached = false;
+    uint64_t changed = 0;  // the last frame in which its light or settings changed
     GpuLight light;  // with scaled = (1, 1, 1)
     uint32_t rect_side = 0, shadows = 0, map_size = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
     bool surface_lookups = false;  // GpuFrameOptions::surface_lookups
@@ -422,16 +426,20 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       m.slots[best].valid = false;
     }
     // Shade at unit radiance; re-shadow only the lights whose geometry changed.
-    bool fresh[kCacheSlots] = {};
+    bool fresh[kCacheSlots] = {}, moving[kCacheSlots] = {};
     std::vector<uint32_t> recompute;
     for (uint32_t k = 0; k < nl; ++k) {
       uint32_t s = slot_of[k];
       GpuLight unit = gl[k];
       put3(unit.scaled, Vec3(1));
       Impl::Slot& slot = m.slots[s];
-      bool hit = slot.valid && slot.rect_side == side && slot.shadows == shadows && slot.map_size == o.map_size &&
-                 slot.surface_lookups == o.surface_lookups && std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
-      if (!hit) recompute.push_back(s), fresh[s] = true;
+      const bool same = slot.valid && slot.rect_side == side && slot.shadows == shadows &&
+                        slot.map_size == o.map_size && slot.surface_lookups == o.surface_lookups &&
+                        std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
+      if (!same || !slot.cached) recompute.push_back(s), fresh[s] = true;
+      // Changed in this frame and in the one before: most likely to change in the next too.
+      moving[s] = !same && slot.valid && slot.changed + 1 == m.frame;
+      if (!same) slot.changed = m.frame;
       slot.valid = true;
       slot.light = unit;
       slot.rect_side = side;
@@ -502,6 +510,16 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
       spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
       spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
+      // Where the pass writes the total, the moving lights' contributions are not cached (their
+      // stores cost lavapipe ~a sixth of the pass); in a frame that finds one of them unchanged it
+      // is shaded again, the same bits (so an image never depends on which lights were cached).
+      uint32_t uncached = 0;
+      for (uint32_t j = 0; j < fuse.size(); ++j) {
+        Impl::Slot& slot = m.slots[slot_of[fuse[j].k]];
+        slot.cached = !(total && moving[slot_of[fuse[j].k]]);
+        if (!slot.cached) uncached |= 1u << j;
+      }
+      spec[DIRECT_SPEC_UNCACHED] = uncached;
       for (uint32_t j = 0; j < kCacheSlots; ++j) {
         uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
         c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
