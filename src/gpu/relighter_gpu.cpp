@@ -511,13 +511,13 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
       spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
       // Where the pass writes the total, the moving lights' contributions are not cached (their
-      // stores cost lavapipe ~a sixth of the pass); in a frame that finds one of them unchanged it
-      // is shaded again, the same bits (so an image never depends on which lights were cached).
+      // stores cost lavapipe a fifth to a quarter of the pass); in a frame that finds one of them
+      // unchanged it is shaded again, the same bits (so an image never depends on what was cached).
       uint32_t uncached = 0;
       for (uint32_t j = 0; j < fuse.size(); ++j) {
-        Impl::Slot& slot = m.slots[slot_of[fuse[j].k]];
-        slot.cached = !(total && moving[slot_of[fuse[j].k]]);
-        if (!slot.cached) uncached |= 1u << j;
+        const uint32_t s = slot_of[fuse[j].k];
+        m.slots[s].cached = !(total && moving[s]);
+        if (!m.slots[s].cached) uncached |= 1u << j;
       }
       spec[DIRECT_SPEC_UNCACHED] = uncached;
       for (uint32_t j = 0; j < kCacheSlots; ++j) {

@@ -439,34 +439,35 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   }
 
   target.to_attachment(cmd);
+  // Bound once: pipeline, descriptor, vertex, index and dynamic state outlive each rendering.
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
+  const VkBuffer vertex_buffer = corners_->handle();
+  const VkDeviceSize vertex_offset = 0;
+  vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &vertex_offset);
+  if (indexed) vkCmdBindIndexBuffer(cmd, face_indices_[slot]->handle(), 0, VK_INDEX_TYPE_UINT32);
+  VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
+  VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
+  vkCmdSetViewport(cmd, 0, 1, &viewport);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  ShadowPush push{view_first, 0, 0, 0};
+  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
   // One rendering per layer (cleared to the far plane), its view's draws with firstInstance =
   // the layer: shadow.vert's view is view_first + gl_InstanceIndex.
+  VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
+  depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+  depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
+  VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
+  ri.renderArea = {{0, 0}, {target.size(), target.size()}};
+  ri.layerCount = 1;
+  ri.pDepthAttachment = &depth;
   size_t index_offset = 0;
   for (uint32_t f = 0; f < target.layers(); ++f) {
-    VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
     depth.imageView = target.layer_view(f);
-    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-    depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
-    VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
-    ri.renderArea = {{0, 0}, {target.size(), target.size()}};
-    ri.layerCount = 1;
-    ri.pDepthAttachment = &depth;
     ctx_.begin_rendering()(cmd, &ri);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
-    const VkBuffer vertex_buffer = corners_->handle();
-    const VkDeviceSize vertex_offset = 0;
-    vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &vertex_offset);
-    VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
-    VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
-    vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
-    ShadowPush push{view_first, 0, 0, 0};
-    vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
     if (indexed) {
-      vkCmdBindIndexBuffer(cmd, face_indices_[slot]->handle(), 0, VK_INDEX_TYPE_UINT32);
       if (!face[f].empty())
         vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(index_offset), 0, f);
       index_offset += face[f].size();
