@@ -83,8 +83,10 @@ class FrameRenderer {
           *stats += line;
         }
         std::snprintf(line, sizeof line,
-                      "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces, %zu triangles drawn)\n",
-                      gpu_->lights_recomputed(), gpu_->lights_mapped(), map_size_, gpu_->shadow_triangles());
+                      "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces, %zu triangles drawn, "
+                      "%.1f%% of their texels rendered)\n",
+                      gpu_->lights_recomputed(), gpu_->lights_mapped(), map_size_, gpu_->shadow_triangles(),
+                      100 * gpu_->shadow_texels_rendered());
         *stats += line;
         if (gpu_->lookup_surfaces() > 0) {
           std::snprintf(line, sizeof line, "  shadow maps looked up once per surface: %zu surfaces for %zu view points\n",

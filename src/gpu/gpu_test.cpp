@@ -778,6 +778,71 @@ TEST(ShadowMaps, SingleViewsKeepEveryTriangleThatReachesThem) {
   EXPECT_GT(culled, 300);
 }
 
+// triangle_texels bounds the texels a triangle's rasterization may write: every point of the
+// triangle inside the view (in front of its near plane) falls in a texel of the rectangle, a
+// triangle wholly outside the view or behind its eye gets none, and a small one a small one.
+TEST(ShadowMaps, TriangleTexelsHoldEveryTexelATriangleCovers) {
+  Rng rng(17, 3);
+  auto u = [&] { return rng.uniform() * 2 - 1; };
+  const uint32_t size = 64;
+  int empty = 0, whole = 0, small = 0;
+  for (int t = 0; t < 3000; ++t) {
+    gpu::ShadowView v;
+    std::memset(&v, 0, sizeof v);
+    const Vec3 fwd = normalize(Vec3(u(), u(), u()) + Vec3(0, 0, 1e-3f));
+    const Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+    const Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
+    const bool ortho = t % 3 == 2;
+    const float scale = ortho || t % 3 == 0 ? 1.0f : 1.0f / (0.2f + rng.uniform());  // t % 3 == 0: a cube face
+    auto put = [](float* dst, Vec3 x) { dst[0] = x.x, dst[1] = x.y, dst[2] = x.z; };
+    const Vec3 eye(u(), u(), u());
+    put(v.eye, eye), put(v.forward, fwd), put(v.right, right * scale), put(v.up, up * scale);
+    v.near_plane = 1e-3f;
+    v.far_plane = 10;
+    v.half_size = ortho ? 0.2f + rng.uniform() : 0.0f;
+    const float extent = t % 4 == 0 ? 4.0f : t % 4 == 1 ? 0.5f : 0.02f;  // spanning the eye .. tiny
+    const Vec3 c(u() * 2, u() * 2, u() * 2);
+    const Vec3 a = c + Vec3(u(), u(), u()) * extent, b = c + Vec3(u(), u(), u()) * extent,
+               d = c + Vec3(u(), u(), u()) * extent;
+    const gpu::TexelRect r = gpu::triangle_texels(v, size, a, b, d);
+    empty += r.empty();
+    whole += r.x0 == 0 && r.y0 == 0 && r.x1 == int(size) - 1 && r.y1 == int(size) - 1;
+    int lo[2] = {int(size), int(size)}, hi[2] = {-1, -1};
+    for (int s = 0; s < 2000; ++s) {
+      float x = rng.uniform(), y = rng.uniform();
+      if (x + y > 1) x = 1 - x, y = 1 - y;
+      const Vec3 q = a + (b - a) * x + (d - a) * y - eye;
+      const float qx = dot(q, right * scale), qy = dot(q, up * scale), qz = dot(q, fwd);
+      const float w = ortho ? v.half_size : qz;
+      if (!(std::fabs(qx) < w && std::fabs(qy) < w && (ortho || qz >= v.near_plane))) continue;
+      const int tx = std::min(int((qx / w * 0.5f + 0.5f) * size), int(size) - 1);
+      const int ty = std::min(int((qy / w * 0.5f + 0.5f) * size), int(size) - 1);
+      ASSERT_TRUE(tx >= r.x0 && tx <= r.x1 && ty >= r.y0 && ty <= r.y1)
+          << "triangle " << t << ": texel " << tx << ", " << ty << " outside " << r.x0 << ".." << r.x1 << " x " << r.y0
+          << ".." << r.y1;
+      lo[0] = std::min(lo[0], tx), lo[1] = std::min(lo[1], ty), hi[0] = std::max(hi[0], tx), hi[1] = std::max(hi[1], ty);
+    }
+    // A tiny triangle in front of the eye: its covered texels and at most two more a side.
+    if (extent < 0.1f && hi[0] >= 0 && (ortho || dot(c - eye, fwd) > 0.1f)) {
+      ++small;
+      EXPECT_LE(r.x1 - r.x0, hi[0] - lo[0] + 4) << "triangle " << t;
+      EXPECT_LE(r.y1 - r.y0, hi[1] - lo[1] + 4) << "triangle " << t;
+    }
+  }
+  EXPECT_GT(empty, 300);  // outside the view or behind the eye
+  EXPECT_GT(small, 100);
+  EXPECT_LT(whole, 500);
+  // Behind a perspective eye entirely: nothing.
+  gpu::ShadowView v;
+  std::memset(&v, 0, sizeof v);
+  v.forward[2] = 1, v.right[0] = 1, v.up[1] = 1, v.near_plane = 1e-3f, v.far_plane = 10;
+  EXPECT_TRUE(gpu::triangle_texels(v, size, Vec3(0, 0, -1), Vec3(1, 0, -1), Vec3(0, 1, -2)).empty());
+  // Straddling the eye's plane: only its part in front counts (here the right half of the view).
+  const gpu::TexelRect half = gpu::triangle_texels(v, size, Vec3(0.01f, -5, 1), Vec3(0.01f, 5, 1), Vec3(1, 0, -1));
+  EXPECT_GE(half.x0, int(size) / 2 - 2);
+  EXPECT_EQ(half.x1, int(size) - 1);
+}
+
 TEST(ShadowMaps, OccluderSidesFindTrianglesThatShadowNoShadedPoint) {
   const std::vector<Vec3> positions = {
       {0, 0, 0}, {0, 0, 1}, {1, 0, 0},        // floor, normal +y (points above it)
@@ -835,6 +900,35 @@ TEST(GpuRelighter, AWallBetweenTheLightAndThePointsIsDrawn) {
   for (size_t p = 0; p < static_cast<size_t>(maps.width) * maps.height; ++p) lit += maps.data[p * maps.nc() + 4];
   EXPECT_EQ(lit, 0.0) << "light leaks through the back wall";
   EXPECT_LE(differing_pixels(maps, rays, 0.05), 0.01);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+// A moved light's maps are rendered only over the texels its triangles may write (cleared
+// first); the texels its earlier positions wrote elsewhere stay in the image and must read as
+// cleared: every frame of a point light moving around the box equals a from-scratch one, and
+// its shadows hold the 1% / 5% criterion against the rays.
+TEST(GpuRelighter, ShadowMapTexelsLeftFromEarlierFramesAreNotRead) {
+  CornellRelighter box(32, 32);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  Light l = lights[0];
+  l.type = Light::Type::Point;
+  l.intensity = 0.3f;
+  gpu::GpuFrameOptions o;
+  o.technique = gpu::ShadowTechnique::Maps;
+  CpuRelighter cpu(*fc.rt, fc.t);
+  double least = 1;
+  for (const Vec3& p : {Vec3(0.1f, 0.5f, 0.1f), Vec3(0.45f, 0.3f, 0.45f), Vec3(0.278f, 0.54f, 0.28f),
+                        Vec3(0.45f, 0.15f, 0.1f)}) {
+    l.position = p;
+    const Image img = g->render({l}, o);
+    ASSERT_EQ(g->lights_mapped(), 1u);
+    least = std::min(least, g->shadow_texels_rendered());
+    EXPECT_EQ(box.fresh({l}, o).data, img.data) << "light at " << p.x << ", " << p.y << ", " << p.z;
+    EXPECT_LE(differing_pixels(img, cpu.render({l}, {}), 0.05), 0.01) << "light at " << p.x << ", " << p.y << ", " << p.z;
+  }
+  EXPECT_LT(least, 0.7) << "the maps were rendered whole";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

@@ -25,7 +25,8 @@ static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
 static_assert(sizeof(DirectPush) == 32);
 static_assert(sizeof(GpuSurface) == 32);
-static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16
+static_assert(sizeof(FusedLight) == 144);  // std140 array stride: a multiple of 16
+static_assert(RELIGHT_MAX_VIEWS_PER_SLOT == 6);  // FusedLight's rects01 .. rects45  // std140 array stride: a multiple of 16
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
@@ -84,6 +85,7 @@ struct GpuRelighter::Impl {
     bool surface_lookups = false;  // GpuFrameOptions::surface_lookups
     uint64_t last_used = 0;
     std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
+    std::vector<TexelRect> written;     // per layer of its maps, the texels rendered (ShadowRaster::record)
     // How it was shaded: SHADOW_* (rays where its maps would not fit), and its views (1 or 6).
     uint32_t visibility = 0, faces = 1;
   };
@@ -92,6 +94,7 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> scales;
   uint32_t relit = 0, mapped = 0;
   size_t shadow_triangles = 0;  // drawn into the last frame's maps, over its mapped lights
+  double shadow_texels = 0, shadow_texels_total = 0;  // rendered, and of those maps' layers
   // The last complete frame's key (its lights as uploaded and the frame settings that shape
   // them, render()); a frame with the same key needs only the composite.
   std::vector<uint8_t> last_key;
@@ -315,6 +318,9 @@ uint32_t GpuRelighter::lights_recomputed() const { return impl_->relit; }
 
 uint32_t GpuRelighter::lights_mapped() const { return impl_->mapped; }
 size_t GpuRelighter::shadow_triangles() const { return impl_->shadow_triangles; }
+double GpuRelighter::shadow_texels_rendered() const {
+  return impl_->shadow_texels_total > 0 ? impl_->shadow_texels / impl_->shadow_texels_total : 0.0;
+}
 ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
 bool GpuRelighter::composited_only() const { return impl_->composited_only; }
 size_t GpuRelighter::view_points() const { return impl_->views; }
@@ -377,7 +383,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   const bool weigh_maps = o.technique == ShadowTechnique::Auto && m.ctx.cpu_device();
   const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
   const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
-  m.relit = 0, m.mapped = 0, m.shadow_triangles = 0;
+  m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
   if (!unchanged) m.lookup_surfaces = 0;
   const Buffer* views_buffer = m.raster ? &m.raster->views() : m.no_views.get();
   if (unchanged) {
@@ -470,7 +476,13 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
         slot.visibility = SHADOW_SURFACE;
       m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
                                sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
-      m.shadow_triangles += m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light, plan.views);
+      m.shadow_triangles +=
+          m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light, plan.views, slot.written);
+      for (const TexelRect& r : slot.written) {
+        const TexelRect a = r.grown(kShadowClearMargin, plan.size);
+        if (!a.empty()) m.shadow_texels += double(a.x1 - a.x0 + 1) * double(a.y1 - a.y0 + 1);
+        m.shadow_texels_total += double(plan.size) * plan.size;
+      }
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");
@@ -533,6 +545,11 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
           if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
             fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
             fl[j].map_size = slot.maps->size();
+            uint32_t* rects[3] = {fl[j].rects01, fl[j].rects23, fl[j].rects45};
+            for (size_t f = 0; f < slot.written.size(); ++f) {
+              rects[f / 2][f % 2 * 2] = slot.written[f].packed_lo();
+              rects[f / 2][f % 2 * 2 + 1] = slot.written[f].packed_hi();
+            }
             maps_view = slot.maps->view();
           }
         }

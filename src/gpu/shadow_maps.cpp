@@ -374,8 +374,65 @@ bool view_may_cover(const ShadowView& v, Vec3 a, Vec3 b, Vec3 c) {
   return !(out[0] || out[1] || out[2] || out[3] || out[4]);
 }
 
+void TexelRect::add(const TexelRect& r) {
+  if (r.empty()) return;
+  if (empty()) {
+    *this = r;
+    return;
+  }
+  x0 = std::min(x0, r.x0), y0 = std::min(y0, r.y0), x1 = std::max(x1, r.x1), y1 = std::max(y1, r.y1);
+}
+
+TexelRect TexelRect::grown(int m, uint32_t size) const {
+  if (empty()) return *this;
+  const int last = int(size) - 1;
+  return {std::max(x0 - m, 0), std::max(y0 - m, 0), std::min(x1 + m, last), std::min(y1 + m, last)};
+}
+
+TexelRect triangle_texels(const ShadowView& v, uint32_t size, Vec3 a, Vec3 b, Vec3 c) {
+  const Vec3 eye = get3(v.eye), fwd = get3(v.forward), right = get3(v.right), up = get3(v.up);
+  const bool ortho = v.half_size > 0;
+  // The corners in the view's frame (x, y as shadow.vert's clip coordinates, z the depth),
+  // a perspective view's clipped at z = near / 2 (at most four corners).
+  Vec3 in[3], out[4];
+  int n = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 d = (k == 0 ? a : k == 1 ? b : c) - eye;
+    in[k] = Vec3(dot(d, right), dot(d, up), dot(d, fwd));
+  }
+  if (ortho) {
+    for (int k = 0; k < 3; ++k) out[n++] = in[k];
+  } else {
+    const float z_min = 0.5f * v.near_plane;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 &p = in[k], &q = in[(k + 1) % 3];
+      if (p.z >= z_min) out[n++] = p;
+      if ((p.z >= z_min) != (q.z >= z_min)) out[n++] = p + (q - p) * ((z_min - p.z) / (q.z - p.z));
+    }
+  }
+  if (n == 0) return {};  // wholly behind the eye
+  float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  for (int k = 0; k < n; ++k) {
+    const float w = ortho ? v.half_size : out[k].z;
+    const float f[2] = {out[k].x / w, out[k].y / w};
+    for (int i = 0; i < 2; ++i) {
+      // The viewport's mapping of normalized coordinates to texels.
+      const float t = (f[i] * 0.5f + 0.5f) * float(size);
+      lo[i] = std::min(lo[i], t), hi[i] = std::max(hi[i], t);
+    }
+  }
+  if (!(std::isfinite(lo[0]) && std::isfinite(lo[1]) && std::isfinite(hi[0]) && std::isfinite(hi[1])))
+    return TexelRect::whole(size);
+  const float last = float(size) - 1;
+  if (hi[0] < -1 || hi[1] < -1 || lo[0] > last + 2 || lo[1] > last + 2) return {};
+  // A texel is written where its centre (i + 0.5) is covered; one more on every side.
+  auto first = [&](float t) { return int(std::clamp(std::floor(t) - 1.0f, 0.0f, last)); };
+  return {first(lo[0]), first(lo[1]), first(hi[0] + 2.0f), first(hi[1] + 2.0f)};
+}
+
 size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first,
-                            const GpuLight& light, const std::vector<ShadowView>& views) const {
+                            const GpuLight& light, const std::vector<ShadowView>& views,
+                            std::vector<TexelRect>& written) const {
   // The one-sided triangles facing the shaded points away from the light, in runs (at most
   // kMaxRuns draws: past that, every one-sided triangle in one draw).
   const Vec3 pos = get3(light.position), towards = -get3(light.direction);
@@ -418,6 +475,18 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   }
   // (A single view that sees every triangle keeps the plain draws: no index list to upload.)
   const bool indexed = per_layer && (cube || kept < drawn);
+  // The texels each layer's triangles may write (every texel where they are not known per layer).
+  written.assign(target.layers(), per_layer ? TexelRect{} : TexelRect::whole(target.size()));
+  if (per_layer) {
+    size_t i = 0;
+    for (const auto& [first, end] : runs)
+      for (uint32_t t = first; t < end; ++t, ++i)
+        for (uint32_t f = 0; f < target.layers(); ++f)
+          if (layers[i] >> f & 1u)
+            written[f].add(triangle_texels(views[f], target.size(), corners_host_[3 * t], corners_host_[3 * t + 1],
+                                           corners_host_[3 * t + 2]));
+  }
+  for (TexelRect& r : written) r = r.grown(1, target.size());  // the rectangle map_visibility tests
   std::vector<uint32_t> face[6];
   if (indexed) {
     for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * kept);
@@ -439,7 +508,8 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   }
 
   target.to_attachment(cmd);
-  // Bound once: pipeline, descriptor, vertex, index and dynamic state outlive each rendering.
+  // Bound once: pipeline, descriptor, vertex, index and dynamic state outlive each rendering
+  // (but the scissor, the layer's written texels).
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
   const VkBuffer vertex_buffer = corners_->handle();
@@ -447,24 +517,32 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &vertex_offset);
   if (indexed) vkCmdBindIndexBuffer(cmd, face_indices_[slot]->handle(), 0, VK_INDEX_TYPE_UINT32);
   VkViewport viewport{0, 0, float(target.size()), float(target.size()), 0, 1};
-  VkRect2D scissor{{0, 0}, {target.size(), target.size()}};
   vkCmdSetViewport(cmd, 0, 1, &viewport);
-  vkCmdSetScissor(cmd, 0, 1, &scissor);
   ShadowPush push{view_first, 0, 0, 0};
   vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
-  // One rendering per layer (cleared to the far plane), its view's draws with firstInstance =
-  // the layer: shadow.vert's view is view_first + gl_InstanceIndex.
+  // One rendering per layer that has texels to write, over them (cleared to the far plane
+  // first), its view's draws with firstInstance = the layer: shadow.vert's view is view_first +
+  // gl_InstanceIndex.
   VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
   depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
   depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
   depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
   depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
   VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
-  ri.renderArea = {{0, 0}, {target.size(), target.size()}};
   ri.layerCount = 1;
   ri.pDepthAttachment = &depth;
   size_t index_offset = 0;
   for (uint32_t f = 0; f < target.layers(); ++f) {
+    if (written[f].empty()) {
+      if (indexed) index_offset += face[f].size();
+      continue;
+    }
+    const TexelRect area = written[f].grown(kShadowClearMargin, target.size());
+    ri.renderArea = {{area.x0, area.y0}, {uint32_t(area.x1 - area.x0 + 1), uint32_t(area.y1 - area.y0 + 1)}};
+    // The scissor keeps the rasterizer to the written texels (as the lookups take them).
+    const VkRect2D scissor{{written[f].x0, written[f].y0},
+                           {uint32_t(written[f].x1 - written[f].x0 + 1), uint32_t(written[f].y1 - written[f].y0 + 1)}};
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
     depth.imageView = target.layer_view(f);
     ctx_.begin_rendering()(cmd, &ri);
     if (indexed) {
