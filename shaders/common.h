@@ -144,7 +144,8 @@ struct GpuPoint {
 #define DIRECT_BIND_SCALES 8 // uniform block of vec4[RELIGHT_CACHE_SLOTS]: fused light j's radiance (as sum.comp's)
 #define DIRECT_BIND_SURFACES 9     // DIRECT_SPEC_SURFACES: the view points' surfaces (GpuSurface[])
 #define DIRECT_BIND_SURFACE_VIS 10 // ... their visibility from each fused light (2 vec4 a surface: lights 0-3, 4-7)
-#define DIRECT_BIND_MAPS 11  // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
+#define DIRECT_BIND_SURFACE_VIS_READ 11  // the same buffer, as SURFACES_READ reads it (texel variant: RGBA32F texels)
+#define DIRECT_BIND_MAPS 12  // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
 // How direct.comp decides visibility.
 #define SHADOW_NONE 0u  // unshadowed
 #define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)

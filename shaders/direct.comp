@@ -13,8 +13,9 @@ struct Node { vec3 lo; uint index; vec3 hi; uint count; };
 struct Tri { vec4 v0, e1, e2; };
 layout(std430, binding = DIRECT_BIND_OUTPUT) writeonly buffer Output { vec4 radiance[]; };
 layout(std430, binding = DIRECT_BIND_TOTAL) writeonly buffer Total { vec4 total[]; };
-// Written by SURFACES_LOOKUP dispatches, read by SURFACES_READ ones.
-layout(std430, binding = DIRECT_BIND_SURFACE_VIS) buffer SurfaceVis { vec4 surface_vis[]; };
+// Written by SURFACES_LOOKUP dispatches; SURFACES_READ ones read it through another binding
+// (SURFACE_VIS below).
+layout(std430, binding = DIRECT_BIND_SURFACE_VIS) writeonly buffer SurfaceVis { vec4 surface_vis[]; };
 layout(binding = DIRECT_BIND_MAPS) uniform sampler2DArray maps[RELIGHT_CACHE_SLOTS];
 layout(push_constant) uniform Push { DirectPush pc; };
 // Shadow views and the fused lights: uniform blocks (uniform loads, no per-point ones).
@@ -72,6 +73,10 @@ GpuSurface load_surface(uint g) {
   uvec4 a = texelFetch(surfaces_t, int(2u * g)), b = texelFetch(surfaces_t, int(2u * g + 1u));
   return GpuSurface(uintBitsToFloat(a.xyz), 0u, uintBitsToFloat(b.xyz), 0u);
 }
+// (Read as texels: lavapipe loads a storage buffer lane by lane, which cost the fused pass a
+// third of its time here.)
+layout(binding = DIRECT_BIND_SURFACE_VIS_READ) uniform samplerBuffer surface_vis_t;
+#define SURFACE_VIS(i) texelFetch(surface_vis_t, int(i))
 #else
 layout(std430, binding = DIRECT_BIND_POINTS) readonly buffer Points { GpuPoint points[]; };
 layout(std430, binding = DIRECT_BIND_LIGHTS) readonly buffer Lights { GpuLight lights[]; };
@@ -83,6 +88,8 @@ GpuLight load_light(uint k) { return lights[k]; }
 Node load_node(uint i) { return nodes[i]; }
 Tri load_tri(uint i) { return tris[i]; }
 GpuSurface load_surface(uint g) { return surfaces[g]; }
+layout(std430, binding = DIRECT_BIND_SURFACE_VIS_READ) readonly buffer SurfaceVisRead { vec4 surface_vis_read[]; };
+#define SURFACE_VIS(i) surface_vis_read[i]
 #endif
 
 #include "shading.glsl"
@@ -296,8 +303,8 @@ void main() {
   Brdf b = Brdf(q.diffuse, q.f0, q.f90, q.spec_d, q.alpha);
   vec4 sv0 = vec4(1.0), sv1 = vec4(1.0);
   if (kSurfaces == SURFACES_READ) {
-    sv0 = surface_vis[2u * q.surface];
-    if (kFused > 4u) sv1 = surface_vis[2u * q.surface + 1u];
+    sv0 = SURFACE_VIS(2u * q.surface);
+    if (kFused > 4u) sv1 = SURFACE_VIS(2u * q.surface + 1u);
   }
   float vis0 = sv0.x, vis1 = sv0.y, vis2 = sv0.z, vis3 = sv0.w, vis4 = sv1.x, vis5 = sv1.y, vis6 = sv1.z, vis7 = sv1.w;
   vec3 sum = vec3(0.0);

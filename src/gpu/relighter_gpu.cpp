@@ -62,7 +62,7 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1)
   // The view points' surfaces (GpuSurface[], DIRECT_SPEC_SURFACES) and their visibility where
   // some has more than one point (the sample rate), else placeholders and surface_count = 0.
-  std::unique_ptr<Buffer> surfaces, surface_vis;
+  std::unique_ptr<Buffer> surfaces, surface_vis, no_surface_vis;
   size_t surface_count = 0, lookup_surfaces = 0;  // lookup_surfaces: the last frame's
   std::vector<SurfaceSpread> surface_sample;      // for share_surface_lookups
   std::unique_ptr<Buffer> view_cache, gather_cache;
@@ -70,6 +70,7 @@ struct GpuRelighter::Impl {
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
   // The fused pass's sets (output: the caches); map element j is fused light j's maps.
   VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
+  VkDescriptorSet view_lookup_set = VK_NULL_HANDLE;  // the surfaces' lookups (SURFACES_LOOKUP)
   VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
   // What each cache slot holds: the light (as uploaded) and the frame settings it was made with.
   // Slots are keyed by the light's index in the scene's list, so disabling one light does not
@@ -151,17 +152,18 @@ struct GpuRelighter::Impl {
   static ComputePipeline make_direct(const Context& c, const Scene& scene, const Transfer& tr, bool& texel) {
     const size_t limit = c.max_texel_elements(), points = std::max(tr.view.samples.size(), tr.gather.samples.size());
     // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
+    // (The surfaces' visibility, 2 texels a surface, fits where the points' 6 a point do.)
     texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
     const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES;
-    static_assert(DIRECT_BIND_SURFACES == 9 && DIRECT_BIND_SURFACE_VIS == 10);
-    static_assert(DIRECT_BIND_MAPS == 11);  // after the 11 buffer bindings
+    static_assert(DIRECT_BIND_SURFACES == 9 && DIRECT_BIND_SURFACE_VIS == 10 && DIRECT_BIND_SURFACE_VIS_READ == 11);
+    static_assert(DIRECT_BIND_MAPS == 12);  // after the 12 buffer bindings
     if (!texel)
-      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 11, sizeof(DirectPush), "direct", kCacheSlots, {},
+      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 12, sizeof(DirectPush), "direct", kCacheSlots, {},
                              uniforms);
-    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, none = VK_FORMAT_UNDEFINED;
-    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 11, sizeof(DirectPush), "direct (texels)",
-                           kCacheSlots, {u4, u4, u4, u4, none, none, none, none, none, u4, none}, uniforms);
+    const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT, none = VK_FORMAT_UNDEFINED;
+    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 12, sizeof(DirectPush), "direct (texels)",
+                           kCacheSlots, {u4, u4, u4, u4, none, none, none, none, none, u4, none, f4}, uniforms);
   }
 };
 
@@ -290,10 +292,14 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
   // (total: where a fused pass that shades every light writes their sum; the general shader's
   // sets name their output, unused.)
-  auto direct_set = [&](const Buffer* points, const Buffer* out, const Buffer* total) {
-    VkDescriptorSet set = m.direct.bind(
-        {points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get(), total, m.scales.get(),
-         m.surfaces.get(), m.surface_vis.get()});
+  // The surfaces' visibility is written through one binding (SURFACES_LOOKUP) and read through
+  // another (SURFACES_READ): each set binds it to one of them, a placeholder to the other.
+  m.no_surface_vis = std::make_unique<Buffer>(ctx, 32, false);
+  auto direct_set = [&](const Buffer* points, const Buffer* out, const Buffer* total, bool reads_surface_vis = false) {
+    const Buffer *vis_write = m.surface_vis.get(), *vis_read = m.no_surface_vis.get();
+    if (reads_surface_vis) std::swap(vis_write, vis_read);
+    VkDescriptorSet set = m.direct.bind({points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get(),
+                                         total, m.scales.get(), m.surfaces.get(), vis_write, vis_read});
     for (uint32_t j = 0; j < kCacheSlots; ++j) m.direct.set_image(set, j, m.placeholder->view(), m.sampler->handle());
     return set;
   };
@@ -302,8 +308,9 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get()});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
-  m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get());
-  m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get(), &m.transfer.d_buffer());
+  m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get(), true);
+  m.view_lookup_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get());
+  m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get(), &m.transfer.d_buffer(), true);
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
 
@@ -554,6 +561,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
           }
         }
         m.direct.set_image(m.view_cache_set, j, maps_view, m.sampler->handle());
+        m.direct.set_image(m.view_lookup_set, j, maps_view, m.sampler->handle());
         m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
       }
       m.fused->upload(fl, sizeof fl);
@@ -567,7 +575,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       if (by_surface) {
         spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP;
         cmd.pass({m.surfaces.get(), views_buffer, m.fused.get()}, {m.surface_vis.get()});
-        m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.surface_count), spec);
+        m.direct.dispatch(cb, m.view_lookup_set, &dp, groups(m.surface_count), spec);
         cmd.timestamp("direct light: surface lookups");
         spec[DIRECT_SPEC_SURFACES] = SURFACES_READ;
       }
