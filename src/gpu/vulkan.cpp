@@ -692,7 +692,12 @@ double median_rate(const Context& ctx, int repeats, double bytes_moved, const st
 
 double measure_copy_bandwidth(const Context& ctx, size_t bytes, int repeats) {
   Buffer a(ctx, bytes, false), b(ctx, bytes, false);
-  return median_rate(ctx, repeats, 2.0 * static_cast<double>(bytes), [&](Commands& cmd, int) {
+  return median_rate(ctx, repeats, 2.0 * static_cast<double>(bytes), [&](Commands& cmd, int r) {
+    if (r == 0) {  // the source's contents, once (memory never written may all map one zero page)
+      cmd.pass({}, {&a});
+      vkCmdFillBuffer(cmd.handle(), a.handle(), 0, VK_WHOLE_SIZE, 0x3c003c00u);
+      cmd.pass({&a}, {&b});
+    }
     cmd.timestamp("start");
     VkBufferCopy region{0, 0, bytes};
     vkCmdCopyBuffer(cmd.handle(), a.handle(), b.handle(), 1, &region);
