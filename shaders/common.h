@@ -91,10 +91,8 @@ struct TilesPush {
 // A 3-vector member followed by a 4-byte scalar: std430 puts both in one 16-byte slot.
 #ifdef __cplusplus
 #define RL_VEC3(name) float name[3]
-#define RL_UVEC4(name) uint name[4]
 #else
 #define RL_VEC3(name) vec3 name
-#define RL_UVEC4(name) uvec4 name
 #endif
 
 // Lights (direct.comp). Types match relight::Light::Type.
@@ -205,12 +203,6 @@ struct FusedLight {
   uint view_first;  // shadow maps: its first ShadowView
   uint map_size;    // shadow maps: texels per side
   uint pad;
-  // Shadow maps: the texels each layer's rendering wrote (ShadowRaster::record; every other
-  // texel reads as the far plane), layer f's rectangle in rects[f / 2] .xy (f even) or .zw:
-  // x0 | y0 << 16, x1 | y1 << 16, bounds inclusive (x0 > x1: none).
-  RL_UVEC4(rects01);
-  RL_UVEC4(rects23);
-  RL_UVEC4(rects45);
 };
 
 // Shadow maps (shadow.vert renders them; direct.comp reads them). A point light (or a spot

@@ -151,10 +151,8 @@ vec3 offset_point(vec3 p, vec3 ng, vec3 dir) {
 // not enough), a one-texel depth bias, and 2x2 bilinear percentage-closer filtering of the
 // comparisons.
 // (faces: the light's view count, fixed by the variant.)
-float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, uint faces, uvec4 rects01,
-                     uvec4 rects23, uvec4 rects45, vec3 p, vec3 n, vec3 wi) {
+float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, uint faces, vec3 p, vec3 n, vec3 wi) {
   ShadowView v = views[view_first];
-  uvec2 rect = rects01.xy;  // the texels the layer's rendering wrote (FusedLight::rects01)
   vec3 ng = dot(n, wi) >= 0.0 ? n : -n;
   vec3 d = p - v.eye;
   if (faces == 6u) {
@@ -169,8 +167,6 @@ float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, 
     v.up = axis == 1u ? vec3(0.0, 0.0, 1.0) : vec3(0.0, 1.0, 0.0);
     v.right = cross(v.up, v.forward);
     v.layer += 2u * axis + (major >= 0.0 ? 0u : 1u);
-    uvec4 pair = axis == 0u ? rects01 : axis == 1u ? rects23 : rects45;
-    rect = major >= 0.0 ? pair.xy : pair.zw;
   }
   const float size = float(map_size);
   float depth = max(dot(d, v.forward), v.near_plane);
@@ -187,12 +183,7 @@ float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, 
   // The 2x2 texels from i0 in one gather (sampled at their shared corner, so the footprint is
   // exactly i0..i0+1; clamp-to-edge as the texel indices would be clamped): w (i0, j0),
   // z (i0+1, j0), x (i0, j0+1), y (i0+1, j0+1).
-  // Outside the texels the rendering wrote, every texel holds the far plane (0), whatever the
-  // image holds there (the rendering neither cleared nor drew it).
-  ivec2 lo = clamp(ivec2(i0), ivec2(0), ivec2(map_size - 1u)), hi = clamp(ivec2(i0) + 1, ivec2(0), ivec2(map_size - 1u));
-  ivec2 r0 = ivec2(rect.x & 0xffffu, rect.x >> 16), r1 = ivec2(rect.y & 0xffffu, rect.y >> 16);
-  bool written = all(lessThanEqual(lo, r1)) && all(greaterThanEqual(hi, r0));
-  vec4 stored = written ? textureGather(light_maps, vec3((i0 + 1.0) / size, float(v.layer))) : vec4(0.0);
+  vec4 stored = textureGather(light_maps, vec3((i0 + 1.0) / size, float(v.layer)));
   vec4 lit = vec4(lessThanEqual(stored, vec4(shadow_stored(v, max(dist, v.near_plane)))));
   return mix(mix(lit.w, lit.z, f.x), mix(lit.x, lit.y, f.x), f.y);
 }
@@ -201,7 +192,6 @@ float map_visibility(sampler2DArray light_maps, uint view_first, uint map_size, 
 struct Visibility {
   uint technique;  // SHADOW_*
   uint view_first, map_size, faces;
-  uvec4 rects01, rects23, rects45;  // FusedLight's
   float value;     // SHADOW_SURFACE with SURFACES_READ: the visibility looked up at the point's surface
 };
 
@@ -221,8 +211,7 @@ vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, Gp
   } else if (vis.technique == SHADOW_MAPS || vis.technique == SHADOW_SURFACE) {
     visible = vis.technique == SHADOW_SURFACE && kSurfaces == SURFACES_READ
                   ? vis.value
-                  : map_visibility(light_maps, vis.view_first, vis.map_size, vis.faces, vis.rects01, vis.rects23,
-                                   vis.rects45, q.p, q.ng, wi);
+                  : map_visibility(light_maps, vis.view_first, vis.map_size, vis.faces, q.p, q.ng, wi);
     if (visible <= 0.0) return vec3(0.0);
   }
   return f * li * (cos_i * visible);
@@ -252,8 +241,7 @@ FusedLight fused_light(uint j, uint type) {
 #define SHADE_FUSED(J)                                                                      \
   if (kFused > J) {                                                                         \
     FusedLight f = fused_light(J, kType##J);                                                \
-    Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J, f.rects01, f.rects23, \
-                                f.rects45, vis##J);                                                  \
+    Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J, vis##J);  \
     vec3 r = shade(f.light, vis, maps[J], q, b) * q.weight;                                 \
     if ((kUncached >> J & 1u) == 0u) radiance[f.slot * pc.count + i] = vec4(r, 0.0);        \
     if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                     \
@@ -267,8 +255,7 @@ FusedLight fused_light(uint j, uint type) {
     FusedLight f = fused_light(J, kType##J);                                              \
     vec3 wi = f.light.type == LIGHT_DIRECTIONAL ? -f.light.direction                      \
                                                 : safe_normalize(f.light.position - s.p); \
-    vis##J = map_visibility(maps[J], f.view_first, f.map_size, kFaces##J, f.rects01, f.rects23, f.rects45, s.p, \
-                            s.ng, wi);                                                                    \
+    vis##J = map_visibility(maps[J], f.view_first, f.map_size, kFaces##J, s.p, s.ng, wi); \
   }
 
 void main() {
@@ -292,8 +279,7 @@ void main() {
     vec3 sum = vec3(0.0);
     for (uint k = 0u; k < pc.lights; ++k) {
       GpuLight l = load_light(k);
-      Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u,
-                                  uvec4(0u), uvec4(0u), uvec4(0u), 1.0);
+      Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u, 1.0);
       sum += shade(l, vis, maps[0], q, b);
     }
     radiance[i] = vec4(sum * q.weight, 0.0);

@@ -108,8 +108,11 @@ if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
   check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps, 1024^2 faces, ' "$tmp/err"
   # Walls, floor and ceiling shadow no shaded point: fewer than the 2 x 30 triangles drawn.
-  drawn=$(sed -n 's/.*faces, \([0-9]*\) triangles drawn).*/\1/p' "$tmp/err" | head -1)
+  drawn=$(sed -n 's/.*faces, \([0-9]*\) triangles drawn, .*/\1/p' "$tmp/err" | head -1)
   check "--stats: the triangles drawn into the maps, walls left out ($drawn)" test "${drawn:-0}" -gt 0 -a "${drawn:-0}" -lt 60
+  # A single frame's maps are new images: every texel of them is cleared.
+  rendered=$(sed -n 's/.*triangles drawn, \([0-9.]*\)% of their texels rendered).*/\1/p' "$tmp/err" | head -1)
+  check "--stats: the share of the maps' texels rendered ($rendered)" test "${rendered:-none}" = "100.0"
   check "--stats at 1024^2 faces: every sample looks up its own" sh -c "! grep -q 'once per surface' '$tmp/err'"
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64
   "$relight" compare "$tmp/maps64.exr" "$tmp/maps.exr" --channels direct --failrelative 0 >/dev/null 2>&1

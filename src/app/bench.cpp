@@ -239,8 +239,8 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                   "shaded point from the light)\n",
                   relighter.shadow_triangles(), relighter.lights_mapped(), scene.triangles.size());
       out["shadow_triangles"] = relighter.shadow_triangles();
-      std::printf("  shadow-map texels rendered (cleared, then drawn): %.1f%% of those lights' layers (the rectangles "
-                  "their triangles may write)\n",
+      std::printf("  shadow-map texels rendered (cleared, then drawn): %.1f%% of those lights' layers (where their "
+                  "triangles may write or last wrote)\n",
                   100 * relighter.shadow_texels_rendered());
       out["shadow_texels_rendered"] = relighter.shadow_texels_rendered();
       if (relighter.lookup_surfaces() > 0)

@@ -903,11 +903,11 @@ TEST(GpuRelighter, AWallBetweenTheLightAndThePointsIsDrawn) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
-// A moved light's maps are rendered only over the texels its triangles may write (cleared
-// first); the texels its earlier positions wrote elsewhere stay in the image and must read as
-// cleared: every frame of a point light moving around the box equals a from-scratch one, and
-// its shadows hold the 1% / 5% criterion against the rays.
-TEST(GpuRelighter, ShadowMapTexelsLeftFromEarlierFramesAreNotRead) {
+// A moved light's maps are cleared only over the texels its triangles may write and those
+// its last rendering drew, the rest kept: every frame of a point light jumping around the box
+// equals a from-scratch one (nothing its earlier positions drew is left), and its shadows hold
+// the 1% / 5% criterion against the rays.
+TEST(GpuRelighter, ShadowMapsClearWhatEarlierFramesDrew) {
   CornellRelighter box(32, 32);
   if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
   auto& [ctx, fc, g, lights] = box;
@@ -919,8 +919,9 @@ TEST(GpuRelighter, ShadowMapTexelsLeftFromEarlierFramesAreNotRead) {
   o.technique = gpu::ShadowTechnique::Maps;
   CpuRelighter cpu(*fc.rt, fc.t);
   double least = 1;
-  for (const Vec3& p : {Vec3(0.1f, 0.5f, 0.1f), Vec3(0.45f, 0.3f, 0.45f), Vec3(0.278f, 0.54f, 0.28f),
-                        Vec3(0.45f, 0.15f, 0.1f)}) {
+  // (The last, a small move: what it clears is little more than what it draws.)
+  for (const Vec3& p : {Vec3(0.1f, 0.5f, 0.1f), Vec3(0.45f, 0.3f, 0.45f), Vec3(0.45f, 0.15f, 0.1f),
+                        Vec3(0.278f, 0.54f, 0.28f), Vec3(0.281f, 0.54f, 0.28f)}) {
     l.position = p;
     const Image img = g->render({l}, o);
     ASSERT_EQ(g->lights_mapped(), 1u);
@@ -928,7 +929,7 @@ TEST(GpuRelighter, ShadowMapTexelsLeftFromEarlierFramesAreNotRead) {
     EXPECT_EQ(box.fresh({l}, o).data, img.data) << "light at " << p.x << ", " << p.y << ", " << p.z;
     EXPECT_LE(differing_pixels(img, cpu.render({l}, {}), 0.05), 0.01) << "light at " << p.x << ", " << p.y << ", " << p.z;
   }
-  EXPECT_LT(least, 0.7) << "the maps were rendered whole";
+  EXPECT_LT(least, 0.5) << "the maps were rendered whole";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

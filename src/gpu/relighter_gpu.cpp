@@ -25,8 +25,7 @@ static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
 static_assert(sizeof(DirectPush) == 32);
 static_assert(sizeof(GpuSurface) == 32);
-static_assert(sizeof(FusedLight) == 144);  // std140 array stride: a multiple of 16
-static_assert(RELIGHT_MAX_VIEWS_PER_SLOT == 6);  // FusedLight's rects01 .. rects45  // std140 array stride: a multiple of 16
+static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16  // std140 array stride: a multiple of 16
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
@@ -86,12 +85,15 @@ struct GpuRelighter::Impl {
     bool surface_lookups = false;  // GpuFrameOptions::surface_lookups
     uint64_t last_used = 0;
     std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
-    std::vector<TexelRect> written;     // per layer of its maps, the texels rendered (ShadowRaster::record)
+    std::vector<TexelRect> drawn;       // per layer of its maps, where the last rendering drew (ShadowRaster::record)
     // How it was shaded: SHADOW_* (rays where its maps would not fit), and its views (1 or 6).
     uint32_t visibility = 0, faces = 1;
   };
   Slot slots[kCacheSlots];
   uint64_t frame = 0;
+  // Set while a frame is recorded and run: a frame that failed part-way (an exception) leaves
+  // it set, and the next one trusts nothing its slots claim (caches, maps, their footprints).
+  bool frame_pending = false;
   std::unique_ptr<Buffer> scales;
   uint32_t relit = 0, mapped = 0;
   size_t shadow_triangles = 0;  // drawn into the last frame's maps, over its mapped lights
@@ -366,6 +368,9 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   }
   if (gl.size() > kMaxLights) throw Error("GPU: more than " + std::to_string(kMaxLights) + " enabled lights");
   ++m.frame;
+  if (m.frame_pending)
+    for (Impl::Slot& slot : m.slots) slot.valid = false, slot.cached = false, slot.drawn.clear();
+  m.frame_pending = true;
   // Everything up to the composite depends only on the uploaded lights and these settings; when
   // they equal the last complete frame's (an exposure edit, or the same frame again), direct
   // light, D and the indirect light are still in their buffers: only the composite runs.
@@ -477,19 +482,18 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
       if (!slot.maps || slot.maps->size() != plan.size || slot.maps->layers() != plan.layers()) {
         slot.maps.reset();
         slot.maps = std::make_unique<DepthLayers>(m.ctx, plan.size, plan.layers());
+        slot.drawn.clear();  // (a new image: nothing known of its texels)
       }
       slot.faces = plan.faces;
       if (o.surface_lookups && m.surface_count > 0 && share_surface_lookups(plan, slot.light, m.surface_sample))
         slot.visibility = SHADOW_SURFACE;
       m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
                                sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
+      size_t rendered = 0;
       m.shadow_triangles +=
-          m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light, plan.views, slot.written);
-      for (const TexelRect& r : slot.written) {
-        const TexelRect a = r.grown(kShadowClearMargin, plan.size);
-        if (!a.empty()) m.shadow_texels += double(a.x1 - a.x0 + 1) * double(a.y1 - a.y0 + 1);
-        m.shadow_texels_total += double(plan.size) * plan.size;
-      }
+          m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light, plan.views, slot.drawn, &rendered);
+      m.shadow_texels += static_cast<double>(rendered);
+      m.shadow_texels_total += static_cast<double>(plan.size) * plan.size * plan.layers();
       ++m.mapped;
     }
     cmd.timestamp("shadow maps");
@@ -552,11 +556,6 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
           if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
             fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
             fl[j].map_size = slot.maps->size();
-            uint32_t* rects[3] = {fl[j].rects01, fl[j].rects23, fl[j].rects45};
-            for (size_t f = 0; f < slot.written.size(); ++f) {
-              rects[f / 2][f % 2 * 2] = slot.written[f].packed_lo();
-              rects[f / 2][f % 2 * 2 + 1] = slot.written[f].packed_hi();
-            }
             maps_view = slot.maps->view();
           }
         }
@@ -609,6 +608,7 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   m.composite.dispatch(cb, m.comp_set, &cp, groups(m.pixels));
   cmd.timestamp("composite");
   cmd.submit_and_wait();
+  m.frame_pending = false;
   m.last_key = std::move(key);
   if (timings) *timings = cmd.timings();
 

@@ -98,8 +98,8 @@ class GpuRelighter {
   // point on its light's side of its plane (a wall, a floor) shadows none of them and is left
   // out (ShadowRaster).
   size_t shadow_triangles() const;
-  // The share of those maps' texels rendered (cleared, then drawn), over their layers: only the
-  // rectangles their triangles may write are (ShadowRaster::record).
+  // The share of those maps' texels rendered (cleared, then drawn), over their layers: only
+  // where their triangles may write and where the last rendering wrote (ShadowRaster::record).
   double shadow_texels_rendered() const;
   // Whether the last frame ran only the composite: its lights and settings (all but the
   // exposure) were the previous frame's, so its direct and indirect light were still current.

@@ -383,12 +383,6 @@ void TexelRect::add(const TexelRect& r) {
   x0 = std::min(x0, r.x0), y0 = std::min(y0, r.y0), x1 = std::max(x1, r.x1), y1 = std::max(y1, r.y1);
 }
 
-TexelRect TexelRect::grown(int m, uint32_t size) const {
-  if (empty()) return *this;
-  const int last = int(size) - 1;
-  return {std::max(x0 - m, 0), std::max(y0 - m, 0), std::min(x1 + m, last), std::min(y1 + m, last)};
-}
-
 TexelRect triangle_texels(const ShadowView& v, uint32_t size, Vec3 a, Vec3 b, Vec3 c) {
   const Vec3 eye = get3(v.eye), fwd = get3(v.forward), right = get3(v.right), up = get3(v.up);
   const bool ortho = v.half_size > 0;
@@ -432,7 +426,7 @@ TexelRect triangle_texels(const ShadowView& v, uint32_t size, Vec3 a, Vec3 b, Ve
 
 size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first,
                             const GpuLight& light, const std::vector<ShadowView>& views,
-                            std::vector<TexelRect>& written) const {
+                            std::vector<TexelRect>& footprint, size_t* rendered) const {
   // The one-sided triangles facing the shaded points away from the light, in runs (at most
   // kMaxRuns draws: past that, every one-sided triangle in one draw).
   const Vec3 pos = get3(light.position), towards = -get3(light.direction);
@@ -475,18 +469,24 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   }
   // (A single view that sees every triangle keeps the plain draws: no index list to upload.)
   const bool indexed = per_layer && (cube || kept < drawn);
-  // The texels each layer's triangles may write (every texel where they are not known per layer).
-  written.assign(target.layers(), per_layer ? TexelRect{} : TexelRect::whole(target.size()));
+  // The texels each layer's triangles may write (every texel where they are not known per
+  // layer), and what each layer's rendering clears: those and the ones the last rendering drew
+  // (every texel of a new image).
+  const bool known = footprint.size() == target.layers();
+  std::vector<TexelRect> writes(target.layers(), per_layer ? TexelRect{} : TexelRect::whole(target.size()));
   if (per_layer) {
     size_t i = 0;
     for (const auto& [first, end] : runs)
       for (uint32_t t = first; t < end; ++t, ++i)
         for (uint32_t f = 0; f < target.layers(); ++f)
           if (layers[i] >> f & 1u)
-            written[f].add(triangle_texels(views[f], target.size(), corners_host_[3 * t], corners_host_[3 * t + 1],
-                                           corners_host_[3 * t + 2]));
+            writes[f].add(triangle_texels(views[f], target.size(), corners_host_[3 * t], corners_host_[3 * t + 1],
+                                          corners_host_[3 * t + 2]));
   }
-  for (TexelRect& r : written) r = r.grown(1, target.size());  // the rectangle map_visibility tests
+  std::vector<TexelRect> clears =
+      known ? footprint : std::vector<TexelRect>(target.layers(), TexelRect::whole(target.size()));
+  for (uint32_t f = 0; f < target.layers(); ++f) clears[f].add(writes[f]);
+  footprint = writes;
   std::vector<uint32_t> face[6];
   if (indexed) {
     for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * kept);
@@ -507,9 +507,9 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
     }
   }
 
-  target.to_attachment(cmd);
+  target.to_attachment(cmd, known);
   // Bound once: pipeline, descriptor, vertex, index and dynamic state outlive each rendering
-  // (but the scissor, the layer's written texels).
+  // (but the scissor: the layer's texels to write).
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
   const VkBuffer vertex_buffer = corners_->handle();
@@ -520,7 +520,7 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   vkCmdSetViewport(cmd, 0, 1, &viewport);
   ShadowPush push{view_first, 0, 0, 0};
   vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
-  // One rendering per layer that has texels to write, over them (cleared to the far plane
+  // One rendering per layer that has texels to clear, over them (cleared to the far plane
   // first), its view's draws with firstInstance = the layer: shadow.vert's view is view_first +
   // gl_InstanceIndex.
   VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
@@ -533,19 +533,23 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   ri.pDepthAttachment = &depth;
   size_t index_offset = 0;
   for (uint32_t f = 0; f < target.layers(); ++f) {
-    if (written[f].empty()) {
+    if (clears[f].empty()) {
       if (indexed) index_offset += face[f].size();
       continue;
     }
-    const TexelRect area = written[f].grown(kShadowClearMargin, target.size());
-    ri.renderArea = {{area.x0, area.y0}, {uint32_t(area.x1 - area.x0 + 1), uint32_t(area.y1 - area.y0 + 1)}};
-    // The scissor keeps the rasterizer to the written texels (as the lookups take them).
-    const VkRect2D scissor{{written[f].x0, written[f].y0},
-                           {uint32_t(written[f].x1 - written[f].x0 + 1), uint32_t(written[f].y1 - written[f].y0 + 1)}};
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    if (rendered) *rendered += clears[f].texels();
+    ri.renderArea = clears[f].vk();
+    // The scissor keeps the rasterizer to the texels `footprint` names (so the next rendering
+    // clears every texel this one wrote).
+    if (!writes[f].empty()) {
+      const VkRect2D scissor = writes[f].vk();
+      vkCmdSetScissor(cmd, 0, 1, &scissor);
+    }
     depth.imageView = target.layer_view(f);
     ctx_.begin_rendering()(cmd, &ri);
-    if (indexed) {
+    if (writes[f].empty()) {  // only clearing what the last rendering drew
+      if (indexed) index_offset += face[f].size();
+    } else if (indexed) {
       if (!face[f].empty())
         vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(index_offset), 0, f);
       index_offset += face[f].size();

@@ -88,11 +88,9 @@ struct TexelRect {
   int x0 = 1, y0 = 1, x1 = 0, y1 = 0;
   static TexelRect whole(uint32_t size) { return {0, 0, int(size) - 1, int(size) - 1}; }
   bool empty() const { return x0 > x1 || y0 > y1; }
-  void add(const TexelRect& r);                  // this becomes the bounding rectangle of both
-  TexelRect grown(int m, uint32_t size) const;  // m texels wider on every side, within the view
-  // As FusedLight::rects holds it: x0 | y0 << 16, x1 | y1 << 16 (an empty one 0xffff, 0).
-  uint32_t packed_lo() const { return empty() ? 0xffffu : uint32_t(x0) | uint32_t(y0) << 16; }
-  uint32_t packed_hi() const { return empty() ? 0u : uint32_t(x1) | uint32_t(y1) << 16; }
+  size_t texels() const { return empty() ? 0 : size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1); }
+  void add(const TexelRect& r);  // this becomes the bounding rectangle of both
+  VkRect2D vk() const { return {{x0, y0}, {uint32_t(x1 - x0 + 1), uint32_t(y1 - y0 + 1)}}; }
 };
 // The texels of view `v` (size^2 texels) that rasterizing the triangle (a, b, c) may write:
 // the bounding rectangle of its part in front of the eye (clipped at half the near plane; the
@@ -100,11 +98,6 @@ struct TexelRect {
 // side for rounding; empty where that lies outside the view, the whole view where it does not
 // project to finite coordinates.
 TexelRect triangle_texels(const ShadowView& v, uint32_t size, Vec3 a, Vec3 b, Vec3 c);
-
-// How far past a layer's written texels (as record() reports them) its rendering clears: the
-// lookup's 2x2 footprint reaches a texel past the rectangle it tests, and a texel more where
-// the sampler rounds the footprint's corner the other way.
-inline constexpr int kShadowClearMargin = 2;
 
 class ShadowRaster {
  public:
@@ -121,14 +114,17 @@ class ShadowRaster {
   // Renders all layers of `target` through views [view_first, view_first + target.layers()) (as
   // uploaded: `views`, the light's plan), the triangles that can shadow a shaded point from
   // `light` (as uploaded), each only into the layers it may cover, leaving it ready for
-  // compute-shader reads. Only the texels the triangles may write are rendered, and cleared
-  // first: `written[i]` (one per layer) gets layer i's (grown by a texel), and its rendering
-  // clears that grown by kShadowClearMargin more. Lookups must take every texel outside
-  // `written[i]` as cleared (the far plane; map_visibility does): it holds whatever it held.
-  // Clearing every texel of the Cornell box's 24 cube faces cost lavapipe 7-10 ms a frame.
+  // compute-shader reads. Every texel of every layer then holds the far plane but where the
+  // triangles are, and only what that needs is rendered: `footprint` holds, per layer, where the
+  // last rendering of `target` drew (empty: a new image, nothing known), and becomes where this
+  // one draws (the rectangle its triangles may write: the scissor); a layer is cleared over the
+  // bounding rectangle of both (a light that moves a little clears little more than its
+  // triangles' texels), the rest of it kept (clearing every texel of the Cornell box's 24 cube
+  // faces cost lavapipe 7-10 ms a frame). `rendered` (if not null) gets the texels cleared.
   // Returns the triangles that can shadow a shaded point from the light.
   size_t record(VkCommandBuffer cmd, const DepthLayers& target, uint32_t view_first, const GpuLight& light,
-                const std::vector<ShadowView>& views, std::vector<TexelRect>& written) const;
+                const std::vector<ShadowView>& views, std::vector<TexelRect>& footprint,
+                size_t* rendered = nullptr) const;
 
  private:
   const Context& ctx_;

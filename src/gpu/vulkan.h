@@ -192,9 +192,10 @@ class DepthLayers {
   VkImageView layer_view(uint32_t i) const { return layer_views_[i]; }  // one, to render into
   uint32_t size() const { return size_; }
   uint32_t layers() const { return layers_; }
-  // Layout transitions (whole image): before rendering (contents discarded) and after it,
-  // for reading in compute shaders.
-  void to_attachment(VkCommandBuffer cmd) const;
+  // Layout transitions (whole image): before rendering (`keep`: from after the last
+  // rendering, contents kept; else contents discarded) and after it, for reading in compute
+  // shaders.
+  void to_attachment(VkCommandBuffer cmd, bool keep) const;
   void to_shader_read(VkCommandBuffer cmd) const;
   // UNDEFINED to SHADER_READ_ONLY_OPTIMAL without rendering (a placeholder; any queue).
   void to_placeholder(VkCommandBuffer cmd) const;
