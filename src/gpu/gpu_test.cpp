@@ -970,6 +970,10 @@ TEST(GpuRelighter, TheShadowMapSizeIsAFrameSetting) {
   EXPECT_THROW(g->render(fc.scene.lights, o), Error);
   o.map_size = kMaxShadowMapSize + 1;
   EXPECT_THROW(g->render(fc.scene.lights, o), Error);
+  // A rejected frame changed nothing: the same frame again is the composite alone.
+  o.map_size = kMinShadowMapSize;
+  EXPECT_EQ(g->render(fc.scene.lights, o).data, coarse.data);
+  EXPECT_TRUE(g->composited_only());
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

@@ -368,9 +368,6 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   }
   if (gl.size() > kMaxLights) throw Error("GPU: more than " + std::to_string(kMaxLights) + " enabled lights");
   ++m.frame;
-  if (m.frame_pending)
-    for (Impl::Slot& slot : m.slots) slot.valid = false, slot.cached = false, slot.drawn.clear();
-  m.frame_pending = true;
   // Everything up to the composite depends only on the uploaded lights and these settings; when
   // they equal the last complete frame's (an exposure edit, or the same frame again), direct
   // light, D and the indirect light are still in their buffers: only the composite runs.
@@ -383,6 +380,9 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   if (!gl.empty()) std::memcpy(key.data() + sizeof settings, gl.data(), gl.size() * sizeof(GpuLight));
   const bool unchanged = !m.last_key.empty() && key == m.last_key;
   m.last_key.clear();  // until this frame completes
+  if (m.frame_pending)
+    for (Impl::Slot& slot : m.slots) slot.valid = false, slot.cached = false, slot.drawn.clear();
+  m.frame_pending = true;  // (the options were checked: from here on, state changes)
   m.composited_only = unchanged;
 
   Commands cmd(m.ctx);
