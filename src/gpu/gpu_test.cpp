@@ -1077,6 +1077,12 @@ TEST(GpuRelighter, TheSumOfLightsDoesNotDependOnWhichWereCached) {
     EXPECT_TRUE(summed_in_sum_pass(timings)) << "three lights cached";
     EXPECT_EQ(box.fresh(lights).data, some.data) << "light " << moved << " moved";
   }
+  // An exposure edit after such a frame (the composite alone) equals a fresh frame at it.
+  gpu::GpuFrameOptions brighter;
+  brighter.exposure = 1.5f;
+  const Image exposed = g->render(lights, brighter);
+  EXPECT_TRUE(g->composited_only());
+  EXPECT_EQ(box.fresh(lights, brighter).data, exposed.data);
   EXPECT_NE(all.data, g->render(lights, {}).data);
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
