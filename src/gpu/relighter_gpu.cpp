@@ -25,7 +25,7 @@ static_assert(sizeof(GpuLight) == 80);
 static_assert(sizeof(GpuPoint) == 96);
 static_assert(sizeof(DirectPush) == 32);
 static_assert(sizeof(GpuSurface) == 32);
-static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16  // std140 array stride: a multiple of 16
+static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16
 static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
