@@ -711,6 +711,48 @@ TEST(ShadowMaps, SurfacesShareLookupsWhereTheMapsTexelsSpanThem) {
 // A triangle with every shaded point on one side of its plane can shadow none of them from a
 // light on that side: occluder_sides says which side (a room's floor and ceiling), and 0 where
 // points lie on both sides, on the plane only, or the triangle is degenerate.
+// Random geometry for the shadow-map culling tests (rng's draws in a fixed order, so each test
+// sees the same cases from run to run). A triangle: a centre in [-2, 2]^3, corners within
+// `extent` of it on every axis.
+struct RandomTriangle {
+  Vec3 centre, a, b, c;
+};
+RandomTriangle random_triangle(Rng& rng, float extent) {
+  auto u = [&] { return rng.uniform() * 2 - 1; };
+  const Vec3 centre(u() * 2, u() * 2, u() * 2);
+  const Vec3 a = centre + Vec3(u(), u(), u()) * extent, b = centre + Vec3(u(), u(), u()) * extent,
+             c = centre + Vec3(u(), u(), u()) * extent;
+  return {centre, a, b, c};
+}
+// A uniformly distributed point of the triangle.
+Vec3 random_point(Rng& rng, const RandomTriangle& t) {
+  float x = rng.uniform(), y = rng.uniform();
+  if (x + y > 1) x = 1 - x, y = 1 - y;
+  return t.a + (t.b - t.a) * x + (t.c - t.a) * y;
+}
+// A single view at an eye in [-1, 1]^3, looking anywhere: orthographic (half_size in [0.2, 1.2])
+// or perspective, its right and up (as stored: scaled by 1 / tan of the half field) those of a
+// 90-degree cube face where `cube_face`, of a random field otherwise. Near and far planes 0.
+struct RandomView {
+  gpu::ShadowView v;
+  Vec3 eye, fwd, right, up;  // right, up: as stored
+};
+RandomView random_view(Rng& rng, bool ortho, bool cube_face) {
+  auto u = [&] { return rng.uniform() * 2 - 1; };
+  RandomView r;
+  std::memset(&r.v, 0, sizeof r.v);
+  r.fwd = normalize(Vec3(u(), u(), u()) + Vec3(0, 0, 1e-3f));
+  const Vec3 helper = std::fabs(r.fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+  const Vec3 right = normalize(cross(helper, r.fwd)), up = cross(r.fwd, right);
+  const float scale = ortho || cube_face ? 1.0f : 1.0f / (0.2f + rng.uniform());  // 1 / tan(half field)
+  r.eye = Vec3(u(), u(), u());
+  r.right = right * scale, r.up = up * scale;
+  auto put = [](float* dst, Vec3 x) { dst[0] = x.x, dst[1] = x.y, dst[2] = x.z; };
+  put(r.v.eye, r.eye), put(r.v.forward, r.fwd), put(r.v.right, r.right), put(r.v.up, r.up);
+  r.v.half_size = ortho ? 0.2f + rng.uniform() : 0.0f;
+  return r;
+}
+
 // A cube map's faces a triangle may cover: every face whose frustum holds a point of the
 // triangle is among them (so leaving the triangle out of the others' draws changes no depth),
 // and a small triangle is drawn into little more than one face.
@@ -722,14 +764,10 @@ TEST(ShadowMaps, CubeFacesHoldEveryFaceATriangleReaches) {
   for (int t = 0; t < 3000; ++t) {
     const Vec3 eye(u(), u(), u());
     const float size = t % 3 == 0 ? 4.0f : t % 3 == 1 ? 0.5f : 0.02f;  // spanning faces .. tiny
-    const Vec3 c(u() * 2, u() * 2, u() * 2);
-    const Vec3 a = c + Vec3(u(), u(), u()) * size, b = c + Vec3(u(), u(), u()) * size,
-               d = c + Vec3(u(), u(), u()) * size;
-    const uint32_t mask = gpu::cube_faces(eye, a, b, d);
+    const RandomTriangle tri = random_triangle(rng, size);
+    const uint32_t mask = gpu::cube_faces(eye, tri.a, tri.b, tri.c);
     for (int s = 0; s < 400; ++s) {
-      float x = rng.uniform(), y = rng.uniform();
-      if (x + y > 1) x = 1 - x, y = 1 - y;
-      const Vec3 p = a + (b - a) * x + (d - a) * y - eye;
+      const Vec3 p = random_point(rng, tri) - eye;
       for (int axis = 0; axis < 3; ++axis)
         for (int f = 0; f < 2; ++f) {
           const float m = (f == 0 ? 1.0f : -1.0f) * p[axis];
@@ -746,31 +784,18 @@ TEST(ShadowMaps, CubeFacesHoldEveryFaceATriangleReaches) {
 // is kept, and some that have none are left out.
 TEST(ShadowMaps, SingleViewsKeepEveryTriangleThatReachesThem) {
   Rng rng(13, 2);
-  auto u = [&] { return rng.uniform() * 2 - 1; };
   int culled = 0;
   for (int t = 0; t < 3000; ++t) {
-    gpu::ShadowView v;
-    std::memset(&v, 0, sizeof v);
-    const Vec3 fwd = normalize(Vec3(u(), u(), u()) + Vec3(0, 0, 1e-3f));
-    const Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
-    const Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
     const bool ortho = t % 2 == 1;
-    const float scale = ortho ? 1.0f : 1.0f / (0.2f + rng.uniform());  // 1 / tan(half field)
-    auto put = [](float* dst, Vec3 x) { dst[0] = x.x, dst[1] = x.y, dst[2] = x.z; };
-    const Vec3 eye(u(), u(), u());
-    put(v.eye, eye), put(v.forward, fwd), put(v.right, right * scale), put(v.up, up * scale);
-    v.half_size = ortho ? 0.2f + rng.uniform() : 0.0f;
+    const RandomView rv = random_view(rng, ortho, false);
+    const gpu::ShadowView& v = rv.v;
     const float size = t % 3 == 0 ? 4.0f : t % 3 == 1 ? 0.5f : 0.02f;
-    const Vec3 c(u() * 2, u() * 2, u() * 2);
-    const Vec3 a = c + Vec3(u(), u(), u()) * size, b = c + Vec3(u(), u(), u()) * size,
-               d = c + Vec3(u(), u(), u()) * size;
-    const bool kept = gpu::view_may_cover(v, a, b, d);
+    const RandomTriangle tri = random_triangle(rng, size);
+    const bool kept = gpu::view_may_cover(v, tri.a, tri.b, tri.c);
     culled += !kept;
     for (int s = 0; s < 400 && !kept; ++s) {
-      float x = rng.uniform(), y = rng.uniform();
-      if (x + y > 1) x = 1 - x, y = 1 - y;
-      const Vec3 q = a + (b - a) * x + (d - a) * y - eye;
-      const float qx = dot(q, right * scale), qy = dot(q, up * scale), qz = dot(q, fwd);
+      const Vec3 q = random_point(rng, tri) - rv.eye;
+      const float qx = dot(q, rv.right), qy = dot(q, rv.up), qz = dot(q, rv.fwd);
       const float w = ortho ? v.half_size : qz;
       ASSERT_FALSE(std::fabs(qx) <= w && std::fabs(qy) <= w && (ortho || qz >= 0)) << "triangle " << t;
     }
@@ -783,36 +808,24 @@ TEST(ShadowMaps, SingleViewsKeepEveryTriangleThatReachesThem) {
 // triangle wholly outside the view or behind its eye gets none, and a small one a small one.
 TEST(ShadowMaps, TriangleTexelsHoldEveryTexelATriangleCovers) {
   Rng rng(17, 3);
-  auto u = [&] { return rng.uniform() * 2 - 1; };
   const uint32_t size = 64;
   int empty = 0, whole = 0, small = 0;
   for (int t = 0; t < 3000; ++t) {
-    gpu::ShadowView v;
-    std::memset(&v, 0, sizeof v);
-    const Vec3 fwd = normalize(Vec3(u(), u(), u()) + Vec3(0, 0, 1e-3f));
-    const Vec3 helper = std::fabs(fwd.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
-    const Vec3 right = normalize(cross(helper, fwd)), up = cross(fwd, right);
     const bool ortho = t % 3 == 2;
-    const float scale = ortho || t % 3 == 0 ? 1.0f : 1.0f / (0.2f + rng.uniform());  // t % 3 == 0: a cube face
-    auto put = [](float* dst, Vec3 x) { dst[0] = x.x, dst[1] = x.y, dst[2] = x.z; };
-    const Vec3 eye(u(), u(), u());
-    put(v.eye, eye), put(v.forward, fwd), put(v.right, right * scale), put(v.up, up * scale);
+    RandomView rv = random_view(rng, ortho, t % 3 == 0);
+    gpu::ShadowView& v = rv.v;
+    const Vec3 &eye = rv.eye, &fwd = rv.fwd;
     v.near_plane = 1e-3f;
     v.far_plane = 10;
-    v.half_size = ortho ? 0.2f + rng.uniform() : 0.0f;
     const float extent = t % 4 == 0 ? 4.0f : t % 4 == 1 ? 0.5f : 0.02f;  // spanning the eye .. tiny
-    const Vec3 c(u() * 2, u() * 2, u() * 2);
-    const Vec3 a = c + Vec3(u(), u(), u()) * extent, b = c + Vec3(u(), u(), u()) * extent,
-               d = c + Vec3(u(), u(), u()) * extent;
-    const gpu::TexelRect r = gpu::triangle_texels(v, size, a, b, d);
+    const RandomTriangle tri = random_triangle(rng, extent);
+    const gpu::TexelRect r = gpu::triangle_texels(v, size, tri.a, tri.b, tri.c);
     empty += r.empty();
     whole += r.x0 == 0 && r.y0 == 0 && r.x1 == int(size) - 1 && r.y1 == int(size) - 1;
     int lo[2] = {int(size), int(size)}, hi[2] = {-1, -1};
     for (int s = 0; s < 2000; ++s) {
-      float x = rng.uniform(), y = rng.uniform();
-      if (x + y > 1) x = 1 - x, y = 1 - y;
-      const Vec3 q = a + (b - a) * x + (d - a) * y - eye;
-      const float qx = dot(q, right * scale), qy = dot(q, up * scale), qz = dot(q, fwd);
+      const Vec3 q = random_point(rng, tri) - eye;
+      const float qx = dot(q, rv.right), qy = dot(q, rv.up), qz = dot(q, fwd);
       const float w = ortho ? v.half_size : qz;
       if (!(std::fabs(qx) < w && std::fabs(qy) < w && (ortho || qz >= v.near_plane))) continue;
       const int tx = std::min(int((qx / w * 0.5f + 0.5f) * size), int(size) - 1);
@@ -823,7 +836,7 @@ TEST(ShadowMaps, TriangleTexelsHoldEveryTexelATriangleCovers) {
       lo[0] = std::min(lo[0], tx), lo[1] = std::min(lo[1], ty), hi[0] = std::max(hi[0], tx), hi[1] = std::max(hi[1], ty);
     }
     // A tiny triangle in front of the eye: its covered texels and at most two more a side.
-    if (extent < 0.1f && hi[0] >= 0 && (ortho || dot(c - eye, fwd) > 0.1f)) {
+    if (extent < 0.1f && hi[0] >= 0 && (ortho || dot(tri.centre - eye, fwd) > 0.1f)) {
       ++small;
       EXPECT_LE(r.x1 - r.x0, hi[0] - lo[0] + 4) << "triangle " << t;
       EXPECT_LE(r.y1 - r.y0, hi[1] - lo[1] + 4) << "triangle " << t;
