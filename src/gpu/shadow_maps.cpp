@@ -469,32 +469,31 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   }
   // (A single view that sees every triangle keeps the plain draws: no index list to upload.)
   const bool indexed = per_layer && (cube || kept < drawn);
-  // The texels each layer's triangles may write (every texel where they are not known per
-  // layer), and what each layer's rendering clears: those and the ones the last rendering drew
-  // (every texel of a new image).
-  const bool known = footprint.size() == target.layers();
+  // Per layer, the texels its triangles may write (every texel where they are not known per
+  // layer) and, drawing indexed, the triangles' corner indices.
   std::vector<TexelRect> writes(target.layers(), per_layer ? TexelRect{} : TexelRect::whole(target.size()));
+  std::vector<uint32_t> face[6];
+  if (indexed)
+    for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * kept);
   if (per_layer) {
     size_t i = 0;
     for (const auto& [first, end] : runs)
       for (uint32_t t = first; t < end; ++t, ++i)
-        for (uint32_t f = 0; f < target.layers(); ++f)
-          if (layers[i] >> f & 1u)
-            writes[f].add(triangle_texels(views[f], target.size(), corners_host_[3 * t], corners_host_[3 * t + 1],
-                                          corners_host_[3 * t + 2]));
+        for (uint32_t f = 0; f < target.layers(); ++f) {
+          if (!(layers[i] >> f & 1u)) continue;
+          writes[f].add(triangle_texels(views[f], target.size(), corners_host_[3 * t], corners_host_[3 * t + 1],
+                                        corners_host_[3 * t + 2]));
+          if (indexed) face[f].insert(face[f].end(), {3 * t, 3 * t + 1, 3 * t + 2});
+        }
   }
+  // What each layer's rendering clears: those texels and the ones its last rendering drew
+  // (every texel of a new image).
+  const bool known = footprint.size() == target.layers();
   std::vector<TexelRect> clears =
       known ? footprint : std::vector<TexelRect>(target.layers(), TexelRect::whole(target.size()));
   for (uint32_t f = 0; f < target.layers(); ++f) clears[f].add(writes[f]);
   footprint = writes;
-  std::vector<uint32_t> face[6];
   if (indexed) {
-    for (uint32_t f = 0; f < target.layers(); ++f) face[f].reserve(cube ? 3 * drawn / 4 : 3 * kept);
-    size_t i = 0;
-    for (const auto& [first, end] : runs)
-      for (uint32_t t = first; t < end; ++t, ++i)
-        for (int f = 0; f < 6; ++f)
-          if (layers[i] >> f & 1u) face[f].insert(face[f].end(), {3 * t, 3 * t + 1, 3 * t + 2});
     size_t total = 0;
     for (const auto& f : face) total += f.size();
     std::unique_ptr<Buffer>& buffer = face_indices_[slot];
@@ -533,10 +532,9 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   ri.pDepthAttachment = &depth;
   size_t index_offset = 0;
   for (uint32_t f = 0; f < target.layers(); ++f) {
-    if (clears[f].empty()) {
-      if (indexed) index_offset += face[f].size();
-      continue;
-    }
+    const size_t first_index = index_offset;  // face f's indices (indexed draws)
+    index_offset += face[f].size();
+    if (clears[f].empty()) continue;
     if (rendered) *rendered += clears[f].texels();
     ri.renderArea = clears[f].vk();
     // The scissor keeps the rasterizer to the texels `footprint` names (so the next rendering
@@ -547,12 +545,11 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
     }
     depth.imageView = target.layer_view(f);
     ctx_.begin_rendering()(cmd, &ri);
-    if (writes[f].empty()) {  // only clearing what the last rendering drew
-      if (indexed) index_offset += face[f].size();
+    if (writes[f].empty()) {
+      // (only clearing what the last rendering drew)
     } else if (indexed) {
       if (!face[f].empty())
-        vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(index_offset), 0, f);
-      index_offset += face[f].size();
+        vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(first_index), 0, f);
     } else {
       for (const auto& [first, end] : runs) vkCmdDraw(cmd, 3 * (end - first), 1, 3 * first, f);
     }
