@@ -16,7 +16,7 @@ expect_error() {
   local rc=$?
   local lines
   lines=$(grep -cv '^warning:' "$tmp/err")
-  if [ $rc -eq 0 ] || [ "$lines" -ne 1 ] || ! grep -Eq "$regex" "$tmp/err"; then
+  if [ $rc -eq 0 ] || [ "$lines" -ne 1 ] || ! grep -Eq -- "$regex" "$tmp/err"; then
     echo "FAIL: $* -> rc=$rc, stderr:"; cat "$tmp/err"; fails=$((fails + 1))
   else
     pass=$((pass + 1))
@@ -97,6 +97,13 @@ expect_error 'gpu-shadows' "$relight" -q render "$cornell" --transfer "$tmp/t.xf
 expect_error 'shading-rate' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shading-rate half
 expect_error 'shadow-map-size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shadow-map-size 32
 expect_error 'map-lookups' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --map-lookups pixel
+# Floating-point options refuse NaN and infinities (every comparison with NaN is false: a range
+# check alone lets it through).
+expect_error 'exposure.*nan.*not a finite number' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --exposure nan
+expect_error 'kernel.*inf.*not a finite number' "$relight" -q precompute "$cornell" -o "$tmp/x.xfer" --width 16 --height 16 --kernel inf
+check "nothing written after refused options" test ! -e "$tmp/x.exr" -a ! -e "$tmp/x.xfer"
+# The global options may follow the subcommand.
+expect_ok "$relight" render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/q.exr" --width 16 --height 16 --no-png -q --threads 1
 for d in cpu auto; do
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/px_$d.exr" --width 16 --height 16 --no-png --device $d --shading-rate pixel
 done
@@ -160,6 +167,10 @@ check "compare: different sizes are an error (exit 2)" test $? -eq 2
 check "compare: over the threshold fails (exit 1)" test $? -eq 1
 "$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr" >/dev/null 2>&1
 check "compare: a missing file is an error (exit 2)" test $? -eq 2
+for opt in --fail --failrelative --threshold --failpercent --amplify; do
+  expect_error "$opt: Value nan is not a finite number" "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" "$opt" nan
+done
+expect_error '--fail: Value -1 is below 0' "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --fail -1
 
 # Shots: a keyframed rig rendered to a sequence; skip complete frames; a failed frame.
 cat >"$tmp/shot.json" <<EOF

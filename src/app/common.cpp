@@ -1,6 +1,9 @@
 #include "app/common.h"
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
+#include <sstream>
 #include <filesystem>
 
 #include "core/error.h"
@@ -10,6 +13,26 @@
 namespace relight {
 
 namespace fs = std::filesystem;
+
+CLI::Validator finite_in(double lo, double hi) {
+  auto text = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  const bool open = hi == std::numeric_limits<double>::max();
+  const std::string range = open ? "at least " + text(lo) : text(lo) + " to " + text(hi);
+  const std::string outside = open ? "is below " + text(lo) : "is outside " + text(lo) + " to " + text(hi);
+  return CLI::Validator(
+      [lo, hi, outside](std::string& input) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(input, v)) return "Value " + input + " is not a number";
+        if (!std::isfinite(v)) return "Value " + input + " is not a finite number";
+        if (v < lo || v > hi) return "Value " + input + " " + outside;
+        return {};
+      },
+      "finite, " + range);
+}
 
 void ImageOptions::add(CLI::App* app) {
   app->add_option("--width", width, "Override the film width (keeps the vertical fov)")->check(CLI::Range(1, 32768));

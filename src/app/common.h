@@ -21,6 +21,11 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The check for a floating-point option: a finite number in [lo, hi]. (CLI11's Range and
+// NonNegativeNumber let NaN through, every comparison with it being false: `compare --fail nan`
+// would pass any image.)
+CLI::Validator finite_in(double lo, double hi);
+
 // Options every image-producing subcommand shares.
 struct ImageOptions {
   int width = 0, height = 0;

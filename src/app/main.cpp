@@ -7,6 +7,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 #include "core/display.h"
@@ -247,6 +248,7 @@ int cmd_devices() {
 int main(int argc, char** argv) {
   CLI::App app{"relight: fixed-view cinematic relighting with multi-bounce global illumination"};
   app.require_subcommand(1);
+  app.fallthrough();  // the global options (-q, --threads) may follow the subcommand too
   int threads = 0;
   bool quiet = false;
   app.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
@@ -293,9 +295,9 @@ int main(int argc, char** argv) {
   pre->add_option("--bounces", ps.bounces, "Bounces carried by M (0: one-bounce indirect)")->check(CLI::Range(0, 1024))->capture_default_str();
   pre->add_option("--coeffs", ps.coeffs, "Wavelet coefficients kept per F row (0: all)")->check(CLI::Range(0, 1 << 24))->capture_default_str();
   pre->add_option("--coeffs-m", ps.coeffs_m, "Wavelet coefficients kept per M row (0: all)")->check(CLI::Range(0, 1 << 24))->capture_default_str();
-  pre->add_option("--kernel", ps.kernel_radius, "Interpolation kernel radius in gather spacings")->check(CLI::Range(0.5, 16.0))->capture_default_str();
+  pre->add_option("--kernel", ps.kernel_radius, "Interpolation kernel radius in gather spacings")->check(finite_in(0.5, 16.0))->capture_default_str();
   pre->add_option("--prior-lights", ps.prior_lights, "Random lights that measure each coefficient's importance (0: use --importance)")->check(CLI::Range(0, 4096))->capture_default_str();
-  pre->add_option("--importance", ps.importance, "With --prior-lights 0: importance |c| * support^E")->check(CLI::Range(0.0, 2.0))->capture_default_str();
+  pre->add_option("--importance", ps.importance, "With --prior-lights 0: importance |c| * support^E")->check(finite_in(0.0, 2.0))->capture_default_str();
   pre->add_option("--seed", ps.seed, "Random seed")->capture_default_str();
   pre->add_option("--rows", pre_rows, "Compute only rows A:B (a slice for a farm; join with merge)");
   bool pre_reuse = false;
@@ -337,7 +339,7 @@ int main(int argc, char** argv) {
                   "(maps on GPUs; on CPU devices such as lavapipe, per light whichever its estimated cost favours)")
       ->check(CLI::IsMember({"auto", "maps", "rays"}))
       ->capture_default_str();
-  ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(CLI::Range(-64.0, 64.0));
+  ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(finite_in(-64.0, 64.0));
   ren->add_option("--shading-rate", ren_rate,
                   "Where direct light is shaded: sample (every view sample: the reference) or pixel (once per "
                   "pixel and surface, as multisampling does: faster, for previews)")
@@ -371,12 +373,12 @@ int main(int argc, char** argv) {
   cmp->add_option("test", ca.test, "Image (or folder) under test")->required();
   cmp->add_option("reference", ca.reference, "Reference image (or folder)")->required();
   cmp->add_option("--channels", ca.channels, "beauty, direct, indirect, albedo, N or channel names, comma-separated")->capture_default_str();
-  cmp->add_option("--fail", ca.fail_abs, "Pixel threshold: fail if more than --failpercent of pixels (default: any) differ by more than this in some channel")->check(CLI::NonNegativeNumber);
-  cmp->add_option("--failrelative", ca.fail_relative, "Fail if relRMSE exceeds this")->check(CLI::NonNegativeNumber);
-  cmp->add_option("--failpercent", ca.fail_percent, "Percentage of pixels allowed over the pixel threshold (--fail, else --threshold)")->check(CLI::Range(0.0, 100.0));
-  cmp->add_option("--threshold", ca.threshold, "Pixel threshold for the reported fraction of pixels over it, when --fail is not given")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmp->add_option("--fail", ca.fail_abs, "Pixel threshold: fail if more than --failpercent of pixels (default: any) differ by more than this in some channel")->check(finite_in(0.0, std::numeric_limits<double>::max()));
+  cmp->add_option("--failrelative", ca.fail_relative, "Fail if relRMSE exceeds this")->check(finite_in(0.0, std::numeric_limits<double>::max()));
+  cmp->add_option("--failpercent", ca.fail_percent, "Percentage of pixels allowed over the pixel threshold (--fail, else --threshold)")->check(finite_in(0.0, 100.0));
+  cmp->add_option("--threshold", ca.threshold, "Pixel threshold for the reported fraction of pixels over it, when --fail is not given")->check(finite_in(0.0, std::numeric_limits<double>::max()))->capture_default_str();
   cmp->add_option("--diff", ca.diff, "Files: write |test - reference| as this EXR, and an amplified PNG beside it");
-  cmp->add_option("--amplify", ca.amplify, "Gain of the diff PNGs")->check(CLI::PositiveNumber)->capture_default_str();
+  cmp->add_option("--amplify", ca.amplify, "Gain of the diff PNGs")->check(finite_in(1e-6, 1e9))->capture_default_str();
   cmp->add_option("--report", ca.report, "Folders: report folder (index.html, report.json, images/)")->capture_default_str();
   cmp->add_option("--ocio", ca.display.config, "Folders: OCIO config for the report's previews");
   cmp->add_option("--display", ca.display.display, "Folders: OCIO display");
