@@ -147,7 +147,7 @@ void check_light(const Light& l, const std::string& file, const std::string& key
     fail(file, key + ".direction", "must be a non-zero vector");
   if (l.type == Light::Type::Spot) {
     if (!(l.cone_angle > 0 && l.cone_angle <= kPi / 2 + 1e-6f))
-      fail(file, key + ".cone_angle", "must be in (0, 90] degrees");
+      fail(file, key + ".coneAngle", "must be in (0, 90] degrees");
     if (!(l.softness >= 0 && l.softness <= 1)) fail(file, key + ".softness", "must be in [0, 1]");
   }
   if (l.type == Light::Type::Rect && !(length(cross(l.rect_u, l.rect_v)) > 0))

@@ -140,6 +140,17 @@ TEST(SceneErrors, NegativeIntensity) {
       R"({ "type": "point", "position": [0, 1, 0], "intensity": -2 })")), {"lights[0].intensity", "negative"});
 }
 
+// Errors name the key as the file spells it.
+TEST(SceneErrors, SpotConeAndSoftness) {
+  test::TempDir dir;
+  const char* spot = R"({ "type": "spot", "position": [0, 1, 0], "target": [0, 0, 0], "intensity": 1, "coneAngle": %s, "softness": %s })";
+  char a[256], b[256];
+  std::snprintf(a, sizeof a, spot, "95", "0.5");
+  std::snprintf(b, sizeof b, spot, "30", "1.5");
+  expect_error(dir.write("a.json", scene_json("", "", a)), {"a.json", "lights[0].coneAngle", "(0, 90]"});
+  expect_error(dir.write("b.json", scene_json("", "", b)), {"b.json", "lights[0].softness", "[0, 1]"});
+}
+
 // A light so strong (intensity, exposure) that frames would overflow float: an error that names
 // its key, not a frame of infinities.
 TEST(SceneErrors, LightBeyondTheFloatRange) {
