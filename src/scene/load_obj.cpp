@@ -3,12 +3,47 @@
 // roughness sqrt(2 / (Ns + 2)) (the Phong-to-Beckmann relation), a black Ks a Lambertian one.
 #include <tiny_obj_loader.h>
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
 
 #include "core/error.h"
 #include "scene/builder.h"
 
 namespace relight::detail {
+
+namespace {
+// tinyobjloader reads a vertex value it cannot parse ("nan", "inf", "1.0f", "x") as 0: a wrong
+// vertex with no word. Every value of the v, vn and vt lines must be a finite number.
+void check_vertex_numbers(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
+  for (size_t number = 1; std::getline(in, line); ++number) {
+    size_t i = 0;
+    while (i < line.size() && blank(line[i])) ++i;
+    if (i >= line.size() || line[i] != 'v') continue;
+    size_t j = i + 1;
+    if (j < line.size() && (line[j] == 'n' || line[j] == 't')) ++j;
+    if (j >= line.size() || !blank(line[j])) continue;  // (vp lines and the like: not geometry)
+    const std::string kind = line.substr(i, j - i);
+    while (j < line.size()) {
+      while (j < line.size() && blank(line[j])) ++j;
+      if (j >= line.size()) break;
+      size_t k = j;
+      while (k < line.size() && !blank(line[k])) ++k;
+      const char* first = line.data() + j + (line[j] == '+' ? 1 : 0);
+      double v = 0;
+      const auto [end, ec] = std::from_chars(first, line.data() + k, v);
+      if (ec != std::errc() || end != line.data() + k || !std::isfinite(v))
+        fail(path, "line " + std::to_string(number), "'" + kind + "' value '" + line.substr(j, k - j) +
+                                                         "' is not a finite number");
+      j = k;
+    }
+  }
+}
+}  // namespace
 
 void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOptions& options) {
   tinyobj::ObjReaderConfig config;
@@ -20,6 +55,7 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
     if (!std::filesystem::is_regular_file(path, ec)) fail(path, "", "file not found");
   }
   if (!reader.ParseFromFile(path, config)) fail(path, "", "cannot parse OBJ: " + reader.Error());
+  check_vertex_numbers(path);
   if (!reader.Warning().empty())
     std::fprintf(stderr, "warning: %s: %s", path.c_str(), reader.Warning().c_str());
   const auto& attrib = reader.GetAttrib();

@@ -190,6 +190,25 @@ TEST(SceneErrors, BadReferences) {
   expect_error(dir.write("c.json", scene_json("", "", R"({ "type": "laser", "intensity": 1 })")), {"lights[0].type", "laser"});
 }
 
+// An OBJ vertex value tinyobjloader cannot parse (it reads 0 there) is an error naming the line;
+// a valid OBJ loads.
+TEST(SceneErrors, ObjVertexValues) {
+  test::TempDir dir;
+  const std::string quad = "v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\n";
+  dir.write("ok.obj", quad + "vn 0 1 0\r\nvt 0.5 +0.25\nf 1 2 3 4\n");
+  EXPECT_EQ(load_scene(dir.write("ok.json", scene_json("", "", "", R"([ { "file": "ok.obj" } ])"))).triangles.size(), 2u);
+  const char* bad[][2] = {{"v 0 nan 0\n", "line 5: 'v' value 'nan'"},
+                          {"v 0 0 inf\n", "'inf'"},
+                          {"vn 0 1.0f 0\n", "line 5: 'vn' value '1.0f'"},
+                          {"vt 0.5 1e400\n", "'1e400'"}};
+  for (int k = 0; k < 4; ++k) {
+    const std::string obj = "b" + std::to_string(k) + ".obj";
+    dir.write(obj, quad + bad[k][0] + "f 1 2 3 4\n");
+    expect_error(dir.write("b" + std::to_string(k) + ".json", scene_json("", "", "", R"([ { "file": ")" + obj + R"(" } ])")),
+                 {obj, bad[k][1], "not a finite number"});
+  }
+}
+
 TEST(SceneErrors, MalformedGltf) {
   test::TempDir dir;
   expect_error(dir.write("a.gltf", "{ not json"), {"a.gltf", "glTF"});
