@@ -221,6 +221,10 @@ check "shot: the failed frame is named" grep -q 'frames of .*failed: 4$' "$tmp/e
 check "shot: the other frames were still written" test -s "$tmp/seq/f.0006.exr"
 expect_error 'shot\.json.*--frames.*outside' "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 5-9
 expect_error "'1-x'" "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 1-x
+expect_error '--frames: is empty' "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames ""
+for opt in "--frames 1-3" --force --progress-json; do
+  expect_error "cornell_box\.json: ${opt%% *}: is for shot files" "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 $opt
+done
 sed 's/"value": 0.05/"value": -1/' "$tmp/shot.json" | sed 's|seq/f|bad/f|' >"$tmp/bad_shot.json"
 expect_error 'bad_shot\.json.*ceiling_point.*frame [0-9]+.*intensity' "$relight" -q render "$tmp/bad_shot.json" --width 16 --height 16
 check "shot: nothing written for an invalid rig" test ! -e "$tmp/bad"

@@ -462,6 +462,7 @@ int main(int argc, char** argv) {
       ra.relight.shading_rate = parse_shading_rate(ren_rate, "", "--shading-rate");
       ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
       ra.shadow_map_size_given = ren->get_option("--shadow-map-size")->count() > 0;
+      ra.frames_given = ren->get_option("--frames")->count() > 0;
       ra.surface_lookups = ren_lookups == "surface";
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;

@@ -148,6 +148,11 @@ void make_parent(const std::string& path) {
 int render_scene(const RenderArgs& a) {
   if (a.output.empty()) fail(a.input, "", "-o/--output is required when rendering a scene");
   if (a.transfer.empty()) fail(a.input, "", "--transfer is required when rendering a scene");
+  // The shot options do nothing for one frame of a scene: refused, not ignored.
+  const std::pair<bool, const char*> shot_only[] = {
+      {a.frames_given, "--frames"}, {a.force, "--force"}, {a.progress_json, "--progress-json"}};
+  for (const auto& [given, option] : shot_only)
+    if (given) fail(a.input, option, "is for shot files; this is a scene (one frame, written to -o)");
   check_exr_path(a.output);
   Display check_display(a.io.display);
   Scene scene = load_scene(a.input, {a.io.width, a.io.height, 0});
@@ -237,7 +242,7 @@ int render_shot(const RenderArgs& args) {
   Scene scene = load_scene(shot.scene, {a.io.width, a.io.height, 0});
   bind_shot(shot, scene);  // every frame of the range evaluated and checked
   std::vector<int> frames;
-  if (a.frames.empty()) {
+  if (!a.frames_given) {
     for (int f = shot.first; f <= shot.last; ++f) frames.push_back(f);
   } else {
     frames = parse_frame_list(a.frames);

@@ -23,7 +23,8 @@ struct RenderArgs {
   bool shadows = true, stats = false, quiet = false;
   ImageOptions io;
   // Shots only.
-  std::string frames;          // "1-48", "1-48x2", "1,5,9"; empty: the shot's whole range
+  std::string frames;          // "1-48", "1-48x2", "1,5,9" (frames_given); else the shot's whole range
+  bool frames_given = false;   // --frames was given (an empty one is an error, not the whole range)
   bool force = false;          // re-render frames that are already complete
   bool progress_json = false;  // one JSON object per event on stdout, for farm managers
 };

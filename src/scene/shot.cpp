@@ -228,7 +228,7 @@ std::vector<int> parse_frame_list(const std::string& text, const std::string& ke
     if (used != s.size() || s.empty() || v < -100000000 || v > 100000000) bad(item, "is not a frame number or range");
     return static_cast<int>(v);
   };
-  if (text.empty()) bad(text, "is empty");
+  if (text.empty()) fail("", key, "is empty (expected e.g. 1-48, 1-48x2, 1,5,9)");
   size_t start = 0;
   while (true) {
     size_t comma = text.find(',', start);
