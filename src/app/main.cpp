@@ -246,6 +246,7 @@ int cmd_devices() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  remove_temporaries_on_signals();
   CLI::App app{"relight: fixed-view cinematic relighting with multi-bounce global illumination"};
   app.require_subcommand(1);
   app.fallthrough();  // the global options (-q, --threads) may follow the subcommand too

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <cstdlib>
 #include <fstream>
 
 #include "core/color.h"
@@ -59,6 +61,40 @@ TEST(FileIo, AtomicWriteLeavesNothingOnFailure) {
                Error);
   EXPECT_FALSE(std::filesystem::exists(f));
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+// A kill while a temporary is being written (a farm's SIGTERM, a ctrl-C) removes it; the process
+// still ends by that signal. A write that has finished is kept. (The death test re-runs this
+// test in a fresh process, "threadsafe": the libraries' threads make forking unsafe; the child
+// finds the parent's folder in the environment.)
+TEST(FileIo, ASignalRemovesTheTemporaryBeingWritten) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const char* kDirVar = "RELIGHT_TEST_SIGNAL_DIR";
+  if (const char* in_child = std::getenv(kDirVar)) {
+    const std::filesystem::path dir = in_child;
+    const int sig = std::atoi(std::getenv("RELIGHT_TEST_SIGNAL"));
+    remove_temporaries_on_signals();
+    atomic_write(dir / "done.exr", [](const std::filesystem::path& tmp) { std::ofstream(tmp) << "complete"; });
+    atomic_write(dir / "out.exr", [sig](const std::filesystem::path& tmp) {
+      std::ofstream(tmp) << "partial" << std::flush;
+      std::raise(sig);
+    });
+    std::exit(0);  // (not reached)
+  }
+  test::TempDir dir;
+  for (int sig : {SIGTERM, SIGINT}) {
+    setenv(kDirVar, dir.path().c_str(), 1);
+    setenv("RELIGHT_TEST_SIGNAL", std::to_string(sig).c_str(), 1);
+    EXPECT_EXIT(std::exit(1), ::testing::KilledBySignal(sig), "");
+    unsetenv(kDirVar);
+    const auto done = dir / "done.exr";
+    EXPECT_TRUE(std::filesystem::exists(done));
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.exr"));
+    size_t others = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path())) others += e.path() != done;
+    EXPECT_EQ(others, 0u) << "a temporary was left behind";
+    std::filesystem::remove(done);
+  }
 }
 
 TEST(Image, ExrRoundTripKeepsChannelsAndValues) {

@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
+#include <cstring>
 #include <fstream>
 
 #include "core/error.h"
@@ -17,6 +20,50 @@ uint64_t fnv1a(const void* data, size_t size, uint64_t h) {
   return h;
 }
 
+namespace {
+// The temporaries being written, for the signal handler: fixed slots of plain characters (it
+// may only use async-signal-safe calls: unlink, no allocation, no locks).
+struct TempSlot {
+  std::atomic<int> state{0};  // 0 free, 1 being filled or emptied, 2 holds a path
+  char path[4096];
+};
+TempSlot g_temps[32];
+
+// The slot now holding `tmp`, or -1 (no free slot, or a path too long: not removed on a signal).
+int hold_temporary(const std::filesystem::path& tmp) {
+  const std::string p = tmp.string();
+  if (p.size() >= sizeof g_temps[0].path) return -1;
+  for (int i = 0; i < static_cast<int>(std::size(g_temps)); ++i) {
+    int expected = 0;
+    if (!g_temps[i].state.compare_exchange_strong(expected, 1)) continue;
+    std::memcpy(g_temps[i].path, p.c_str(), p.size() + 1);
+    g_temps[i].state.store(2);
+    return i;
+  }
+  return -1;
+}
+
+void release_temporary(int slot) {
+  if (slot >= 0) g_temps[slot].state.store(0);
+}
+
+extern "C" void remove_temporaries_and_reraise(int sig) {
+  for (TempSlot& t : g_temps)
+    if (t.state.load() == 2) unlink(t.path);
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+}  // namespace
+
+void remove_temporaries_on_signals() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) {
+    struct sigaction sa {};
+    sa.sa_handler = remove_temporaries_and_reraise;
+    sigemptyset(&sa.sa_mask);
+    sigaction(sig, &sa, nullptr);
+  }
+}
+
 void atomic_write(const std::filesystem::path& path,
                   const std::function<void(const std::filesystem::path& tmp)>& writer) {
   namespace fs = std::filesystem;
@@ -28,6 +75,7 @@ void atomic_write(const std::filesystem::path& path,
   }
   fs::path tmp = dir / ("." + path.stem().string() + ".tmp" + std::to_string(getpid()) +
                         path.extension().string());
+  const int slot = hold_temporary(tmp);
   try {
     writer(tmp);
     std::error_code ec;
@@ -36,8 +84,10 @@ void atomic_write(const std::filesystem::path& path,
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);
+    release_temporary(slot);
     throw;
   }
+  release_temporary(slot);
 }
 
 void ByteReader::need(size_t n) {

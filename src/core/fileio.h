@@ -19,6 +19,11 @@ uint64_t fnv1a(const void* data, size_t size, uint64_t h = 0xcbf29ce484222325ULL
 void atomic_write(const std::filesystem::path& path,
                   const std::function<void(const std::filesystem::path& tmp)>& writer);
 
+// Makes SIGINT, SIGTERM, SIGHUP and SIGQUIT first remove the temporaries that atomic_write has
+// open (a farm's kill or a ctrl-C leaves no stray ".name.tmpPID.ext" beside the outputs), then
+// end the process by the signal as before (its exit status says which). Call once, early.
+void remove_temporaries_on_signals();
+
 // Growable byte buffer with typed append/read, for versioned binary files.
 class ByteWriter {
  public:
