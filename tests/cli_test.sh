@@ -47,6 +47,9 @@ cp "$src/scenes/cornell_box.obj" "$src/scenes/cornell_box.mtl" "$tmp/"
 expect_error 'fov\.json: camera\.fov' "$relight" reference "$tmp/fov.json" -o "$tmp/c.exr"
 expect_error 'view' "$relight" reference "$cornell" -o "$tmp/d.exr" --view NoSuchView --spp 1 --width 4 --height 4
 expect_error '' "$relight" reference "$cornell" -o "$tmp/e.exr" --width 0
+# More than the memory there is: one line that says so (not "std::bad_alloc"), nothing written.
+expect_error 'out of memory: relight reference' bash -c "ulimit -v 4000000; exec '$relight' -q reference '$cornell' -o '$tmp/huge.exr' --spp 1 --width 32768 --height 32768 --no-png"
+check "nothing written when out of memory" test ! -e "$tmp/huge.exr"
 
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/ok.exr" --spp 2 --width 24 --height 16 --seed 3
 check "EXR written" test -s "$tmp/ok.exr"

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <new>
 
 #include "core/display.h"
 #include "core/error.h"
@@ -469,6 +470,11 @@ int main(int argc, char** argv) {
       ra.quiet = quiet;
       return cmd_render(ra);
     }
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "relight: error: out of memory: relight %s needs more memory than this machine has (film size, "
+                         "sample or coefficient counts, or the scene's size)\n",
+                 app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name().c_str());
+    return *cmp ? 2 : 1;
   } catch (const std::exception& e) {
     // compare reserves 1 for "images differ"; its errors exit 2.
     std::fprintf(stderr, "relight: error: %s\n", e.what());
