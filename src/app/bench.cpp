@@ -210,7 +210,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       std::vector<std::pair<std::string, double>> timings;
       lights = moving_lights(scene, o.lights, moving, f);
       auto t0 = std::chrono::steady_clock::now();
-      relighter.render_into(frame, lights, go, &timings);
+      relighter.render_into(frame, lights, go, &timings, /*static_aovs=*/false);  // as a shot's frame loop
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       for (const auto& [name, ms] : timings) stages[name].push_back(ms);
     }

@@ -5,7 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -70,7 +72,9 @@ class FrameRenderer {
       go.map_size = map_size_;
       go.surface_lookups = surface_lookups_;
       std::vector<std::pair<std::string, double>> timings;
-      gpu_->render_into(img, lights, go, stats ? &timings : nullptr);
+      // frame_ is ours (callers see it const): its static AOVs, written by the first frame, stay.
+      gpu_->render_into(img, lights, go, stats ? &timings : nullptr, /*static_aovs=*/!gpu_filled_);
+      gpu_filled_ = true;
       if (stats) {
         char line[160];
         if (first_) {
@@ -116,10 +120,14 @@ class FrameRenderer {
         *stats += line;
       }
     }
-    first_ = false;
     // Never a NaN image: the relighters do not produce them; if one ever did, the frame fails.
-    for (float v : img.data)
-      if (!std::isfinite(v)) throw Error("relit frame has non-finite values (a bug: please report)");
+    // (The static AOVs are checked once, with the first frame that holds them.)
+    const size_t nc = img.channels.size();
+    const bool all = first_ || !gpu_;
+    for (size_t p = 0; p < img.data.size(); p += nc)
+      for (size_t c = 0; c < (all ? nc : kDynamicChannels); ++c)
+        if (!std::isfinite(img.data[p + c])) throw Error("relit frame has non-finite values (a bug: please report)");
+    first_ = false;
     return img;
   }
 
@@ -132,6 +140,13 @@ class FrameRenderer {
   Image frame_;
   double setup_seconds_ = 0;
   bool first_ = true;
+  bool gpu_filled_ = false;  // frame_ holds the GPU relighter's static AOVs
+  // render_channels() starts with the channels a frame changes (R, G, B, A, direct, indirect);
+  // the static AOVs follow.
+  static inline const size_t kDynamicChannels = [] {
+    const std::vector<std::string> c = render_channels();
+    return static_cast<size_t>(std::find(c.begin(), c.end(), "indirect.B") - c.begin()) + 1;
+  }();
   gpu::ShadowTechnique technique_;
   uint32_t map_size_;
   bool surface_lookups_;

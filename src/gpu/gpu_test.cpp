@@ -1186,6 +1186,32 @@ TEST(GpuRelighter, RenderIntoReusesAFrameAndRewritesEveryChannel) {
   Image empty;
   g->render_into(empty, lights, {});
   EXPECT_EQ(empty.data, frame.data);
+  // static_aovs false: beauty, direct and indirect are written, the rest is left as it was; a
+  // frame of another shape is filled whole anyway.
+  const std::vector<std::string> dynamic = {"R", "G", "B", "direct.R", "direct.G", "direct.B",
+                                            "indirect.R", "indirect.G", "indirect.B"};
+  std::fill(frame.data.begin(), frame.data.end(), -1.0f);
+  lights[0].intensity *= 0.5f;
+  const Image expected2 = box.fresh(lights, {});
+  g->render_into(frame, lights, {}, nullptr, /*static_aovs=*/false);
+  const size_t pixels = static_cast<size_t>(frame.width) * frame.height;
+  for (int c = 0; c < frame.nc(); ++c) {
+    const bool written = std::find(dynamic.begin(), dynamic.end(), frame.channels[c]) != dynamic.end();
+    size_t kept = 0;
+    for (size_t p = 0; p < pixels; ++p) kept += frame.data[p * frame.nc() + c] == -1.0f;
+    if (written)
+      EXPECT_EQ(kept, 0u) << frame.channels[c] << " not written";
+    else
+      EXPECT_EQ(kept, pixels) << frame.channels[c] << " written";
+  }
+  Image fresh = expected2;
+  for (int c = 0; c < frame.nc(); ++c)
+    if (std::find(dynamic.begin(), dynamic.end(), frame.channels[c]) == dynamic.end())
+      for (size_t p = 0; p < pixels; ++p) fresh.data[p * frame.nc() + c] = -1.0f;
+  expect_near_images(frame, fresh);
+  Image other;
+  g->render_into(other, lights, {}, nullptr, /*static_aovs=*/false);
+  expect_near_images(other, expected2);
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

@@ -347,7 +347,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
 }
 
 void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, const GpuFrameOptions& o,
-                               std::vector<std::pair<std::string, double>>* timings) {
+                               std::vector<std::pair<std::string, double>>* timings, bool static_aovs) {
   Impl& m = *impl_;
   // Only enabled lights with non-zero radiance go up: the others cost nothing.
   std::vector<GpuLight> gl;
@@ -614,15 +614,18 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
 
   // The static AOVs and the composite's direct and indirect (two vec4 a pixel; beauty is their
   // sum), read in place from the mapped buffer, in parallel blocks of pixels.
-  if (img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels) {
+  if (img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels ||
+      img.data.size() != m.aovs.data.size()) {
     img.width = m.aovs.width, img.height = m.aovs.height, img.channels = m.aovs.channels;
     img.data.resize(m.aovs.data.size());
+    static_aovs = true;
   }
   const size_t nc = m.aovs.channels.size();
   m.out->read(m.pixels * 32, [&](const void* mapped) {
     const float* px = static_cast<const float*>(mapped);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, m.pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
-      std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
+      if (static_aovs)
+        std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
       for (size_t p = r.begin(); p < r.end(); ++p) {
         float* d = &img.data[p * nc];
         const float* s = px + p * 8;

@@ -85,9 +85,13 @@ class GpuRelighter {
   Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,
                std::vector<std::pair<std::string, double>>* timings = nullptr);
   // The same frame into `frame`, whose storage is reused when it already has this relighter's
-  // size and channels (a frame loop then allocates nothing); every channel is rewritten.
+  // size and channels (a frame loop then allocates nothing); every channel is rewritten, unless
+  // `static_aovs` is false: then `frame` holds this relighter's static AOVs (coverage, albedo, N,
+  // Z: the same every frame) from an earlier render_into, and only beauty, direct and indirect
+  // are written (a frame loop over its own frame writes 9 floats a pixel instead of copying 17).
+  // A frame of another size or channel set is filled whole either way.
   void render_into(Image& frame, const std::vector<Light>& lights, const GpuFrameOptions& options,
-                   std::vector<std::pair<std::string, double>>* timings = nullptr);
+                   std::vector<std::pair<std::string, double>>* timings = nullptr, bool static_aovs = true);
   size_t uploaded_bytes() const;
   const GpuTransfer& transfer() const;
   // Lights whose direct light the last frame recomputed (the others were unchanged: cached).
