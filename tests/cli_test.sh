@@ -170,6 +170,8 @@ check "compare: different sizes are an error (exit 2)" test $? -eq 2
 check "compare: over the threshold fails (exit 1)" test $? -eq 1
 "$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr" >/dev/null 2>&1
 check "compare: a missing file is an error (exit 2)" test $? -eq 2
+expect_error 'nothere\.exr: not found' "$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr"
+expect_error 'cpu\.exr: is a file, the test a folder' "$relight" compare "$tmp/" "$tmp/cpu.exr"
 for opt in --fail --failrelative --threshold --failpercent --amplify; do
   expect_error "$opt: Value nan is not a finite number" "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" "$opt" nan
 done
