@@ -26,6 +26,8 @@ void SceneBuilder::add_mesh(const MeshData& mesh, const Mat4& to_world, const st
     if (i >= nv) fail(where, "indices", "index " + std::to_string(i) + " out of range");
   for (const Vec3& p : mesh.positions)
     if (!is_finite(p)) fail(where, "positions", "non-finite vertex position");
+  for (const Vec2& uv : mesh.uvs)
+    if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) fail(where, "uvs", "non-finite texture coordinate");
   const bool has_n = mesh.normals.size() == nv;
   const bool has_uv = mesh.uvs.size() == nv;
   const Mat4 nm = to_world.normal_matrix();
@@ -116,6 +118,9 @@ Texture load_texture_file(const std::string& path) {
     const float* p = &px[i * spec.nchannels];
     Vec3 c(p[0], spec.nchannels > 1 ? p[1] : p[0], spec.nchannels > 2 ? p[2] : p[0]);
     if (srgb) c = Vec3(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z));
+    if (!is_finite(c) || c.x < 0 || c.y < 0 || c.z < 0)
+      fail(path, "", "texture has a negative or non-finite texel at (" + std::to_string(i % spec.width) + ", " +
+                         std::to_string(i / spec.width) + ")");
     t.texels[i] = c;
   }
   return t;

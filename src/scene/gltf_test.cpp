@@ -3,6 +3,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cstring>
+#include <limits>
 
 #include "core/color.h"
 
@@ -121,6 +122,63 @@ TEST(Gltf, BaseColourTextureIsDecodedFromSrgb) {
   EXPECT_NEAR(m.metallic, 1.0f, 1e-6);  // glTF defaults
   // Bilinear in the middle of a texel returns it.
   EXPECT_NEAR(t.sample({0.25f, 0.5f}).x, t.texels[0].x, 1e-5);
+}
+
+// A texel or a texture coordinate that is NaN (or a negative texel) is an error naming the
+// file, not a NaN frame later.
+TEST(Gltf, NonFiniteTexelsAndTextureCoordinatesAreErrors) {
+  test::TempDir dir;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (float bad : {nan, -0.5f}) {
+    auto out = OIIO::ImageOutput::create((dir / "tex.exr").string());
+    OIIO::ImageSpec spec(2, 1, 3, OIIO::TypeDesc::FLOAT);
+    const float px[6] = {0.5f, 0.5f, 0.5f, 0.25f, bad, 0.25f};
+    ASSERT_TRUE(out->open((dir / "tex.exr").string(), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px));
+    out->close();
+    // (glTF images are 8-bit PNG or JPEG here; float textures come from JSON and MTL files.)
+    try {
+      load_scene(dir.write("t.json", R"({ "camera": { "position": [0, 1, 3], "target": [0, 0, 0], "fov": 40 },
+        "film": { "width": 8, "height": 8 }, "materials": { "t": { "baseColorTexture": "tex.exr" } },
+        "geometry": [ { "shape": "quad", "material": "t", "corners": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]] } ],
+        "lights": [ { "type": "point", "position": [0, 1, 0], "intensity": 1 } ] })"));
+      ADD_FAILURE() << "texel " << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("tex.exr: texture has a negative or non-finite texel at (1, 0)"), std::string::npos)
+          << e.what();
+    }
+  }
+  // The triangle with TEXCOORD_0, one of them NaN.
+  std::string text = gltf_text();
+  std::vector<uint8_t> buf(68, 0);
+  const float pos[9] = {-1, 0, -1, 1, 0, -1, 0, 0, 1}, uv[6] = {0, 0, 1, 0, nan, 1};
+  const uint16_t idx[3] = {0, 2, 1};
+  std::memcpy(buf.data(), pos, 36);
+  std::memcpy(buf.data() + 36, idx, 6);
+  std::memcpy(buf.data() + 44, uv, 24);
+  const size_t from = text.find(R"("buffers")"), to = text.find(R"(  "accessors")");
+  text.replace(from, to - from, R"("buffers": [ { "byteLength": 68, "uri": "data:application/octet-stream;base64,)" + base64(buf) +
+                             R"(" } ],
+  "bufferViews": [ { "buffer": 0, "byteOffset": 0, "byteLength": 36 }, { "buffer": 0, "byteOffset": 36, "byteLength": 6 },
+                   { "buffer": 0, "byteOffset": 44, "byteLength": 24 } ],
+)");
+  const std::string acc = R"({ "bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR" })";
+  text.replace(text.find(acc), acc.size(), acc + R"(,
+    { "bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2" })");
+  const std::string attr = R"("attributes": { "POSITION": 0 })";
+  text.replace(text.find(attr), attr.size(), R"("attributes": { "POSITION": 0, "TEXCOORD_0": 2 })");
+  try {
+    load_scene(dir.write("uv.gltf", text));
+    ADD_FAILURE() << "a NaN texture coordinate accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite texture coordinate"), std::string::npos) << e.what();
+  }
+  // The same with the NaN replaced loads.
+  const float ok_uv = 0.5f;
+  std::memcpy(buf.data() + 44 + 16, &ok_uv, 4);
+  const size_t u = text.find("base64,") + 7;
+  text.replace(u, text.find('"', u) - u, base64(buf));
+  EXPECT_EQ(load_scene(dir.write("uv2.gltf", text)).triangles.size(), 1u);
 }
 
 TEST(Gltf, AsGeometryOfAJsonScene) {
