@@ -298,6 +298,13 @@ Shot load_shot(const std::filesystem::path& path_in) {
     s.first = f.integer("start");
     s.last = f.integer("end");
     if (s.last < s.first) fail(path, f.key("end"), "must not be before frames.start");
+    // Every frame of the range is evaluated and checked on load (~1 us each): a range beyond
+    // this (11.5 hours at 24 fps) is a typo, and checking it would take minutes.
+    constexpr long kMaxFrames = 1000000;
+    if (static_cast<long>(s.last) - s.first + 1 > kMaxFrames)
+      fail(path, f.key("end"), "frames " + std::to_string(s.first) + " to " + std::to_string(s.last) + " are " +
+                                   std::to_string(static_cast<long>(s.last) - s.first + 1) + " frames, more than the " +
+                                   std::to_string(kMaxFrames) + " a shot may have");
     f.finish();
   }
   s.rate = root.number("rate", 24);

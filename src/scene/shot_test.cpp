@@ -192,6 +192,9 @@ TEST(Shot, BadInputNamesTheKey) {
                     {"output", "'#'"});
   expect_shot_error(dir, R"({ "scene": "scene.json", "frames": { "start": 5, "end": 1 }, "output": "f.#.exr" })",
                     {"frames.end"});
+  // A range too long to check on load (a typo): refused at once, not minutes of evaluation.
+  expect_shot_error(dir, R"({ "scene": "scene.json", "frames": { "start": 1, "end": 100000000 }, "output": "f.#.exr" })",
+                    {"frames.end", "100000000 frames", "1000000"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "temperature": { "keys": [ { "frame": 1, "value": 2000 },
       { "frame": 9, "value": 500 } ] } })"), {"temperature", "frame 7"});
 }
