@@ -249,8 +249,12 @@ std::vector<int> parse_frame_list(const std::string& text, const std::string& ke
       }
       if (b < a) bad(item, "ends before it starts");
     }
+    if ((static_cast<long>(b) - a) / step + 1 > kMaxShotFrames)
+      bad(item, "holds more than the " + std::to_string(kMaxShotFrames) + " frames a shot may have");
     for (long f = a; f <= b; f += step)
       if (seen.insert(static_cast<int>(f)).second) out.push_back(static_cast<int>(f));
+    if (out.size() > static_cast<size_t>(kMaxShotFrames))
+      bad(text, "holds more than the " + std::to_string(kMaxShotFrames) + " frames a shot may have");
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -298,13 +302,10 @@ Shot load_shot(const std::filesystem::path& path_in) {
     s.first = f.integer("start");
     s.last = f.integer("end");
     if (s.last < s.first) fail(path, f.key("end"), "must not be before frames.start");
-    // Every frame of the range is evaluated and checked on load (~1 us each): a range beyond
-    // this (11.5 hours at 24 fps) is a typo, and checking it would take minutes.
-    constexpr long kMaxFrames = 1000000;
-    if (static_cast<long>(s.last) - s.first + 1 > kMaxFrames)
+    if (static_cast<long>(s.last) - s.first + 1 > kMaxShotFrames)
       fail(path, f.key("end"), "frames " + std::to_string(s.first) + " to " + std::to_string(s.last) + " are " +
                                    std::to_string(static_cast<long>(s.last) - s.first + 1) + " frames, more than the " +
-                                   std::to_string(kMaxFrames) + " a shot may have");
+                                   std::to_string(kMaxShotFrames) + " a shot may have");
     f.finish();
   }
   s.rate = root.number("rate", 24);

@@ -77,8 +77,14 @@ void bind_shot(Shot& shot, const Scene& scene);
 // True when `path` is a JSON file whose top level names a "scene": a shot, not a scene.
 bool is_shot_file(const std::filesystem::path& path);
 
+// The most frames a shot's range or a frame list may hold (11.5 hours at 24 fps): every frame
+// of a range is evaluated and checked on load (~1 us each), so a longer one is a typo that
+// would take minutes to refuse.
+inline constexpr long kMaxShotFrames = 1000000;
+
 // "1-48", "1-48x2", "1,5,9", "1-10,20-30x5": frames in the order given, duplicates dropped.
-// Throws Error naming `key` on malformed text, an empty range, or a step < 1.
+// Throws Error naming `key` on malformed text, an empty range, a step < 1, or more than
+// kMaxShotFrames frames.
 std::vector<int> parse_frame_list(const std::string& text, const std::string& key = "--frames");
 
 // Replaces the one run of '#' in `pattern` by `frame` zero-padded to the run's length.

@@ -105,7 +105,11 @@ TEST(FrameList, RangesStepsAndLists) {
   EXPECT_EQ(parse_frame_list("1-3,10-20x5,2"), (std::vector<int>{1, 2, 3, 10, 15, 20}));
   EXPECT_EQ(parse_frame_list("7"), (std::vector<int>{7}));
   EXPECT_EQ(parse_frame_list("-2-1"), (std::vector<int>{-2, -1, 0, 1}));
-  for (const char* bad : {"", "a", "1-", "5-1", "1-5x0", "1,,2", "1-5x", "1.5", "3-4-5"}) {
+  // The longest list: a shot's most frames; one more is refused before it is expanded.
+  EXPECT_EQ(parse_frame_list("1-1000000").size(), 1000000u);
+  EXPECT_EQ(parse_frame_list("1-100000000x100").size(), 1000000u);
+  for (const char* bad : {"", "a", "1-", "5-1", "1-5x0", "1,,2", "1-5x", "1.5", "3-4-5", "1-100000000",
+                          "1-600000,600001-1200000"}) {
     try {
       parse_frame_list(bad);
       ADD_FAILURE() << "accepted '" << bad << "'";
