@@ -322,7 +322,6 @@ int cmd_compare(const CompareArgs& a) {
   bool dt = fs::is_directory(a.test), dr = fs::is_directory(a.reference);
   if (dt != dr) fail(dt ? a.reference : a.test, "", dt ? "is a file, the test a folder: give two EXR files or two folders"
                                                       : "is a file, the reference a folder: give two EXR files or two folders");
-  if (a.fail_percent > 100) fail("", "--failpercent", "must be in [0, 100]");
   return dt ? compare_folders(a) : compare_files(a);
 }
 

@@ -5,7 +5,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -125,7 +124,7 @@ class FrameRenderer {
     const size_t nc = img.channels.size();
     const bool all = first_ || !gpu_;
     for (size_t p = 0; p < img.data.size(); p += nc)
-      for (size_t c = 0; c < (all ? nc : kDynamicChannels); ++c)
+      for (size_t c = 0; c < (all ? nc : kLitChannels); ++c)
         if (!std::isfinite(img.data[p + c])) throw Error("relit frame has non-finite values (a bug: please report)");
     first_ = false;
     return img;
@@ -141,12 +140,6 @@ class FrameRenderer {
   double setup_seconds_ = 0;
   bool first_ = true;
   bool gpu_filled_ = false;  // frame_ holds the GPU relighter's static AOVs
-  // render_channels() starts with the channels a frame changes (R, G, B, A, direct, indirect);
-  // the static AOVs follow.
-  static inline const size_t kDynamicChannels = [] {
-    const std::vector<std::string> c = render_channels();
-    return static_cast<size_t>(std::find(c.begin(), c.end(), "indirect.B") - c.begin()) + 1;
-  }();
   gpu::ShadowTechnique technique_;
   uint32_t map_size_;
   bool surface_lookups_;

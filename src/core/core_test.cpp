@@ -97,6 +97,16 @@ TEST(FileIo, ASignalRemovesTheTemporaryBeingWritten) {
   }
 }
 
+// The lit channels come first (frame loops rewrite only them, src/gpu/relighter_gpu.h).
+TEST(Image, TheLitChannelsComeFirst) {
+  const std::vector<std::string> c = render_channels();
+  ASSERT_GT(c.size(), kLitChannels);
+  EXPECT_EQ(std::vector<std::string>(c.begin(), c.begin() + kLitChannels),
+            (std::vector<std::string>{"R", "G", "B", "A", "direct.R", "direct.G", "direct.B", "indirect.R", "indirect.G",
+                                      "indirect.B"}));
+  EXPECT_EQ(c[kLitChannels], "albedo.R");
+}
+
 TEST(Image, ExrRoundTripKeepsChannelsAndValues) {
   test::TempDir dir;
   Image img(3, 2, render_channels());

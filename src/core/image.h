@@ -28,6 +28,9 @@ struct Image {
 
 // The AOV layout of every image relight renders (DESIGN.md, EXR output channels).
 std::vector<std::string> render_channels();
+// render_channels() begins with the channels that the lights change (R, G, B, A, direct,
+// indirect: the first kLitChannels); the AOVs after them (albedo, N, Z) are a view's alone.
+inline constexpr size_t kLitChannels = 10;
 
 // Extra EXR header attributes: strings (e.g. relight:frameHash) and the frame rate.
 struct ExrAttributes {
