@@ -3,10 +3,13 @@
 // roughness sqrt(2 / (Ns + 2)) (the Phong-to-Beckmann relation), a black Ks a Lambertian one.
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <string_view>
 
 #include "core/error.h"
 #include "scene/builder.h"
@@ -14,34 +17,45 @@
 namespace relight::detail {
 
 namespace {
-// tinyobjloader reads a vertex value it cannot parse ("nan", "inf", "1.0f", "x") as 0: a wrong
-// vertex with no word. Every value of the v, vn and vt lines must be a finite number.
-void check_vertex_numbers(const std::string& path) {
+// tinyobjloader reads a number it cannot parse ("nan", "inf", "1.0f", "x") as 0: a wrong vertex
+// or colour with no word. The values on the lines of `path` whose keyword is in `keys` must be
+// finite numbers (a line whose first value is a word, as MTL's "Kd spectral file.rfl", is left
+// to tinyobjloader). Returns the names on its mtllib lines.
+std::vector<std::string> check_numbers(const std::string& path, std::initializer_list<std::string_view> keys) {
   std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> mtllibs;
   std::string line;
   auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
   for (size_t number = 1; std::getline(in, line); ++number) {
-    size_t i = 0;
-    while (i < line.size() && blank(line[i])) ++i;
-    if (i >= line.size() || line[i] != 'v') continue;
-    size_t j = i + 1;
-    if (j < line.size() && (line[j] == 'n' || line[j] == 't')) ++j;
-    if (j >= line.size() || !blank(line[j])) continue;  // (vp lines and the like: not geometry)
-    const std::string kind = line.substr(i, j - i);
-    while (j < line.size()) {
+    std::vector<std::string_view> tokens;
+    for (size_t j = 0; j < line.size();) {
       while (j < line.size() && blank(line[j])) ++j;
-      if (j >= line.size()) break;
       size_t k = j;
       while (k < line.size() && !blank(line[k])) ++k;
-      const char* first = line.data() + j + (line[j] == '+' ? 1 : 0);
-      double v = 0;
-      const auto [end, ec] = std::from_chars(first, line.data() + k, v);
-      if (ec != std::errc() || end != line.data() + k || !std::isfinite(v))
-        fail(path, "line " + std::to_string(number), "'" + kind + "' value '" + line.substr(j, k - j) +
-                                                         "' is not a finite number");
+      if (k > j) tokens.emplace_back(line.data() + j, k - j);
       j = k;
     }
+    if (tokens.empty()) continue;
+    if (tokens[0] == "mtllib") {
+      for (size_t t = 1; t < tokens.size(); ++t) mtllibs.emplace_back(tokens[t]);
+      continue;
+    }
+    if (std::find(keys.begin(), keys.end(), tokens[0]) == keys.end()) continue;
+    if (tokens.size() > 1 && std::isalpha(static_cast<unsigned char>(tokens[1][0]))) {
+      const std::string_view w = tokens[1];
+      if (w != "nan" && w != "inf" && w != "NaN" && w != "Inf" && w != "NAN" && w != "INF") continue;
+    }
+    for (size_t t = 1; t < tokens.size(); ++t) {
+      const std::string_view v = tokens[t];
+      const char* first = v.data() + (v[0] == '+' ? 1 : 0);
+      double x = 0;
+      const auto [end, ec] = std::from_chars(first, v.data() + v.size(), x);
+      if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x))
+        fail(path, "line " + std::to_string(number),
+             "'" + std::string(tokens[0]) + "' value '" + std::string(v) + "' is not a finite number");
+    }
   }
+  return mtllibs;
 }
 }  // namespace
 
@@ -55,7 +69,13 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
     if (!std::filesystem::is_regular_file(path, ec)) fail(path, "", "file not found");
   }
   if (!reader.ParseFromFile(path, config)) fail(path, "", "cannot parse OBJ: " + reader.Error());
-  check_vertex_numbers(path);
+  for (const std::string& mtl : check_numbers(path, {"v", "vn", "vt"})) {
+    const std::filesystem::path f = std::filesystem::path(config.mtl_search_path) / mtl;
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(f, ec))  // (a missing one: tinyobjloader's warning)
+      check_numbers(f.string(), {"Ka", "Kd", "Ks", "Ke", "Tf", "Ns", "Ni", "d", "Tr", "Pr", "Pm", "Ps", "Pc", "Pcr",
+                                 "aniso", "anisor"});
+  }
   if (!reader.Warning().empty())
     std::fprintf(stderr, "warning: %s: %s", path.c_str(), reader.Warning().c_str());
   const auto& attrib = reader.GetAttrib();

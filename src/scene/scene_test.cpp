@@ -190,9 +190,9 @@ TEST(SceneErrors, BadReferences) {
   expect_error(dir.write("c.json", scene_json("", "", R"({ "type": "laser", "intensity": 1 })")), {"lights[0].type", "laser"});
 }
 
-// An OBJ vertex value tinyobjloader cannot parse (it reads 0 there) is an error naming the line;
-// a valid OBJ loads.
-TEST(SceneErrors, ObjVertexValues) {
+// An OBJ vertex value or an MTL colour or number that tinyobjloader cannot parse (it reads 0
+// there) is an error naming the file and line; valid files load.
+TEST(SceneErrors, ObjAndMtlValues) {
   test::TempDir dir;
   const std::string quad = "v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\n";
   dir.write("ok.obj", quad + "vn 0 1 0\r\nvt 0.5 +0.25\nf 1 2 3 4\n");
@@ -207,6 +207,14 @@ TEST(SceneErrors, ObjVertexValues) {
     expect_error(dir.write("b" + std::to_string(k) + ".json", scene_json("", "", "", R"([ { "file": ")" + obj + R"(" } ])")),
                  {obj, bad[k][1], "not a finite number"});
   }
+  dir.write("m.obj", "mtllib m.mtl\n" + quad + "usemtl red\nf 1 2 3 4\n");
+  const std::string m_json = dir.write("m.json", scene_json("", "", "", R"([ { "file": "m.obj" } ])"));
+  dir.write("m.mtl", "newmtl red\nKd 0.5 0.25 0.25\nKs 0 0 0\nNs 10\n");
+  EXPECT_EQ(load_scene(m_json).triangles.size(), 2u);
+  dir.write("m.mtl", "newmtl red\nKd 0.5 nan 0.25\n");
+  expect_error(m_json, {"m.mtl", "line 2: 'Kd' value 'nan'", "not a finite number"});
+  dir.write("m.mtl", "newmtl red\nKd 0.5 0.5 0.5\nNs 1e999\n");
+  expect_error(m_json, {"m.mtl", "line 3: 'Ns' value '1e999'"});
 }
 
 TEST(SceneErrors, MalformedGltf) {
