@@ -52,10 +52,20 @@ Transfer load_checked_transfer(const std::string& path, const Scene& scene, int 
   return t;
 }
 
+namespace {
+std::string lower_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+}  // namespace
+
 void check_exr_path(const std::string& out, const std::string& key) {
-  std::string ext = fs::path(out).extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
-  if (ext != ".exr") fail(out, key, "output must be an .exr file");
+  if (lower_extension(out) != ".exr") fail(out, key, "output must be an .exr file");
+}
+
+void check_png_path(const std::string& path, const std::string& key) {
+  if (lower_extension(path) != ".png") fail(path, key, "the preview must be a .png file");
 }
 
 PngWriter::PngWriter(const DisplayOptions& options, const gpu::Context* gpu) : display_(options) {

@@ -162,6 +162,7 @@ int render_scene(const RenderArgs& a) {
   for (const auto& [given, option] : shot_only)
     if (given) fail(a.input, option, "is for shot files; this is a scene (one frame, written to -o)");
   check_exr_path(a.output);
+  if (!a.io.no_png && !a.io.png.empty()) check_png_path(a.io.png);
   Display check_display(a.io.display);
   Scene scene = load_scene(a.input, {a.io.width, a.io.height, 0});
   auto t0 = std::chrono::steady_clock::now();
@@ -242,6 +243,7 @@ int render_shot(const RenderArgs& args) {
   std::string png = a.io.no_png ? "" : shot.png;
   if (!a.io.png.empty()) {
     check_frame_pattern(a.io.png, "", "--png");
+    check_png_path(a.io.png);
     png = a.io.png;
   }
   Display display(dopt);  // a bad display fails before any frame
