@@ -179,6 +179,10 @@ for opt in --fail --failrelative --threshold --failpercent --amplify; do
   expect_error "$opt: Value nan is not a finite number" "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" "$opt" nan
 done
 expect_error '--fail: Value -1 is below 0' "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --fail -1
+# --diff naming an input would replace it: refused, the input kept.
+cp "$tmp/cpu.exr" "$tmp/cpu_copy.exr"
+expect_error 'cpu_copy\.exr: --diff: is the test image itself' "$relight" compare "$tmp/cpu_copy.exr" "$tmp/cpu.exr" --diff "$tmp/cpu_copy.exr"
+check "--diff onto the test image leaves it" cmp -s "$tmp/cpu.exr" "$tmp/cpu_copy.exr"
 
 # Shots: a keyframed rig rendered to a sequence; skip complete frames; a failed frame.
 cat >"$tmp/shot.json" <<EOF

@@ -10,6 +10,7 @@
 #include <map>
 #include <regex>
 
+#include "app/common.h"
 #include "core/error.h"
 #include "core/fileio.h"
 #include "core/image.h"
@@ -99,6 +100,14 @@ nlohmann::json metrics_json(const ImageMetrics& m) {
 }
 
 int compare_files(const CompareArgs& a) {
+  if (!a.diff.empty()) {
+    check_exr_path(a.diff, "--diff");
+    for (const auto& [input, what] : {std::pair{&a.test, "test"}, std::pair{&a.reference, "reference"}}) {
+      std::error_code ec;
+      if (fs::equivalent(a.diff, *input, ec))
+        fail(a.diff, "--diff", std::string("is the ") + what + " image itself: the difference would replace it");
+    }
+  }
   Image t = read_exr(a.test), r = read_exr(a.reference);
   std::vector<std::string> ch = channel_list(a.channels);
   ImageMetrics m = compare_images(t, r, ch, pixel_threshold(a));
@@ -106,7 +115,6 @@ int compare_files(const CompareArgs& a) {
   Verdict v = judge(m, a);
   std::string diff_png;
   if (!a.diff.empty()) {
-    if (fs::path(a.diff).extension() != ".exr") fail(a.diff, "--diff", "must be an .exr file");
     Image d = difference_image(t, r, ch);
     write_exr(a.diff, d, "lin_rec709");
     diff_png = fs::path(a.diff).replace_extension(".png").string();
