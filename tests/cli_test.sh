@@ -74,6 +74,12 @@ expect_ok "$relight" samples "$cornell" --width 16 --height 16 --view-spp 2 --ga
   --ply "$tmp/g.ply" --view-out "$tmp/v.bin" --gather-out "$tmp/g.bin"
 check "PLY dump" grep -q "element vertex 500" "$tmp/g.ply"
 check "view samples saved" test -s "$tmp/v.bin"
+# Outputs named like inputs would replace them: refused, the input kept.
+cp "$cornell" "$tmp/victim.json"
+expect_error 'victim\.json: --view-out: must be a \.bin file' "$relight" -q samples "$tmp/victim.json" --width 8 --height 8 --gather 16 --view-out "$tmp/victim.json"
+expect_error 'v2\.bin: --gather-out: is --view-out too' "$relight" -q samples "$tmp/victim.json" --width 8 --height 8 --gather 16 --view-out "$tmp/v2.bin" --gather-out "$tmp/./v2.bin"
+expect_error 'victim\.json: --json: is an input of the bench' "$relight" bench "$tmp/victim.json" --transfer "$tmp/nothere.xfer" --json "$tmp/victim.json"
+check "outputs named like inputs leave them" cmp -s "$cornell" "$tmp/victim.json"
 
 # Transfer: precompute, info, render on both paths, slices + merge, compare's exit codes.
 tiny="--width 16 --height 16 --gather 200 --paths 8 --gather-paths 4 --coeffs 32 --coeffs-m 32"
@@ -160,6 +166,7 @@ expect_error 'slice' "$relight" -q render "$cornell" --transfer "$tmp/p1.xfer" -
 expect_ok "$relight" merge -o "$tmp/m.xfer" "$tmp/p2.xfer" "$tmp/p1.xfer"
 check "merge is bit-identical to one-shot" cmp -s "$tmp/m.xfer" "$tmp/t.xfer"
 expect_error 'uncovered|not covered' "$relight" merge -o "$tmp/bad.xfer" "$tmp/p1.xfer"
+expect_error 'p1\.xfer: -o: is one of the slices' "$relight" merge -o "$tmp/p1.xfer" "$tmp/p1.xfer" "$tmp/p2.xfer"
 cp "$tmp/t.xfer" "$tmp/c.xfer"
 printf 'XXXX' | dd of="$tmp/c.xfer" bs=1 seek=5000 conv=notrunc status=none
 expect_error 'c\.xfer.*(checksum|corrupt)' "$relight" -q render "$cornell" --transfer "$tmp/c.xfer" -o "$tmp/x.exr" --width 16 --height 16

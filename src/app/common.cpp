@@ -60,6 +60,21 @@ std::string lower_extension(const std::string& path) {
 }
 }  // namespace
 
+void check_extension(const std::string& path, const std::string& ext, const std::string& key) {
+  if (lower_extension(path) != ext) fail(path, key, "must be a " + ext + " file");
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec)) return true;  // (links to one file too)
+  auto normal = [](const std::string& p) {
+    std::error_code e;
+    fs::path n = fs::weakly_canonical(fs::absolute(p), e);
+    return e ? fs::absolute(p).lexically_normal() : n;
+  };
+  return normal(a) == normal(b);
+}
+
 void check_exr_path(const std::string& out, const std::string& key) {
   if (lower_extension(out) != ".exr") fail(out, key, "output must be an .exr file");
 }

@@ -39,6 +39,11 @@ struct ImageOptions {
 // most important `coeffs` (`coeffs_m`) coefficients when those are > 0.
 Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m);
 
+// Fails (naming `key`) unless `path` ends in `ext` (case aside): an output named like an input
+// (a scene, a transfer, the EXR beside it) would replace it.
+void check_extension(const std::string& path, const std::string& ext, const std::string& key);
+// Whether two paths name one file (existing or not: compared as absolute, normalized paths).
+bool same_file(const std::string& a, const std::string& b);
 // Fails (naming `key`) unless `path` ends in .exr.
 void check_exr_path(const std::string& path, const std::string& key = "");
 // Fails (naming `key`) unless `path` ends in .png (a preview named like the EXR output would

@@ -119,6 +119,11 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
 int cmd_samples(const std::string& scene_path, int view_spp, int gather_count, uint64_t seed,
                 const std::string& view_out, const std::string& gather_out, const std::string& ply,
                 int width, int height) {
+  if (!view_out.empty()) check_extension(view_out, ".bin", "--view-out");
+  if (!gather_out.empty()) check_extension(gather_out, ".bin", "--gather-out");
+  if (!ply.empty()) check_extension(ply, ".ply", "--ply");
+  if (!view_out.empty() && same_file(view_out, gather_out))
+    fail(gather_out, "--gather-out", "is --view-out too: one would replace the other");
   Scene scene = load_scene(scene_path, {width, height, 0});
   RayTracer rt(scene);
   auto t0 = std::chrono::steady_clock::now();
@@ -194,6 +199,8 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
 }
 
 int cmd_merge(const std::string& out, const std::vector<std::string>& parts) {
+  for (const auto& p : parts)
+    if (same_file(out, p)) fail(out, "-o", "is one of the slices: the merged file would replace it");
   std::vector<Transfer> ts;
   for (const auto& p : parts) ts.push_back(load_transfer(p));
   Transfer t = merge_transfers(std::move(ts), parts);
@@ -278,9 +285,9 @@ int main(int argc, char** argv) {
   smp->add_option("--view-spp", smp_spp, "View sub-samples per pixel (default: film.spp)")->check(CLI::Range(1, 1024));
   smp->add_option("--gather", smp_count, "Number of gather samples")->check(CLI::Range(1, 1 << 26));
   smp->add_option("--seed", smp_seed, "Random seed");
-  smp->add_option("--view-out", smp_view, "Save view samples (binary)");
-  smp->add_option("--gather-out", smp_gather, "Save gather samples and hierarchy (binary)");
-  smp->add_option("--ply", smp_ply, "Dump gather samples as PLY");
+  smp->add_option("--view-out", smp_view, "Save view samples (binary, .bin)");
+  smp->add_option("--gather-out", smp_gather, "Save gather samples and hierarchy (binary, .bin)");
+  smp->add_option("--ply", smp_ply, "Dump gather samples as PLY (.ply)");
   smp->add_option("--width", smp_w, "Override the film width")->check(CLI::Range(1, 32768));
   smp->add_option("--height", smp_h, "Override the film height")->check(CLI::Range(1, 32768));
 
@@ -454,6 +461,9 @@ int main(int argc, char** argv) {
         fail("", "--device", "'" + bch_device + "' is not one of gpu, cpu, both");
       bo.gpu = bch_device != "cpu";
       bo.cpu = bch_device != "gpu";
+      for (const std::string* input : {&bch_scene, &bch_xfer})
+        if (!bo.json.empty() && same_file(bo.json, *input))
+          fail(bo.json, "--json", "is an input of the bench: the figures would replace it");
       Scene scene = load_scene(bch_scene, {bo_width, bo_height, 0});
       Transfer t = load_checked_transfer(bch_xfer, scene, bch_coeffs, bch_coeffs_m);
       return run_bench(scene, t, bo);
