@@ -29,6 +29,14 @@
 namespace relight {
 
 namespace {
+// "4.17x" (then `of`), or "n/a" where there is no bound (nothing streamed: no F rows, every pixel background).
+std::string times(double measured, double bound, const char* of = "") {
+  if (!(bound > 0) || !std::isfinite(measured / bound)) return "n/a (nothing streamed)";
+  char t[64];
+  std::snprintf(t, sizeof t, "%.2fx%s", measured / bound, of);
+  return t;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -277,23 +285,23 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     const double f_ms = median(stages["F multiply"]);
     const double bound_ms = bw > 0 ? f_bytes / bw * 1e3 : 0;
     std::printf("  streaming bandwidth (device buffer copy, median of 5): %.2f GB/s\n", bw * 1e-9);
-    std::printf("  F multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %.2fx the bound\n",
-                f_bytes * 1e-6, bound_ms, f_ms, bound_ms > 0 ? f_ms / bound_ms : 0.0);
+    std::printf("  F multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %s\n",
+                f_bytes * 1e-6, bound_ms, f_ms, times(f_ms, bound_ms, " the bound").c_str());
     const double read_bound_ms = read_bw > 0 ? f_bytes / read_bw * 1e3 : 0;
     std::printf("  shader streaming read (stream.comp, 16-byte loads, median of 5): %.2f GB/s: F's bytes in %.3f ms,\n"
-                "    the F multiply = %.2fx that\n",
-                read_bw * 1e-9, read_bound_ms, read_bound_ms > 0 ? f_ms / read_bound_ms : 0.0);
+                "    the F multiply = %s\n",
+                read_bw * 1e-9, read_bound_ms, times(f_ms, read_bound_ms, " that").c_str());
     const double host_read_ms = host_read_bw > 0 ? f_bytes / host_read_bw * 1e3 : 0;
     if (host_read_bw > 0)
       std::printf("  host streaming read (this CPU device's memory: a sum in the widest vectors, one thread per core,\n"
                   "    best of 9): %.2f GB/s:"
-                  " F's bytes in %.3f ms, the F multiply = %.2fx that\n",
-                  host_read_bw * 1e-9, host_read_ms, f_ms / host_read_ms);
+                  " F's bytes in %.3f ms, the F multiply = %s\n",
+                  host_read_bw * 1e-9, host_read_ms, times(f_ms, host_read_ms, " that").c_str());
     const double m_bytes = static_cast<double>(relighter.transfer().m_stream_bytes());
     const double m_ms = median(stages["M multiply"]);
     const double m_bound_ms = bw > 0 ? m_bytes / bw * 1e3 : 0;
-    std::printf("  M multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %.2fx the bound\n",
-                m_bytes * 1e-6, m_bound_ms, m_ms, m_bound_ms > 0 ? m_ms / m_bound_ms : 0.0);
+    std::printf("  M multiply streams %.1f MB: bound %.3f ms, measured %.3f ms = %s\n",
+                m_bytes * 1e-6, m_bound_ms, m_ms, times(m_ms, m_bound_ms, " the bound").c_str());
     // Flat keys (one per line in the file), so shell scripts can read them without a JSON parser.
     double direct_ms = 0;
     for (const auto& [name, v] : stages)
@@ -328,13 +336,13 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     const double hbw = host_copy_bandwidth(size_t(256) << 20, 5);
     const double f_bytes = static_cast<double>(t.F.bytes()), m_bytes = static_cast<double>(t.M.bytes());
     std::printf("  host streaming bandwidth (memcpy, read + write, median of 5): %.2f GB/s\n"
-                "  F rows %.1f MB: bound %.3f ms, F + composite %.3f ms = %.2fx; M rows %.1f MB: bound %.3f ms, M %.3f ms = %.2fx\n",
-                hbw * 1e-9, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm), median(fm) / (f_bytes / hbw * 1e3),
-                m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m), median(m) / std::max(1e-9, m_bytes / hbw * 1e3));
+                "  F rows %.1f MB: bound %.3f ms, F + composite %.3f ms = %s; M rows %.1f MB: bound %.3f ms, M %.3f ms = %s\n",
+                hbw * 1e-9, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm), times(median(fm), f_bytes / hbw * 1e3).c_str(),
+                m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m), times(median(m), m_bytes / hbw * 1e3).c_str());
     if (host_read > 0)
       std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F rows in %.3f ms, F + "
-                  "composite = %.2fx that\n",
-                  host_read * 1e-9, f_bytes / host_read * 1e3, median(fm) / (f_bytes / host_read * 1e3));
+                  "composite = %s\n",
+                  host_read * 1e-9, f_bytes / host_read * 1e3, times(median(fm), f_bytes / host_read * 1e3, " that").c_str());
     out["cpu_frame_ms"] = median(frames), out["cpu_fps"] = 1000 / median(frames);
     out["cpu_direct_view_ms"] = median(dv), out["cpu_direct_gather_ms"] = median(dg);
     out["cpu_direct_ms"] = median(dv) + median(dg);
