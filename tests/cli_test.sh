@@ -112,7 +112,7 @@ expect_error 'exposure.*nan.*not a finite number' "$relight" -q render "$cornell
 expect_error 'kernel.*inf.*not a finite number' "$relight" -q precompute "$cornell" -o "$tmp/x.xfer" --width 16 --height 16 --kernel inf
 check "nothing written after refused options" test ! -e "$tmp/x.exr" -a ! -e "$tmp/x.xfer"
 # A preview named like the EXR would replace it: --png must name a .png file.
-expect_error 'x\.exr: --png: the preview must be a \.png file' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --png "$tmp/x.exr"
+expect_error 'x\.exr: --png: must be a \.png file' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --png "$tmp/x.exr"
 check "nothing written for a refused --png" test ! -e "$tmp/x.exr"
 # The global options may follow the subcommand.
 expect_ok "$relight" render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/q.exr" --width 16 --height 16 --no-png -q --threads 1

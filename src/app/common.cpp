@@ -79,9 +79,6 @@ void check_exr_path(const std::string& out, const std::string& key) {
   if (lower_extension(out) != ".exr") fail(out, key, "output must be an .exr file");
 }
 
-void check_png_path(const std::string& path, const std::string& key) {
-  if (lower_extension(path) != ".png") fail(path, key, "the preview must be a .png file");
-}
 
 PngWriter::PngWriter(const DisplayOptions& options, const gpu::Context* gpu) : display_(options) {
   if (gpu) gpu_ = std::make_unique<gpu::GpuDisplay>(*gpu, display_);

@@ -29,7 +29,7 @@ CLI::Validator finite_in(double lo, double hi);
 // Options every image-producing subcommand shares.
 struct ImageOptions {
   int width = 0, height = 0;
-  std::string png;  // empty: beside the EXR (no_png: none); else a .png path (check_png_path)
+  std::string png;  // empty: beside the EXR (no_png: none); else a .png path
   bool no_png = false;
   DisplayOptions display;
   void add(CLI::App* app);
@@ -46,9 +46,6 @@ void check_extension(const std::string& path, const std::string& ext, const std:
 bool same_file(const std::string& a, const std::string& b);
 // Fails (naming `key`) unless `path` ends in .exr.
 void check_exr_path(const std::string& path, const std::string& key = "");
-// Fails (naming `key`) unless `path` ends in .png (a preview named like the EXR output would
-// replace it).
-void check_png_path(const std::string& path, const std::string& key = "--png");
 
 // Writes display PNGs of the beauty (R, G, B) of images: through OCIO's GPU shader when a
 // Vulkan context is given (compiled once), else OCIO's CPU processor.

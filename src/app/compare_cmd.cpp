@@ -102,11 +102,9 @@ nlohmann::json metrics_json(const ImageMetrics& m) {
 int compare_files(const CompareArgs& a) {
   if (!a.diff.empty()) {
     check_exr_path(a.diff, "--diff");
-    for (const auto& [input, what] : {std::pair{&a.test, "test"}, std::pair{&a.reference, "reference"}}) {
-      std::error_code ec;
-      if (fs::equivalent(a.diff, *input, ec))
+    for (const auto& [input, what] : {std::pair{&a.test, "test"}, std::pair{&a.reference, "reference"}})
+      if (same_file(a.diff, *input))
         fail(a.diff, "--diff", std::string("is the ") + what + " image itself: the difference would replace it");
-    }
   }
   Image t = read_exr(a.test), r = read_exr(a.reference);
   std::vector<std::string> ch = channel_list(a.channels);

@@ -58,7 +58,7 @@ struct ReferenceArgs {
 // made in steps that each leave a complete, valid image (a farm can also stop and restart).
 int cmd_reference(const ReferenceArgs& a, bool quiet) {
   check_exr_path(a.out);
-  if (!a.io.no_png && !a.io.png.empty()) check_png_path(a.io.png);
+  if (!a.io.no_png && !a.io.png.empty()) check_extension(a.io.png, ".png", "--png");
   Display check_display(a.io.display);
   LoadOptions lo{a.io.width, a.io.height, 0};
   Scene scene = load_scene(a.scene, lo);
@@ -122,7 +122,7 @@ int cmd_samples(const std::string& scene_path, int view_spp, int gather_count, u
   if (!view_out.empty()) check_extension(view_out, ".bin", "--view-out");
   if (!gather_out.empty()) check_extension(gather_out, ".bin", "--gather-out");
   if (!ply.empty()) check_extension(ply, ".ply", "--ply");
-  if (!view_out.empty() && same_file(view_out, gather_out))
+  if (!view_out.empty() && !gather_out.empty() && same_file(view_out, gather_out))
     fail(gather_out, "--gather-out", "is --view-out too: one would replace the other");
   Scene scene = load_scene(scene_path, {width, height, 0});
   RayTracer rt(scene);

@@ -72,8 +72,7 @@ class FrameRenderer {
       go.surface_lookups = surface_lookups_;
       std::vector<std::pair<std::string, double>> timings;
       // frame_ is ours (callers see it const): its static AOVs, written by the first frame, stay.
-      gpu_->render_into(img, lights, go, stats ? &timings : nullptr, /*static_aovs=*/!gpu_filled_);
-      gpu_filled_ = true;
+      gpu_->render_into(img, lights, go, stats ? &timings : nullptr, /*static_aovs=*/first_);
       if (stats) {
         char line[160];
         if (first_) {
@@ -139,7 +138,6 @@ class FrameRenderer {
   Image frame_;
   double setup_seconds_ = 0;
   bool first_ = true;
-  bool gpu_filled_ = false;  // frame_ holds the GPU relighter's static AOVs
   gpu::ShadowTechnique technique_;
   uint32_t map_size_;
   bool surface_lookups_;
@@ -162,7 +160,7 @@ int render_scene(const RenderArgs& a) {
   for (const auto& [given, option] : shot_only)
     if (given) fail(a.input, option, "is for shot files; this is a scene (one frame, written to -o)");
   check_exr_path(a.output);
-  if (!a.io.no_png && !a.io.png.empty()) check_png_path(a.io.png);
+  if (!a.io.no_png && !a.io.png.empty()) check_extension(a.io.png, ".png", "--png");
   Display check_display(a.io.display);
   Scene scene = load_scene(a.input, {a.io.width, a.io.height, 0});
   auto t0 = std::chrono::steady_clock::now();
@@ -243,7 +241,7 @@ int render_shot(const RenderArgs& args) {
   std::string png = a.io.no_png ? "" : shot.png;
   if (!a.io.png.empty()) {
     check_frame_pattern(a.io.png, "", "--png");
-    check_png_path(a.io.png);
+    check_extension(a.io.png, ".png", "--png");
     png = a.io.png;
   }
   Display display(dopt);  // a bad display fails before any frame

@@ -4,7 +4,6 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -19,8 +18,8 @@ namespace relight::detail {
 namespace {
 // tinyobjloader reads a number it cannot parse ("nan", "inf", "1.0f", "x") as 0: a wrong vertex
 // or colour with no word. The values on the lines of `path` whose keyword is in `keys` must be
-// finite numbers (a line whose first value is a word, as MTL's "Kd spectral file.rfl", is left
-// to tinyobjloader). Returns the names on its mtllib lines.
+// finite numbers (but MTL's colours given as "spectral FILE" or "xyz X Y Z", left to
+// tinyobjloader). Returns the names on its mtllib lines.
 std::vector<std::string> check_numbers(const std::string& path, std::initializer_list<std::string_view> keys) {
   std::ifstream in(path, std::ios::binary);
   std::vector<std::string> mtllibs;
@@ -41,10 +40,7 @@ std::vector<std::string> check_numbers(const std::string& path, std::initializer
       continue;
     }
     if (std::find(keys.begin(), keys.end(), tokens[0]) == keys.end()) continue;
-    if (tokens.size() > 1 && std::isalpha(static_cast<unsigned char>(tokens[1][0]))) {
-      const std::string_view w = tokens[1];
-      if (w != "nan" && w != "inf" && w != "NaN" && w != "Inf" && w != "NAN" && w != "INF") continue;
-    }
+    if (tokens.size() > 1 && (tokens[1] == "spectral" || tokens[1] == "xyz")) continue;
     for (size_t t = 1; t < tokens.size(); ++t) {
       const std::string_view v = tokens[t];
       const char* first = v.data() + (v[0] == '+' ? 1 : 0);

@@ -200,8 +200,9 @@ TEST(SceneErrors, ObjAndMtlValues) {
   const char* bad[][2] = {{"v 0 nan 0\n", "line 5: 'v' value 'nan'"},
                           {"v 0 0 inf\n", "'inf'"},
                           {"vn 0 1.0f 0\n", "line 5: 'vn' value '1.0f'"},
-                          {"vt 0.5 1e400\n", "'1e400'"}};
-  for (int k = 0; k < 4; ++k) {
+                          {"vt 0.5 1e400\n", "'1e400'"},
+                          {"v x 0 0\n", "line 5: 'v' value 'x'"}};
+  for (int k = 0; k < 5; ++k) {
     const std::string obj = "b" + std::to_string(k) + ".obj";
     dir.write(obj, quad + bad[k][0] + "f 1 2 3 4\n");
     expect_error(dir.write("b" + std::to_string(k) + ".json", scene_json("", "", "", R"([ { "file": ")" + obj + R"(" } ])")),
@@ -209,7 +210,7 @@ TEST(SceneErrors, ObjAndMtlValues) {
   }
   dir.write("m.obj", "mtllib m.mtl\n" + quad + "usemtl red\nf 1 2 3 4\n");
   const std::string m_json = dir.write("m.json", scene_json("", "", "", R"([ { "file": "m.obj" } ])"));
-  dir.write("m.mtl", "newmtl red\nKd 0.5 0.25 0.25\nKs 0 0 0\nNs 10\n");
+  dir.write("m.mtl", "newmtl red\nKd 0.5 0.25 0.25\nKs 0 0 0\nNs 10\nKa spectral x.rfl\n");
   EXPECT_EQ(load_scene(m_json).triangles.size(), 2u);
   dir.write("m.mtl", "newmtl red\nKd 0.5 nan 0.25\n");
   expect_error(m_json, {"m.mtl", "line 2: 'Kd' value 'nan'", "not a finite number"});

@@ -249,12 +249,11 @@ std::vector<int> parse_frame_list(const std::string& text, const std::string& ke
       }
       if (b < a) bad(item, "ends before it starts");
     }
-    if ((static_cast<long>(b) - a) / step + 1 > kMaxShotFrames)
-      bad(item, "holds more than the " + std::to_string(kMaxShotFrames) + " frames a shot may have");
+    // (Counted before it is expanded: a typo's range of 1e8 frames would take minutes.)
+    if (static_cast<long>(out.size()) + (static_cast<long>(b) - a) / step + 1 > kMaxShotFrames)
+      bad(item, "takes the list past the " + std::to_string(kMaxShotFrames) + " frames a shot may have");
     for (long f = a; f <= b; f += step)
       if (seen.insert(static_cast<int>(f)).second) out.push_back(static_cast<int>(f));
-    if (out.size() > static_cast<size_t>(kMaxShotFrames))
-      bad(text, "holds more than the " + std::to_string(kMaxShotFrames) + " frames a shot may have");
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
