@@ -100,7 +100,11 @@ check "info names the film" grep -q "16x16" "$tmp/out"
 expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/cpu.exr" --width 16 --height 16 --device cpu
 expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/auto.exr" --width 16 --height 16
 check "render PNG" test -s "$tmp/cpu.png"
-expect_error 'another scene|film size' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 17 --height 16
+expect_error 't\.xfer: this transfer was made at 16x16, not at the 17x16 asked for' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 17 --height 16
+expect_error 't\.xfer: this transfer was made for another scene.*glossy_spheres\.json' "$relight" -q render "$src/scenes/glossy_spheres.json" --transfer "$tmp/t.xfer" -o "$tmp/x.exr"
+# Without --width/--height a render takes the transfer's film (16x16; the scene's is 512x512).
+"$relight" render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/own.exr" --no-png 2>"$tmp/err"
+check "a render without a size takes the transfer's" grep -q '): 16x16, frame' "$tmp/err"
 expect_error 'device' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --device tpu
 expect_error 'gpu-shadows' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --gpu-shadows raster
 expect_error 'shading-rate' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --shading-rate half
@@ -203,7 +207,8 @@ EOF
 expect_ok "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 1-6x2
 check "shot: frames 1, 3, 5 written" test -s "$tmp/seq/f.0001.exr" -a -s "$tmp/seq/f.0003.exr" -a -s "$tmp/seq/f.0005.png"
 check "shot: frame 2 not requested" test ! -e "$tmp/seq/f.0002.exr"
-"$relight" -q render "$tmp/shot.json" --width 16 --height 16 --progress-json >"$tmp/lines" 2>"$tmp/err"
+# (no size given: the transfer's, 16x16, so the frames above count as complete)
+"$relight" -q render "$tmp/shot.json" --progress-json >"$tmp/lines" 2>"$tmp/err"
 check "shot: whole range exits 0" test $? -eq 0
 check "shot: complete frames skipped" test "$(grep -c '"status":"skipped"' "$tmp/lines")" -eq 3
 check "shot: the others rendered" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 3

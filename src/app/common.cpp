@@ -34,9 +34,10 @@ CLI::Validator finite_in(double lo, double hi) {
       "finite, " + range);
 }
 
-void ImageOptions::add(CLI::App* app) {
-  app->add_option("--width", width, "Override the film width (keeps the vertical fov)")->check(CLI::Range(1, 32768));
-  app->add_option("--height", height, "Override the film height")->check(CLI::Range(1, 32768));
+void ImageOptions::add(CLI::App* app, const std::string& film_default) {
+  app->add_option("--width", width, "Film width (default: " + film_default + "; the vertical fov is kept)")
+      ->check(CLI::Range(1, 32768));
+  app->add_option("--height", height, "Film height (default: " + film_default + ")")->check(CLI::Range(1, 32768));
   app->add_option("--png", png, "Display-referred PNG preview (default: beside the EXR)");
   app->add_flag("--no-png", no_png, "Write no PNG preview");
   app->add_option("--ocio", display.config, "OCIO config for the preview (default: $OCIO, else built-in)");
@@ -50,6 +51,12 @@ Transfer load_checked_transfer(const std::string& path, const Scene& scene, int 
   if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs));
   if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m));
   return t;
+}
+
+LoadOptions relight_film(const std::string& transfer, int width, int height) {
+  if (width > 0 || height > 0) return {width, height, 0};
+  const auto [w, h] = transfer_film_size(transfer);
+  return {w, h, 0};
 }
 
 namespace {

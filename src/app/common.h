@@ -32,12 +32,17 @@ struct ImageOptions {
   std::string png;  // empty: beside the EXR (no_png: none); else a .png path
   bool no_png = false;
   DisplayOptions display;
-  void add(CLI::App* app);
+  // `film_default`: what the film size is without --width/--height ("the scene's", "the transfer's").
+  void add(CLI::App* app, const std::string& film_default);
 };
 
 // Loads a transfer, fails unless it was made for `scene`, and truncates F (M) rows to their
 // most important `coeffs` (`coeffs_m`) coefficients when those are > 0.
 Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m);
+// The film size to load a scene at for relighting it with the transfer at `transfer`: --width and
+// --height where either is given (the scene's film otherwise keeps the other), else the size the
+// transfer was precomputed at, so a render needs no size repeated from its precompute.
+LoadOptions relight_film(const std::string& transfer, int width, int height);
 
 // Fails (naming `key`) unless `path` ends in `ext` (case aside): an output named like an input
 // (a scene, a transfer, the EXR beside it) would replace it.

@@ -274,7 +274,7 @@ int main(int argc, char** argv) {
   ref->add_option("--max-bounces", ra_ref.max_bounces, "Longest path in reflections after the first")->check(CLI::Range(0, 4096));
   ref->add_flag("--resume", ra_ref.resume,
                 "Add samples to an existing output (same scene, lights, seed) up to --spp instead of starting over");
-  ra_ref.io.add(ref);
+  ra_ref.io.add(ref, "the scene's film");
 
   // samples
   auto* smp = app.add_subcommand("samples", "Make view and gather samples; save or dump them (PLY)");
@@ -375,7 +375,7 @@ int main(int argc, char** argv) {
   ren->add_option("--frames", ra.frames, "Shots: frames to render, e.g. 1-48, 1-48x2, 1,5,9 (default: the shot's range)");
   ren->add_flag("--force", ra.force, "Shots: re-render frames that are already complete");
   ren->add_flag("--progress-json", ra.progress_json, "Shots: one JSON object per line on stdout for each frame (start, frame, end events)");
-  ra.io.add(ren);
+  ra.io.add(ren, "the transfer's film");
 
   // compare
   auto* cmp = app.add_subcommand("compare", "Compare two EXRs, or two folders of EXR sequences with an HTML report (exit 0 pass, 1 fail, 2 error)");
@@ -432,8 +432,8 @@ int main(int argc, char** argv) {
                   "GPU shadow maps at the sample rate: surface or sample (as for render)")
       ->check(CLI::IsMember({"surface", "sample"}))
       ->capture_default_str();
-  bch->add_option("--width", bo_width, "Film width the transfer was made for")->check(CLI::Range(1, 32768));
-  bch->add_option("--height", bo_height, "Film height the transfer was made for")->check(CLI::Range(1, 32768));
+  bch->add_option("--width", bo_width, "Film width (default: the transfer's)")->check(CLI::Range(1, 32768));
+  bch->add_option("--height", bo_height, "Film height (default: the transfer's)")->check(CLI::Range(1, 32768));
 
   try {
     app.parse(argc, argv);
@@ -464,7 +464,7 @@ int main(int argc, char** argv) {
       for (const std::string* input : {&bch_scene, &bch_xfer})
         if (!bo.json.empty() && same_file(bo.json, *input))
           fail(bo.json, "--json", "is an input of the bench: the figures would replace it");
-      Scene scene = load_scene(bch_scene, {bo_width, bo_height, 0});
+      Scene scene = load_scene(bch_scene, relight_film(bch_xfer, bo_width, bo_height));
       Transfer t = load_checked_transfer(bch_xfer, scene, bch_coeffs, bch_coeffs_m);
       return run_bench(scene, t, bo);
     }

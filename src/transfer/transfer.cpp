@@ -101,6 +101,19 @@ RowSet get_rows(ByteReader& rd, const std::string& file, const char* what, size_
   return r;
 }
 
+// The file's first 16 bytes (of `size`): magic and version checked; returns the section count.
+uint32_t check_file_head(const uint8_t* head, size_t size, const std::string& file) {
+  if (size < 16 || std::memcmp(head, kMagic, 8) != 0) fail(file, "", "not a relight transfer file (bad magic)");
+  uint32_t version, count;
+  std::memcpy(&version, head + 8, 4);
+  std::memcpy(&count, head + 12, 4);
+  if (version != kTransferVersion)
+    fail(file, "", "transfer format version " + std::to_string(version) +
+                       " is not supported by this build (it reads version " +
+                       std::to_string(kTransferVersion) + "); rerun relight precompute");
+  return count;
+}
+
 }  // namespace
 
 void save_transfer(const std::filesystem::path& path, const Transfer& t) {
@@ -153,15 +166,7 @@ Transfer load_transfer(const std::filesystem::path& path) {
   std::vector<uint8_t> data(static_cast<size_t>(in.tellg()));
   in.seekg(0);
   in.read(reinterpret_cast<char*>(data.data()), static_cast<std::streamsize>(data.size()));
-  if (data.size() < 16 || std::memcmp(data.data(), kMagic, 8) != 0)
-    fail(file, "", "not a relight transfer file (bad magic)");
-  uint32_t version, count;
-  std::memcpy(&version, data.data() + 8, 4);
-  std::memcpy(&count, data.data() + 12, 4);
-  if (version != kTransferVersion)
-    fail(file, "", "transfer format version " + std::to_string(version) +
-                       " is not supported by this build (it reads version " +
-                       std::to_string(kTransferVersion) + "); rerun relight precompute");
+  const uint32_t count = check_file_head(data.data(), data.size(), file);
   Transfer t;
   size_t pos = 16;
   bool seen[6] = {};
@@ -235,13 +240,48 @@ Transfer load_transfer(const std::filesystem::path& path) {
   return t;
 }
 
+std::pair<int, int> transfer_film_size(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) fail(file, "", "cannot open transfer file");
+  const uint64_t size = static_cast<uint64_t>(in.tellg());
+  uint8_t head[16] = {};
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  const uint32_t count = check_file_head(head, in ? size : 0, file);
+  uint64_t pos = 16;
+  for (uint32_t s = 0; s < count; ++s) {
+    uint32_t th[2];
+    uint64_t sz[2];
+    in.seekg(static_cast<std::streamoff>(pos));
+    in.read(reinterpret_cast<char*>(th), sizeof th);
+    in.read(reinterpret_cast<char*>(sz), sizeof sz);
+    if (!in || size - pos < 24) fail(file, "", "file is truncated (section header)");
+    pos += 24;
+    if (sz[0] > size - pos) fail(file, "", "file is truncated");
+    if (th[0] == kView) {
+      int32_t wh[2] = {0, 0};
+      in.read(reinterpret_cast<char*>(wh), sizeof wh);
+      if (!in || sz[0] < sizeof wh) fail(file, "view samples", "file is truncated");
+      if (wh[0] <= 0 || wh[1] <= 0) fail(file, "view samples", "film size is not positive");
+      return {wh[0], wh[1]};
+    }
+    pos += sz[0];
+  }
+  fail(file, "", "file is missing a section");
+}
+
 void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file) {
-  if (t.scene_hash != scene_hash(scene) || t.view.width != scene.film.width ||
-      t.view.height != scene.film.height)
+  const std::string film = std::to_string(scene.film.width) + "x" + std::to_string(scene.film.height);
+  if (t.view.width != scene.film.width || t.view.height != scene.film.height)
     fail(file, "",
-         "this transfer was made for another scene, camera, material set or film size than " +
-             scene.source + " at " + std::to_string(scene.film.width) + "x" +
-             std::to_string(scene.film.height) + " (rerun relight precompute)");
+         "this transfer was made at " + std::to_string(t.view.width) + "x" + std::to_string(t.view.height) +
+             ", not at the " + film + " asked for (leave out --width/--height to render at the transfer's size, "
+             "or rerun relight precompute at " + film + ")");
+  if (t.scene_hash != scene_hash(scene))
+    fail(file, "",
+         "this transfer was made for another scene, camera or material set than " + scene.source +
+             " (rerun relight precompute)");
   if (!t.complete())
     fail(file, "", "this is a slice (rows " + std::to_string(t.row_begin) + ":" +
                        std::to_string(t.row_end) + " of " + std::to_string(t.total_rows) +

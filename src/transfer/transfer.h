@@ -98,6 +98,10 @@ uint64_t scene_hash(const Scene& scene);
 inline constexpr uint32_t kTransferVersion = 1;
 void save_transfer(const std::filesystem::path& path, const Transfer& t);
 Transfer load_transfer(const std::filesystem::path& path);
+// The film size (width, height) a transfer file was made at, from its section headers and the
+// view section's first words alone (nothing else read or checksummed: load_transfer does that).
+// Throws, as load_transfer does, for a file that is not a transfer of this version.
+std::pair<int, int> transfer_film_size(const std::filesystem::path& path);
 // Fails unless `t` was made for `scene` (same hash) and is complete.
 void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file);
 

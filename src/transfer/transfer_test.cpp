@@ -264,6 +264,47 @@ TEST(TransferFile, RejectsCorruptionTruncationFutureVersionsAndOtherScenes) {
   EXPECT_NO_THROW(check_transfer_for(ok, relit, "t.xfer"));
 }
 
+// What a render takes its film size from when none is given: the view section's first words,
+// found through the section headers alone; a file that is not a transfer fails as in load_transfer.
+TEST(TransferFile, FilmSizeFromItsHeadersAlone) {
+  test::TempDir dir;
+  Scene s = cornell(6, 4);
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 200;
+  ps.paths = 8;
+  ps.gather_paths = 4;
+  auto f = dir / "t.xfer";
+  save_transfer(f, precompute(rt, ps, 0, UINT32_MAX, false));
+  EXPECT_EQ(transfer_film_size(f), std::make_pair(6, 4));
+  std::string bytes;
+  {
+    std::ifstream in(f, std::ios::binary);
+    bytes.assign((std::istreambuf_iterator<char>(in)), {});
+  }
+  auto expect_error = [&](const std::string& b, const std::string& fragment) {
+    std::ofstream(f, std::ios::binary | std::ios::trunc) << b;
+    try {
+      transfer_film_size(f);
+      ADD_FAILURE() << "expected an error for " << fragment;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("t.xfer"), std::string::npos) << e.what();
+    }
+  };
+  std::string c = bytes;
+  c[0] = 'X';
+  expect_error(c, "not a relight transfer");
+  c = bytes;
+  c[8] = 99;
+  expect_error(c, "version 99");
+  expect_error(bytes.substr(0, 10), "not a relight transfer");
+  expect_error(bytes.substr(0, 30), "truncated");  // inside the first section's header
+  expect_error(bytes.substr(0, 60), "truncated");  // the header section cut short
+  std::filesystem::remove(f);
+  EXPECT_THROW(transfer_film_size(f), Error);
+}
+
 TEST(CpuRelight, FiniteForExtremeAndDegenerateLights) {
   Scene s = cornell(16, 16);
   RayTracer rt(s);
