@@ -64,9 +64,10 @@ Scene load_scene(const std::filesystem::path& path, const LoadOptions& options) 
   if (options.width > 0) scene.film.width = options.width;
   if (options.height > 0) scene.film.height = options.height;
   if (options.spp > 0) scene.film.spp = options.spp;
-  if (scene.film.width <= 0 || scene.film.height <= 0 || scene.film.width > 32768 ||
-      scene.film.height > 32768)
-    fail(file, "film", "film size must be between 1x1 and 32768x32768");
+  if (scene.film.width <= 0 || scene.film.height <= 0 || scene.film.width > Film::kMaxSize ||
+      scene.film.height > Film::kMaxSize)
+    fail(file, "film", "film size must be between 1x1 and " + std::to_string(Film::kMaxSize) + "x" +
+                           std::to_string(Film::kMaxSize));
   return scene;
 }
 

@@ -60,6 +60,7 @@ struct Camera {
 };
 
 struct Film {
+  static constexpr int kMaxSize = 32768;  // the largest width or height a scene may have
   int width = 512, height = 512;
   int spp = 16;  // samples per pixel: default for `reference`, sub-samples of view samples
 };

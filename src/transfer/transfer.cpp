@@ -263,7 +263,9 @@ std::pair<int, int> transfer_film_size(const std::filesystem::path& path) {
       int32_t wh[2] = {0, 0};
       in.read(reinterpret_cast<char*>(wh), sizeof wh);
       if (!in || sz[0] < sizeof wh) fail(file, "view samples", "file is truncated");
-      if (wh[0] <= 0 || wh[1] <= 0) fail(file, "view samples", "film size is not positive");
+      if (wh[0] <= 0 || wh[1] <= 0 || wh[0] > Film::kMaxSize || wh[1] > Film::kMaxSize)
+        fail(file, "view samples",
+             "film size " + std::to_string(wh[0]) + "x" + std::to_string(wh[1]) + " is impossible: the file is corrupted");
       return {wh[0], wh[1]};
     }
     pos += sz[0];

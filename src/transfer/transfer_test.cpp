@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
 
 #include "core/error.h"
@@ -301,6 +302,13 @@ TEST(TransferFile, FilmSizeFromItsHeadersAlone) {
   expect_error(bytes.substr(0, 10), "not a relight transfer");
   expect_error(bytes.substr(0, 30), "truncated");  // inside the first section's header
   expect_error(bytes.substr(0, 60), "truncated");  // the header section cut short
+  // A film width no scene can have (a flipped bit): the file is named, not the scene's film.
+  uint64_t head_size;
+  std::memcpy(&head_size, bytes.data() + 16 + 8, 8);
+  c = bytes;
+  const int32_t wide = 1 << 20;
+  std::memcpy(c.data() + 16 + 24 + head_size + 24, &wide, 4);
+  expect_error(c, "film size 1048576x4 is impossible");
   std::filesystem::remove(f);
   EXPECT_THROW(transfer_film_size(f), Error);
 }
