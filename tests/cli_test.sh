@@ -207,6 +207,9 @@ EOF
 expect_ok "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 1-6x2
 check "shot: frames 1, 3, 5 written" test -s "$tmp/seq/f.0001.exr" -a -s "$tmp/seq/f.0003.exr" -a -s "$tmp/seq/f.0005.png"
 check "shot: frame 2 not requested" test ! -e "$tmp/seq/f.0002.exr"
+# A shot file that is not JSON is reported as such (it is not taken for a scene without -o).
+printf '{ "scene": "%s", "lights": [nan] }' "$cornell" >"$tmp/broken.shot.json"
+expect_error 'broken\.shot\.json: malformed JSON' "$relight" -q render "$tmp/broken.shot.json"
 # (no size given: the transfer's, 16x16, so the frames above count as complete)
 "$relight" -q render "$tmp/shot.json" --progress-json >"$tmp/lines" 2>"$tmp/err"
 check "shot: whole range exits 0" test $? -eq 0

@@ -2,6 +2,7 @@
 // Strict JSON access: every read names its key path; an object whose keys were not all read
 // is an error ("unknown key"); numbers must be finite. Mirrors pbrt-v4 / Mitsuba's
 // "unused parameter is an error".
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -10,6 +11,18 @@
 #include "core/math.h"
 
 namespace relight::detail {
+
+// A JSON file's contents; fails naming the file when it cannot be opened or is not JSON (a syntax
+// error, a number too large for a double).
+inline nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "", "cannot open file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    fail(path, "", std::string("malformed JSON: ") + e.what());
+  }
+}
 
 class JsonObject {
  public:

@@ -136,14 +136,7 @@ Light parse_light(JsonObject o) {
 }  // namespace
 
 Scene load_json_scene(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, "", "cannot open file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {  // syntax errors, number overflow (inf)
-    fail(path, "", std::string("malformed JSON: ") + e.what());
-  }
+  const nlohmann::json j = read_json_file(path);
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   SceneBuilder builder(path);
   Scene& scene = builder.scene();

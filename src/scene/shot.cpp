@@ -181,14 +181,9 @@ std::vector<Light> Shot::lights_at(const Scene& base, int frame) const {
 bool is_shot_file(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   if (ext != ".json") return false;
-  std::ifstream in(path);
-  if (!in) return false;
-  try {
-    nlohmann::json j = nlohmann::json::parse(in);
-    return j.is_object() && j.contains("scene");
-  } catch (const nlohmann::json::exception&) {
-    return false;
-  }
+  if (!std::ifstream(path)) return false;  // (the scene loader says why)
+  const nlohmann::json j = detail::read_json_file(path.string());
+  return j.is_object() && j.contains("scene");
 }
 
 void check_frame_pattern(const std::string& pattern, const std::string& file, const std::string& key) {
@@ -281,14 +276,7 @@ std::vector<std::string> aov_channels(const std::vector<std::string>& aovs, cons
 
 Shot load_shot(const std::filesystem::path& path_in) {
   const std::string path = path_in.string();
-  std::ifstream in(path_in);
-  if (!in) fail(path, "", "cannot open file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    fail(path, "", std::string("malformed JSON: ") + e.what());
-  }
+  const nlohmann::json j = detail::read_json_file(path);
   const std::filesystem::path dir = path_in.parent_path();
   auto resolve = [&](const std::string& p) { return (dir / p).lexically_normal(); };
   Shot s;

@@ -74,7 +74,8 @@ Shot load_shot(const std::filesystem::path& path);
 // range, so a bad value fails before any frame is rendered.
 void bind_shot(Shot& shot, const Scene& scene);
 
-// True when `path` is a JSON file whose top level names a "scene": a shot, not a scene.
+// True when `path` is a JSON file whose top level names a "scene": a shot, not a scene. Fails
+// naming the file when it is not JSON at all (so a broken shot is not taken for a scene).
 bool is_shot_file(const std::filesystem::path& path);
 
 // The most frames a shot's range or a frame list may hold (11.5 hours at 24 fps): every frame

@@ -207,7 +207,7 @@ TEST(Shot, DetectsShotFiles) {
   test::TempDir dir;
   EXPECT_TRUE(is_shot_file(dir.write("a.json", shot_text(""))));
   EXPECT_FALSE(is_shot_file(dir.write("scene.json", scene_text())));
-  EXPECT_FALSE(is_shot_file(dir.write("bad.json", "{ nope")));
+  EXPECT_THROW(is_shot_file(dir.write("bad.json", "{ nope")), Error);  // not taken for a scene
   EXPECT_TRUE(is_shot_file(test::source_dir() + "/scenes/cornell_sweep.shot.json"));
 }
 
