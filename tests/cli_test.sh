@@ -253,7 +253,7 @@ for opt in "--frames 1-3" --force --progress-json; do
   expect_error "cornell_box\.json: ${opt%% *}: is for shot files" "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 $opt
 done
 sed 's/"value": 0.05/"value": -1/' "$tmp/shot.json" | sed 's|seq/f|bad/f|' >"$tmp/bad_shot.json"
-expect_error 'bad_shot\.json.*ceiling_point.*frame [0-9]+.*intensity' "$relight" -q render "$tmp/bad_shot.json" --width 16 --height 16
+expect_error "bad_shot\.json: lights 'ceiling_point'\.intensity at frame [0-9]+: must not be negative" "$relight" -q render "$tmp/bad_shot.json" --width 16 --height 16
 check "shot: nothing written for an invalid rig" test ! -e "$tmp/bad"
 
 echo "$pass passed, $fails failed"

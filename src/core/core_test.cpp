@@ -163,6 +163,22 @@ TEST(Display, UnknownViewIsAnError) {
   EXPECT_THROW(Display d(o), Error);
 }
 
+// normalize() of vectors whose squared length overflows or underflows a float keeps their
+// direction (a light aimed at a point 1e30 away); zero and non-finite vectors give 0.
+TEST(Math, NormalizeSurvivesHugeAndTinyVectors) {
+  for (float scale : {1.0f, 1e30f, -1e30f, 1e-30f, 5e37f}) {
+    const Vec3 n = normalize(Vec3(3, 0, 4) * scale);
+    EXPECT_NEAR(length(n), 1.0f, 1e-6f) << scale;
+    EXPECT_NEAR(n.x, std::copysign(0.6f, scale), 1e-6f) << scale;
+    EXPECT_NEAR(n.z, std::copysign(0.8f, scale), 1e-6f) << scale;
+  }
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::nanf("");
+  for (const Vec3& v : {Vec3(0, 0, 0), Vec3(inf, 0, 0), Vec3(nan, 1, 0)}) {
+    const Vec3 n = normalize(v);
+    EXPECT_TRUE(n.x == 0 && n.y == 0 && n.z == 0);
+  }
+}
+
 TEST(Color, BlackbodyIsNormalizedAndOrdered) {
   Vec3 warm = blackbody_rgb(2700), d65 = blackbody_rgb(6504), cool = blackbody_rgb(12000);
   EXPECT_NEAR(luminance(warm), 1.0f, 1e-4);

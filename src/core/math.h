@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace relight {
 
@@ -43,9 +44,16 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 }
 inline float length(const Vec3& a) { return std::sqrt(dot(a, a)); }
 inline float length2(const Vec3& a) { return dot(a, a); }
+// The unit vector along `a`; 0 for a zero (or non-finite) vector. Vectors whose squared length
+// overflows or underflows a float (components beyond ~1e19 or below ~1e-19) are scaled first, so
+// a light aimed at a point 1e30 away still gets its direction.
 inline Vec3 normalize(const Vec3& a) {
-  float l = length(a);
-  return l > 0 ? a / l : Vec3(0, 0, 0);
+  const float l2 = dot(a, a);
+  if (l2 > 0 && l2 <= std::numeric_limits<float>::max()) return a / std::sqrt(l2);
+  const float m = std::max(std::fabs(a.x), std::max(std::fabs(a.y), std::fabs(a.z)));
+  if (!(m > 0) || !(m <= std::numeric_limits<float>::max())) return Vec3(0, 0, 0);
+  const Vec3 b = a / m;
+  return b / length(b);
 }
 inline Vec3 vmin(const Vec3& a, const Vec3& b) {
   return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)};

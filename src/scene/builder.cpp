@@ -126,37 +126,38 @@ Texture load_texture_file(const std::string& path) {
   return t;
 }
 
-void check_light(const Light& l, const std::string& file, const std::string& key) {
+void check_light(const Light& l, const std::string& file, const std::string& key, const std::string& when) {
+  auto at = [&](const char* what) { return key + "." + what + when; };
   auto finite = [&](const Vec3& v, const char* what) {
-    if (!is_finite(v)) fail(file, key + "." + what, "must be finite");
+    if (!is_finite(v)) fail(file, at(what), "must be finite");
   };
   finite(l.position, "position");
   finite(l.direction, "direction");
   finite(l.color, "color");
-  if (!std::isfinite(l.intensity)) fail(file, key + ".intensity", "must be finite");
-  if (l.intensity < 0) fail(file, key + ".intensity", "must not be negative");
-  if (!std::isfinite(l.exposure)) fail(file, key + ".exposure", "must be finite");
+  if (!std::isfinite(l.intensity)) fail(file, at("intensity"), "must be finite");
+  if (l.intensity < 0) fail(file, at("intensity"), "must not be negative");
+  if (!std::isfinite(l.exposure)) fail(file, at("exposure"), "must be finite");
   if (l.color.x < 0 || l.color.y < 0 || l.color.z < 0)
-    fail(file, key + ".color", "must not be negative");
+    fail(file, at("color"), "must not be negative");
   const Vec3 radiance = l.scaled();
   if (!is_finite(radiance) || max_component(radiance) > kMaxLightRadiance) {
     char v[32], limit[32];
     std::snprintf(v, sizeof v, "%g", static_cast<double>(l.intensity) * std::exp2(static_cast<double>(l.exposure)) *
                                          static_cast<double>(max_component(l.color)));
     std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxLightRadiance));
-    fail(file, key + ".intensity",
+    fail(file, at("intensity"),
          std::string("intensity x 2^exposure x color is ") + v + ", over the largest supported, " + limit +
              " (frames are computed in float; in the scene's units no light comes near it)");
   }
   if (l.type != Light::Type::Point && length2(l.direction) < 0.5f)
-    fail(file, key + ".direction", "must be a non-zero vector");
+    fail(file, at("direction"), "must be a non-zero vector");
   if (l.type == Light::Type::Spot) {
     if (!(l.cone_angle > 0 && l.cone_angle <= kPi / 2 + 1e-6f))
-      fail(file, key + ".coneAngle", "must be in (0, 90] degrees");
-    if (!(l.softness >= 0 && l.softness <= 1)) fail(file, key + ".softness", "must be in [0, 1]");
+      fail(file, at("coneAngle"), "must be in (0, 90] degrees");
+    if (!(l.softness >= 0 && l.softness <= 1)) fail(file, at("softness"), "must be in [0, 1]");
   }
   if (l.type == Light::Type::Rect && !(length(cross(l.rect_u, l.rect_v)) > 0))
-    fail(file, key + ".size", "rect light must have a non-zero area");
+    fail(file, at("size"), "rect light must have a non-zero area");
 }
 
 }  // namespace relight::detail

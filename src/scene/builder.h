@@ -48,10 +48,11 @@ Scene load_json_scene(const std::string& path);
 // Texture from an image file via OpenImageIO; 8-bit sources are treated as sRGB-encoded.
 Texture load_texture_file(const std::string& path);
 // Validation of lights shared by every loader.
-// Checks a light's values; `key` names it in errors. Its radiance scale (Light::scaled) must be
+// Checks a light's values; `key` names it in errors (then the value's key, then `when`, e.g.
+// " at frame 12"). Its radiance scale (Light::scaled) must be
 // at most kMaxLightRadiance: light falls off as 1 / r^2 down to r = 1e-8 (sample_light), and
 // frames are computed in float (max 3.4e38), so a light beyond that could overflow them.
 inline constexpr float kMaxLightRadiance = 1e18f;
-void check_light(const Light& light, const std::string& file, const std::string& key);
+void check_light(const Light& light, const std::string& file, const std::string& key, const std::string& when = "");
 
 }  // namespace relight::detail

@@ -119,12 +119,10 @@ Light RigLight::at(double f) const {
   if (position) l.position = position->evaluate(f);
   bool aimed = false;
   if (target) {
-    Vec3 d = target->evaluate(f) - l.position;
-    l.direction = length2(d) > 0 ? normalize(d) : Vec3(0);
+    l.direction = normalize(target->evaluate(f) - l.position);  // 0 where they coincide
     aimed = true;
   } else if (direction) {
-    Vec3 d = direction->evaluate(f);
-    l.direction = length2(d) > 0 ? normalize(d) : Vec3(0);
+    l.direction = normalize(direction->evaluate(f));
     aimed = true;
   }
   if (color) l.color = color->evaluate(f);
@@ -150,15 +148,15 @@ std::vector<Light> Shot::lights_at(const Scene& base, int frame) const {
   for (const RigLight& r : rig)
     if (r.scene_index >= 0) overrides[static_cast<size_t>(r.scene_index)] = &r;
   auto check = [&](const Light& l, const RigLight* r, size_t i) {
-    std::string key = r ? "lights '" + r->name + "'" : "scene light " + std::to_string(i);
-    key += " at frame " + std::to_string(frame);
+    const std::string key = r ? "lights '" + r->name + "'" : "scene light " + std::to_string(i);
+    const std::string when = " at frame " + std::to_string(frame);
     if (r && r->target && length2(l.direction) == 0)
-      fail(source, key + ".target", "coincides with the light's position");
+      fail(source, key + ".target" + when, "coincides with the light's position");
     if (r && r->temperature) {
       float k = r->temperature->evaluate(frame).x;
-      if (k < 1000 || k > 40000) fail(source, key + ".temperature", "must be in [1000, 40000] K");
+      if (k < 1000 || k > 40000) fail(source, key + ".temperature" + when, "must be in [1000, 40000] K");
     }
-    detail::check_light(l, source, key);
+    detail::check_light(l, source, key, when);
   };
   for (size_t i = 0; i < base.lights.size(); ++i) {
     if (overrides[i]) {

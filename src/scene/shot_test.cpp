@@ -167,7 +167,8 @@ TEST(Shot, OverridesSceneLightsAndAddsNewOnes) {
 TEST(Shot, BadInputNamesTheKey) {
   test::TempDir dir;
   expect_shot_error(dir, shot_text(R"({ "name": "nobody", "intensity": 1 })"), {"shot.json", "lights[0].name", "nobody"});
-  expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": -1 })"), {"key", "frame 1", "intensity"});
+  // The value's key comes before the frame it failed at: "lights 'key'.intensity at frame 1".
+  expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": -1 })"), {"lights 'key'.intensity at frame 1"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": { "keys": [ { "frame": 1, "value": 1 },
       { "frame": 9, "value": -1 } ] } })"), {"frame 6", "intensity", "negative"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "exposure": { "keys": [ { "frame": 1, "value": 0 },
@@ -189,7 +190,10 @@ TEST(Shot, BadInputNamesTheKey) {
   expect_shot_error(dir, shot_text(R"({ "name": "spot", "type": "point" })"), {"lights[0].type", "differs"});
   expect_shot_error(dir, shot_text(R"({ "name": "new", "type": "spot", "position": [0, 1, 0], "intensity": 1 })"),
                     {"lights[0].direction", "missing"});
-  expect_shot_error(dir, shot_text(R"({ "name": "spot", "target": [0, 2, 0] })"), {"spot", "target", "coincides"});
+  expect_shot_error(dir, shot_text(R"({ "name": "spot", "target": [0, 2, 0] })"), {"lights 'spot'.target at frame 1", "coincides"});
+  // A target far enough away that the squared distance overflows a float still aims the light.
+  const Loaded far = load(dir, shot_text(R"({ "name": "spot", "target": [0, -1e30, 0] })"));
+  EXPECT_NEAR(far.shot.lights_at(far.scene, 1)[1].direction.y, -1.0f, 1e-6f);
   expect_shot_error(dir, shot_text(R"({ "name": "spot", "coneAngle": 120 })"), {"spot", "cone"});
   expect_shot_error(dir, shot_text("", R"(, "aovs": ["beauty", "specular"])"), {"aovs", "specular"});
   expect_shot_error(dir, R"({ "scene": "scene.json", "frames": { "start": 1, "end": 9 }, "output": "out/f.exr" })",
