@@ -45,11 +45,12 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 inline float length(const Vec3& a) { return std::sqrt(dot(a, a)); }
 inline float length2(const Vec3& a) { return dot(a, a); }
 // The unit vector along `a`; 0 for a zero (or non-finite) vector. Vectors whose squared length
-// overflows or underflows a float (components beyond ~1e19 or below ~1e-19) are scaled first, so
-// a light aimed at a point 1e30 away still gets its direction.
+// overflows a float or falls below its normal range (components beyond ~1e19 or below ~1e-19:
+// a light aimed 1e30 away, the face normal of a triangle 1e-10 across) are scaled first, so they
+// keep their direction to full precision.
 inline Vec3 normalize(const Vec3& a) {
   const float l2 = dot(a, a);
-  if (l2 > 0 && l2 <= std::numeric_limits<float>::max()) return a / std::sqrt(l2);
+  if (l2 >= std::numeric_limits<float>::min() && l2 <= std::numeric_limits<float>::max()) return a / std::sqrt(l2);
   const float m = std::max(std::fabs(a.x), std::max(std::fabs(a.y), std::fabs(a.z)));
   if (!(m > 0) || !(m <= std::numeric_limits<float>::max())) return Vec3(0, 0, 0);
   const Vec3 b = a / m;

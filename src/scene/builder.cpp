@@ -69,12 +69,17 @@ void SceneBuilder::add_mesh(const MeshData& mesh, const Mat4& to_world, const st
 Scene SceneBuilder::finish() {
   Scene& s = scene_;
   // Degenerate triangles (zero or non-finite area, relative to their edge lengths) cannot be
-  // hit reliably and have no normal: drop them.
+  // hit reliably and have no normal: drop them. The test is scale-free (edges divided by the
+  // largest edge component first), so a triangle 1e10 across or 1e-20 across is not taken for
+  // a degenerate one because its squared area over- or underflows a float.
   std::vector<Triangle> kept;
   kept.reserve(s.triangles.size());
   for (const Triangle& t : s.triangles) {
     Vec3 a = s.positions[t.v[0]], b = s.positions[t.v[1]], c = s.positions[t.v[2]];
     Vec3 e0 = b - a, e1 = c - a, e2 = c - b;
+    const float scale = std::max(max_component(vmax(e0, -e0)), max_component(vmax(e1, -e1)));
+    if (!(scale > 0) || !std::isfinite(scale)) continue;
+    e0 = e0 / scale, e1 = e1 / scale, e2 = e2 / scale;
     float cr = length(cross(e0, e1));
     float longest = std::max(length2(e0), std::max(length2(e1), length2(e2)));
     if (!(std::isfinite(cr) && cr > 1e-7f * longest && cr > 0)) continue;
@@ -98,6 +103,13 @@ Scene SceneBuilder::finish() {
     }
     s.total_area += s.triangle_area(t);
   }
+  auto beyond = [](const Vec3& p) { return max_component(vmax(p, -p)) > kMaxCoordinate; };
+  char limit[32];
+  std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxCoordinate));
+  if (beyond(s.bounds_min) || beyond(s.bounds_max))
+    fail(s.source, "geometry", std::string("reaches beyond ") + limit + " from the origin (a unit mistake?)");
+  if (beyond(s.camera.position))
+    fail(s.source, "camera.position", std::string("is beyond ") + limit + " from the origin (a unit mistake?)");
   return std::move(scene_);
 }
 

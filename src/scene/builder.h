@@ -53,6 +53,10 @@ Texture load_texture_file(const std::string& path);
 // at most kMaxLightRadiance: light falls off as 1 / r^2 down to r = 1e-8 (sample_light), and
 // frames are computed in float (max 3.4e38), so a light beyond that could overflow them.
 inline constexpr float kMaxLightRadiance = 1e18f;
+// The farthest from the origin (in each coordinate) the camera and any geometry may be: Embree
+// refuses rays that start beyond ~1.8e18 (its validity bound) and, at 1e17, float spacing is
+// already ~1e10 units: a scene out there is a unit mistake.
+inline constexpr float kMaxCoordinate = 1e17f;
 void check_light(const Light& light, const std::string& file, const std::string& key, const std::string& when = "");
 
 }  // namespace relight::detail

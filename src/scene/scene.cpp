@@ -1,14 +1,17 @@
 #include "scene/scene.h"
 
+#include <cmath>
+
 #include "core/error.h"
 #include "scene/builder.h"
 
 namespace relight {
 
-float Scene::triangle_area(size_t t) const {
+double Scene::triangle_area(size_t t) const {
   const Triangle& tri = triangles[t];
-  return 0.5f * length(cross(positions[tri.v[1]] - positions[tri.v[0]],
-                             positions[tri.v[2]] - positions[tri.v[0]]));
+  const Vec3 c = cross(positions[tri.v[1]] - positions[tri.v[0]], positions[tri.v[2]] - positions[tri.v[0]]);
+  // (squared in double: a float overflows for edges beyond ~4e9)
+  return 0.5 * std::sqrt(double(c.x) * c.x + double(c.y) * c.y + double(c.z) * c.z);
 }
 
 Vec3 Scene::face_normal(size_t t) const {

@@ -97,7 +97,7 @@ struct Scene {
   double total_area = 0;        // sum of triangle areas
   float extent() const { return length(bounds_max - bounds_min); }
 
-  float triangle_area(size_t t) const;
+  double triangle_area(size_t t) const;
   // Base distance that ray origins leave surfaces by (RayTracer::offset adds 1e-5 |p|):
   // scaled with the scene's size and distance from the origin.
   float ray_epsilon() const {

@@ -98,6 +98,23 @@ TEST(SceneJson, DegenerateTrianglesAreDroppedAndCounted) {
   EXPECT_EQ(s.triangles.size(), 2u);
 }
 
+// The degenerate test is scale-free: a ground quad 1e10 across (its squared area overflows a
+// float) and one 2e-12 across (it underflows) are kept, with their areas, and face normals.
+TEST(SceneJson, HugeAndTinyTrianglesAreNotDegenerate) {
+  test::TempDir dir;
+  for (double half : {5e9, 1e-12}) {
+    char corners[256];
+    std::snprintf(corners, sizeof corners,
+                  R"([ { "shape": "quad", "material": "grey", "corners": [[-%g, 0, -%g], [-%g, 0, %g], [%g, 0, %g], [%g, 0, -%g]] } ])",
+                  half, half, half, half, half, half, half, half);
+    Scene s = load_scene(dir.write("s.json", scene_json("", "", "", corners)));
+    EXPECT_EQ(s.dropped_triangles, 0u) << half;
+    ASSERT_EQ(s.triangles.size(), 2u) << half;
+    EXPECT_NEAR(s.total_area / (4 * half * half), 1.0, 1e-5) << half;
+    EXPECT_NEAR(std::fabs(s.face_normal(0).y), 1.0f, 1e-6f) << half;
+  }
+}
+
 // Bad input: one clear line naming the file and the key.
 TEST(SceneErrors, MissingFile) { expect_error("/nonexistent/scene.json", {"/nonexistent/scene.json", "not found"}); }
 
@@ -159,6 +176,22 @@ TEST(SceneErrors, LightBeyondTheFloatRange) {
       R"({ "type": "point", "position": [0, 1, 0], "intensity": 1e38 })")), {"lights[0].intensity", "1e+38", "1e+18"});
   expect_error(dir.write("t.json", scene_json("", "",
       R"({ "type": "point", "position": [0, 1, 0], "intensity": 1, "exposure": 200 })")), {"lights[0].intensity", "1e+18"});
+}
+
+// A camera or geometry beyond kMaxCoordinate (1e17) is refused on load: Embree asserts on rays
+// that start beyond ~1.8e18 (a camera at 1e19 aborted the process). A huge but sane scene loads.
+TEST(SceneErrors, SceneBeyondTheCoordinateRange) {
+  test::TempDir dir;
+  const std::string far_camera = R"({ "camera": { "position": [0, 1, 1e19], "target": [0, 0, 0], "fov": 40 },
+    "film": { "width": 8, "height": 8 },
+    "geometry": [ { "shape": "quad", "corners": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]] } ],
+    "lights": [ { "type": "point", "position": [0, 1, 0], "intensity": 1 } ] })";
+  expect_error(dir.write("c.json", far_camera), {"c.json", "camera.position", "1e+17"});
+  expect_error(dir.write("g.json", scene_json("", "", "", R"([ { "shape": "quad", "material": "grey",
+       "corners": [[1e18, 0, -1e17], [1e18, 0, 1e17], [1.2e18, 0, 1e17], [1.2e18, 0, -1e17]] } ])")),
+               {"g.json", "geometry", "1e+17"});
+  EXPECT_NO_THROW(load_scene(dir.write("big.json", scene_json("", "", "", R"([ { "shape": "quad", "material": "grey",
+       "corners": [[-1e6, 0, -1e6], [-1e6, 0, 1e6], [1e6, 0, 1e6], [1e6, 0, -1e6]] } ])"))));
 }
 
 TEST(SceneErrors, FovOutOfRange) {
