@@ -118,6 +118,8 @@ check "nothing written after refused options" test ! -e "$tmp/x.exr" -a ! -e "$t
 # A preview named like the EXR would replace it: --png must name a .png file.
 expect_error 'x\.exr: --png: must be a \.png file' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --png "$tmp/x.exr"
 check "nothing written for a refused --png" test ! -e "$tmp/x.exr"
+# An option given twice is refused in plain words (not taken last-wins, not CLI11's "At Most 1").
+expect_error '^relight: error: --exposure: given 2 times \(give it once\)' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --exposure 1 --exposure 2
 # The global options may follow the subcommand.
 expect_ok "$relight" render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/q.exr" --width 16 --height 16 --no-png -q --threads 1
 for d in cpu auto; do

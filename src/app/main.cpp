@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <new>
+#include <regex>
 
 #include "core/display.h"
 #include "core/error.h"
@@ -252,6 +253,15 @@ int cmd_devices() {
   return 0;
 }
 
+// CLI11's messages, where one reads as an internal detail, in the words of the rest: an option
+// given twice ("--paths: At Most 1 required but received 2") is refused, not taken last-wins.
+std::string plain_parse_error(const std::string& what) {
+  static const std::regex twice(R"(^(.*): At Most 1 required but received ([0-9]+)$)");
+  std::smatch m;
+  if (std::regex_match(what, m, twice)) return m[1].str() + ": given " + m[2].str() + " times (give it once)";
+  return what;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -443,7 +453,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // One line, like every other error.
-    std::fprintf(stderr, "relight: error: %s (see relight --help)\n", e.what());
+    std::fprintf(stderr, "relight: error: %s (see relight --help)\n", plain_parse_error(e.what()).c_str());
     return 2;
   }
   try {
