@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/metrics.h"
 #include "reference/pathtracer.h"
 #include "scene/camera.h"
 #include "scene/shading.h"
@@ -133,6 +134,25 @@ TEST(Reference, DeterministicForASeed) {
   for (int i = 0; i < 24 * 24; ++i) {
     const float* p = &a.data[i * a.nc()];
     EXPECT_NEAR(p[0], p[4] + p[7], 1e-5f * (1 + p[0]));
+  }
+}
+
+// The glossy spheres (finely tessellated spheres and torus, all four kinds of light) scaled by
+// 1e-5 and 1e6, lights scaled to match, render the image they render at scale 1, path for path
+// (the ray offsets, the light sampling and the degenerate-triangle test are relative to the scene).
+TEST(Reference, TheSameImageAtAnySceneScale) {
+  const Scene one = load_scene(test::source_dir() + "/scenes/glossy_spheres.json", {32, 20, 0});
+  ReferenceOptions opt;
+  opt.spp = 4;
+  opt.progress = false;
+  auto render = [&](const Scene& s) {
+    RayTracer rt(s);
+    return PathTracer(rt, opt).render();
+  };
+  const Image reference = render(one);
+  for (float k : {1e-5f, 1e6f}) {
+    const Image img = render(test::scaled(one, k));
+    EXPECT_LT(compare_images(img, reference, {"R", "G", "B"}).rel_rmse, 1e-3) << "scale " << k;
   }
 }
 
