@@ -181,6 +181,8 @@ check "nothing written after a failed render" test ! -e "$tmp/x.exr"
 check "compare: identical images pass (exit 0)" test $? -eq 0
 "$relight" compare "$tmp/ok.exr" "$tmp/cpu.exr" --failrelative 0.001 >/dev/null 2>&1
 check "compare: different sizes are an error (exit 2)" test $? -eq 2
+expect_error 'ok\.exr against .*cpu\.exr: images differ in size: 24x16 vs 16x16' "$relight" compare "$tmp/ok.exr" "$tmp/cpu.exr"
+expect_error 'cpu\.exr against .*auto\.exr: channel .nope. missing' "$relight" compare "$tmp/cpu.exr" "$tmp/auto.exr" --channels nope
 "$relight" -q reference "$cornell" -o "$tmp/r16.exr" --spp 1 --width 16 --height 16 --no-png >/dev/null 2>&1
 "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --failrelative 1e-6 >/dev/null 2>&1
 check "compare: over the threshold fails (exit 1)" test $? -eq 1

@@ -99,6 +99,16 @@ nlohmann::json metrics_json(const ImageMetrics& m) {
           {"over_pixels", m.over}, {"over_percent", 100 * m.over_fraction()}};
 }
 
+// compare_images, with its errors (sizes that differ, a channel one image lacks) naming both files.
+ImageMetrics compare_named(const Image& test, const Image& reference, const std::vector<std::string>& channels,
+                           double threshold, const std::string& test_path, const std::string& reference_path) {
+  try {
+    return compare_images(test, reference, channels, threshold);
+  } catch (const Error& e) {
+    throw Error(test_path + " against " + reference_path + ": " + e.what());
+  }
+}
+
 int compare_files(const CompareArgs& a) {
   if (!a.diff.empty()) {
     check_exr_path(a.diff, "--diff");
@@ -108,7 +118,7 @@ int compare_files(const CompareArgs& a) {
   }
   Image t = read_exr(a.test), r = read_exr(a.reference);
   std::vector<std::string> ch = channel_list(a.channels);
-  ImageMetrics m = compare_images(t, r, ch, pixel_threshold(a));
+  ImageMetrics m = compare_named(t, r, ch, pixel_threshold(a), a.test, a.reference);
   check_metrics_usable(m, a.reference);
   Verdict v = judge(m, a);
   std::string diff_png;
@@ -220,7 +230,7 @@ int compare_folders(const CompareArgs& a) {
     in_test[name] = true;
     try {
       Image t = read_exr(tp), r = read_exr(rp);
-      ImageMetrics m = compare_images(t, r, ch, pixel_threshold(a));
+      ImageMetrics m = compare_named(t, r, ch, pixel_threshold(a), tp, rp);
       check_metrics_usable(m, rp);
       Verdict v = judge(m, a);
       row.metrics = m;
