@@ -118,6 +118,16 @@ check "nothing written after refused options" test ! -e "$tmp/x.exr" -a ! -e "$t
 # A preview named like the EXR would replace it: --png must name a .png file.
 expect_error 'x\.exr: --png: must be a \.png file' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --png "$tmp/x.exr"
 check "nothing written for a refused --png" test ! -e "$tmp/x.exr"
+# More enabled lights than the GPU path holds (1024): auto takes the CPU path and says so, gpu is refused.
+{
+  sed -n '1,/"lights"/p' "$cornell" | sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|'
+  for i in $(seq 1 1025); do printf '{ "type": "point", "position": [0.278, 0.45, 0.28], "intensity": 0.0002 },\n'; done
+  printf '{ "type": "point", "position": [0.278, 0.45, 0.28], "intensity": 0.0002 } ] }\n'
+} >"$tmp/many.json"
+"$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many.exr" --no-png 2>"$tmp/err"
+check "1026 lights: auto renders on the cpu path" test $? -eq 0 -a -s "$tmp/many.exr"
+check "... and says why" grep -q 'many\.json: 1026 enabled lights in a frame, over the GPU path.s 1024; using the cpu path' "$tmp/err"
+expect_error 'many\.json: lights: 1026 enabled lights in a frame, over the GPU path.s 1024' "$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many2.exr" --device gpu
 # An option given twice is refused in plain words (not taken last-wins, not CLI11's "At Most 1").
 expect_error '^relight: error: --exposure: given 2 times \(give it once\)' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --exposure 1 --exposure 2
 # The global options may follow the subcommand.

@@ -24,10 +24,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool choose_gpu(const std::string& device) {
+// `lights`: the most lit lights of any frame to render (GpuRelighter::lit_lights), `source` the
+// file they come from: past the GPU path's limit, auto takes the CPU path and gpu is refused.
+bool choose_gpu(const std::string& device, uint32_t lights, const std::string& source) {
   if (device != "auto" && device != "gpu" && device != "cpu")
     fail("", "--device", "'" + device + "' is not one of auto, gpu, cpu");
-  if (device != "auto") return device == "gpu";
+  if (device == "cpu") return false;
+  const uint32_t most = gpu::GpuRelighter::kMaxLights;
+  if (lights > most) {
+    const std::string why = std::to_string(lights) + " enabled lights in a frame, over the GPU path's " + std::to_string(most);
+    if (device == "gpu") fail(source, "lights", why + " (--device cpu renders any number)");
+    std::fprintf(stderr, "note: %s: %s; using the cpu path\n", source.c_str(), why.c_str());
+    return false;
+  }
+  if (device == "gpu") return true;
   std::string why;
   if (gpu::Context::available(&why)) return true;
   std::fprintf(stderr, "note: no usable Vulkan device (%s); using the cpu path\n", why.c_str());
@@ -166,8 +176,9 @@ int render_scene(const RenderArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
-  FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size,
-                   a.surface_lookups, a.relight.shading_rate);
+  FrameRenderer fr(scene, t, choose_gpu(a.device, gpu::GpuRelighter::lit_lights(scene.lights), scene.source),
+                   gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size, a.surface_lookups,
+                   a.relight.shading_rate);
   std::string stats;
   t0 = std::chrono::steady_clock::now();
   const Image& img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
@@ -310,8 +321,10 @@ int render_shot(const RenderArgs& args) {
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
-    FrameRenderer fr(scene, t, choose_gpu(a.device), gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size,
-                     a.surface_lookups, a.relight.shading_rate);
+    uint32_t lights = 0;
+    for (const Job* j : todo) lights = std::max(lights, gpu::GpuRelighter::lit_lights(j->lights));
+    FrameRenderer fr(scene, t, choose_gpu(a.device, lights, shot.source), gpu::parse_shadow_technique(a.gpu_shadows),
+                     a.shadow_map_size, a.surface_lookups, a.relight.shading_rate);
     where = fr.where();
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",

@@ -30,7 +30,7 @@ static_assert(sizeof(SumPush) == 16);
 static_assert(sizeof(CompositePush) == 16);
 
 namespace {
-constexpr uint32_t kMaxLights = 1024;
+constexpr uint32_t kMaxLights = GpuRelighter::kMaxLights;
 // Lights whose contributions are cached between frames; with more enabled lights every light
 // is recomputed every frame.
 constexpr uint32_t kCacheSlots = RELIGHT_CACHE_SLOTS;
@@ -346,6 +346,15 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   return img;
 }
 
+bool GpuRelighter::lit(const Light& l) {
+  const Vec3 scaled = l.scaled();
+  return l.enabled && !(scaled.x == 0 && scaled.y == 0 && scaled.z == 0);
+}
+
+uint32_t GpuRelighter::lit_lights(const std::vector<Light>& lights) {
+  return static_cast<uint32_t>(std::count_if(lights.begin(), lights.end(), lit));
+}
+
 void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, const GpuFrameOptions& o,
                                std::vector<std::pair<std::string, double>>* timings, bool static_aovs) {
   Impl& m = *impl_;
@@ -353,8 +362,8 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   std::vector<GpuLight> gl;
   for (uint32_t i = 0; i < lights.size(); ++i) {
     const Light& l = lights[i];
-    Vec3 scaled = l.scaled();
-    if (!l.enabled || (scaled.x == 0 && scaled.y == 0 && scaled.z == 0)) continue;
+    if (!lit(l)) continue;
+    const Vec3 scaled = l.scaled();
     GpuLight g;
     std::memset(&g, 0, sizeof g);
     put3(g.position, l.position), put3(g.direction, l.direction), put3(g.scaled, scaled);
@@ -366,7 +375,9 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
     g.index = i;
     gl.push_back(g);
   }
-  if (gl.size() > kMaxLights) throw Error("GPU: more than " + std::to_string(kMaxLights) + " enabled lights");
+  if (gl.size() > kMaxLights)  // (the CLI checks it first, naming the file)
+    throw Error("GPU: " + std::to_string(gl.size()) + " lit lights, over the GPU path's " + std::to_string(kMaxLights) +
+                " (the CPU path takes any number)");
   ++m.frame;
   // Everything up to the composite depends only on the uploaded lights and these settings; when
   // they equal the last complete frame's (an exposure edit, or the same frame again), direct

@@ -77,6 +77,11 @@ bool maps_pay_off_on_cpu(uint32_t layers, uint32_t size, size_t triangles, size_
 
 class GpuRelighter {
  public:
+  // The most lights a frame may have that cost anything (lit_lights): the light buffer's size.
+  static constexpr uint32_t kMaxLights = 1024;
+  // The lights a frame uploads: enabled, with non-zero radiance (the others cost nothing).
+  static bool lit(const Light& light);
+  static uint32_t lit_lights(const std::vector<Light>& lights);
   // `rate`: where direct light is shaded (scene/shading.h), fixed for the relighter's life.
   GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& transfer,
                ShadingRate rate = ShadingRate::Sample);
