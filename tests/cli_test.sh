@@ -118,6 +118,12 @@ check "nothing written after refused options" test ! -e "$tmp/x.exr" -a ! -e "$t
 # A preview named like the EXR would replace it: --png must name a .png file.
 expect_error 'x\.exr: --png: must be a \.png file' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --png "$tmp/x.exr"
 check "nothing written for a refused --png" test ! -e "$tmp/x.exr"
+# A scene with an environment: the transfer path carries local lights only, and says so.
+sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|; s|^  "lights": \[|  "environment": { "file": "'"$tmp"'/ok.exr" },\n  "lights": [|' "$cornell" >"$tmp/env.json"
+"$relight" -q precompute "$tmp/env.json" -o "$tmp/env.xfer" $tiny 2>"$tmp/err"
+check "an environment: precompute warns it is not in the transfer" grep -q '^warning: .*env\.json: environment: not part of the transfer' "$tmp/err"
+"$relight" -q render "$tmp/env.json" --transfer "$tmp/env.xfer" -o "$tmp/env.exr" --no-png 2>"$tmp/err"
+check "... and so does the render" grep -q '^warning: .*env\.json: environment: not part of the transfer' "$tmp/err"
 # More enabled lights than the GPU path holds (1024): auto takes the CPU path and says so, gpu is refused.
 {
   sed -n '1,/"lights"/p' "$cornell" | sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|'

@@ -59,6 +59,14 @@ LoadOptions relight_film(const std::string& transfer, int width, int height) {
   return {w, h, 0};
 }
 
+void warn_if_environment(const Scene& scene) {
+  if (scene.environment)
+    std::fprintf(stderr,
+                 "warning: %s: environment: not part of the transfer (relight's environment mode is not built yet): "
+                 "precompute and render carry the local lights only; relight reference includes it\n",
+                 scene.source.c_str());
+}
+
 namespace {
 std::string lower_extension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();

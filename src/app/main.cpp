@@ -166,6 +166,7 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
                    const std::string& rows, int width, int height, bool reuse, bool quiet) {
   if (fs::path(out).extension() != ".xfer") fail(out, "", "output must be a .xfer file");
   Scene scene = load_scene(scene_path, {width, height, 0});
+  warn_if_environment(scene);
   if (reuse && rows.empty() && fs::exists(out)) {
     // Reuse only a complete, intact transfer for this very scene, film and settings.
     try {
@@ -475,6 +476,7 @@ int main(int argc, char** argv) {
         if (!bo.json.empty() && same_file(bo.json, *input))
           fail(bo.json, "--json", "is an input of the bench: the figures would replace it");
       Scene scene = load_scene(bch_scene, relight_film(bch_xfer, bo_width, bo_height));
+      warn_if_environment(scene);
       Transfer t = load_checked_transfer(bch_xfer, scene, bch_coeffs, bch_coeffs_m);
       return run_bench(scene, t, bo);
     }

@@ -173,6 +173,7 @@ int render_scene(const RenderArgs& a) {
   if (!a.io.no_png && !a.io.png.empty()) check_extension(a.io.png, ".png", "--png");
   Display check_display(a.io.display);
   Scene scene = load_scene(a.input, relight_film(a.transfer, a.io.width, a.io.height));
+  warn_if_environment(scene);
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
@@ -259,6 +260,7 @@ int render_shot(const RenderArgs& args) {
   std::vector<std::string> channels = aov_channels(shot.aovs, shot.source, "aovs");
 
   Scene scene = load_scene(shot.scene, relight_film(transfer, a.io.width, a.io.height));
+  warn_if_environment(scene);
   bind_shot(shot, scene);  // every frame of the range evaluated and checked
   std::vector<int> frames;
   if (!a.frames_given) {

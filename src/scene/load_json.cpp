@@ -265,10 +265,23 @@ Scene load_json_scene(const std::string& path) {
     Environment env;
     env.source = (dir / e.string("file")).string();
     env.image = read_exr(env.source);
-    if (env.image.nc() < 3) fail(env.source, "", "environment map needs RGB channels");
-    for (float v : env.image.data)
-      if (!std::isfinite(v) || v < 0)
-        fail(env.source, "", "environment map has negative or non-finite values");
+    // Its R, G and B channels (by name; else its first three), whatever else the file holds
+    // (a render's AOVs: normals are negative).
+    if (env.image.channel("R") >= 0 && env.image.channel("G") >= 0 && env.image.channel("B") >= 0)
+      env.image = select_channels(env.image, {"R", "G", "B"});
+    else if (env.image.nc() >= 3)
+      env.image = select_channels(env.image, {env.image.channels[0], env.image.channels[1], env.image.channels[2]});
+    else
+      fail(env.source, "", "environment map needs RGB channels");
+    for (size_t i = 0; i < env.image.data.size(); ++i) {
+      const float v = env.image.data[i];
+      if (!std::isfinite(v) || v < 0) {
+        const size_t p = i / 3;
+        fail(env.source, "", "environment map has a negative or non-finite value at (" +
+                                 std::to_string(p % static_cast<size_t>(env.image.width)) + ", " +
+                                 std::to_string(p / static_cast<size_t>(env.image.width)) + ")");
+      }
+    }
     env.intensity = e.number("intensity", 1);
     if (env.intensity < 0) fail(path, e.key("intensity"), "must not be negative");
     env.rotation = e.number("rotation", 0) * kDeg;

@@ -115,6 +115,28 @@ TEST(SceneJson, HugeAndTinyTrianglesAreNotDegenerate) {
   }
 }
 
+// An environment map is read from its R, G and B channels, whatever else the file holds (a
+// render's EXR: its normals are negative); a negative radiance in them is an error naming the pixel.
+TEST(SceneJson, EnvironmentMapTakesItsRgbChannels) {
+  test::TempDir dir;
+  Image env(4, 2, {"R", "G", "B", "N.X"});
+  for (int p = 0; p < 8; ++p) {
+    env.data[p * 4 + 0] = 1, env.data[p * 4 + 1] = 2, env.data[p * 4 + 2] = 3;
+    env.data[p * 4 + 3] = -1;
+  }
+  write_exr(dir / "env.exr", env, "lin_rec709");
+  const std::string with_env = R"(, "environment": { "file": "env.exr", "intensity": 2 })";
+  Scene s = load_scene(dir.write("s.json", scene_json("", "", "", "", with_env)));
+  ASSERT_TRUE(s.environment.has_value());
+  const Vec3 l = s.environment->radiance(Vec3(0, 1, 0));
+  EXPECT_FLOAT_EQ(l.x, 2);
+  EXPECT_FLOAT_EQ(l.y, 4);
+  EXPECT_FLOAT_EQ(l.z, 6);
+  env.data[5 * 4 + 1] = -0.5f;  // pixel (1, 1), G
+  write_exr(dir / "env.exr", env, "lin_rec709");
+  expect_error(dir.write("t.json", scene_json("", "", "", "", with_env)), {"env.exr", "negative", "(1, 1)"});
+}
+
 // Bad input: one clear line naming the file and the key.
 TEST(SceneErrors, MissingFile) { expect_error("/nonexistent/scene.json", {"/nonexistent/scene.json", "not found"}); }
 
