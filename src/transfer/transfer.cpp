@@ -64,10 +64,9 @@ uint64_t scene_hash(const Scene& s) {
   bytes(&s.camera, sizeof s.camera);
   bytes(&s.film.width, sizeof(int));
   bytes(&s.film.height, sizeof(int));
-  if (s.environment) {
-    vec(s.environment->image.data);
-    bytes(&s.environment->rotation, sizeof(float));
-  }
+  // Not the environment: no transfer depends on its radiance or rotation (the transfer path
+  // carries local lights; an environment mode projects the map per frame), so swapping or
+  // turning the map must not invalidate the precompute.
   return h;
 }
 

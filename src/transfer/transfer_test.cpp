@@ -259,6 +259,12 @@ TEST(TransferFile, RejectsCorruptionTruncationFutureVersionsAndOtherScenes) {
   Scene recoloured = cornell(6, 6);
   recoloured.materials[0].base_color.x *= 0.5f;
   EXPECT_THROW(check_transfer_for(ok, recoloured, "t.xfer"), Error);
+  // Nor is an environment: adding or turning one keeps the transfer valid.
+  Scene lit_by_sky = cornell(6, 6);
+  lit_by_sky.environment = Environment{};
+  lit_by_sky.environment->image = Image(2, 1, {"R", "G", "B"});
+  lit_by_sky.environment->rotation = 1;
+  EXPECT_NO_THROW(check_transfer_for(ok, lit_by_sky, "t.xfer"));
   // Lights are not part of the hash: moving them keeps the transfer valid.
   Scene relit = cornell(6, 6);
   relit.lights[0].position.x += 0.1f;
