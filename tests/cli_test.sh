@@ -124,6 +124,11 @@ sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|; s|^  "lights": \[| 
 check "an environment: precompute warns it is not in the transfer" grep -q '^warning: .*env\.json: environment: not part of the transfer' "$tmp/err"
 "$relight" -q render "$tmp/env.json" --transfer "$tmp/env.xfer" -o "$tmp/env.exr" --no-png 2>"$tmp/err"
 check "... and so does the render" grep -q '^warning: .*env\.json: environment: not part of the transfer' "$tmp/err"
+# The reference does include it: a brighter environment is another reference (--resume refuses it).
+expect_ok "$relight" -q reference "$tmp/env.json" -o "$tmp/envref.exr" --spp 2 --width 8 --height 8 --no-png
+sed 's|"environment": { "file": "\([^"]*\)" }|"environment": { "file": "\1", "intensity": 2 }|' "$tmp/env.json" >"$tmp/env2.json"
+check "(the second environment is brighter)" grep -q '"intensity": 2 }' "$tmp/env2.json"
+expect_error 'envref\.exr: --resume: made for another scene' "$relight" -q reference "$tmp/env2.json" -o "$tmp/envref.exr" --spp 4 --width 8 --height 8 --no-png --resume
 # More enabled lights than the GPU path holds (1024): auto takes the CPU path and says so, gpu is refused.
 {
   sed -n '1,/"lights"/p' "$cornell" | sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|'

@@ -37,7 +37,12 @@ namespace {
 // (geometry, materials, camera, film, environment), its lights and the path length.
 std::string reference_hash(const Scene& scene, int max_bounces) {
   ByteWriter w;
-  w.put(scene_hash(scene));
+  w.put(scene_hash(scene));  // (the geometry, materials, camera and film)
+  if (scene.environment) {    // (not in scene_hash: no transfer depends on it)
+    const Environment& e = *scene.environment;
+    w.put(fnv1a(e.image.data.data(), e.image.data.size() * sizeof(float)));
+    w.put<int32_t>(e.image.width), w.put(e.intensity), w.put(e.rotation);
+  }
   put_lights(w, scene.lights);
   w.put<int32_t>(max_bounces);
   char hex[17];
