@@ -74,6 +74,11 @@ expect_ok "$relight" samples "$cornell" --width 16 --height 16 --view-spp 2 --ga
   --ply "$tmp/g.ply" --view-out "$tmp/v.bin" --gather-out "$tmp/g.bin"
 check "PLY dump" grep -q "element vertex 500" "$tmp/g.ply"
 check "view samples saved" test -s "$tmp/v.bin"
+# Without options, the samples a precompute makes by default (4 a pixel, 8192 gather samples;
+# not the film's 512 reference samples a pixel).
+"$relight" -q samples "$cornell" --width 8 --height 8 2>"$tmp/err"
+check "samples: precompute's defaults" grep -q 'view samples: 8x8 x 4 = 256' "$tmp/err"
+check "... 8192 gather samples" grep -q 'gather samples: 8192 ' "$tmp/err"
 # Outputs named like inputs would replace them: refused, the input kept.
 cp "$cornell" "$tmp/victim.json"
 expect_error 'victim\.json: --view-out: must be a \.bin file' "$relight" -q samples "$tmp/victim.json" --width 8 --height 8 --gather 16 --view-out "$tmp/victim.json"

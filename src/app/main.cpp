@@ -133,7 +133,7 @@ int cmd_samples(const std::string& scene_path, int view_spp, int gather_count, u
   Scene scene = load_scene(scene_path, {width, height, 0});
   RayTracer rt(scene);
   auto t0 = std::chrono::steady_clock::now();
-  ViewSamples vs = make_view_samples(rt, view_spp > 0 ? view_spp : scene.film.spp, seed);
+  ViewSamples vs = make_view_samples(rt, view_spp, seed);
   std::fprintf(stderr, "view samples: %dx%d x %d = %zu (%zu background), %.2f s\n", vs.width,
                vs.height, vs.spp, vs.samples.size(), vs.background_count(), seconds_since(t0));
   if (!view_out.empty()) save_view_samples(view_out, vs);
@@ -295,12 +295,18 @@ int main(int argc, char** argv) {
   // samples
   auto* smp = app.add_subcommand("samples", "Make view and gather samples; save or dump them (PLY)");
   std::string smp_scene, smp_view, smp_gather, smp_ply;
-  int smp_spp = 0, smp_count = 16384, smp_w = 0, smp_h = 0;
-  uint64_t smp_seed = 0;
+  // precompute's defaults and ranges: with the same options, the samples a precompute makes.
+  const PrecomputeSettings smp_defaults;
+  int smp_spp = smp_defaults.view_spp, smp_count = smp_defaults.gather_count, smp_w = 0, smp_h = 0;
+  uint64_t smp_seed = smp_defaults.seed;
   smp->add_option("scene", smp_scene, "Scene file")->required();
-  smp->add_option("--view-spp", smp_spp, "View sub-samples per pixel (default: film.spp)")->check(CLI::Range(1, 1024));
-  smp->add_option("--gather", smp_count, "Number of gather samples")->check(CLI::Range(1, 1 << 26));
-  smp->add_option("--seed", smp_seed, "Random seed");
+  smp->add_option("--view-spp", smp_spp, "View sub-samples per pixel (as precompute's)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  smp->add_option("--gather", smp_count, "Gather samples (as precompute's)")
+      ->check(CLI::Range(2, kMaxGatherSamples))
+      ->capture_default_str();
+  smp->add_option("--seed", smp_seed, "Random seed (as precompute's)")->capture_default_str();
   smp->add_option("--view-out", smp_view, "Save view samples (binary, .bin)");
   smp->add_option("--gather-out", smp_gather, "Save gather samples and hierarchy (binary, .bin)");
   smp->add_option("--ply", smp_ply, "Dump gather samples as PLY (.ply)");
@@ -315,7 +321,7 @@ int main(int argc, char** argv) {
   pre->add_option("scene", pre_scene, "Scene file")->required();
   pre->add_option("-o,--output", pre_out, "Output transfer file (.xfer)")->required();
   pre->add_option("--view-spp", ps.view_spp, "View sub-samples per pixel")->check(CLI::Range(1, 64))->capture_default_str();
-  pre->add_option("--gather", ps.gather_count, "Gather samples (at most 65536)")->check(CLI::Range(2, 65536))->capture_default_str();
+  pre->add_option("--gather", ps.gather_count, "Gather samples (at most 65536)")->check(CLI::Range(2, kMaxGatherSamples))->capture_default_str();
   pre->add_option("--paths", ps.paths, "Final-gather paths per pixel")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   pre->add_option("--gather-paths", ps.gather_paths, "Paths per gather sample for M")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   pre->add_option("--bounces", ps.bounces, "Bounces carried by M (0: one-bounce indirect)")->check(CLI::Range(0, 1024))->capture_default_str();
