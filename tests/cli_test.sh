@@ -144,6 +144,9 @@ expect_error 'envref\.exr: --resume: made for another scene' "$relight" -q refer
 check "1026 lights: auto renders on the cpu path" test $? -eq 0 -a -s "$tmp/many.exr"
 check "... and says why" grep -q 'many\.json: 1026 enabled lights in a frame, over the GPU path.s 1024; using the cpu path' "$tmp/err"
 expect_error 'many\.json: lights: 1026 enabled lights in a frame, over the GPU path.s 1024' "$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many2.exr" --device gpu
+# Rect lights' samples form a side x side grid: a count that is not a square is refused (it was
+# rounded to the nearest square silently).
+expect_error '--rect-samples: Value 15 is not a square .*: 9 or 16' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --rect-samples 15
 # An option given twice is refused in plain words (not taken last-wins, not CLI11's "At Most 1").
 expect_error '^relight: error: --exposure: given 2 times \(give it once\)' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --exposure 1 --exposure 2
 # The global options may follow the subcommand.

@@ -3,7 +3,9 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
@@ -22,6 +24,7 @@
 #include "gpu/relighter_gpu.h"
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
+#include "scene/shading.h"
 #include "reference/pathtracer.h"
 #include "scene/raytracer.h"
 #include "scene/scene.h"
@@ -389,7 +392,21 @@ int main(int argc, char** argv) {
                   "every sample)")
       ->check(CLI::IsMember({"surface", "sample"}))
       ->capture_default_str();
-  ren->add_option("--rect-samples", ra.relight.rect_samples, "Shadow samples per rect light per point")->check(CLI::Range(1, 4096))->capture_default_str();
+  ren->add_option("--rect-samples", ra.relight.rect_samples,
+                  "Shadow samples per rect light per point: a square (a side x side jittered grid)")
+      ->check(CLI::Range(1, 4096))
+      ->check(CLI::Validator(
+          [](std::string& in) -> std::string {
+            int n = 0;  // (after the range check: an integer in [1, 4096])
+            if (std::from_chars(in.data(), in.data() + in.size(), n).ec != std::errc()) return {};
+            const int side = rect_side(n);
+            if (side * side == n) return {};
+            const int below = std::max(1, static_cast<int>(std::floor(std::sqrt(double(n)))));
+            return "Value " + in + " is not a square (the samples form a side x side grid): " +
+                   std::to_string(below * below) + " or " + std::to_string((below + 1) * (below + 1));
+          },
+          "a square"))
+      ->capture_default_str();
   ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
   ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
   ren->add_option("--coeffs-m", ra.coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
