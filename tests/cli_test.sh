@@ -226,6 +226,13 @@ expect_error '--fail: Value -1 is below 0' "$relight" compare "$tmp/cpu.exr" "$t
 # --diff naming an input would replace it: refused, the input kept.
 cp "$tmp/cpu.exr" "$tmp/cpu_copy.exr"
 expect_error 'cpu_copy\.exr: --diff: is the test image itself' "$relight" compare "$tmp/cpu_copy.exr" "$tmp/cpu.exr" --diff "$tmp/cpu_copy.exr"
+# The other mode's options would do nothing: refused.
+expect_error 'rep: --report: is for two folders' "$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr" --report "$tmp/rep"
+expect_error '--display: is for the previews of two folders' "$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr" --display sRGB
+expect_error '--amplify: is the gain of the diff PNG: give --diff too' "$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr" --amplify 4
+mkdir -p "$tmp/fa" "$tmp/fb" && cp "$tmp/cpu.exr" "$tmp/fa/" && cp "$tmp/cpu.exr" "$tmp/fb/"
+expect_error 'd\.exr: --diff: is for two files' "$relight" compare "$tmp/fa" "$tmp/fb" --diff "$tmp/d.exr"
+check "nothing written for refused options" test ! -e "$tmp/rep" -a ! -e "$tmp/d.exr"
 check "--diff onto the test image leaves it" cmp -s "$tmp/cpu.exr" "$tmp/cpu_copy.exr"
 
 # Shots: a keyframed rig rendered to a sequence; skip complete frames; a failed frame.

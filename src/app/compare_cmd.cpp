@@ -338,6 +338,16 @@ int cmd_compare(const CompareArgs& a) {
   bool dt = fs::is_directory(a.test), dr = fs::is_directory(a.reference);
   if (dt != dr) fail(dt ? a.reference : a.test, "", dt ? "is a file, the test a folder: give two EXR files or two folders"
                                                       : "is a file, the reference a folder: give two EXR files or two folders");
+  // Options for the other mode would do nothing: refused, not ignored.
+  if (dt && !a.diff.empty())
+    fail(a.diff, "--diff", "is for two files; folders write their differences into the report (--report)");
+  if (!dt) {
+    if (!a.report.empty()) fail(a.report, "--report", "is for two folders; two files write --diff and print --json");
+    for (const auto& [value, option] : {std::pair{&a.display.config, "--ocio"}, std::pair{&a.display.display, "--display"},
+                                        std::pair{&a.display.view, "--view"}})
+      if (!value->empty()) fail("", option, "is for the previews of two folders' report; two files write none");
+    if (a.amplify_given && a.diff.empty()) fail("", "--amplify", "is the gain of the diff PNG: give --diff too");
+  }
   return dt ? compare_folders(a) : compare_files(a);
 }
 

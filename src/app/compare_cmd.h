@@ -16,6 +16,7 @@ struct CompareArgs {
   double threshold = 0.01;       // pixel threshold when --fail is not given
   std::string diff;              // file mode: diff EXR (+ amplified PNG beside it)
   double amplify = 16;           // gain of the diff PNG
+  bool amplify_given = false;    // (refused where no diff PNG is written)
   bool json = false;
   std::string report;            // folder mode: report folder (default: compare_report)
   DisplayOptions display;        // reference and test PNGs in the report

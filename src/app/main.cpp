@@ -508,7 +508,10 @@ int main(int argc, char** argv) {
       Transfer t = load_checked_transfer(bch_xfer, scene, bch_coeffs, bch_coeffs_m);
       return run_bench(scene, t, bo);
     }
-    if (*cmp) return cmd_compare(ca);
+    if (*cmp) {
+      ca.amplify_given = cmp->count("--amplify") > 0;
+      return cmd_compare(ca);
+    }
     if (*dev) return cmd_devices();
     if (*ren) {
       ra.relight.multibounce = !ren_single;
