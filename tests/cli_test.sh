@@ -144,6 +144,9 @@ expect_error 'envref\.exr: --resume: made for another scene' "$relight" -q refer
 check "1026 lights: auto renders on the cpu path" test $? -eq 0 -a -s "$tmp/many.exr"
 check "... and says why" grep -q 'many\.json: 1026 enabled lights in a frame, over the GPU path.s 1024; using the cpu path' "$tmp/err"
 expect_error 'many\.json: lights: 1026 enabled lights in a frame, over the GPU path.s 1024' "$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many2.exr" --device gpu
+# The GPU path's own settings would do nothing with --device cpu: refused.
+expect_error '--map-lookups: is for the GPU path; --device cpu traces' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --device cpu --map-lookups sample
+expect_error '--gpu-shadows: is for the GPU path' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --device cpu --gpu-shadows rays
 # Rect lights' samples form a side x side grid: a count that is not a square is refused (it was
 # rounded to the nearest square silently).
 expect_error '--rect-samples: Value 15 is not a square .*: 9 or 16' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --rect-samples 15
@@ -189,6 +192,8 @@ expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --heig
   --cpu-frames 1 --shading-rate pixel --json "$tmp/bench.json"
 check "bench --json: the lights that move" grep -q '"moving": 1' "$tmp/bench.json"
 expect_error 'moving.*more than the 2 lights' "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 2 --moving 3
+expect_error '--shadow-map-size: is for the GPU path; --device cpu times the CPU path alone' "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --device cpu --shadow-map-size 512
+expect_error '--cpu-frames: is for the CPU path' "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --device gpu --cpu-frames 2
 check "bench --json: the shading rate" grep -q '"shading_rate": "pixel"' "$tmp/bench.json"
 if grep -q '"gpu_fps"' "$tmp/bench.json"; then
   check "bench --moving 1: one light re-shadowed a frame, the others cached" grep -q '"gpu_lights_recomputed": 1' "$tmp/bench.json"

@@ -500,6 +500,11 @@ int main(int argc, char** argv) {
         fail("", "--device", "'" + bch_device + "' is not one of gpu, cpu, both");
       bo.gpu = bch_device != "cpu";
       bo.cpu = bch_device != "gpu";
+      if (!bo.gpu)
+        for (const char* opt : {"--gpu-shadows", "--gpu-loads", "--shadow-map-size", "--map-lookups", "--frames"})
+          if (bch->get_option(opt)->count() > 0) fail("", opt, "is for the GPU path; --device cpu times the CPU path alone");
+      if (!bo.cpu && bch->get_option("--cpu-frames")->count() > 0)
+        fail("", "--cpu-frames", "is for the CPU path; --device gpu times the GPU path alone");
       for (const std::string* input : {&bch_scene, &bch_xfer})
         if (!bo.json.empty() && same_file(bo.json, *input))
           fail(bo.json, "--json", "is an input of the bench: the figures would replace it");
@@ -519,6 +524,8 @@ int main(int argc, char** argv) {
       ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
       ra.shadow_map_size_given = ren->get_option("--shadow-map-size")->count() > 0;
       ra.frames_given = ren->get_option("--frames")->count() > 0;
+      for (const char* o : {"--gpu-shadows", "--shadow-map-size", "--map-lookups"})
+        if (ren->get_option(o)->count() > 0) ra.gpu_options_given.push_back(o);
       ra.surface_lookups = ren_lookups == "surface";
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;

@@ -398,6 +398,9 @@ int render_shot(const RenderArgs& args) {
 }  // namespace
 
 int cmd_render(const RenderArgs& a) {
+  // The GPU path's own settings would do nothing on the CPU path (Embree's shadow rays).
+  if (a.device == "cpu" && !a.gpu_options_given.empty())
+    fail("", a.gpu_options_given.front(), "is for the GPU path; --device cpu traces Embree's shadow rays");
   return is_shot_file(a.input) ? render_shot(a) : render_scene(a);
 }
 
