@@ -95,7 +95,7 @@ cp "$tmp/t.xfer" "$tmp/r.xfer"
 check "precompute --reuse keeps a valid transfer" grep -q 'reused' "$tmp/err"
 check "... unchanged" cmp -s "$tmp/r.xfer" "$tmp/t.xfer"
 "$relight" -q precompute "$cornell" -o "$tmp/r.xfer" $tiny --seed 9 --reuse 2>"$tmp/err"
-check "precompute --reuse recomputes for other settings" grep -q 'other settings; recomputing' "$tmp/err"
+check "precompute --reuse recomputes for other settings" grep -q 'other settings or rows; recomputing' "$tmp/err"
 printf 'XXXX' | dd of="$tmp/r.xfer" bs=1 seek=3000 conv=notrunc status=none
 "$relight" -q precompute "$cornell" -o "$tmp/r.xfer" $tiny --seed 9 --reuse 2>"$tmp/err"
 check "precompute --reuse recomputes a corrupted file" grep -q 'not usable.*recomputing' "$tmp/err"
@@ -202,6 +202,15 @@ total=$("$relight" info "$tmp/t.xfer" | sed -nE 's/^rows: +0:([0-9]+) of.*/\1/p'
 half=$((total / 2))
 expect_ok "$relight" -q precompute "$cornell" -o "$tmp/p1.xfer" $tiny --rows 0:$half
 expect_ok "$relight" -q precompute "$cornell" -o "$tmp/p2.xfer" $tiny --rows $half:$total
+# A farm's rerun of a finished slice with --reuse keeps it; other rows recompute it.
+cp "$tmp/p1.xfer" "$tmp/p1.before"
+"$relight" -q precompute "$cornell" -o "$tmp/p1.xfer" $tiny --rows 0:$half --reuse 2>"$tmp/err"
+check "precompute --reuse keeps a finished slice" grep -q "up to date .*rows 0:$half): reused" "$tmp/err"
+check "... unchanged" cmp -s "$tmp/p1.xfer" "$tmp/p1.before"
+"$relight" -q precompute "$cornell" -o "$tmp/p1r.xfer" $tiny --rows 0:$half 2>/dev/null
+cp "$tmp/p1r.xfer" "$tmp/p1s.xfer"
+"$relight" -q precompute "$cornell" -o "$tmp/p1s.xfer" $tiny --rows 1:$half --reuse 2>"$tmp/err"
+check "precompute --reuse recomputes a slice of other rows" grep -q 'other settings or rows; recomputing' "$tmp/err"
 expect_error 'slice' "$relight" -q render "$cornell" --transfer "$tmp/p1.xfer" -o "$tmp/x.exr" --width 16 --height 16
 expect_ok "$relight" merge -o "$tmp/m.xfer" "$tmp/p2.xfer" "$tmp/p1.xfer"
 check "merge is bit-identical to one-shot" cmp -s "$tmp/m.xfer" "$tmp/t.xfer"

@@ -175,24 +175,29 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
   if (fs::path(out).extension() != ".xfer") fail(out, "", "output must be a .xfer file");
   Scene scene = load_scene(scene_path, {width, height, 0});
   warn_if_environment(scene);
-  if (reuse && rows.empty() && fs::exists(out)) {
-    // Reuse only a complete, intact transfer for this very scene, film and settings.
+  uint32_t a = 0, b = UINT32_MAX;
+  if (!rows.empty()) std::tie(a, b) = parse_rows(rows);
+  if (reuse && fs::exists(out)) {
+    // Reuse only an intact transfer for this very scene, film and settings, holding the rows
+    // asked for: the whole transfer, or with --rows that slice (a farm's rerun skips its
+    // finished slices).
     try {
       Transfer old = load_transfer(out);
-      check_transfer_for(old, scene, out);
-      if (std::memcmp(&old.settings, &s, sizeof s) == 0) {
-        std::fprintf(stderr, "precompute: %s is up to date for %s (same scene, film and settings): reused\n",
-                     out.c_str(), scene_path.c_str());
+      check_transfer_scene(old, scene, out);
+      const bool same_rows = rows.empty() ? old.complete()
+                                          : old.row_begin == a && old.row_end == std::min(b, old.total_rows);
+      const std::string what = rows.empty() ? "" : " and rows " + rows;
+      if (std::memcmp(&old.settings, &s, sizeof s) == 0 && same_rows) {
+        std::fprintf(stderr, "precompute: %s is up to date for %s (same scene, film, settings%s): reused\n",
+                     out.c_str(), scene_path.c_str(), what.c_str());
         return 0;
       }
-      std::fprintf(stderr, "note: %s was made with other settings; recomputing\n", out.c_str());
+      std::fprintf(stderr, "note: %s was made with other settings or rows; recomputing\n", out.c_str());
     } catch (const Error& e) {
       std::fprintf(stderr, "note: existing %s is not usable (%s); recomputing\n", out.c_str(), e.what());
     }
   }
   RayTracer rt(scene);
-  uint32_t a = 0, b = UINT32_MAX;
-  if (!rows.empty()) std::tie(a, b) = parse_rows(rows);
   PrecomputeStats st;
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = precompute(rt, s, a, b, !quiet, &st);

@@ -272,7 +272,7 @@ std::pair<int, int> transfer_film_size(const std::filesystem::path& path) {
   fail(file, "", "file is missing a section");
 }
 
-void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file) {
+void check_transfer_scene(const Transfer& t, const Scene& scene, const std::string& file) {
   const std::string film = std::to_string(scene.film.width) + "x" + std::to_string(scene.film.height);
   if (t.view.width != scene.film.width || t.view.height != scene.film.height)
     fail(file, "",
@@ -283,6 +283,10 @@ void check_transfer_for(const Transfer& t, const Scene& scene, const std::string
     fail(file, "",
          "this transfer was made for another scene, camera or material set than " + scene.source +
              " (rerun relight precompute)");
+}
+
+void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file) {
+  check_transfer_scene(t, scene, file);
   if (!t.complete())
     fail(file, "", "this is a slice (rows " + std::to_string(t.row_begin) + ":" +
                        std::to_string(t.row_end) + " of " + std::to_string(t.total_rows) +

@@ -102,8 +102,10 @@ Transfer load_transfer(const std::filesystem::path& path);
 // view section's first words alone (nothing else read or checksummed: load_transfer does that).
 // Throws, as load_transfer does, for a file that is not a transfer of this version.
 std::pair<int, int> transfer_film_size(const std::filesystem::path& path);
-// Fails unless `t` was made for `scene` (same hash) and is complete.
+// Fails unless `t` was made for `scene` (same film size, same hash) and is complete.
 void check_transfer_for(const Transfer& t, const Scene& scene, const std::string& file);
+// The same without the completeness check (a slice for this scene passes).
+void check_transfer_scene(const Transfer& t, const Scene& scene, const std::string& file);
 
 // Joins slices into the complete transfer; fails unless they agree and cover every row once.
 Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::string>& names);
