@@ -102,6 +102,8 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
                   ", not this film's size");
     earlier = select_channels(earlier, render_channels());
     opt.first_sample = n0;
+  } else if (a.resume && !quiet) {
+    std::fprintf(stderr, "note: %s does not exist yet: --resume renders all %d samples\n", a.out.c_str(), opt.spp);
   }
   PathTracer pt(rt, opt);
   auto t0 = std::chrono::steady_clock::now();
