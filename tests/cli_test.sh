@@ -152,6 +152,7 @@ expect_error '--gpu-shadows: is for the GPU path' "$relight" -q render "$cornell
 expect_error '--rect-samples: Value 15 is not a square .*: 9 or 16' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --rect-samples 15
 # An option given twice is refused in plain words (not taken last-wins, not CLI11's "At Most 1").
 expect_error '^relight: error: --exposure: given 2 times \(give it once\)' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --exposure 1 --exposure 2
+expect_error '--png excludes --no-png' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --png "$tmp/x.png" --no-png
 # The global options may follow the subcommand.
 expect_ok "$relight" render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/q.exr" --width 16 --height 16 --no-png -q --threads 1
 for d in cpu auto; do

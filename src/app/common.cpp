@@ -38,8 +38,8 @@ void ImageOptions::add(CLI::App* app, const std::string& film_default) {
   app->add_option("--width", width, "Film width (default: " + film_default + "; the vertical fov is kept)")
       ->check(CLI::Range(1, 32768));
   app->add_option("--height", height, "Film height (default: " + film_default + ")")->check(CLI::Range(1, 32768));
-  app->add_option("--png", png, "Display-referred PNG preview (default: beside the EXR)");
-  app->add_flag("--no-png", no_png, "Write no PNG preview");
+  CLI::Option* png_option = app->add_option("--png", png, "Display-referred PNG preview (default: beside the EXR)");
+  app->add_flag("--no-png", no_png, "Write no PNG preview")->excludes(png_option);
   app->add_option("--ocio", display.config, "OCIO config for the preview (default: $OCIO, else built-in)");
   app->add_option("--display", display.display, "OCIO display (default: the config's default)");
   app->add_option("--view", display.view, "OCIO view (default: the display's default)");
