@@ -153,6 +153,7 @@ expect_error '--rect-samples: Value 15 is not a square .*: 9 or 16' "$relight" -
 # An option given twice is refused in plain words (not taken last-wins, not CLI11's "At Most 1").
 expect_error '^relight: error: --exposure: given 2 times \(give it once\)' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --exposure 1 --exposure 2
 expect_error '--png excludes --no-png' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --png "$tmp/x.png" --no-png
+expect_error '--single-bounce excludes --coeffs-m' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --single-bounce --coeffs-m 8
 # The global options may follow the subcommand.
 expect_ok "$relight" render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/q.exr" --width 16 --height 16 --no-png -q --threads 1
 for d in cpu auto; do

@@ -414,9 +414,11 @@ int main(int argc, char** argv) {
           },
           "a square"))
       ->capture_default_str();
-  ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
+  CLI::Option* single_bounce = ren->add_flag("--single-bounce", ren_single, "Skip M: one-bounce indirect only");
   ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
-  ren->add_option("--coeffs-m", ra.coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
+  ren->add_option("--coeffs-m", ra.coeffs_m, "Use at most K coefficients per M row")
+      ->check(CLI::Range(1, 1 << 24))
+      ->excludes(single_bounce);  // (M is not applied then)
   ren->add_flag("--stats", ra.stats, "Print time per stage (every frame)");
   ren->add_option("--frames", ra.frames, "Shots: frames to render, e.g. 1-48, 1-48x2, 1,5,9 (default: the shot's range)");
   ren->add_flag("--force", ra.force, "Shots: re-render frames that are already complete");
