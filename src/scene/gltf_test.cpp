@@ -2,6 +2,7 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
@@ -62,6 +63,27 @@ std::string gltf_text() {
     { "bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR" }
   ]
 })";
+}
+
+// Material features relight does not model are named in one warning, not dropped silently.
+TEST(Gltf, UnsupportedMaterialFeaturesAreNamed) {
+  test::TempDir dir;
+  std::string text = gltf_text();
+  const std::string material = R"("materials": [ { "pbrMetallicRoughness")";
+  ASSERT_NE(text.find(material), std::string::npos);
+  text.replace(text.find(material), material.size(),
+               R"("materials": [ { "emissiveFactor": [1, 0, 0], "alphaMode": "BLEND", "pbrMetallicRoughness")");
+  testing::internal::CaptureStderr();
+  Scene s = load_scene(dir.write("a.gltf", text));
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("a.gltf: ignored (not modelled by relight): alphaMode BLEND (opaque) in 1 material, emission"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  ASSERT_EQ(s.triangles.size(), 1u);
+  testing::internal::CaptureStderr();
+  load_scene(dir.write("b.gltf", gltf_text()));
+  EXPECT_EQ(testing::internal::GetCapturedStderr().find("ignored"), std::string::npos);
 }
 
 TEST(Gltf, LoadsMeshCameraMaterialAndPunctualLightsInRelightUnits) {

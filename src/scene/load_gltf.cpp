@@ -5,8 +5,10 @@
 // W/sr = cd / 683, W/m^2 = lux / 683.
 #include <tiny_gltf.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <functional>
+#include <map>
 
 #include "core/color.h"
 #include "core/error.h"
@@ -136,7 +138,9 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
   // Materials and textures.
   std::vector<uint32_t> mat_index(model.materials.size() + 1);
   std::vector<int> tex_index(model.textures.size(), -2);
-  bool warned_mr_texture = false;
+  // Material features relight does not model, counted by name and said in one warning (not
+  // dropped silently: a DCC's glTF often has normal maps or emission).
+  std::map<std::string, int> unsupported;
   for (size_t i = 0; i <= model.materials.size(); ++i) {
     std::string name = i < model.materials.size() ? model.materials[i].name : "default";
     if (options.override_material >= 0) {
@@ -178,13 +182,23 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
         }
         m.base_color_texture = tex_index[ti];
       }
-      if (pbr.metallicRoughnessTexture.index >= 0 && !warned_mr_texture) {
-        std::fprintf(stderr, "warning: %s: metallicRoughnessTexture is not supported; using factors\n",
-                     path.c_str());
-        warned_mr_texture = true;
-      }
+      const auto& gm = model.materials[i];
+      if (pbr.metallicRoughnessTexture.index >= 0) ++unsupported["metallicRoughnessTexture (the factors are used)"];
+      if (gm.normalTexture.index >= 0) ++unsupported["normalTexture"];
+      if (gm.occlusionTexture.index >= 0) ++unsupported["occlusionTexture"];
+      const bool emits = gm.emissiveTexture.index >= 0 ||
+                         std::any_of(gm.emissiveFactor.begin(), gm.emissiveFactor.end(), [](double e) { return e != 0; });
+      if (emits) ++unsupported["emission (emissive surfaces are not lights)"];
+      if (gm.alphaMode != "OPAQUE" && !gm.alphaMode.empty()) ++unsupported["alphaMode " + gm.alphaMode + " (opaque)"];
+      for (const auto& [ext, value] : gm.extensions) ++unsupported[ext];
     }
     mat_index[i] = builder.add_material(m);
+  }
+  if (!unsupported.empty()) {
+    std::string list;
+    for (const auto& [what, n] : unsupported)
+      list += (list.empty() ? "" : ", ") + what + " in " + std::to_string(n) + (n == 1 ? " material" : " materials");
+    std::fprintf(stderr, "warning: %s: ignored (not modelled by relight): %s\n", path.c_str(), list.c_str());
   }
 
   Scene& scene = builder.scene();
