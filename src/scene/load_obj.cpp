@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <string_view>
 
 #include "core/error.h"
@@ -79,6 +80,7 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
 
   // Map OBJ materials to scene materials.
   std::vector<uint32_t> mat_index(mtls.size() + 1);
+  std::map<std::string, int> unsupported;  // MTL features relight does not model, by name
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   for (size_t i = 0; i <= mtls.size(); ++i) {
     std::string name = i < mtls.size() ? mtls[i].name : std::string("default");
@@ -108,11 +110,27 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
       }
       if (!t.diffuse_texname.empty())
         m.base_color_texture = builder.add_texture(load_texture_file((dir / t.diffuse_texname).string()));
+      // What relight does not model, named in one warning below.
+      auto any = [](const float* v) { return v[0] != 0 || v[1] != 0 || v[2] != 0; };
+      if (any(t.emission) || !t.emissive_texname.empty()) ++unsupported["emission Ke/map_Ke (emissive surfaces are not lights)"];
+      if (!t.bump_texname.empty() || !t.normal_texname.empty() || !t.displacement_texname.empty())
+        ++unsupported["bump, normal and displacement maps"];
+      if (t.dissolve < 1 || !t.alpha_texname.empty()) ++unsupported["transparency d/map_d (opaque)"];
+      if (!t.specular_texname.empty() || !t.specular_highlight_texname.empty() || !t.roughness_texname.empty() ||
+          !t.metallic_texname.empty())
+        ++unsupported["specular, roughness and metallic maps (the values are used)"];
     }
     for (int c = 0; c < 3; ++c)
       if (!(m.base_color[c] >= 0 && m.base_color[c] <= 1))
         fail(path, "material '" + name + "'.Kd", "components must be in [0, 1]");
     mat_index[i] = builder.add_material(m);
+  }
+  if (!unsupported.empty()) {
+    std::string list;
+    for (const auto& [what, n] : unsupported)
+      list += (list.empty() ? "" : ", ") + what + " in " + std::to_string(n) + (n == 1 ? " material" : " materials");
+    std::fprintf(stderr, "warning: %s: its materials: ignored (not modelled by relight): %s\n", path.c_str(),
+                 list.c_str());
   }
   for (const auto& [from, to] : options.material_map) {
     bool found = false;

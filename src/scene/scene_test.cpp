@@ -89,6 +89,22 @@ TEST(SceneJson, ObjGeometryWithTransformAndMtl) {
   EXPECT_TRUE(red);
 }
 
+// MTL features relight does not model are named in one warning (the Cornell box's MTL has none).
+TEST(SceneJson, UnsupportedMtlFeaturesAreNamed) {
+  test::TempDir dir;
+  dir.write("m.mtl", "newmtl glow\nKd 0.5 0.5 0.5\nKe 1 1 1\nd 0.5\n");
+  dir.write("m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 1\nusemtl glow\nf 1 2 3\n");
+  testing::internal::CaptureStderr();
+  load_scene(dir.write("s.json", scene_json("", "", "", R"([ { "file": "m.obj" } ])")));
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("m.obj: its materials: ignored (not modelled by relight): emission Ke/map_Ke"), std::string::npos)
+      << err;
+  EXPECT_NE(err.find("transparency d/map_d (opaque) in 1 material"), std::string::npos) << err;
+  testing::internal::CaptureStderr();
+  load_scene(test::source_dir() + "/scenes/cornell_box.json");
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(SceneJson, DegenerateTrianglesAreDroppedAndCounted) {
   test::TempDir dir;
   Scene s = load_scene(dir.write("s.json", scene_json("", "", "", R"([ { "shape": "mesh",
