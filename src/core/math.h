@@ -44,6 +44,9 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 }
 inline float length(const Vec3& a) { return std::sqrt(dot(a, a)); }
 inline float length2(const Vec3& a) { return dot(a, a); }
+inline float max_abs(const Vec3& a) {
+  return std::max(std::fabs(a.x), std::max(std::fabs(a.y), std::fabs(a.z)));
+}
 // The unit vector along `a`; 0 for a zero (or non-finite) vector. Vectors whose squared length
 // overflows a float or falls below its normal range (components beyond ~1e19 or below ~1e-19:
 // a light aimed 1e30 away, the face normal of a triangle 1e-10 across) are scaled first, so they
@@ -51,7 +54,7 @@ inline float length2(const Vec3& a) { return dot(a, a); }
 inline Vec3 normalize(const Vec3& a) {
   const float l2 = dot(a, a);
   if (l2 >= std::numeric_limits<float>::min() && l2 <= std::numeric_limits<float>::max()) return a / std::sqrt(l2);
-  const float m = std::max(std::fabs(a.x), std::max(std::fabs(a.y), std::fabs(a.z)));
+  const float m = max_abs(a);
   if (!(m > 0) || !(m <= std::numeric_limits<float>::max())) return Vec3(0, 0, 0);
   const Vec3 b = a / m;
   return b / length(b);
@@ -63,9 +66,6 @@ inline Vec3 vmax(const Vec3& a, const Vec3& b) {
   return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)};
 }
 inline float max_component(const Vec3& a) { return std::max(a.x, std::max(a.y, a.z)); }
-inline float max_abs(const Vec3& a) {
-  return std::max(std::fabs(a.x), std::max(std::fabs(a.y), std::fabs(a.z)));
-}
 inline bool is_finite(const Vec3& a) {
   return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
 }

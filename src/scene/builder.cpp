@@ -77,7 +77,7 @@ Scene SceneBuilder::finish() {
   for (const Triangle& t : s.triangles) {
     Vec3 a = s.positions[t.v[0]], b = s.positions[t.v[1]], c = s.positions[t.v[2]];
     Vec3 e0 = b - a, e1 = c - a, e2 = c - b;
-    const float scale = std::max(max_component(vmax(e0, -e0)), max_component(vmax(e1, -e1)));
+    const float scale = std::max(max_abs(e0), max_abs(e1));
     if (!(scale > 0) || !std::isfinite(scale)) continue;
     e0 = e0 / scale, e1 = e1 / scale, e2 = e2 / scale;
     float cr = length(cross(e0, e1));
@@ -103,7 +103,7 @@ Scene SceneBuilder::finish() {
     }
     s.total_area += s.triangle_area(t);
   }
-  auto beyond = [](const Vec3& p) { return max_component(vmax(p, -p)) > kMaxCoordinate; };
+  auto beyond = [](const Vec3& p) { return max_abs(p) > kMaxCoordinate; };
   char limit[32];
   std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxCoordinate));
   if (beyond(s.bounds_min) || beyond(s.bounds_max))
