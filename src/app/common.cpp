@@ -34,10 +34,14 @@ CLI::Validator finite_in(double lo, double hi) {
       "finite, " + range);
 }
 
-void ImageOptions::add(CLI::App* app, const std::string& film_default) {
+void add_film_size(CLI::App* app, int& width, int& height, const std::string& film_default) {
   app->add_option("--width", width, "Film width (default: " + film_default + "; the vertical fov is kept)")
-      ->check(CLI::Range(1, 32768));
-  app->add_option("--height", height, "Film height (default: " + film_default + ")")->check(CLI::Range(1, 32768));
+      ->check(CLI::Range(1, Film::kMaxSize));
+  app->add_option("--height", height, "Film height (default: " + film_default + ")")->check(CLI::Range(1, Film::kMaxSize));
+}
+
+void ImageOptions::add(CLI::App* app, const std::string& film_default) {
+  add_film_size(app, width, height, film_default);
   CLI::Option* png_option = app->add_option("--png", png, "Display-referred PNG preview (default: beside the EXR)");
   app->add_flag("--no-png", no_png, "Write no PNG preview")->excludes(png_option);
   app->add_option("--ocio", display.config, "OCIO config for the preview (default: $OCIO, else built-in)");
@@ -93,7 +97,6 @@ bool same_file(const std::string& a, const std::string& b) {
 void check_exr_path(const std::string& out, const std::string& key) {
   if (lower_extension(out) != ".exr") fail(out, key, "output must be an .exr file");
 }
-
 
 PngWriter::PngWriter(const DisplayOptions& options, const gpu::Context* gpu) : display_(options) {
   if (gpu) gpu_ = std::make_unique<gpu::GpuDisplay>(*gpu, display_);

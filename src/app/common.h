@@ -26,6 +26,10 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 // would pass any image.)
 CLI::Validator finite_in(double lo, double hi);
 
+// --width and --height (each in [1, Film::kMaxSize]; 0 when not given); `film_default` says what
+// the film is without them ("the scene's film", "the transfer's film").
+void add_film_size(CLI::App* app, int& width, int& height, const std::string& film_default);
+
 // Options every image-producing subcommand shares.
 struct ImageOptions {
   int width = 0, height = 0;

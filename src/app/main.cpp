@@ -269,6 +269,12 @@ int cmd_devices() {
   return 0;
 }
 
+// Options of `sub` that would do nothing in this run: the first one given fails, saying `why`.
+void refuse_given(CLI::App* sub, std::initializer_list<const char*> options, const std::string& why) {
+  for (const char* option : options)
+    if (sub->get_option(option)->count() > 0) fail("", option, why);
+}
+
 // CLI11's messages, where one reads as an internal detail, in the words of the rest: an option
 // given twice ("--paths: At Most 1 required but received 2") is refused, not taken last-wins.
 std::string plain_parse_error(const std::string& what) {
@@ -320,8 +326,7 @@ int main(int argc, char** argv) {
   smp->add_option("--view-out", smp_view, "Save view samples (binary, .bin)");
   smp->add_option("--gather-out", smp_gather, "Save gather samples and hierarchy (binary, .bin)");
   smp->add_option("--ply", smp_ply, "Dump gather samples as PLY (.ply)");
-  smp->add_option("--width", smp_w, "Override the film width")->check(CLI::Range(1, 32768));
-  smp->add_option("--height", smp_h, "Override the film height")->check(CLI::Range(1, 32768));
+  add_film_size(smp, smp_w, smp_h, "the scene's film");
 
   // precompute
   auto* pre = app.add_subcommand("precompute", "Precompute the transfer (F, M) of a scene into a .xfer file");
@@ -344,8 +349,7 @@ int main(int argc, char** argv) {
   pre->add_option("--rows", pre_rows, "Compute only rows A:B (a slice for a farm; join with merge)");
   bool pre_reuse = false;
   pre->add_flag("--reuse", pre_reuse, "Keep the output if it is already a valid transfer for this scene, film and settings");
-  pre->add_option("--width", pre_w, "Override the film width")->check(CLI::Range(1, 32768));
-  pre->add_option("--height", pre_h, "Override the film height")->check(CLI::Range(1, 32768));
+  add_film_size(pre, pre_w, pre_h, "the scene's film");
 
   // merge
   auto* mrg = app.add_subcommand("merge", "Join precompute slices into one transfer file");
@@ -480,8 +484,7 @@ int main(int argc, char** argv) {
                   "GPU shadow maps at the sample rate: surface or sample (as for render)")
       ->check(CLI::IsMember({"surface", "sample"}))
       ->capture_default_str();
-  bch->add_option("--width", bo_width, "Film width (default: the transfer's)")->check(CLI::Range(1, 32768));
-  bch->add_option("--height", bo_height, "Film height (default: the transfer's)")->check(CLI::Range(1, 32768));
+  add_film_size(bch, bo_width, bo_height, "the transfer's film");
 
   try {
     app.parse(argc, argv);
@@ -510,10 +513,9 @@ int main(int argc, char** argv) {
       bo.gpu = bch_device != "cpu";
       bo.cpu = bch_device != "gpu";
       if (!bo.gpu)
-        for (const char* opt : {"--gpu-shadows", "--gpu-loads", "--shadow-map-size", "--map-lookups", "--frames"})
-          if (bch->get_option(opt)->count() > 0) fail("", opt, "is for the GPU path; --device cpu times the CPU path alone");
-      if (!bo.cpu && bch->get_option("--cpu-frames")->count() > 0)
-        fail("", "--cpu-frames", "is for the CPU path; --device gpu times the GPU path alone");
+        refuse_given(bch, {"--gpu-shadows", "--gpu-loads", "--shadow-map-size", "--map-lookups", "--frames"},
+                     "is for the GPU path; --device cpu times the CPU path alone");
+      if (!bo.cpu) refuse_given(bch, {"--cpu-frames"}, "is for the CPU path; --device gpu times the GPU path alone");
       for (const std::string* input : {&bch_scene, &bch_xfer})
         if (!bo.json.empty() && same_file(bo.json, *input))
           fail(bo.json, "--json", "is an input of the bench: the figures would replace it");
@@ -533,8 +535,9 @@ int main(int argc, char** argv) {
       ra.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
       ra.shadow_map_size_given = ren->get_option("--shadow-map-size")->count() > 0;
       ra.frames_given = ren->get_option("--frames")->count() > 0;
-      for (const char* o : {"--gpu-shadows", "--shadow-map-size", "--map-lookups"})
-        if (ren->get_option(o)->count() > 0) ra.gpu_options_given.push_back(o);
+      if (ra.device == "cpu")  // (the CPU path traces Embree's shadow rays)
+        refuse_given(ren, {"--gpu-shadows", "--shadow-map-size", "--map-lookups"},
+                     "is for the GPU path; --device cpu traces Embree's shadow rays");
       ra.surface_lookups = ren_lookups == "surface";
       ra.shadows = !ren_no_shadows;
       ra.quiet = quiet;

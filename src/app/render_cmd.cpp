@@ -170,7 +170,7 @@ int render_scene(const RenderArgs& a) {
   for (const auto& [given, option] : shot_only)
     if (given) fail(a.input, option, "is for shot files; this is a scene (one frame, written to -o)");
   check_exr_path(a.output);
-  if (!a.io.no_png && !a.io.png.empty()) check_extension(a.io.png, ".png", "--png");
+  if (!a.io.png.empty()) check_extension(a.io.png, ".png", "--png");  // (--no-png excludes it)
   Display check_display(a.io.display);
   Scene scene = load_scene(a.input, relight_film(a.transfer, a.io.width, a.io.height));
   warn_if_environment(scene);
@@ -398,9 +398,6 @@ int render_shot(const RenderArgs& args) {
 }  // namespace
 
 int cmd_render(const RenderArgs& a) {
-  // The GPU path's own settings would do nothing on the CPU path (Embree's shadow rays).
-  if (a.device == "cpu" && !a.gpu_options_given.empty())
-    fail("", a.gpu_options_given.front(), "is for the GPU path; --device cpu traces Embree's shadow rays");
   return is_shot_file(a.input) ? render_shot(a) : render_scene(a);
 }
 

@@ -1,7 +1,6 @@
 #pragma once
 // `relight render`: one frame of a scene, or every frame of a shot, from a transfer file.
 #include <string>
-#include <vector>
 
 #include "app/common.h"
 #include "scene/shading.h"
@@ -20,7 +19,6 @@ struct RenderArgs {
   uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps (GpuFrameOptions::map_size)
   bool shadow_map_size_given = false;  // --shadow-map-size was given (it overrides a shot's shadowMapSize)
   bool surface_lookups = true;  // --map-lookups surface (GpuFrameOptions::surface_lookups); sample: false
-  std::vector<std::string> gpu_options_given;  // of --gpu-shadows, --shadow-map-size, --map-lookups
   int coeffs = 0, coeffs_m = 0;
   bool shadows = true, stats = false, quiet = false;
   ImageOptions io;
