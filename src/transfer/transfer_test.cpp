@@ -18,6 +18,21 @@ namespace {
 
 Scene cornell(int w, int h) { return load_scene(test::source_dir() + "/scenes/cornell_box.json", {w, h, 0}); }
 
+// A transfer as small as the file-format tests need (200 gather samples, a few paths each).
+Transfer tiny_transfer(const Scene& s) {
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 200;
+  ps.paths = 8;
+  ps.gather_paths = 4;
+  return precompute(rt, ps, 0, UINT32_MAX, false);
+}
+
+std::string file_bytes(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
 GatherSamples some_gather(int n) {
   static Scene s = cornell(8, 8);
   static RayTracer rt(s);
@@ -181,8 +196,7 @@ TEST(Transfer, SlicesMergeBitIdentically) {
   EXPECT_FALSE(parts[0].complete());
   EXPECT_THROW(check_transfer_for(parts[0], s, "p2.xfer"), Error);
   save_transfer(dir / "merged.xfer", merge_transfers(parts, names));
-  std::ifstream fa(dir / "full.xfer", std::ios::binary), fb(dir / "merged.xfer", std::ios::binary);
-  std::string ba((std::istreambuf_iterator<char>(fa)), {}), bb((std::istreambuf_iterator<char>(fb)), {});
+  const std::string ba = file_bytes(dir / "full.xfer"), bb = file_bytes(dir / "merged.xfer");
   EXPECT_EQ(ba.size(), bb.size());
   EXPECT_TRUE(ba == bb) << "merged file differs from the one-shot precompute";
   // A missing slice is reported.
@@ -219,20 +233,10 @@ void expect_load_error(const std::filesystem::path& f, const std::string& fragme
 TEST(TransferFile, RejectsCorruptionTruncationFutureVersionsAndOtherScenes) {
   test::TempDir dir;
   Scene s = cornell(6, 6);
-  RayTracer rt(s);
-  PrecomputeSettings ps;
-  ps.gather_count = 200;
-  ps.paths = 8;
-  ps.gather_paths = 4;
-  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
   auto f = dir / "t.xfer";
-  save_transfer(f, t);
+  save_transfer(f, tiny_transfer(s));
   size_t size = std::filesystem::file_size(f);
-  std::string bytes;
-  {
-    std::ifstream in(f, std::ios::binary);
-    bytes.assign((std::istreambuf_iterator<char>(in)), {});
-  }
+  const std::string bytes = file_bytes(f);
   auto write = [&](const std::string& b) { std::ofstream(f, std::ios::binary) << b; };
   std::string c = bytes;
   c[size / 2] ^= 0x5a;
@@ -275,20 +279,10 @@ TEST(TransferFile, RejectsCorruptionTruncationFutureVersionsAndOtherScenes) {
 // found through the section headers alone; a file that is not a transfer fails as in load_transfer.
 TEST(TransferFile, FilmSizeFromItsHeadersAlone) {
   test::TempDir dir;
-  Scene s = cornell(6, 4);
-  RayTracer rt(s);
-  PrecomputeSettings ps;
-  ps.gather_count = 200;
-  ps.paths = 8;
-  ps.gather_paths = 4;
   auto f = dir / "t.xfer";
-  save_transfer(f, precompute(rt, ps, 0, UINT32_MAX, false));
+  save_transfer(f, tiny_transfer(cornell(6, 4)));
   EXPECT_EQ(transfer_film_size(f), std::make_pair(6, 4));
-  std::string bytes;
-  {
-    std::ifstream in(f, std::ios::binary);
-    bytes.assign((std::istreambuf_iterator<char>(in)), {});
-  }
+  const std::string bytes = file_bytes(f);
   auto expect_error = [&](const std::string& b, const std::string& fragment) {
     std::ofstream(f, std::ios::binary | std::ios::trunc) << b;
     try {
