@@ -67,7 +67,7 @@ struct ReferenceArgs {
 // made in steps that each leave a complete, valid image (a farm can also stop and restart).
 int cmd_reference(const ReferenceArgs& a, bool quiet) {
   check_exr_path(a.out);
-  if (!a.io.no_png && !a.io.png.empty()) check_extension(a.io.png, ".png", "--png");
+  if (!a.io.png.empty()) check_extension(a.io.png, ".png", "--png");  // (--no-png excludes it)
   Display check_display(a.io.display);
   LoadOptions lo{a.io.width, a.io.height, 0};
   Scene scene = load_scene(a.scene, lo);

@@ -172,4 +172,13 @@ void check_light(const Light& l, const std::string& file, const std::string& key
     fail(file, at("size"), "rect light must have a non-zero area");
 }
 
+void warn_unmodelled(const std::string& file, const std::map<std::string, int>& features) {
+  if (features.empty()) return;
+  std::string list;
+  for (const auto& [what, n] : features)
+    list += (list.empty() ? "" : ", ") + what + " in " + std::to_string(n) + (n == 1 ? " material" : " materials");
+  std::fprintf(stderr, "warning: %s: material features ignored (not modelled by relight): %s\n", file.c_str(),
+               list.c_str());
+}
+
 }  // namespace relight::detail

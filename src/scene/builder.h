@@ -1,5 +1,6 @@
 #pragma once
 // Internal to src/scene: assembles a Scene from loaders' meshes, then validates it.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -58,5 +59,8 @@ inline constexpr float kMaxLightRadiance = 1e18f;
 // already ~1e10 units: a scene out there is a unit mistake.
 inline constexpr float kMaxCoordinate = 1e17f;
 void check_light(const Light& light, const std::string& file, const std::string& key, const std::string& when = "");
+// The material features of `file` that relight does not model (by name, with the count of
+// materials that use each), said in one warning line; nothing when there are none.
+void warn_unmodelled(const std::string& file, const std::map<std::string, int>& features);
 
 }  // namespace relight::detail

@@ -76,7 +76,7 @@ TEST(Gltf, UnsupportedMaterialFeaturesAreNamed) {
   testing::internal::CaptureStderr();
   Scene s = load_scene(dir.write("a.gltf", text));
   const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_NE(err.find("a.gltf: ignored (not modelled by relight): alphaMode BLEND (opaque) in 1 material, emission"),
+  EXPECT_NE(err.find("a.gltf: material features ignored (not modelled by relight): alphaMode BLEND (opaque) in 1 material, emission"),
             std::string::npos)
       << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <functional>
-#include <map>
 
 #include "core/color.h"
 #include "core/error.h"
@@ -194,12 +193,7 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
     }
     mat_index[i] = builder.add_material(m);
   }
-  if (!unsupported.empty()) {
-    std::string list;
-    for (const auto& [what, n] : unsupported)
-      list += (list.empty() ? "" : ", ") + what + " in " + std::to_string(n) + (n == 1 ? " material" : " materials");
-    std::fprintf(stderr, "warning: %s: ignored (not modelled by relight): %s\n", path.c_str(), list.c_str());
-  }
+  warn_unmodelled(path, unsupported);
 
   Scene& scene = builder.scene();
   bool have_camera = false;

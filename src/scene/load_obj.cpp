@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <map>
 #include <string_view>
 
 #include "core/error.h"
@@ -125,13 +124,7 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
         fail(path, "material '" + name + "'.Kd", "components must be in [0, 1]");
     mat_index[i] = builder.add_material(m);
   }
-  if (!unsupported.empty()) {
-    std::string list;
-    for (const auto& [what, n] : unsupported)
-      list += (list.empty() ? "" : ", ") + what + " in " + std::to_string(n) + (n == 1 ? " material" : " materials");
-    std::fprintf(stderr, "warning: %s: its materials: ignored (not modelled by relight): %s\n", path.c_str(),
-                 list.c_str());
-  }
+  warn_unmodelled(path, unsupported);
   for (const auto& [from, to] : options.material_map) {
     bool found = false;
     for (const auto& t : mtls) found |= t.name == from;

@@ -97,7 +97,7 @@ TEST(SceneJson, UnsupportedMtlFeaturesAreNamed) {
   testing::internal::CaptureStderr();
   load_scene(dir.write("s.json", scene_json("", "", "", R"([ { "file": "m.obj" } ])")));
   const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_NE(err.find("m.obj: its materials: ignored (not modelled by relight): emission Ke/map_Ke"), std::string::npos)
+  EXPECT_NE(err.find("m.obj: material features ignored (not modelled by relight): emission Ke/map_Ke"), std::string::npos)
       << err;
   EXPECT_NE(err.find("transparency d/map_d (opaque) in 1 material"), std::string::npos) << err;
   testing::internal::CaptureStderr();
