@@ -26,7 +26,7 @@ struct Image {
   }
 };
 
-// The AOV layout of every image relight renders (DESIGN.md, EXR output channels).
+// The AOV layout of every image relight renders (docs/DESIGN.md, "EXR output channels").
 std::vector<std::string> render_channels();
 // render_channels() begins with the channels that the lights change (R, G, B, A, direct,
 // indirect: the first kLitChannels); the AOVs after them (albedo, N, Z) are a view's alone.

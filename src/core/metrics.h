@@ -1,6 +1,7 @@
 #pragma once
-// Image error metrics against a named reference (DESIGN.md: relRMSE = |a - b|_2 / |b|_2 over
-// all pixels and the chosen channels), beside RMSE, PSNR and the largest absolute error.
+// Image error metrics against a named reference (docs/DESIGN.md, "Error metric": relRMSE =
+// |a - b|_2 / |b|_2 over all pixels and the chosen channels), beside RMSE, PSNR and the
+// largest absolute error.
 #include <string>
 #include <vector>
 

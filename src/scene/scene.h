@@ -33,7 +33,8 @@ struct Texture {
   Vec3 sample(Vec2 uv) const;
 };
 
-// Canonical light model (DESIGN.md, Units). Radiometric, linear Rec.709.
+// Canonical light model (docs/DESIGN.md, "Units, colour and conventions"). Radiometric,
+// linear Rec.709.
 struct Light {
   enum class Type : uint32_t { Point = 0, Spot = 1, Directional = 2, Rect = 3 };
   std::string name;

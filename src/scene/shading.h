@@ -51,7 +51,7 @@ struct Brdf {
 inline constexpr float kMinAlpha = 2e-3f;
 
 // The albedo of a surface seen as a diffuse reflector (how gather samples and the
-// multi-bounce operator treat every surface, DESIGN.md "The math"): the Lambert lobe less the
+// multi-bounce operator treat every surface, docs/DESIGN.md "Transfer"): the Lambert lobe less the
 // energy the dielectric Fresnel takes, plus the specular lobe's hemispherical-average Fresnel
 // f0 + (f90 - f0) / 21. Exact for Lambertian surfaces; an approximation for glossy ones.
 inline Vec3 gather_albedo(const Brdf& b) {
