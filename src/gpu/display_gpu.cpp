@@ -53,15 +53,21 @@ GpuDisplay::~GpuDisplay() = default;
 
 void GpuDisplay::apply(std::vector<float>& rgb) {
   if (rgb.empty()) return;
-  Buffer buf(ctx_, rgb.size() * 4, true);
-  buf.upload(rgb.data(), rgb.size() * 4);
-  VkDescriptorSet set = pipeline_->bind({&buf});
+  const VkDeviceSize bytes = rgb.size() * 4;
+  if (!pixels_ || pixels_->size() < bytes) {
+    pixels_ = std::make_unique<Buffer>(ctx_, bytes, true);
+    if (set_)
+      pipeline_->rebind(set_, {pixels_.get()});
+    else
+      set_ = pipeline_->bind({pixels_.get()});
+  }
+  pixels_->upload(rgb.data(), bytes);
   Commands cmd(ctx_, 0);
   VkCommandBuffer cb = cmd.begin();
   uint32_t push[4] = {static_cast<uint32_t>(rgb.size() / 3), 0, 0, 0};
-  pipeline_->dispatch(cb, set, push, static_cast<uint32_t>((rgb.size() / 3 + RELIGHT_WG - 1) / RELIGHT_WG));
+  pipeline_->dispatch(cb, set_, push, static_cast<uint32_t>((rgb.size() / 3 + RELIGHT_WG - 1) / RELIGHT_WG));
   cmd.submit_and_wait();
-  buf.download(rgb.data(), rgb.size() * 4);
+  pixels_->download(rgb.data(), bytes);
 }
 
 }  // namespace relight::gpu

@@ -17,13 +17,16 @@ class GpuDisplay {
  public:
   GpuDisplay(const Context& ctx, const Display& display);
   ~GpuDisplay();
-  // Interleaved linear Rec.709 RGB -> display RGB, in place, on the device.
+  // Interleaved linear Rec.709 RGB -> display RGB, in place, on the device. Any number of
+  // calls: one buffer and one descriptor set, grown (rebound) when an image is larger.
   void apply(std::vector<float>& rgb);
 
  private:
   const Context& ctx_;
   std::unique_ptr<ComputePipeline> pipeline_;
   std::vector<uint32_t> spirv_;
+  std::unique_ptr<Buffer> pixels_;  // host-visible, at least the largest image so far
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
 };
 
 }  // namespace relight::gpu

@@ -1247,6 +1247,53 @@ TEST(GpuDisplay, StudioAcesViewMatchesOcioCpu) {
   check_display(o);
 }
 
+// A shot's PNG previews go through one GpuDisplay, one image a frame: 40 images of changing
+// sizes (more than a pipeline's pool of descriptor sets) each match OCIO on the CPU.
+TEST(GpuDisplay, ManyImagesOfChangingSizes) {
+  unsetenv("OCIO");
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  Display d(DisplayOptions{});
+  gpu::GpuDisplay g(*ctx, d);
+  Rng rng(4, 4);
+  for (int frame = 0; frame < 40; ++frame) {
+    const size_t pixels = 64 + 97 * static_cast<size_t>((frame * 7) % 13);  // grows and shrinks
+    std::vector<float> cpu(3 * pixels);
+    for (float& v : cpu) v = std::exp2(rng.uniform() * 12 - 8);
+    std::vector<float> gpu_rgb = cpu;
+    d.apply(cpu);
+    ASSERT_NO_THROW(g.apply(gpu_rgb)) << "frame " << frame;
+    double worst = 0;
+    for (size_t i = 0; i < cpu.size(); ++i) worst = std::max(worst, double(std::fabs(cpu[i] - gpu_rgb[i])));
+    ASSERT_LE(worst, 1e-3) << "frame " << frame;
+  }
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+// The pool's limit is relight's own, so a leak of sets fails on lavapipe (which does not
+// enforce it) as it would on a driver that does; rebinding allocates nothing.
+TEST(ComputePipeline, DescriptorSetsPastThePoolAreRefused) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  const std::vector<uint32_t> spv = gpu::compile_compute_glsl(
+      "#version 450\nlayout(local_size_x = 1) in;\nlayout(std430, binding = 0) buffer B { float v[]; };\n"
+      "void main() { v[0] = 1.0; }\n",
+      "one store");
+  gpu::ComputePipeline pipe(*ctx, spv.data(), spv.size(), 1, 0, "one store");
+  gpu::Buffer a(*ctx, 16, true), b(*ctx, 16, true);
+  VkDescriptorSet first = pipe.bind({&a});
+  for (uint32_t i = 1; i < gpu::ComputePipeline::kMaxSets; ++i) pipe.bind({&a});
+  for (int i = 0; i < 100; ++i) pipe.rebind(first, {i % 2 ? &a : &b});
+  EXPECT_EQ(pipe.sets_allocated(), gpu::ComputePipeline::kMaxSets);
+  try {
+    pipe.bind({&a});
+    ADD_FAILURE() << "a set past the pool was allocated";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("descriptor sets"), std::string::npos) << e.what();
+  }
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 TEST(GpuRelighter, DisabledAndZeroLightsGiveBlackFrames) {
   CornellRelighter box(16, 16);
   if (!box.ctx) GTEST_SKIP() << "no Vulkan device";

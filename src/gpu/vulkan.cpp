@@ -400,7 +400,7 @@ ComputePipeline::ComputePipeline(const Context& ctx, const uint32_t* spirv, size
   pli.pPushConstantRanges = &range;
   RELIGHT_VK(vkCreatePipelineLayout(ctx.device(), &pli, nullptr, &layout_));
   pipeline_ = create({});
-  constexpr uint32_t kSets = 32;
+  constexpr uint32_t kSets = kMaxSets;
   uint32_t texel_count = 0, uniform_count = 0;
   for (uint32_t i = 0; i < bindings; ++i) {
     texel_count += type(i) == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
@@ -450,12 +450,23 @@ ComputePipeline::~ComputePipeline() {
 VkDescriptorSet ComputePipeline::bind(const std::vector<const Buffer*>& buffers) {
   if (buffers.size() != bindings_)
     throw Error(std::string("Vulkan: ") + name_ + ": expected " + std::to_string(bindings_) + " buffers");
+  if (sets_ >= kMaxSets)
+    throw Error(std::string("Vulkan: ") + name_ + ": all " + std::to_string(kMaxSets) +
+                " descriptor sets of its pool are in use (bind once and rebind)");
   VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
   ai.descriptorPool = pool_;
   ai.descriptorSetCount = 1;
   ai.pSetLayouts = &set_layout_;
   VkDescriptorSet set;
   RELIGHT_VK(vkAllocateDescriptorSets(ctx_.device(), &ai, &set));
+  ++sets_;
+  rebind(set, buffers);
+  return set;
+}
+
+void ComputePipeline::rebind(VkDescriptorSet set, const std::vector<const Buffer*>& buffers) const {
+  if (buffers.size() != bindings_)
+    throw Error(std::string("Vulkan: ") + name_ + ": expected " + std::to_string(bindings_) + " buffers");
   std::vector<VkDescriptorBufferInfo> infos(bindings_);
   std::vector<VkBufferView> views(bindings_);
   std::vector<VkWriteDescriptorSet> writes(bindings_);
@@ -470,7 +481,6 @@ VkDescriptorSet ComputePipeline::bind(const std::vector<const Buffer*>& buffers)
     writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, nullptr, set, i, 0, 1, type(i), nullptr, &infos[i], nullptr};
   }
   vkUpdateDescriptorSets(ctx_.device(), bindings_, writes.data(), 0, nullptr);
-  return set;
 }
 
 void ComputePipeline::set_image(VkDescriptorSet set, uint32_t element, VkImageView view, VkSampler sampler) const {

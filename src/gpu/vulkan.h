@@ -147,8 +147,16 @@ class ComputePipeline {
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
-  // A descriptor set bound to these buffers (in binding order), owned by the pipeline.
+  // A descriptor set bound to these buffers (in binding order), owned by the pipeline. The
+  // pipeline's pool holds kMaxSets sets and never frees one: bind once per buffer set (at
+  // set-up) and `rebind` a set whose buffers change; a bind past the pool's size throws (the
+  // limit is enforced here, so it fails alike on drivers that do not enforce it).
+  static constexpr uint32_t kMaxSets = 32;
   VkDescriptorSet bind(const std::vector<const Buffer*>& buffers);
+  // Points an existing set of this pipeline at other buffers (no set allocated); the set must
+  // not be in use by a command buffer in flight.
+  void rebind(VkDescriptorSet set, const std::vector<const Buffer*>& buffers) const;
+  uint32_t sets_allocated() const { return sets_; }
   // Points element `element` of the set's image array at `view` (in SHADER_READ_ONLY_OPTIMAL).
   void set_image(VkDescriptorSet set, uint32_t element, VkImageView view, VkSampler sampler) const;
   void dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const void* push, uint32_t groups) const;
@@ -173,6 +181,7 @@ class ComputePipeline {
   VkPipeline pipeline_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
   uint32_t uniforms_ = 0;
+  uint32_t sets_ = 0;  // allocated from pool_
   mutable std::map<std::vector<uint32_t>, VkPipeline> variants_;
   VkPipeline create(const std::vector<uint32_t>& spec) const;
   VkDescriptorType type(uint32_t binding) const;
