@@ -49,8 +49,9 @@ TEST(Compare, KnownMetricsAndThresholds) {
   double relrmse = std::sqrt(num / 300), rmse = std::sqrt(num / 300);
   std::string a = (dir / "test.exr").string(), b = (dir / "ref.exr").string();
 
+  // No tolerance given (--threshold only sets the reported share): the default fails it.
   CliResult r = relight("compare " + a + " " + b + " --json --threshold 0.1");
-  ASSERT_EQ(r.code, 0) << r.out;
+  ASSERT_EQ(r.code, 1) << r.out;
   auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["relrmse"].get<double>(), relrmse, 1e-6);
   EXPECT_NEAR(j["rmse"].get<double>(), rmse, 1e-6);
@@ -59,6 +60,14 @@ TEST(Compare, KnownMetricsAndThresholds) {
   EXPECT_EQ(j["max_at"][0].get<int>(), 3);
   EXPECT_EQ(j["max_at"][1].get<int>(), 0);
   EXPECT_EQ(j["max_channel"].get<std::string>(), "R");
+  EXPECT_NEAR(j["over_percent"].get<double>(), 4.0, 1e-9);
+  EXPECT_FALSE(j["pass"].get<bool>());
+  EXPECT_NE(j["reason"].get<std::string>().find("the default"), std::string::npos) << r.out;
+  // The same metrics with a tolerance that admits them: a pass.
+  r = relight("compare " + a + " " + b + " --json --threshold 0.1 --failrelative 1");
+  ASSERT_EQ(r.code, 0) << r.out;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["relrmse"].get<double>(), relrmse, 1e-6);
   EXPECT_NEAR(j["over_percent"].get<double>(), 4.0, 1e-9);
   EXPECT_TRUE(j["pass"].get<bool>());
 
@@ -78,7 +87,7 @@ TEST(Compare, KnownMetricsAndThresholds) {
 
   // Diff image: |test - ref| per channel, and an amplified PNG beside it.
   std::string d = (dir / "diff.exr").string();
-  EXPECT_EQ(relight("compare " + a + " " + b + " --diff " + d).code, 0);
+  EXPECT_EQ(relight("compare " + a + " " + b + " --diff " + d + " --fail 0.8").code, 0);
   Image diff = read_exr(d);
   EXPECT_FLOAT_EQ(diff.at(3, 0, 0), 0.75f);
   EXPECT_FLOAT_EQ(diff.at(1, 0, 0), 0.5f);
@@ -98,6 +107,48 @@ TEST(Compare, KnownMetricsAndThresholds) {
   test.at(7, 7, 2) = NAN;
   write_exr(dir / "nan.exr", test, "lin_rec709");
   EXPECT_EQ(relight("compare " + (dir / "nan.exr").string() + " " + b).code, 1);
+}
+
+// Like idiff, compare with no tolerance given fails on any difference over 1e-6: a gate that
+// forgets its tolerance fails loudly instead of passing any two images of the same size.
+TEST(Compare, NoToleranceGivenFailsOnAnyDifference) {
+  test::TempDir dir;
+  Image grey = flat(0.5f), red(10, 10, {"R", "G", "B"});
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 10; ++x) red.at(x, y, 0) = 1.0f;
+  Image near = flat(0.5f), off = flat(0.5f);
+  near.at(4, 4, 1) = 0.5f + 5e-7f;  // within 1e-6
+  off.at(4, 4, 1) = 0.5f + 4e-6f;   // beyond it
+  for (const auto& [name, img] : {std::pair{"grey", &grey}, std::pair{"red", &red}, std::pair{"near", &near},
+                                  std::pair{"off", &off}})
+    write_exr(dir / (std::string(name) + ".exr"), *img, "lin_rec709");
+  auto f = [&](const char* name) { return (dir / (std::string(name) + ".exr")).string(); };
+  CliResult r = relight("compare " + f("grey") + " " + f("red"));
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("FAIL: max |error| 0.5 > 1e-6 (the default: no --fail, --failpercent or --failrelative given)"),
+            std::string::npos) << r.out;
+  EXPECT_EQ(relight("compare " + f("red") + " " + f("grey")).code, 1);
+  EXPECT_EQ(relight("compare " + f("grey") + " " + f("red") + " --channels G,B").code, 1);
+  EXPECT_EQ(relight("compare " + f("grey") + " " + f("grey")).code, 0);
+  EXPECT_EQ(relight("compare " + f("near") + " " + f("grey")).code, 0);
+  EXPECT_EQ(relight("compare " + f("off") + " " + f("grey")).code, 1);
+  // An explicit tolerance replaces the default, each of the three.
+  EXPECT_EQ(relight("compare " + f("off") + " " + f("grey") + " --failrelative 1e-3").code, 0);
+  EXPECT_EQ(relight("compare " + f("off") + " " + f("grey") + " --fail 1e-5").code, 0);
+  EXPECT_EQ(relight("compare " + f("off") + " " + f("grey") + " --failpercent 1").code, 0);  // (at --threshold 0.01)
+  EXPECT_EQ(relight("compare " + f("grey") + " " + f("red") + " --failrelative 1e-3").code, 1);
+  // --threshold sets only the reported share: no tolerance.
+  EXPECT_EQ(relight("compare " + f("off") + " " + f("grey") + " --threshold 1").code, 1);
+  // Folders too.
+  std::filesystem::create_directories(dir / "ta");
+  std::filesystem::create_directories(dir / "tb");
+  write_exr(dir / "ta" / "x.0001.exr", grey, "lin_rec709");
+  write_exr(dir / "tb" / "x.0001.exr", red, "lin_rec709");
+  std::string folders = "compare " + (dir / "ta").string() + " " + (dir / "tb").string() + " --report " +
+                        (dir / "report").string();
+  EXPECT_EQ(relight(folders).code, 1);
+  write_exr(dir / "tb" / "x.0001.exr", grey, "lin_rec709");
+  EXPECT_EQ(relight(folders).code, 0);
 }
 
 TEST(Compare, FoldersReportMissingFramesAndWriteHtml) {

@@ -62,6 +62,11 @@ Verdict judge(const ImageMetrics& m, const CompareArgs& a) {
     std::snprintf(buf, sizeof buf, "relRMSE %.4g > %.4g", m.rel_rmse, a.fail_relative);
     return {false, buf};
   }
+  if (a.fail_abs < 0 && a.fail_relative < 0 && a.fail_percent < 0 && m.max_abs > kCompareDefaultFail) {
+    std::snprintf(buf, sizeof buf,
+                  "max |error| %.4g > 1e-6 (the default: no --fail, --failpercent or --failrelative given)", m.max_abs);
+    return {false, buf};
+  }
   if (a.fail_abs >= 0 || a.fail_percent >= 0) {
     double allowed = std::max(0.0, a.fail_percent) / 100;
     if (m.over_fraction() > allowed) {

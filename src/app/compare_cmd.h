@@ -1,11 +1,16 @@
 #pragma once
 // `relight compare`: two EXRs, or two folders of EXR sequences with an HTML report.
 // Exit status: 0 pass, 1 fail, 2 error (unreadable or corrupted image, size or channel mismatch).
+// With none of --fail, --failpercent, --failrelative given it fails, as idiff does, on any value
+// that differs by more than kCompareDefaultFail: a gate that forgets its tolerance fails loudly.
 #include <string>
 
 #include "core/display.h"
 
 namespace relight {
+
+// The largest absolute difference of any compared value that passes when no tolerance is given.
+inline constexpr double kCompareDefaultFail = 1e-6;
 
 struct CompareArgs {
   std::string test, reference;   // files, or folders

@@ -430,12 +430,14 @@ int main(int argc, char** argv) {
   ra.io.add(ren, "the transfer's film");
 
   // compare
-  auto* cmp = app.add_subcommand("compare", "Compare two EXRs, or two folders of EXR sequences with an HTML report (exit 0 pass, 1 fail, 2 error)");
+  auto* cmp = app.add_subcommand("compare", "Compare two EXRs, or two folders of EXR sequences with an HTML report (exit 0 pass, 1 fail, 2 error; "
+                                             "with no --fail, --failpercent or --failrelative, any value differing by more than 1e-6 fails, as in idiff)");
   CompareArgs ca;
   cmp->add_option("test", ca.test, "Image (or folder) under test")->required();
   cmp->add_option("reference", ca.reference, "Reference image (or folder)")->required();
   cmp->add_option("--channels", ca.channels, "beauty, direct, indirect, albedo, N or channel names, comma-separated")->capture_default_str();
-  cmp->add_option("--fail", ca.fail_abs, "Pixel threshold: fail if more than --failpercent of pixels (default: any) differ by more than this in some channel")->check(finite_in(0.0, std::numeric_limits<double>::max()));
+  cmp->add_option("--fail", ca.fail_abs, "Pixel threshold: fail if more than --failpercent of pixels (default: any) differ by more than this in some channel "
+                  "(with none of --fail, --failpercent, --failrelative: any difference over 1e-6 fails)")->check(finite_in(0.0, std::numeric_limits<double>::max()));
   cmp->add_option("--failrelative", ca.fail_relative, "Fail if relRMSE exceeds this")->check(finite_in(0.0, std::numeric_limits<double>::max()));
   cmp->add_option("--failpercent", ca.fail_percent, "Percentage of pixels allowed over the pixel threshold (--fail, else --threshold)")->check(finite_in(0.0, 100.0));
   cmp->add_option("--threshold", ca.threshold, "Pixel threshold for the reported fraction of pixels over it, when --fail is not given")->check(finite_in(0.0, std::numeric_limits<double>::max()))->capture_default_str();
