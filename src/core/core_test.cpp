@@ -143,8 +143,9 @@ TEST(Display, BuiltinConfigIsThePiecewiseSrgbCurve) {
 }
 
 TEST(Display, HonoursOcioEnvironmentAndStudioConfig) {
-  const std::string studio = test::source_dir() + "/../shared/ocio/cg-config.ocio";
-  if (!std::filesystem::exists(studio)) GTEST_SKIP() << "no shared studio config at " << studio;
+  // The repository's own studio-style fixture: scene_linear is ACEScg, not Rec.709.
+  const std::string studio = test::source_dir() + "/tests/data/ocio/studio.ocio";
+  ASSERT_TRUE(std::filesystem::exists(studio)) << studio;
   setenv("OCIO", studio.c_str(), 1);
   Display d;
   EXPECT_NE(d.description().find("$OCIO"), std::string::npos);

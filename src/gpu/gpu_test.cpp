@@ -1238,8 +1238,8 @@ TEST(GpuDisplay, BuiltinConfigMatchesOcioCpu) {
 }
 
 TEST(GpuDisplay, StudioAcesViewMatchesOcioCpu) {
-  const std::string studio = test::source_dir() + "/../shared/ocio/cg-config.ocio";
-  if (!std::filesystem::exists(studio)) GTEST_SKIP() << "no shared studio config";
+  const std::string studio = test::source_dir() + "/tests/data/ocio/studio.ocio";
+  ASSERT_TRUE(std::filesystem::exists(studio)) << studio;
   DisplayOptions o;
   o.config = studio;
   o.display = "sRGB - Display";
