@@ -25,12 +25,18 @@ relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)
 # (gpu/shadow_maps.h, tested directly, includes the shaders' shared header)
 target_include_directories(gpu_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)
-# Lavapipe as it runs on a CPU without AVX2 (LP_NATIVE_VECTOR_WIDTH=128: 4-lane SIMD and
-# subgroups, other generated code): the shadow maps (gl_Layer from the vertex shader corrupted
-# its heap there), their shared lookups and the F multiply. A real GPU ignores the variable.
-add_test(NAME gpu_lavapipe_128bit COMMAND gpu_test
-  --gtest_filter=GpuRelighter.ShadowMaps*:GpuRelighter.SurfacesShare*:GpuTransfer.*)
+# Every GPU test again with lavapipe at 128-bit vectors (LP_NATIVE_VECTOR_WIDTH=128: 4-lane
+# SIMD and subgroups, other generated code, as on a CPU without AVX2 or when asked for), one
+# process for the whole binary so that what one test leaves behind meets the next (the heap
+# corruption of issue 24 showed only so). A real GPU ignores the variable.
+add_test(NAME gpu_lavapipe_128bit COMMAND gpu_test)
 set_tests_properties(gpu_lavapipe_128bit PROPERTIES LABELS unit ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128")
+# Issue 24's smallest reported trigger, kept: the shadow-map tests run three times over in one
+# process at 128 bits (on an AVX-512 Intel host the second run of
+# ShadowMapsLeaveOutTrianglesThatShadowNoShadedPoint aborted in glibc's heap checks).
+add_test(NAME gpu_lavapipe_128bit_repeat COMMAND gpu_test
+  --gtest_filter=GpuRelighter.ShadowMaps*:GpuRelighter.RelightersComeAndGo* --gtest_repeat=3)
+set_tests_properties(gpu_lavapipe_128bit_repeat PROPERTIES LABELS unit ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128")
 set_tests_properties(cli PROPERTIES LABELS e2e)
 
 # The benchmark harness itself (quick mode, tiny sizes): a smoke test, not a timed test.

@@ -893,6 +893,36 @@ TEST(GpuRelighter, ShadowMapsLeaveOutTrianglesThatShadowNoShadedPoint) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// The issue-24 pattern at frame rate: relighters made and dropped between the frames of
+// another on one device (each drop destroys its pipelines and shadow-map views) while the
+// survivor keeps rendering its maps. lavapipe 22.3 frees destroyed pipelines on its queue
+// thread after the fence signals, with the gallium context the caller's next vkCreate* uses:
+// relight keeps them until the device goes (Context::destroy_pipeline), and every frame equals
+// a from-scratch one. (Run at both vector widths by ctest.)
+TEST(GpuRelighter, RelightersComeAndGoBetweenFrames) {
+  CornellRelighter box(24, 24);
+  if (!box.ctx) GTEST_SKIP() << "no Vulkan device";
+  auto& [ctx, fc, g, lights] = box;
+  if (!ctx->raster()) GTEST_SKIP() << "no raster shadow maps";
+  gpu::GpuFrameOptions o;
+  o.technique = gpu::ShadowTechnique::Maps;
+  const size_t retired = ctx->retired_pipelines();
+  std::vector<Light> moved = lights;
+  g->render(moved, o);
+  for (int frame = 0; frame < 4; ++frame) {
+    moved[0].position = moved[0].position + Vec3(0.02f, -0.01f, 0.015f);
+    const Image fresh = box.fresh(moved, o);  // made, rendered and destroyed
+    const Image img = g->render(moved, o);
+    ASSERT_EQ(g->lights_mapped(), 1u) << "frame " << frame << ": only the moved light re-shadowed";
+    ASSERT_EQ(img.data, fresh.data) << "frame " << frame;
+  }
+  if (ctx->cpu_device())
+    EXPECT_GT(ctx->retired_pipelines(), retired) << "lavapipe: dropped pipelines kept until the device goes";
+  else
+    EXPECT_EQ(ctx->retired_pipelines(), 0u) << "a GPU destroys its pipelines at once";
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 // A light behind the Cornell box's back wall: the points are all on the wall's other side, so
 // the wall is drawn into its maps, and it keeps the light out of the box, as the rays say.
 TEST(GpuRelighter, AWallBetweenTheLightAndThePointsIsDrawn) {

@@ -319,7 +319,7 @@ ShadowRaster::ShadowRaster(const Context& ctx, const std::vector<Vec3>& position
 ShadowRaster::~ShadowRaster() {
   VkDevice d = ctx_.device();
   if (pool_) vkDestroyDescriptorPool(d, pool_, nullptr);
-  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
+  ctx_.destroy_pipeline(pipeline_);
   if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
   if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
   if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
@@ -519,39 +519,44 @@ size_t ShadowRaster::record(VkCommandBuffer cmd, const DepthLayers& target, uint
   vkCmdSetViewport(cmd, 0, 1, &viewport);
   ShadowPush push{view_first, 0, 0, 0};
   vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof push, &push);
-  // One rendering per layer that has texels to clear, over them (cleared to the far plane
-  // first), its view's draws with firstInstance = the layer: shadow.vert's view is view_first +
-  // gl_InstanceIndex.
+  // One rendering per layer that has texels to clear, its view's draws with firstInstance =
+  // the layer: shadow.vert's view is view_first + gl_InstanceIndex. Each rendering covers the
+  // whole layer and keeps its contents (load, store); the texels to clear are cleared inside it
+  // (to the far plane) and the scissor keeps the draws to the texels `footprint` names. (A
+  // render area over just those texels clears the same texels, but lavapipe 22.3 then makes a
+  // framebuffer smaller than the image and re-creates the view's surface at every rendering:
+  // docs/DESIGN.md, "lavapipe". The images are the same to the bit.)
   VkRenderingAttachmentInfoKHR depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO_KHR};
   depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-  depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  depth.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
   depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  depth.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
   VkRenderingInfoKHR ri{VK_STRUCTURE_TYPE_RENDERING_INFO_KHR};
   ri.layerCount = 1;
   ri.pDepthAttachment = &depth;
+  ri.renderArea = TexelRect::whole(target.size()).vk();
+  VkClearAttachment far_plane{VK_IMAGE_ASPECT_DEPTH_BIT, 0, {}};
+  far_plane.clearValue.depthStencil = {0.0f, 0};  // reversed: the far plane
   size_t index_offset = 0;
   for (uint32_t f = 0; f < target.layers(); ++f) {
     const size_t first_index = index_offset;  // face f's indices (indexed draws)
     index_offset += face[f].size();
     if (clears[f].empty()) continue;
     if (rendered) *rendered += clears[f].texels();
-    ri.renderArea = clears[f].vk();
-    // The scissor keeps the rasterizer to the texels `footprint` names (so the next rendering
-    // clears every texel this one wrote).
-    if (!writes[f].empty()) {
-      const VkRect2D scissor = writes[f].vk();
-      vkCmdSetScissor(cmd, 0, 1, &scissor);
-    }
     depth.imageView = target.layer_view(f);
     ctx_.begin_rendering()(cmd, &ri);
+    const VkClearRect clear{clears[f].vk(), 0, 1};
+    vkCmdClearAttachments(cmd, 1, &far_plane, 1, &clear);
     if (writes[f].empty()) {
       // (only clearing what the last rendering drew)
-    } else if (indexed) {
-      if (!face[f].empty())
-        vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(first_index), 0, f);
     } else {
-      for (const auto& [first, end] : runs) vkCmdDraw(cmd, 3 * (end - first), 1, 3 * first, f);
+      const VkRect2D scissor = writes[f].vk();
+      vkCmdSetScissor(cmd, 0, 1, &scissor);
+      if (indexed) {
+        if (!face[f].empty())
+          vkCmdDrawIndexed(cmd, static_cast<uint32_t>(face[f].size()), 1, static_cast<uint32_t>(first_index), 0, f);
+      } else {
+        for (const auto& [first, end] : runs) vkCmdDraw(cmd, 3 * (end - first), 1, 3 * first, f);
+      }
     }
     ctx_.end_rendering()(cmd);
   }

@@ -224,9 +224,21 @@ Context::Context(const ContextOptions& options) {
   RELIGHT_VK(vkCreateCommandPool(device_, &pci, nullptr, &pool_));
 }
 
+void Context::destroy_pipeline(VkPipeline pipeline) const {
+  if (!pipeline) return;
+  if (!cpu_device_) {
+    vkDestroyPipeline(device_, pipeline, nullptr);
+    return;
+  }
+  std::lock_guard<std::mutex> lock(retired_mutex_);
+  retired_.push_back(pipeline);
+}
+
 Context::~Context() {
   if (device_) {
     vkDeviceWaitIdle(device_);
+    // (After the last submission: lavapipe frees them once its queue thread has stopped.)
+    for (VkPipeline p : retired_) vkDestroyPipeline(device_, p, nullptr);
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }
@@ -439,9 +451,9 @@ VkPipeline ComputePipeline::create(const std::vector<uint32_t>& spec) const {
 
 ComputePipeline::~ComputePipeline() {
   VkDevice d = ctx_.device();
-  for (auto& [spec, p] : variants_) vkDestroyPipeline(d, p, nullptr);
+  for (auto& [spec, p] : variants_) ctx_.destroy_pipeline(p);
   if (pool_) vkDestroyDescriptorPool(d, pool_, nullptr);
-  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
+  ctx_.destroy_pipeline(pipeline_);
   if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
   if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
   if (module_) vkDestroyShaderModule(d, module_, nullptr);

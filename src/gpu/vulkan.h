@@ -9,6 +9,7 @@
 #include <initializer_list>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <unordered_set>
 #include <vector>
@@ -69,6 +70,17 @@ class Context {
   // Messages the validation layer reported (warnings and errors), in order.
   const std::vector<std::string>& validation_messages() const { return messages_; }
   uint32_t memory_type(uint32_t bits, VkMemoryPropertyFlags flags) const;
+  // Destroys a pipeline no command buffer in flight uses. On lavapipe the pipeline is kept
+  // until the device is destroyed: lavapipe 22.3 frees destroyed pipelines on its queue thread
+  // after it signals the submission's fence, with the same (unsynchronised) gallium context
+  // that vkCreate*Pipelines and vkCreate/DestroyImageView use on the calling thread, so a
+  // pipeline destroyed between two frames races the next frame's set-up (docs/DESIGN.md,
+  // "lavapipe").
+  void destroy_pipeline(VkPipeline pipeline) const;
+  size_t retired_pipelines() const {
+    std::lock_guard<std::mutex> lock(retired_mutex_);
+    return retired_.size();
+  }
 
   // True when a Vulkan instance can be created and has a usable compute device.
   static bool available(std::string* why = nullptr);
@@ -97,6 +109,8 @@ class Context {
   std::vector<DeviceReport> reports_;
   std::vector<std::string> messages_;
   VkPhysicalDeviceMemoryProperties memory_{};
+  mutable std::mutex retired_mutex_;
+  mutable std::vector<VkPipeline> retired_;  // (lavapipe) destroyed with the device
 };
 
 // A storage buffer (also usable as a uniform texel buffer). Device-local buffers are filled
