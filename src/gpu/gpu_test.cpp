@@ -381,6 +381,13 @@ void compare_frames(const std::string& scene_file, int w, int h, gpu::ShadowTech
   // Shadows on: the GPU's shadow maps or BVH shadow rays against Embree's rays.
   Image c1 = cpu.render(fc.scene.lights, ro), g1 = gpu_relight.render(fc.scene.lights, o);
   EXPECT_LE(differing_pixels(g1, c1, 0.05), 0.01) << "direct differs by > 5% on more than 1% of pixels";
+  // The shadowed frame whole, not only its direct light: the gather samples' shadows feed the
+  // indirect. Rays are the same rays as Embree's (measured <= 1e-5 beauty, 0 indirect on the
+  // three scenes); maps differ at shadow edges within their bias (measured <= 0.0055 beauty,
+  // <= 0.0039 indirect, either vector width).
+  const bool maps = technique == gpu::ShadowTechnique::Maps;
+  EXPECT_LT(rel_rmse(g1, c1, 0), maps ? 0.01 : 1e-4) << "beauty, shadows on";
+  EXPECT_LT(rel_rmse(g1, c1, 7), maps ? 0.01 : 1e-4) << "indirect, shadows on";
   uint32_t enabled = 0;
   for (const Light& l : fc.scene.lights) enabled += l.enabled;
   if (enabled <= gpu::kLightCacheSlots) {
