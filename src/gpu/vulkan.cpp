@@ -66,6 +66,7 @@ Context::Context(const ContextOptions& options) {
   }
   // With validation, synchronization validation too: a missing barrier between passes
   // (Commands::pass) is reported like any other validation error.
+  for (const std::string& e : options.instance_extensions) extensions.push_back(e.c_str());
   VkValidationFeatureEnableEXT sync = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
   VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
   features.enabledValidationFeatureCount = 1;
@@ -90,6 +91,10 @@ Context::Context(const ContextOptions& options) {
     if (!create) throw Error("Vulkan: vkCreateDebugUtilsMessengerEXT is not available");
     RELIGHT_VK(create(instance_, &mci, nullptr, &messenger_));
   }
+  if (options.make_surface) {
+    surface_ = options.make_surface(instance_);
+    if (!surface_) throw Error("Vulkan: no window surface");
+  }
 
   // Device selection: every device gets a verdict; discrete GPUs beat integrated beat CPU.
   uint32_t count = 0;
@@ -109,11 +114,19 @@ Context::Context(const ContextOptions& options) {
     vkGetPhysicalDeviceQueueFamilyProperties(devices[i], &nq, qf.data());
     int family = -1;
     // A queue that also does graphics (the raster shadow maps), else any compute queue.
+    // (Presenting to a window: that queue must also present to its surface.)
+    auto presents = [&](uint32_t q) {
+      if (!surface_) return true;
+      VkBool32 yes = VK_FALSE;
+      return vkGetPhysicalDeviceSurfaceSupportKHR(devices[i], q, surface_, &yes) == VK_SUCCESS && yes;
+    };
     for (uint32_t q = 0; q < nq; ++q)
-      if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && (qf[q].queueFlags & VK_QUEUE_GRAPHICS_BIT) && family < 0)
+      if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && (qf[q].queueFlags & VK_QUEUE_GRAPHICS_BIT) && family < 0 &&
+          presents(q))
         family = static_cast<int>(q);
-    for (uint32_t q = 0; q < nq; ++q)
-      if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && family < 0) family = static_cast<int>(q);
+    if (!surface_)
+      for (uint32_t q = 0; q < nq; ++q)
+        if ((qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) && family < 0) family = static_cast<int>(q);
     VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
     VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
     p2.pNext = &sub;
@@ -126,7 +139,7 @@ Context::Context(const ContextOptions& options) {
       r.reason = "rejected: Vulkan " + std::to_string(VK_VERSION_MAJOR(p.apiVersion)) + "." +
                  std::to_string(VK_VERSION_MINOR(p.apiVersion)) + " < 1.2";
     } else if (family < 0) {
-      r.reason = "rejected: no compute queue";
+      r.reason = surface_ ? "rejected: no graphics and compute queue that presents to the window" : "rejected: no compute queue";
     } else if (!subgroups) {
       r.reason = "rejected: no subgroup arithmetic in compute shaders (subgroup size " +
                  std::to_string(sub.subgroupSize) + ")";
@@ -206,8 +219,16 @@ Context::Context(const ContextOptions& options) {
   dci.pNext = raster_ ? &e2 : nullptr;
   dci.queueCreateInfoCount = 1;
   dci.pQueueCreateInfos = &qci;
-  dci.enabledExtensionCount = raster_ ? 1 : 0;
-  dci.ppEnabledExtensionNames = &raster_ext;
+  std::vector<const char*> device_extensions;
+  if (raster_) device_extensions.push_back(raster_ext);
+  if (surface_) {
+    bool swapchain = false;
+    for (const auto& e : exts) swapchain |= std::strcmp(e.extensionName, VK_KHR_SWAPCHAIN_EXTENSION_NAME) == 0;
+    if (!swapchain) throw Error("Vulkan: " + name_ + " has no VK_KHR_swapchain: it cannot show a window");
+    device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  }
+  dci.enabledExtensionCount = static_cast<uint32_t>(device_extensions.size());
+  dci.ppEnabledExtensionNames = device_extensions.data();
   RELIGHT_VK(vkCreateDevice(physical_, &dci, nullptr, &device_));
   if (raster_) {
     begin_rendering_ = reinterpret_cast<PFN_vkCmdBeginRenderingKHR>(vkGetDeviceProcAddr(device_, "vkCmdBeginRenderingKHR"));
@@ -242,6 +263,7 @@ Context::~Context() {
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }
+  if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
   if (messenger_) {
     auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
         vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));

@@ -37,6 +37,12 @@ struct ContextOptions {
   bool validation = false;  // enable VK_LAYER_KHRONOS_validation and capture its messages
   std::string device;       // substring of the device name to prefer; empty: best available
   Loads loads = Loads::Auto;
+  // Presentation (the interactive window): the instance extensions its surface needs
+  // (glfwGetRequiredInstanceExtensions) and a function that makes the surface once the instance
+  // exists. The chosen device must then have a graphics and compute queue that presents to it
+  // (others are rejected, saying so); VK_KHR_swapchain is enabled on it.
+  std::vector<std::string> instance_extensions;
+  std::function<VkSurfaceKHR(VkInstance)> make_surface;
 };
 
 class Context {
@@ -46,6 +52,8 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
+  VkInstance instance() const { return instance_; }
+  VkSurfaceKHR surface() const { return surface_; }  // ContextOptions::make_surface's, owned here
   VkDevice device() const { return device_; }
   VkPhysicalDevice physical() const { return physical_; }
   VkQueue queue() const { return queue_; }
@@ -91,6 +99,7 @@ class Context {
                                                    const VkDebugUtilsMessengerCallbackDataEXT*,
                                                    void*);
   VkInstance instance_ = VK_NULL_HANDLE;
+  VkSurfaceKHR surface_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;

@@ -1,0 +1,71 @@
+#pragma once
+// The frame engine: the one relighting object that `render`, shots, `bench` and `view` drive.
+// It owns the device choice (GPU through Vulkan, else the CPU reference path), the relighter
+// (whose light cache keeps unchanged lights' shadowed contributions between frames) and the
+// frame's storage; a caller hands it the frame's lights and settings and gets the frame.
+//
+// Quality levels (progressive refinement) are a property of the engine, not of a window:
+// a frame is made at a level; the interactive session asks for a cheap level while a light is
+// dragged and for full quality when idle (docs/DESIGN.md, "The session").
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/image.h"
+#include "gpu/relighter_gpu.h"
+#include "scene/scene.h"
+#include "scene/shading.h"
+#include "transfer/relight_cpu.h"
+#include "transfer/transfer.h"
+
+namespace relight {
+
+class RayTracer;
+
+struct EngineOptions {
+  std::string device = "auto";  // auto, gpu, cpu (choose_device)
+  gpu::ShadowTechnique technique = gpu::ShadowTechnique::Auto;  // GPU path
+  uint32_t map_size = kDefaultShadowMapSize;                     // GPU shadow maps
+  bool surface_lookups = true;                                   // GpuFrameOptions::surface_lookups
+  ShadingRate rate = ShadingRate::Sample;                        // fixed for the engine's life
+};
+
+// What a frame depends on besides its lights.
+struct FrameSettings {
+  RelightOptions relight;  // rect samples, multibounce, exposure (shading_rate: EngineOptions)
+  bool shadows = true;     // false: no light casts shadows
+};
+
+// `device`: auto, gpu or cpu (else an Error naming --device); `lights`: the most lit lights of
+// any frame to render (GpuRelighter::lit_lights), `source` the file they come from. Past the
+// GPU path's light limit auto takes the CPU path (with a note on stderr) and gpu is refused;
+// auto without a usable Vulkan device takes the CPU path with a note. True: the GPU path.
+bool choose_device(const std::string& device, uint32_t lights, const std::string& source);
+
+class FrameEngine {
+ public:
+  // Builds the relighter once. `use_gpu` (choose_device's answer): on `shared` when given (a
+  // context the caller owns, e.g. the window's, which must outlive the engine), else on a
+  // context of its own.
+  FrameEngine(const Scene& scene, const Transfer& transfer, bool use_gpu, const EngineOptions& options,
+              gpu::Context* shared = nullptr);
+  ~FrameEngine();
+  FrameEngine(const FrameEngine&) = delete;
+  FrameEngine& operator=(const FrameEngine&) = delete;
+
+  const gpu::Context* context() const;  // null on the CPU path
+  bool on_gpu() const;
+  const std::string& where() const;  // "gpu: <device name>" or "cpu"
+  double setup_seconds() const;      // building the relighter (uploads included)
+
+  // One frame (valid until the next render; the GPU path reuses its storage). Throws Error if
+  // the frame holds a non-finite value. `stats`: per-stage times appended as text lines.
+  const Image& render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats = nullptr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace relight
