@@ -51,12 +51,25 @@ target_link_libraries(compare_test PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(compare_test relight)
 
 # Regression goldens (tests/golden, RELIGHT_UPDATE_GOLDENS=1 regenerates) and their self-test.
+# embree_config_shim (LD_PRELOAD) runs relight with the Embree kernels another host's CPU selects:
+# the update measures the goldens' spread across hosts with it, the self-test checks an AVX2
+# host's renders. It is never instrumented (a sanitizer runtime must come first in the process).
+add_library(embree_config_shim MODULE embree_config_shim.cpp)
+target_link_libraries(embree_config_shim PRIVATE ${CMAKE_DL_LIBS} relight_warnings)
+target_compile_options(embree_config_shim PRIVATE -fno-sanitize=all)
+target_link_options(embree_config_shim PRIVATE -fno-sanitize=all)
+set(golden_env "GOLDEN_EMBREE_SHIM=$<TARGET_FILE:embree_config_shim>")
 add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/golden)
-set_tests_properties(golden PROPERTIES LABELS golden)
+set_tests_properties(golden PROPERTIES LABELS golden ENVIRONMENT "${golden_env}")
+# The GPU goldens: skipped (exit 77), not passed, where relight finds no Vulkan device.
+add_test(NAME golden_gpu COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_test.sh $<TARGET_FILE:relight>
+  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/golden-gpu)
+set_tests_properties(golden_gpu PROPERTIES LABELS golden SKIP_RETURN_CODE 77
+  ENVIRONMENT "${golden_env};GOLDEN_CASES=relight_cornell_gpu relight_cornell_gpu_maps")
 add_test(NAME golden_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_selftest.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/golden-selftest)
-set_tests_properties(golden_selftest PROPERTIES LABELS golden)
+set_tests_properties(golden_selftest PROPERTIES LABELS golden ENVIRONMENT "${golden_env}")
 # Relit frames against path-traced references, tolerances from measured variance.
 add_test(NAME accuracy_vs_reference COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/accuracy)
