@@ -1,21 +1,25 @@
 #!/usr/bin/env bash
 # End-to-end checks of the relight CLI: exit codes, one-line errors naming the file/key,
 # outputs complete or absent (never half-written).
-set -u
+# Every relight run's exit status is checked: through expect_ok / expect_error / expect_rc, or by
+# set -e (a command that fails outside them ends the script, naming its line).
+set -euo pipefail
+if [ $# -ne 2 ]; then echo "usage: cli_test.sh RELIGHT SOURCE_DIR" >&2; exit 2; fi
 relight=$1
 src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+trap 'echo "FAIL: cli_test.sh line $LINENO: exit $?: $BASH_COMMAND"' ERR
 fails=0
 pass=0
 
 # expect_error CODE REGEX -- command...: non-zero exit, exactly one stderr line matching REGEX.
 expect_error() {
   local regex=$1; shift
-  "$@" >"$tmp/out" 2>"$tmp/err"
-  local rc=$?
+  local rc=0
+  "$@" >"$tmp/out" 2>"$tmp/err" || rc=$?
   local lines
-  lines=$(grep -cv '^warning:' "$tmp/err")
+  lines=$(grep -cv '^warning:' "$tmp/err" || true)
   if [ $rc -eq 0 ] || [ "$lines" -ne 1 ] || ! grep -Eq -- "$regex" "$tmp/err"; then
     echo "FAIL: $* -> rc=$rc, stderr:"; cat "$tmp/err"; fails=$((fails + 1))
   else
@@ -24,12 +28,26 @@ expect_error() {
 }
 
 expect_ok() {
-  if ! "$@" >"$tmp/out" 2>"$tmp/err"; then
-    echo "FAIL (rc=$?): $*"; cat "$tmp/err"; fails=$((fails + 1))
+  local rc=0
+  "$@" >"$tmp/out" 2>"$tmp/err" || rc=$?
+  if [ $rc -ne 0 ]; then
+    echo "FAIL (rc=$rc): $*"; cat "$tmp/err"; fails=$((fails + 1))
   else
     pass=$((pass + 1))
   fi
 }
+
+# expect_rc CODE DESCRIPTION command...: exactly exit status CODE (stdout in out, stderr in err).
+expect_rc() {
+  local want=$1 what=$2 rc=0; shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err" || rc=$?
+  if [ $rc -ne "$want" ]; then
+    echo "FAIL: $what: exit $rc, not $want: $*"; cat "$tmp/err"; fails=$((fails + 1))
+  else
+    pass=$((pass + 1))
+  fi
+}
+not() { ! "$@"; }
 
 check() {  # check DESCRIPTION test-expression...
   local what=$1; shift
@@ -54,7 +72,7 @@ check "nothing written when out of memory" test ! -e "$tmp/huge.exr"
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/ok.exr" --spp 2 --width 24 --height 16 --seed 3
 check "EXR written" test -s "$tmp/ok.exr"
 check "PNG written beside it" test -s "$tmp/ok.png"
-check "no temporaries left" test -z "$(ls -A "$tmp" | grep '\.tmp')"
+check "no temporaries left" test -z "$(ls -A "$tmp" | grep '\.tmp' || true)"
 # (determinism for a seed is checked pixel by pixel in Reference.DeterministicForASeed)
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/ok2.exr" --spp 2 --width 24 --height 16 --seed 3 --no-png
 check "--no-png" test ! -e "$tmp/ok2.png"
@@ -62,7 +80,7 @@ check "--no-png" test ! -e "$tmp/ok2.png"
 cp "$tmp/ok2.exr" "$tmp/res.exr"
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 6 --width 24 --height 16 --seed 3 --no-png --resume
 check "--resume added 4 spp" grep -q '6 spp (4 added)' "$tmp/err"
-cmp -s "$tmp/res.exr" "$tmp/ok2.exr"; check "--resume changed the image" test $? -ne 0
+check "--resume changed the image" not cmp -s "$tmp/res.exr" "$tmp/ok2.exr"
 cp "$tmp/res.exr" "$tmp/res.before"
 expect_ok "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 6 --width 24 --height 16 --seed 3 --no-png --resume
 check "--resume at the asked count leaves the file" cmp -s "$tmp/res.exr" "$tmp/res.before"
@@ -140,8 +158,8 @@ expect_error 'envref\.exr: --resume: made for another scene' "$relight" -q refer
   for i in $(seq 1 1025); do printf '{ "type": "point", "position": [0.278, 0.45, 0.28], "intensity": 0.0002 },\n'; done
   printf '{ "type": "point", "position": [0.278, 0.45, 0.28], "intensity": 0.0002 } ] }\n'
 } >"$tmp/many.json"
-"$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many.exr" --no-png 2>"$tmp/err"
-check "1026 lights: auto renders on the cpu path" test $? -eq 0 -a -s "$tmp/many.exr"
+expect_rc 0 "1026 lights: auto renders on the cpu path" "$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many.exr" --no-png
+check "... and writes it" test -s "$tmp/many.exr"
 check "... and says why" grep -q 'many\.json: 1026 enabled lights in a frame, over the GPU path.s 1024; using the cpu path' "$tmp/err"
 expect_error 'many\.json: lights: 1026 enabled lights in a frame, over the GPU path.s 1024' "$relight" -q render "$tmp/many.json" --transfer "$tmp/t.xfer" -o "$tmp/many2.exr" --device gpu
 # The GPU path's own settings would do nothing with --device cpu: refused.
@@ -160,9 +178,10 @@ for d in cpu auto; do
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/px_$d.exr" --width 16 --height 16 --no-png --device $d --shading-rate pixel
 done
 check "--shading-rate pixel: cpu and auto agree" "$relight" compare "$tmp/px_auto.exr" "$tmp/px_cpu.exr" --channels beauty --failrelative 0.05
-"$relight" compare "$tmp/px_cpu.exr" "$tmp/cpu.exr" --channels direct --failrelative 0 >/dev/null 2>&1
-check "--shading-rate pixel changes the direct light" test $? -eq 1
-if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
+expect_rc 1 "--shading-rate pixel changes the direct light" "$relight" compare "$tmp/px_cpu.exr" "$tmp/cpu.exr" --channels direct --failrelative 0
+# (captured first: grep -q ending the pipe early would fail it under pipefail)
+devices_out=$("$relight" devices 2>/dev/null || true)
+if grep -q '^shadows: raster' <<<"$devices_out"; then
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps.exr" --width 16 --height 16 --no-png --gpu-shadows maps --stats
   check "--gpu-shadows maps renders through shadow maps" grep -q 'through shadow maps' "$tmp/err"
   check "--gpu-shadows maps: the Cornell box's two lights mapped" grep -q '(2 through shadow maps, 1024^2 faces, ' "$tmp/err"
@@ -174,16 +193,14 @@ if "$relight" devices 2>/dev/null | grep -q '^shadows: raster'; then
   check "--stats: the share of the maps' texels rendered ($rendered)" test "${rendered:-none}" = "100.0"
   check "--stats at 1024^2 faces: every sample looks up its own" sh -c "! grep -q 'once per surface' '$tmp/err'"
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64
-  "$relight" compare "$tmp/maps64.exr" "$tmp/maps.exr" --channels direct --failrelative 0 >/dev/null 2>&1
-  check "--shadow-map-size changes the shadow maps" test $? -eq 1
+  expect_rc 1 "--shadow-map-size changes the shadow maps" "$relight" compare "$tmp/maps64.exr" "$tmp/maps.exr" --channels direct --failrelative 0
   # 64^2 texels span these pixels' samples: looked up once per pixel and surface, unless
   # --map-lookups sample.
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64 --stats
   check "--stats: the maps looked up once per surface" grep -q 'shadow maps looked up once per surface: [0-9]* surfaces' "$tmp/err"
   expect_ok "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/maps64s.exr" --width 16 --height 16 --no-png --gpu-shadows maps --shadow-map-size 64 --map-lookups sample --stats
   check "--map-lookups sample: no surface lookups" sh -c "! grep -q 'once per surface' '$tmp/err'"
-  "$relight" compare "$tmp/maps64s.exr" "$tmp/maps64.exr" --channels direct --failrelative 0 >/dev/null 2>&1
-  check "--map-lookups sample changes the shadow edges" test $? -eq 1
+  expect_rc 1 "--map-lookups sample changes the shadow edges" "$relight" compare "$tmp/maps64s.exr" "$tmp/maps64.exr" --channels direct --failrelative 0
   expect_ok "$relight" bench "$cornell" --transfer "$tmp/t.xfer" --width 16 --height 16 --lights 2 --frames 1 --device gpu \
     --gpu-shadows maps --shadow-map-size 256 --json "$tmp/bench_maps.json"
   check "bench --json: the shadow-map size" grep -q '"shadow_map_size": 256' "$tmp/bench_maps.json"
@@ -222,17 +239,23 @@ cp "$tmp/t.xfer" "$tmp/c.xfer"
 printf 'XXXX' | dd of="$tmp/c.xfer" bs=1 seek=5000 conv=notrunc status=none
 expect_error 'c\.xfer.*(checksum|corrupt)' "$relight" -q render "$cornell" --transfer "$tmp/c.xfer" -o "$tmp/x.exr" --width 16 --height 16
 check "nothing written after a failed render" test ! -e "$tmp/x.exr"
-"$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr" --failrelative 0 >/dev/null 2>&1
-check "compare: identical images pass (exit 0)" test $? -eq 0
-"$relight" compare "$tmp/ok.exr" "$tmp/cpu.exr" --failrelative 0.001 >/dev/null 2>&1
-check "compare: different sizes are an error (exit 2)" test $? -eq 2
+expect_rc 0 "compare: identical images pass (exit 0)" "$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr" --failrelative 0
+expect_rc 0 "compare: identical images pass with no tolerance given" "$relight" compare "$tmp/cpu.exr" "$tmp/cpu.exr"
+expect_rc 2 "compare: different sizes are an error (exit 2)" "$relight" compare "$tmp/ok.exr" "$tmp/cpu.exr" --failrelative 0.001
 expect_error 'ok\.exr against .*cpu\.exr: images differ in size: 24x16 vs 16x16' "$relight" compare "$tmp/ok.exr" "$tmp/cpu.exr"
 expect_error 'cpu\.exr against .*auto\.exr: channel .nope. missing' "$relight" compare "$tmp/cpu.exr" "$tmp/auto.exr" --channels nope
 "$relight" -q reference "$cornell" -o "$tmp/r16.exr" --spp 1 --width 16 --height 16 --no-png >/dev/null 2>&1
-"$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --failrelative 1e-6 >/dev/null 2>&1
-check "compare: over the threshold fails (exit 1)" test $? -eq 1
-"$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr" >/dev/null 2>&1
-check "compare: a missing file is an error (exit 2)" test $? -eq 2
+expect_rc 1 "compare: over the threshold fails (exit 1)" "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --failrelative 1e-6
+# With no tolerance given, any difference over 1e-6 fails (a gate that forgets its tolerance).
+expect_rc 1 "compare: no tolerance given: a difference fails" "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr"
+check "... and says it is the default" grep -q 'FAIL: max |error| .* > 1e-6 (the default: no --fail, --failpercent or --failrelative given)' "$tmp/out"
+# The relit frame is an image of the box, not a black one: its energy is a reference's within 2x
+# (measured 0.92 against this 1-spp reference).
+expect_rc 0 "compare --json, measuring" "$relight" compare "$tmp/cpu.exr" "$tmp/r16.exr" --json --failrelative 1e300
+ratio=$(sed -nE 's/.*"mean_ratio":([-+0-9.eE]+)[,}].*/\1/p' "$tmp/out")
+check "the relit frame's energy is the reference's within 2x (mean ratio '$ratio')" \
+  awk -v r="$ratio" 'BEGIN { exit !(r != "" && r + 0 > 0.5 && r + 0 < 2) }'
+expect_rc 2 "compare: a missing file is an error (exit 2)" "$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr"
 expect_error 'nothere\.exr: not found' "$relight" compare "$tmp/nothere.exr" "$tmp/cpu.exr"
 expect_error 'cpu\.exr: is a file, the test a folder' "$relight" compare "$tmp/" "$tmp/cpu.exr"
 for opt in --fail --failrelative --threshold --failpercent --amplify; do
@@ -267,8 +290,8 @@ check "shot: frame 2 not requested" test ! -e "$tmp/seq/f.0002.exr"
 printf '{ "scene": "%s", "lights": [nan] }' "$cornell" >"$tmp/broken.shot.json"
 expect_error 'broken\.shot\.json: malformed JSON' "$relight" -q render "$tmp/broken.shot.json"
 # (no size given: the transfer's, 16x16, so the frames above count as complete)
-"$relight" -q render "$tmp/shot.json" --progress-json >"$tmp/lines" 2>"$tmp/err"
-check "shot: whole range exits 0" test $? -eq 0
+expect_rc 0 "shot: whole range exits 0" "$relight" -q render "$tmp/shot.json" --progress-json
+cp "$tmp/out" "$tmp/lines"
 check "shot: complete frames skipped" test "$(grep -c '"status":"skipped"' "$tmp/lines")" -eq 3
 check "shot: the others rendered" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 3
 check "shot: start and end events" grep -q '"event":"end".*"failed":0' "$tmp/lines"
@@ -298,8 +321,7 @@ if "$relight" devices >/dev/null 2>&1; then  # rendered on the GPU: the map size
   check "shot: --map-lookups sample in the header" sh -c "LC_ALL=C tr -c '[:print:]' ' ' <'$tmp/seqm/f.0001.exr' | grep -Eq 'relight:mapLookups string +sample'"
 fi
 rm "$tmp/seq/f.0004.exr"; mkdir "$tmp/seq/f.0004.exr"  # frame 4 cannot be written
-"$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force >"$tmp/out" 2>"$tmp/err"
-check "shot: a failed frame gives a non-zero exit" test $? -ne 0
+expect_rc 1 "shot: a failed frame gives exit 1" "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --force
 check "shot: the failed frame is named" grep -q 'frames of .*failed: 4$' "$tmp/err"
 check "shot: the other frames were still written" test -s "$tmp/seq/f.0006.exr"
 expect_error 'shot\.json.*--frames.*outside' "$relight" -q render "$tmp/shot.json" --width 16 --height 16 --frames 5-9
@@ -313,4 +335,4 @@ expect_error "bad_shot\.json: lights 'ceiling_point'\.intensity at frame [0-9]+:
 check "shot: nothing written for an invalid rig" test ! -e "$tmp/bad"
 
 echo "$pass passed, $fails failed"
-[ $fails -eq 0 ]
+[ $fails -eq 0 ] && [ $pass -gt 0 ]
