@@ -17,31 +17,62 @@
 # measure that variance. There the beauty is held by its energy (mean ratio, |sum a / sum b - 1|,
 # same formula) and the indirect by relRMSE, with looser targets for the small film.
 #
+# Two independent renders (other seeds) never agree to the bit: a pair whose difference is 0 is not
+# a measurement (a relight that writes black images gives 0 everywhere), and fails.
+#
 #   accuracy_test.sh RELIGHT SOURCE_DIR WORK_DIR
-set -u
+#   ACCURACY_CASES="cornell glossy_spheres"   the cases to run (default both)
+#
+# Everything is rendered by this binary in this run: WORK_DIR is emptied first.
+set -euo pipefail
+trap 'rc=$?; [ $rc -eq 0 ] || echo "accuracy_test.sh: FAILED (exit $rc)" >&2' EXIT
+if [ $# -ne 3 ]; then echo "usage: accuracy_test.sh RELIGHT SOURCE_DIR WORK_DIR" >&2; exit 2; fi
 relight=$1
 src=$2
 work=$3
+cases=${ACCURACY_CASES:-cornell glossy_spheres}
+for c in $cases; do
+  case $c in cornell | glossy_spheres) ;; *) echo "accuracy_test.sh: ACCURACY_CASES: unknown case '$c'" >&2; exit 2 ;; esac
+done
+case $work in "" | /) echo "accuracy_test.sh: WORK_DIR '$work' would be emptied" >&2; exit 2 ;; esac
+rm -rf "$work"
 mkdir -p "$work"
 fails=0
-rel() { "$relight" compare "$1" "$2" --channels "$3" --json | sed -E 's/.*"relrmse":([^,}]*).*/\1/'; }
+
+# field TEST REF CHANNELS KEY: one metric of relight compare --json, a finite number or a failure.
+# Measuring, not gating: --failrelative 1e300 passes any finite difference (a non-finite one fails).
+field() {
+  local json v
+  if ! json=$("$relight" compare "$1" "$2" --channels "$3" --json --failrelative 1e300 2>&1); then
+    echo "compare $1 $2 failed: $json" >&2; return 1
+  fi
+  v=$(sed -nE "s/.*\"$4\":([-+0-9.eE]+)[,}].*/\1/p" <<<"$json")
+  [[ $v =~ ^-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?$ ]] || { echo "compare $1 $2: no $4 in '$json'" >&2; return 1; }
+  echo "$v"
+}
+rel() { field "$1" "$2" "$3" relrmse; }
 energy() {
-  "$relight" compare "$1" "$2" --channels "$3" --json |
-    sed -E 's/.*"mean_ratio":([^,}]*).*/\1/' | awk '{ d = $1 - 1; print d < 0 ? -d : d }'
+  local m
+  m=$(field "$1" "$2" "$3" mean_ratio) || return 1
+  awk -v m="$m" 'BEGIN { d = m - 1; print d < 0 ? -d : d }'
 }
 
 # scene name size spp_ref precompute-args target_beauty target_indirect beauty_metric(rel|energy)
 run_case() {
-  local scene=$1 name=$2 size=$3 spp=$4 pre=$5 tb=$6 ti=$7 bm=$8 d=$work/$2
+  local scene=$1 name=$2 size=$3 spp=$4 pre=$5 tb=$6 ti=$7 bm=$8 d=$work/$2 s
   mkdir -p "$d"
   for s in 1 2; do
-    [ -s "$d/ref$s.exr" ] || "$relight" -q reference "$scene" -o "$d/ref$s.exr" --spp "$spp" --seed $s $size --no-png 2>/dev/null
-    [ -s "$d/t$s.xfer" ] || "$relight" -q precompute "$scene" -o "$d/t$s.xfer" $pre --coeffs 0 --coeffs-m 0 --seed $s $size 2>/dev/null
-    "$relight" -q render "$scene" --transfer "$d/t$s.xfer" -o "$d/relit$s.exr" --device cpu $size --no-png 2>/dev/null
+    # shellcheck disable=SC2086
+    "$relight" -q reference "$scene" -o "$d/ref$s.exr" --spp "$spp" --seed $s $size --no-png
+    # shellcheck disable=SC2086
+    "$relight" -q precompute "$scene" -o "$d/t$s.xfer" $pre --coeffs 0 --coeffs-m 0 --seed $s $size >/dev/null
+    # shellcheck disable=SC2086
+    "$relight" -q render "$scene" --transfer "$d/t$s.xfer" -o "$d/relit$s.exr" --device cpu $size --no-png
   done
+  local ch
   for ch in beauty indirect; do
     local target=$tb metric=$bm
-    [ $ch = indirect ] && target=$ti && metric=rel
+    if [ $ch = indirect ]; then target=$ti metric=rel; fi
     local e r n
     e=$($metric "$d/relit1.exr" "$d/ref1.exr" $ch)
     r=$($metric "$d/ref2.exr" "$d/ref1.exr" $ch)
@@ -50,15 +81,26 @@ run_case() {
     verdict=$(awk -v m="$metric" -v e="$e" -v r="$r" -v n="$n" -v t="$target" 'BEGIN {
       sr2 = r * r / 2; sn2 = n * n / 2; tol = sqrt(t * t + 1.5 * (sr2 + sn2));
       b2 = e * e - sr2 - sn2; bias = b2 > 0 ? sqrt(b2) : 0;
+      v = e <= tol ? "ok  " : "FAIL";
+      if (r <= 0 || n <= 0) v = "FAIL";
       printf "%s %s %.4f (tolerance %.4f = target %.3f with noise: reference %.4f, relit %.4f; bias estimate %.4f)",
-             (e <= tol ? "ok  " : "FAIL"), (m == "rel" ? "relRMSE" : "energy error"), e, tol, t, sqrt(sr2), sqrt(sn2), bias }')
+             v, (m == "rel" ? "relRMSE" : "energy error"), e, tol, t, sqrt(sr2), sqrt(sn2), bias;
+      if (r <= 0) printf "; the two independent references agree exactly (%s): not a measurement", r;
+      if (n <= 0) printf "; the two independent relit frames agree exactly (%s): not a measurement", n }')
     echo "$name $ch: $verdict"
     case $verdict in FAIL*) fails=$((fails + 1)) ;; esac
   done
 }
 
-run_case "$src/scenes/cornell_box.json" cornell "--width 64 --height 64" 1024 \
-  "--gather 2048 --paths 512 --gather-paths 128 --view-spp 4" 0.02 0.05 rel
-run_case "$src/scenes/glossy_spheres.json" glossy_spheres "--width 64 --height 40" 4096 \
-  "--gather 2048 --paths 512 --gather-paths 128 --view-spp 8" 0.03 0.08 energy
-[ $fails -eq 0 ]
+for c in $cases; do
+  case $c in
+    cornell)
+      run_case "$src/scenes/cornell_box.json" cornell "--width 64 --height 64" 1024 \
+        "--gather 2048 --paths 512 --gather-paths 128 --view-spp 4" 0.02 0.05 rel ;;
+    glossy_spheres)
+      run_case "$src/scenes/glossy_spheres.json" glossy_spheres "--width 64 --height 40" 4096 \
+        "--gather 2048 --paths 512 --gather-paths 128 --view-spp 8" 0.03 0.08 energy ;;
+  esac
+done
+if [ $fails -gt 0 ]; then echo "$fails failed"; exit 1; fi
+echo "all passed"
