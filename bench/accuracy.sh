@@ -10,9 +10,16 @@
 #   SIDE=256 WALL=256 ...        a 256x256 film, K = all at the same size (its references are
 #                                then shared with the K rows)
 #
-# References are reused when present in $OUT (delete them to re-render). Writes
-# $OUT/accuracy.csv and $OUT/accuracy.md.
+# References, transfers and renders in $OUT are reused only when $OUT/inputs.key says they were
+# made by this relight binary (its checksum), from these scenes (every file of scenes/ and
+# bench/scenes/) and with these settings; otherwise they are removed first (the quick run always
+# starts from nothing). A longer reference resumes a shorter one (`relight reference --resume`
+# checks its seed and scene). Writes $OUT/accuracy.csv and $OUT/accuracy.md; fails (non-zero) on
+# a failed command, a metric that is not a number, two independent renders that agree exactly
+# (a pair that measures nothing: a black image gives that) or a relit frame further than relRMSE
+# 0.5 from its reference (a black frame is 1; measured: quick <= 0.12, full <= 0.03).
 set -euo pipefail
+trap 'rc=$?; [ $rc -eq 0 ] || echo "bench/accuracy.sh: FAILED (exit $rc)" >&2' EXIT
 cd "$(dirname "$0")/.."
 R=${RELIGHT:-build/src/app/relight}
 quick=0
@@ -28,15 +35,34 @@ mkdir -p "$OUT"
 # The quick run is a smoke test of the harness: it starts from nothing, so outputs left by an
 # older build (a reference without the headers --resume needs, a transfer of another format)
 # cannot fail it. Only the files it makes are removed.
-if [ $quick = 1 ]; then
+clean() {
   rm -f "$OUT"/*.exr "$OUT"/*.exr.log "$OUT"/*.xfer "$OUT"/*.xfer.seconds "$OUT"/*.log "$OUT"/*.seconds \
-    "$OUT"/accuracy.csv "$OUT"/accuracy.md
+    "$OUT"/accuracy.csv "$OUT"/accuracy.md "$OUT"/inputs.key
+}
+[ -x "$R" ] || { echo "bench/accuracy.sh: $R: not an executable (set RELIGHT)" >&2; exit 2; }
+# What every output here depends on (the reference sample counts aside: --resume adds to them).
+key=$( { sha256sum "$R" scenes/* bench/scenes/* | cut -d' ' -f1
+         echo "W=$W H=$H PRE=$PRE KS=$KS KMAX=$KMAX WALL=$WALL SPP_NOISE=$SPP_NOISE DEVICE=${DEVICE:-cpu}"; } |
+       sha256sum | cut -d' ' -f1)
+if [ $quick = 1 ]; then
+  clean
+elif [ "$(cat "$OUT/inputs.key" 2>/dev/null || true)" != "$key" ]; then
+  if ls "$OUT"/*.exr "$OUT"/*.xfer >/dev/null 2>&1; then
+    echo "note: $OUT holds outputs of another relight binary, other scenes or other settings: removed, remade"
+  fi
+  clean
 fi
+echo "$key" >"$OUT/inputs.key"
 size="--width $W --height $H"
 declare -A scene=([bundled]=scenes/cornell_box.json [moved]=bench/scenes/cornell_moved.json)
 
-metric() {  # metric TEST REF CHANNELS FIELD
-  "$R" compare "$1" "$2" --channels "$3" --json | sed -E "s/.*\"$4\": *([^,}]*).*/\1/"
+metric() {  # metric TEST REF CHANNELS FIELD: a finite number, or the run fails
+  # (measuring, not gating: --failrelative 1e300 passes any finite difference; a non-finite one fails)
+  local json v
+  json=$("$R" compare "$1" "$2" --channels "$3" --json --failrelative 1e300)
+  v=$(sed -nE "s/.*\"$4\": *([-+0-9.eE]+)[,}].*/\1/p" <<<"$json")
+  [[ $v =~ ^-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?$ ]] || { echo "bench/accuracy.sh: compare $1 $2: no $4 in: $json" >&2; return 1; }
+  echo "$v"
 }
 
 # References (and a low-spp one of the bundled setup to measure the reference's own noise).
@@ -134,21 +160,32 @@ for v in $variants "all_${WALL}px"; do
     out="$OUT/${setup}_${v}.exr"
     ref="$OUT/ref_${setup}${suffix}.exr"
     neg=$(sed -nE 's/.*clamped at ([0-9]+) pixels, ([0-9.e+-]+)%.*/\1,\2/p' "$OUT/${setup}_${v}.log")
-    mib=$(du -m "$OUT/$xfer.xfer" 2>/dev/null | cut -f1)
+    case $v in
+      *_gpu*) ;;  # (the GPU path's --stats has no clamp count)
+      *) [ -n "$neg" ] || { echo "bench/accuracy.sh: $OUT/${setup}_${v}.log: no clamped-pixels line from --stats" >&2; exit 1; } ;;
+    esac
+    mib=$(du -m "$OUT/$xfer.xfer" | cut -f1)
     printf '%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n' "$setup" "$v" \
       "$(metric "$out" "$ref" beauty relrmse)" "$(metric "$out" "$ref" direct relrmse)" \
       "$(metric "$out" "$ref" indirect relrmse)" "$(metric "$out" "$ref" indirect mean_ratio)" \
       "$(cat "$OUT/$xfer.xfer.seconds")" "$(cat "$OUT/${setup}_${v}.seconds")" "$mib" "$neg" >>"$csv"
   done
 done
+# The metrics measure something: each relit frame is near its reference but not equal to it.
+bad=$(awk -F, 'NR > 1 && !($3 > 0 && $3 < 0.5) { printf "%s %s: beauty relRMSE %s against the reference, not in (0, 0.5)\n", $1, $2, $3 }' "$csv")
+[ -z "$bad" ] || { echo "$bad" >&2; echo "bench/accuracy.sh: FAILED: relit frames that are not images of the scene (a black frame is relRMSE 1)" >&2; exit 1; }
 
 spp_of() {  # the sample count in a reference's header (what was rendered, whatever was asked)
-  oiiotool --info -v "$1" 2>/dev/null | sed -nE 's/.*relight:spp: "([0-9]+)".*/\1/p' | grep . || echo "$2"
+  # (the EXR header's string attribute relight:spp, read with the non-printing bytes blanked)
+  local n
+  n=$(LC_ALL=C tr -c '[:print:]' ' ' <"$1" | sed -nE 's/.*relight:spp +string +([0-9]+).*/\1/p' | head -1)
+  [ -n "$n" ] || { echo "bench/accuracy.sh: $1: no relight:spp in its header" >&2; return 1; }
+  echo "$n"
 }
-ref_spp[bundled]=$(spp_of "$OUT/ref_bundled.exr" ${ref_spp[bundled]})
-ref_spp[moved]=$(spp_of "$OUT/ref_moved.exr" ${ref_spp[moved]})
-SPP_SMALL=$(spp_of "$OUT/ref_bundled_small.exr" ${SPP_SMALL:-$SPP})
-SPP_NOISE=$(spp_of "$OUT/ref_bundled_noise.exr" $SPP_NOISE)
+ref_spp[bundled]=$(spp_of "$OUT/ref_bundled.exr")
+ref_spp[moved]=$(spp_of "$OUT/ref_moved.exr")
+SPP_SMALL=$(spp_of "$OUT/ref_bundled_small.exr")
+SPP_NOISE=$(spp_of "$OUT/ref_bundled_noise.exr")
 # Each reference's own noise, from an independent low-spp render: their difference has variance
 # sigma^2 (1/n_ref + 1/n_noise), so the reference's own relRMSE is diff / sqrt(n_ref / n_noise + 1).
 declare -A n_bty n_ind
@@ -156,6 +193,9 @@ for setup in bundled moved; do
   scale=$(echo "sqrt(${ref_spp[$setup]} / $SPP_NOISE + 1)" | bc -l)
   n_ind[$setup]=$(echo "$(metric "$OUT/ref_${setup}_noise.exr" "$OUT/ref_${setup}.exr" indirect relrmse) / $scale" | bc -l)
   n_bty[$setup]=$(echo "$(metric "$OUT/ref_${setup}_noise.exr" "$OUT/ref_${setup}.exr" beauty relrmse) / $scale" | bc -l)
+  # Two references of independent seeds never agree exactly: if they do, they measure nothing.
+  awk -v b="${n_bty[$setup]}" -v i="${n_ind[$setup]}" 'BEGIN { exit !(b > 0 && i > 0) }' ||
+    { echo "bench/accuracy.sh: FAILED: $setup: the reference and its independent noise render agree exactly (beauty ${n_bty[$setup]}, indirect ${n_ind[$setup]}): no measurement" >&2; exit 1; }
 done
 {
   echo "# Accuracy: relighting vs path-traced reference (CPU path; rows *_gpu*: the GPU path)"

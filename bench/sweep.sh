@@ -17,7 +17,16 @@
 # is measured in the same run (renders at increasing spp, independent seed), giving the time it
 # needs to reach each relit frame's error. Writes $OUT/points.csv, $OUT/pathtracer.csv, and
 # (bench/plot.py) $OUT/*.png and $OUT/summary.md.
+#
+# The reference and transfers in $OUT are reused only when $OUT/inputs.key says they were made by
+# this relight binary (its checksum), from these scenes and with these settings; otherwise they
+# are removed first (the quick run always starts from nothing). The run fails (non-zero) on a
+# failed command, on a metric or timing that is not a number, on a path-traced render equal to the
+# independent reference (a pair that measures nothing: black images give that) and on a relit
+# frame further than relRMSE 0.9 from the reference (a black frame is 1; measured in the quick run:
+# Cornell box <= 0.2, glossy spheres <= 0.59, whose near-mirror highlights 2 view samples miss).
 set -euo pipefail
+trap 'rc=$?; [ $rc -eq 0 ] || echo "bench/sweep.sh: FAILED (exit $rc)" >&2' EXIT
 cd "$(dirname "$0")/.."
 R=${RELIGHT:-build/src/app/relight}
 quick=0
@@ -35,12 +44,35 @@ else
   VSPP="1 2 4 8"; FRAMES=10; CPU_FRAMES=3
 fi
 mkdir -p "$OUT"
+[ -x "$R" ] || { echo "bench/sweep.sh: $R: not an executable (set RELIGHT)" >&2; exit 2; }
+clean() { rm -rf "$OUT"/cornell "$OUT"/spheres "$OUT"/points.csv "$OUT"/pathtracer.csv "$OUT"/inputs.key; }
+key=$( { sha256sum "$R" scenes/* | cut -d' ' -f1
+         echo "side=$side REF_SPP=$REF_SPP PT_SPP=$PT_SPP BASE=$BASE KM=$KM"; } | sha256sum | cut -d' ' -f1)
+if [ $quick = 1 ]; then
+  clean
+elif [ "$(cat "$OUT/inputs.key" 2>/dev/null || true)" != "$key" ]; then
+  [ ! -e "$OUT/cornell" ] && [ ! -e "$OUT/spheres" ] ||
+    echo "note: $OUT holds outputs of another relight binary, other scenes or other settings: removed, remade"
+  clean
+fi
+echo "$key" >"$OUT/inputs.key"
 # scene name, film, lights moving in the frame benchmark (the scene's enabled ones)
 SCENES="cornell:scenes/cornell_box.json:${side}x${side}:2 spheres:scenes/glossy_spheres.json:${side}x$((side * 5 / 8)):3"
 
-# value of a JSON key from a flat or nested one-line-per-key dump (first match)
+number() { [[ $1 =~ ^-?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$ ]]; }
+# value of a JSON key from a flat or nested one-line-per-key dump (first match); empty if absent
 jget() { sed -nE "s/.*\"$2\": *([-0-9.eE+]+).*/\1/p" "$1" | head -1; }
-rel() { "$R" compare "$1" "$2" --channels "$3" --json | sed -E 's/.*"relrmse": *([^,}]*).*/\1/'; }
+# relRMSE of TEST against REF: a finite number, or the run fails. Measuring, not gating:
+# --failrelative 1e300 passes any finite difference (a non-finite one fails).
+rel() {
+  local json v
+  json=$("$R" compare "$1" "$2" --channels "$3" --json --failrelative 1e300)
+  v=$(sed -nE 's/.*"relrmse": *([-+0-9.eE]+)[,}].*/\1/p' <<<"$json")
+  number "$v" || { echo "bench/sweep.sh: compare $1 $2: no relRMSE in: $json" >&2; return 1; }
+  echo "$v"
+}
+# fail MESSAGE: the run fails, saying why
+fail() { echo "bench/sweep.sh: FAILED: $*" >&2; exit 1; }
 
 points=$OUT/points.csv
 ptcsv=$OUT/pathtracer.csv
@@ -59,7 +91,13 @@ for entry in $SCENES; do
   for spp in $PT_SPP; do
     "$R" -q reference "$scene" -o "$d/pt_$spp.exr" --spp $spp --seed 7 $size --no-png 2>"$d/pt_$spp.log"
     secs=$(sed -nE 's/.*spp, ([0-9.]+) s,.*/\1/p' "$d/pt_$spp.log")
-    echo "$name,$spp,$secs,$(rel "$d/pt_$spp.exr" "$d/ref.exr" beauty),$(rel "$d/pt_$spp.exr" "$d/ref.exr" indirect)" >>"$ptcsv"
+    number "$secs" || fail "$d/pt_$spp.log: no render time in: $(cat "$d/pt_$spp.log")"
+    pb=$(rel "$d/pt_$spp.exr" "$d/ref.exr" beauty)
+    pi=$(rel "$d/pt_$spp.exr" "$d/ref.exr" indirect)
+    # (independent seeds: the two never agree exactly)
+    awk -v b="$pb" -v i="$pi" 'BEGIN { exit !(b > 0 && i > 0) }' ||
+      fail "$name: the $spp-spp render equals the reference (beauty $pb, indirect $pi): no measurement"
+    echo "$name,$spp,$secs,$pb,$pi" >>"$ptcsv"
   done
 
   # One point: sweep name, its value, precompute args (beyond BASE overrides), K.
@@ -76,8 +114,11 @@ for entry in $SCENES; do
       echo "$t1 - $t0" | bc >"$x.seconds"
     fi
     "$R" info "$x" --coeffs "$K" --coeffs-m $KM --json >"$d/info.json"
-    local mib
-    mib=$(echo "$(jget "$d/info.json" bytes) / 1048576" | bc -l)
+    local mib bytes
+    bytes=$(jget "$d/info.json" bytes)
+    number "$bytes" || fail "$d/info.json: no bytes"
+    number "$(cat "$x.seconds")" || fail "$x.seconds: not a time"
+    mib=$(echo "$bytes / 1048576" | bc -l)
     "$R" -q render "$scene" --transfer "$x" -o "$d/k.exr" --device cpu --coeffs "$K" --coeffs-m $KM $size --no-png 2>/dev/null
     "$R" -q render "$scene" --transfer "$x" -o "$d/all.exr" --device cpu $size --no-png 2>/dev/null
     "$R" -q bench "$scene" --transfer "$x" --coeffs "$K" --coeffs-m $KM --lights "$lights" --frames $FRAMES \
@@ -85,14 +126,28 @@ for entry in $SCENES; do
     local b=$d/bench.json gdev g k vals=""
     gdev=$(sed -nE 's/.*"gpu_device": "([^"(]*[^ (]).*/\1/p' "$b")
     g=""
+    local v
     for k in gpu_frame_ms gpu_direct_ms gpu_m_ms gpu_m_bound_ms gpu_f_ms gpu_f_bound_ms gpu_bandwidth_gbs \
              cpu_frame_ms cpu_direct_ms cpu_m_ms cpu_m_bound_ms cpu_f_ms cpu_f_bound_ms cpu_bandwidth_gbs; do
-      g="$g${g:+,}$(jget "$b" $k)"
+      v=$(jget "$b" $k)
+      # The CPU timings always; the GPU's where the bench found a device (then all of them).
+      case $k in gpu_*) [ -z "$gdev" ] && [ -z "$v" ] || number "$v" || fail "$b: $k: '$v' is not a number (GPU device '$gdev')" ;;
+                 *) number "$v" || fail "$b: $k: '$v' is not a number" ;; esac
+      g="$g${g:+,}$v"
     done
     for k in --gather --paths --bounces --view-spp; do
-      vals="$vals${vals:+,}$(echo " $args " | sed -E "s/.* $k ([0-9]+) .*/\1/")"
+      v=$(echo " $args " | sed -nE "s/.* $k ([0-9]+) .*/\1/p")
+      number "$v" || fail "point $sweep=$value: no $k in '$args'"
+      vals="$vals${vals:+,}$v"
     done
-    echo "$name,$sweep,$value,$K,$vals,$(cat "$x.seconds"),$(printf '%.3f' "$mib"),$gdev,$g,$(rel "$d/k.exr" "$d/ref.exr" beauty),$(rel "$d/k.exr" "$d/ref.exr" indirect),$(rel "$d/k.exr" "$d/all.exr" beauty),$(rel "$d/k.exr" "$d/all.exr" indirect)" >>"$points"
+    local kb ki ub ui
+    kb=$(rel "$d/k.exr" "$d/ref.exr" beauty)
+    ki=$(rel "$d/k.exr" "$d/ref.exr" indirect)
+    ub=$(rel "$d/k.exr" "$d/all.exr" beauty)
+    ui=$(rel "$d/k.exr" "$d/all.exr" indirect)
+    awk -v b="$kb" 'BEGIN { exit !(b > 0 && b < 0.9) }' ||
+      fail "$name $sweep=$value: the relit frame's beauty relRMSE $kb against the reference is not in (0, 0.9): not an image of the scene (a black frame is 1)"
+    echo "$name,$sweep,$value,$K,$vals,$(cat "$x.seconds"),$(printf '%.3f' "$mib"),$gdev,$g,$kb,$ki,$ub,$ui" >>"$points"
     echo "  $name $sweep=$value done" >&2
   }
   with() { echo " $BASE " | sed -E "s/ $1 [0-9]+ / $1 $2 /; s/^ //; s/ $//"; }  # BASE, one flag replaced
