@@ -78,3 +78,18 @@ set_tests_properties(accuracy_vs_reference PROPERTIES LABELS accuracy)
 add_test(NAME bench_sweep_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/sweep.sh --quick)
 set_tests_properties(bench_sweep_quick PROPERTIES LABELS bench
   ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;OUT=${CMAKE_BINARY_DIR}/bench-sweep-quick")
+
+# The frame engine (src/engine) and the GPU path's light cache (plain C++, no device needed).
+relight_test(engine_test ${PROJECT_SOURCE_DIR}/src/engine/frame_engine_test.cpp)
+target_link_libraries(engine_test PRIVATE relight_engine)
+# Every harness fails when relight fails: each run with a relight that exits 1 and with one that
+# writes black images (black_exr blackens an EXR in place, keeping its size, channels and header).
+add_executable(black_exr fake_relight/black_exr.cpp)
+target_link_libraries(black_exr PRIVATE PkgConfig::OIIO relight_warnings)
+add_test(NAME harness_fails_on_broken_relight COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/harness_fail_test.sh
+  $<TARGET_FILE:relight> $<TARGET_FILE:black_exr> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/harness-fail)
+set_tests_properties(harness_fails_on_broken_relight PROPERTIES LABELS harness ENVIRONMENT "${golden_env}")
+
+# The interactive session's model (src/ui: rig edits, undo, saving, replayed events).
+relight_test(session_test ${PROJECT_SOURCE_DIR}/src/ui/session_test.cpp)
+target_link_libraries(session_test PRIVATE relight_ui_model)
