@@ -42,6 +42,7 @@ add_subdirectory(src/gather)
 add_subdirectory(src/reference)
 add_subdirectory(src/transfer)
 add_subdirectory(src/gpu)
+add_subdirectory(src/engine)
 add_subdirectory(src/app)
 
 if(RELIGHT_BUILD_TESTS)

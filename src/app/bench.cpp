@@ -22,9 +22,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "engine/frame_engine.h"
 #include "gpu/relighter_gpu.h"
-#include "scene/raytracer.h"
-#include "transfer/relight_cpu.h"
 
 namespace relight {
 
@@ -194,8 +193,12 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   // CPU device.
   const double host_read = host_read_bandwidth(size_t(256) << 20, 9);
   // The CPU path: the reference for the GPU's last frame and the path `--device cpu` times.
-  RayTracer rt(scene);
-  CpuRelighter cpu(rt, t);
+  EngineOptions eo;
+  eo.technique = gpu::parse_shadow_technique(o.gpu_shadows);
+  eo.map_size = o.shadow_map_size;
+  eo.surface_lookups = o.map_lookups != "sample";
+  eo.rate = rate;
+  FrameEngine cpu(scene, t, /*use_gpu=*/false, eo);
   if (o.gpu) {
     gpu::ContextOptions co;
     co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage : o.gpu_loads == "texels" ? gpu::Loads::Texels : gpu::Loads::Auto;
@@ -204,23 +207,20 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     // Bandwidth first: on lavapipe, timestamps after raster work are not reliable.
     const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     const double read_bw = gpu::measure_shader_read_bandwidth(ctx, size_t(256) << 20, 5);
-    gpu::GpuRelighter relighter(ctx, scene, t, rate);
-    gpu::GpuFrameOptions go;
-    go.technique = gpu::parse_shadow_technique(o.gpu_shadows);
-    go.map_size = o.shadow_map_size;
-    go.surface_lookups = o.map_lookups != "sample";
+    // The frames as a shot's frame loop makes them: one engine on this context, its frame reused.
+    FrameEngine engine(scene, t, /*use_gpu=*/true, eo, &ctx);
+    const gpu::GpuRelighter& relighter = *engine.gpu_relighter();
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
-    Image frame;  // reused, as in a frame loop
     std::vector<Light> lights = moving_lights(scene, o.lights, moving, -1);
-    relighter.render_into(frame, lights, go);  // warm-up
+    const Image* frame = &engine.render(lights, {});  // warm-up (and the static AOVs, written once)
     for (int f = 0; f < o.frames; ++f) {
-      std::vector<std::pair<std::string, double>> timings;
+      FrameTimings timings;
       lights = moving_lights(scene, o.lights, moving, f);
       auto t0 = std::chrono::steady_clock::now();
-      relighter.render_into(frame, lights, go, &timings, /*static_aovs=*/false);  // as a shot's frame loop
+      frame = &engine.render(lights, {}, nullptr, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      for (const auto& [name, ms] : timings) stages[name].push_back(ms);
+      for (const auto& [name, ms] : timings.gpu) stages[name].push_back(ms);
     }
     const double frame_ms = median(frames);
     const bool mapped = relighter.lights_mapped() > 0;
@@ -264,13 +264,11 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                   "   the end-to-end frame time is measured on the host)\n");
     {
       // Run time against error: the last frame against the CPU path's (Embree's shadow rays).
-      RelightOptions ro;
-      ro.shading_rate = rate;
-      const Image ref = cpu.render(lights, ro);
+      const Image& ref = cpu.render(lights, {});
       const std::vector<std::string> direct = {"direct.R", "direct.G", "direct.B"};
-      const double over = luminance_over_fraction(frame, ref, direct, 0.05);
-      const double direct_rel = compare_images(frame, ref, direct).rel_rmse;
-      const double beauty_rel = compare_images(frame, ref, {"R", "G", "B"}).rel_rmse;
+      const double over = luminance_over_fraction(*frame, ref, direct, 0.05);
+      const double direct_rel = compare_images(*frame, ref, direct).rel_rmse;
+      const double beauty_rel = compare_images(*frame, ref, {"R", "G", "B"}).rel_rmse;
       std::printf("  against the CPU path (Embree's shadow rays), the last frame: direct light differs by > 5%% on "
                   "%.3f%% of pixels\n    (1%% allowed), direct relRMSE %.4f, beauty relRMSE %.4f\n",
                   100 * over, direct_rel, beauty_rel);
@@ -317,14 +315,14 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     for (const auto& [name, v] : stages) out["gpu_stages"][name] = median(v);
   }
   if (o.cpu) {
-    RelightOptions ro;
-    ro.shading_rate = rate;
-    out["view_points"] = cpu.view_points(rate);
+    out["view_points"] = cpu.view_points();
     std::vector<double> frames, dv, dg, m, fm;
     for (int f = 0; f < o.cpu_frames; ++f) {
-      RelightStats st;
+      FrameTimings timings;
+      const RelightStats& st = timings.cpu;
+      const std::vector<Light> lights = moving_lights(scene, o.lights, moving, f);
       auto t0 = std::chrono::steady_clock::now();
-      cpu.render(moving_lights(scene, o.lights, moving, f), ro, &st);
+      cpu.render(lights, {}, nullptr, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       dv.push_back(st.seconds_direct_view * 1e3), dg.push_back(st.seconds_direct_gather * 1e3);
       m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3);

@@ -1,6 +1,5 @@
-// Single frames and shot sequences. One process loads the transfer once, builds one relighter
-// (GPU, or CPU where no Vulkan device exists) and reuses it for every frame; the GPU relighter
-// keeps unchanged lights' shadowed contributions between frames.
+// Single frames and shot sequences. One process loads the transfer once and drives one frame
+// engine (src/engine/frame_engine.h: GPU, or CPU where no Vulkan device exists) for every frame.
 #include "app/render_cmd.h"
 
 #include <nlohmann/json.hpp>
@@ -13,8 +12,8 @@
 #include "core/error.h"
 #include "core/fileio.h"
 #include "core/progress.h"
+#include "engine/frame_engine.h"
 #include "gpu/relighter_gpu.h"
-#include "scene/raytracer.h"
 #include "scene/shot.h"
 #include "transfer/transfer.h"
 
@@ -24,134 +23,16 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// `lights`: the most lit lights of any frame to render (GpuRelighter::lit_lights), `source` the
-// file they come from: past the GPU path's limit, auto takes the CPU path and gpu is refused.
-bool choose_gpu(const std::string& device, uint32_t lights, const std::string& source) {
-  if (device != "auto" && device != "gpu" && device != "cpu")
-    fail("", "--device", "'" + device + "' is not one of auto, gpu, cpu");
-  if (device == "cpu") return false;
-  const uint32_t most = gpu::GpuRelighter::kMaxLights;
-  if (lights > most) {
-    const std::string why = std::to_string(lights) + " enabled lights in a frame, over the GPU path's " + std::to_string(most);
-    if (device == "gpu") fail(source, "lights", why + " (--device cpu renders any number)");
-    std::fprintf(stderr, "note: %s: %s; using the cpu path\n", source.c_str(), why.c_str());
-    return false;
-  }
-  if (device == "gpu") return true;
-  std::string why;
-  if (gpu::Context::available(&why)) return true;
-  std::fprintf(stderr, "note: no usable Vulkan device (%s); using the cpu path\n", why.c_str());
-  return false;
+// The engine a render builds: its shadow options and shading rate (a shot's own, where given,
+// are in `a` by then).
+EngineOptions engine_options(const RenderArgs& a) {
+  EngineOptions eo;
+  eo.technique = gpu::parse_shadow_technique(a.gpu_shadows);
+  eo.map_size = a.shadow_map_size;
+  eo.surface_lookups = a.surface_lookups;
+  eo.rate = a.relight.shading_rate;
+  return eo;
 }
-
-// The relighter for a run, built once.
-class FrameRenderer {
- public:
-  FrameRenderer(const Scene& scene, const Transfer& t, bool use_gpu, gpu::ShadowTechnique technique,
-                uint32_t map_size, bool surface_lookups, ShadingRate rate)
-      : technique_(technique), map_size_(map_size), surface_lookups_(surface_lookups) {
-    auto t0 = std::chrono::steady_clock::now();
-    if (use_gpu) {
-      ctx_ = std::make_unique<gpu::Context>();
-      gpu_ = std::make_unique<gpu::GpuRelighter>(*ctx_, scene, t, rate);
-      where_ = "gpu: " + ctx_->name();
-    } else {
-      rt_ = std::make_unique<RayTracer>(scene);
-      cpu_ = std::make_unique<CpuRelighter>(*rt_, t);
-      where_ = "cpu";
-    }
-    setup_seconds_ = seconds_since(t0);
-  }
-  const gpu::Context* context() const { return ctx_.get(); }
-  bool on_gpu() const { return gpu_ != nullptr; }
-  const std::string& where() const { return where_; }
-
-  // One frame (valid until the next; the GPU path reuses its storage); `stats`: per-stage times
-  // appended as text lines.
-  const Image& render(const std::vector<Light>& lights, const RelightOptions& ro, bool shadows,
-                      std::string* stats) {
-    Image& img = frame_;
-    if (gpu_) {
-      gpu::GpuFrameOptions go;
-      go.rect_samples = ro.rect_samples;
-      go.multibounce = ro.multibounce;
-      go.exposure = ro.exposure;
-      go.shadows = shadows;
-      go.technique = technique_;
-      go.map_size = map_size_;
-      go.surface_lookups = surface_lookups_;
-      std::vector<std::pair<std::string, double>> timings;
-      // frame_ is ours (callers see it const): its static AOVs, written by the first frame, stay.
-      gpu_->render_into(img, lights, go, stats ? &timings : nullptr, /*static_aovs=*/first_);
-      if (stats) {
-        char line[160];
-        if (first_) {
-          std::snprintf(line, sizeof line, "  upload once: %.1f MiB in %.3f s\n",
-                        gpu_->uploaded_bytes() / 1048576.0, setup_seconds_);
-          *stats += line;
-        }
-        for (const auto& [stage, ms] : timings) {
-          std::snprintf(line, sizeof line, "  %-30s %8.3f ms\n", stage.c_str(), ms);
-          *stats += line;
-        }
-        std::snprintf(line, sizeof line,
-                      "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces, %zu triangles drawn, "
-                      "%.1f%% of their texels rendered)\n",
-                      gpu_->lights_recomputed(), gpu_->lights_mapped(), map_size_, gpu_->shadow_triangles(),
-                      100 * gpu_->shadow_texels_rendered());
-        *stats += line;
-        if (gpu_->lookup_surfaces() > 0) {
-          std::snprintf(line, sizeof line, "  shadow maps looked up once per surface: %zu surfaces for %zu view points\n",
-                        gpu_->lookup_surfaces(), gpu_->view_points());
-          *stats += line;
-        }
-        if (gpu_->composited_only())
-          *stats += "  lights and settings as in the last frame: only the composite ran\n";
-        if (gpu_->lights_mapped() && ctx_->cpu_device())
-          *stats += "  (on this CPU device, timestamps after shadow-map rendering are not reliable)\n";
-      }
-    } else {
-      std::vector<Light> l = lights;
-      if (!shadows)
-        for (Light& x : l) x.shadows = false;
-      RelightStats st;
-      img = cpu_->render(l, ro, &st);
-      if (stats) {
-        char line[400];
-        std::snprintf(line, sizeof line,
-                      "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
-                      "F multiply + composite %.3f s, %.3g shadow rays\n"
-                      "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
-                      st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
-                      double(st.shadow_rays), st.negative_pixels,
-                      100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
-        *stats += line;
-      }
-    }
-    // Never a NaN image: the relighters do not produce them; if one ever did, the frame fails.
-    // (The static AOVs are checked once, with the first frame that holds them.)
-    const size_t nc = img.channels.size();
-    const bool all = first_ || !gpu_;
-    for (size_t p = 0; p < img.data.size(); p += nc)
-      for (size_t c = 0; c < (all ? nc : kLitChannels); ++c)
-        if (!std::isfinite(img.data[p + c])) throw Error("relit frame has non-finite values (a bug: please report)");
-    first_ = false;
-    return img;
-  }
-
- private:
-  std::unique_ptr<gpu::Context> ctx_;
-  std::unique_ptr<gpu::GpuRelighter> gpu_;
-  std::unique_ptr<RayTracer> rt_;
-  std::unique_ptr<CpuRelighter> cpu_;
-  std::string where_;
-  Image frame_;
-  double setup_seconds_ = 0;
-  bool first_ = true;
-  gpu::ShadowTechnique technique_;
-  uint32_t map_size_;
-  bool surface_lookups_;
-};
 
 void make_parent(const std::string& path) {
   fs::path dir = fs::path(path).parent_path();
@@ -177,12 +58,11 @@ int render_scene(const RenderArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
   double load = seconds_since(t0);
-  FrameRenderer fr(scene, t, choose_gpu(a.device, gpu::GpuRelighter::lit_lights(scene.lights), scene.source),
-                   gpu::parse_shadow_technique(a.gpu_shadows), a.shadow_map_size, a.surface_lookups,
-                   a.relight.shading_rate);
+  FrameEngine fr(scene, t, choose_device(a.device, gpu::GpuRelighter::lit_lights(scene.lights), scene.source),
+                 engine_options(a));
   std::string stats;
   t0 = std::chrono::steady_clock::now();
-  const Image& img = fr.render(scene.lights, a.relight, a.shadows, a.stats ? &stats : nullptr);
+  const Image& img = fr.render(scene.lights, {a.relight, a.shadows}, a.stats ? &stats : nullptr);
   double frame = seconds_since(t0);
   std::fputs(stats.c_str(), stderr);
   make_parent(a.output);
@@ -325,8 +205,7 @@ int render_shot(const RenderArgs& args) {
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
     uint32_t lights = 0;
     for (const Job* j : todo) lights = std::max(lights, gpu::GpuRelighter::lit_lights(j->lights));
-    FrameRenderer fr(scene, t, choose_gpu(a.device, lights, shot.source), gpu::parse_shadow_technique(a.gpu_shadows),
-                     a.shadow_map_size, a.surface_lookups, a.relight.shading_rate);
+    FrameEngine fr(scene, t, choose_device(a.device, lights, shot.source), engine_options(a));
     where = fr.where();
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",
@@ -345,7 +224,7 @@ int render_shot(const RenderArgs& args) {
         RelightOptions ro = a.relight;
         ro.exposure = j.exposure;
         std::string stats;
-        const Image& img = fr.render(j.lights, ro, a.shadows, a.stats ? &stats : nullptr);
+        const Image& img = fr.render(j.lights, {ro, a.shadows}, a.stats ? &stats : nullptr);
         if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
                       {"relight:shot", shot.source}, {"relight:transfer", transfer},

@@ -23,8 +23,8 @@ namespace relight {
 
 class RayTracer;
 
+// What the relighter is built with (the device: choose_device, then FrameEngine's `use_gpu`).
 struct EngineOptions {
-  std::string device = "auto";  // auto, gpu, cpu (choose_device)
   gpu::ShadowTechnique technique = gpu::ShadowTechnique::Auto;  // GPU path
   uint32_t map_size = kDefaultShadowMapSize;                     // GPU shadow maps
   bool surface_lookups = true;                                   // GpuFrameOptions::surface_lookups
@@ -37,6 +37,12 @@ struct FrameSettings {
   bool shadows = true;     // false: no light casts shadows
 };
 
+// A frame's per-stage times as numbers (for benchmarks; `stats` gives them as text).
+struct FrameTimings {
+  std::vector<std::pair<std::string, double>> gpu;  // GPU path: (stage, ms) from GPU timestamps
+  RelightStats cpu;                                  // CPU path: its stages (seconds) and counts
+};
+
 // `device`: auto, gpu or cpu (else an Error naming --device); `lights`: the most lit lights of
 // any frame to render (GpuRelighter::lit_lights), `source` the file they come from. Past the
 // GPU path's light limit auto takes the CPU path (with a note on stderr) and gpu is refused;
@@ -47,7 +53,7 @@ class FrameEngine {
  public:
   // Builds the relighter once. `use_gpu` (choose_device's answer): on `shared` when given (a
   // context the caller owns, e.g. the window's, which must outlive the engine), else on a
-  // context of its own.
+  // context of its own. (`shared` is not used on the CPU path.)
   FrameEngine(const Scene& scene, const Transfer& transfer, bool use_gpu, const EngineOptions& options,
               gpu::Context* shared = nullptr);
   ~FrameEngine();
@@ -58,10 +64,18 @@ class FrameEngine {
   bool on_gpu() const;
   const std::string& where() const;  // "gpu: <device name>" or "cpu"
   double setup_seconds() const;      // building the relighter (uploads included)
+  const EngineOptions& options() const;
+  // The view points whose direct light a frame shades (at the engine's shading rate).
+  size_t view_points() const;
+  // The GPU relighter (null on the CPU path), for what a benchmark reports of the last frame
+  // (lights re-shadowed, shadow-map triangles and texels, the transfer's layout).
+  const gpu::GpuRelighter* gpu_relighter() const;
 
   // One frame (valid until the next render; the GPU path reuses its storage). Throws Error if
-  // the frame holds a non-finite value. `stats`: per-stage times appended as text lines.
-  const Image& render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats = nullptr);
+  // the frame holds a non-finite value. `stats`: per-stage times appended as text lines;
+  // `timings`: the same as numbers.
+  const Image& render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats = nullptr,
+                      FrameTimings* timings = nullptr);
 
  private:
   struct Impl;

@@ -1,0 +1,180 @@
+// The frame engine: one relighter for a run, built once (GPU, or CPU where no Vulkan device
+// exists) and reused for every frame; the GPU relighter keeps unchanged lights' shadowed
+// contributions between frames.
+#include "engine/frame_engine.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.h"
+#include "scene/raytracer.h"
+
+namespace relight {
+
+bool choose_device(const std::string& device, uint32_t lights, const std::string& source) {
+  if (device != "auto" && device != "gpu" && device != "cpu")
+    fail("", "--device", "'" + device + "' is not one of auto, gpu, cpu");
+  if (device == "cpu") return false;
+  const uint32_t most = gpu::GpuRelighter::kMaxLights;
+  if (lights > most) {
+    const std::string why = std::to_string(lights) + " enabled lights in a frame, over the GPU path's " + std::to_string(most);
+    if (device == "gpu") fail(source, "lights", why + " (--device cpu renders any number)");
+    std::fprintf(stderr, "note: %s: %s; using the cpu path\n", source.c_str(), why.c_str());
+    return false;
+  }
+  if (device == "gpu") return true;
+  std::string why;
+  if (gpu::Context::available(&why)) return true;
+  std::fprintf(stderr, "note: no usable Vulkan device (%s); using the cpu path\n", why.c_str());
+  return false;
+}
+
+struct FrameEngine::Impl {
+  EngineOptions options;
+  std::unique_ptr<gpu::Context> own_ctx;
+  gpu::Context* ctx = nullptr;  // own_ctx, or the caller's; null on the CPU path
+  std::unique_ptr<gpu::GpuRelighter> gpu;
+  std::unique_ptr<RayTracer> rt;
+  std::unique_ptr<CpuRelighter> cpu;
+  std::string where;
+  Image frame;
+  double setup_seconds = 0;
+  bool first = true;
+
+  void render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings);
+  void render_cpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings);
+  // Whether every value of the frame is finite (the static AOVs, the same every frame on the GPU
+  // path, checked once, with the first frame that holds them).
+  bool finite() const;
+};
+
+FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, const EngineOptions& options,
+                         gpu::Context* shared)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.options = options;
+  auto t0 = std::chrono::steady_clock::now();
+  if (use_gpu) {
+    if (!shared) m.own_ctx = std::make_unique<gpu::Context>();
+    m.ctx = shared ? shared : m.own_ctx.get();
+    m.gpu = std::make_unique<gpu::GpuRelighter>(*m.ctx, scene, t, options.rate);
+    m.where = "gpu: " + m.ctx->name();
+  } else {
+    m.rt = std::make_unique<RayTracer>(scene);
+    m.cpu = std::make_unique<CpuRelighter>(*m.rt, t);
+    m.where = "cpu";
+  }
+  m.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+FrameEngine::~FrameEngine() = default;
+
+const gpu::Context* FrameEngine::context() const { return impl_->ctx; }
+bool FrameEngine::on_gpu() const { return impl_->gpu != nullptr; }
+const std::string& FrameEngine::where() const { return impl_->where; }
+double FrameEngine::setup_seconds() const { return impl_->setup_seconds; }
+const EngineOptions& FrameEngine::options() const { return impl_->options; }
+size_t FrameEngine::view_points() const {
+  return impl_->gpu ? impl_->gpu->view_points() : impl_->cpu->view_points(impl_->options.rate);
+}
+const gpu::GpuRelighter* FrameEngine::gpu_relighter() const { return impl_->gpu.get(); }
+
+const Image& FrameEngine::render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats,
+                                 FrameTimings* timings) {
+  Impl& m = *impl_;
+  if (m.gpu)
+    m.render_gpu(lights, settings, stats, timings);
+  else
+    m.render_cpu(lights, settings, stats, timings);
+  // Never a NaN image: the relighters do not produce them; if one ever did, the frame fails.
+  if (!m.finite()) throw Error("relit frame has non-finite values (a bug: please report)");
+  m.first = false;
+  return m.frame;
+}
+
+void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,
+                                   FrameTimings* timings) {
+  gpu::GpuFrameOptions go;
+  go.rect_samples = s.relight.rect_samples;
+  go.multibounce = s.relight.multibounce;
+  go.exposure = s.relight.exposure;
+  go.shadows = s.shadows;
+  go.technique = options.technique;
+  go.map_size = options.map_size;
+  go.surface_lookups = options.surface_lookups;
+  std::vector<std::pair<std::string, double>> stages;
+  // frame is ours (callers see it const): its static AOVs, written by the first frame, stay.
+  gpu->render_into(frame, lights, go, stats || timings ? &stages : nullptr, /*static_aovs=*/first);
+  if (stats) {
+    char line[160];
+    if (first) {
+      std::snprintf(line, sizeof line, "  upload once: %.1f MiB in %.3f s\n", gpu->uploaded_bytes() / 1048576.0,
+                    setup_seconds);
+      *stats += line;
+    }
+    for (const auto& [stage, ms] : stages) {
+      std::snprintf(line, sizeof line, "  %-30s %8.3f ms\n", stage.c_str(), ms);
+      *stats += line;
+    }
+    std::snprintf(line, sizeof line,
+                  "  lights re-shadowed this frame: %u (%u through shadow maps, %u^2 faces, %zu triangles drawn, "
+                  "%.1f%% of their texels rendered)\n",
+                  gpu->lights_recomputed(), gpu->lights_mapped(), options.map_size, gpu->shadow_triangles(),
+                  100 * gpu->shadow_texels_rendered());
+    *stats += line;
+    if (gpu->lookup_surfaces() > 0) {
+      std::snprintf(line, sizeof line, "  shadow maps looked up once per surface: %zu surfaces for %zu view points\n",
+                    gpu->lookup_surfaces(), gpu->view_points());
+      *stats += line;
+    }
+    if (gpu->composited_only()) *stats += "  lights and settings as in the last frame: only the composite ran\n";
+    if (gpu->lights_mapped() && ctx->cpu_device())
+      *stats += "  (on this CPU device, timestamps after shadow-map rendering are not reliable)\n";
+  }
+  if (timings) timings->gpu = std::move(stages);
+}
+
+void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,
+                                   FrameTimings* timings) {
+  std::vector<Light> l = lights;
+  if (!s.shadows)
+    for (Light& x : l) x.shadows = false;
+  RelightOptions ro = s.relight;
+  ro.shading_rate = options.rate;
+  RelightStats st;
+  frame = cpu->render(l, ro, &st);
+  if (stats) {
+    char line[400];
+    std::snprintf(line, sizeof line,
+                  "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
+                  "F multiply + composite %.3f s, %.3g shadow rays\n"
+                  "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
+                  st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
+                  double(st.shadow_rays), st.negative_pixels,
+                  100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
+    *stats += line;
+  }
+  if (timings) timings->cpu = st;
+}
+
+bool FrameEngine::Impl::finite() const {
+  const size_t nc = frame.channels.size();
+  if (nc == 0) return true;
+  const size_t checked = first || !gpu ? nc : std::min(nc, kLitChannels);
+  const size_t pixels = frame.data.size() / nc;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, pixels, 4096), true,
+      [&](const tbb::blocked_range<size_t>& r, bool ok) {
+        for (size_t p = r.begin(); ok && p < r.end(); ++p)
+          for (size_t c = 0; c < checked; ++c) ok = ok && std::isfinite(frame.data[p * nc + c]);
+        return ok;
+      },
+      [](bool a, bool b) { return a && b; });
+}
+
+}  // namespace relight

@@ -1,0 +1,144 @@
+// The frame engine: the device choice, and frames equal to the relighter's own, to the bit, on
+// both paths (the GPU tests skip where there is no Vulkan device).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "core/error.h"
+#include "engine/frame_engine.h"
+#include "scene/raytracer.h"
+#include "test_util.h"
+#include "transfer/precompute.h"
+
+namespace relight {
+namespace {
+
+// The Cornell box at a small film with its transfer (built in place: the ray tracer refers to
+// the scene).
+struct Box {
+  Box() : scene(load_scene(test::source_dir() + "/scenes/cornell_box.json", {20, 16, 0})), rt(scene) {
+    PrecomputeSettings ps;
+    ps.gather_count = 300;
+    ps.paths = 16;
+    ps.gather_paths = 8;
+    ps.coeffs = 64;
+    t = precompute(rt, ps, 0, UINT32_MAX, false);
+  }
+  Scene scene;
+  RayTracer rt;
+  Transfer t;
+};
+
+std::unique_ptr<gpu::Context> make_context() {
+  std::string why;
+  if (!gpu::Context::available(&why)) return nullptr;
+  gpu::ContextOptions o;
+  o.validation = true;
+  return std::make_unique<gpu::Context>(o);
+}
+
+TEST(ChooseDevice, NamesTheOptionAndTheFile) {
+  try {
+    choose_device("tpu", 1, "shot.json");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--device"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'tpu'"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(choose_device("cpu", 1, "shot.json"));
+  EXPECT_FALSE(choose_device("cpu", 100000, "shot.json"));
+  const uint32_t over = gpu::GpuRelighter::kMaxLights + 1;
+  EXPECT_FALSE(choose_device("auto", over, "shot.json"));  // (with a note)
+  try {
+    choose_device("gpu", over, "shot.json");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shot.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--device cpu"), std::string::npos) << e.what();
+  }
+  std::string why;
+  EXPECT_EQ(choose_device("auto", 1, "shot.json"), gpu::Context::available(&why));
+}
+
+TEST(FrameEngine, CpuFramesAreTheCpuRelightersOwn) {
+  Box box;
+  EngineOptions eo;
+  eo.rate = ShadingRate::Pixel;
+  FrameEngine engine(box.scene, box.t, false, eo);
+  EXPECT_FALSE(engine.on_gpu());
+  EXPECT_EQ(engine.context(), nullptr);
+  EXPECT_EQ(engine.gpu_relighter(), nullptr);
+  EXPECT_EQ(engine.where(), "cpu");
+  CpuRelighter cpu(box.rt, box.t);
+  EXPECT_EQ(engine.view_points(), cpu.view_points(ShadingRate::Pixel));
+
+  FrameSettings s;
+  s.relight.exposure = 1.5f;
+  s.relight.shading_rate = ShadingRate::Sample;  // (the engine's rate wins)
+  RelightOptions ro = s.relight;
+  ro.shading_rate = ShadingRate::Pixel;
+  std::string stats;
+  FrameTimings timings;
+  EXPECT_EQ(engine.render(box.scene.lights, s, &stats, &timings).data, cpu.render(box.scene.lights, ro).data);
+  EXPECT_NE(stats.find("direct at view samples"), std::string::npos) << stats;
+  EXPECT_GT(timings.cpu.shadow_rays, 0u);
+
+  // No shadows: every light's shadows off.
+  s.shadows = false;
+  std::vector<Light> unshadowed = box.scene.lights;
+  for (Light& l : unshadowed) l.shadows = false;
+  EXPECT_EQ(engine.render(box.scene.lights, s).data, cpu.render(unshadowed, ro).data);
+}
+
+TEST(FrameEngine, GpuFramesAreTheGpuRelightersOwnOnASharedContext) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  Box box;
+  EngineOptions eo;
+  eo.technique = gpu::ShadowTechnique::Rays;
+  FrameEngine engine(box.scene, box.t, true, eo, ctx.get());
+  EXPECT_TRUE(engine.on_gpu());
+  EXPECT_EQ(engine.context(), ctx.get());
+  ASSERT_NE(engine.gpu_relighter(), nullptr);
+  EXPECT_EQ(engine.where(), "gpu: " + ctx->name());
+
+  gpu::GpuFrameOptions go;
+  go.technique = gpu::ShadowTechnique::Rays;
+  std::vector<Light> lights = box.scene.lights;
+  std::string stats;
+  EXPECT_EQ(engine.render(lights, {}, &stats).data, gpu::GpuRelighter(*ctx, box.scene, box.t).render(lights, go).data);
+  EXPECT_NE(stats.find("upload once"), std::string::npos) << stats;
+  EXPECT_EQ(engine.gpu_relighter()->lights_recomputed(), 2u);
+  // A moved light: re-shadowed alone, and the frame (its static AOVs kept from the first) equals
+  // a fresh relighter's whole frame.
+  lights[1].position.x += 0.05f;
+  FrameTimings timings;
+  const Image& moved = engine.render(lights, {}, nullptr, &timings);
+  EXPECT_EQ(engine.gpu_relighter()->lights_recomputed(), 1u);
+  EXPECT_FALSE(timings.gpu.empty());
+  EXPECT_EQ(moved.data, gpu::GpuRelighter(*ctx, box.scene, box.t).render(lights, go).data);
+  // An exposure edit: only the composite.
+  FrameSettings brighter;
+  brighter.relight.exposure = 1;
+  stats.clear();
+  engine.render(lights, brighter, &stats);
+  EXPECT_TRUE(engine.gpu_relighter()->composited_only());
+  EXPECT_NE(stats.find("only the composite ran"), std::string::npos) << stats;
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+TEST(FrameEngine, GpuFramesOnItsOwnContext) {
+  std::string why;
+  if (!gpu::Context::available(&why)) GTEST_SKIP() << "no Vulkan device";
+  Box box;
+  FrameEngine engine(box.scene, box.t, true, {});
+  ASSERT_NE(engine.context(), nullptr);
+  const Image& img = engine.render(box.scene.lights, {});
+  EXPECT_EQ(img.width, 20);
+  EXPECT_EQ(img.height, 16);
+  for (float v : img.data) ASSERT_TRUE(std::isfinite(v));
+}
+
+}  // namespace
+}  // namespace relight
