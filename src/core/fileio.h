@@ -63,7 +63,9 @@ class ByteReader {
     uint64_t n = get<uint64_t>();
     if (n > (size_ - pos_) / sizeof(T)) need(SIZE_MAX);
     std::vector<T> v(n);
-    std::memcpy(v.data(), data_ + pos_, n * sizeof(T));
+    // (an empty vector's data() may be null, and memcpy from or to null is undefined even for
+    // no bytes: UBSan stops there)
+    if (n) std::memcpy(v.data(), data_ + pos_, n * sizeof(T));
     pos_ += n * sizeof(T);
     return v;
   }
