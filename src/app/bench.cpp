@@ -13,6 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "app/common.h"
+#include "core/error.h"
 #include "core/fileio.h"
 #include "core/metrics.h"
 
@@ -352,6 +354,70 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   if (!o.json.empty())
     atomic_write(o.json, [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << out.dump(2) << "\n"; });
   return 0;
+}
+
+namespace {
+// The bench's command line: what BenchOptions holds, and what it is run on.
+struct BenchCommandArgs {
+  BenchOptions options;
+  std::string scene, transfer, device = "both";
+  int coeffs = 0, coeffs_m = 0, width = 0, height = 0;
+};
+}  // namespace
+
+Command add_bench_command(CLI::App& app, const GlobalOptions&) {
+  auto* bch = app.add_subcommand("bench", "Frame timings with moving lights, per stage, GPU and CPU, vs the bandwidth bound");
+  auto a = std::make_shared<BenchCommandArgs>();
+  BenchOptions& bo = a->options;
+  bch->add_option("scene", a->scene, "Scene file")->required();
+  bch->add_option("--transfer", a->transfer, "Transfer file")->required();
+  bch->add_option("--frames", bo.frames, "GPU frames to time")->check(CLI::Range(1, 100000))->capture_default_str();
+  bch->add_option("--cpu-frames", bo.cpu_frames, "CPU frames to time")->check(CLI::Range(1, 100000))->capture_default_str();
+  bch->add_option("--lights", bo.lights, "Lights (the scene's, then added point lights)")->check(CLI::Range(1, 64))->capture_default_str();
+  bch->add_option("--moving", bo.moving, "Of the lights, how many move every frame (default: all); the others stay put, "
+                  "so the GPU path keeps their shadows and direct light cached (an artist dragging one light)")
+      ->check(CLI::Range(1, 64));
+  bch->add_option("--device", a->device, "gpu, cpu or both")->capture_default_str();
+  bch->add_option("--coeffs", a->coeffs, "Use at most K coefficients per F row")->check(CLI::Range(1, 1 << 24));
+  bch->add_option("--coeffs-m", a->coeffs_m, "Use at most K coefficients per M row")->check(CLI::Range(1, 1 << 24));
+  bch->add_option("--json", bo.json, "Also write every figure to this JSON file");
+  bch->add_option("--gpu-shadows", bo.gpu_shadows, "GPU shadows: maps, rays or auto (as for render)")
+      ->check(CLI::IsMember({"auto", "maps", "rays"}))
+      ->capture_default_str();
+  bch->add_option("--gpu-loads", bo.gpu_loads,
+                  "How GPU shaders read their arrays: storage (storage buffers), texels (texel buffers) or auto "
+                  "(texels on CPU devices)")
+      ->check(CLI::IsMember({"auto", "storage", "texels"}))
+      ->capture_default_str();
+  bch->add_option("--shading-rate", bo.shading_rate, "Where direct light is shaded: sample or pixel (as for render)")
+      ->check(CLI::IsMember({"sample", "pixel"}))
+      ->capture_default_str();
+  bch->add_option("--shadow-map-size", bo.shadow_map_size, "GPU shadow maps: texels per side (as for render)")
+      ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+      ->capture_default_str();
+  bch->add_option("--map-lookups", bo.map_lookups,
+                  "GPU shadow maps at the sample rate: surface or sample (as for render)")
+      ->check(CLI::IsMember({"surface", "sample"}))
+      ->capture_default_str();
+  add_film_size(bch, a->width, a->height, "the transfer's film");
+  return {bch, [a, bch] {
+    BenchOptions& o = a->options;
+    if (a->device != "gpu" && a->device != "cpu" && a->device != "both")
+      fail("", "--device", "'" + a->device + "' is not one of gpu, cpu, both");
+    o.gpu = a->device != "cpu";
+    o.cpu = a->device != "gpu";
+    if (!o.gpu)
+      refuse_given(bch, {"--gpu-shadows", "--gpu-loads", "--shadow-map-size", "--map-lookups", "--frames"},
+                   "is for the GPU path; --device cpu times the CPU path alone");
+    if (!o.cpu) refuse_given(bch, {"--cpu-frames"}, "is for the CPU path; --device gpu times the GPU path alone");
+    for (const std::string* input : {&a->scene, &a->transfer})
+      if (!o.json.empty() && same_file(o.json, *input))
+        fail(o.json, "--json", "is an input of the bench: the figures would replace it");
+    Scene scene = load_scene(a->scene, relight_film(a->transfer, a->width, a->height));
+    warn_if_environment(scene);
+    Transfer t = load_checked_transfer(a->transfer, scene, a->coeffs, a->coeffs_m);
+    return run_bench(scene, t, o);
+  }};
 }
 
 }  // namespace relight

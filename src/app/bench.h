@@ -1,5 +1,9 @@
 #pragma once
+// `relight bench`: frame timings with moving lights, per stage, GPU and CPU, against the
+// bandwidth bound.
 #include <string>
+
+#include "app/common.h"
 
 #include "scene/scene.h"
 #include "scene/shading.h"
@@ -23,5 +27,7 @@ struct BenchOptions {
 
 // Prints per-frame and per-stage timings; see bench.cpp.
 int run_bench(const Scene& scene, Transfer& transfer, const BenchOptions& options);
+
+Command add_bench_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace relight

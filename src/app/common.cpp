@@ -130,6 +130,11 @@ void write_outputs(const Image& img, const std::string& out, const ImageOptions&
     std::fprintf(stderr, "wrote %s and %s (%s)\n", out.c_str(), png.c_str(), pngs.display().description().c_str());
 }
 
+void refuse_given(CLI::App* sub, std::initializer_list<const char*> options, const std::string& why) {
+  for (const char* option : options)
+    if (sub->get_option(option)->count() > 0) fail("", option, why);
+}
+
 void put_lights(ByteWriter& w, const std::vector<Light>& lights) {
   w.put<uint64_t>(lights.size());
   for (const Light& l : lights) {

@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <functional>
+#include <initializer_list>
 #include <memory>
 #include <string>
 
@@ -16,6 +18,23 @@ namespace gpu {
 class Context;
 class GpuDisplay;
 }  // namespace gpu
+
+// The options every subcommand sees (given before or after the subcommand's name).
+struct GlobalOptions {
+  int threads = 0;     // --threads (0: all cores; main applies it)
+  bool quiet = false;  // -q/--quiet: no progress bar
+};
+
+// A subcommand as main() runs it. Each *_cmd.cpp registers its own (add_<name>_command(app,
+// global): its options, help texts and defaults on `app`) and returns it: `app` is the
+// subcommand (given when *app is true), `run` runs it once the command line is parsed (reading
+// the global options then) and returns the exit status. An exception out of `run` is one line
+// on stderr and exits `error_status` (compare: 2, its 1 meaning the images differ).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+  int error_status = 1;
+};
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -76,6 +95,9 @@ class PngWriter {
 // EXR with all AOVs, then the PNG preview of the beauty beside it (unless io.no_png).
 void write_outputs(const Image& img, const std::string& out, const ImageOptions& io, bool quiet,
                    const gpu::Context* gpu_ctx = nullptr, const ExrAttributes& attributes = {});
+
+// Options of `sub` that would do nothing in this run: the first one given fails, saying `why`.
+void refuse_given(CLI::App* sub, std::initializer_list<const char*> options, const std::string& why);
 
 class ByteWriter;
 // Every parameter of `lights` that changes their light, in order (for content hashes).

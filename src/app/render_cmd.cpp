@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -278,6 +279,88 @@ int render_shot(const RenderArgs& args) {
 
 int cmd_render(const RenderArgs& a) {
   return is_shot_file(a.input) ? render_shot(a) : render_scene(a);
+}
+
+namespace {
+// What the command line gives that RenderArgs holds in other terms (read once it is parsed).
+struct RenderCommandArgs {
+  RenderArgs args;
+  bool no_shadows = false, single_bounce = false;
+  std::string rate = "sample", lookups = "surface";
+};
+}  // namespace
+
+Command add_render_command(CLI::App& app, const GlobalOptions& global) {
+  auto* ren = app.add_subcommand("render", "Relight a scene, or every frame of a shot, from a transfer file");
+  auto a = std::make_shared<RenderCommandArgs>();
+  RenderArgs& ra = a->args;
+  ren->add_option("input", ra.input, "Scene file (its lights are used) or shot file (a light rig over frames)")->required();
+  ren->add_option("--transfer", ra.transfer, "Transfer file from relight precompute (shots: overrides the shot's)");
+  ren->add_option("-o,--output", ra.output, "Output EXR (shots: a pattern with '#' frame padding, overrides the shot's)");
+  ren->add_option("--device", ra.device, "gpu (Vulkan compute), cpu (the reference path) or auto: gpu where a Vulkan device exists")->capture_default_str();
+  ren->add_flag("--no-shadows", a->no_shadows, "No light casts shadows");
+  ren->add_option("--gpu-shadows", ra.gpu_shadows,
+                  "GPU shadows: maps (raster shadow maps), rays (shadow rays through a BVH) or auto "
+                  "(maps on GPUs; on CPU devices such as lavapipe, per light whichever its estimated cost favours)")
+      ->check(CLI::IsMember({"auto", "maps", "rays"}))
+      ->capture_default_str();
+  ren->add_option("--exposure", ra.relight.exposure, "Exposure in stops applied to beauty, direct and indirect (shots: added to the shot's)")->check(finite_in(-64.0, 64.0));
+  ren->add_option("--shading-rate", a->rate,
+                  "Where direct light is shaded: sample (every view sample: the reference) or pixel (once per "
+                  "pixel and surface, as multisampling does: faster, for previews)")
+      ->check(CLI::IsMember({"sample", "pixel"}))
+      ->capture_default_str();
+  ren->add_option("--shadow-map-size", ra.shadow_map_size,
+                  "GPU shadow maps: texels per side of a point or spot light's views (a sun's: 4x that); "
+                  "512 for interactive previews (shots: overrides the shot's shadowMapSize)")
+      ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+      ->capture_default_str();
+  ren->add_option("--map-lookups", a->lookups,
+                  "GPU shadow maps at the sample rate: surface (a light's maps looked up once per pixel and "
+                  "surface where the pixel's samples on a surface lie within a few of its texels) or sample (at "
+                  "every sample)")
+      ->check(CLI::IsMember({"surface", "sample"}))
+      ->capture_default_str();
+  ren->add_option("--rect-samples", ra.relight.rect_samples,
+                  "Shadow samples per rect light per point: a square (a side x side jittered grid)")
+      ->check(CLI::Range(1, 4096))
+      ->check(CLI::Validator(
+          [](std::string& in) -> std::string {
+            int n = 0;  // (after the range check: an integer in [1, 4096])
+            if (std::from_chars(in.data(), in.data() + in.size(), n).ec != std::errc()) return {};
+            const int side = rect_side(n);
+            if (side * side == n) return {};
+            const int below = std::max(1, static_cast<int>(std::floor(std::sqrt(double(n)))));
+            return "Value " + in + " is not a square (the samples form a side x side grid): " +
+                   std::to_string(below * below) + " or " + std::to_string((below + 1) * (below + 1));
+          },
+          "a square"))
+      ->capture_default_str();
+  CLI::Option* single_bounce = ren->add_flag("--single-bounce", a->single_bounce, "Skip M: one-bounce indirect only");
+  ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));
+  ren->add_option("--coeffs-m", ra.coeffs_m, "Use at most K coefficients per M row")
+      ->check(CLI::Range(1, 1 << 24))
+      ->excludes(single_bounce);  // (M is not applied then)
+  ren->add_flag("--stats", ra.stats, "Print time per stage (every frame)");
+  ren->add_option("--frames", ra.frames, "Shots: frames to render, e.g. 1-48, 1-48x2, 1,5,9 (default: the shot's range)");
+  ren->add_flag("--force", ra.force, "Shots: re-render frames that are already complete");
+  ren->add_flag("--progress-json", ra.progress_json, "Shots: one JSON object per line on stdout for each frame (start, frame, end events)");
+  ra.io.add(ren, "the transfer's film");
+  return {ren, [a, ren, &global] {
+    RenderArgs& args = a->args;
+    args.relight.multibounce = !a->single_bounce;
+    args.relight.shading_rate = parse_shading_rate(a->rate, "", "--shading-rate");
+    args.shading_rate_given = ren->get_option("--shading-rate")->count() > 0;
+    args.shadow_map_size_given = ren->get_option("--shadow-map-size")->count() > 0;
+    args.frames_given = ren->get_option("--frames")->count() > 0;
+    if (args.device == "cpu")  // (the CPU path traces Embree's shadow rays)
+      refuse_given(ren, {"--gpu-shadows", "--shadow-map-size", "--map-lookups"},
+                   "is for the GPU path; --device cpu traces Embree's shadow rays");
+    args.surface_lookups = a->lookups == "surface";
+    args.shadows = !a->no_shadows;
+    args.quiet = global.quiet;
+    return cmd_render(args);
+  }};
 }
 
 }  // namespace relight

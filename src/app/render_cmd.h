@@ -32,4 +32,6 @@ struct RenderArgs {
 // Exit status: 0 when every frame was written (or already complete), 1 when any failed.
 int cmd_render(const RenderArgs& args);
 
+Command add_render_command(CLI::App& app, const GlobalOptions& global);
+
 }  // namespace relight
