@@ -2,9 +2,9 @@
 #include <fstream>
 #include <map>
 
-#include "core/color.h"
 #include "scene/builder.h"
 #include "scene/json_reader.h"
+#include "scene/light_json.h"
 #include "scene/shapes.h"
 
 namespace relight::detail {
@@ -58,79 +58,6 @@ Material parse_material(JsonObject o, const std::string& name, SceneBuilder& bui
     fail(o.file(), o.key("baseColor"), "components must be in [0, 1]");
   o.finish();
   return m;
-}
-
-void parse_color(JsonObject& o, Light& l) {
-  if (o.has("color") && o.has("temperature"))
-    fail(o.file(), o.key("temperature"), "give either color or temperature, not both");
-  if (o.has("temperature")) {
-    float k = o.number("temperature");
-    if (k < 1000 || k > 40000) fail(o.file(), o.key("temperature"), "must be in [1000, 40000] K");
-    l.color = blackbody_rgb(k);
-  } else {
-    l.color = o.vec3("color", Vec3(1));
-  }
-}
-
-// Aim: "direction" or "target" (exclusive).
-Vec3 parse_aim(JsonObject& o, const Vec3& from, bool required, Vec3 dflt) {
-  if (o.has("direction") && o.has("target"))
-    fail(o.file(), o.key("target"), "give either direction or target, not both");
-  Vec3 d = dflt;
-  std::string k = "direction";
-  if (o.has("target")) {
-    d = o.vec3("target") - from;
-    k = "target";
-  } else if (o.has("direction")) {
-    d = o.vec3("direction");
-  } else if (required) {
-    fail(o.file(), o.key("direction"), "missing required key (or give target)");
-  }
-  if (length2(d) == 0) fail(o.file(), o.key(k), "gives a zero-length direction");
-  return normalize(d);
-}
-
-Light parse_light(JsonObject o) {
-  Light l;
-  std::string type = o.string("type");
-  l.name = o.string("name", "");
-  l.intensity = o.number("intensity");
-  l.exposure = o.number("exposure", 0);
-  l.enabled = o.boolean("enabled", true);
-  l.shadows = o.boolean("shadows", true);
-  parse_color(o, l);
-  if (type == "point") {
-    l.type = Light::Type::Point;
-    l.position = o.vec3("position");
-  } else if (type == "spot") {
-    l.type = Light::Type::Spot;
-    l.position = o.vec3("position");
-    l.direction = parse_aim(o, l.position, true, {});
-    l.cone_angle = o.number("coneAngle", 45) * kDeg;
-    l.softness = o.number("softness", 0);
-  } else if (type == "directional") {
-    l.type = Light::Type::Directional;
-    l.direction = parse_aim(o, Vec3(0), true, {});
-  } else if (type == "rect") {
-    l.type = Light::Type::Rect;
-    l.position = o.vec3("position");
-    l.direction = parse_aim(o, l.position, true, {});
-    const auto& sz = o.array("size");
-    if (sz.size() != 2) fail(o.file(), o.key("size"), "must be [width, height]");
-    float w = o.as_number(sz[0], o.key("size[0]")), h = o.as_number(sz[1], o.key("size[1]"));
-    if (w <= 0 || h <= 0) fail(o.file(), o.key("size"), "must be positive");
-    Vec3 up = o.vec3("up", std::fabs(l.direction.y) > 0.99f ? Vec3(0, 0, 1) : Vec3(0, 1, 0));
-    Vec3 u = normalize(cross(up, l.direction));
-    if (length2(u) == 0) fail(o.file(), o.key("up"), "must not be parallel to the direction");
-    Vec3 v = cross(l.direction, u);
-    l.rect_u = u * w;
-    l.rect_v = v * h;
-  } else {
-    fail(o.file(), o.key("type"),
-         "unknown light type '" + type + "' (expected point, spot, directional or rect)");
-  }
-  o.finish();
-  return l;
 }
 
 }  // namespace
@@ -254,9 +181,7 @@ Scene load_json_scene(const std::string& path) {
     const auto& lights = root.array("lights");
     for (size_t i = 0; i < lights.size(); ++i) {
       std::string key = "lights[" + std::to_string(i) + "]";
-      Light l = parse_light(JsonObject(lights[i], path, key));
-      check_light(l, path, key);
-      scene.lights.push_back(l);
+      scene.lights.push_back(light_from_json(lights[i], path, key));
     }
   }
   // Environment.
