@@ -16,6 +16,24 @@ endif()
 option(RELIGHT_BUILD_TESTS "Build the test suite" ON)
 option(RELIGHT_WERROR "Treat warnings as errors" OFF)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer on every target of the project (compiled and
+# linked; imported libraries stay as they are). scripts/test.sh builds the unit tests this way in
+# build-asan and runs them with the options and suppressions of tests/sanitizers/. GCC 12's
+# -Wmaybe-uninitialized is wrong on instrumented code (libstdc++'s <regex> in app/main.cpp): the
+# Release build is the warnings' gate, so the sanitizer build does not report it.
+option(RELIGHT_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(RELIGHT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
+  add_link_options(-fsanitize=address,undefined)
+  # Every test executable (and gtest_discover_tests' listing of it) starts through
+  # scripts/sanitize_run.sh: the sanitizers' options, and the Vulkan libraries kept loaded for
+  # LeakSanitizer (tests/sanitizers/keep_loaded.c says why).
+  set(relight_keep_loaded ${CMAKE_BINARY_DIR}/sanitizers/keep_loaded.so)
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${PROJECT_SOURCE_DIR}/scripts/sanitize_run.sh
+    ${relight_keep_loaded})
+endif()
+
 add_library(relight_warnings INTERFACE)
 target_compile_options(relight_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-missing-field-initializers -Wno-restrict $<$<BOOL:${RELIGHT_WERROR}>:-Werror>)
@@ -44,9 +62,28 @@ add_subdirectory(src/transfer)
 add_subdirectory(src/gpu)
 add_subdirectory(src/engine)
 add_subdirectory(src/app)
+if(RELIGHT_SANITIZE)
+  # UBSan's vptr check needs the type_info of every polymorphic class it sees; Debian's glslang
+  # is built with -fno-rtti (no typeinfo for glslang::TShader and TProgram: the link fails), so
+  # the one library that uses glslang goes without that check.
+  target_compile_options(relight_gpu PRIVATE -fno-sanitize=vptr)
+endif()
 
 if(RELIGHT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+  if(RELIGHT_SANITIZE)
+    add_library(relight_keep_loaded MODULE tests/sanitizers/keep_loaded.c)
+    target_link_libraries(relight_keep_loaded PRIVATE ${CMAKE_DL_LIBS})
+    set_target_properties(relight_keep_loaded PROPERTIES PREFIX "" OUTPUT_NAME keep_loaded
+      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/sanitizers)
+    get_property(test_targets DIRECTORY tests PROPERTY BUILDSYSTEM_TARGETS)
+    foreach(t IN LISTS test_targets)
+      get_target_property(type ${t} TYPE)
+      if(type STREQUAL "EXECUTABLE")
+        add_dependencies(${t} relight_keep_loaded)
+      endif()
+    endforeach()
+  endif()
 endif()
