@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev libgtest-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools glslang-dev
   libglfw3-dev libimgui-dev
+  xvfb xauth xdotool
 )
 
 missing=()

@@ -149,6 +149,22 @@ std::string Display::gpu_shader(const std::string& function) const {
 
 const std::string& Display::input_colorspace() const { return impl_->input; }
 
+const std::string& Display::display_name() const { return impl_->display; }
+const std::string& Display::view_name() const { return impl_->view; }
+
+std::vector<std::string> Display::displays() const {
+  std::vector<std::string> out;
+  for (int i = 0; i < impl_->config->getNumDisplays(); ++i) out.push_back(impl_->config->getDisplay(i));
+  return out;
+}
+
+std::vector<std::string> Display::views(const std::string& display) const {
+  std::vector<std::string> out;
+  for (int i = 0; i < impl_->config->getNumViews(display.c_str()); ++i)
+    out.push_back(impl_->config->getView(display.c_str(), i));
+  return out;
+}
+
 std::string Display::description() const {
   return impl_->source + ": " + impl_->display + " / " + impl_->view;
 }

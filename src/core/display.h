@@ -25,6 +25,11 @@ class Display {
   // Name of the colour space in the active config that our linear Rec.709 data is tagged with.
   const std::string& input_colorspace() const;
   std::string description() const;  // "config: display / view"
+  const std::string& display_name() const;
+  const std::string& view_name() const;
+  // The active config's displays, and each display's views (for a viewer's menus).
+  std::vector<std::string> displays() const;
+  std::vector<std::string> views(const std::string& display) const;
 
   // OCIO's own GPU shader for this display transform: GLSL 4.0 source defining
   // `vec4 <function>(vec4)`. Fails (naming the config) if the transform needs LUT textures or
