@@ -93,3 +93,14 @@ set_tests_properties(harness_fails_on_broken_relight PROPERTIES LABELS harness E
 # The interactive session's model (src/ui: rig edits, undo, saving, replayed events).
 relight_test(session_test ${PROJECT_SOURCE_DIR}/src/ui/session_test.cpp)
 target_link_libraries(session_test PRIVATE relight_ui_model)
+
+# The interactive session under Xvfb (replayed events, screenshots, one xdotool session);
+# skipped, and reported so, without xvfb-run or xdotool.
+add_executable(view_test ${CMAKE_CURRENT_SOURCE_DIR}/view_test.cpp)
+target_include_directories(view_test PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(view_test PRIVATE RELIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RELIGHT_BINARY="$<TARGET_FILE:relight>")
+target_link_libraries(view_test PRIVATE relight_ui PkgConfig::OIIO GTest::gtest_main)
+add_dependencies(view_test relight)
+gtest_discover_tests(view_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gui TIMEOUT 300
+  SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

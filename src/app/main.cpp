@@ -20,6 +20,7 @@
 #include "app/reference_cmd.h"
 #include "app/render_cmd.h"
 #include "app/samples_cmd.h"
+#include "app/view_cmd.h"
 #include "core/fileio.h"
 
 using namespace relight;
@@ -83,9 +84,8 @@ int main(int argc, char** argv) {
 
   // The subcommands, in the order --help lists them.
   std::vector<Command> commands;
-  // view: src/app/view_cmd.cpp (app/view_cmd.h: Command add_view_command(CLI::App&, const GlobalOptions&))
   for (auto add : {add_reference_command, add_samples_command, add_precompute_command, add_merge_command,
-                   add_info_command, add_devices_command, add_render_command, add_compare_command,
+                   add_info_command, add_devices_command, add_render_command, add_view_command, add_compare_command,
                    add_bench_command})
     commands.push_back(add(app, global));
   return run(app, commands, global, argc, argv);

@@ -1,0 +1,93 @@
+#include "app/view_cmd.h"
+
+#include <cstdio>
+#include <memory>
+
+#include "app/common.h"
+#include "core/error.h"
+#include "scene/shot.h"
+#include "ui/session.h"
+#include "ui/view.h"
+#include "ui/window.h"
+
+namespace relight {
+
+Command add_view_command(CLI::App& app, const GlobalOptions&) {
+  auto args = std::make_shared<ViewArgs>();
+  ViewArgs& a = *args;
+  auto* v = app.add_subcommand("view", "The interactive lighting session: a window where the lights are moved and "
+                                       "edited and the relit frame follows (needs a display; see README)");
+  v->add_option("input", a.input, "Scene (.json, .gltf, .glb) or shot file")->required();
+  v->add_option("--transfer", a.transfer, "Transfer file (scenes: required; shots: overrides the shot's)");
+  v->add_option("--device", a.device, "auto, gpu or cpu: where frames are relit (the window is Vulkan either way)")
+      ->capture_default_str();
+  v->add_option("--gpu-shadows", a.gpu_shadows, "auto, maps or rays (GPU path)")->capture_default_str();
+  v->add_option("--shadow-map-size", a.shadow_map_size, "Shadow-map texels per side (GPU path)")
+      ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+      ->capture_default_str();
+  v->add_option("--frame", a.frame, "Shots: the frame to open at (default: the shot's first)");
+  v->add_option("--replay", a.replay, "Run the events of this file (README: the replay format), then exit");
+  v->add_option("--save", a.save, "Where saving writes (default: the scene file, or the shot file for a shot)");
+  v->add_option("--window", a.window, "Window size WxH (default: the frame and the panels)");
+  v->add_flag("--stats", a.stats, "On exit, print the dragging and refined frame times (median ms and fps)");
+  v->add_flag("--validation", a.validation, "Vulkan validation layers on (any message fails the run)");
+  v->add_option("--ocio", a.display.config, "OCIO config (default: $OCIO, else relight's built-in config)");
+  v->add_option("--display", a.display.display, "OCIO display (default: the config's)");
+  v->add_option("--view", a.display.view, "OCIO view (default: the display's)");
+  return {v, [args] { return cmd_view(*args); }};
+}
+
+int cmd_view(const ViewArgs& a) {
+  ui::ViewOptions o;
+  o.device = a.device;
+  o.engine.technique = gpu::parse_shadow_technique(a.gpu_shadows);
+  o.engine.map_size = a.shadow_map_size;
+  o.display = a.display;
+  o.validation = a.validation;
+  o.replay = a.replay;
+  o.stats = a.stats;
+  if (!a.window.empty()) {
+    int w = 0, h = 0;
+    char x = 0;
+    if (std::sscanf(a.window.c_str(), "%d%c%d", &w, &x, &h) != 3 || x != 'x' || w < 64 || h < 64 || w > 16384 || h > 16384)
+      fail("", "--window", "'" + a.window + "' is not a size WxH (each 64-16384)");
+    o.window_width = w, o.window_height = h;
+  }
+  if (a.device != "auto" && a.device != "gpu" && a.device != "cpu")
+    fail("", "--device", "'" + a.device + "' is not one of auto, gpu, cpu");
+  Display check(a.display);  // a bad display fails before the window opens
+  std::string why;
+  if (!ui::Window::available(&why))
+    fail("", "", "no display for a window (" + why + "): use `relight render` for frames without one");
+
+  const bool shot_file = is_shot_file(a.input);
+  std::optional<Shot> shot;
+  std::string scene_path = a.input, transfer = a.transfer;
+  if (shot_file) {
+    shot = load_shot(a.input);
+    scene_path = shot->scene.string();
+    if (transfer.empty()) transfer = shot->transfer.string();
+    if (transfer.empty()) fail(shot->source, "transfer", "missing (give it in the shot or with --transfer)");
+    if (!a.display.config.empty() || !a.display.display.empty() || !a.display.view.empty()) {
+    } else if (shot->display) {
+      o.display = *shot->display;
+    }
+  } else {
+    if (transfer.empty()) fail(a.input, "", "--transfer is required when viewing a scene");
+    if (a.frame != INT_MIN) fail(a.input, "--frame", "is for shot files; this is a scene");
+  }
+  Scene scene = load_scene(scene_path, relight_film(transfer, 0, 0));
+  Transfer t = load_checked_transfer(transfer, scene, 0, 0);
+  std::unique_ptr<ui::Session> session;
+  if (shot) {
+    const int frame = a.frame == INT_MIN ? shot->first : a.frame;
+    session = std::make_unique<ui::Session>(*shot, scene, frame);
+    o.save_path = a.save.empty() ? shot->source : a.save;
+  } else {
+    session = std::make_unique<ui::Session>(scene);
+    o.save_path = a.save.empty() ? scene.source : a.save;
+  }
+  return ui::run_view(scene, t, *session, o);
+}
+
+}  // namespace relight

@@ -1,0 +1,33 @@
+#pragma once
+// `relight view`: the interactive lighting session (src/ui) on a scene or a shot.
+#include <CLI/CLI.hpp>
+
+#include <climits>
+#include <cstdint>
+#include <string>
+
+#include "app/common.h"
+#include "core/display.h"
+#include "scene/shading.h"
+
+namespace relight {
+
+struct ViewArgs {
+  std::string input;     // a scene, or a shot file
+  std::string transfer;  // scenes: required; shots: overrides the shot's
+  std::string device = "auto";
+  std::string gpu_shadows = "auto";
+  uint32_t shadow_map_size = kDefaultShadowMapSize;
+  int frame = INT_MIN;   // shots: the frame to open at (default: the first)
+  std::string replay;    // events file (README, "relight view")
+  std::string save;      // where saving writes (default: the scene, or the shot)
+  std::string window;    // "WxH"
+  bool stats = false, validation = false;
+  DisplayOptions display;
+};
+
+// Registers `view` on `app` (main runs it when given).
+Command add_view_command(CLI::App& app, const GlobalOptions& global);
+int cmd_view(const ViewArgs& args);
+
+}  // namespace relight

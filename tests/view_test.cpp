@@ -1,0 +1,303 @@
+// `relight view` as a person uses it: the real window under Xvfb (xvfb-run), driven by replayed
+// events (--replay), its screenshots read back and compared with `relight render` of the same
+// rig; and one real-input session driven by xdotool (a drag moves a light). Skipped (reported
+// as such by ctest) where xvfb-run, or xdotool, is not installed.
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include "scene/scene.h"
+#include "test_util.h"
+#include "ui/view.h"
+#include "ui/viewport.h"
+
+namespace relight {
+namespace {
+
+constexpr int kSize = 160;  // the transfer's film (square, as the Cornell box's)
+
+std::string relight_bin() { return RELIGHT_BINARY; }
+std::string cornell() { return test::source_dir() + "/scenes/cornell_box.json"; }
+
+bool have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
+
+struct Proc {
+  int status = -1;
+  std::string out;  // stdout and stderr
+};
+
+Proc run(const std::string& command) {
+  Proc r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return r;
+}
+
+// One transfer for every test of the suite (made once, in the build tree's temp area).
+const std::string& transfer() {
+  static std::string path;
+  if (path.empty()) {
+    path = (std::filesystem::temp_directory_path() / ("relight_view_test_" + std::to_string(::getpid()) + ".xfer")).string();
+    const Proc r = run(relight_bin() + " -q precompute " + cornell() + " -o " + path + " --width " + std::to_string(kSize) +
+                      " --height " + std::to_string(kSize) + " --gather 1024 --paths 64 --gather-paths 32");
+    if (r.status != 0) ADD_FAILURE() << r.out;
+  }
+  return path;
+}
+
+struct Rgb {
+  int width = 0, height = 0;
+  std::vector<uint8_t> px;  // RGB
+  int at(int x, int y, int c) const { return px[(size_t(y) * width + x) * 3 + c]; }
+};
+
+Rgb read_rgb(const std::string& path) {
+  Rgb img;
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) {
+    ADD_FAILURE() << "cannot read " << path;
+    return img;
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  img.width = spec.width, img.height = spec.height;
+  std::vector<uint8_t> all(size_t(spec.width) * spec.height * spec.nchannels);
+  in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, all.data());
+  img.px.resize(size_t(spec.width) * spec.height * 3);
+  for (size_t i = 0; i < size_t(spec.width) * spec.height; ++i)
+    for (int c = 0; c < 3; ++c) img.px[3 * i + c] = all[i * spec.nchannels + std::min(c, spec.nchannels - 1)];
+  return img;
+}
+
+// The frame's region of a window screenshot (at 1:1).
+Rgb viewport(const Rgb& shot) {
+  Rgb v;
+  v.width = v.height = kSize;
+  v.px.resize(size_t(kSize) * kSize * 3);
+  if (shot.width < ui::kFrameLeft + kSize || shot.height < ui::kFrameTop + kSize) {
+    ADD_FAILURE() << "screenshot " << shot.width << "x" << shot.height << " smaller than the frame's place";
+    return v;
+  }
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x)
+      for (int c = 0; c < 3; ++c) v.px[(size_t(y) * kSize + x) * 3 + c] = uint8_t(shot.at(ui::kFrameLeft + x, ui::kFrameTop + y, c));
+  return v;
+}
+
+struct Diff {
+  int max = 0;
+  double mean = 0, over2 = 0;  // mean |a - b| in 8-bit levels; share of values more than 2 levels off
+};
+Diff diff(const Rgb& a, const Rgb& b) {
+  Diff d;
+  if (a.px.size() != b.px.size() || a.px.empty()) {
+    d.max = 256;
+    return d;
+  }
+  for (size_t i = 0; i < a.px.size(); ++i) {
+    const int e = std::abs(int(a.px[i]) - int(b.px[i]));
+    d.max = std::max(d.max, e);
+    d.mean += e;
+    d.over2 += e > 2;
+  }
+  d.mean /= double(a.px.size());
+  d.over2 /= double(a.px.size());
+  return d;
+}
+
+// Runs `relight view` on the Cornell box under Xvfb with `events` (the "events" array's JSON).
+Proc view(const test::TempDir& dir, const std::string& events, const std::string& extra = "") {
+  const std::string file = dir.write("events.json", "{\"events\": " + events + "}");
+  return run("xvfb-run -a -s '-screen 0 1280x1024x24' " + relight_bin() + " view " + cornell() + " --transfer " +
+             transfer() + " --replay " + file + " --save " + (dir / "saved.json").string() + " --validation " + extra);
+}
+
+Vec2 marker(const std::string& light) {
+  Scene s = load_scene(cornell(), {kSize, kSize, 0});
+  for (const Light& l : s.lights)
+    if (l.name == light) {
+      const auto m = ui::project(s.camera, kSize, kSize, l.position);
+      if (m) return *m;
+    }
+  ADD_FAILURE() << light << " has no marker in the frame";
+  return {};
+}
+
+Light saved_light(const std::string& scene, const std::string& name) {
+  Scene s = load_scene(scene, {kSize, kSize, 0});
+  for (const Light& l : s.lights)
+    if (l.name == name) return l;
+  ADD_FAILURE() << name << " not in " << scene;
+  return {};
+}
+
+#define NEED_XVFB() \
+  if (!have("xvfb-run")) GTEST_SKIP() << "xvfb-run is not installed (scripts/bootstrap.sh installs it)"
+
+TEST(View, WithoutADisplayItSaysUseRender) {
+  const Proc r = run("env -u DISPLAY -u WAYLAND_DISPLAY " + relight_bin() + " view " + cornell() + " --transfer " + transfer());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("relight render"), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << "one line: " << r.out;
+}
+
+TEST(View, ABadEventsFileIsOneLineNamingTheEvent) {
+  NEED_XVFB();
+  test::TempDir dir;
+  const Proc r = view(dir, R"([{"select": "warm_spot"}, {"jump": 3}])");
+  EXPECT_NE(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("events[1]"), std::string::npos) << r.out;
+}
+
+// The issue's own check: select the warm spot, drag it across the frame over 60 frames,
+// screenshot: the spot moved (its marker where the drag ended, its light elsewhere), exit 0,
+// and --stats reports the drag.
+TEST(View, DraggingTheWarmSpotMovesIt) {
+  NEED_XVFB();
+  test::TempDir dir;
+  const Vec2 from = marker("warm_spot"), to{from.x - 70, from.y + 40};
+  char events[1024];
+  std::snprintf(events, sizeof events,
+                R"([{"screenshot": "%s"}, {"select": "warm_spot"},
+                    {"drag": {"from": [%.2f, %.2f], "to": [%.2f, %.2f], "frames": 60}},
+                    {"screenshot": "%s"}, {"save": "%s"}])",
+                (dir / "before.png").c_str(), from.x, from.y, to.x, to.y, (dir / "after.png").c_str(),
+                (dir / "saved.json").c_str());
+  const Proc r = view(dir, events, "--stats");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("view: dragging frames: 60,"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("view: refined frame after a drag ends"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("view: lights panel: ceiling_point, warm_spot"), std::string::npos) << r.out;
+  // Where the drag ended, the saved spot's marker is (within a pixel: image-plane move).
+  Scene s = load_scene(cornell(), {kSize, kSize, 0});
+  const Light moved = saved_light((dir / "saved.json").string(), "warm_spot");
+  const auto m = ui::project(s.camera, kSize, kSize, moved.position);
+  ASSERT_TRUE(m);
+  EXPECT_NEAR(m->x, to.x, 1.0) << "marker x";
+  EXPECT_NEAR(m->y, to.y, 1.0) << "marker y";
+  // And the frame changed where its light fell.
+  const Diff d = diff(viewport(read_rgb((dir / "before.png").string())), viewport(read_rgb((dir / "after.png").string())));
+  EXPECT_GT(d.mean, 1.0) << "the frame did not change";
+}
+
+// After the edits, the viewport shows what `relight render` makes of the saved rig (same display
+// transform; the window's copy is 8 bits): within 2 levels of 255 nearly everywhere.
+TEST(View, TheViewportIsTheRenderOfTheSavedRig) {
+  NEED_XVFB();
+  test::TempDir dir;
+  const std::string shot = (dir / "shot.png").string(), saved = (dir / "saved.json").string();
+  const Proc r = view(dir, R"([{"key": "g"}, {"select": "warm_spot"}, {"set": {"intensity": 0.6, "coneAngle": 30}},
+                              {"select": "ceiling_point"}, {"set": {"temperature": 3200}},
+                              {"save": ")" + saved + R"("}, {"screenshot": ")" + shot + R"("}])");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string exr = (dir / "render.exr").string();
+  const Proc rr = run(relight_bin() + " -q render " + saved + " --transfer " + transfer() + " -o " + exr);
+  ASSERT_EQ(rr.status, 0) << rr.out;
+  const Diff d = diff(viewport(read_rgb(shot)), read_rgb((dir / "render.png").string()));
+  EXPECT_LE(d.over2, 0.001) << "max " << d.max << ", mean " << d.mean;
+  EXPECT_LE(d.mean, 0.5) << "max " << d.max;
+}
+
+// A muted light leaves the frame as if it were off; unmuting brings it back to the bit.
+TEST(View, AMutedLightLeavesTheFrameUnchangedByIt) {
+  NEED_XVFB();
+  test::TempDir dir;
+  auto p = [&](const char* n) { return (dir / n).string(); };
+  const Proc r = view(dir, R"([{"key": "g"}, {"screenshot": ")" + p("lit.png") + R"("},
+    {"mute": "warm_spot"}, {"screenshot": ")" + p("muted.png") + R"("},
+    {"mute": "warm_spot"}, {"screenshot": ")" + p("unmuted.png") + R"("},
+    {"select": "warm_spot"}, {"set": {"enabled": false}}, {"screenshot": ")" + p("off.png") + R"("}])");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const Rgb lit = viewport(read_rgb(p("lit.png"))), muted = viewport(read_rgb(p("muted.png")));
+  EXPECT_EQ(diff(muted, viewport(read_rgb(p("off.png")))).max, 0) << "muted = off";
+  EXPECT_EQ(diff(lit, viewport(read_rgb(p("unmuted.png")))).max, 0) << "unmuted = lit, to the bit";
+  EXPECT_GT(diff(lit, muted).mean, 0.5) << "muting the warm spot changed nothing";
+}
+
+// Edits undone return the frame to the bit.
+TEST(View, UndoReturnsTheFrameToTheBit) {
+  NEED_XVFB();
+  test::TempDir dir;
+  auto p = [&](const char* n) { return (dir / n).string(); };
+  const Vec2 m = marker("warm_spot");
+  char drag[256];
+  std::snprintf(drag, sizeof drag, R"({"drag": {"from": [%.2f, %.2f], "to": [%.2f, %.2f], "frames": 12}})", m.x, m.y,
+                m.x + 30, m.y - 20);
+  const Proc r = view(dir, std::string(R"([{"key": "g"}, {"screenshot": ")") + p("a.png") + R"("},
+    {"select": "warm_spot"}, )" + drag + R"(, {"set": {"intensity": 2}}, {"screenshot": ")" + p("edited.png") + R"("},
+    {"undo": true}, {"key": "ctrl+z"}, {"screenshot": ")" + p("b.png") + R"("}])");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const Rgb a = viewport(read_rgb(p("a.png")));
+  EXPECT_GT(diff(a, viewport(read_rgb(p("edited.png")))).mean, 0.5) << "the edits changed nothing";
+  EXPECT_EQ(diff(a, viewport(read_rgb(p("b.png")))).max, 0) << "two undos: the frame as it was";
+}
+
+// Real input: the X server gets mouse and key events from xdotool, as from a person. Dragging
+// the warm spot's marker moves the light; ctrl+s saves, ctrl+q quits.
+TEST(View, XdotoolDragMovesALight) {
+  NEED_XVFB();
+  if (!have("xdotool") || !have("Xvfb")) GTEST_SKIP() << "xdotool or Xvfb is not installed";
+  test::TempDir dir;
+  const std::string display = ":" + std::to_string(90 + ::getpid() % 100);
+  const std::string saved = (dir / "saved.json").string();
+  const std::string xvfb = "Xvfb " + display + " -screen 0 1280x1024x24 -nolisten tcp >/dev/null 2>&1 & echo $!";
+  const Proc server = run(xvfb);
+  const std::string server_pid = server.out.substr(0, server.out.find('\n'));
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  const std::string env = "DISPLAY=" + display + " ";
+  const Proc app = run(env + relight_bin() + " view " + cornell() + " --transfer " + transfer() + " --save " + saved +
+                      " --validation >" + (dir / "log").string() + " 2>&1 & echo $!");
+  const std::string app_pid = app.out.substr(0, app.out.find('\n'));
+  // The window: found by its title, the drag in its own coordinates.
+  const Proc found = run(env + "timeout 60 xdotool search --sync --name 'relight view'");
+  ASSERT_EQ(found.status, 0) << found.out;
+  const std::string wid = found.out.substr(0, found.out.find('\n'));
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // the first frames
+  const Vec2 m = marker("warm_spot");
+  const int x0 = ui::kFrameLeft + int(std::lround(m.x)), y0 = ui::kFrameTop + int(std::lround(m.y));
+  std::string drag = env + "xdotool mousemove --window " + wid + " " + std::to_string(x0) + " " + std::to_string(y0) +
+                     " sleep 0.3 mousedown 1 sleep 0.3";
+  for (int k = 1; k <= 10; ++k)
+    drag += " mousemove --window " + wid + " " + std::to_string(x0 - 5 * k) + " " + std::to_string(y0 + 3 * k) + " sleep 0.15";
+  // (Keys through XTEST to the focused window: GLFW ignores events sent to a window directly.)
+  drag += " mouseup 1 sleep 0.5 windowfocus --sync " + wid + " sleep 0.3 key ctrl+s sleep 0.8 key ctrl+q";
+  const Proc input = run(drag);
+  EXPECT_EQ(input.status, 0) << input.out;
+  // Wait for the session to end by itself (ctrl+q after saving: nothing unsaved to ask about).
+  bool ended = false;
+  for (int i = 0; i < 100 && !ended; ++i) {
+    ended = run("kill -0 " + app_pid).status != 0;
+    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  if (!ended) run("kill " + app_pid);
+  run("kill " + server_pid);
+  std::ifstream log(dir / "log");
+  std::stringstream text;
+  text << log.rdbuf();
+  EXPECT_TRUE(ended) << "ctrl+q did not end the session: " << text.str();
+  ASSERT_TRUE(std::filesystem::exists(saved)) << "ctrl+s saved nothing: " << text.str();
+  Scene s = load_scene(cornell(), {kSize, kSize, 0});
+  const auto moved = ui::project(s.camera, kSize, kSize, saved_light(saved, "warm_spot").position);
+  ASSERT_TRUE(moved);
+  EXPECT_NEAR(moved->x, m.x - 50, 3.0) << text.str();
+  EXPECT_NEAR(moved->y, m.y + 30, 3.0) << text.str();
+}
+
+}  // namespace
+}  // namespace relight
