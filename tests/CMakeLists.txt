@@ -80,8 +80,10 @@ set_tests_properties(bench_sweep_quick PROPERTIES LABELS bench
   ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;OUT=${CMAKE_BINARY_DIR}/bench-sweep-quick")
 
 # The frame engine (src/engine) and the GPU path's light cache (plain C++, no device needed).
-relight_test(engine_test ${PROJECT_SOURCE_DIR}/src/engine/frame_engine_test.cpp)
+relight_test(engine_test ${PROJECT_SOURCE_DIR}/src/engine/frame_engine_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/gpu/light_cache_test.cpp)
 target_link_libraries(engine_test PRIVATE relight_engine)
+target_include_directories(engine_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)  # (light_cache.h: GpuLight)
 # Every harness fails when relight fails: each run with a relight that exits 1 and with one that
 # writes black images (black_exr blackens an EXR in place, keeping its size, channels and header).
 add_executable(black_exr fake_relight/black_exr.cpp)

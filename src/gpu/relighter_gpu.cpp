@@ -16,6 +16,7 @@
 #include "sum_texel.spv.h"
 #include "sum.spv.h"
 #include "gpu/bvh.h"
+#include "gpu/light_cache.h"
 #include "gpu/shadow_maps.h"
 #include "scene/shading.h"
 
@@ -31,9 +32,8 @@ static_assert(sizeof(CompositePush) == 16);
 
 namespace {
 constexpr uint32_t kMaxLights = GpuRelighter::kMaxLights;
-// Lights whose contributions are cached between frames; with more enabled lights every light
-// is recomputed every frame.
-constexpr uint32_t kCacheSlots = RELIGHT_CACHE_SLOTS;
+// Lights whose contributions are cached between frames (light_cache.h); with more enabled
+// lights every light is recomputed every frame.
 static_assert(kCacheSlots == kLightCacheSlots);
 uint32_t groups(size_t n) { return static_cast<uint32_t>((n + RELIGHT_WG - 1) / RELIGHT_WG); }
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
@@ -71,37 +71,20 @@ struct GpuRelighter::Impl {
   VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
   VkDescriptorSet view_lookup_set = VK_NULL_HANDLE;  // the surfaces' lookups (SURFACES_LOOKUP)
   VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
-  // What each cache slot holds: the light (as uploaded) and the frame settings it was made with.
-  // Slots are keyed by the light's index in the scene's list, so disabling one light does not
-  // move the others; a slot not used by this frame keeps its content for when the light returns.
-  struct Slot {
-    bool valid = false;
-    // Whether its cache holds the light's contribution: not where a frame that changed every
-    // light left it out (DIRECT_SPEC_UNCACHED); such a light is shaded again when it stays.
-    bool cached = false;
-    uint64_t changed = 0;  // the last frame in which its light or settings changed
-    GpuLight light;  // with scaled = (1, 1, 1)
-    uint32_t rect_side = 0, shadows = 0, map_size = 0;  // shadows: SHADOW_NONE, _RAYS or _MAPS
-    bool surface_lookups = false;  // GpuFrameOptions::surface_lookups
-    uint64_t last_used = 0;
+  // Which slot holds each light, what changed since the last frame, whether only the composite
+  // runs (light_cache.h); per slot, its contribution in view_cache and gather_cache, and:
+  LightCache cache;
+  struct SlotShadows {
     std::unique_ptr<DepthLayers> maps;  // its shadow maps (SHADOW_MAPS)
     std::vector<TexelRect> drawn;       // per layer of its maps, where the last rendering drew (ShadowRaster::record)
     // How it was shaded: SHADOW_* (rays where its maps would not fit), and its views (1 or 6).
     uint32_t visibility = 0, faces = 1;
   };
-  Slot slots[kCacheSlots];
-  uint64_t frame = 0;
-  // Set while a frame is recorded and run: a frame that failed part-way (an exception) leaves
-  // it set, and the next one trusts nothing its slots claim (caches, maps, their footprints).
-  bool frame_pending = false;
+  SlotShadows slot_shadows[kCacheSlots];
   std::unique_ptr<Buffer> scales;
   uint32_t relit = 0, mapped = 0;
   size_t shadow_triangles = 0;  // drawn into the last frame's maps, over its mapped lights
   double shadow_texels = 0, shadow_texels_total = 0;  // rendered, and of those maps' layers
-  // The last complete frame's key (its lights as uploaded and the frame settings that shape
-  // them, render()); a frame with the same key needs only the composite.
-  std::vector<uint8_t> last_key;
-  bool composited_only = false;  // whether the last frame was such a frame
   // Shadow maps: the raster pipeline (absent where the device has none), a 1x1 placeholder
   // bound in every unused slot, and the scene bounds the views cover.
   std::unique_ptr<ShadowRaster> raster;
@@ -167,6 +150,40 @@ struct GpuRelighter::Impl {
     return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 12, sizeof(DirectPush), "direct (texels)",
                            kCacheSlots, {u4, u4, u4, u4, none, none, none, none, none, u4, none, f4}, uniforms);
   }
+
+  // A frame as its passes record it (render_into).
+  struct Frame {
+    Commands& cmd;
+    VkCommandBuffer cb;
+    const std::vector<GpuLight>& lights;  // as uploaded (upload_lights)
+    const GpuFrameOptions& o;
+    uint32_t side;        // rect lights' shadow samples per side
+    uint32_t shadows;     // SHADOW_NONE, SHADOW_RAYS or SHADOW_MAPS (maps: for cached lights only)
+    bool weigh_maps;      // Auto on a CPU device: per light, maps only where they cost less than rays
+    const Buffer* shadow_views;  // ShadowView[] (a placeholder without the raster pipeline)
+  };
+  // A light of the frame in the order its terms are shaded and summed: by its shading variant
+  // (type, visibility, views), then by its place `k` in the frame's list.
+  struct Term {
+    uint32_t type, visibility, faces, k;
+    bool operator<(const Term& o) const {
+      return std::tie(type, visibility, faces, k) < std::tie(o.type, o.visibility, o.faces, o.k);
+    }
+  };
+
+  // The passes, in frame order: direct light (the view and gather points' D), the multiplies
+  // (GpuTransfer::record), the composite, the read-back.
+  void record_direct(Frame& f);
+  void record_no_lights(Frame& f);
+  void record_every_light(Frame& f);
+  void record_cached_lights(Frame& f);
+  void record_shadow_maps(Frame& f, const LightCache::Plan& plan);
+  std::vector<Term> record_scales(const Frame& f, const LightCache::Plan& plan);
+  void record_changed_lights(Frame& f, const LightCache::Plan& plan, const std::vector<Term>& fuse);
+  std::vector<uint32_t> bind_fused_lights(const LightCache::Plan& plan, const std::vector<Term>& fuse);
+  void record_sum(Frame& f);
+  void record_composite(Frame& f);
+  void read_back(Image& img, bool static_aovs);
 };
 
 ShadowTechnique parse_shadow_technique(const std::string& name) {
@@ -331,7 +348,7 @@ double GpuRelighter::shadow_texels_rendered() const {
   return impl_->shadow_texels_total > 0 ? impl_->shadow_texels / impl_->shadow_texels_total : 0.0;
 }
 ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
-bool GpuRelighter::composited_only() const { return impl_->composited_only; }
+bool GpuRelighter::composited_only() const { return impl_->cache.composited_only(); }
 size_t GpuRelighter::view_points() const { return impl_->views; }
 size_t GpuRelighter::lookup_surfaces() const { return impl_->lookup_surfaces; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
@@ -346,10 +363,7 @@ Image GpuRelighter::render(const std::vector<Light>& lights, const GpuFrameOptio
   return img;
 }
 
-bool GpuRelighter::lit(const Light& l) {
-  const Vec3 scaled = l.scaled();
-  return l.enabled && !(scaled.x == 0 && scaled.y == 0 && scaled.z == 0);
-}
+bool GpuRelighter::lit(const Light& l) { return lit_light(l); }
 
 uint32_t GpuRelighter::lit_lights(const std::vector<Light>& lights) {
   return static_cast<uint32_t>(std::count_if(lights.begin(), lights.end(), lit));
@@ -359,284 +373,258 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
                                std::vector<std::pair<std::string, double>>* timings, bool static_aovs) {
   Impl& m = *impl_;
   // Only enabled lights with non-zero radiance go up: the others cost nothing.
-  std::vector<GpuLight> gl;
-  for (uint32_t i = 0; i < lights.size(); ++i) {
-    const Light& l = lights[i];
-    if (!lit(l)) continue;
-    const Vec3 scaled = l.scaled();
-    GpuLight g;
-    std::memset(&g, 0, sizeof g);
-    put3(g.position, l.position), put3(g.direction, l.direction), put3(g.scaled, scaled);
-    put3(g.rect_u, l.rect_u), put3(g.rect_v, l.rect_v);
-    g.type = static_cast<uint32_t>(l.type);
-    g.shadows = l.shadows ? 1u : 0u;
-    g.cos_outer = std::cos(l.cone_angle);
-    g.cos_inner = std::cos(l.cone_angle * (1 - l.softness));
-    g.index = i;
-    gl.push_back(g);
-  }
+  const std::vector<GpuLight> gl = upload_lights(lights);
   if (gl.size() > kMaxLights)  // (the CLI checks it first, naming the file)
     throw Error("GPU: " + std::to_string(gl.size()) + " lit lights, over the GPU path's " + std::to_string(kMaxLights) +
                 " (the CPU path takes any number)");
-  ++m.frame;
-  // Everything up to the composite depends only on the uploaded lights and these settings; when
-  // they equal the last complete frame's (an exposure edit, or the same frame again), direct
-  // light, D and the indirect light are still in their buffers: only the composite runs.
   const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
   check_shadow_map_size(o.map_size, "", "GpuFrameOptions::map_size");
-  const uint32_t settings[6] = {side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u,
-                                o.map_size, o.surface_lookups ? 1u : 0u};
-  std::vector<uint8_t> key(sizeof settings + gl.size() * sizeof(GpuLight));
-  std::memcpy(key.data(), settings, sizeof settings);
-  if (!gl.empty()) std::memcpy(key.data() + sizeof settings, gl.data(), gl.size() * sizeof(GpuLight));
-  const bool unchanged = !m.last_key.empty() && key == m.last_key;
-  m.last_key.clear();  // until this frame completes
-  if (m.frame_pending)
-    for (Impl::Slot& slot : m.slots) slot.valid = false, slot.cached = false, slot.drawn.clear();
-  m.frame_pending = true;  // (the options were checked: from here on, state changes)
-  m.composited_only = unchanged;
+  // (The options are checked: from here on, state changes.) Everything up to the composite
+  // depends only on the uploaded lights and the frame key; when they equal the last complete
+  // frame's (an exposure edit, or the same frame again), direct light, D and the indirect light
+  // are still in their buffers: only the composite runs.
+  const FrameKey key{side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u,
+                     o.map_size, o.surface_lookups ? 1u : 0u};
+  const LightCache::Start start = m.cache.begin_frame(gl, key);
+  if (start.reset)
+    for (Impl::SlotShadows& slot : m.slot_shadows) slot.drawn.clear();
 
   Commands cmd(m.ctx);
-  VkCommandBuffer cb = cmd.begin();
-  cmd.timestamp("start");
-  const uint32_t nl = static_cast<uint32_t>(gl.size());
   // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots
   // lights). Auto on a CPU device: per light, whichever costs less (maps_pay_off_on_cpu).
   const bool want_maps = o.technique == ShadowTechnique::Maps || o.technique == ShadowTechnique::Auto;
-  const bool weigh_maps = o.technique == ShadowTechnique::Auto && m.ctx.cpu_device();
-  const bool maps = o.shadows && want_maps && m.raster && nl <= kCacheSlots;
-  const uint32_t shadows = !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
+  const bool maps = o.shadows && want_maps && m.raster && gl.size() <= kCacheSlots;
+  Impl::Frame f{cmd,
+                cmd.begin(),
+                gl,
+                o,
+                side,
+                !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS,
+                o.technique == ShadowTechnique::Auto && m.ctx.cpu_device(),
+                m.raster ? &m.raster->views() : m.no_views.get()};
+  cmd.timestamp("start");
   m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
-  if (!unchanged) m.lookup_surfaces = 0;
-  const Buffer* views_buffer = m.raster ? &m.raster->views() : m.no_views.get();
-  if (unchanged) {
-    // (Nothing to recompute.)
-  } else if (nl == 0) {
-    cmd.pass({}, {m.view_direct.get(), &m.transfer.d_buffer()});
-    vkCmdFillBuffer(cb, m.view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
-    vkCmdFillBuffer(cb, m.transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
-    cmd.timestamp("direct light");
-  } else if (nl > kCacheSlots) {
-    // Too many lights to cache: all of them, every frame (the cache slots are left as they are).
-    m.lights->upload(gl.data(), gl.size() * sizeof(GpuLight));
-    DirectPush dp{static_cast<uint32_t>(m.views), nl, side, shadows, m.eps, 0, m.bvh_nodes, 0};
-    cmd.pass({m.view_points.get(), m.gather_points.get(), m.lights.get(), m.nodes.get(), m.tris.get()},
-             {m.view_direct.get(), &m.transfer.d_buffer()});
-    m.direct.dispatch(cb, m.view_set, &dp, groups(m.views));
-    dp.count = static_cast<uint32_t>(m.gathers);
-    m.direct.dispatch(cb, m.gather_set, &dp, groups(m.gathers));
-    cmd.timestamp("direct light");
-    m.relit = nl;
-  } else {
-    // Each light's slot: the one that held it, else a free one, else the least recently used.
-    uint32_t slot_of[kCacheSlots];
-    bool taken[kCacheSlots] = {};
-    for (uint32_t k = 0; k < nl; ++k) {
-      slot_of[k] = kCacheSlots;
-      for (uint32_t s = 0; s < kCacheSlots; ++s)
-        if (m.slots[s].valid && m.slots[s].light.index == gl[k].index && !taken[s]) {
-          slot_of[k] = s;
-          taken[s] = true;
-          break;
-        }
-    }
-    for (uint32_t k = 0; k < nl; ++k) {
-      if (slot_of[k] < kCacheSlots) continue;
-      uint32_t best = kCacheSlots;
-      for (uint32_t s = 0; s < kCacheSlots; ++s) {
-        if (taken[s]) continue;
-        if (best == kCacheSlots || !m.slots[s].valid ||
-            (m.slots[best].valid && m.slots[s].last_used < m.slots[best].last_used))
-          best = s;
-        if (!m.slots[s].valid) break;
-      }
-      slot_of[k] = best;
-      taken[best] = true;
-      m.slots[best].valid = false;
-    }
-    // Shade at unit radiance; re-shadow only the lights whose geometry changed.
-    bool fresh[kCacheSlots] = {}, moving[kCacheSlots] = {};
-    std::vector<uint32_t> recompute;
-    for (uint32_t k = 0; k < nl; ++k) {
-      uint32_t s = slot_of[k];
-      GpuLight unit = gl[k];
-      put3(unit.scaled, Vec3(1));
-      Impl::Slot& slot = m.slots[s];
-      const bool same = slot.valid && slot.rect_side == side && slot.shadows == shadows &&
-                        slot.map_size == o.map_size && slot.surface_lookups == o.surface_lookups &&
-                        std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
-      if (!same || !slot.cached) recompute.push_back(s), fresh[s] = true;
-      // Changed in this frame and in the one before: most likely to change in the next too.
-      moving[s] = !same && slot.valid && slot.changed + 1 == m.frame;
-      if (!same) slot.changed = m.frame;
-      slot.valid = true;
-      slot.light = unit;
-      slot.rect_side = side;
-      slot.shadows = shadows;
-      slot.map_size = o.map_size;
-      slot.surface_lookups = o.surface_lookups;
-      slot.last_used = m.frame;
-    }
-    // Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot,
-    // or exceed the device's image array layers, falls back to rays).
-    for (uint32_t s : recompute) {
-      Impl::Slot& slot = m.slots[s];
-      slot.visibility = slot.light.shadows ? shadows : SHADOW_NONE;
-      slot.faces = 1;
-      if (slot.visibility != SHADOW_MAPS) continue;
-      ShadowPlan plan = plan_shadow_views(slot.light, m.bounds, o.map_size, m.max_map);
-      if (plan.layers() == 0 || plan.layers() > m.max_layers ||
-          (weigh_maps && !maps_pay_off_on_cpu(plan.layers(), plan.size, m.triangles, m.views + m.gathers))) {
-        slot.visibility = SHADOW_RAYS;
-        continue;
-      }
-      if (!slot.maps || slot.maps->size() != plan.size || slot.maps->layers() != plan.layers()) {
-        slot.maps.reset();
-        slot.maps = std::make_unique<DepthLayers>(m.ctx, plan.size, plan.layers());
-        slot.drawn.clear();  // (a new image: nothing known of its texels)
-      }
-      slot.faces = plan.faces;
-      if (o.surface_lookups && m.surface_count > 0 && share_surface_lookups(plan, slot.light, m.surface_sample))
-        slot.visibility = SHADOW_SURFACE;
-      m.raster->views().upload(plan.views.data(), plan.views.size() * sizeof(ShadowView),
-                               sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
-      size_t rendered = 0;
-      m.shadow_triangles +=
-          m.raster->record(cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, slot.light, plan.views, slot.drawn, &rendered);
-      m.shadow_texels += static_cast<double>(rendered);
-      m.shadow_texels_total += static_cast<double>(plan.size) * plan.size * plan.layers();
-      ++m.mapped;
-    }
-    cmd.timestamp("shadow maps");
-    // Every light in one order: by its shading variant (type, visibility, views), then by its
-    // place in the frame's list. The changed lights are shaded in it, all in one fused pass
-    // (DIRECT_SPEC_FUSED: each point is loaded once and shaded for every one of them, each
-    // light's code specialized, each writing its own cache slot; the same kinds of lights give
-    // the same variant whichever slots they hold), and the sum of lights adds them up in it, so
-    // a frame's image does not depend on which of its lights were cached.
-    struct Term {
-      uint32_t type, visibility, faces, k;
-      bool operator<(const Term& o) const {
-        return std::tie(type, visibility, faces, k) < std::tie(o.type, o.visibility, o.faces, o.k);
-      }
-    };
-    std::vector<Term> order, fuse;
-    for (uint32_t k = 0; k < nl; ++k) {
-      const Impl::Slot& slot = m.slots[slot_of[k]];
-      order.push_back({slot.light.type, slot.visibility, slot.faces, k});
-    }
-    std::sort(order.begin(), order.end());
-    float scale[kCacheSlots * 4];
-    for (uint32_t j = 0; j < nl; ++j) {
-      const uint32_t k = order[j].k;
-      scale[4 * j + 0] = gl[k].scaled[0], scale[4 * j + 1] = gl[k].scaled[1];
-      scale[4 * j + 2] = gl[k].scaled[2], scale[4 * j + 3] = static_cast<float>(slot_of[k]);
-      if (fresh[slot_of[k]]) fuse.push_back(order[j]);
-    }
-    m.scales->upload(scale, nl * 16);
-    // When every light changed, the fused pass also writes their sum (DIRECT_SPEC_TOTAL, the
-    // scales in fused order), in place of the sum pass reading every slot back.
-    const bool total = fuse.size() == nl;
-    if (!fuse.empty()) {
-      FusedLight fl[kCacheSlots];
-      std::memset(fl, 0, sizeof fl);
-      std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
-      spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
-      spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
-      spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
-      // Where the pass writes the total, the moving lights' contributions are not cached (their
-      // stores cost lavapipe a fifth to a quarter of the pass); in a frame that finds one of them
-      // unchanged it is shaded again, the same bits (so an image never depends on what was cached).
-      uint32_t uncached = 0;
-      for (uint32_t j = 0; j < fuse.size(); ++j) {
-        const uint32_t s = slot_of[fuse[j].k];
-        m.slots[s].cached = !(total && moving[s]);
-        if (!m.slots[s].cached) uncached |= 1u << j;
-      }
-      spec[DIRECT_SPEC_UNCACHED] = uncached;
-      for (uint32_t j = 0; j < kCacheSlots; ++j) {
-        uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
-        c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
-        VkImageView maps_view = m.placeholder->view();      // (every element stays valid)
-        if (j < fuse.size()) {
-          const uint32_t s = slot_of[fuse[j].k];
-          const Impl::Slot& slot = m.slots[s];
-          c[0] = fuse[j].type, c[1] = fuse[j].visibility, c[2] = fuse[j].faces;
-          fl[j].light = slot.light;
-          fl[j].slot = s;
-          if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
-            fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
-            fl[j].map_size = slot.maps->size();
-            maps_view = slot.maps->view();
-          }
-        }
-        m.direct.set_image(m.view_cache_set, j, maps_view, m.sampler->handle());
-        m.direct.set_image(m.view_lookup_set, j, maps_view, m.sampler->handle());
-        m.direct.set_image(m.gather_cache_set, j, maps_view, m.sampler->handle());
-      }
-      m.fused->upload(fl, sizeof fl);
-      // Where a changed light shares its lookups by surface (SHADOW_SURFACE), they come first,
-      // one invocation per surface; the view points then read them. Gather points look up
-      // their own.
-      bool by_surface = false;
-      for (const Term& f : fuse) by_surface |= f.visibility == SHADOW_SURFACE;
-      DirectPush dp{static_cast<uint32_t>(m.views), 0, side, SHADOW_NONE, m.eps, static_cast<uint32_t>(m.surface_count),
-                    m.bvh_nodes, 0};
-      if (by_surface) {
-        spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP;
-        cmd.pass({m.surfaces.get(), views_buffer, m.fused.get()}, {m.surface_vis.get()});
-        m.direct.dispatch(cb, m.view_lookup_set, &dp, groups(m.surface_count), spec);
-        cmd.timestamp("direct light: surface lookups");
-        spec[DIRECT_SPEC_SURFACES] = SURFACES_READ;
-      }
-      // (The sums are declared written either way: without the total, the sum pass writes them.)
-      cmd.pass({m.view_points.get(), m.gather_points.get(), m.nodes.get(), m.tris.get(), views_buffer, m.fused.get(),
-                m.scales.get(), m.surface_vis.get()},
-               {m.view_cache.get(), m.gather_cache.get(), m.view_direct.get(), &m.transfer.d_buffer()});
-      m.direct.dispatch(cb, m.view_cache_set, &dp, groups(m.views), spec);
-      m.lookup_surfaces = by_surface ? m.surface_count : 0;
-      dp.count = static_cast<uint32_t>(m.gathers);
-      spec[DIRECT_SPEC_SPECULAR] = 0;  // gather points are Lambertian
-      spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
-      m.direct.dispatch(cb, m.gather_cache_set, &dp, groups(m.gathers), spec);
-      m.relit = static_cast<uint32_t>(fuse.size());
-    }
-    cmd.timestamp("direct light (changed lights)");
-    if (!total) {
-      SumPush sp{static_cast<uint32_t>(m.views), 0, 0, 0};
-      cmd.pass({m.view_cache.get(), m.gather_cache.get(), m.scales.get()},
-               {m.view_direct.get(), &m.transfer.d_buffer()});
-      const std::vector<uint32_t> sum_spec = {nl};
-      m.sum.dispatch(cb, m.view_sum_set, &sp, groups(m.views), sum_spec);
-      sp.count = static_cast<uint32_t>(m.gathers);
-      m.sum.dispatch(cb, m.gather_sum_set, &sp, groups(m.gathers), sum_spec);
-      cmd.timestamp("sum of lights");
-    }
+  if (!start.unchanged) {
+    m.lookup_surfaces = 0;
+    m.record_direct(f);
+    m.transfer.record(cmd, o.multibounce);  // the multiplies: Haar, M, Haar, F
   }
-  if (!unchanged) m.transfer.record(cmd, o.multibounce);
-  CompositePush cp{static_cast<uint32_t>(m.pixels), static_cast<uint32_t>(m.t.view.spp), std::exp2(o.exposure), 0};
-  cmd.pass({m.view_direct.get(), &m.transfer.indirect_buffer()}, {m.out.get()});
-  m.composite.dispatch(cb, m.comp_set, &cp, groups(m.pixels));
-  cmd.timestamp("composite");
+  m.record_composite(f);
   cmd.submit_and_wait();
-  m.frame_pending = false;
-  m.last_key = std::move(key);
+  m.cache.end_frame();
   if (timings) *timings = cmd.timings();
+  m.read_back(img, static_aovs);
+}
 
-  // The static AOVs and the composite's direct and indirect (two vec4 a pixel; beauty is their
-  // sum), read in place from the mapped buffer, in parallel blocks of pixels.
-  if (img.width != m.aovs.width || img.height != m.aovs.height || img.channels != m.aovs.channels ||
-      img.data.size() != m.aovs.data.size()) {
-    img.width = m.aovs.width, img.height = m.aovs.height, img.channels = m.aovs.channels;
-    img.data.resize(m.aovs.data.size());
+// The direct light of the view and gather points (view_direct, D): none, every light (more
+// than the cache holds), or the light cache's lights.
+void GpuRelighter::Impl::record_direct(Frame& f) {
+  if (f.lights.empty())
+    record_no_lights(f);
+  else if (f.lights.size() > kCacheSlots)
+    record_every_light(f);
+  else
+    record_cached_lights(f);
+}
+
+void GpuRelighter::Impl::record_no_lights(Frame& f) {
+  f.cmd.pass({}, {view_direct.get(), &transfer.d_buffer()});
+  vkCmdFillBuffer(f.cb, view_direct->handle(), 0, VK_WHOLE_SIZE, 0);
+  vkCmdFillBuffer(f.cb, transfer.d_buffer().handle(), 0, VK_WHOLE_SIZE, 0);
+  f.cmd.timestamp("direct light");
+}
+
+// Too many lights to cache: all of them, every frame, by the general shader (the cache slots are
+// left as they are).
+void GpuRelighter::Impl::record_every_light(Frame& f) {
+  const uint32_t nl = static_cast<uint32_t>(f.lights.size());
+  lights->upload(f.lights.data(), f.lights.size() * sizeof(GpuLight));
+  DirectPush dp{static_cast<uint32_t>(views), nl, f.side, f.shadows, eps, 0, bvh_nodes, 0};
+  f.cmd.pass({view_points.get(), gather_points.get(), lights.get(), nodes.get(), tris.get()},
+             {view_direct.get(), &transfer.d_buffer()});
+  direct.dispatch(f.cb, view_set, &dp, groups(views));
+  dp.count = static_cast<uint32_t>(gathers);
+  direct.dispatch(f.cb, gather_set, &dp, groups(gathers));
+  f.cmd.timestamp("direct light");
+  relit = nl;
+}
+
+// The light cache's lights (light_cache.h): each keeps its slot; the changed ones are shadowed
+// and shaded again, into their slots, and the frame's direct light is the scaled sum of the slots.
+void GpuRelighter::Impl::record_cached_lights(Frame& f) {
+  const LightCache::Plan plan = cache.assign(f.lights, {f.side, f.shadows, f.o.map_size, f.o.surface_lookups});
+  record_shadow_maps(f, plan);
+  f.cmd.timestamp("shadow maps");
+  const std::vector<Term> fuse = record_scales(f, plan);
+  if (!fuse.empty()) record_changed_lights(f, plan, fuse);
+  f.cmd.timestamp("direct light (changed lights)");
+  if (!plan.total) record_sum(f);  // (else the fused pass wrote the sum)
+}
+
+// Shadow maps of the changed shadow-casting lights (a light whose views do not fit a slot, or
+// exceed the device's image array layers, falls back to rays).
+void GpuRelighter::Impl::record_shadow_maps(Frame& f, const LightCache::Plan& plan) {
+  for (uint32_t s : plan.recompute) {
+    const GpuLight& light = cache.slot(s).light;
+    SlotShadows& slot = slot_shadows[s];
+    slot.visibility = light.shadows ? f.shadows : SHADOW_NONE;
+    slot.faces = 1;
+    if (slot.visibility != SHADOW_MAPS) continue;
+    ShadowPlan sp = plan_shadow_views(light, bounds, f.o.map_size, max_map);
+    if (sp.layers() == 0 || sp.layers() > max_layers ||
+        (f.weigh_maps && !maps_pay_off_on_cpu(sp.layers(), sp.size, triangles, views + gathers))) {
+      slot.visibility = SHADOW_RAYS;
+      continue;
+    }
+    if (!slot.maps || slot.maps->size() != sp.size || slot.maps->layers() != sp.layers()) {
+      slot.maps.reset();
+      slot.maps = std::make_unique<DepthLayers>(ctx, sp.size, sp.layers());
+      slot.drawn.clear();  // (a new image: nothing known of its texels)
+    }
+    slot.faces = sp.faces;
+    if (f.o.surface_lookups && surface_count > 0 && share_surface_lookups(sp, light, surface_sample))
+      slot.visibility = SHADOW_SURFACE;
+    raster->views().upload(sp.views.data(), sp.views.size() * sizeof(ShadowView),
+                           sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
+    size_t rendered = 0;
+    shadow_triangles += raster->record(f.cb, *slot.maps, RELIGHT_MAX_VIEWS_PER_SLOT * s, light, sp.views, slot.drawn,
+                                       &rendered);
+    shadow_texels += static_cast<double>(rendered);
+    shadow_texels_total += static_cast<double>(sp.size) * sp.size * sp.layers();
+    ++mapped;
+  }
+}
+
+// Every light in one order (Term): the changed lights are shaded in it, all in one fused pass
+// (DIRECT_SPEC_FUSED: each point is loaded once and shaded for every one of them, each light's
+// code specialized, each writing its own cache slot; the same kinds of lights give the same
+// variant whichever slots they hold), and the sum of lights adds them up in it, so a frame's
+// image does not depend on which of its lights were cached. Uploads each light's radiance and
+// slot in that order (scales); returns the changed lights, in order.
+std::vector<GpuRelighter::Impl::Term> GpuRelighter::Impl::record_scales(const Frame& f,
+                                                                        const LightCache::Plan& plan) {
+  const uint32_t nl = static_cast<uint32_t>(f.lights.size());
+  std::vector<Term> order, fuse;
+  for (uint32_t k = 0; k < nl; ++k) {
+    const uint32_t s = plan.slot_of[k];
+    order.push_back({cache.slot(s).light.type, slot_shadows[s].visibility, slot_shadows[s].faces, k});
+  }
+  std::sort(order.begin(), order.end());
+  float scale[kCacheSlots * 4];
+  for (uint32_t j = 0; j < nl; ++j) {
+    const uint32_t k = order[j].k;
+    scale[4 * j + 0] = f.lights[k].scaled[0], scale[4 * j + 1] = f.lights[k].scaled[1];
+    scale[4 * j + 2] = f.lights[k].scaled[2], scale[4 * j + 3] = static_cast<float>(plan.slot_of[k]);
+    if (plan.fresh[plan.slot_of[k]]) fuse.push_back(order[j]);
+  }
+  scales->upload(scale, nl * 16);
+  return fuse;
+}
+
+// The fused pass's lights (`fuse`, FusedLight[] and each one's maps) and its specialization.
+std::vector<uint32_t> GpuRelighter::Impl::bind_fused_lights(const LightCache::Plan& plan,
+                                                            const std::vector<Term>& fuse) {
+  FusedLight fl[kCacheSlots];
+  std::memset(fl, 0, sizeof fl);
+  std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
+  spec[DIRECT_SPEC_SPECULAR] = view_specular;
+  spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
+  // When every light changed, the fused pass also writes their sum (DIRECT_SPEC_TOTAL, the
+  // scales in fused order), in place of the sum pass reading every slot back; the lights it
+  // leaves out of the cache (LightCache::assign) are DIRECT_SPEC_UNCACHED.
+  spec[DIRECT_SPEC_TOTAL] = plan.total ? 1u : 0u;
+  uint32_t uncached = 0;
+  for (uint32_t j = 0; j < fuse.size(); ++j)
+    if (!cache.slot(plan.slot_of[fuse[j].k]).cached) uncached |= 1u << j;
+  spec[DIRECT_SPEC_UNCACHED] = uncached;
+  for (uint32_t j = 0; j < kCacheSlots; ++j) {
+    uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
+    c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
+    VkImageView maps_view = placeholder->view();       // (every element stays valid)
+    if (j < fuse.size()) {
+      const uint32_t s = plan.slot_of[fuse[j].k];
+      c[0] = fuse[j].type, c[1] = fuse[j].visibility, c[2] = fuse[j].faces;
+      fl[j].light = cache.slot(s).light;
+      fl[j].slot = s;
+      if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
+        fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
+        fl[j].map_size = slot_shadows[s].maps->size();
+        maps_view = slot_shadows[s].maps->view();
+      }
+    }
+    direct.set_image(view_cache_set, j, maps_view, sampler->handle());
+    direct.set_image(view_lookup_set, j, maps_view, sampler->handle());
+    direct.set_image(gather_cache_set, j, maps_view, sampler->handle());
+  }
+  fused->upload(fl, sizeof fl);
+  return spec;
+}
+
+// The changed lights, shaded at unit radiance into their cache slots in one fused pass over the
+// view points and one over the gather points.
+void GpuRelighter::Impl::record_changed_lights(Frame& f, const LightCache::Plan& plan,
+                                               const std::vector<Term>& fuse) {
+  std::vector<uint32_t> spec = bind_fused_lights(plan, fuse);
+  // Where a changed light shares its lookups by surface (SHADOW_SURFACE), they come first, one
+  // invocation per surface; the view points then read them. Gather points look up their own.
+  bool by_surface = false;
+  for (const Term& term : fuse) by_surface |= term.visibility == SHADOW_SURFACE;
+  DirectPush dp{static_cast<uint32_t>(views), 0, f.side, SHADOW_NONE, eps, static_cast<uint32_t>(surface_count),
+                bvh_nodes, 0};
+  if (by_surface) {
+    spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP;
+    f.cmd.pass({surfaces.get(), f.shadow_views, fused.get()}, {surface_vis.get()});
+    direct.dispatch(f.cb, view_lookup_set, &dp, groups(surface_count), spec);
+    f.cmd.timestamp("direct light: surface lookups");
+    spec[DIRECT_SPEC_SURFACES] = SURFACES_READ;
+  }
+  // (The sums are declared written either way: without the total, the sum pass writes them.)
+  f.cmd.pass({view_points.get(), gather_points.get(), nodes.get(), tris.get(), f.shadow_views, fused.get(), scales.get(),
+              surface_vis.get()},
+             {view_cache.get(), gather_cache.get(), view_direct.get(), &transfer.d_buffer()});
+  direct.dispatch(f.cb, view_cache_set, &dp, groups(views), spec);
+  lookup_surfaces = by_surface ? surface_count : 0;
+  dp.count = static_cast<uint32_t>(gathers);
+  spec[DIRECT_SPEC_SPECULAR] = 0;  // gather points are Lambertian
+  spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
+  direct.dispatch(f.cb, gather_cache_set, &dp, groups(gathers), spec);
+  relit = static_cast<uint32_t>(fuse.size());
+}
+
+// The sum of lights: each slot's contribution times its light's radiance, in Term order.
+void GpuRelighter::Impl::record_sum(Frame& f) {
+  SumPush sp{static_cast<uint32_t>(views), 0, 0, 0};
+  f.cmd.pass({view_cache.get(), gather_cache.get(), scales.get()}, {view_direct.get(), &transfer.d_buffer()});
+  const std::vector<uint32_t> sum_spec = {static_cast<uint32_t>(f.lights.size())};
+  sum.dispatch(f.cb, view_sum_set, &sp, groups(views), sum_spec);
+  sp.count = static_cast<uint32_t>(gathers);
+  sum.dispatch(f.cb, gather_sum_set, &sp, groups(gathers), sum_spec);
+  f.cmd.timestamp("sum of lights");
+}
+
+// Direct and indirect light per pixel, with the exposure (out: two vec4 a pixel).
+void GpuRelighter::Impl::record_composite(Frame& f) {
+  CompositePush cp{static_cast<uint32_t>(pixels), static_cast<uint32_t>(t.view.spp), std::exp2(f.o.exposure), 0};
+  f.cmd.pass({view_direct.get(), &transfer.indirect_buffer()}, {out.get()});
+  composite.dispatch(f.cb, comp_set, &cp, groups(pixels));
+  f.cmd.timestamp("composite");
+}
+
+// The static AOVs and the composite's direct and indirect (two vec4 a pixel; beauty is their
+// sum), read in place from the mapped buffer, in parallel blocks of pixels.
+void GpuRelighter::Impl::read_back(Image& img, bool static_aovs) {
+  if (img.width != aovs.width || img.height != aovs.height || img.channels != aovs.channels ||
+      img.data.size() != aovs.data.size()) {
+    img.width = aovs.width, img.height = aovs.height, img.channels = aovs.channels;
+    img.data.resize(aovs.data.size());
     static_aovs = true;
   }
-  const size_t nc = m.aovs.channels.size();
-  m.out->read(m.pixels * 32, [&](const void* mapped) {
-    const float* px = static_cast<const float*>(mapped);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, m.pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
+  const size_t nc = aovs.channels.size();
+  out->read(pixels * 32, [&](const void* data) {
+    const float* px = static_cast<const float*>(data);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
       if (static_aovs)
-        std::memcpy(&img.data[r.begin() * nc], &m.aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
+        std::memcpy(&img.data[r.begin() * nc], &aovs.data[r.begin() * nc], r.size() * nc * sizeof(float));
       for (size_t p = r.begin(); p < r.end(); ++p) {
         float* d = &img.data[p * nc];
         const float* s = px + p * 8;

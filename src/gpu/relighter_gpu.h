@@ -7,7 +7,10 @@
 // Shadows: raster shadow maps per changed light (src/gpu/shadow_maps.h), else shadow rays. Disabled lights are not uploaded (they cost nothing); a light whose
 // parameters did not change since the last frame is not re-shadowed (its contribution is
 // cached); a frame whose lights and settings equal the last one's (an exposure edit) runs only
-// the composite; background samples are skipped; background pixels have no F rows.
+// the composite (those decisions, in plain C++: gpu/light_cache.h); background samples are
+// skipped; background pixels have no F rows. render_into records the frame pass by pass
+// (relighter_gpu.cpp: direct light, with the shadow pass; the multiplies; the composite; the
+// read-back).
 #include <memory>
 #include <string>
 #include <utility>
