@@ -183,6 +183,14 @@ TEST(View, DraggingTheWarmSpotMovesIt) {
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("view: dragging frames: 60,"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("view: refined frame after a drag ends"), std::string::npos) << r.out;
+  // Progressive refinement: the drag ran at the cheaper level, whose error against the refined
+  // frame of the same rig is measured (and small: a prefix of each row's most important terms).
+  EXPECT_NE(r.out.find("view: dragging level: K=64/64"), std::string::npos) << r.out;
+  const size_t e = r.out.find("beauty relRMSE median ");
+  ASSERT_NE(e, std::string::npos) << r.out;
+  const double level_error = std::atof(r.out.c_str() + e + 22);
+  EXPECT_GT(level_error, 0.0) << "the dragging level is the full frame";
+  EXPECT_LT(level_error, 0.1) << r.out;
   EXPECT_NE(r.out.find("view: lights panel: ceiling_point, warm_spot"), std::string::npos) << r.out;
   // Where the drag ended, the saved spot's marker is (within a pixel: image-plane move).
   Scene s = load_scene(cornell(), {kSize, kSize, 0});

@@ -29,6 +29,11 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
   v->add_option("--replay", a.replay, "Run the events of this file (README: the replay format), then exit");
   v->add_option("--save", a.save, "Where saving writes (default: the scene file, or the shot file for a shot)");
   v->add_option("--window", a.window, "Window size WxH (default: the frame and the panels)");
+  v->add_option("--drag-coeffs", a.drag_coeffs,
+                 "While a light is dragged, frames keep this many of each F and M row's most important "
+                 "coefficients (progressive refinement: full quality once the drag stops); 0: always full")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
   v->add_flag("--stats", a.stats, "On exit, print the dragging and refined frame times (median ms and fps)");
   v->add_flag("--validation", a.validation, "Vulkan validation layers on (any message fails the run)");
   v->add_option("--ocio", a.display.config, "OCIO config (default: $OCIO, else relight's built-in config)");
@@ -46,6 +51,8 @@ int cmd_view(const ViewArgs& a) {
   o.validation = a.validation;
   o.replay = a.replay;
   o.stats = a.stats;
+  o.progressive = a.drag_coeffs > 0;
+  o.drag_level = {a.drag_coeffs, a.drag_coeffs};
   if (!a.window.empty()) {
     int w = 0, h = 0;
     char x = 0;

@@ -22,6 +22,7 @@ struct ViewArgs {
   std::string replay;    // events file (README, "relight view")
   std::string save;      // where saving writes (default: the scene, or the shot)
   std::string window;    // "WxH"
+  int drag_coeffs = 64;  // F and M coefficients a row while a light is dragged (0: full quality always)
   bool stats = false, validation = false;
   DisplayOptions display;
 };

@@ -85,7 +85,13 @@ class Viewer {
     const int wh = o.window_height > 0 ? o.window_height : std::max(int(kStatusH) + fh_ + 16, 560);
     win_ = std::make_unique<Window>(ww, wh, title(), o.validation);
     const bool gpu = choose_device(o.device, gpu::GpuRelighter::lit_lights(s_.effective_lights()), scene.source);
-    engine_ = std::make_unique<FrameEngine>(scene, transfer, gpu, o.engine, &win_->context());
+    std::vector<QualityLevel> cheaper;
+    if (o.progressive && level_cuts(transfer, o.drag_level))
+      cheaper.push_back(o.drag_level);
+    else if (o.progressive)
+      std::fprintf(stderr, "note: the transfer keeps no more than %s coefficients a row: every frame at full quality\n",
+                   o.drag_level.name().c_str());
+    engine_ = std::make_unique<LeveledEngine>(scene, transfer, gpu, o.engine, &win_->context(), cheaper);
     reset_view();
   }
 
@@ -143,11 +149,20 @@ class Viewer {
   bool update_frame() {
     std::vector<Light> lights = s_.effective_lights();
     bool rendered = false;
-    if (!have_frame_ || !same_rig(lights, last_lights_)) {
+    // While dragging, the cheaper level; once the drag ends, full quality again.
+    // (Pressing on a light changes nothing yet: the level drops with the first move.)
+    const bool changed = !have_frame_ || !same_rig(lights, last_lights_);
+    size_t level = 0;
+    if (dragging_ && engine_->levels() > 1) level = changed ? 1 : level_;
+    if (changed || level != level_) {
+      const bool refine = level == 0 && level_ > 0 && !changed;
+      if (refine) drag_last_ = frame_;  // (the same rig at the drag's level, to measure its error)
       const auto t0 = Clock::now();
-      frame_ = engine_->render(lights, o_.frame, nullptr);
+      frame_ = engine_->render(level, lights, o_.frame, nullptr);
       last_ms_ = ms_since(t0);
-      (dragging_ ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
+      (level > 0 ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
+      if (refine) stats_level_error_.push_back(beauty_rel_rmse(drag_last_, frame_));
+      level_ = level;
       last_lights_ = std::move(lights);
       have_frame_ = true;
       rendered = true;
@@ -657,8 +672,8 @@ class Viewer {
     double err = 0;
     for (float e : error_) err += e;
     err /= std::max<size_t>(1, error_.size());
-    ImGui::Text("%s | level: full | frame %.1f ms (%.1f fps) | truncation est. %.2f%% | %s%s%s", engine_->where().c_str(),
-                last_ms_, last_ms_ > 0 ? 1000 / last_ms_ : 0.0, 100 * err,
+    ImGui::Text("%s | level: %s | frame %.1f ms (%.1f fps) | truncation est. %.2f%% | %s%s%s", engine_->engine(0).where().c_str(),
+                engine_->level(level_).name().c_str(), last_ms_, last_ms_ > 0 ? 1000 / last_ms_ : 0.0, 100 * err,
                 mode_ == Mode::Move ? "move" : mode_ == Mode::Place ? "place" : "aim", s_.dirty() ? " | unsaved" : "",
                 status_error_.empty() ? "" : (" | " + status_error_).c_str());
     ImGui::End();
@@ -786,11 +801,15 @@ class Viewer {
       const double m = median(v);
       std::printf("view: %s frames: %zu, median %.2f ms (%.1f fps)\n", what, v.size(), m, m > 0 ? 1000 / m : 0.0);
     };
+    std::printf("view: dragging level: %s\n", engine_->level(engine_->levels() - 1).name().c_str());
     line("dragging", stats_drag_ms_);
     line("refined", stats_idle_ms_);
     if (!stats_settle_ms_.empty())
       std::printf("view: refined frame after a drag ends: median %.1f ms (of %zu drags)\n", median(stats_settle_ms_),
                   stats_settle_ms_.size());
+    if (!stats_level_error_.empty())
+      std::printf("view: dragging level against the refined frame: beauty relRMSE median %.4f (of %zu)\n",
+                  median(stats_level_error_), stats_level_error_.size());
     std::fflush(stdout);
   }
 
@@ -801,7 +820,9 @@ class Viewer {
   DisplayOptions display_options_;
   int fw_ = 0, fh_ = 0;
   std::unique_ptr<Window> win_;
-  std::unique_ptr<FrameEngine> engine_;
+  std::unique_ptr<LeveledEngine> engine_;
+  size_t level_ = 0;  // of the frame shown
+  Image drag_last_;
   std::unique_ptr<Display> display_;
   std::vector<float> error_;
   Image frame_;
@@ -836,7 +857,7 @@ class Viewer {
   bool confirm_close_ = false, discard_ = false;
   std::string status_error_;
   // Stats.
-  std::vector<double> stats_drag_ms_, stats_idle_ms_, stats_settle_ms_;
+  std::vector<double> stats_drag_ms_, stats_idle_ms_, stats_settle_ms_, stats_level_error_;
   std::vector<std::string> listed_;  // the lights the panel listed in the last frame
   std::optional<Clock::time_point> settle_from_;
 };

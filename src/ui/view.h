@@ -8,6 +8,7 @@
 
 #include "core/display.h"
 #include "engine/frame_engine.h"
+#include "engine/levels.h"
 #include "scene/scene.h"
 #include "transfer/transfer.h"
 #include "ui/session.h"
@@ -22,6 +23,10 @@ inline constexpr int kFrameLeft = kPanelWidth + 8, kFrameTop = 8;
 struct ViewOptions {
   std::string device = "auto";  // the frame engine's (auto, gpu, cpu)
   EngineOptions engine;
+  // While a light is dragged: frames at this cheaper level (F and M rows cut to a prefix);
+  // when it stops, full quality. Ignored where it would cut nothing (a note says so).
+  QualityLevel drag_level{64, 64};
+  bool progressive = true;
   FrameSettings frame;
   DisplayOptions display;
   bool validation = false;  // Vulkan validation layers (messages printed on exit; any fails it)

@@ -1,0 +1,46 @@
+#pragma once
+// Progressive refinement: one frame engine per quality level, on one device. Level 0 relights
+// with the transfer as loaded (full quality); each further level with a copy whose F and M rows
+// are cut to a shorter prefix (rows are stored most important coefficient first, so a prefix of
+// K is the truncation at K: the F multiply streams K / K_full of the bytes). The interactive
+// session renders a cheaper level while a light is dragged and level 0 once it stops
+// (docs/DESIGN.md, "The session"); `relight view --stats` measures each level's frame time and
+// its error against the refined frame of the same rig.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/frame_engine.h"
+
+namespace relight {
+
+struct QualityLevel {
+  int coeffs = 0, coeffs_m = 0;  // F and M coefficients kept per row (0: as the transfer has them)
+  std::string name() const;      // "full", "K=64/64"
+};
+
+// Whether `level` keeps fewer coefficients than `transfer` has in some F or M row.
+bool level_cuts(const Transfer& transfer, const QualityLevel& level);
+
+class LeveledEngine {
+ public:
+  // `cheaper`: the levels after level 0, in order of falling cost; a level that would keep as
+  // many coefficients as the transfer has is refused (Error naming it).
+  LeveledEngine(const Scene& scene, const Transfer& transfer, bool use_gpu, const EngineOptions& options,
+                gpu::Context* shared, const std::vector<QualityLevel>& cheaper);
+  ~LeveledEngine();
+  size_t levels() const { return engines_.size(); }
+  const QualityLevel& level(size_t i) const { return levels_.at(i); }
+  FrameEngine& engine(size_t i) { return *engines_.at(i); }
+  const FrameEngine& engine(size_t i) const { return *engines_.at(i); }
+  // The frame at level `i` (clamped to the last level).
+  const Image& render(size_t i, const std::vector<Light>& lights, const FrameSettings& settings,
+                      std::string* stats = nullptr);
+
+ private:
+  std::vector<QualityLevel> levels_;
+  std::vector<std::unique_ptr<Transfer>> cut_;  // the truncated transfers (the engines refer to them)
+  std::vector<std::unique_ptr<FrameEngine>> engines_;
+};
+
+}  // namespace relight
