@@ -568,18 +568,25 @@ DepthLayers::~DepthLayers() {
   if (memory_) vkFreeMemory(ctx_.device(), memory_, nullptr);
 }
 
-void DepthLayers::transition(VkCommandBuffer cmd, VkImageLayout from, VkImageLayout to, VkAccessFlags src_access,
-                             VkAccessFlags dst_access, VkPipelineStageFlags src_stages,
-                             VkPipelineStageFlags dst_stages) const {
+void image_barrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceRange& range, VkImageLayout from,
+                   VkImageLayout to, VkAccessFlags src_access, VkAccessFlags dst_access,
+                   VkPipelineStageFlags src_stages, VkPipelineStageFlags dst_stages) {
   VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
   b.srcAccessMask = src_access;
   b.dstAccessMask = dst_access;
   b.oldLayout = from;
   b.newLayout = to;
   b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-  b.image = image_;
-  b.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers_};
+  b.image = image;
+  b.subresourceRange = range;
   vkCmdPipelineBarrier(cmd, src_stages, dst_stages, 0, 0, nullptr, 0, nullptr, 1, &b);
+}
+
+void DepthLayers::transition(VkCommandBuffer cmd, VkImageLayout from, VkImageLayout to, VkAccessFlags src_access,
+                             VkAccessFlags dst_access, VkPipelineStageFlags src_stages,
+                             VkPipelineStageFlags dst_stages) const {
+  image_barrier(cmd, image_, {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers_}, from, to, src_access, dst_access,
+                src_stages, dst_stages);
 }
 
 void DepthLayers::to_attachment(VkCommandBuffer cmd, bool keep) const {

@@ -124,6 +124,11 @@ class Context {
 
 // A storage buffer (also usable as a uniform texel buffer). Device-local buffers are filled
 // and read through a staging copy.
+// One image layout transition (and memory dependency) over `range`.
+void image_barrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceRange& range, VkImageLayout from,
+                   VkImageLayout to, VkAccessFlags src_access, VkAccessFlags dst_access,
+                   VkPipelineStageFlags src_stages, VkPipelineStageFlags dst_stages);
+
 class Buffer {
  public:
   Buffer(const Context& ctx, VkDeviceSize size, bool host_visible);

@@ -812,33 +812,24 @@ void Session::cancel_gesture() {
   ++changes_;
 }
 
-bool Session::undo() {
+// Undo and redo: the last step of `from` moves to `to`, the rig as the step had it before
+// (undo) or after (redo). An open gesture ends first.
+bool Session::step(std::vector<Step>& from, std::vector<Step>& to, bool before) {
   if (gesture_depth_ > 0) {
     gesture_depth_ = 1;
     end_gesture();
   }
-  if (undo_.empty()) return false;
-  Step step = std::move(undo_.back());
-  undo_.pop_back();
-  state_ = step.before;
-  redo_.push_back(std::move(step));
+  if (from.empty()) return false;
+  Step step = std::move(from.back());
+  from.pop_back();
+  state_ = before ? step.before : step.after;
+  to.push_back(std::move(step));
   ++changes_;
   return true;
 }
 
-bool Session::redo() {
-  if (gesture_depth_ > 0) {
-    gesture_depth_ = 1;
-    end_gesture();
-  }
-  if (redo_.empty()) return false;
-  Step step = std::move(redo_.back());
-  redo_.pop_back();
-  state_ = step.after;
-  undo_.push_back(std::move(step));
-  ++changes_;
-  return true;
-}
+bool Session::undo() { return step(undo_, redo_, true); }
+bool Session::redo() { return step(redo_, undo_, false); }
 
 std::string Session::undo_label() const { return undo_.empty() ? std::string() : undo_.back().label; }
 std::string Session::redo_label() const { return redo_.empty() ? std::string() : redo_.back().label; }

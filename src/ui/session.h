@@ -212,6 +212,8 @@ class Session {
   template <class F>
   void edit(const std::string& label, F&& edit);
   void commit(const std::string& label, State next);
+  // Undo (before) or redo: the last step of `from` moves to `to`.
+  bool step(std::vector<Step>& from, std::vector<Step>& to, bool before);
   void apply_set(State& s, size_t i, const nlohmann::json& values) const;
   void rebuild_shot_base();  // base_, base_ids_, base_scene_index_ and origins_ from shot_
   const Origin* origin(uint64_t id) const;
