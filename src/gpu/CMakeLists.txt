@@ -46,7 +46,8 @@ foreach(entry haar_forward.comp rows.comp rows.comp:texel rows_tiles.comp direct
 endforeach()
 add_custom_target(relight_shaders DEPENDS ${headers})
 
-add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp bvh.cpp relighter_gpu.cpp shadow_maps.cpp display_gpu.cpp)
+add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp bvh.cpp relighter_gpu.cpp light_cache.cpp shadow_maps.cpp
+  display_gpu.cpp)
 add_dependencies(relight_gpu relight_shaders)
 target_include_directories(relight_gpu PRIVATE ${gen_dir} ${shader_dir})
 target_link_libraries(relight_gpu PUBLIC relight_transfer Vulkan::Vulkan relight_warnings)
