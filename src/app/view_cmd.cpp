@@ -29,11 +29,22 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
   v->add_option("--replay", a.replay, "Run the events of this file (README: the replay format), then exit");
   v->add_option("--save", a.save, "Where saving writes (default: the scene file, or the shot file for a shot)");
   v->add_option("--window", a.window, "Window size WxH (default: the frame and the panels)");
-  v->add_option("--drag-coeffs", a.drag_coeffs,
-                 "While a light is dragged, frames keep this many of each F and M row's most important "
-                 "coefficients (progressive refinement: full quality once the drag stops); 0: always full")
-      ->check(CLI::Range(0, 1 << 20))
-      ->capture_default_str();
+  auto* dc = v->add_option("--drag-coeffs", a.drag_coeffs,
+                           "While a light is dragged, frames keep this many of each F and M row's most important "
+                           "coefficients (0: all); full quality once the drag stops")
+                ->check(CLI::Range(0, 1 << 20))
+                ->capture_default_str();
+  auto* dr = v->add_option("--drag-rate", a.drag_rate, "The dragging level's shading rate: pixel (once a pixel) or sample")
+                ->check(CLI::IsMember({"pixel", "sample"}))
+                ->capture_default_str();
+  auto* dm = v->add_option("--drag-shadow-map-size", a.drag_map_size,
+                           "The dragging level's shadow maps (GPU path; at most --shadow-map-size)")
+                ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+                ->capture_default_str();
+  v->add_flag("--no-progressive", a.no_progressive, "Every frame at full quality, dragging or not")
+      ->excludes(dc)
+      ->excludes(dr)
+      ->excludes(dm);
   v->add_flag("--stats", a.stats, "On exit, print the dragging and refined frame times (median ms and fps)");
   v->add_flag("--validation", a.validation, "Vulkan validation layers on (any message fails the run)");
   v->add_option("--ocio", a.display.config, "OCIO config (default: $OCIO, else relight's built-in config)");
@@ -51,8 +62,8 @@ int cmd_view(const ViewArgs& a) {
   o.validation = a.validation;
   o.replay = a.replay;
   o.stats = a.stats;
-  o.progressive = a.drag_coeffs > 0;
-  o.drag_level = {a.drag_coeffs, a.drag_coeffs};
+  o.progressive = !a.no_progressive;
+  o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size};
   if (!a.window.empty()) {
     int w = 0, h = 0;
     char x = 0;

@@ -22,7 +22,10 @@ struct ViewArgs {
   std::string replay;    // events file (README, "relight view")
   std::string save;      // where saving writes (default: the scene, or the shot)
   std::string window;    // "WxH"
-  int drag_coeffs = 64;  // F and M coefficients a row while a light is dragged (0: full quality always)
+  int drag_coeffs = 64;  // F and M coefficients a row while a light is dragged (0: all of them)
+  bool no_progressive = false;  // every frame at full quality
+  std::string drag_rate = "pixel";  // the dragging level's shading rate: pixel or sample
+  uint32_t drag_map_size = 512;     // the dragging level's shadow maps (texels a side)
   bool stats = false, validation = false;
   DisplayOptions display;
 };

@@ -16,11 +16,15 @@ namespace relight {
 
 struct QualityLevel {
   int coeffs = 0, coeffs_m = 0;  // F and M coefficients kept per row (0: as the transfer has them)
-  std::string name() const;      // "full", "K=64/64"
+  bool pixel_rate = false;       // direct light shaded once a pixel (ShadingRate::Pixel)
+  uint32_t map_size = 0;         // shadow-map texels a side (0: the engine's)
+  std::string name() const;      // "full", "K=64/64, pixel rate, 512 maps"
 };
 
-// Whether `level` keeps fewer coefficients than `transfer` has in some F or M row.
-bool level_cuts(const Transfer& transfer, const QualityLevel& level);
+// Whether `level` is cheaper than full quality for `transfer` and `options`: fewer
+// coefficients than some F or M row has, the pixel rate where the engine shades samples, or
+// smaller shadow maps.
+bool level_cuts(const Transfer& transfer, const QualityLevel& level, const EngineOptions& options);
 
 class LeveledEngine {
  public:

@@ -86,10 +86,10 @@ class Viewer {
     win_ = std::make_unique<Window>(ww, wh, title(), o.validation);
     const bool gpu = choose_device(o.device, gpu::GpuRelighter::lit_lights(s_.effective_lights()), scene.source);
     std::vector<QualityLevel> cheaper;
-    if (o.progressive && level_cuts(transfer, o.drag_level))
+    if (o.progressive && level_cuts(transfer, o.drag_level, o.engine))
       cheaper.push_back(o.drag_level);
     else if (o.progressive)
-      std::fprintf(stderr, "note: the transfer keeps no more than %s coefficients a row: every frame at full quality\n",
+      std::fprintf(stderr, "note: the dragging level (%s) is full quality for this transfer: every frame at full quality\n",
                    o.drag_level.name().c_str());
     engine_ = std::make_unique<LeveledEngine>(scene, transfer, gpu, o.engine, &win_->context(), cheaper);
     reset_view();
