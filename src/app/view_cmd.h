@@ -25,7 +25,7 @@ struct ViewArgs {
   int drag_coeffs = 64;  // F and M coefficients a row while a light is dragged (0: all of them)
   bool no_progressive = false;  // every frame at full quality
   std::string drag_rate = "pixel";  // the dragging level's shading rate: pixel or sample
-  uint32_t drag_map_size = 512;     // the dragging level's shadow maps (texels a side)
+  uint32_t drag_map_size = 256;     // the dragging level's shadow maps (texels a side)
   bool stats = false, validation = false;
   DisplayOptions display;
 };

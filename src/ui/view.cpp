@@ -160,7 +160,7 @@ class Viewer {
       const auto t0 = Clock::now();
       frame_ = engine_->render(level, lights, o_.frame, nullptr);
       last_ms_ = ms_since(t0);
-      (level > 0 ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
+      (dragging_ ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
       if (refine) stats_level_error_.push_back(beauty_rel_rmse(drag_last_, frame_));
       level_ = level;
       last_lights_ = std::move(lights);

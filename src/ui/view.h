@@ -25,7 +25,7 @@ struct ViewOptions {
   EngineOptions engine;
   // While a light is dragged: frames at this cheaper level (F and M rows cut to a prefix);
   // when it stops, full quality. Ignored where it would cut nothing (a note says so).
-  QualityLevel drag_level{64, 64, true, 512};
+  QualityLevel drag_level{64, 64, true, 256};
   bool progressive = true;
   FrameSettings frame;
   DisplayOptions display;
