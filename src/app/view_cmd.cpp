@@ -86,10 +86,9 @@ int cmd_view(const ViewArgs& a) {
     scene_path = shot->scene.string();
     if (transfer.empty()) transfer = shot->transfer.string();
     if (transfer.empty()) fail(shot->source, "transfer", "missing (give it in the shot or with --transfer)");
-    if (!a.display.config.empty() || !a.display.display.empty() || !a.display.view.empty()) {
-    } else if (shot->display) {
-      o.display = *shot->display;
-    }
+    // The shot's display settings where the command line gave none.
+    const bool display_given = !a.display.config.empty() || !a.display.display.empty() || !a.display.view.empty();
+    if (!display_given && shot->display) o.display = *shot->display;
   } else {
     if (transfer.empty()) fail(a.input, "", "--transfer is required when viewing a scene");
     if (a.frame != INT_MIN) fail(a.input, "--frame", "is for shot files; this is a scene");

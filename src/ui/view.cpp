@@ -634,21 +634,19 @@ class Viewer {
 
   void compare_section() {
     if (!ImGui::CollapsingHeader("Snapshots and compare")) return;
-    static char snap[64] = "A";
     ImGui::SetNextItemWidth(120);
-    ImGui::InputText("##snap", snap, sizeof snap);
+    ImGui::InputText("##snap", snapshot_name_, sizeof snapshot_name_);
     ImGui::SameLine();
-    if (ImGui::Button("snapshot")) guarded([&] { take_snapshot(snap); });
+    if (ImGui::Button("snapshot")) guarded([&] { take_snapshot(snapshot_name_); });
     if (ImGui::BeginCombo("compare", compare_.empty() ? "(live only)" : compare_.c_str())) {
       if (ImGui::Selectable("(live only)", compare_.empty())) set_compare("");
       for (const auto& [name, img] : compare_images_)
         if (ImGui::Selectable(name.c_str(), name == compare_)) guarded([&] { set_compare(name); });
       ImGui::EndCombo();
     }
-    static char exr[512] = "";
-    ImGui::InputText("EXR", exr, sizeof exr);
+    ImGui::InputText("EXR", compare_path_, sizeof compare_path_);
     ImGui::SameLine();
-    if (ImGui::Button("load")) guarded([&] { set_compare(exr); });
+    if (ImGui::Button("load")) guarded([&] { set_compare(compare_path_); });
     if (!compare_.empty()) {
       if (ImGui::SliderFloat("wipe", &wipe_, 0, 1)) look_changed_ = true;
       ImGui::Text("relRMSE live vs %s: %.4f", compare_.c_str(), compare_rel_);
@@ -853,6 +851,7 @@ class Viewer {
   std::string compare_;
   float wipe_ = 0.5f;
   double compare_rel_ = -1;
+  char snapshot_name_[64] = "A", compare_path_[512] = "";  // the panel's text fields
   // Closing.
   bool confirm_close_ = false, discard_ = false;
   std::string status_error_;
