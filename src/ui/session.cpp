@@ -681,25 +681,19 @@ void Session::set_mute(size_t i, bool on) {
   edit((on ? "Mute " : "Unmute ") + name, [&](State& s) { s.lights[i].mute = on; });
 }
 
-void Session::toggle_solo(const std::set<size_t>& which) {
+// Sets `flag` (solo or mute) on all of `which`, or clears it when all of them have it.
+void Session::toggle(const std::set<size_t>& which, bool SessionLight::*flag, const char* on, const char* off) {
   if (which.empty()) return;
   bool all = true;
-  for (size_t i : which) all = all && at(i).solo;
+  for (size_t i : which) all = all && at(i).*flag;
   const std::string what = which.size() == 1 ? at(*which.begin()).light.name : std::to_string(which.size()) + " lights";
-  edit((all ? "Unsolo " : "Solo ") + what, [&](State& s) {
-    for (size_t i : which) s.lights[i].solo = !all;
+  edit(std::string(all ? off : on) + " " + what, [&](State& s) {
+    for (size_t i : which) s.lights[i].*flag = !all;
   });
 }
 
-void Session::toggle_mute(const std::set<size_t>& which) {
-  if (which.empty()) return;
-  bool all = true;
-  for (size_t i : which) all = all && at(i).mute;
-  const std::string what = which.size() == 1 ? at(*which.begin()).light.name : std::to_string(which.size()) + " lights";
-  edit((all ? "Unmute " : "Mute ") + what, [&](State& s) {
-    for (size_t i : which) s.lights[i].mute = !all;
-  });
-}
+void Session::toggle_solo(const std::set<size_t>& which) { toggle(which, &SessionLight::solo, "Solo", "Unsolo"); }
+void Session::toggle_mute(const std::set<size_t>& which) { toggle(which, &SessionLight::mute, "Mute", "Unmute"); }
 
 void Session::dim(const std::set<size_t>& which, float factor) {
   if (!(factor >= 0) || !std::isfinite(factor)) fail("", "dim", "the factor must be a finite number >= 0");

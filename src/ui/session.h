@@ -212,6 +212,7 @@ class Session {
   template <class F>
   void edit(const std::string& label, F&& edit);
   void commit(const std::string& label, State next);
+  void toggle(const std::set<size_t>& which, bool SessionLight::*flag, const char* on, const char* off);
   // Undo (before) or redo: the last step of `from` moves to `to`.
   bool step(std::vector<Step>& from, std::vector<Step>& to, bool before);
   void apply_set(State& s, size_t i, const nlohmann::json& values) const;
