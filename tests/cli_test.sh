@@ -312,7 +312,7 @@ if "$relight" devices >/dev/null 2>&1; then  # rendered on the GPU: the map size
   # 40 frames with PNG previews through the GPU's OCIO pass (one descriptor set for all of them:
   # a set a frame ran out of its pool of 32 on drivers that enforce it).
   sed 's|"end": 6|"end": 40|; s|seq/f|seq40/f|' "$tmp/shot.json" >"$tmp/shot40.json"
-  expect_ok "$relight" -q render "$tmp/shot40.json" --width 8 --height 8 --device gpu
+  expect_ok "$relight" -q render "$tmp/shot40.json" --width 16 --height 16 --device gpu
   check "shot: 40 GPU frames, 40 PNGs" test "$(ls "$tmp"/seq40/f.*.png | wc -l)" -eq 40
   sed 's|"lights"|"shadowMapSize": 256, "lights"|; s|seq/f|seqm/f|' "$tmp/shot.json" >"$tmp/shotm.json"
   expect_ok "$relight" -q render "$tmp/shotm.json" --width 16 --height 16 --frames 1 --no-png
