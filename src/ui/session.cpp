@@ -303,27 +303,26 @@ bool same_light(const Light& a, const Light& b, float tol) {
 
 // ---- Opening --------------------------------------------------------------------------------
 
-Session::Session(const Scene& scene) {
-  scene_path_ = scene.source;
+// The scene file (its JSON, when it is one, is what save_scene rewrites), lights and bounds.
+void Session::take_scene(const fs::path& path, const Scene& scene) {
+  scene_path_ = path;
   std::string ext = scene_path_.extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
   if (ext == ".json") scene_json_ = scene_path_;
   scene_lights_ = scene.lights;
   bounds_min_ = scene.bounds_min;
   bounds_max_ = scene.bounds_max;
+}
+
+Session::Session(const Scene& scene) {
+  take_scene(scene.source, scene);
   std::vector<int> indices(scene.lights.size());
   std::iota(indices.begin(), indices.end(), 0);
   open(scene.lights, indices);
 }
 
 Session::Session(const Shot& shot, const Scene& scene, int frame) {
-  scene_path_ = shot.scene.empty() ? fs::path(scene.source) : shot.scene;
-  std::string ext = scene_path_.extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
-  if (ext == ".json") scene_json_ = scene_path_;
-  scene_lights_ = scene.lights;
-  bounds_min_ = scene.bounds_min;
-  bounds_max_ = scene.bounds_max;
+  take_scene(shot.scene.empty() ? fs::path(scene.source) : shot.scene, scene);
   shot_scene_.source = scene.source;
   shot_scene_.lights = scene.lights;
   shot_ = shot;

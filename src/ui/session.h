@@ -204,6 +204,7 @@ class Session {
     std::string name;      // its name when the session opened or last saved
   };
 
+  void take_scene(const std::filesystem::path& path, const Scene& scene);
   void open(const std::vector<Light>& lights, const std::vector<int>& scene_indices);
   const SessionLight& at(size_t i) const;
   std::string who(size_t i) const;  // "lights 'NAME'"
