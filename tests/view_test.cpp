@@ -222,6 +222,39 @@ TEST(View, TheViewportIsTheRenderOfTheSavedRig) {
   EXPECT_LE(d.mean, 0.5) << "max " << d.max;
 }
 
+// The GPU path makes the viewport's pixels on the device (the frame is not read back); they are
+// the host's (--host-display: read back, then ui::frame_to_bgra with OCIO's CPU processor) for
+// every per-frame AOV, exposure and Raw, and the static AOVs (made on the host either way).
+TEST(View, TheDeviceDisplayIsTheHostDisplay) {
+  NEED_XVFB();
+  const char* looks[] = {R"({"look": {"exposure": 0}})", R"({"look": {"exposure": 1.3}})",
+                         R"({"look": {"aov": "direct", "raw": true}})",
+                         R"({"look": {"aov": "indirect", "raw": false, "exposure": -0.5}})",
+                         R"({"look": {"aov": "albedo"}})", R"({"look": {"aov": "beauty", "exposure": 3}})"};
+  test::TempDir dir;
+  auto p = [&](const std::string& mode, size_t i) { return (dir / (mode + std::to_string(i) + ".png")).string(); };
+  for (const std::string mode : {"device", "host"}) {
+    std::string events = R"([{"key": "g"}, {"select": "warm_spot"}, {"set": {"intensity": 0.8}})";
+    for (size_t i = 0; i < std::size(looks); ++i)
+      events += std::string(", ") + looks[i] + R"(, {"screenshot": ")" + p(mode, i) + R"("})";
+    // (The last look is beauty: made on the device unless --host-display.)
+    const Proc r = view(dir, events + "]", mode == "host" ? "--host-display --stats" : "--stats");
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("viewport pixels were made on the " + mode), std::string::npos) << r.out;
+  }
+  for (size_t i = 0; i < std::size(looks); ++i) {
+    const Rgb device = viewport(read_rgb(p("device", i))), host = viewport(read_rgb(p("host", i)));
+    const Diff d = diff(device, host);
+    // Measured with the built-in config: identical to the bit (OCIO's shader against its CPU
+    // processor may round a value the other way: one level allowed).
+    EXPECT_LE(d.max, 1) << looks[i] << ": mean " << d.mean;
+    EXPECT_LE(d.mean, 0.02) << looks[i];
+    if (i > 0) {
+      EXPECT_GT(diff(device, viewport(read_rgb(p("device", i - 1)))).mean, 0.5) << looks[i] << " changed nothing";
+    }
+  }
+}
+
 // A muted light leaves the frame as if it were off; unmuting brings it back to the bit.
 TEST(View, AMutedLightLeavesTheFrameUnchangedByIt) {
   NEED_XVFB();

@@ -356,12 +356,110 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   return 0;
 }
 
+const std::vector<QualityLevel> kDefaultInteractiveLevels = {
+    {128, 128, false, 0}, {64, 64, true, 256}, {32, 32, true, 256}, {16, 16, true, 128}};
+
+// The session's quality levels measured as `relight view` uses them while a light is dragged:
+// `moving` lights move every frame (the others keep their cached shadows), each level's frame is
+// timed end to end, then the full-quality frame of the same rig is made (untimed) and the
+// level's frame is compared with it. Level "full" gives the refined frame's cost after a drag
+// (what arrives once the mouse stops). One engine per level on one device, as the window has;
+// GPU frames are timed as the window makes them, left on the device (no read-back).
+int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOptions& o) {
+  if (o.moving > o.lights)
+    fail("", "--moving", std::to_string(o.moving) + " is more than the " + std::to_string(o.lights) + " lights (--lights)");
+  const int moving = o.moving > 0 ? o.moving : 1;
+  EngineOptions eo;
+  eo.technique = gpu::parse_shadow_technique(o.gpu_shadows);
+  eo.map_size = o.shadow_map_size;
+  eo.surface_lookups = o.map_lookups != "sample";
+  eo.rate = parse_shading_rate(o.shading_rate, "", "--shading-rate");
+  std::vector<QualityLevel> ladder;
+  for (const QualityLevel& l : o.levels.empty() ? kDefaultInteractiveLevels : o.levels) {
+    if (level_cuts(t, l, eo)) {
+      ladder.push_back(l);
+    } else if (!o.levels.empty()) {
+      fail("", "--level", l.name() + " is full quality for this transfer and these options (it cuts nothing)");
+    } else {
+      std::printf("note: level %s left out: it cuts nothing here\n", l.name().c_str());
+    }
+  }
+  const std::string cpu_name = host_cpu();
+  std::printf("relight bench --interactive: %s, %dx%d, %zu F rows (%zu coefficients), %d lights, %d moving every "
+              "frame\nhost: %s, %u hardware threads\n",
+              scene.source.c_str(), t.view.width, t.view.height, t.F.rows(), t.F.coefficients(), o.lights, moving,
+              cpu_name.empty() ? "processor not named" : cpu_name.c_str(), std::thread::hardware_concurrency());
+  nlohmann::json out = {{"scene", scene.source}, {"width", t.view.width}, {"height", t.view.height},
+                        {"f_coefficients", t.F.coefficients()}, {"lights", o.lights}, {"moving", moving},
+                        {"host_cpu", cpu_name}};
+  const std::vector<std::string> beauty = {"R", "G", "B"}, direct = {"direct.R", "direct.G", "direct.B"},
+                                 indirect = {"indirect.R", "indirect.G", "indirect.B"};
+  for (const bool use_gpu : {true, false}) {
+    if (use_gpu ? !o.gpu : !o.cpu) continue;
+    std::unique_ptr<gpu::Context> ctx;
+    if (use_gpu) {
+      gpu::ContextOptions co;
+      co.loads = o.gpu_loads == "storage" ? gpu::Loads::Storage
+                 : o.gpu_loads == "texels" ? gpu::Loads::Texels
+                                           : gpu::Loads::Auto;
+      ctx = std::make_unique<gpu::Context>(co);
+    }
+    LeveledEngine levels(scene, t, use_gpu, eo, ctx.get(), ladder);
+    const int frames = use_gpu ? o.frames : o.cpu_frames;
+    std::printf("%s, %d frames a level:\n  %-34s %10s %7s %15s %15s %15s\n",
+                levels.engine(0).where().c_str(), frames, "level", "frame ms", "fps", "beauty relRMSE",
+                "direct relRMSE", "indirect ratio");
+    nlohmann::json rows = nlohmann::json::array();
+    for (size_t i = 0; i < levels.levels(); ++i) {
+      FrameEngine& engine = levels.engine(i);
+      engine.render(moving_lights(scene, o.lights, moving, -1), {});  // warm-up: every light shadowed once
+      std::vector<double> ms, beauty_rel, direct_rel, indirect_ratio;
+      for (int f = 0; f < frames; ++f) {
+        const std::vector<Light> lights = moving_lights(scene, o.lights, moving, f);
+        // As the window makes it: on the GPU path the frame stays on the device (the viewport's
+        // pixels are made there); the read-back for the comparison is not timed.
+        const auto t0 = std::chrono::steady_clock::now();
+        engine.render_on_device(lights, {});
+        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        if (i == 0) continue;
+        const Image cheap = engine.host_frame();
+        const Image& full = levels.engine(0).render(lights, {});
+        beauty_rel.push_back(compare_images(cheap, full, beauty).rel_rmse);
+        direct_rel.push_back(compare_images(cheap, full, direct).rel_rmse);
+        indirect_ratio.push_back(compare_images(cheap, full, indirect).mean_ratio);
+      }
+      const double m = median(ms);
+      const QualityLevel& l = levels.level(i);
+      const std::string name = i == 0 ? "full (the refined frame)" : l.name();
+      if (i == 0)
+        std::printf("  %-34s %10.2f %7.1f %15s %15s %15s\n", name.c_str(), m, 1000 / m, "0", "0", "1");
+      else
+        std::printf("  %-34s %10.2f %7.1f %15.4f %15.4f %15.4f\n", name.c_str(), m, 1000 / m, median(beauty_rel),
+                    median(direct_rel), median(indirect_ratio));
+      nlohmann::json row = {{"level", l.name()}, {"coeffs", l.coeffs},    {"coeffs_m", l.coeffs_m},
+                            {"pixel_rate", l.pixel_rate}, {"map_size", l.map_size}, {"frame_ms", m},
+                            {"fps", 1000 / m}};
+      if (i > 0)
+        row["beauty_rel_rmse"] = median(beauty_rel), row["direct_rel_rmse"] = median(direct_rel),
+        row["indirect_mean_ratio"] = median(indirect_ratio);
+      rows.push_back(row);
+    }
+    if (!use_gpu && ladder.size() > 0)
+      std::printf("  (the CPU path traces shadow rays: a level's map size changes nothing there)\n");
+    out[use_gpu ? "gpu" : "cpu"] = {{"device", levels.engine(0).where()}, {"levels", rows}};
+  }
+  if (!o.json.empty())
+    atomic_write(o.json, [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << out.dump(2) << "\n"; });
+  return 0;
+}
+
 namespace {
 // The bench's command line: what BenchOptions holds, and what it is run on.
 struct BenchCommandArgs {
   BenchOptions options;
   std::string scene, transfer, device = "both";
   int coeffs = 0, coeffs_m = 0, width = 0, height = 0;
+  std::vector<std::string> levels;  // --level, as given
 };
 }  // namespace
 
@@ -399,9 +497,19 @@ Command add_bench_command(CLI::App& app, const GlobalOptions&) {
                   "GPU shadow maps at the sample rate: surface or sample (as for render)")
       ->check(CLI::IsMember({"surface", "sample"}))
       ->capture_default_str();
+  auto* interactive = bch->add_flag("--interactive", bo.interactive,
+                                    "Time the interactive session's quality levels instead (relight view's dragging "
+                                    "levels): each level's frame with --moving lights (default 1) dragged, and its "
+                                    "error against the full-quality frame");
+  bch->add_option("--level", a->levels,
+                  "With --interactive, a level to measure (repeatable; default: f=128,m=128 / "
+                  "f=64,m=64,rate=pixel,maps=256 / f=32,m=32,rate=pixel,maps=256 / f=16,m=16,rate=pixel,maps=128): "
+                  "keys f=K and m=K (coefficients kept per F and M row), rate=pixel|sample, maps=N")
+      ->needs(interactive);
   add_film_size(bch, a->width, a->height, "the transfer's film");
   return {bch, [a, bch] {
     BenchOptions& o = a->options;
+    for (const std::string& spec : a->levels) o.levels.push_back(parse_quality_level(spec, "--level"));
     if (a->device != "gpu" && a->device != "cpu" && a->device != "both")
       fail("", "--device", "'" + a->device + "' is not one of gpu, cpu, both");
     o.gpu = a->device != "cpu";
@@ -416,7 +524,7 @@ Command add_bench_command(CLI::App& app, const GlobalOptions&) {
     Scene scene = load_scene(a->scene, relight_film(a->transfer, a->width, a->height));
     warn_if_environment(scene);
     Transfer t = load_checked_transfer(a->transfer, scene, a->coeffs, a->coeffs_m);
-    return run_bench(scene, t, o);
+    return o.interactive ? run_interactive_bench(scene, t, o) : run_bench(scene, t, o);
   }};
 }
 

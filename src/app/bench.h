@@ -2,8 +2,10 @@
 // `relight bench`: frame timings with moving lights, per stage, GPU and CPU, against the
 // bandwidth bound.
 #include <string>
+#include <vector>
 
 #include "app/common.h"
+#include "engine/levels.h"
 
 #include "scene/scene.h"
 #include "scene/shading.h"
@@ -23,7 +25,18 @@ struct BenchOptions {
   uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps: texels per side
   std::string map_lookups = "surface";  // surface, sample (GpuFrameOptions::surface_lookups)
   std::string json;  // also write every figure to this JSON file
+  // --interactive: the session's quality levels instead (each level's frame time with `moving`
+  // lights dragged, and its error against the full-quality frame of the same rig).
+  bool interactive = false;
+  std::vector<QualityLevel> levels;  // the cheaper levels (empty: kDefaultInteractiveLevels)
 };
+
+// The ladder `bench --interactive` measures when no --level is given, most expensive first
+// (those that cut nothing for the transfer at hand are left out, with a note).
+extern const std::vector<QualityLevel> kDefaultInteractiveLevels;
+
+// `relight bench --interactive`: see bench.cpp.
+int run_interactive_bench(const Scene& scene, const Transfer& transfer, const BenchOptions& options);
 
 // Prints per-frame and per-stage timings; see bench.cpp.
 int run_bench(const Scene& scene, Transfer& transfer, const BenchOptions& options);

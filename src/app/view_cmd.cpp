@@ -45,6 +45,8 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
       ->excludes(dc)
       ->excludes(dr)
       ->excludes(dm);
+  v->add_flag("--host-display", a.host_display,
+              "GPU path: read every frame back and make the viewport's pixels on the host (default: on the device)");
   v->add_flag("--stats", a.stats, "On exit, print the dragging and refined frame times (median ms and fps)");
   v->add_flag("--validation", a.validation, "Vulkan validation layers on (any message fails the run)");
   v->add_option("--ocio", a.display.config, "OCIO config (default: $OCIO, else relight's built-in config)");
@@ -62,6 +64,7 @@ int cmd_view(const ViewArgs& a) {
   o.validation = a.validation;
   o.replay = a.replay;
   o.stats = a.stats;
+  o.device_display = !a.host_display;
   o.progressive = !a.no_progressive;
   o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size};
   if (!a.window.empty()) {

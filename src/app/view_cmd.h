@@ -26,7 +26,7 @@ struct ViewArgs {
   bool no_progressive = false;  // every frame at full quality
   std::string drag_rate = "pixel";  // the dragging level's shading rate: pixel or sample
   uint32_t drag_map_size = 256;     // the dragging level's shadow maps (texels a side)
-  bool stats = false, validation = false;
+  bool stats = false, validation = false, host_display = false;
   DisplayOptions display;
 };
 

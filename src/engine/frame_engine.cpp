@@ -45,8 +45,13 @@ struct FrameEngine::Impl {
   Image frame;
   double setup_seconds = 0;
   bool first = true;
+  bool statics_read = false;    // GPU path: `frame` holds the static AOVs (read back once)
+  bool statics_checked = false;  // ... and they were checked finite
+  bool host_stale = false;      // GPU path: the last frame is on the device only (render_on_device)
 
-  void render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings);
+  // `read_back`: also into `frame` (else the frame stays on the device: host_stale).
+  void render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings,
+                  bool read_back = true);
   void render_cpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings);
   // Whether every value of the frame is finite (the static AOVs, the same every frame on the GPU
   // path, checked once, with the first frame that holds them).
@@ -93,12 +98,35 @@ const Image& FrameEngine::render(const std::vector<Light>& lights, const FrameSe
     m.render_cpu(lights, settings, stats, timings);
   // Never a NaN image: the relighters do not produce them; if one ever did, the frame fails.
   if (!m.finite()) throw Error("relit frame has non-finite values (a bug: please report)");
+  m.statics_checked = true;
   m.first = false;
   return m.frame;
 }
 
+void FrameEngine::render_on_device(const std::vector<Light>& lights, const FrameSettings& settings) {
+  Impl& m = *impl_;
+  if (!m.gpu) {
+    render(lights, settings);
+    return;
+  }
+  m.render_gpu(lights, settings, nullptr, nullptr, /*read_back=*/false);
+  m.first = false;
+}
+
+const Image& FrameEngine::host_frame() {
+  Impl& m = *impl_;
+  if (m.host_stale) {
+    m.gpu->read_back_into(m.frame, /*static_aovs=*/!m.statics_read);
+    m.statics_read = true;
+    m.host_stale = false;
+    if (!m.finite()) throw Error("relit frame has non-finite values (a bug: please report)");
+    m.statics_checked = true;
+  }
+  return m.frame;
+}
+
 void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,
-                                   FrameTimings* timings) {
+                                   FrameTimings* timings, bool read_back) {
   gpu::GpuFrameOptions go;
   go.rect_samples = s.relight.rect_samples;
   go.multibounce = s.relight.multibounce;
@@ -108,8 +136,14 @@ void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const Frame
   go.map_size = options.map_size;
   go.surface_lookups = options.surface_lookups;
   std::vector<std::pair<std::string, double>> stages;
-  // frame is ours (callers see it const): its static AOVs, written by the first frame, stay.
-  gpu->render_into(frame, lights, go, stats || timings ? &stages : nullptr, /*static_aovs=*/first);
+  // frame is ours (callers see it const): its static AOVs, written by the first read-back, stay.
+  gpu->render_on_device(lights, go, stats || timings ? &stages : nullptr);
+  host_stale = true;
+  if (read_back) {
+    gpu->read_back_into(frame, /*static_aovs=*/!statics_read);
+    statics_read = true;
+    host_stale = false;
+  }
   if (stats) {
     char line[160];
     if (first) {
@@ -165,7 +199,7 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
 bool FrameEngine::Impl::finite() const {
   const size_t nc = frame.channels.size();
   if (nc == 0) return true;
-  const size_t checked = first || !gpu ? nc : std::min(nc, kLitChannels);
+  const size_t checked = !statics_checked || !gpu ? nc : std::min(nc, kLitChannels);
   const size_t pixels = frame.data.size() / nc;
   return tbb::parallel_reduce(
       tbb::blocked_range<size_t>(0, pixels, 4096), true,

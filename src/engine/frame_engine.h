@@ -76,6 +76,13 @@ class FrameEngine {
   // `timings`: the same as numbers.
   const Image& render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats = nullptr,
                       FrameTimings* timings = nullptr);
+  // The same frame left on the device (the GPU path: gpu_relighter()->composite()), for a viewer
+  // that displays it there without a host round trip; host_frame() reads it back when the host
+  // needs it (an inspector, a snapshot). On the CPU path: render().
+  void render_on_device(const std::vector<Light>& lights, const FrameSettings& settings);
+  // The last frame on the host: after render_on_device, read back (and checked finite) on the
+  // first call; else the frame render() returned.
+  const Image& host_frame();
 
  private:
   struct Impl;

@@ -128,6 +128,32 @@ TEST(FrameEngine, GpuFramesAreTheGpuRelightersOwnOnASharedContext) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// Frames left on the device (the window displays them there): the host frame read back later is
+// the frame render() makes, to the bit, the first one with its static AOVs too; the CPU path
+// renders on the host either way.
+TEST(FrameEngine, FramesLeftOnTheDeviceReadBackAsRenderMakesThem) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  Box box;
+  EngineOptions eo;
+  eo.technique = gpu::ShadowTechnique::Rays;
+  FrameEngine on_device(box.scene, box.t, true, eo, ctx.get()), on_host(box.scene, box.t, true, eo, ctx.get());
+  std::vector<Light> lights = box.scene.lights;
+  for (int f = 0; f < 3; ++f) {
+    on_device.render_on_device(lights, {});
+    const gpu::Buffer& composite = on_device.gpu_relighter()->composite();
+    EXPECT_GE(composite.size(), on_device.gpu_relighter()->pixels() * 32);
+    const Image& host = on_host.render(lights, {});
+    EXPECT_EQ(on_device.host_frame().data, host.data) << "frame " << f;
+    EXPECT_EQ(on_device.host_frame().channels, host.channels);
+    lights[1].position.x += 0.05f;
+  }
+  FrameEngine cpu(box.scene, box.t, false, eo);
+  cpu.render_on_device(lights, {});
+  EXPECT_EQ(cpu.host_frame().data, FrameEngine(box.scene, box.t, false, eo).render(lights, {}).data);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 TEST(FrameEngine, GpuFramesOnItsOwnContext) {
   std::string why;
   if (!gpu::Context::available(&why)) GTEST_SKIP() << "no Vulkan device";

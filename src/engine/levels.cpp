@@ -1,6 +1,7 @@
 #include "engine/levels.h"
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "core/error.h"
 
@@ -29,6 +30,50 @@ std::string QualityLevel::name() const {
   if (pixel_rate) n += std::string(n.empty() ? "" : ", ") + "pixel rate";
   if (map_size) n += std::string(n.empty() ? "" : ", ") + std::to_string(map_size) + " maps";
   return n;
+}
+
+QualityLevel parse_quality_level(const std::string& spec, const std::string& option) {
+  QualityLevel l;
+  if (spec == "full") return l;
+  auto bad = [&](const std::string& why) -> Error {
+    return Error(option + ": '" + spec + "': " + why + " (expected full, or keys f=K, m=K, rate=pixel|sample, maps=N)");
+  };
+  if (spec.empty()) throw bad("empty");
+  bool seen_f = false, seen_m = false, seen_rate = false, seen_maps = false;
+  size_t at = 0;
+  while (at <= spec.size()) {
+    const size_t end = std::min(spec.find(',', at), spec.size());
+    const std::string item = spec.substr(at, end - at);
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) throw bad("'" + item + "' is not key=value");
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    auto number = [&](long lo, long hi) {
+      char* e = nullptr;
+      const long v = std::strtol(value.c_str(), &e, 10);
+      if (*e != '\0' || v < lo || v > hi)
+        throw bad(key + "=" + value + " is not a whole number in " + std::to_string(lo) + "-" + std::to_string(hi));
+      return v;
+    };
+    auto once = [&](bool& seen) {
+      if (seen) throw bad("key " + key + " given twice");
+      seen = true;
+    };
+    if (key == "f") {
+      once(seen_f), l.coeffs = static_cast<int>(number(1, 1 << 24));
+    } else if (key == "m") {
+      once(seen_m), l.coeffs_m = static_cast<int>(number(1, 1 << 24));
+    } else if (key == "rate") {
+      once(seen_rate);
+      if (value != "pixel" && value != "sample") throw bad("rate=" + value + " is not pixel or sample");
+      l.pixel_rate = value == "pixel";
+    } else if (key == "maps") {
+      once(seen_maps), l.map_size = static_cast<uint32_t>(number(kMinShadowMapSize, kMaxShadowMapSize));
+    } else {
+      throw bad("unknown key '" + key + "'");
+    }
+    at = end + 1;
+  }
+  return l;
 }
 
 LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu, const EngineOptions& options,

@@ -21,6 +21,11 @@ struct QualityLevel {
   std::string name() const;      // "full", "K=64/64, pixel rate, 512 maps"
 };
 
+// A level from its command-line form: "full", or comma-separated keys f=K (F coefficients),
+// m=K (M coefficients), rate=pixel|sample, maps=N (shadow-map texels a side), e.g.
+// "f=64,m=64,rate=pixel,maps=256". Throws Error naming `option` and the key or value at fault.
+QualityLevel parse_quality_level(const std::string& spec, const std::string& option);
+
 // Whether `level` is cheaper than full quality for `transfer` and `options`: fewer
 // coefficients than some F or M row has, the pixel rate where the engine shades samples, or
 // smaller shadow maps.

@@ -4,6 +4,7 @@
 #include <glslang/Public/ShaderLang.h>
 #include <glslang/SPIRV/GlslangToSpv.h>
 
+#include <cmath>
 #include <mutex>
 
 #include "common.h"
@@ -68,6 +69,73 @@ void GpuDisplay::apply(std::vector<float>& rgb) {
   pipeline_->dispatch(cb, set_, push, static_cast<uint32_t>((rgb.size() / 3 + RELIGHT_WG - 1) / RELIGHT_WG));
   cmd.submit_and_wait();
   pixels_->download(rgb.data(), bytes);
+}
+
+GpuViewportDisplay::GpuViewportDisplay(const Context& ctx, const Display& display) : ctx_(ctx) {
+  std::string src = "#version 450\n#define RELIGHT_WG " + std::to_string(RELIGHT_WG) + R"(
+layout(local_size_x = RELIGHT_WG) in;
+layout(std430, binding = 0) readonly buffer Composite { vec4 composite[]; };  // direct, indirect a pixel
+layout(std430, binding = 1) writeonly buffer Bgra { uint bgra[]; };
+layout(std430, binding = 2) buffer Count { uint non_finite; };
+layout(push_constant) uniform Push { uint count; uint channel; float scale; uint raw; } pc;
+)" + display.gpu_shader("ocio_display") + R"(
+// As ui::frame_to_bgra's to_byte: 0 for v <= 0 (and NaN), 255 from 1 on, else round(255 v).
+uint to_byte(float v) {
+  if (!(v > 0.0)) return 0u;
+  if (v >= 1.0) return 255u;
+  return uint(floor(v * 255.0 + 0.5));
+}
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  if (i >= pc.count) return;
+  vec3 d = composite[2u * i].rgb, n = composite[2u * i + 1u].rgb;
+  if (any(isnan(d)) || any(isinf(d)) || any(isnan(n)) || any(isinf(n))) atomicAdd(non_finite, 1u);
+  vec3 v = (pc.channel == 0u ? d + n : pc.channel == 1u ? d : n) * pc.scale;
+  if (pc.raw == 0u) v = ocio_display(vec4(v, 1.0)).rgb;
+  bgra[i] = to_byte(v.b) | (to_byte(v.g) << 8) | (to_byte(v.r) << 16) | (255u << 24);
+}
+)";
+  spirv_ = compile_compute_glsl(src, "viewport display (" + display.description() + ")");
+  pipeline_ = std::make_unique<ComputePipeline>(ctx, spirv_.data(), spirv_.size(), 3, 16, "viewport_display");
+  count_ = std::make_unique<Buffer>(ctx, 16, true);
+}
+
+GpuViewportDisplay::~GpuViewportDisplay() = default;
+
+uint32_t GpuViewportDisplay::apply(const Buffer& composite, size_t pixels, Channel channel, float exposure, bool raw) {
+  if (pixels == 0) return 0;
+  if (composite.size() < pixels * 32) throw Error("viewport display: the composite holds fewer than " + std::to_string(pixels) + " pixels");
+  if (!bgra_ || bgra_->size() < pixels * 4) {
+    bgra_ = std::make_unique<Buffer>(ctx_, pixels * 4, false);
+    for (auto& [buffer, set] : sets_) pipeline_->rebind(set, {buffer, bgra_.get(), count_.get()});
+  }
+  VkDescriptorSet set = VK_NULL_HANDLE;
+  for (const auto& [buffer, s] : sets_)
+    if (buffer == &composite) set = s;
+  if (!set) {
+    set = pipeline_->bind({&composite, bgra_.get(), count_.get()});
+    sets_.emplace_back(&composite, set);
+  }
+  const uint32_t zero[4] = {0, 0, 0, 0};
+  count_->upload(zero, sizeof zero);
+  Commands cmd(ctx_, 0);
+  VkCommandBuffer cb = cmd.begin();
+  struct {
+    uint32_t count, channel;
+    float scale;
+    uint32_t raw;
+  } push{static_cast<uint32_t>(pixels), static_cast<uint32_t>(channel), std::exp2(exposure), raw ? 1u : 0u};
+  pipeline_->dispatch(cb, set, &push, static_cast<uint32_t>((pixels + RELIGHT_WG - 1) / RELIGHT_WG));
+  // (The window's copy of bgra() into its image comes in a later submission on this queue.)
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
+                       0, 1, &mb, 0, nullptr, 0, nullptr);
+  cmd.submit_and_wait();
+  uint32_t counted[4] = {};
+  count_->download(counted, sizeof counted);
+  return counted[0];
 }
 
 }  // namespace relight::gpu

@@ -183,7 +183,7 @@ struct GpuRelighter::Impl {
   std::vector<uint32_t> bind_fused_lights(const LightCache::Plan& plan, const std::vector<Term>& fuse);
   void record_sum(Frame& f);
   void record_composite(Frame& f);
-  void read_back(Image& img, bool static_aovs);
+  void read_back(Image& img, bool static_aovs) const;
 };
 
 ShadowTechnique parse_shadow_technique(const std::string& name) {
@@ -371,6 +371,16 @@ uint32_t GpuRelighter::lit_lights(const std::vector<Light>& lights) {
 
 void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, const GpuFrameOptions& o,
                                std::vector<std::pair<std::string, double>>* timings, bool static_aovs) {
+  render_on_device(lights, o, timings);
+  impl_->read_back(img, static_aovs);
+}
+
+void GpuRelighter::read_back_into(Image& img, bool static_aovs) const { impl_->read_back(img, static_aovs); }
+const Buffer& GpuRelighter::composite() const { return *impl_->out; }
+size_t GpuRelighter::pixels() const { return impl_->pixels; }
+
+void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuFrameOptions& o,
+                                    std::vector<std::pair<std::string, double>>* timings) {
   Impl& m = *impl_;
   // Only enabled lights with non-zero radiance go up: the others cost nothing.
   const std::vector<GpuLight> gl = upload_lights(lights);
@@ -413,7 +423,6 @@ void GpuRelighter::render_into(Image& img, const std::vector<Light>& lights, con
   cmd.submit_and_wait();
   m.cache.end_frame();
   if (timings) *timings = cmd.timings();
-  m.read_back(img, static_aovs);
 }
 
 // The direct light of the view and gather points (view_direct, D): none, every light (more
@@ -612,7 +621,7 @@ void GpuRelighter::Impl::record_composite(Frame& f) {
 
 // The static AOVs and the composite's direct and indirect (two vec4 a pixel; beauty is their
 // sum), read in place from the mapped buffer, in parallel blocks of pixels.
-void GpuRelighter::Impl::read_back(Image& img, bool static_aovs) {
+void GpuRelighter::Impl::read_back(Image& img, bool static_aovs) const {
   if (img.width != aovs.width || img.height != aovs.height || img.channels != aovs.channels ||
       img.data.size() != aovs.data.size()) {
     img.width = aovs.width, img.height = aovs.height, img.channels = aovs.channels;

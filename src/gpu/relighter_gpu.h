@@ -100,6 +100,15 @@ class GpuRelighter {
   // A frame of another size or channel set is filled whole either way.
   void render_into(Image& frame, const std::vector<Light>& lights, const GpuFrameOptions& options,
                    std::vector<std::pair<std::string, double>>* timings = nullptr, bool static_aovs = true);
+  // The frame's passes alone, its result left on the device (composite()): for a viewer that
+  // displays it there. read_back_into then gives the host frame of the last one.
+  void render_on_device(const std::vector<Light>& lights, const GpuFrameOptions& options,
+                        std::vector<std::pair<std::string, double>>* timings = nullptr);
+  void read_back_into(Image& frame, bool static_aovs = true) const;
+  // The last frame's composite: per pixel two vec4 (direct RGB, 0; indirect RGB, 0) with the
+  // exposure applied, pixels in row order; beauty is their sum. Host-visible.
+  const Buffer& composite() const;
+  size_t pixels() const;
   size_t uploaded_bytes() const;
   const GpuTransfer& transfer() const;
   // Lights whose direct light the last frame recomputed (the others were unchanged: cached).

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "ui/aov.h"
 
 namespace relight::ui {
 
@@ -25,7 +26,7 @@ constexpr KindName kKinds[] = {
     {Event::Kind::Snapshot, "snapshot"}, {Event::Kind::Screenshot, "screenshot"}, {Event::Kind::Save, "save"},
     {Event::Kind::Wait, "wait"},     {Event::Kind::Mode, "mode"},     {Event::Kind::Add, "add"},
     {Event::Kind::Solo, "solo"},     {Event::Kind::Mute, "mute"},     {Event::Kind::Undo, "undo"},
-    {Event::Kind::Redo, "redo"},     {Event::Kind::Frame, "frame"},
+    {Event::Kind::Redo, "redo"},     {Event::Kind::Frame, "frame"},   {Event::Kind::Look, "look"},
 };
 
 std::string kind_list() {
@@ -251,6 +252,27 @@ std::vector<Event> parse_events(const json& root, const std::string& file) {
       case Event::Kind::Frame:
         e.count = r.integer(v, key, INT32_MIN);
         break;
+      case Event::Kind::Look:
+        // How the viewport shows the frame (the View panel): the AOV, the exposure, Raw.
+        if (!v.is_object() || v.empty()) r.bad(key, "must be {\"aov\": NAME, \"exposure\": STOPS, \"raw\": BOOL} (any of them)");
+        for (auto it = v.begin(); it != v.end(); ++it) {
+          const std::string where = key + "." + it.key();
+          if (it.key() == "aov") {
+            try {
+              parse_aov(r.string(it.value(), where));
+            } catch (const Error& err) {
+              r.bad(where, err.what());
+            }
+          } else if (it.key() == "exposure") {
+            r.number(it.value(), where);
+          } else if (it.key() == "raw") {
+            if (!it.value().is_boolean()) r.bad(where, "must be true or false");
+          } else {
+            r.bad(where, "unknown key (a look has aov, exposure and raw)");
+          }
+        }
+        e.values = v;
+        break;
     }
     out.push_back(std::move(e));
   }
@@ -337,6 +359,7 @@ bool apply_model_event(Session& s, const Event& e) {
       case Event::Kind::Screenshot:
       case Event::Kind::Wait:
       case Event::Kind::Mode:
+      case Event::Kind::Look:
         return false;
     }
   } catch (const Error& err) {

@@ -37,7 +37,8 @@ namespace relight::ui {
 
 struct Event {
   enum class Kind {
-    Select, Set, Click, Drag, Wheel, Key, Snapshot, Screenshot, Save, Wait, Mode, Add, Solo, Mute, Undo, Redo, Frame
+    Select, Set, Click, Drag, Wheel, Key, Snapshot, Screenshot, Save, Wait, Mode, Add, Solo, Mute, Undo, Redo, Frame,
+    Look
   };
   enum class Mode { Place, Aim, Move };
   Kind kind = Kind::Wait;
@@ -45,7 +46,7 @@ struct Event {
   size_t index = 0;   // in its "events"
   std::string name;   // select, solo, mute: the light; snapshot: its name; key: the key, normalised
                       // (lower case, modifiers as "ctrl+shift+alt+"); screenshot, save: the path, resolved
-  nlohmann::json values;  // set: {KEY: VALUE, ...}
+  nlohmann::json values;  // set: {KEY: VALUE, ...}; look: {"aov": NAME, "exposure": STOPS, "raw": BOOL} (any of them)
   Vec2 at;            // click: the point; drag: from
   Vec2 to;            // drag: to
   int count = 0;      // drag: frames (>= 1); wait: frames (>= 0); frame: the shot frame

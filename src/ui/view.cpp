@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "gpu/display_gpu.h"
 #include "ui/replay.h"
 #include "ui/viewport.h"
 #include "ui/window.h"
@@ -115,7 +116,11 @@ class Viewer {
       draw_overlay();
       Window::Screenshot shot;
       const bool want_shot = !pending_screenshot_.empty();
-      win_->present(bgra_, fw_, fh_, image_changed_, place_, want_shot ? &shot : nullptr);
+      Window::FramePixels pixels{&bgra_, nullptr, fw_, fh_};
+      if (device_pixels_ && gpu_display_) pixels = {nullptr, &gpu_display_->bgra(), fw_, fh_};
+      win_->present(pixels, image_changed_, place_, want_shot ? &shot : nullptr);
+      if (dragging_ && last_present_) stats_present_ms_.push_back(ms_since(*last_present_));
+      last_present_ = Clock::now();
       image_changed_ = false;
       if (want_shot) {
         write_screenshot(pending_screenshot_, shot);
@@ -156,21 +161,41 @@ class Viewer {
     if (dragging_ && engine_->levels() > 1) level = changed ? 1 : level_;
     if (changed || level != level_) {
       const bool refine = level == 0 && level_ > 0 && !changed;
-      if (refine) drag_last_ = frame_;  // (the same rig at the drag's level, to measure its error)
+      if (refine && o_.stats) drag_last_ = host();  // (the same rig at the drag's level, to measure its error)
       const auto t0 = Clock::now();
-      frame_ = engine_->render(level, lights, o_.frame, nullptr);
+      // On the device the frame stays there (the viewport's pixels are made from it on the
+      // device); the host copy is read back only when something asks for it (host()).
+      if (device_display()) {
+        engine_->engine(level).render_on_device(lights, o_.frame);
+        host_valid_ = false;
+      } else {
+        frame_ = engine_->render(level, lights, o_.frame, nullptr);
+        host_valid_ = true;
+      }
       last_ms_ = ms_since(t0);
       (dragging_ ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
-      if (refine) stats_level_error_.push_back(beauty_rel_rmse(drag_last_, frame_));
       level_ = level;
+      if (refine && o_.stats) stats_level_error_.push_back(beauty_rel_rmse(drag_last_, host()));
       last_lights_ = std::move(lights);
       have_frame_ = true;
       rendered = true;
       look_changed_ = true;
-      if (!compare_.empty()) compare_rel_ = beauty_rel_rmse(frame_, compare_image());
+      if (!compare_.empty()) compare_rel_ = beauty_rel_rmse(host(), compare_image());
     }
     if (look_changed_) {
-      frame_to_bgra(frame_, aov_, exposure_, raw_ ? nullptr : display_.get(), error_, bgra_);
+      device_pixels_ = device_display();
+      if (device_pixels_) {
+        const gpu::GpuRelighter& r = *engine_->engine(level_).gpu_relighter();
+        const auto channel = aov_ == Aov::Direct     ? gpu::GpuViewportDisplay::Channel::Direct
+                             : aov_ == Aov::Indirect ? gpu::GpuViewportDisplay::Channel::Indirect
+                                                     : gpu::GpuViewportDisplay::Channel::Beauty;
+        if (gpu_display_->apply(r.composite(), r.pixels(), channel, exposure_, raw_) > 0)
+          throw Error("relit frame has non-finite values (a bug: please report)");
+        look_changed_ = false;
+        image_changed_ = true;
+        return rendered;
+      }
+      frame_to_bgra(host(), aov_, exposure_, raw_ ? nullptr : display_.get(), error_, bgra_);
       if (!compare_.empty()) {
         std::vector<uint8_t> other;
         frame_to_bgra(compare_image(), aov_, exposure_, raw_ ? nullptr : display_.get(), error_, other);
@@ -187,7 +212,33 @@ class Viewer {
 
   const Image& compare_image() const {
     auto it = compare_images_.find(compare_);
-    return it == compare_images_.end() ? frame_ : it->second;
+    return it == compare_images_.end() ? host() : it->second;
+  }
+
+  // The frame on the host (read back from the device when it was left there).
+  const Image& host() const {
+    if (!host_valid_) {
+      frame_ = engine_->engine(level_).host_frame();
+      host_valid_ = true;
+    }
+    return frame_;
+  }
+  // Whether the viewport's pixels are made on the device: the GPU path, a per-frame AOV (the
+  // static ones are made once on the host), no compare wipe (its other side is a host image),
+  // and a display transform OCIO can write as a shader without LUT textures.
+  bool device_display() {
+    if (!o_.device_display || !engine_->engine(0).on_gpu() || !compare_.empty()) return false;
+    if (aov_ != Aov::Beauty && aov_ != Aov::Direct && aov_ != Aov::Indirect) return false;
+    if (gpu_display_for_ != display_.get()) {
+      gpu_display_.reset();
+      gpu_display_for_ = display_.get();
+      try {
+        gpu_display_ = std::make_unique<gpu::GpuViewportDisplay>(win_->context(), *display_);
+      } catch (const Error& e) {
+        std::fprintf(stderr, "note: the viewport's display transform runs on the host: %s\n", e.what());
+      }
+    }
+    return gpu_display_ != nullptr;
   }
 
   // ---- Coordinates -------------------------------------------------------------------------------
@@ -323,6 +374,12 @@ class Viewer {
         drag_step_ = 0;
         return;
       case Event::Kind::Wheel: wheel(e.delta); return;
+      case Event::Kind::Look:
+        if (e.values.contains("aov")) aov_ = parse_aov(e.values["aov"].get<std::string>());
+        if (e.values.contains("exposure")) exposure_ = e.values["exposure"].get<float>();
+        if (e.values.contains("raw")) raw_ = e.values["raw"].get<bool>();
+        look_changed_ = true;
+        return;
       case Event::Kind::Screenshot: pending_screenshot_ = e.name; return;
       case Event::Kind::Wait: wait_ = std::max(0, e.count); return;
       case Event::Kind::Mode:
@@ -339,7 +396,7 @@ class Viewer {
       return;
     }
     if (e.kind == Event::Kind::Snapshot) {
-      compare_images_[e.name] = frame_;  // (the session registered the rig under the name)
+      compare_images_[e.name] = host();  // (the session registered the rig under the name)
       return;
     }
     throw Error(e.where() + ": not handled by the window");
@@ -360,7 +417,7 @@ class Viewer {
   void take_snapshot(const std::string& name) {
     if (name.empty()) throw Error("a snapshot needs a name");
     s_.snapshot(name);
-    compare_images_[name] = frame_;
+    compare_images_[name] = host();
   }
   void set_compare(const std::string& name) {
     if (!name.empty() && !compare_images_.count(name)) {
@@ -371,19 +428,19 @@ class Viewer {
                     ", the frame is " + std::to_string(fw_) + "x" + std::to_string(fh_));
       if (img.channel("A") < 0) {  // (a reference written elsewhere: coverage from the frame)
         std::vector<std::string> ch = img.channels;
-        Image full(fw_, fh_, frame_.channels);
+        Image full(fw_, fh_, host().channels);
         for (int y = 0; y < fh_; ++y)
           for (int x = 0; x < fw_; ++x)
             for (int c = 0; c < full.nc(); ++c) {
               const int src = img.channel(full.channels[c]);
-              full.at(x, y, c) = src >= 0 ? img.at(x, y, src) : frame_.at(x, y, c);
+              full.at(x, y, c) = src >= 0 ? img.at(x, y, src) : host().at(x, y, c);
             }
         img = std::move(full);
       }
       compare_images_[name] = std::move(img);
     }
     compare_ = name;
-    compare_rel_ = compare_.empty() ? -1 : beauty_rel_rmse(frame_, compare_image());
+    compare_rel_ = compare_.empty() ? -1 : beauty_rel_rmse(host(), compare_image());
     look_changed_ = true;
   }
   void save(const std::string& path_in) {
@@ -678,9 +735,11 @@ class Viewer {
     // Pixel inspector: under the cursor, over the frame.
     ImGuiIO& io = ImGui::GetIO();
     const Vec2 m{io.MousePos.x, io.MousePos.y};
-    if (have_frame_ && !io.WantCaptureMouse && over_frame(m)) {
+    // (Not while a light is dragged: the frame changes each frame, and on the device path each
+    // inspection would read the whole frame back.)
+    if (have_frame_ && !dragging_ && !io.WantCaptureMouse && over_frame(m)) {
       const Vec2 f = to_frame(m);
-      const PixelInfo p = inspect(frame_, t_.view, scene_, error_, int(f.x), int(f.y));
+      const PixelInfo p = inspect(host(), t_.view, scene_, error_, int(f.x), int(f.y));
       ImGui::BeginTooltip();
       ImGui::Text("pixel %d, %d", p.x, p.y);
       ImGui::Text("beauty   %.4g %.4g %.4g", p.beauty.x, p.beauty.y, p.beauty.z);
@@ -802,6 +861,13 @@ class Viewer {
     std::printf("view: dragging level: %s\n", engine_->level(engine_->levels() - 1).name().c_str());
     line("dragging", stats_drag_ms_);
     line("refined", stats_idle_ms_);
+    // What the artist sees: from one presented frame to the next while dragging (relighting,
+    // the viewport's pixels, the panels, presenting), and where the viewport's pixels were made.
+    if (!stats_present_ms_.empty()) {
+      const double m = median(stats_present_ms_);
+      std::printf("view: dragging, presented: median %.2f ms between frames (%.1f fps)\n", m, m > 0 ? 1000 / m : 0.0);
+    }
+    std::printf("view: the last frame's viewport pixels were made on the %s\n", device_pixels_ ? "device" : "host");
     if (!stats_settle_ms_.empty())
       std::printf("view: refined frame after a drag ends: median %.1f ms (of %zu drags)\n", median(stats_settle_ms_),
                   stats_settle_ms_.size());
@@ -823,7 +889,11 @@ class Viewer {
   Image drag_last_;
   std::unique_ptr<Display> display_;
   std::vector<float> error_;
-  Image frame_;
+  mutable Image frame_;             // the host frame (valid when host_valid_)
+  mutable bool host_valid_ = false;  // false: the frame is on the device only
+  std::unique_ptr<gpu::GpuViewportDisplay> gpu_display_;
+  const Display* gpu_display_for_ = nullptr;  // the display_ gpu_display_ was built for
+  bool device_pixels_ = false;                // the viewport's pixels are gpu_display_->bgra()
   std::vector<Light> last_lights_;
   bool have_frame_ = false, look_changed_ = true, image_changed_ = true, raw_ = false, gizmos_ = true;
   std::vector<uint8_t> bgra_;
@@ -856,7 +926,8 @@ class Viewer {
   bool confirm_close_ = false, discard_ = false;
   std::string status_error_;
   // Stats.
-  std::vector<double> stats_drag_ms_, stats_idle_ms_, stats_settle_ms_, stats_level_error_;
+  std::vector<double> stats_drag_ms_, stats_idle_ms_, stats_settle_ms_, stats_level_error_, stats_present_ms_;
+  std::optional<Clock::time_point> last_present_;
   std::vector<std::string> listed_;  // the lights the panel listed in the last frame
   std::optional<Clock::time_point> settle_from_;
 };

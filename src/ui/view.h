@@ -27,6 +27,10 @@ struct ViewOptions {
   // when it stops, full quality. Ignored where it would cut nothing (a note says so).
   QualityLevel drag_level{64, 64, true, 256};
   bool progressive = true;
+  // The GPU path's frames stay on the device: the viewport's pixels (AOV, exposure, OCIO) are
+  // made there, the host frame is read back only when asked for (inspector, snapshot, compare).
+  // false: every frame read back and displayed on the host (as the CPU path is).
+  bool device_display = true;
   FrameSettings frame;
   DisplayOptions display;
   bool validation = false;  // Vulkan validation layers (messages printed on exit; any fails it)

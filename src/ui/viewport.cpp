@@ -9,7 +9,6 @@ namespace relight::ui {
 
 namespace {
 
-const char* const kAovNames[] = {"beauty", "direct", "indirect", "albedo", "normals", "error"};
 
 uint8_t to_byte(float v) {
   if (!(v > 0)) return 0;  // (NaN too)
@@ -30,14 +29,6 @@ int first_channel(const Image& frame, const char* name) {
 }
 
 }  // namespace
-
-const char* aov_name(Aov aov) { return kAovNames[static_cast<int>(aov)]; }
-
-Aov parse_aov(const std::string& name) {
-  for (int i = 0; i < 6; ++i)
-    if (name == kAovNames[i]) return static_cast<Aov>(i);
-  throw Error("'" + name + "' is not an AOV (beauty, direct, indirect, albedo, normals, error)");
-}
 
 std::vector<float> truncation_error(const Transfer& t) {
   const size_t pixels = size_t(t.view.width) * t.view.height;

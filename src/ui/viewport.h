@@ -13,13 +13,10 @@
 #include "gather/view_samples.h"
 #include "scene/scene.h"
 #include "transfer/transfer.h"
+#include "ui/aov.h"
 
 namespace relight::ui {
 
-enum class Aov { Beauty, Direct, Indirect, Albedo, Normals, Error };
-const char* aov_name(Aov aov);
-// "beauty", "direct", "indirect", "albedo", "normals", "error"; throws Error otherwise.
-Aov parse_aov(const std::string& name);
 
 // The per-pixel truncation error estimate of the transfer's F rows: sqrt(1 - kept) of the
 // pixel's rows (the relative L2 norm of the coefficients dropped from its rows; the tool's own

@@ -380,8 +380,8 @@ void Window::begin_frame() {
   ImGui::NewFrame();
 }
 
-void Window::present(const std::vector<uint8_t>& bgra, int fw, int fh, bool changed, const Placement& at,
-                     Screenshot* screenshot) {
+void Window::present(const FramePixels& frame, bool changed, const Placement& at, Screenshot* screenshot) {
+  const int fw = frame.width, fh = frame.height;
   ImGui::Render();
   if (minimized()) return;
   VkDevice d = ctx_->device();
@@ -397,10 +397,12 @@ void Window::present(const std::vector<uint8_t>& bgra, int fw, int fh, bool chan
     return;
   }
   if (r != VK_SUBOPTIMAL_KHR) RELIGHT_VK(r);
-  const bool have_frame = fw > 0 && fh > 0 && bgra.size() == size_t(fw) * fh * 4;
+  const size_t bytes = size_t(std::max(fw, 0)) * std::max(fh, 0) * 4;
+  const bool have_frame = fw > 0 && fh > 0 &&
+                          (frame.device ? frame.device->size() >= bytes : frame.host && frame.host->size() == bytes);
   const bool fresh_image = have_frame && (!frame_image_ || fw != frame_w_ || fh != frame_h_);
   if (have_frame) ensure_frame_image(fw, fh);
-  if (have_frame && (changed || fresh_image)) staging_->upload(bgra.data(), bgra.size());
+  if (have_frame && (changed || fresh_image) && !frame.device) staging_->upload(frame.host->data(), bytes);
 
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -414,7 +416,8 @@ void Window::present(const std::vector<uint8_t>& bgra, int fw, int fh, bool chan
     VkBufferImageCopy copy{};
     copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     copy.imageExtent = {uint32_t(fw), uint32_t(fh), 1};
-    vkCmdCopyBufferToImage(cmd_, staging_->handle(), frame_image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+    vkCmdCopyBufferToImage(cmd_, frame.device ? frame.device->handle() : staging_->handle(), frame_image_,
+                           VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
     barrier(cmd_, frame_image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
             VK_ACCESS_TRANSFER_WRITE_BIT, VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
             VK_PIPELINE_STAGE_TRANSFER_BIT);

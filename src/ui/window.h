@@ -60,15 +60,21 @@ class Window {
 
   // ImGui frame: begin, then the caller builds its panels, then present().
   void begin_frame();
-  // The frame's pixels (`bgra`: width x height, 8-bit B, G, R, A; row 0 at the top), uploaded
-  // when `changed`; drawn at `placement` over the background, the panels over it. With
+  // The frame's pixels (width x height, 8-bit B, G, R, A; row 0 at the top), copied into the
+  // window's image when `changed`; drawn at `placement` over the background, the panels over it. With
   // `screenshot`, the presented pixels are read back into it (RGB, 8 bits, window size).
   struct Screenshot {
     int width = 0, height = 0;
     std::vector<uint8_t> rgb;
   };
-  void present(const std::vector<uint8_t>& bgra, int frame_width, int frame_height, bool changed,
-               const Placement& placement, Screenshot* screenshot = nullptr);
+  // The frame's pixels: on the host, or in a device buffer of this window's context (written
+  // by earlier submissions on its queue; no host round trip: gpu::GpuViewportDisplay).
+  struct FramePixels {
+    const std::vector<uint8_t>* host = nullptr;
+    const gpu::Buffer* device = nullptr;
+    int width = 0, height = 0;
+  };
+  void present(const FramePixels& frame, bool changed, const Placement& placement, Screenshot* screenshot = nullptr);
 
  private:
   void create_swapchain();
