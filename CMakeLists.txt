@@ -3,7 +3,7 @@ project(relight VERSION 0.1.0 LANGUAGES C CXX)
 
 # relight: fixed-view cinematic relighting (direct-to-indirect transfer).
 # One library per pipeline stage; dependencies point one way:
-#   core <- scene <- gather <- reference / transfer <- app
+#   core <- scene <- gather <- reference / transfer <- app; core <- sh (spherical harmonics)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -39,6 +39,7 @@ target_compile_options(relight_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
   -Wno-missing-field-initializers -Wno-restrict $<$<BOOL:${RELIGHT_WERROR}>:-Werror>)
 
 find_package(embree 3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(PkgConfig REQUIRED)
 # Debian's OpenImageIO CMake config references optional packages (opencv, tools) that may be
@@ -56,6 +57,7 @@ find_package(glslang CONFIG REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/scene)
+add_subdirectory(src/sh)
 add_subdirectory(src/gather)
 add_subdirectory(src/reference)
 add_subdirectory(src/transfer)

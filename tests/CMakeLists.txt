@@ -14,6 +14,8 @@ relight_test(scene_test ${PROJECT_SOURCE_DIR}/src/scene/scene_test.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/gltf_test.cpp ${PROJECT_SOURCE_DIR}/src/scene/shot_test.cpp)
 relight_test(gather_test ${PROJECT_SOURCE_DIR}/src/gather/gather_test.cpp)
 relight_test(reference_test ${PROJECT_SOURCE_DIR}/src/reference/pathtracer_test.cpp)
+relight_test(sh_test ${PROJECT_SOURCE_DIR}/src/sh/sh_test.cpp)
+target_link_libraries(sh_test PRIVATE relight_sh)
 
 # End-to-end: the CLI's exit codes, its one-line errors, and that nothing is left half-written.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:relight>
