@@ -87,6 +87,49 @@ struct Frame {
   Vec3 to_world(const Vec3& v) const { return t * v.x + b * v.y + n * v.z; }
 };
 
+// Row-major 3x3 matrix (m[row][col]); used for rotations (an environment's orientation).
+struct Mat3 {
+  std::array<std::array<float, 3>, 3> m{};
+  static Mat3 identity() {
+    Mat3 r;
+    for (int i = 0; i < 3; ++i) r.m[i][i] = 1;
+    return r;
+  }
+  // Right-handed rotation by `radians` about the unit vector `axis` (Rodrigues).
+  static Mat3 rotate_axis_angle(const Vec3& axis, float radians) {
+    const float c = std::cos(radians), s = std::sin(radians), t = 1 - c;
+    const Vec3& a = axis;
+    Mat3 r;
+    r.m = {{{t * a.x * a.x + c, t * a.x * a.y - s * a.z, t * a.x * a.z + s * a.y},
+            {t * a.x * a.y + s * a.z, t * a.y * a.y + c, t * a.y * a.z - s * a.x},
+            {t * a.x * a.z - s * a.y, t * a.y * a.z + s * a.x, t * a.z * a.z + c}}};
+    return r;
+  }
+  Vec3 operator*(const Vec3& v) const {
+    return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
+            m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+            m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z};
+  }
+  Mat3 operator*(const Mat3& b) const {
+    Mat3 r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r.m[i][j] = m[i][0] * b.m[0][j] + m[i][1] * b.m[1][j] + m[i][2] * b.m[2][j];
+    return r;
+  }
+  Mat3 transpose() const {
+    Mat3 r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r.m[i][j] = m[j][i];
+    return r;
+  }
+  // Transpose times v: the inverse of a rotation applied without forming it.
+  Vec3 transpose_times(const Vec3& v) const {
+    return {m[0][0] * v.x + m[1][0] * v.y + m[2][0] * v.z,
+            m[0][1] * v.x + m[1][1] * v.y + m[2][1] * v.z,
+            m[0][2] * v.x + m[1][2] * v.y + m[2][2] * v.z};
+  }
+};
+
 // Column-major 4x4 affine transform (m[col][row]), as glTF stores matrices.
 struct Mat4 {
   std::array<std::array<float, 4>, 4> m{};

@@ -11,14 +11,47 @@
 
 namespace relight {
 
+namespace {
+
+// Veach's power heuristic (β = 2): the weight of a sample drawn with density `a` when `b` is the
+// other strategy's density for the same direction.
+float power_heuristic(float a, float b) {
+  const double a2 = double(a) * a, b2 = double(b) * b;
+  return a2 + b2 > 0 ? static_cast<float>(a2 / (a2 + b2)) : 0.0f;
+}
+
+}  // namespace
+
 PathTracer::PathTracer(const RayTracer& rt, const ReferenceOptions& options)
-    : rt_(rt), opt_(options) {}
+    : rt_(rt), opt_(options) {
+  const Scene& scene = rt_.scene();
+  if (scene.environment && opt_.environment_nee) {
+    env_.emplace(*scene.environment);
+    if (!env_->valid()) env_.reset();
+  }
+}
+
+Vec3 PathTracer::environment_nee(const SurfacePoint& sp, const Vec3& wo, const Brdf& brdf,
+                                 float u0, float u1, bool brdf_too, uint64_t& rays) const {
+  const EnvSample es = env_->sample(u0, u1);
+  if (!es.valid) return Vec3(0);
+  // The directions BRDF sampling continues into (the path ends below the geometric surface).
+  const float cos_i = dot(sp.ns, es.wi);
+  if (cos_i <= 0 || dot(sp.ng, es.wi) <= 0) return Vec3(0);
+  const Vec3 f = brdf_eval(brdf, sp.ns, wo, es.wi);
+  if (!(max_component(f * es.radiance) > 0)) return Vec3(0);
+  ++rays;
+  if (rt_.occluded(Ray{rt_.offset(sp, es.wi), es.wi})) return Vec3(0);
+  const float w = brdf_too ? power_heuristic(es.pdf, brdf_pdf(brdf, sp.ns, wo, es.wi)) : 1.0f;
+  return f * es.radiance * (cos_i * w / es.pdf);
+}
 
 RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec2 bounce_offset,
                                     Vec2 light_offset) const {
   const Scene& scene = rt_.scene();
   RadianceSample out;
   Vec3 beta(1);
+  float ray_pdf = 0;  // the solid-angle pdf `ray` was sampled with (after the first vertex)
   Ray ray = camera;
   uint64_t rays = 0;
   for (int depth = 0;; ++depth) {
@@ -27,7 +60,10 @@ RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec
     if (!hit.valid()) {
       if (scene.environment) {
         Vec3 le = beta * scene.environment->radiance(ray.dir);
+        // A BRDF-sampled ray shares the environment with its vertex's next-event estimation.
+        if (depth > 0 && env_) le *= power_heuristic(ray_pdf, env_->pdf(ray.dir));
         (depth <= 1 ? out.direct : out.indirect) += le;
+        out.environment += le;
       }
       break;
     }
@@ -51,7 +87,18 @@ RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec
       }
       acc += beta * direct_from_light(rt_, light, sp.p, sp.ng, sp.ns, wo, brdf, u0, u1, rays);
     }
-    if (depth >= opt_.max_bounces) break;
+    const bool last = depth >= opt_.max_bounces;
+    if (env_) {
+      float u0 = rng.uniform(), u1 = rng.uniform();
+      if (depth == 0 && sample >= 0) {
+        Vec2 u = halton_point(static_cast<uint32_t>(sample), 11, 13, light_offset);
+        u0 = u.x, u1 = u.y;
+      }
+      const Vec3 le = beta * environment_nee(sp, wo, brdf, u0, u1, !last, rays);
+      acc += le;
+      out.environment += le;
+    }
+    if (last) break;
     float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
     if (depth == 0 && sample >= 0) {
       Vec2 u = halton_point(static_cast<uint32_t>(sample), 2, 3, bounce_offset);
@@ -60,6 +107,7 @@ RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec
     BrdfSample bs = brdf_sample(brdf, sp.ns, wo, u0, u1, u2);
     if (!bs.valid || dot(sp.ng, bs.wi) <= 0) break;
     beta *= bs.weight;
+    ray_pdf = bs.pdf;
     if (depth >= 2) {
       // Russian roulette on the path throughput.
       float q = std::min(0.95f, max_component(beta));

@@ -2,15 +2,20 @@
 // The reference: an Embree unidirectional path tracer with next-event estimation for every
 // light, the same BRDF and lights as the relighting paths, Russian roulette, deterministic for
 // a seed (each pixel has its own random stream). Lights are not visible to camera or BRDF rays
-// (so every light's contribution is by next-event estimation, as in the relighting method);
-// the environment, if any, is reached by BRDF sampling.
+// (so every light's contribution is by next-event estimation, as in the relighting method).
+// The environment, if any, is reached both ways: at every surface vertex one direction sampled
+// from its map (EnvSampler, shadow ray) and the BRDF-sampled ray that escapes, the two combined
+// by multiple importance sampling (power heuristic, Veach 1997); camera rays see it directly.
 #include <atomic>
 #include <cstdint>
+#include <optional>
 
 #include "core/rng.h"
 
 #include "core/image.h"
+#include "scene/env_sampling.h"
 #include "scene/raytracer.h"
+#include "scene/shading.h"
 
 namespace relight {
 
@@ -25,11 +30,15 @@ struct ReferenceOptions {
   uint64_t seed = 0;
   int max_bounces = 64;  // surface interactions after the first; RR usually stops far earlier
   bool progress = true;
+  // Next-event estimation of the environment (with MIS). false: the environment is reached by
+  // BRDF sampling alone, unweighted (the tests' comparison; a bright sun then barely converges).
+  bool environment_nee = true;
 };
 
 struct RadianceSample {
   Vec3 direct;    // light that reached the camera after one reflection (or env seen directly)
   Vec3 indirect;  // everything after two or more reflections
+  Vec3 environment;  // the environment's part of direct + indirect (for an env AOV; not a channel yet)
   bool hit = false;
   // First-hit AOVs (zero on a miss).
   Vec3 albedo, normal;
@@ -49,8 +58,14 @@ class PathTracer {
   uint64_t rays_traced() const { return rays_; }
 
  private:
+  // One environment sample at a surface point, shadowed, MIS-weighted against BRDF sampling
+  // unless `brdf_too` is false (the path ends there: no BRDF ray follows).
+  Vec3 environment_nee(const SurfacePoint& sp, const Vec3& wo, const Brdf& brdf, float u0,
+                       float u1, bool brdf_too, uint64_t& rays) const;
+
   const RayTracer& rt_;
   ReferenceOptions opt_;
+  std::optional<EnvSampler> env_;  // built once, when the scene has a (non-black) environment
   mutable std::atomic<uint64_t> rays_{0};
 };
 

@@ -209,7 +209,20 @@ Scene load_json_scene(const std::string& path) {
     }
     env.intensity = e.number("intensity", 1);
     if (env.intensity < 0) fail(path, e.key("intensity"), "must not be negative");
-    env.rotation = e.number("rotation", 0) * kDeg;
+    if (e.has("rotation") && e.raw("rotation").is_object()) {
+      // The general form: the map is read at the direction turned by `angle` degrees about
+      // `axis` (as "rotation": DEG does about +Y), i.e. the environment turns by -angle.
+      JsonObject r = e.object("rotation");
+      const Vec3 axis = r.vec3("axis");
+      if (!(max_abs(axis) > 0)) fail(path, r.key("axis"), "must not be the zero vector");
+      const float angle = r.number("angle");
+      r.finish();
+      env.orientation = Mat3::rotate_axis_angle(normalize(axis), -angle * kDeg);
+    } else if (e.has("rotation")) {
+      if (!e.raw("rotation").is_number())
+        fail(path, e.key("rotation"), R"(must be a number (degrees about +Y) or {"axis": [x, y, z], "angle": degrees})");
+      env.rotation = e.number("rotation") * kDeg;
+    }
     e.finish();
     scene.environment = std::move(env);
   }

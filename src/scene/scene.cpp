@@ -34,14 +34,31 @@ Vec3 Texture::sample(Vec2 uv) const {
               ty);
 }
 
-Vec3 Environment::radiance(const Vec3& dir) const {
-  float phi = std::atan2(dir.x, -dir.z) - rotation;  // 0 at -Z, increasing towards +X
+Mat3 Environment::rotation_matrix() const {
+  return orientation * Mat3::rotate_axis_angle(Vec3(0, 1, 0), -rotation);
+}
+
+Vec2 Environment::map_uv(const Vec3& dir) const {
+  // Rᵀ dir = R_y(rotation) orientationᵀ dir; R_y(rotation) subtracts `rotation` from the azimuth.
+  const Vec3 m = orientation.transpose_times(dir);
+  float phi = std::atan2(m.x, -m.z) - rotation;  // 0 at -Z, increasing towards +X
   float u = phi / (2 * kPi);
   u -= std::floor(u);
-  float v = std::acos(std::clamp(dir.y, -1.0f, 1.0f)) / kPi;
-  int x = std::min(image.width - 1, static_cast<int>(u * image.width));
-  int y = std::min(image.height - 1, static_cast<int>(v * image.height));
-  return Vec3(image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)) * intensity;
+  float v = std::acos(std::clamp(m.y, -1.0f, 1.0f)) / kPi;
+  return {std::min(u, 0x1.fffffep-1f), std::min(v, 0x1.fffffep-1f)};
+}
+
+Vec3 Environment::map_direction(float u, float cos_theta) const {
+  const float phi = 2 * kPi * u + rotation;
+  const float sin_theta = std::sqrt(std::max(0.0f, 1 - cos_theta * cos_theta));
+  return orientation * Vec3(sin_theta * std::sin(phi), cos_theta, -sin_theta * std::cos(phi));
+}
+
+Vec3 Environment::radiance(const Vec3& dir) const {
+  const Vec2 uv = map_uv(dir);
+  int x = std::min(image.width - 1, static_cast<int>(uv.x * image.width));
+  int y = std::min(image.height - 1, static_cast<int>(uv.y * image.height));
+  return texel(x, y);
 }
 
 Scene load_scene(const std::filesystem::path& path, const LoadOptions& options) {

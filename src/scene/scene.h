@@ -66,12 +66,34 @@ struct Film {
   int spp = 16;  // samples per pixel: default for `reference`, sub-samples of view samples
 };
 
-// Lat-long (equirectangular) radiance map: +Y up, u = 0 at -Z going towards +X (as most DCCs).
+// Lat-long (equirectangular) radiance map: +Y up, row 0 at +Y (v = θ/π from +Y), u = 0 at -Z
+// going towards +X (as most DCCs); nearest-texel lookup.
+//
+// Orientation. The environment's rotation (map frame to world) is
+//   R = orientation · R_y(−rotation)                    (R_y: right-handed about +Y)
+//   radiance(ω) = intensity · map(Rᵀ ω)
+// so a feature at map direction m is seen towards R m. This is sh::Rotation's convention (a
+// rotated function is f(Rᵀω)): Rotation(rotation_matrix()) turns the coefficients of the map at
+// rotation 0 into the environment's. `rotation` alone reads the map at azimuth φ − rotation (the
+// scene file's `"rotation": DEG`). The scene file's `"rotation": {"axis": a, "angle": A}` sets
+// orientation = rot(a, −A) (right-handed about a): the map is read at ω turned by A about a, so
+// axis +Y with angle A is the same as `"rotation": A`.
 struct Environment {
   std::string source;
   Image image;  // R, G, B
   float intensity = 1.0f;
-  float rotation = 0.0f;  // radians about +Y
+  float rotation = 0.0f;                 // radians about +Y (the legacy form above)
+  Mat3 orientation = Mat3::identity();   // proper rotation, applied after `rotation`
+  Mat3 rotation_matrix() const;          // R above
+  // Where a world direction (unit) reads the map: u, v in [0, 1).
+  Vec2 map_uv(const Vec3& dir) const;
+  // The world direction at map position u (azimuth, 2πu) and cos θ (θ from the map's +Y):
+  // map_uv's inverse.
+  Vec3 map_direction(float u, float cos_theta) const;
+  // intensity · texel (x, y): the radiance of every direction map_uv puts in that texel.
+  Vec3 texel(int x, int y) const {
+    return Vec3(image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)) * intensity;
+  }
   Vec3 radiance(const Vec3& dir) const;
 };
 

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "scene/env_sampling.h"
 #include "scene/raytracer.h"
 #include "scene/scene.h"
 #include "scene/shading.h"
@@ -365,6 +366,224 @@ TEST(RayTracer, HitsAndShadowsAQuad) {
   EXPECT_TRUE(rt.occluded(Ray{Vec3(0, 1, 0), Vec3(0, -1, 0), 0, 2}));
   EXPECT_FALSE(rt.occluded(Ray{Vec3(0, 1, 0), Vec3(0, 1, 0), 0, 2}));
   EXPECT_FALSE(rt.intersect(Ray{Vec3(3, 1, 0), Vec3(0, -1, 0)}).valid());
+}
+
+
+// Environment rotation and sampling -----------------------------------------------------------
+
+// A map whose texels all differ (so a lookup in the wrong texel shows), with a black row, a
+// bright texel and luminances over four decades.
+Image varied_map(int w, int h) {
+  Image m(w, h, {"R", "G", "B"});
+  Rng rng(17, 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float k = y == h / 3 ? 0.0f : std::pow(10.0f, 2 * rng.uniform() - 1);
+      m.at(x, y, 0) = k * (0.5f + rng.uniform()), m.at(x, y, 1) = k * (0.5f + rng.uniform());
+      m.at(x, y, 2) = k * (0.5f + rng.uniform());
+    }
+  m.at(w / 4, h / 2, 0) = 500, m.at(w / 4, h / 2, 1) = 400, m.at(w / 4, h / 2, 2) = 300;
+  return m;
+}
+
+Environment env_from_json(const test::TempDir& dir, const Image& map, const std::string& rotation) {
+  write_exr(dir / "env.exr", map, "lin_rec709");
+  const std::string extra = R"(, "environment": { "file": "env.exr", "intensity": 1.5)" +
+                            (rotation.empty() ? std::string() : R"(, "rotation": )" + rotation) + " }";
+  Scene s = load_scene(dir.write("s.json", scene_json("", "", "", "", extra)));
+  EXPECT_TRUE(s.environment.has_value());
+  return *s.environment;
+}
+
+Vec3 random_unit(Rng& rng) {
+  const float z = 2 * rng.uniform() - 1, phi = 2 * kPi * rng.uniform();
+  const float r = std::sqrt(std::max(0.0f, 1 - z * z));
+  return Vec3(r * std::cos(phi), z, r * std::sin(phi));
+}
+
+// Of `n` random directions, how many read a different radiance from the two functions (a
+// direction on a texel border may fall either side by rounding: a handful in 10^4).
+template <class A, class B>
+int radiance_mismatches(A a, B b, int n) {
+  Rng rng(5, 9);
+  int bad = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 d = random_unit(rng);
+    const Vec3 la = a(d), lb = b(d);
+    if (la.x != lb.x || la.y != lb.y || la.z != lb.z) ++bad;
+  }
+  return bad;
+}
+
+TEST(EnvironmentRotation, AxisAngleAboutYIsTheLegacyForm) {
+  test::TempDir dir;
+  const Image map = varied_map(64, 32);
+  const Environment legacy = env_from_json(dir, map, "30");
+  const Environment general = env_from_json(dir, map, R"({ "axis": [0, 2, 0], "angle": 30 })");
+  const Environment none = env_from_json(dir, map, "");
+  EXPECT_FLOAT_EQ(legacy.rotation, 30 * kPi / 180);
+  const Mat3 a = legacy.rotation_matrix(), b = general.rotation_matrix();
+  // sh::environment_rotation(r): R_y(−r), rows (c, 0, −s), (0, 1, 0), (s, 0, c).
+  const float c = std::cos(legacy.rotation), sn = std::sin(legacy.rotation);
+  const float expected[3][3] = {{c, 0, -sn}, {0, 1, 0}, {sn, 0, c}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(a.m[i][j], expected[i][j], 1e-6f) << i << j;
+      EXPECT_NEAR(b.m[i][j], expected[i][j], 1e-6f) << i << j;
+    }
+  const int n = 20000;
+  EXPECT_LE(radiance_mismatches([&](Vec3 d) { return legacy.radiance(d); },
+                                [&](Vec3 d) { return general.radiance(d); }, n), n / 1000);
+  // ... and both differ from the unrotated map almost everywhere.
+  EXPECT_GT(radiance_mismatches([&](Vec3 d) { return legacy.radiance(d); },
+                                [&](Vec3 d) { return none.radiance(d); }, n), n / 2);
+}
+
+// radiance(ω) = intensity · map(Rᵀω): the rotated environment at ω is the unrotated one at Rᵀω,
+// and R turns by −angle about the axis (the map is read at ω turned by +angle).
+TEST(EnvironmentRotation, RotatedMapIsTheMapAtTheInverseRotatedDirection) {
+  test::TempDir dir;
+  const Image map = varied_map(64, 32);
+  const Environment none = env_from_json(dir, map, "");
+  const Environment rotated = env_from_json(dir, map, R"({ "axis": [1, 2, -0.5], "angle": 70 })");
+  const Environment both = env_from_json(dir, map, R"({ "axis": [-0.3, 0.2, 1], "angle": -125 })");
+  for (const Environment* e : {&rotated, &both}) {
+    const Mat3 r = e->rotation_matrix();
+    const int n = 20000;
+    EXPECT_LE(radiance_mismatches([&](Vec3 d) { return e->radiance(d); },
+                                  [&](Vec3 d) { return none.radiance(r.transpose_times(d)); }, n), n / 1000);
+    // R is a proper rotation.
+    const Mat3 i = r * r.transpose();
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) EXPECT_NEAR(i.m[a][b], a == b ? 1.0f : 0.0f, 1e-5f);
+    // map_direction inverts map_uv.
+    Rng rng(2, 2);
+    for (int k = 0; k < 100; ++k) {
+      const Vec3 d = random_unit(rng);
+      const Vec2 uv = e->map_uv(d);
+      const Vec3 back = e->map_direction(uv.x, std::cos(uv.y * kPi));
+      EXPECT_NEAR(length(back - d), 0, 1e-4f);
+    }
+  }
+  // The sense: the axis stays put, and a vector perpendicular to it turns by −70° about it.
+  const Mat3 r = rotated.rotation_matrix();
+  const Vec3 axis = normalize(Vec3(1, 2, -0.5f));
+  EXPECT_NEAR(length(r * axis - axis), 0, 1e-5f);
+  const Vec3 v = normalize(cross(axis, Vec3(0, 0, 1))), rv = r * v;
+  EXPECT_NEAR(dot(v, rv), std::cos(70 * kPi / 180), 1e-5f);
+  EXPECT_NEAR(dot(cross(v, rv), axis), -std::sin(70 * kPi / 180), 1e-5f);
+}
+
+TEST(EnvironmentRotation, BadValuesNameTheFileAndKey) {
+  test::TempDir dir;
+  write_exr(dir / "env.exr", varied_map(8, 4), "lin_rec709");
+  auto with = [&](const std::string& rotation) {
+    return dir.write("s.json", scene_json("", "", "", "",
+        R"(, "environment": { "file": "env.exr", "rotation": )" + rotation + " }"));
+  };
+  expect_error(with(R"({ "axis": [0, 0, 0], "angle": 10 })"), {"s.json", "environment.rotation.axis", "zero"});
+  expect_error(with(R"({ "axis": [0, 1], "angle": 10 })"), {"s.json", "environment.rotation.axis", "3 numbers"});
+  expect_error(with(R"({ "axis": [0, "up", 0], "angle": 10 })"), {"s.json", "environment.rotation.axis[1]", "number"});
+  expect_error(with(R"({ "axis": [0, 1, 0], "angle": "ten" })"), {"s.json", "environment.rotation.angle", "number"});
+  expect_error(with(R"({ "axis": [0, 1, 0] })"), {"s.json", "environment.rotation.angle", "missing"});
+  expect_error(with(R"({ "axis": [0, 1, 0], "angle": 10, "order": "xyz" })"), {"s.json", "environment.rotation.order", "unknown key"});
+  expect_error(with(R"("30")"), {"s.json", "environment.rotation", "must be a number"});
+  expect_error(with(R"([0, 30, 0])"), {"s.json", "environment.rotation", "must be a number"});
+}
+
+// The exact probability of texel (x, y) under a luminance × solid-angle distribution, computed
+// here from the map alone.
+std::vector<double> texel_probabilities(const Image& map) {
+  std::vector<double> p(static_cast<size_t>(map.width) * map.height);
+  double sum = 0;
+  for (int y = 0; y < map.height; ++y) {
+    const double omega = 2 * M_PI / map.width * (std::cos(M_PI * y / map.height) - std::cos(M_PI * (y + 1) / map.height));
+    for (int x = 0; x < map.width; ++x) {
+      const double l = 0.2126 * map.at(x, y, 0) + 0.7152 * map.at(x, y, 1) + 0.0722 * map.at(x, y, 2);
+      sum += p[static_cast<size_t>(y) * map.width + x] = l * omega;
+    }
+  }
+  for (double& v : p) v /= sum;
+  return p;
+}
+
+TEST(EnvironmentSampling, PdfIntegratesToOneAndIsProportionalToLuminance) {
+  test::TempDir dir;
+  const Image map = varied_map(24, 12);
+  const Environment env = env_from_json(dir, map, R"({ "axis": [0.4, 1, 0.3], "angle": 50 })");
+  const EnvSampler sampler(env);
+  ASSERT_TRUE(sampler.valid());
+  // Midpoint rule on a world-space grid uniform in (z, φ) (uniform in solid angle), not aligned
+  // with the rotated texels.
+  const int nz = 1500, nphi = 3000;
+  double integral = 0;
+  for (int i = 0; i < nz; ++i)
+    for (int j = 0; j < nphi; ++j) {
+      const float z = -1 + 2 * (i + 0.5f) / nz, phi = 2 * kPi * (j + 0.5f) / nphi;
+      const float r = std::sqrt(std::max(0.0f, 1 - z * z));
+      integral += sampler.pdf(Vec3(r * std::cos(phi), z, r * std::sin(phi)));
+    }
+  integral *= 4 * M_PI / (double(nz) * nphi);
+  std::printf("environment pdf over the sphere (%dx%d midpoint): %.6f\n", nz, nphi, integral);
+  EXPECT_NEAR(integral, 1.0, 2e-3);
+  // pdf = luminance / Σ luminance·Ω at every texel centre, computed from the map here.
+  const std::vector<double> p = texel_probabilities(map);
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) {
+      const double c0 = std::cos(M_PI * y / map.height), c1 = std::cos(M_PI * (y + 1) / map.height);
+      const double omega = 2 * M_PI / map.width * (c0 - c1);
+      const Vec3 d = env.map_direction((x + 0.5f) / map.width, static_cast<float>(0.5 * (c0 + c1)));
+      EXPECT_NEAR(sampler.pdf(d), p[static_cast<size_t>(y) * map.width + x] / omega,
+                  1e-4 * p[static_cast<size_t>(y) * map.width + x] / omega + 1e-9) << x << "," << y;
+    }
+  // A black map has nothing to sample.
+  Environment black = env;
+  std::fill(black.image.data.begin(), black.image.data.end(), 0.0f);
+  const EnvSampler none(black);
+  EXPECT_FALSE(none.valid());
+  EXPECT_FALSE(none.sample(0.3f, 0.6f).valid);
+  EXPECT_EQ(none.pdf(Vec3(0, 1, 0)), 0.0f);
+}
+
+// Samples land in texels as often as the map's luminance × solid angle says (Pearson's χ²), and
+// each sample's pdf and radiance are pdf() and radiance() at its direction.
+TEST(EnvironmentSampling, SamplesFollowThePdf) {
+  test::TempDir dir;
+  const Image map = varied_map(16, 8);
+  const Environment env = env_from_json(dir, map, R"({ "axis": [1, 0.5, 0], "angle": -40 })");
+  const EnvSampler sampler(env);
+  const std::vector<double> p = texel_probabilities(map);
+  std::vector<double> counts(p.size(), 0);
+  const int n = 400000;
+  int pdf_mismatch = 0, radiance_mismatch = 0;
+  Rng rng(8, 1);
+  for (int i = 0; i < n; ++i) {
+    const EnvSample s = sampler.sample(rng.uniform(), rng.uniform());
+    ASSERT_TRUE(s.valid);
+    EXPECT_NEAR(length(s.wi), 1.0f, 1e-5f);
+    const Vec2 uv = env.map_uv(s.wi);
+    counts[static_cast<size_t>(uv.y * map.height) * map.width + static_cast<size_t>(uv.x * map.width)] += 1;
+    if (std::fabs(sampler.pdf(s.wi) - s.pdf) > 1e-5f * s.pdf) ++pdf_mismatch;
+    const Vec3 l = env.radiance(s.wi);
+    if (l.x != s.radiance.x || l.y != s.radiance.y || l.z != s.radiance.z) ++radiance_mismatch;
+  }
+  double chi2 = 0;
+  int bins = 0;
+  for (size_t k = 0; k < p.size(); ++k) {
+    const double expected = n * p[k];
+    if (expected < 5) {
+      EXPECT_LT(counts[k], 5 + 10 * expected) << "texel " << k;  // (the black row: none)
+      continue;
+    }
+    chi2 += (counts[k] - expected) * (counts[k] - expected) / expected;
+    ++bins;
+  }
+  const double dof = bins - 1;
+  std::printf("environment sampling: chi2 %.1f over %d texels (dof %.0f); pdf mismatches %d, radiance %d of %d\n",
+              chi2, bins, dof, pdf_mismatch, radiance_mismatch, n);
+  EXPECT_LT(chi2, dof + 5 * std::sqrt(2 * dof));
+  EXPECT_LE(pdf_mismatch, n / 10000);
+  EXPECT_LE(radiance_mismatch, n / 10000);
 }
 
 }  // namespace
