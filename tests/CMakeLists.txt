@@ -108,3 +108,7 @@ target_link_libraries(view_test PRIVATE relight_ui PkgConfig::OIIO GTest::gtest_
 add_dependencies(view_test relight)
 gtest_discover_tests(view_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gui TIMEOUT 300
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# Environment PRT (issue 27): SH transfer against the path tracer, rotation, swaps, the file.
+relight_test(env_test ${PROJECT_SOURCE_DIR}/src/env/env_test.cpp)
+target_link_libraries(env_test PRIVATE relight_env relight_engine relight_sh)

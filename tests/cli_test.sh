@@ -141,12 +141,20 @@ check "nothing written after refused options" test ! -e "$tmp/x.exr" -a ! -e "$t
 # A preview named like the EXR would replace it: --png must name a .png file.
 expect_error 'x\.exr: --png: must be a \.png file' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --png "$tmp/x.exr"
 check "nothing written for a refused --png" test ! -e "$tmp/x.exr"
-# A scene with an environment: the transfer path carries local lights only, and says so.
+# A scene with an environment: precompute adds the environment's part (SH transfer vectors)
+# and render adds env.R/G/B; with --env-order 0 neither carries it, and both say so.
 sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|; s|^  "lights": \[|  "environment": { "file": "'"$tmp"'/ok.exr" },\n  "lights": [|' "$cornell" >"$tmp/env.json"
-"$relight" -q precompute "$tmp/env.json" -o "$tmp/env.xfer" $tiny 2>"$tmp/err"
-check "an environment: precompute warns it is not in the transfer" grep -q '^warning: .*env\.json: environment: not part of the transfer' "$tmp/err"
+"$relight" -q precompute "$tmp/env.json" -o "$tmp/env.xfer" $tiny --env-paths 8 2>"$tmp/err"
+check "an environment: precompute makes its part without a warning" bash -c "! grep -q warning \"$tmp/err\" && grep -q \"environment SH order 4\" \"$tmp/err\""
+"$relight" info "$tmp/env.xfer" >"$tmp/out"
+check "info shows the environment part" grep -q 'environment: *SH order 4' "$tmp/out"
 "$relight" -q render "$tmp/env.json" --transfer "$tmp/env.xfer" -o "$tmp/env.exr" --no-png 2>"$tmp/err"
-check "... and so does the render" grep -q '^warning: .*env\.json: environment: not part of the transfer' "$tmp/err"
+check "... and render adds env.R/G/B" "$relight" -q compare "$tmp/env.exr" "$tmp/env.exr" --channels env.R,env.G,env.B
+"$relight" -q precompute "$tmp/env.json" -o "$tmp/noenv.xfer" $tiny --env-order 0 2>"$tmp/err"
+check "--env-order 0: precompute warns the environment is not in the transfer" grep -q '^warning: .*env\.json: environment: not precomputed' "$tmp/err"
+"$relight" -q render "$tmp/env.json" --transfer "$tmp/noenv.xfer" -o "$tmp/noenv.exr" --no-png 2>"$tmp/err"
+check "... and so does the render" grep -q '^warning: .*env\.json: environment: the transfer has no environment part' "$tmp/err"
+expect_error 'env-order' "$relight" -q precompute "$tmp/env.json" -o "$tmp/x.xfer" $tiny --env-order 17
 # The reference does include it: a brighter environment is another reference (--resume refuses it).
 expect_ok "$relight" -q reference "$tmp/env.json" -o "$tmp/envref.exr" --spp 2 --width 8 --height 8 --no-png
 sed 's|"environment": { "file": "\([^"]*\)" }|"environment": { "file": "\1", "intensity": 2 }|' "$tmp/env.json" >"$tmp/env2.json"

@@ -522,8 +522,8 @@ Command add_bench_command(CLI::App& app, const GlobalOptions&) {
       if (!o.json.empty() && same_file(o.json, *input))
         fail(o.json, "--json", "is an input of the bench: the figures would replace it");
     Scene scene = load_scene(a->scene, relight_film(a->transfer, a->width, a->height));
-    warn_if_environment(scene);
     Transfer t = load_checked_transfer(a->transfer, scene, a->coeffs, a->coeffs_m);
+    warn_if_environment(scene, &t);
     return o.interactive ? run_interactive_bench(scene, t, o) : run_bench(scene, t, o);
   }};
 }

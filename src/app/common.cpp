@@ -63,11 +63,17 @@ LoadOptions relight_film(const std::string& transfer, int width, int height) {
   return {w, h, 0};
 }
 
-void warn_if_environment(const Scene& scene) {
-  if (scene.environment)
+void warn_if_environment(const Scene& scene, const Transfer* transfer) {
+  if (!scene.environment) return;
+  if (!transfer)  // (precompute: --env-order 0 was asked for)
     std::fprintf(stderr,
-                 "warning: %s: environment: not part of the transfer (relight's environment mode is not built yet): "
-                 "precompute and render carry the local lights only; relight reference includes it\n",
+                 "warning: %s: environment: not precomputed (--env-order 0): frames relit with this transfer carry "
+                 "the local lights only\n",
+                 scene.source.c_str());
+  else if (!transfer->env.present())
+    std::fprintf(stderr,
+                 "warning: %s: environment: the transfer has no environment part (made without an environment or "
+                 "with --env-order 0): the frame carries the local lights only; rerun relight precompute to add it\n",
                  scene.source.c_str());
 }
 

@@ -66,9 +66,9 @@ Transfer load_checked_transfer(const std::string& path, const Scene& scene, int 
 // --height where either is given (the scene's film otherwise keeps the other), else the size the
 // transfer was precomputed at, so a render needs no size repeated from its precompute.
 LoadOptions relight_film(const std::string& transfer, int width, int height);
-// The transfer path relights local lights only (environment PRT is not built yet): a scene with
-// an environment says so on stderr, once, where its transfer is made or used.
-void warn_if_environment(const Scene& scene);
+// Where the scene has an environment that frames will not carry: precompute without its
+// environment part (`transfer` null), or a transfer made without one.
+void warn_if_environment(const Scene& scene, const Transfer* transfer);
 
 // Fails (naming `key`) unless `path` ends in `ext` (case aside): an output named like an input
 // (a scene, a transfer, the EXR beside it) would replace it.

@@ -36,11 +36,14 @@ std::pair<uint32_t, uint32_t> parse_rows(const std::string& text) {
   }
 }
 
-int cmd_precompute(const std::string& scene_path, const std::string& out, PrecomputeSettings s,
+int cmd_precompute(const std::string& scene_path, const std::string& out, PrecomputeSettings s, EnvSettings env,
                    const std::string& rows, int width, int height, bool reuse, bool quiet) {
   if (fs::path(out).extension() != ".xfer") fail(out, "", "output must be a .xfer file");
   Scene scene = load_scene(scene_path, {width, height, 0});
-  warn_if_environment(scene);
+  // The environment's part: by default where the scene has an environment (order 4: 16
+  // coefficients a channel), --env-order N forces it (any map can be swapped in at render time).
+  if (env.order < 0) env.order = scene.environment ? 4 : 0;
+  if (env.order == 0) warn_if_environment(scene, nullptr);
   uint32_t a = 0, b = UINT32_MAX;
   if (!rows.empty()) std::tie(a, b) = parse_rows(rows);
   if (reuse && fs::exists(out)) {
@@ -53,7 +56,13 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
       const bool same_rows = rows.empty() ? old.complete()
                                           : old.row_begin == a && old.row_end == std::min(b, old.total_rows);
       const std::string what = rows.empty() ? "" : " and rows " + rows;
-      if (std::memcmp(&old.settings, &s, sizeof s) == 0 && same_rows) {
+      // (With an environment part: only a file that holds environment rows made with the same
+      // settings; a slice of F or M rows alone is recomputed, since its file does not say
+      // whether its transfer has an environment part.)
+      const bool same_env = env.order == 0 ? !old.env.present()
+                                           : old.env.order == env.order && old.env.paths == env.paths &&
+                                                 old.env.bounces == (env.bounces >= 0 ? env.bounces : s.bounces);
+      if (std::memcmp(&old.settings, &s, sizeof s) == 0 && same_rows && same_env) {
         std::fprintf(stderr, "precompute: %s is up to date for %s (same scene, film, settings%s): reused\n",
                      out.c_str(), scene_path.c_str(), what.c_str());
         return 0;
@@ -66,9 +75,12 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
   RayTracer rt(scene);
   PrecomputeStats st;
   auto t0 = std::chrono::steady_clock::now();
-  Transfer t = precompute(rt, s, a, b, !quiet, &st);
+  Transfer t = precompute(rt, s, a, b, !quiet, &st, env);
   save_transfer(out, t);
   double total = seconds_since(t0);
+  if (t.env.present())
+    std::fprintf(stderr, "precompute: environment SH order %d, %zu pixels %.2f s (%.2f Mrays/s)\n", t.env.order,
+                 t.env.rows(), st.seconds_env, st.rays_env / std::max(1e-9, st.seconds_env) * 1e-6);
   std::fprintf(stderr,
                "precompute: %dx%d, samples %.2f s, F %zu rows %.2f s (%.2f Mrays/s), M %zu rows %.2f s "
                "(%.2f Mrays/s), total %.2f s, %.1f MiB\n",
@@ -93,6 +105,7 @@ int cmd_merge(const std::string& out, const std::vector<std::string>& parts) {
 struct PrecomputeArgs {
   std::string scene, out, rows;
   PrecomputeSettings settings;
+  EnvSettings env{-1, 256, -1};  // order -1: 4 where the scene has an environment, else 0
   int width = 0, height = 0;
   bool reuse = false;
 };
@@ -121,11 +134,19 @@ Command add_precompute_command(CLI::App& app, const GlobalOptions& global) {
   pre->add_option("--prior-lights", ps.prior_lights, "Random lights that measure each coefficient's importance (0: use --importance)")->check(CLI::Range(0, 4096))->capture_default_str();
   pre->add_option("--importance", ps.importance, "With --prior-lights 0: importance |c| * support^E")->check(finite_in(0.0, 2.0))->capture_default_str();
   pre->add_option("--seed", ps.seed, "Random seed")->capture_default_str();
+  pre->add_option("--env-order", a->env.order,
+                  "Environment PRT: SH order of each pixel's transfer vector (bands 0..N-1; 0: none; default 4 where the "
+                  "scene has an environment, else 0)")
+      ->check(CLI::Range(0, 16));
+  pre->add_option("--env-paths", a->env.paths, "Environment PRT: paths per pixel")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  pre->add_option("--env-bounces", a->env.bounces,
+                  "Environment PRT: reflections a path may make after the first before it escapes (default: --bounces)")
+      ->check(CLI::Range(0, 1024));
   pre->add_option("--rows", a->rows, "Compute only rows A:B (a slice for a farm; join with merge)");
   pre->add_flag("--reuse", a->reuse, "Keep the output if it is already a valid transfer for this scene, film and settings");
   add_film_size(pre, a->width, a->height, "the scene's film");
   return {pre, [a, &global] {
-    return cmd_precompute(a->scene, a->out, a->settings, a->rows, a->width, a->height, a->reuse, global.quiet);
+    return cmd_precompute(a->scene, a->out, a->settings, a->env, a->rows, a->width, a->height, a->reuse, global.quiet);
   }};
 }
 

@@ -55,9 +55,9 @@ int render_scene(const RenderArgs& a) {
   if (!a.io.png.empty()) check_extension(a.io.png, ".png", "--png");  // (--no-png excludes it)
   Display check_display(a.io.display);
   Scene scene = load_scene(a.input, relight_film(a.transfer, a.io.width, a.io.height));
-  warn_if_environment(scene);
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
+  warn_if_environment(scene, &t);
   double load = seconds_since(t0);
   FrameEngine fr(scene, t, choose_device(a.device, gpu::GpuRelighter::lit_lights(scene.lights), scene.source),
                  engine_options(a));
@@ -141,7 +141,6 @@ int render_shot(const RenderArgs& args) {
   std::vector<std::string> channels = aov_channels(shot.aovs, shot.source, "aovs");
 
   Scene scene = load_scene(shot.scene, relight_film(transfer, a.io.width, a.io.height));
-  warn_if_environment(scene);
   bind_shot(shot, scene);  // every frame of the range evaluated and checked
   std::vector<int> frames;
   if (!a.frames_given) {
@@ -204,6 +203,7 @@ int render_shot(const RenderArgs& args) {
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
+    warn_if_environment(scene, &t);
     uint32_t lights = 0;
     for (const Job* j : todo) lights = std::max(lights, gpu::GpuRelighter::lit_lights(j->lights));
     FrameEngine fr(scene, t, choose_device(a.device, lights, shot.source), engine_options(a));

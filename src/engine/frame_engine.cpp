@@ -4,6 +4,7 @@
 #include "engine/frame_engine.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -43,6 +44,12 @@ struct FrameEngine::Impl {
   std::unique_ptr<CpuRelighter> cpu;
   std::string where;
   Image frame;
+  // Environment PRT: the map's SH (null without one), and the frame with env.R/G/B added.
+  const Transfer* transfer = nullptr;
+  std::unique_ptr<EnvLighting> env;
+  EnvLook scene_look;  // the scene's environment's
+  Image env_frame;
+  std::vector<float> env_rgb;
   double setup_seconds = 0;
   bool first = true;
   bool statics_read = false;    // GPU path: `frame` holds the static AOVs (read back once)
@@ -56,6 +63,8 @@ struct FrameEngine::Impl {
   // Whether every value of the frame is finite (the static AOVs, the same every frame on the GPU
   // path, checked once, with the first frame that holds them).
   bool finite() const;
+  const Image& with_environment(const FrameSettings& s);
+  FrameSettings last;  // the last frame's settings (host_frame adds its environment)
 };
 
 FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, const EngineOptions& options,
@@ -74,7 +83,45 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
     m.cpu = std::make_unique<CpuRelighter>(*m.rt, t);
     m.where = "cpu";
   }
+  m.transfer = &t;
+  if (scene.environment && t.env.present()) {
+    m.env = std::make_unique<EnvLighting>(scene.environment->image, t.env.order);
+    m.scene_look = env_look(*scene.environment);
+  }
   m.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool FrameEngine::has_environment() const { return impl_->env != nullptr; }
+
+void FrameEngine::set_environment_map(const Image& map) {
+  if (!impl_->transfer->env.present()) throw Error("the transfer has no environment part (relight precompute --env-order)");
+  impl_->env = std::make_unique<EnvLighting>(map, impl_->transfer->env.order);
+}
+
+// frame + the environment's radiance: env.R/G/B appended, beauty += env (the frame's exposure on
+// it too, as on the relighters' direct and indirect).
+const Image& FrameEngine::Impl::with_environment(const FrameSettings& s) {
+  if (!env) return frame;
+  sh::CoeffsRgb l = env->coefficients(s.env ? *s.env : scene_look);
+  l *= std::exp2(double(s.relight.exposure));
+  const size_t pixels = size_t(frame.width) * frame.height;
+  env_radiance(transfer->env, pixels, l, env_rgb);
+  const size_t nc = frame.channels.size(), ne = nc + 3;
+  if (env_frame.width != frame.width || env_frame.height != frame.height || env_frame.channels.size() != ne) {
+    std::vector<std::string> names = frame.channels;
+    for (const char* c : {"env.R", "env.G", "env.B"}) names.push_back(c);
+    env_frame = Image(frame.width, frame.height, names);
+  }
+  const int r = frame.channel("R");
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& b) {
+    for (size_t p = b.begin(); p != b.end(); ++p) {
+      const float* src = &frame.data[p * nc];
+      float* dst = &env_frame.data[p * ne];
+      std::copy(src, src + nc, dst);
+      for (int c = 0; c < 3; ++c) dst[r + c] += env_rgb[p * 3 + c], dst[nc + c] = env_rgb[p * 3 + c];
+    }
+  });
+  return env_frame;
 }
 
 FrameEngine::~FrameEngine() = default;
@@ -100,7 +147,8 @@ const Image& FrameEngine::render(const std::vector<Light>& lights, const FrameSe
   if (!m.finite()) throw Error("relit frame has non-finite values (a bug: please report)");
   m.statics_checked = true;
   m.first = false;
-  return m.frame;
+  m.last = settings;
+  return m.with_environment(settings);
 }
 
 void FrameEngine::render_on_device(const std::vector<Light>& lights, const FrameSettings& settings) {
@@ -111,6 +159,7 @@ void FrameEngine::render_on_device(const std::vector<Light>& lights, const Frame
   }
   m.render_gpu(lights, settings, nullptr, nullptr, /*read_back=*/false);
   m.first = false;
+  m.last = settings;
 }
 
 const Image& FrameEngine::host_frame() {
@@ -121,8 +170,9 @@ const Image& FrameEngine::host_frame() {
     m.host_stale = false;
     if (!m.finite()) throw Error("relit frame has non-finite values (a bug: please report)");
     m.statics_checked = true;
+    return m.with_environment(m.last);
   }
-  return m.frame;
+  return m.env ? m.env_frame : m.frame;
 }
 
 void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,

@@ -8,6 +8,7 @@
 // a frame is made at a level; the interactive session asks for a cheap level while a light is
 // dragged and for full quality when idle (docs/DESIGN.md, "The session").
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "scene/shading.h"
 #include "transfer/relight_cpu.h"
 #include "transfer/transfer.h"
+#include "env/env_lighting.h"
 
 namespace relight {
 
@@ -35,6 +37,10 @@ struct EngineOptions {
 struct FrameSettings {
   RelightOptions relight;  // rect samples, multibounce, exposure (shading_rate: EngineOptions)
   bool shadows = true;     // false: no light casts shadows
+  // The environment (where the engine has one: has_environment()): its look this frame; none:
+  // the scene's (its intensity and rotation). The frame's exposure (relight.exposure) applies
+  // to it too.
+  std::optional<EnvLook> env;
 };
 
 // A frame's per-stage times as numbers (for benchmarks; `stats` gives them as text).
@@ -70,6 +76,13 @@ class FrameEngine {
   // The GPU relighter (null on the CPU path), for what a benchmark reports of the last frame
   // (lights re-shadowed, shadow-map triangles and texels, the transfer's layout).
   const gpu::GpuRelighter* gpu_relighter() const;
+  // Whether frames add environment PRT: the scene has an environment and the transfer its
+  // environment part. Then beauty = direct + indirect + env and the frame has env.R, env.G,
+  // env.B after render_channels() (made on the host on either path, from the read-back frame).
+  bool has_environment() const;
+  // `environment` replaces the scene's map (a swap: no new precompute); its look comes with
+  // each frame's settings.
+  void set_environment_map(const Image& map);
 
   // One frame (valid until the next render; the GPU path reuses its storage). Throws Error if
   // the frame holds a non-finite value. `stats`: per-stage times appended as text lines;

@@ -259,14 +259,14 @@ std::vector<std::string> aov_channels(const std::vector<std::string>& aovs, cons
   for (const std::string& a : aovs) {
     if (a == "beauty") {
       out.insert(out.end(), {"R", "G", "B", "A"});
-    } else if (a == "direct" || a == "indirect" || a == "albedo") {
+    } else if (a == "direct" || a == "indirect" || a == "albedo" || a == "env") {
       out.insert(out.end(), {a + ".R", a + ".G", a + ".B"});
     } else if (a == "N") {
       out.insert(out.end(), {"N.X", "N.Y", "N.Z"});
     } else if (a == "Z") {
       out.push_back("Z");
     } else {
-      fail(file, key, "unknown AOV '" + a + "' (expected beauty, direct, indirect, albedo, N, Z)");
+      fail(file, key, "unknown AOV '" + a + "' (expected beauty, direct, indirect, env, albedo, N, Z)");
     }
   }
   return out;

@@ -14,6 +14,7 @@
 #include "scene/camera.h"
 #include "scene/direct.h"
 #include "scene/shading.h"
+#include "transfer/env_precompute.h"
 #include "transfer/half.h"
 #include "transfer/haar.h"
 #include "transfer/kernel.h"
@@ -174,7 +175,7 @@ std::vector<float> coefficient_scales(const RayTracer& rt, const GatherSamples& 
 }  // namespace
 
 Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t row_begin,
-                    uint32_t row_end, bool progress, PrecomputeStats* stats) {
+                    uint32_t row_end, bool progress, PrecomputeStats* stats, const EnvSettings& env) {
   using clock = std::chrono::steady_clock;
   const Scene& scene = rt.scene();
   if (s.view_spp < 1 || s.gather_count < 2 || s.paths < 1 || s.gather_paths < 1 || s.bounces < 0 ||
@@ -194,7 +195,10 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   const std::vector<PixelGroup> groups = make_pixel_groups(t.view);
   const uint32_t nf = static_cast<uint32_t>(groups.size());
   const uint32_t nm = s.bounces > 0 ? static_cast<uint32_t>(t.gather.samples.size()) : 0;
-  t.total_rows = nf + nm;
+  if (env.order != 0 && (env.order < 1 || env.order > 16))
+    fail("", "--env-order", std::to_string(env.order) + " is not an SH order in 1-16");
+  const uint32_t ne = env.order > 0 ? static_cast<uint32_t>(t.view.width * t.view.height) : 0;
+  t.total_rows = nf + nm + ne;
   t.row_begin = std::min(row_begin, t.total_rows);
   t.row_end = std::min(row_end, t.total_rows);
   if (row_end != UINT32_MAX && (row_begin >= row_end || row_end > t.total_rows))
@@ -283,7 +287,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   }
 
   // M: every further bounce between gather samples, M = G + G^2 + ... + G^bounces.
-  const uint32_t m_begin = std::max(t.row_begin, nf) - nf, m_end = std::max(t.row_end, nf) - nf;
+  const uint32_t m_begin = std::min(std::max(t.row_begin, nf) - nf, nm), m_end = std::min(std::max(t.row_end, nf) - nf, nm);
   std::vector<CompressedRow> mrows(m_end - m_begin);
   {
     Progress bar("precompute M", mrows.size(), progress && !mrows.empty());
@@ -342,6 +346,19 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   }
   for (const auto& r : frows) t.F.append(r.info, r.words);
   for (const auto& r : mrows) t.M.append(r.info, r.words);
+  // The environment's rows: one per pixel, after M's.
+  if (env.order > 0) {
+    const uint32_t e0 = nf + nm;
+    const uint32_t e_begin = std::max(t.row_begin, e0) - e0, e_end = std::max(t.row_end, e0) - e0;
+    auto t3 = clock::now();
+    uint64_t env_rays = 0;
+    if (e_end > e_begin)
+      t.env = precompute_env(rt, t.view, env, s.bounces, s.seed, e_begin, e_end, progress, &env_rays);
+    if (stats) {
+      stats->seconds_env = std::chrono::duration<double>(clock::now() - t3).count();
+      stats->rays_env = env_rays;
+    }
+  }
   return t;
 }
 

@@ -22,12 +22,13 @@ struct PixelGroup {
 std::vector<PixelGroup> make_pixel_groups(const ViewSamples& view);
 
 struct PrecomputeStats {
-  double seconds_samples = 0, seconds_f = 0, seconds_m = 0;
-  uint64_t rays_f = 0, rays_m = 0;
+  double seconds_samples = 0, seconds_f = 0, seconds_m = 0, seconds_env = 0;
+  uint64_t rays_f = 0, rays_m = 0, rays_env = 0;
 };
 
-// Rows [row_begin, row_end) of F-then-M; row_end = UINT32_MAX for all.
+// Rows [row_begin, row_end) of F, then M, then (env.order > 0) the environment's pixels;
+// row_end = UINT32_MAX for all.
 Transfer precompute(const RayTracer& rt, const PrecomputeSettings& settings, uint32_t row_begin,
-                    uint32_t row_end, bool progress, PrecomputeStats* stats = nullptr);
+                    uint32_t row_end, bool progress, PrecomputeStats* stats = nullptr, const EnvSettings& env = {});
 
 }  // namespace relight

@@ -73,7 +73,7 @@ uint64_t scene_hash(const Scene& s) {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'L', 'X', 'F', 'E', 'R', 0, 0};
-enum Tag : uint32_t { kHead = 1, kView = 2, kGather = 3, kFRows = 4, kMRows = 5 };
+enum Tag : uint32_t { kHead = 1, kView = 2, kGather = 3, kFRows = 4, kMRows = 5, kEnv = 6 };
 
 void put_rows(ByteWriter& w, const RowSet& r) {
   w.put_vector(r.info);
@@ -140,6 +140,17 @@ void save_transfer(const std::filesystem::path& path, const Transfer& t) {
   put_rows(sections[3].second, t.F);
   sections[4].first = kMRows;
   put_rows(sections[4].second, t.M);
+  if (t.env.present()) {  // (optional: a transfer without it is as before)
+    sections.emplace_back();
+    sections[5].first = kEnv;
+    ByteWriter& w = sections[5].second;
+    w.put(t.env.order);
+    w.put(t.env.paths);
+    w.put(t.env.bounces);
+    w.put(t.env.pixel_begin);
+    w.put(t.env.pixel_end);
+    w.put_vector(t.env.coeffs);
+  }
   atomic_write(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     out.write(kMagic, 8);
@@ -168,7 +179,7 @@ Transfer load_transfer(const std::filesystem::path& path) {
   const uint32_t count = check_file_head(data.data(), data.size(), file);
   Transfer t;
   size_t pos = 16;
-  bool seen[6] = {};
+  bool seen[7] = {};
   for (uint32_t s = 0; s < count; ++s) {
     if (data.size() - pos < 24) fail(file, "", "file is truncated (section header)");
     uint32_t tag;
@@ -179,8 +190,9 @@ Transfer load_transfer(const std::filesystem::path& path) {
     pos += 24;
     if (size > data.size() - pos) fail(file, "", "file is truncated");
     const uint8_t* p = data.data() + pos;
-    const char* names[] = {"?", "header", "view samples", "gather samples", "F rows", "M rows"};
-    const char* name = tag >= 1 && tag <= 5 ? names[tag] : "unknown section";
+    const char* names[] = {"?", "header", "view samples", "gather samples", "F rows", "M rows", "environment"};
+    const char* name = tag >= 1 && tag <= 6 ? names[tag] : "unknown section";
+    if (tag >= 1 && tag <= 6 && seen[tag]) fail(file, name, "section appears twice");
     if (fnv1a(p, size) != sum) fail(file, name, "checksum mismatch: the file is corrupted");
     ByteReader r(p, size, file);
     switch (tag) {
@@ -209,11 +221,24 @@ Transfer load_transfer(const std::filesystem::path& path) {
       case kMRows:
         t.M = get_rows(r, file, name, t.gather.samples.size());
         break;
+      case kEnv:
+        t.env.order = r.get<int32_t>();
+        t.env.paths = r.get<int32_t>();
+        t.env.bounces = r.get<int32_t>();
+        t.env.pixel_begin = r.get<uint32_t>();
+        t.env.pixel_end = r.get<uint32_t>();
+        if (t.env.order < 1 || t.env.order > 16 || t.env.paths < 1 || t.env.bounces < 0 ||
+            t.env.pixel_end < t.env.pixel_begin)
+          fail(file, name, "settings are impossible: the file is corrupted");
+        t.env.coeffs = r.get_vector<float>();
+        if (t.env.coeffs.size() != t.env.rows() * t.env.stride())
+          fail(file, name, "coefficient count is inconsistent with its pixels");
+        break;
       default:
         fail(file, "", "unknown section " + std::to_string(tag));
     }
     if (!r.at_end()) fail(file, name, "section has trailing data");
-    if (tag <= 5) seen[tag] = true;
+    if (tag <= 6) seen[tag] = true;
     pos += size;
   }
   for (int k = 1; k <= 5; ++k)
@@ -229,8 +254,10 @@ Transfer load_transfer(const std::filesystem::path& path) {
         nd.left >= int32_t(t.gather.nodes.size()) || nd.right >= int32_t(t.gather.nodes.size()))
       fail(file, "gather samples", "hierarchy is inconsistent");
   if (t.row_end < t.row_begin || t.row_end > t.total_rows ||
-      t.F.rows() + t.M.rows() != t.row_end - t.row_begin)
+      t.F.rows() + t.M.rows() + t.env.rows() != t.row_end - t.row_begin)
     fail(file, "header", "row range is inconsistent with the rows present");
+  if (t.env.present() && t.env.pixel_end > static_cast<uint32_t>(t.view.width * t.view.height))
+    fail(file, "environment", "pixel range is outside the film");
   for (const auto& ri : t.F.info)
     if (ri.target >= static_cast<uint32_t>(t.view.width * t.view.height))
       fail(file, "F rows", "pixel index out of range");
@@ -320,11 +347,24 @@ Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::str
                                               std::to_string(p.row_begin) + " uncovered");
     for (size_t r = 0; r < p.F.rows(); ++r) out.F.append(p.F, r);
     for (size_t r = 0; r < p.M.rows(); ++r) out.M.append(p.M, r);
+    if (p.env.present()) {  // (slices in row order: their pixel ranges follow each other)
+      if (!out.env.present()) {
+        out.env.order = p.env.order, out.env.paths = p.env.paths, out.env.bounces = p.env.bounces;
+        out.env.pixel_begin = out.env.pixel_end = p.env.pixel_begin;
+      }
+      if (p.env.order != out.env.order || p.env.paths != out.env.paths || p.env.bounces != out.env.bounces)
+        fail(name, "environment", "was made with other environment settings than the slices before it");
+      if (p.env.pixel_begin != out.env.pixel_end) fail(name, "environment", "pixel range does not follow the slice before");
+      out.env.coeffs.insert(out.env.coeffs.end(), p.env.coeffs.begin(), p.env.coeffs.end());
+      out.env.pixel_end = p.env.pixel_end;
+    }
     next = p.row_end;
   }
   if (next != out.total_rows)
     fail(names[order.back()], "", "rows " + std::to_string(next) + ":" + std::to_string(out.total_rows) +
                                       " are not covered by any slice");
+  if (out.env.present() && out.env.pixel_begin != 0)
+    fail(names[order[0]], "environment", "the first pixels' rows are missing");
   return out;
 }
 
@@ -354,6 +394,13 @@ std::string describe_transfer(const Transfer& t) {
     << mb(t.M.bytes()) << " MiB\n"
     << "truncation:      dropped energy (relative L2 of dropped coefficients) F " << kept(t.F)
     << ", M " << kept(t.M) << "\n"
+    << "environment:     "
+    << (t.env.present() ? "SH order " + std::to_string(t.env.order) + " (" + std::to_string(t.env.order * t.env.order) +
+                              " coefficients, RGB), pixels " + std::to_string(t.env.pixel_begin) + ":" +
+                              std::to_string(t.env.pixel_end) + ", " + std::to_string(t.env.paths) + " paths/pixel, " +
+                              std::to_string(t.env.bounces) + " bounces, " + std::to_string(mb(t.env.bytes())) + " MiB"
+                        : std::string("none (precompute --env-order N adds it)"))
+    << "\n"
     << "scene hash:      " << std::hex << t.scene_hash << std::dec << "\n";
   return o.str();
 }

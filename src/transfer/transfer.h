@@ -76,6 +76,35 @@ struct RowSet {
 // Packing of one coefficient (see above).
 inline uint32_t pack_scalar(uint32_t index, uint16_t h) { return index << 16 | h; }
 
+// The environment's transfer (environment PRT for the fixed view; docs/DESIGN.md, "Environment
+// lighting"): per pixel, the spherical-harmonic coefficients (sh/sh.h's convention, order n:
+// n² a channel) of the pixel's transfer function T_x(ω) — visibility, interreflections and the
+// BRDF towards the camera folded in, the mean over the pixel's view samples (a background
+// sub-sample sees the environment itself: its basis values at the camera ray's direction) —
+// so that the pixel's radiance under an environment of coefficients l (R, G, B) is
+//   L_env(x, c) = sum_k T[x][k][c] l[k][c].
+// Rows are pixels (y * width + x); a slice holds pixels [pixel_begin, pixel_end), which are
+// rows F + M + pixel of the transfer's row order (F, then M, then these).
+struct EnvTransfer {
+  int32_t order = 0;    // SH order n (bands 0 … n−1); 0: the transfer has no environment part
+  int32_t paths = 0;    // paths per pixel (split over its view samples)
+  int32_t bounces = 0;  // reflections after the first that a path may make before it escapes
+  uint32_t pixel_begin = 0, pixel_end = 0;
+  std::vector<float> coeffs;  // rows() x order² x 3 (R, G, B innermost)
+  bool present() const { return order > 0; }
+  size_t rows() const { return pixel_end - pixel_begin; }
+  size_t stride() const { return size_t(order) * order * 3; }  // floats a pixel
+  size_t bytes() const { return coeffs.size() * sizeof(float); }
+};
+
+// What `precompute` makes of the environment (order 0: nothing; the defaults of
+// `relight precompute --env-order`).
+struct EnvSettings {
+  int order = 0;     // 1 … 16 (bands 0 … order−1)
+  int paths = 256;   // per pixel
+  int bounces = -1;  // -1: the transfer's (PrecomputeSettings::bounces)
+};
+
 struct Transfer {
   uint64_t scene_hash = 0;  // scene_hash() of the scene it was made for
   PrecomputeSettings settings;
@@ -84,7 +113,8 @@ struct Transfer {
   // The pixel groups of F (one per F row, in row order) are derived from the view samples;
   // F and M rows; for a slice, only rows [row_begin, row_end) of F-then-M are present.
   RowSet F, M;
-  uint32_t total_rows = 0;  // F rows + M rows of the complete transfer
+  EnvTransfer env;          // optional (env.present())
+  uint32_t total_rows = 0;  // F rows + M rows (+ pixels with an environment part) of the complete transfer
   uint32_t row_begin = 0, row_end = 0;
   bool complete() const { return row_begin == 0 && row_end == total_rows; }
 };

@@ -227,7 +227,9 @@ class Viewer {
   // static ones are made once on the host), no compare wipe (its other side is a host image),
   // and a display transform OCIO can write as a shader without LUT textures.
   bool device_display() {
-    if (!o_.device_display || !engine_->engine(0).on_gpu() || !compare_.empty()) return false;
+    // (Environment PRT is added on the host for now: those frames are displayed there.)
+    if (!o_.device_display || !engine_->engine(0).on_gpu() || engine_->engine(0).has_environment() || !compare_.empty())
+      return false;
     if (aov_ != Aov::Beauty && aov_ != Aov::Direct && aov_ != Aov::Indirect) return false;
     if (gpu_display_for_ != display_.get()) {
       gpu_display_.reset();

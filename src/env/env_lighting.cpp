@@ -1,0 +1,54 @@
+#include "env/env_lighting.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace relight {
+
+EnvLook env_look(const Environment& env) {
+  EnvLook l;
+  l.intensity = env.intensity;
+  l.rotation = env.rotation;
+  return l;
+}
+
+EnvLighting::EnvLighting(const Image& map, int order) : order_(order), base_(sh::project_latlong(map, order, 0)) {}
+
+sh::CoeffsRgb EnvLighting::coefficients(const EnvLook& look) const {
+  sh::CoeffsRgb l = base_;
+  if (look.rotation != 0) l = sh::Rotation(sh::environment_rotation(look.rotation), order_).apply(base_);
+  const double k = double(look.intensity) * std::exp2(double(look.exposure));
+  const Vec3 tint = look.tint * static_cast<float>(k);
+  for (int c = 0; c < 3; ++c) l.col(c) *= double(tint[c]);
+  if (!look.enabled) l.setZero();
+  return l;
+}
+
+void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb) {
+  rgb.assign(pixels * 3, 0.0f);
+  if (!t.present()) return;
+  const int n2 = t.order * t.order;
+  if (l.rows() < n2)
+    throw Error("environment lighting of order " + std::to_string(sh::order_of(l.rows())) +
+                " is lower than the transfer's " + std::to_string(t.order));
+  if (t.pixel_end > pixels) throw Error("environment transfer rows are outside the film");
+  std::vector<float> lf(size_t(n2) * 3);  // (k, c) interleaved as the transfer's rows
+  for (int k = 0; k < n2; ++k)
+    for (int c = 0; c < 3; ++c) lf[size_t(k) * 3 + c] = static_cast<float>(l(k, c));
+  const size_t stride = t.stride();
+  tbb::parallel_for(tbb::blocked_range<size_t>(t.pixel_begin, t.pixel_end, 1024), [&](const auto& r) {
+    for (size_t p = r.begin(); p != r.end(); ++p) {
+      const float* row = &t.coeffs[(p - t.pixel_begin) * stride];
+      float acc[3] = {0, 0, 0};
+      for (size_t k = 0; k < stride; k += 3)
+        acc[0] += row[k] * lf[k], acc[1] += row[k + 1] * lf[k + 1], acc[2] += row[k + 2] * lf[k + 2];
+      for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = acc[c];
+    }
+  });
+}
+
+}  // namespace relight

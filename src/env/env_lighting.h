@@ -1,0 +1,46 @@
+#pragma once
+// Environment PRT for the fixed view, per frame (docs/DESIGN.md, "Environment lighting"): the
+// environment map is projected to spherical harmonics once (at rotation 0); each frame takes
+// its look — intensity, exposure, tint, rotation — applies the rotation in SH space (no
+// re-projection: a new rotation costs one band-wise rotation of n² × 3 coefficients) and each
+// pixel's environment radiance is the dot product of its transfer vector with those
+// coefficients (transfer/transfer.h, EnvTransfer). Swapping the map needs no new precompute.
+#include <vector>
+
+#include "core/math.h"
+#include "scene/scene.h"
+#include "sh/sh.h"
+#include "transfer/transfer.h"
+
+namespace relight {
+
+// What a frame does with the environment, besides the map itself.
+struct EnvLook {
+  bool enabled = true;
+  float intensity = 1;     // the scene's environment.intensity (a shot may key it)
+  float exposure = 0;      // stops, on top
+  Vec3 tint{1, 1, 1};      // linear RGB multiplier
+  float rotation = 0;      // radians about +Y, as the scene's environment.rotation
+};
+// The scene's environment's own look (its intensity and rotation).
+EnvLook env_look(const Environment& env);
+
+class EnvLighting {
+ public:
+  // Projects `map` (R, G, B; Environment's lat-long layout) to SH of `order`.
+  EnvLighting(const Image& map, int order);
+  int order() const { return order_; }
+  // The frame's coefficients: (rotated by look.rotation) × intensity × 2^exposure × tint.
+  sh::CoeffsRgb coefficients(const EnvLook& look) const;
+
+ private:
+  int order_;
+  sh::CoeffsRgb base_;  // at rotation 0, intensity 1
+};
+
+// Each pixel's environment radiance (RGB, interleaved, width × height of the transfer's film;
+// 0 for pixels outside `t`'s rows): L(x, c) = sum_k T[x][k][c] l[k][c]. `l` may be of a higher
+// order than `t` (its first order² rows are used), not lower (Error).
+void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb);
+
+}  // namespace relight

@@ -1,0 +1,196 @@
+// Environment PRT for the fixed view (issue 27): the precomputed per-pixel SH transfer against
+// the path tracer under band-limited environments (where SH is exact, so what is left is the
+// precompute's noise), rotation in SH space against a re-projected rotated map, map swaps
+// (linearity), the transfer file's environment section (round trip, slices), on an open scene
+// of a Lambertian floor, a glTF-default dielectric, a rough metal and a glossy sphere.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/image.h"
+#include "engine/frame_engine.h"
+#include "env/env_lighting.h"
+#include "reference/pathtracer.h"
+#include "scene/raytracer.h"
+#include "sh/known_envs.h"
+#include "test_util.h"
+#include "transfer/precompute.h"
+
+namespace relight {
+namespace {
+
+constexpr int kW = 40, kH = 30;
+
+// An open scene under `env_file`: nothing closes it, every path escapes sooner or later.
+std::string open_scene(const test::TempDir& dir, const std::string& env_file) {
+  return dir.write("scene.json", R"({
+  "camera": {"position": [0, 1.2, 3.6], "target": [0, 0.4, 0], "fov": 40},
+  "film": {"width": 40, "height": 30, "spp": 16},
+  "materials": {
+    "floor": {"baseColor": [0.6, 0.55, 0.5], "roughness": 1.0, "specular": 0},
+    "dielectric": {"baseColor": [0.7, 0.7, 0.7], "roughness": 1.0},
+    "metal": {"baseColor": [0.95, 0.64, 0.54], "metallic": 1.0, "roughness": 0.45},
+    "glossy": {"baseColor": [0.1, 0.25, 0.6], "roughness": 0.2, "specular": 1.0}
+  },
+  "geometry": [
+    {"shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]},
+    {"shape": "sphere", "center": [-0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "dielectric"},
+    {"shape": "sphere", "center": [0, 0.4, 0.3], "radius": 0.4, "segments": 48, "material": "metal"},
+    {"shape": "sphere", "center": [0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "glossy"}
+  ],
+  "lights": [],
+  "environment": {"file": ")" + env_file + R"(", "intensity": 1.5, "rotation": 0}
+})");
+}
+
+struct EnvCase {
+  Scene scene;
+  std::unique_ptr<RayTracer> rt;
+  Transfer t;
+};
+
+EnvCase make_case(const test::TempDir& dir, const Image& map, int order, int paths) {
+  write_exr(dir / "env.exr", map, "lin_rec709");
+  EnvCase c;
+  c.scene = load_scene(open_scene(dir, "env.exr"), {kW, kH, 0});
+  c.rt = std::make_unique<RayTracer>(c.scene);
+  PrecomputeSettings ps;
+  ps.gather_count = 256, ps.paths = 16, ps.gather_paths = 8, ps.coeffs = 32, ps.view_spp = 4;
+  EnvSettings es;
+  es.order = order, es.paths = paths;
+  c.t = precompute(*c.rt, ps, 0, UINT32_MAX, false, nullptr, es);
+  return c;
+}
+
+// relRMSE of the three channels at `c0` of a against those at `c1` of b, on 2x2 blocks (the
+// reference's noise is per pixel).
+double block_rel_rmse(const Image& a, int ca, const Image& b, int cb) {
+  double num = 0, den = 0;
+  for (int y = 0; y + 1 < a.height; y += 2)
+    for (int x = 0; x + 1 < a.width; x += 2)
+      for (int k = 0; k < 3; ++k) {
+        double va = 0, vb = 0;
+        for (int j = 0; j < 4; ++j) va += a.at(x + j % 2, y + j / 2, ca + k), vb += b.at(x + j % 2, y + j / 2, cb + k);
+        num += (va - vb) * (va - vb), den += vb * vb;
+      }
+  return std::sqrt(num / den);
+}
+double mean_ratio(const Image& a, int ca, const Image& b, int cb) {
+  double sa = 0, sb = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      for (int k = 0; k < 3; ++k) sa += a.at(x, y, ca + k), sb += b.at(x, y, cb + k);
+  return sa / sb;
+}
+
+// A sky linear in y (bands 0 and 1: exact in SH of order 2 and up): the relit frame's
+// environment is the path tracer's, up to the two estimators' noise.
+TEST(EnvPrt, ASkyGradientRelitIsThePathTracedSky) {
+  test::TempDir dir;
+  const Image sky = sh::sky_gradient_environment(64, 32, Vec3(0.15f, 0.12f, 0.1f), Vec3(0.4f, 0.6f, 1.0f));
+  EnvCase c = make_case(dir, sky, 3, 512);
+  ASSERT_TRUE(c.t.env.present());
+  EXPECT_EQ(c.t.env.rows(), size_t(kW) * kH);
+  FrameEngine engine(c.scene, c.t, false, {});
+  ASSERT_TRUE(engine.has_environment());
+  const Image& frame = engine.render({}, {});
+  const int env = frame.channel("env.R");
+  ASSERT_GE(env, 0);
+  ReferenceOptions ro;
+  ro.spp = 512;
+  ro.progress = false;
+  const Image ref = PathTracer(*c.rt, ro).render();
+  const double rel = block_rel_rmse(frame, frame.channel("R"), ref, ref.channel("R"));
+  const double ratio = mean_ratio(frame, frame.channel("R"), ref, ref.channel("R"));
+  // Measured: 2x2-block relRMSE 0.0138, mean ratio 1.0001 (512 paths a pixel each side).
+  EXPECT_LT(rel, 0.03);
+  EXPECT_NEAR(ratio, 1.0, 0.01);
+  // With no local lights, beauty is the environment alone.
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) ASSERT_FLOAT_EQ(frame.at(x, y, 0), frame.at(x, y, env)) << x << "," << y;
+}
+
+// Rotation in SH space equals projecting the rotated map; a swapped map needs no precompute and
+// the environment part is linear in the map.
+TEST(EnvPrt, RotationInShSpaceAndMapSwaps) {
+  test::TempDir dir;
+  const Eigen::Vector3d sun = Eigen::Vector3d(0.5, 0.6, 0.3).normalized();
+  const Image disc = sh::disc_environment(128, 64, sun, 0.5, Vec3(4, 3.5, 3), Vec3(0.1f));
+  EnvCase c = make_case(dir, disc, 4, 64);
+  const size_t pixels = size_t(kW) * kH;
+  const float r = 1.1f;
+  EnvLighting base(disc, 4);
+  EnvLook look;
+  look.rotation = r;
+  std::vector<float> rotated, reprojected;
+  env_radiance(c.t.env, pixels, base.coefficients(look), rotated);
+  // The map as the scene would hold it at rotation r (texel directions turned by r about +Y).
+  const Eigen::Vector3d sun_r = sh::environment_rotation(r) * sun;
+  const Image disc_r = sh::disc_environment(128, 64, sun_r, 0.5, Vec3(4, 3.5, 3), Vec3(0.1f));
+  env_radiance(c.t.env, pixels, EnvLighting(disc_r, 4).coefficients({}), reprojected);
+  double num = 0, den = 0;
+  for (size_t i = 0; i < rotated.size(); ++i)
+    num += double(rotated[i] - reprojected[i]) * (rotated[i] - reprojected[i]), den += double(reprojected[i]) * reprojected[i];
+  // Measured: 2.6e-4 (the disc's edge texels project a little differently once turned).
+  EXPECT_LT(std::sqrt(num / den), 1e-3) << "rotation in SH space against the re-projected map";
+  EXPECT_GT(den, 0);
+  // Linearity and swaps: env(a + b) = env(a) + env(b), through the engine's map swap.
+  const Image sky = sh::sky_gradient_environment(128, 64, Vec3(0.2f), Vec3(0.5f, 0.7f, 1.0f));
+  Image sum = sky;
+  for (size_t i = 0; i < sum.data.size(); ++i) sum.data[i] += disc.data[i];
+  FrameEngine engine(c.scene, c.t, false, {});
+  FrameSettings fs;
+  fs.env = EnvLook{};
+  engine.set_environment_map(sky);
+  const Image a = engine.render({}, fs);
+  engine.set_environment_map(disc);
+  const Image b = engine.render({}, fs);
+  engine.set_environment_map(sum);
+  const Image ab = engine.render({}, fs);
+  const int e = a.channel("env.R");
+  for (size_t p = 0; p < pixels; ++p)
+    for (int k = 0; k < 3; ++k) {
+      const size_t i = p * a.nc() + e + k;
+      ASSERT_NEAR(ab.data[i], a.data[i] + b.data[i], 1e-4f * (1 + std::abs(ab.data[i])));
+    }
+  // Tint, exposure and off.
+  EnvLook tinted;
+  tinted.tint = Vec3(1, 0.5f, 0.25f), tinted.exposure = 1;
+  fs.env = tinted;
+  const Image t2 = engine.render({}, fs);
+  for (size_t p = 0; p < pixels; ++p) {
+    EXPECT_NEAR(t2.data[p * a.nc() + e + 1], 2 * 0.5f * ab.data[p * a.nc() + e + 1], 1e-4f * (1 + ab.data[p * a.nc() + e + 1]));
+  }
+  EnvLook off;
+  off.enabled = false;
+  fs.env = off;
+  const Image o = engine.render({}, fs);
+  for (size_t p = 0; p < pixels; ++p) ASSERT_EQ(o.data[p * a.nc() + e], 0.0f);
+}
+
+// The environment section survives the file, and slices (their rows over F, M and the
+// environment's pixels) merge to the whole precompute to the bit.
+TEST(EnvPrt, TheTransferFileCarriesItAndSlicesMerge) {
+  test::TempDir dir;
+  const Image sky = sh::sky_gradient_environment(32, 16, Vec3(0.2f), Vec3(0.6f));
+  EnvCase c = make_case(dir, sky, 2, 16);
+  save_transfer(dir / "t.xfer", c.t);
+  const Transfer back = load_transfer(dir / "t.xfer");
+  EXPECT_EQ(back.env.order, 2);
+  EXPECT_EQ(back.env.coeffs, c.t.env.coeffs);
+  EXPECT_NE(describe_transfer(back).find("SH order 2"), std::string::npos) << describe_transfer(back);
+  PrecomputeSettings ps = c.t.settings;
+  EnvSettings es;
+  es.order = 2, es.paths = 16;
+  const uint32_t total = c.t.total_rows, cut = total - 500;  // the second slice: M's end and 500 pixels
+  std::vector<Transfer> parts;
+  parts.push_back(precompute(*c.rt, ps, 0, cut, false, nullptr, es));
+  parts.push_back(precompute(*c.rt, ps, cut, total, false, nullptr, es));
+  EXPECT_EQ(parts[1].env.pixel_begin, uint32_t(kW * kH - 500));
+  const Transfer merged = merge_transfers(std::move(parts), {"a.xfer", "b.xfer"});
+  EXPECT_EQ(merged.env.coeffs, c.t.env.coeffs);
+  EXPECT_EQ(merged.env.pixel_end, uint32_t(kW * kH));
+}
+
+}  // namespace
+}  // namespace relight
