@@ -12,7 +12,9 @@ namespace relight {
 EnvLook env_look(const Environment& env) {
   EnvLook l;
   l.intensity = env.intensity;
-  l.rotation = env.rotation;
+  const Mat3 r = env.rotation_matrix();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) l.rotation(i, j) = r.m[i][j];
   return l;
 }
 
@@ -20,7 +22,7 @@ EnvLighting::EnvLighting(const Image& map, int order) : order_(order), base_(sh:
 
 sh::CoeffsRgb EnvLighting::coefficients(const EnvLook& look) const {
   sh::CoeffsRgb l = base_;
-  if (look.rotation != 0) l = sh::Rotation(sh::environment_rotation(look.rotation), order_).apply(base_);
+  if (!look.rotation.isIdentity(1e-12)) l = sh::Rotation(look.rotation, order_).apply(base_);
   const double k = double(look.intensity) * std::exp2(double(look.exposure));
   const Vec3 tint = look.tint * static_cast<float>(k);
   for (int c = 0; c < 3; ++c) l.col(c) *= double(tint[c]);

@@ -20,9 +20,11 @@ struct EnvLook {
   float intensity = 1;     // the scene's environment.intensity (a shot may key it)
   float exposure = 0;      // stops, on top
   Vec3 tint{1, 1, 1};      // linear RGB multiplier
-  float rotation = 0;      // radians about +Y, as the scene's environment.rotation
+  // The environment's rotation, map frame to world (Environment::rotation_matrix(): the map is
+  // seen towards R m), applied to the map's coefficients by sh::Rotation(R).
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
 };
-// The scene's environment's own look (its intensity and rotation).
+// The scene's environment's own look (its intensity and rotation matrix).
 EnvLook env_look(const Environment& env);
 
 class EnvLighting {
@@ -30,7 +32,7 @@ class EnvLighting {
   // Projects `map` (R, G, B; Environment's lat-long layout) to SH of `order`.
   EnvLighting(const Image& map, int order);
   int order() const { return order_; }
-  // The frame's coefficients: (rotated by look.rotation) × intensity × 2^exposure × tint.
+  // The frame's coefficients: Rotation(look.rotation) · the map's × intensity × 2^exposure × tint.
   sh::CoeffsRgb coefficients(const EnvLook& look) const;
 
  private:

@@ -22,7 +22,7 @@ namespace {
 constexpr int kW = 40, kH = 30;
 
 // An open scene under `env_file`: nothing closes it, every path escapes sooner or later.
-std::string open_scene(const test::TempDir& dir, const std::string& env_file) {
+std::string open_scene(const test::TempDir& dir, const std::string& env_file, const std::string& rotation = "0") {
   return dir.write("scene.json", R"({
   "camera": {"position": [0, 1.2, 3.6], "target": [0, 0.4, 0], "fov": 40},
   "film": {"width": 40, "height": 30, "spp": 16},
@@ -39,7 +39,7 @@ std::string open_scene(const test::TempDir& dir, const std::string& env_file) {
     {"shape": "sphere", "center": [0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "glossy"}
   ],
   "lights": [],
-  "environment": {"file": ")" + env_file + R"(", "intensity": 1.5, "rotation": 0}
+  "environment": {"file": ")" + env_file + R"(", "intensity": 1.5, "rotation": )" + rotation + R"(}
 })");
 }
 
@@ -49,10 +49,10 @@ struct EnvCase {
   Transfer t;
 };
 
-EnvCase make_case(const test::TempDir& dir, const Image& map, int order, int paths) {
+EnvCase make_case(const test::TempDir& dir, const Image& map, int order, int paths, const std::string& rotation = "0") {
   write_exr(dir / "env.exr", map, "lin_rec709");
   EnvCase c;
-  c.scene = load_scene(open_scene(dir, "env.exr"), {kW, kH, 0});
+  c.scene = load_scene(open_scene(dir, "env.exr", rotation), {kW, kH, 0});
   c.rt = std::make_unique<RayTracer>(c.scene);
   PrecomputeSettings ps;
   ps.gather_count = 256, ps.paths = 16, ps.gather_paths = 8, ps.coeffs = 32, ps.view_spp = 4;
@@ -85,10 +85,12 @@ double mean_ratio(const Image& a, int ca, const Image& b, int cb) {
 
 // A sky linear in y (bands 0 and 1: exact in SH of order 2 and up): the relit frame's
 // environment is the path tracer's, up to the two estimators' noise.
-TEST(EnvPrt, ASkyGradientRelitIsThePathTracedSky) {
+// (Tilted about X by the scene's general rotation form: the two renderers must agree on it.)
+class EnvPrtSky : public ::testing::TestWithParam<const char*> {};
+TEST_P(EnvPrtSky, ASkyGradientRelitIsThePathTracedSky) {
   test::TempDir dir;
   const Image sky = sh::sky_gradient_environment(64, 32, Vec3(0.15f, 0.12f, 0.1f), Vec3(0.4f, 0.6f, 1.0f));
-  EnvCase c = make_case(dir, sky, 3, 512);
+  EnvCase c = make_case(dir, sky, 3, 512, GetParam());
   ASSERT_TRUE(c.t.env.present());
   EXPECT_EQ(c.t.env.rows(), size_t(kW) * kH);
   FrameEngine engine(c.scene, c.t, false, {});
@@ -102,13 +104,15 @@ TEST(EnvPrt, ASkyGradientRelitIsThePathTracedSky) {
   const Image ref = PathTracer(*c.rt, ro).render();
   const double rel = block_rel_rmse(frame, frame.channel("R"), ref, ref.channel("R"));
   const double ratio = mean_ratio(frame, frame.channel("R"), ref, ref.channel("R"));
-  // Measured: 2x2-block relRMSE 0.0138, mean ratio 1.0001 (512 paths a pixel each side).
+  // Measured: 2x2-block relRMSE 0.0138 (tilted: 0.0119), mean ratio 1.0001 (1.0011), 512 paths a
+  // pixel each side; with the rotation transposed the tilted case is 0.62 off.
   EXPECT_LT(rel, 0.03);
   EXPECT_NEAR(ratio, 1.0, 0.01);
   // With no local lights, beauty is the environment alone.
   for (int y = 0; y < kH; ++y)
     for (int x = 0; x < kW; ++x) ASSERT_FLOAT_EQ(frame.at(x, y, 0), frame.at(x, y, env)) << x << "," << y;
 }
+INSTANTIATE_TEST_SUITE_P(Rotations, EnvPrtSky, ::testing::Values("0", R"({"axis": [1, 0, 0.3], "angle": 50})"));
 
 // Rotation in SH space equals projecting the rotated map; a swapped map needs no precompute and
 // the environment part is linear in the map.
@@ -121,7 +125,7 @@ TEST(EnvPrt, RotationInShSpaceAndMapSwaps) {
   const float r = 1.1f;
   EnvLighting base(disc, 4);
   EnvLook look;
-  look.rotation = r;
+  look.rotation = sh::environment_rotation(r);  // (the scene file's "rotation": r, about +Y)
   std::vector<float> rotated, reprojected;
   env_radiance(c.t.env, pixels, base.coefficients(look), rotated);
   // The map as the scene would hold it at rotation r (texel directions turned by r about +Y).
