@@ -111,4 +111,4 @@ gtest_discover_tests(view_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gui TIMEOU
 
 # Environment PRT (issue 27): SH transfer against the path tracer, rotation, swaps, the file.
 relight_test(env_test ${PROJECT_SOURCE_DIR}/src/env/env_test.cpp)
-target_link_libraries(env_test PRIVATE relight_env relight_engine relight_sh)
+target_link_libraries(env_test PRIVATE relight_env relight_engine relight_sh relight_gpu)

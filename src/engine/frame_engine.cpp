@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "gpu/env_gpu.h"
 #include "scene/raytracer.h"
 
 namespace relight {
@@ -48,6 +49,7 @@ struct FrameEngine::Impl {
   const Transfer* transfer = nullptr;
   std::unique_ptr<EnvLighting> env;
   EnvLook scene_look;  // the scene's environment's
+  bool scene_has_env = false;
   Image env_frame;
   std::vector<float> env_rgb;
   double setup_seconds = 0;
@@ -64,6 +66,9 @@ struct FrameEngine::Impl {
   // path, checked once, with the first frame that holds them).
   bool finite() const;
   const Image& with_environment(const FrameSettings& s);
+  void env_lighting(const FrameSettings& s, bool to_host);
+  std::unique_ptr<gpu::GpuEnvPrt> gpu_env;  // the GPU path's environment PRT
+  std::vector<float> env_coeffs;            // the frame's lighting, flattened for the device
   FrameSettings last;  // the last frame's settings (host_frame adds its environment)
 };
 
@@ -84,9 +89,11 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
     m.where = "cpu";
   }
   m.transfer = &t;
+  m.scene_has_env = scene.environment.has_value();
   if (scene.environment && t.env.present()) {
     m.env = std::make_unique<EnvLighting>(scene.environment->image, t.env.order);
     m.scene_look = env_look(*scene.environment);
+    if (m.gpu) m.gpu_env = std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env, size_t(t.view.width) * t.view.height);
   }
   m.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -94,18 +101,35 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
 bool FrameEngine::has_environment() const { return impl_->env != nullptr; }
 
 void FrameEngine::set_environment_map(const Image& map) {
+  if (!impl_->scene_has_env) throw Error("the scene has no environment to swap the map of");
   if (!impl_->transfer->env.present()) throw Error("the transfer has no environment part (relight precompute --env-order)");
   impl_->env = std::make_unique<EnvLighting>(map, impl_->transfer->env.order);
 }
 
 // frame + the environment's radiance: env.R/G/B appended, beauty += env (the frame's exposure on
 // it too, as on the relighters' direct and indirect).
-const Image& FrameEngine::Impl::with_environment(const FrameSettings& s) {
-  if (!env) return frame;
+// The frame's environment radiance: on the device (GpuEnvPrt) on the GPU path, read into env_rgb
+// when `to_host`; on the host (env_radiance) on the CPU path.
+void FrameEngine::Impl::env_lighting(const FrameSettings& s, bool to_host) {
   sh::CoeffsRgb l = env->coefficients(s.env ? *s.env : scene_look);
   l *= std::exp2(double(s.relight.exposure));
+  const size_t pixels = size_t(transfer->view.width) * transfer->view.height;
+  if (gpu_env) {
+    const int n2 = transfer->env.order * transfer->env.order;
+    env_coeffs.resize(size_t(n2) * 3);
+    for (int k = 0; k < n2; ++k)
+      for (int c = 0; c < 3; ++c) env_coeffs[size_t(k) * 3 + c] = static_cast<float>(l(k, c));
+    gpu_env->apply(env_coeffs);
+    if (to_host) gpu_env->read(env_rgb);
+  } else {
+    env_radiance(transfer->env, pixels, l, env_rgb);
+  }
+}
+
+const Image& FrameEngine::Impl::with_environment(const FrameSettings& s) {
+  if (!env) return frame;
+  env_lighting(s, true);
   const size_t pixels = size_t(frame.width) * frame.height;
-  env_radiance(transfer->env, pixels, l, env_rgb);
   const size_t nc = frame.channels.size(), ne = nc + 3;
   if (env_frame.width != frame.width || env_frame.height != frame.height || env_frame.channels.size() != ne) {
     std::vector<std::string> names = frame.channels;
@@ -158,9 +182,12 @@ void FrameEngine::render_on_device(const std::vector<Light>& lights, const Frame
     return;
   }
   m.render_gpu(lights, settings, nullptr, nullptr, /*read_back=*/false);
+  if (m.env) m.env_lighting(settings, /*to_host=*/false);
   m.first = false;
   m.last = settings;
 }
+
+const gpu::Buffer* FrameEngine::env_buffer() const { return impl_->gpu_env ? &impl_->gpu_env->env() : nullptr; }
 
 const Image& FrameEngine::host_frame() {
   Impl& m = *impl_;

@@ -83,6 +83,9 @@ class FrameEngine {
   // `environment` replaces the scene's map (a swap: no new precompute); its look comes with
   // each frame's settings.
   void set_environment_map(const Image& map);
+  // The GPU path's environment radiance of the last frame on the device (vec4 a pixel), for a
+  // viewer that displays frames there; null on the CPU path or without an environment.
+  const gpu::Buffer* env_buffer() const;
 
   // One frame (valid until the next render; the GPU path reuses its storage). Throws Error if
   // the frame holds a non-finite value. `stats`: per-stage times appended as text lines;

@@ -9,6 +9,7 @@
 
 #include "core/image.h"
 #include "engine/frame_engine.h"
+#include "gpu/vulkan.h"
 #include "env/env_lighting.h"
 #include "reference/pathtracer.h"
 #include "scene/raytracer.h"
@@ -170,6 +171,47 @@ TEST(EnvPrt, RotationInShSpaceAndMapSwaps) {
   fs.env = off;
   const Image o = engine.render({}, fs);
   for (size_t p = 0; p < pixels; ++p) ASSERT_EQ(o.data[p * a.nc() + e], 0.0f);
+}
+
+// The GPU path's environment (shaders/env_prt.comp) is the CPU path's, read back or left on the
+// device for the window; beauty adds it alike.
+TEST(EnvPrt, GpuFramesAreTheCpuFrames) {
+  std::string why;
+  if (!gpu::Context::available(&why)) GTEST_SKIP() << "no Vulkan device: " << why;
+  test::TempDir dir;
+  const Eigen::Vector3d sun = Eigen::Vector3d(-0.3, 0.8, 0.4).normalized();
+  const Image disc = sh::disc_environment(64, 32, sun, 0.4, Vec3(3, 2.5, 2), Vec3(0.2f, 0.25f, 0.3f));
+  EnvCase c = make_case(dir, disc, 4, 32, R"({"axis": [0, 1, 1], "angle": 30})");
+  gpu::ContextOptions co;
+  co.validation = true;
+  gpu::Context ctx(co);
+  FrameEngine g(c.scene, c.t, true, {}, &ctx), cpu(c.scene, c.t, false, {});
+  ASSERT_TRUE(g.has_environment());
+  ASSERT_NE(g.env_buffer(), nullptr);
+  EXPECT_EQ(cpu.env_buffer(), nullptr);
+  FrameSettings fs;
+  fs.relight.exposure = 0.5f;
+  const Image a = g.render({}, fs), b = cpu.render({}, fs);
+  ASSERT_EQ(a.channels, b.channels);
+  const int e = a.channel("env.R");
+  double worst = 0;
+  for (size_t p = 0; p < size_t(kW) * kH; ++p)
+    for (int k : {0, 1, 2, e, e + 1, e + 2}) {
+      const double x = a.data[p * a.nc() + k], y = b.data[p * b.nc() + k];
+      worst = std::max(worst, std::abs(x - y) / (1e-3 + std::abs(y)));
+    }
+  EXPECT_LT(worst, 1e-4) << "GPU against CPU (beauty and env), largest relative difference";
+  // Left on the device: the same values in env_buffer().
+  EnvLook turned;
+  turned.rotation = sh::environment_rotation(0.7);
+  fs.env = turned;
+  g.render_on_device({}, fs);
+  std::vector<float> on_device(size_t(kW) * kH * 4);
+  g.env_buffer()->download(on_device.data(), on_device.size() * 4);
+  const Image host = g.host_frame();
+  for (size_t p = 0; p < size_t(kW) * kH; ++p)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(on_device[p * 4 + k], host.data[p * host.nc() + e + k]);
+  for (const auto& m : ctx.validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
 // The environment section survives the file, and slices (their rows over F, M and the

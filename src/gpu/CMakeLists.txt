@@ -9,7 +9,7 @@ set(headers)
 # kRowsTexelSpv, the texel-buffer variant for CPU devices).
 foreach(entry haar_forward.comp rows.comp rows.comp:texel rows_tiles.comp direct.comp direct.comp:texel composite.comp
         composite.comp:texel sum.comp sum.comp:texel stream.comp stream.comp:texel
-        shadow.vert)
+        env_prt.comp shadow.vert)
   string(REPLACE ":" ";" entry_parts ${entry})
   list(GET entry_parts 0 file)
   set(defines)
@@ -47,7 +47,7 @@ endforeach()
 add_custom_target(relight_shaders DEPENDS ${headers})
 
 add_library(relight_gpu STATIC vulkan.cpp transfer_gpu.cpp bvh.cpp relighter_gpu.cpp light_cache.cpp shadow_maps.cpp
-  display_gpu.cpp)
+  display_gpu.cpp env_gpu.cpp)
 add_dependencies(relight_gpu relight_shaders)
 target_include_directories(relight_gpu PRIVATE ${gen_dir} ${shader_dir})
 target_link_libraries(relight_gpu PUBLIC relight_transfer Vulkan::Vulkan relight_warnings)

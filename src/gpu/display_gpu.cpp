@@ -77,7 +77,8 @@ layout(local_size_x = RELIGHT_WG) in;
 layout(std430, binding = 0) readonly buffer Composite { vec4 composite[]; };  // direct, indirect a pixel
 layout(std430, binding = 1) writeonly buffer Bgra { uint bgra[]; };
 layout(std430, binding = 2) buffer Count { uint non_finite; };
-layout(push_constant) uniform Push { uint count; uint channel; float scale; uint raw; } pc;
+layout(std430, binding = 3) readonly buffer Env { vec4 env[]; };  // per pixel (flags bit 1: present)
+layout(push_constant) uniform Push { uint count; uint channel; float scale; uint flags; } pc;  // flags: 1 raw, 2 env
 )" + display.gpu_shader("ocio_display") + R"(
 // As ui::frame_to_bgra's to_byte: 0 for v <= 0 (and NaN), 255 from 1 on, else round(255 v).
 uint to_byte(float v) {
@@ -89,32 +90,40 @@ void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.count) return;
   vec3 d = composite[2u * i].rgb, n = composite[2u * i + 1u].rgb;
-  if (any(isnan(d)) || any(isinf(d)) || any(isnan(n)) || any(isinf(n))) atomicAdd(non_finite, 1u);
-  vec3 v = (pc.channel == 0u ? d + n : pc.channel == 1u ? d : n) * pc.scale;
-  if (pc.raw == 0u) v = ocio_display(vec4(v, 1.0)).rgb;
+  vec3 e = (pc.flags & 2u) != 0u ? env[i].rgb : vec3(0.0);
+  if (any(isnan(d)) || any(isinf(d)) || any(isnan(n)) || any(isinf(n)) || any(isnan(e)) || any(isinf(e)))
+    atomicAdd(non_finite, 1u);
+  // (Beauty as the frame engine sums it on the host: direct + indirect, then the environment.)
+  vec3 v = (pc.channel == 0u ? (d + n) + e : pc.channel == 1u ? d : pc.channel == 2u ? n : e) * pc.scale;
+  if ((pc.flags & 1u) == 0u) v = ocio_display(vec4(v, 1.0)).rgb;
   bgra[i] = to_byte(v.b) | (to_byte(v.g) << 8) | (to_byte(v.r) << 16) | (255u << 24);
 }
 )";
   spirv_ = compile_compute_glsl(src, "viewport display (" + display.description() + ")");
-  pipeline_ = std::make_unique<ComputePipeline>(ctx, spirv_.data(), spirv_.size(), 3, 16, "viewport_display");
+  pipeline_ = std::make_unique<ComputePipeline>(ctx, spirv_.data(), spirv_.size(), 4, 16, "viewport_display");
   count_ = std::make_unique<Buffer>(ctx, 16, true);
+  no_env_ = std::make_unique<Buffer>(ctx, 16, false);
 }
 
 GpuViewportDisplay::~GpuViewportDisplay() = default;
 
-uint32_t GpuViewportDisplay::apply(const Buffer& composite, size_t pixels, Channel channel, float exposure, bool raw) {
+uint32_t GpuViewportDisplay::apply(const Buffer& composite, size_t pixels, Channel channel, float exposure, bool raw,
+                                   const Buffer* env) {
   if (pixels == 0) return 0;
+  if (channel == Channel::Env && !env) throw Error("viewport display: the env AOV needs the frame's environment");
+  if (env && env->size() < pixels * 16) throw Error("viewport display: the environment holds fewer than " + std::to_string(pixels) + " pixels");
+  const Buffer* env_or = env ? env : no_env_.get();
   if (composite.size() < pixels * 32) throw Error("viewport display: the composite holds fewer than " + std::to_string(pixels) + " pixels");
   if (!bgra_ || bgra_->size() < pixels * 4) {
     bgra_ = std::make_unique<Buffer>(ctx_, pixels * 4, false);
-    for (auto& [buffer, set] : sets_) pipeline_->rebind(set, {buffer, bgra_.get(), count_.get()});
+    for (auto& [key, set] : sets_) pipeline_->rebind(set, {key.first, bgra_.get(), count_.get(), key.second});
   }
   VkDescriptorSet set = VK_NULL_HANDLE;
-  for (const auto& [buffer, s] : sets_)
-    if (buffer == &composite) set = s;
+  for (const auto& [key, s] : sets_)
+    if (key.first == &composite && key.second == env_or) set = s;
   if (!set) {
-    set = pipeline_->bind({&composite, bgra_.get(), count_.get()});
-    sets_.emplace_back(&composite, set);
+    set = pipeline_->bind({&composite, bgra_.get(), count_.get(), env_or});
+    sets_.emplace_back(std::make_pair(&composite, env_or), set);
   }
   const uint32_t zero[4] = {0, 0, 0, 0};
   count_->upload(zero, sizeof zero);
@@ -124,7 +133,8 @@ uint32_t GpuViewportDisplay::apply(const Buffer& composite, size_t pixels, Chann
     uint32_t count, channel;
     float scale;
     uint32_t raw;
-  } push{static_cast<uint32_t>(pixels), static_cast<uint32_t>(channel), std::exp2(exposure), raw ? 1u : 0u};
+  } push{static_cast<uint32_t>(pixels), static_cast<uint32_t>(channel), std::exp2(exposure),
+         (raw ? 1u : 0u) | (env ? 2u : 0u)};
   pipeline_->dispatch(cb, set, &push, static_cast<uint32_t>((pixels + RELIGHT_WG - 1) / RELIGHT_WG));
   // (The window's copy of bgra() into its image comes in a later submission on this queue.)
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};

@@ -38,12 +38,14 @@ class GpuDisplay {
 // values are not finite (the frame engine's check, kept on the device).
 class GpuViewportDisplay {
  public:
-  enum class Channel : uint32_t { Beauty = 0, Direct = 1, Indirect = 2 };
+  enum class Channel : uint32_t { Beauty = 0, Direct = 1, Indirect = 2, Env = 3 };
   GpuViewportDisplay(const Context& ctx, const Display& display);
   ~GpuViewportDisplay();
-  // Writes bgra() (`pixels` of them, grown as needed) from `composite`; returns the count of
-  // non-finite pixels. Blocking (submitted and waited for).
-  uint32_t apply(const Buffer& composite, size_t pixels, Channel channel, float exposure, bool raw);
+  // Writes bgra() (`pixels` of them, grown as needed) from `composite` and, where given, the
+  // frame's environment radiance `env` (vec4 a pixel: GpuEnvPrt::env(); added to beauty);
+  // returns the count of non-finite pixels. Blocking (submitted and waited for).
+  uint32_t apply(const Buffer& composite, size_t pixels, Channel channel, float exposure, bool raw,
+                 const Buffer* env = nullptr);
   // Device-local; the last apply's pixels. Its writes are made visible to transfers.
   const Buffer& bgra() const { return *bgra_; }
 
@@ -51,8 +53,9 @@ class GpuViewportDisplay {
   const Context& ctx_;
   std::vector<uint32_t> spirv_;
   std::unique_ptr<ComputePipeline> pipeline_;
-  std::unique_ptr<Buffer> bgra_, count_;
-  std::vector<std::pair<const Buffer*, VkDescriptorSet>> sets_;  // one per composite buffer seen
+  std::unique_ptr<Buffer> bgra_, count_, no_env_;
+  // One set per (composite, environment) pair seen.
+  std::vector<std::pair<std::pair<const Buffer*, const Buffer*>, VkDescriptorSet>> sets_;
 };
 
 }  // namespace relight::gpu

@@ -188,8 +188,10 @@ class Viewer {
         const gpu::GpuRelighter& r = *engine_->engine(level_).gpu_relighter();
         const auto channel = aov_ == Aov::Direct     ? gpu::GpuViewportDisplay::Channel::Direct
                              : aov_ == Aov::Indirect ? gpu::GpuViewportDisplay::Channel::Indirect
+                             : aov_ == Aov::Env      ? gpu::GpuViewportDisplay::Channel::Env
                                                      : gpu::GpuViewportDisplay::Channel::Beauty;
-        if (gpu_display_->apply(r.composite(), r.pixels(), channel, exposure_, raw_) > 0)
+        if (gpu_display_->apply(r.composite(), r.pixels(), channel, exposure_, raw_,
+                                engine_->engine(level_).env_buffer()) > 0)
           throw Error("relit frame has non-finite values (a bug: please report)");
         look_changed_ = false;
         image_changed_ = true;
@@ -227,10 +229,8 @@ class Viewer {
   // static ones are made once on the host), no compare wipe (its other side is a host image),
   // and a display transform OCIO can write as a shader without LUT textures.
   bool device_display() {
-    // (Environment PRT is added on the host for now: those frames are displayed there.)
-    if (!o_.device_display || !engine_->engine(0).on_gpu() || engine_->engine(0).has_environment() || !compare_.empty())
-      return false;
-    if (aov_ != Aov::Beauty && aov_ != Aov::Direct && aov_ != Aov::Indirect) return false;
+    if (!o_.device_display || !engine_->engine(0).on_gpu() || !compare_.empty()) return false;
+    if (aov_ != Aov::Beauty && aov_ != Aov::Direct && aov_ != Aov::Indirect && aov_ != Aov::Env) return false;
     if (gpu_display_for_ != display_.get()) {
       gpu_display_.reset();
       gpu_display_for_ = display_.get();
@@ -377,7 +377,13 @@ class Viewer {
         return;
       case Event::Kind::Wheel: wheel(e.delta); return;
       case Event::Kind::Look:
-        if (e.values.contains("aov")) aov_ = parse_aov(e.values["aov"].get<std::string>());
+        if (e.values.contains("aov")) {
+          const Aov aov = parse_aov(e.values["aov"].get<std::string>());
+          if (aov == Aov::Env && !engine_->engine(0).has_environment())
+            throw Error(e.where() + ".look.aov: env: this frame has no environment (a scene environment and a transfer "
+                        "with its environment part)");
+          aov_ = aov;
+        }
         if (e.values.contains("exposure")) exposure_ = e.values["exposure"].get<float>();
         if (e.values.contains("raw")) raw_ = e.values["raw"].get<bool>();
         look_changed_ = true;
@@ -533,9 +539,10 @@ class Viewer {
 
   void view_section() {
     if (!ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) return;
-    const char* aovs[] = {"beauty", "direct", "indirect", "albedo", "normals", "error"};
+    const char* aovs[] = {"beauty", "direct", "indirect", "albedo", "normals", "error", "env"};
     int a = static_cast<int>(aov_);
-    if (ImGui::Combo("AOV", &a, aovs, 6)) aov_ = static_cast<Aov>(a), look_changed_ = true;
+    if (ImGui::Combo("AOV", &a, aovs, engine_->engine(0).has_environment() ? 7 : 6))
+      aov_ = static_cast<Aov>(a), look_changed_ = true;
     if (ImGui::DragFloat("exposure", &exposure_, 0.05f, -20, 20, "%.2f stops")) look_changed_ = true;
     if (ImGui::Checkbox("Raw (no display transform)", &raw_)) look_changed_ = true;
     const std::vector<std::string> displays = display_->displays();

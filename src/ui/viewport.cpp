@@ -57,6 +57,7 @@ void frame_to_bgra(const Image& frame, Aov aov, float exposure, const Display* d
     case Aov::Beauty: c0 = first_channel(frame, "R"); break;
     case Aov::Direct: c0 = first_channel(frame, "direct.R"); break;
     case Aov::Indirect: c0 = first_channel(frame, "indirect.R"); break;
+    case Aov::Env: c0 = first_channel(frame, "env.R"); break;
     case Aov::Albedo:
       c0 = first_channel(frame, "albedo.R");
       scale = 1;

@@ -1,0 +1,50 @@
+#include "gpu/env_gpu.h"
+
+#include "common.h"
+#include "core/error.h"
+#include "env_prt.spv.h"
+
+namespace relight::gpu {
+
+GpuEnvPrt::GpuEnvPrt(const Context& ctx, const EnvTransfer& t, size_t pixels)
+    : ctx_(ctx), pixels_(pixels), stride_(t.stride()) {
+  if (!t.present() || t.pixel_begin != 0 || t.pixel_end != pixels)
+    throw Error("GPU environment PRT: the transfer's environment part must cover every pixel");
+  pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvPrtSpv, sizeof(kEnvPrtSpv) / 4, 3, 16, "env_prt");
+  transfer_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, t.bytes()), false);
+  transfer_->upload(t.coeffs.data(), t.bytes());
+  lighting_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, stride_ * 4), true);
+  env_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, pixels * 16), true);
+  set_ = pipeline_->bind({transfer_.get(), lighting_.get(), env_.get()});
+}
+
+GpuEnvPrt::~GpuEnvPrt() = default;
+
+void GpuEnvPrt::apply(const std::vector<float>& lighting) {
+  if (lighting.size() != stride_)
+    throw Error("GPU environment PRT: " + std::to_string(lighting.size()) + " lighting coefficients, the transfer has " +
+                std::to_string(stride_));
+  lighting_->upload(lighting.data(), lighting.size() * 4);
+  Commands cmd(ctx_, 0);
+  VkCommandBuffer cb = cmd.begin();
+  const uint32_t push[4] = {static_cast<uint32_t>(pixels_), static_cast<uint32_t>(stride_), 0, 0};
+  pipeline_->dispatch(cb, set_, push, static_cast<uint32_t>((pixels_ + RELIGHT_WG - 1) / RELIGHT_WG));
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0,
+                       1, &mb, 0, nullptr, 0, nullptr);
+  cmd.submit_and_wait();
+}
+
+void GpuEnvPrt::read(std::vector<float>& rgb) const {
+  rgb.resize(pixels_ * 3);
+  env_->read(pixels_ * 16, [&](const void* data) {
+    const float* v = static_cast<const float*>(data);
+    for (size_t p = 0; p < pixels_; ++p)
+      for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = v[p * 4 + c];
+  });
+}
+
+}  // namespace relight::gpu
