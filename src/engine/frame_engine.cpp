@@ -69,6 +69,10 @@ struct FrameEngine::Impl {
   void env_lighting(const FrameSettings& s, bool to_host);
   std::unique_ptr<gpu::GpuEnvPrt> gpu_env;  // the GPU path's environment PRT
   std::vector<float> env_coeffs;            // the frame's lighting, flattened for the device
+  std::unique_ptr<EnvIrradiancePreview> preview;  // made on first use
+  Camera camera;
+  Film film;
+  bool on_device = false;  // the last frame's environment is gpu_env's (PRT on the GPU path)
   FrameSettings last;  // the last frame's settings (host_frame adds its environment)
 };
 
@@ -90,20 +94,23 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
   }
   m.transfer = &t;
   m.scene_has_env = scene.environment.has_value();
-  if (scene.environment && t.env.present()) {
-    m.env = std::make_unique<EnvLighting>(scene.environment->image, t.env.order);
+  if (scene.environment) {  // (order 3 at least: the irradiance preview's 9 coefficients)
+    m.env = std::make_unique<EnvLighting>(scene.environment->image, std::max(3, t.env.order));
     m.scene_look = env_look(*scene.environment);
-    if (m.gpu) m.gpu_env = std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env, size_t(t.view.width) * t.view.height);
+    m.camera = scene.camera, m.film = scene.film;
+    if (m.gpu && t.env.present())
+      m.gpu_env = std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env, size_t(t.view.width) * t.view.height);
   }
   m.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-bool FrameEngine::has_environment() const { return impl_->env != nullptr; }
+bool FrameEngine::has_environment() const { return impl_->env && impl_->transfer->env.present(); }
+bool FrameEngine::can_preview_environment() const { return impl_->env != nullptr; }
 
 void FrameEngine::set_environment_map(const Image& map) {
   if (!impl_->scene_has_env) throw Error("the scene has no environment to swap the map of");
   if (!impl_->transfer->env.present()) throw Error("the transfer has no environment part (relight precompute --env-order)");
-  impl_->env = std::make_unique<EnvLighting>(map, impl_->transfer->env.order);
+  impl_->env = std::make_unique<EnvLighting>(map, std::max(3, impl_->transfer->env.order));
 }
 
 // frame + the environment's radiance: env.R/G/B appended, beauty += env (the frame's exposure on
@@ -114,6 +121,13 @@ void FrameEngine::Impl::env_lighting(const FrameSettings& s, bool to_host) {
   sh::CoeffsRgb l = env->coefficients(s.env ? *s.env : scene_look);
   l *= std::exp2(double(s.relight.exposure));
   const size_t pixels = size_t(transfer->view.width) * transfer->view.height;
+  if (s.env_mode == EnvMode::Irradiance) {
+    if (!preview) preview = std::make_unique<EnvIrradiancePreview>(transfer->view, camera, film);
+    preview->radiance(l, env_rgb);
+    on_device = false;
+    return;
+  }
+  on_device = gpu_env != nullptr;
   if (gpu_env) {
     const int n2 = transfer->env.order * transfer->env.order;
     env_coeffs.resize(size_t(n2) * 3);
@@ -127,7 +141,7 @@ void FrameEngine::Impl::env_lighting(const FrameSettings& s, bool to_host) {
 }
 
 const Image& FrameEngine::Impl::with_environment(const FrameSettings& s) {
-  if (!env) return frame;
+  if (!env || (s.env_mode == EnvMode::Prt && !transfer->env.present())) return frame;
   env_lighting(s, true);
   const size_t pixels = size_t(frame.width) * frame.height;
   const size_t nc = frame.channels.size(), ne = nc + 3;
@@ -182,12 +196,17 @@ void FrameEngine::render_on_device(const std::vector<Light>& lights, const Frame
     return;
   }
   m.render_gpu(lights, settings, nullptr, nullptr, /*read_back=*/false);
-  if (m.env) m.env_lighting(settings, /*to_host=*/false);
+  if (m.env && (settings.env_mode == EnvMode::Irradiance || m.transfer->env.present()))
+    m.env_lighting(settings, /*to_host=*/false);
+  else
+    m.on_device = false;
   m.first = false;
   m.last = settings;
 }
 
-const gpu::Buffer* FrameEngine::env_buffer() const { return impl_->gpu_env ? &impl_->gpu_env->env() : nullptr; }
+const gpu::Buffer* FrameEngine::env_buffer() const {
+  return impl_->gpu_env && impl_->on_device ? &impl_->gpu_env->env() : nullptr;
+}
 
 const Image& FrameEngine::host_frame() {
   Impl& m = *impl_;
@@ -199,7 +218,7 @@ const Image& FrameEngine::host_frame() {
     m.statics_checked = true;
     return m.with_environment(m.last);
   }
-  return m.env ? m.env_frame : m.frame;
+  return m.env && (m.last.env_mode == EnvMode::Irradiance || m.transfer->env.present()) ? m.env_frame : m.frame;
 }
 
 void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,

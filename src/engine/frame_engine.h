@@ -41,6 +41,8 @@ struct FrameSettings {
   // the scene's (its intensity and rotation). The frame's exposure (relight.exposure) applies
   // to it too.
   std::optional<EnvLook> env;
+  // PRT (the transfer's environment part) or the irradiance preview (needs no precompute).
+  EnvMode env_mode = EnvMode::Prt;
 };
 
 // A frame's per-stage times as numbers (for benchmarks; `stats` gives them as text).
@@ -80,6 +82,8 @@ class FrameEngine {
   // environment part. Then beauty = direct + indirect + env and the frame has env.R, env.G,
   // env.B after render_channels() (made on the host on either path, from the read-back frame).
   bool has_environment() const;
+  // Whether the irradiance preview can light frames (the scene has an environment).
+  bool can_preview_environment() const;
   // `environment` replaces the scene's map (a swap: no new precompute); its look comes with
   // each frame's settings.
   void set_environment_map(const Image& map);

@@ -6,8 +6,12 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "scene/camera.h"
+#include "sh/irradiance.h"
 
 namespace relight {
+
+const char* env_mode_name(EnvMode m) { return m == EnvMode::Prt ? "prt" : "irradiance"; }
 
 EnvLook env_look(const Environment& env) {
   EnvLook l;
@@ -49,6 +53,44 @@ void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, s
       for (size_t k = 0; k < stride; k += 3)
         acc[0] += row[k] * lf[k], acc[1] += row[k + 1] * lf[k + 1], acc[2] += row[k + 2] * lf[k + 2];
       for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = acc[c];
+    }
+  });
+}
+
+EnvIrradiancePreview::EnvIrradiancePreview(const ViewSamples& view, const Camera& camera, const Film& film)
+    : pixels_(size_t(view.width) * view.height), spp_(std::max(1, view.spp)) {
+  points_.reserve(view.samples.size());
+  const float per = 1.0f / spp_;
+  for (size_t i = 0; i < view.samples.size(); ++i) {
+    const ViewSample& v = view.samples[i];
+    Point p;
+    p.pixel = static_cast<uint32_t>(i / spp_);
+    p.background = v.background();
+    if (p.background) {
+      const Ray r = camera_ray(camera, film, view.film[i].x, view.film[i].y);
+      p.dir = Eigen::Vector3d(r.dir.x, r.dir.y, r.dir.z).normalized();
+      p.weight = Vec3(per);
+    } else {
+      p.dir = Eigen::Vector3d(v.ns.x, v.ns.y, v.ns.z).normalized();
+      p.weight = v.diffuse * (per / kPi);
+      if (max_component(p.weight) <= 0) continue;  // (a metal: no diffuse part)
+    }
+    points_.push_back(p);
+  }
+}
+
+void EnvIrradiancePreview::radiance(const sh::CoeffsRgb& l, std::vector<float>& rgb) const {
+  if (l.rows() < 9) throw Error("the irradiance preview needs lighting of SH order 3 or more");
+  const sh::CoeffsRgb e = sh::irradiance_coefficients(sh::CoeffsRgb(l.topRows(9)));
+  rgb.assign(pixels_ * 3, 0.0f);
+  // (Points are in pixel order, a pixel's on one thread.)
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, points_.size(), 4096), [&](const auto& r) {
+    size_t i = r.begin();
+    while (i > 0 && i < points_.size() && points_[i - 1].pixel == points_[i].pixel) ++i;  // start at a pixel's first
+    for (; i < points_.size() && (i < r.end() || points_[i].pixel == points_[i - 1].pixel); ++i) {
+      const Point& p = points_[i];
+      const Eigen::Vector3d v = p.background ? sh::reconstruct(l, p.dir) : sh::irradiance(e, p.dir);
+      for (int c = 0; c < 3; ++c) rgb[size_t(p.pixel) * 3 + c] += static_cast<float>(v[c]) * p.weight[c];
     }
   });
 }

@@ -8,11 +8,17 @@
 #include <vector>
 
 #include "core/math.h"
+#include "gather/view_samples.h"
 #include "scene/scene.h"
 #include "sh/sh.h"
 #include "transfer/transfer.h"
 
 namespace relight {
+
+// How a frame lights with the environment: the precomputed transfer (shadows,
+// interreflections, every BRDF), or the unshadowed irradiance preview of diffuse surfaces.
+enum class EnvMode { Prt, Irradiance };
+const char* env_mode_name(EnvMode m);  // "prt", "irradiance"
 
 // What a frame does with the environment, besides the map itself.
 struct EnvLook {
@@ -44,5 +50,28 @@ class EnvLighting {
 // 0 for pixels outside `t`'s rows): L(x, c) = sum_k T[x][k][c] l[k][c]. `l` may be of a higher
 // order than `t` (its first order² rows are used), not lower (Error).
 void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb);
+
+// The unshadowed irradiance preview (Ramamoorthi & Hanrahan 2001; `--env-mode irradiance`): no
+// environment transfer needed. Each view sample's diffuse part (Brdf::diffuse / π) times the
+// 9-coefficient irradiance of the frame's lighting at its shading normal — no visibility, no
+// interreflection, no specular — and a background sub-sample the lighting's own SH value at its
+// camera direction; the mean over the pixel's sub-samples. A fast preview for diffuse scenes.
+class EnvIrradiancePreview {
+ public:
+  EnvIrradiancePreview(const ViewSamples& view, const Camera& camera, const Film& film);
+  // `l`: the frame's lighting (order >= 3; EnvLighting::coefficients). RGB per pixel.
+  void radiance(const sh::CoeffsRgb& l, std::vector<float>& rgb) const;
+
+ private:
+  size_t pixels_ = 0;
+  int spp_ = 1;
+  struct Point {
+    uint32_t pixel;
+    Vec3 weight;  // diffuse / π / spp (hit) or 1 / spp (background)
+    Eigen::Vector3d dir;  // shading normal (hit) or camera direction (background)
+    bool background;
+  };
+  std::vector<Point> points_;
+};
 
 }  // namespace relight

@@ -23,7 +23,12 @@ namespace {
 constexpr int kW = 40, kH = 30;
 
 // An open scene under `env_file`: nothing closes it, every path escapes sooner or later.
-std::string open_scene(const test::TempDir& dir, const std::string& env_file, const std::string& rotation = "0") {
+std::string open_scene(const test::TempDir& dir, const std::string& env_file, const std::string& rotation = "0",
+                       bool spheres = true) {
+  const std::string sphere_geometry = R"(,
+    {"shape": "sphere", "center": [-0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "dielectric"},
+    {"shape": "sphere", "center": [0, 0.4, 0.3], "radius": 0.4, "segments": 48, "material": "metal"},
+    {"shape": "sphere", "center": [0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "glossy"})";
   return dir.write("scene.json", R"({
   "camera": {"position": [0, 1.2, 3.6], "target": [0, 0.4, 0], "fov": 40},
   "film": {"width": 40, "height": 30, "spp": 16},
@@ -34,10 +39,8 @@ std::string open_scene(const test::TempDir& dir, const std::string& env_file, co
     "glossy": {"baseColor": [0.1, 0.25, 0.6], "roughness": 0.2, "specular": 1.0}
   },
   "geometry": [
-    {"shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]},
-    {"shape": "sphere", "center": [-0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "dielectric"},
-    {"shape": "sphere", "center": [0, 0.4, 0.3], "radius": 0.4, "segments": 48, "material": "metal"},
-    {"shape": "sphere", "center": [0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "glossy"}
+    {"shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]})" +
+                                      (spheres ? sphere_geometry : std::string()) + R"(
   ],
   "lights": [],
   "environment": {"file": ")" + env_file + R"(", "intensity": 1.5, "rotation": )" + rotation + R"(}
@@ -171,6 +174,51 @@ TEST(EnvPrt, RotationInShSpaceAndMapSwaps) {
   fs.env = off;
   const Image o = engine.render({}, fs);
   for (size_t p = 0; p < pixels; ++p) ASSERT_EQ(o.data[p * a.nc() + e], 0.0f);
+}
+
+// The irradiance preview (no transfer needed) of a Lambertian floor alone under a sky linear in y:
+// the closed form albedo/π · E(+Y), E = π (top + bottom)/2 + (2π/3)(top − bottom)/2 (Ramamoorthi &
+// Hanrahan's 9 terms are exact for it), and the PRT frame of the same (unshadowed) floor agrees.
+TEST(EnvPrt, TheIrradiancePreviewOfAnOpenFloorIsTheClosedForm) {
+  test::TempDir dir;
+  const Vec3 bottom(0.1f, 0.1f, 0.1f), top(0.3f, 0.5f, 0.9f);
+  write_exr(dir / "env.exr", sh::sky_gradient_environment(64, 32, bottom, top), "lin_rec709");
+  const std::string file = open_scene(dir, "env.exr", "0", /*spheres=*/false);  // the floor alone
+  Scene scene = load_scene(file, {kW, kH, 0});
+  ASSERT_EQ(scene.triangles.size(), 2u);
+  RayTracer rt(scene);
+  PrecomputeSettings ps;
+  ps.gather_count = 64, ps.paths = 8, ps.gather_paths = 4, ps.coeffs = 16, ps.view_spp = 4;
+  EnvSettings es;
+  es.order = 3, es.paths = 256;
+  const Transfer t = precompute(rt, ps, 0, UINT32_MAX, false, nullptr, es);
+  FrameEngine engine(scene, t, false, {});
+  FrameSettings fs;
+  fs.env_mode = EnvMode::Irradiance;
+  const Image preview = engine.render({}, fs);
+  fs.env_mode = EnvMode::Prt;
+  const Image prt = engine.render({}, fs);
+  const int e = preview.channel("env.R"), a = preview.channel("A");
+  ASSERT_GE(e, 0);
+  const float albedo[3] = {0.6f, 0.55f, 0.5f};
+  double worst = 0, num = 0, den = 0;
+  int floor_pixels = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      if (preview.at(x, y, a) < 1) continue;  // (pixels wholly on the floor)
+      ++floor_pixels;
+      for (int c = 0; c < 3; ++c) {
+        const double E = kPi * (top[c] + bottom[c]) / 2 + (2 * kPi / 3) * (top[c] - bottom[c]) / 2;
+        const double expect = 1.5 * albedo[c] / kPi * E;  // (the scene's intensity 1.5)
+        worst = std::max(worst, std::abs(preview.at(x, y, e + c) - expect) / expect);
+        num += std::pow(prt.at(x, y, e + c) - expect, 2), den += expect * expect;
+      }
+    }
+  EXPECT_GT(floor_pixels, kW * kH / 4);
+  // Measured: the preview 3.4e-3 at worst (the 64x32 map's texel-centre quadrature), PRT
+  // relRMSE 0.0011 (its 256 paths a pixel).
+  EXPECT_LT(worst, 5e-3) << "the preview against the closed form";
+  EXPECT_LT(std::sqrt(num / den), 0.005) << "PRT against the closed form";
 }
 
 // The GPU path's environment (shaders/env_prt.comp) is the CPU path's, read back or left on the
