@@ -112,3 +112,8 @@ gtest_discover_tests(view_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gui TIMEOU
 # Environment PRT (issue 27): SH transfer against the path tracer, rotation, swaps, the file.
 relight_test(env_test ${PROJECT_SOURCE_DIR}/src/env/env_test.cpp)
 target_link_libraries(env_test PRIVATE relight_env relight_engine relight_sh relight_gpu)
+
+# CPCA compression of the environment transfer (issue 27, item 4): exactness, error against size,
+# against plain SH truncation, per-frame time.
+relight_test(cpca_test ${PROJECT_SOURCE_DIR}/src/env/cpca_test.cpp)
+target_link_libraries(cpca_test PRIVATE relight_env relight_engine relight_sh)
