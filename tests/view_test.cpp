@@ -289,6 +289,60 @@ TEST(View, UndoReturnsTheFrameToTheBit) {
   EXPECT_EQ(diff(a, viewport(read_rgb(p("b.png")))).max, 0) << "two undos: the frame as it was";
 }
 
+// The environment panel, replayed: an open scene under a sky (a transfer with its environment
+// part); the viewport equals `relight render` of the scene; rotating the environment changes
+// the frame and rotating it back returns it to the bit; off leaves the local lights alone (here
+// none: black); the irradiance preview differs from PRT (no shadows, no bounces) but not by much.
+TEST(View, TheEnvironmentPanelRotatesAndSwitchesTheEnvironment) {
+  NEED_XVFB();
+  test::TempDir dir;
+  // A sky map: dim below, bright blue above, and a warm patch (so a turn shows).
+  Image sky(64, 32, {"R", "G", "B"});
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const float up = 1 - (y + 0.5f) / 32, warm = (x > 8 && x < 20 && y > 6 && y < 14) ? 6.0f : 0.0f;
+      sky.at(x, y, 0) = 0.1f + 0.3f * up + warm, sky.at(x, y, 1) = 0.1f + 0.5f * up + 0.6f * warm,
+      sky.at(x, y, 2) = 0.1f + 0.9f * up;
+    }
+  write_exr(dir / "sky.exr", sky, "lin_rec709");
+  const std::string scene = dir.write("open.json", R"({
+  "camera": {"position": [0, 1.2, 3.6], "target": [0, 0.4, 0], "fov": 40},
+  "film": {"width": 160, "height": 160, "spp": 4},
+  "materials": {"floor": {"baseColor": [0.6, 0.55, 0.5], "roughness": 1.0},
+                "ball": {"baseColor": [0.9, 0.9, 0.9], "roughness": 0.6}},
+  "geometry": [
+    {"shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]},
+    {"shape": "sphere", "center": [0, 0.5, 0], "radius": 0.5, "segments": 48, "material": "ball"}],
+  "lights": [],
+  "environment": {"file": "sky.exr", "intensity": 1}
+})");
+  const std::string xfer = (dir / "open.xfer").string();
+  const Proc pre = run(relight_bin() + " -q precompute " + scene + " -o " + xfer +
+                       " --gather 256 --paths 16 --gather-paths 8 --env-order 3 --env-paths 64");
+  ASSERT_EQ(pre.status, 0) << pre.out;
+  auto p = [&](const char* n) { return (dir / n).string(); };
+  const std::string events = dir.write("events.json", std::string(R"({"events": [)") +
+      R"({"screenshot": ")" + p("a.png") + R"("}, {"environment": {"rotation": 120}}, {"screenshot": ")" + p("turned.png") +
+      R"("}, {"environment": {"rotation": 0}}, {"screenshot": ")" + p("back.png") + R"("},
+      {"environment": {"enabled": false}}, {"screenshot": ")" + p("off.png") + R"("},
+      {"environment": {"enabled": true, "mode": "irradiance"}}, {"screenshot": ")" + p("preview.png") + R"("}]})");
+  const Proc r = run("xvfb-run -a -s '-screen 0 1280x1024x24' " + relight_bin() + " view " + scene + " --transfer " + xfer +
+                     " --replay " + events + " --validation --stats");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const Rgb a = viewport(read_rgb(p("a.png")));
+  const Proc rr = run(relight_bin() + " -q render " + scene + " --transfer " + xfer + " -o " + p("render.exr"));
+  ASSERT_EQ(rr.status, 0) << rr.out;
+  const Diff d = diff(a, read_rgb(p("render.png")));
+  EXPECT_LE(d.max, 1) << "the viewport against relight render: mean " << d.mean;
+  EXPECT_GT(diff(a, viewport(read_rgb(p("turned.png")))).mean, 1.0) << "turning the environment changed nothing";
+  EXPECT_EQ(diff(a, viewport(read_rgb(p("back.png")))).max, 0) << "turned back: the frame as it was";
+  const Rgb off = viewport(read_rgb(p("off.png")));
+  EXPECT_EQ(*std::max_element(off.px.begin(), off.px.end()), 0) << "no lights, environment off: black";
+  const Diff pv = diff(a, viewport(read_rgb(p("preview.png"))));
+  EXPECT_GT(pv.mean, 0.2) << "the preview is PRT";
+  EXPECT_LT(pv.mean, 20) << "the preview is far from PRT";
+}
+
 // Real input: the X server gets mouse and key events from xdotool, as from a person. Dragging
 // the warm spot's marker moves the light; ctrl+s saves, ctrl+q quits.
 TEST(View, XdotoolDragMovesALight) {

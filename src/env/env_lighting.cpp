@@ -13,12 +13,20 @@ namespace relight {
 
 const char* env_mode_name(EnvMode m) { return m == EnvMode::Prt ? "prt" : "irradiance"; }
 
+Eigen::Matrix3d env_rotation(const Environment& env, float yaw) {
+  Environment e;
+  e.orientation = env.orientation, e.rotation = yaw;
+  const Mat3 r = e.rotation_matrix();
+  Eigen::Matrix3d out;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out(i, j) = r.m[i][j];
+  return out;
+}
+
 EnvLook env_look(const Environment& env) {
   EnvLook l;
   l.intensity = env.intensity;
-  const Mat3 r = env.rotation_matrix();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) l.rotation(i, j) = r.m[i][j];
+  l.rotation = env_rotation(env, env.rotation);
   return l;
 }
 

@@ -30,6 +30,9 @@ struct EnvLook {
   // seen towards R m), applied to the map's coefficients by sh::Rotation(R).
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
 };
+// The environment's rotation with its legacy angle replaced: orientation · R_y(−yaw) (yaw in
+// radians about +Y, the scene file's "rotation"), as Environment::rotation_matrix().
+Eigen::Matrix3d env_rotation(const Environment& env, float yaw);
 // The scene's environment's own look (its intensity and rotation matrix).
 EnvLook env_look(const Environment& env);
 

@@ -27,6 +27,7 @@ constexpr KindName kKinds[] = {
     {Event::Kind::Wait, "wait"},     {Event::Kind::Mode, "mode"},     {Event::Kind::Add, "add"},
     {Event::Kind::Solo, "solo"},     {Event::Kind::Mute, "mute"},     {Event::Kind::Undo, "undo"},
     {Event::Kind::Redo, "redo"},     {Event::Kind::Frame, "frame"},   {Event::Kind::Look, "look"},
+    {Event::Kind::Environment, "environment"},
 };
 
 std::string kind_list() {
@@ -273,6 +274,36 @@ std::vector<Event> parse_events(const json& root, const std::string& file) {
         }
         e.values = v;
         break;
+      case Event::Kind::Environment:
+        // The environment panel: on/off, PRT or the irradiance preview, intensity, exposure
+        // (stops), tint, rotation (degrees about +Y), another map.
+        if (!v.is_object() || v.empty())
+          r.bad(key, "must be an object of enabled, mode, intensity, exposure, tint, rotation, file (any of them)");
+        e.values = json::object();
+        for (auto it = v.begin(); it != v.end(); ++it) {
+          const std::string where = key + "." + it.key();
+          if (it.key() == "enabled") {
+            if (!it.value().is_boolean()) r.bad(where, "must be true or false");
+          } else if (it.key() == "mode") {
+            const std::string m = r.string(it.value(), where);
+            if (m != "prt" && m != "irradiance") r.bad(where, "'" + m + "' is not prt or irradiance");
+          } else if (it.key() == "intensity") {
+            if (r.number(it.value(), where) < 0) r.bad(where, "must be >= 0");
+          } else if (it.key() == "exposure" || it.key() == "rotation") {
+            r.number(it.value(), where);
+          } else if (it.key() == "tint") {
+            if (!it.value().is_array() || it.value().size() != 3) r.bad(where, "must be [r, g, b]");
+            for (size_t c = 0; c < 3; ++c)
+              if (r.number(it.value()[c], where + "[" + std::to_string(c) + "]") < 0) r.bad(where, "must be >= 0");
+          } else if (it.key() == "file") {
+            e.values["file"] = r.path(it.value(), where);
+            continue;
+          } else {
+            r.bad(where, "unknown key (an environment event has enabled, mode, intensity, exposure, tint, rotation, file)");
+          }
+          e.values[it.key()] = it.value();
+        }
+        break;
     }
     out.push_back(std::move(e));
   }
@@ -360,6 +391,7 @@ bool apply_model_event(Session& s, const Event& e) {
       case Event::Kind::Wait:
       case Event::Kind::Mode:
       case Event::Kind::Look:
+      case Event::Kind::Environment:
         return false;
     }
   } catch (const Error& err) {

@@ -38,7 +38,7 @@ namespace relight::ui {
 struct Event {
   enum class Kind {
     Select, Set, Click, Drag, Wheel, Key, Snapshot, Screenshot, Save, Wait, Mode, Add, Solo, Mute, Undo, Redo, Frame,
-    Look
+    Look, Environment
   };
   enum class Mode { Place, Aim, Move };
   Kind kind = Kind::Wait;
@@ -46,7 +46,9 @@ struct Event {
   size_t index = 0;   // in its "events"
   std::string name;   // select, solo, mute: the light; snapshot: its name; key: the key, normalised
                       // (lower case, modifiers as "ctrl+shift+alt+"); screenshot, save: the path, resolved
-  nlohmann::json values;  // set: {KEY: VALUE, ...}; look: {"aov": NAME, "exposure": STOPS, "raw": BOOL} (any of them)
+  nlohmann::json values;  // set: {KEY: VALUE, ...}; look: {"aov": NAME, "exposure": STOPS, "raw": BOOL};
+                          // environment: {"enabled", "mode", "intensity", "exposure", "tint", "rotation", "file"}
+                          // (any of them; "file" resolved against the events file's folder)
   Vec2 at;            // click: the point; drag: from
   Vec2 to;            // drag: to
   int count = 0;      // drag: frames (>= 1); wait: frames (>= 0); frame: the shot frame

@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "gpu/display_gpu.h"
+#include "env/env_lighting.h"
 #include "ui/replay.h"
 #include "ui/viewport.h"
 #include "ui/window.h"
@@ -93,6 +94,16 @@ class Viewer {
       std::fprintf(stderr, "note: the dragging level (%s) is full quality for this transfer: every frame at full quality\n",
                    o.drag_level.name().c_str());
     engine_ = std::make_unique<LeveledEngine>(scene, transfer, gpu, o.engine, &win_->context(), cheaper);
+    settings_ = o.frame;
+    if (scene.environment) {
+      env_look_ = env_look(*scene.environment);
+      env_yaw_deg_ = scene.environment->rotation * 180 / kPi;
+      settings_.env = env_look_;
+      // No environment part in the transfer: the irradiance preview is what can light it.
+      if (!engine_->engine(0).has_environment()) env_mode_ = EnvMode::Irradiance;
+      settings_.env_mode = env_mode_;
+      std::snprintf(env_file_, sizeof env_file_, "%s", scene.environment->source.c_str());
+    }
     reset_view();
   }
 
@@ -156,7 +167,8 @@ class Viewer {
     bool rendered = false;
     // While dragging, the cheaper level; once the drag ends, full quality again.
     // (Pressing on a light changes nothing yet: the level drops with the first move.)
-    const bool changed = !have_frame_ || !same_rig(lights, last_lights_);
+    const bool changed = !have_frame_ || !same_rig(lights, last_lights_) || env_changed_;
+    env_changed_ = false;
     size_t level = 0;
     if (dragging_ && engine_->levels() > 1) level = changed ? 1 : level_;
     if (changed || level != level_) {
@@ -166,10 +178,10 @@ class Viewer {
       // On the device the frame stays there (the viewport's pixels are made from it on the
       // device); the host copy is read back only when something asks for it (host()).
       if (device_display()) {
-        engine_->engine(level).render_on_device(lights, o_.frame);
+        engine_->engine(level).render_on_device(lights, settings_);
         host_valid_ = false;
       } else {
-        frame_ = engine_->render(level, lights, o_.frame, nullptr);
+        frame_ = engine_->render(level, lights, settings_, nullptr);
         host_valid_ = true;
       }
       last_ms_ = ms_since(t0);
@@ -229,7 +241,9 @@ class Viewer {
   // static ones are made once on the host), no compare wipe (its other side is a host image),
   // and a display transform OCIO can write as a shader without LUT textures.
   bool device_display() {
+    // (The irradiance preview is made on the host.)
     if (!o_.device_display || !engine_->engine(0).on_gpu() || !compare_.empty()) return false;
+    if (scene_.environment && settings_.env_mode == EnvMode::Irradiance) return false;
     if (aov_ != Aov::Beauty && aov_ != Aov::Direct && aov_ != Aov::Indirect && aov_ != Aov::Env) return false;
     if (gpu_display_for_ != display_.get()) {
       gpu_display_.reset();
@@ -376,6 +390,9 @@ class Viewer {
         drag_step_ = 0;
         return;
       case Event::Kind::Wheel: wheel(e.delta); return;
+      case Event::Kind::Environment:
+        apply_environment_event(e);
+        return;
       case Event::Kind::Look:
         if (e.values.contains("aov")) {
           const Aov aov = parse_aov(e.values["aov"].get<std::string>());
@@ -530,6 +547,7 @@ class Viewer {
     view_section();
     lights_section();
     light_section();
+    environment_section();
     compare_section();
     if (s_.from_shot()) shot_section();
     ImGui::End();
@@ -696,6 +714,62 @@ class Viewer {
     }
     bool shadows = l.shadows;
     if (ImGui::Checkbox("shadows", &shadows)) guarded([&] { s_.set(i, "shadows", shadows); });
+  }
+
+  // ---- Environment ---------------------------------------------------------------------------------
+  void environment_changed() {
+    env_look_.rotation = env_rotation(*scene_.environment, env_yaw_deg_ * kPi / 180);
+    settings_.env = env_look_;
+    settings_.env_mode = env_mode_;
+    env_changed_ = true;
+  }
+  void load_environment_map(const std::string& path) {
+    Image map = read_exr(path);
+    if (map.nc() < 3) throw Error(path + ": an environment map needs R, G and B channels");
+    for (size_t i = 0; i < engine_->levels(); ++i) engine_->engine(i).set_environment_map(map);
+    std::snprintf(env_file_, sizeof env_file_, "%s", path.c_str());
+    env_changed_ = true;
+  }
+  void apply_environment_event(const Event& e) {
+    if (!scene_.environment) throw Error(e.where() + ".environment: the scene has no environment");
+    const nlohmann::json& v = e.values;
+    if (v.contains("file")) load_environment_map(v["file"].get<std::string>());
+    if (v.contains("enabled")) env_look_.enabled = v["enabled"].get<bool>();
+    if (v.contains("mode")) {
+      const EnvMode m = v["mode"].get<std::string>() == "prt" ? EnvMode::Prt : EnvMode::Irradiance;
+      if (m == EnvMode::Prt && !engine_->engine(0).has_environment())
+        throw Error(e.where() + ".environment.mode: prt: the transfer has no environment part (relight precompute "
+                    "--env-order N)");
+      env_mode_ = m;
+    }
+    if (v.contains("intensity")) env_look_.intensity = v["intensity"].get<float>();
+    if (v.contains("exposure")) env_look_.exposure = v["exposure"].get<float>();
+    if (v.contains("tint")) env_look_.tint = Vec3(v["tint"][0].get<float>(), v["tint"][1].get<float>(), v["tint"][2].get<float>());
+    if (v.contains("rotation")) env_yaw_deg_ = v["rotation"].get<float>();
+    environment_changed();
+  }
+  void environment_section() {
+    if (!scene_.environment || !ImGui::CollapsingHeader("Environment", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    bool edit = ImGui::Checkbox("on", &env_look_.enabled);
+    int mode = env_mode_ == EnvMode::Prt ? 0 : 1;
+    const char* modes[] = {"PRT (shadows, bounces)", "irradiance preview"};
+    if (ImGui::Combo("mode", &mode, modes, 2)) {
+      if (mode == 0 && !engine_->engine(0).has_environment())
+        status_error_ = "PRT needs the transfer's environment part (relight precompute --env-order N)";
+      else
+        env_mode_ = mode == 0 ? EnvMode::Prt : EnvMode::Irradiance, edit = true;
+    }
+    edit |= ImGui::DragFloat("intensity##env", &env_look_.intensity, 0.01f, 0, 1e6f, "%.3f");
+    env_look_.intensity = std::max(0.0f, env_look_.intensity);
+    edit |= ImGui::DragFloat("exposure##env", &env_look_.exposure, 0.05f, -20, 20, "%.2f stops");
+    edit |= ImGui::DragFloat("rotation##env", &env_yaw_deg_, 0.5f, -3600, 3600, "%.1f deg");
+    float tint[3] = {env_look_.tint.x, env_look_.tint.y, env_look_.tint.z};
+    if (ImGui::ColorEdit3("tint", tint, ImGuiColorEditFlags_Float | ImGuiColorEditFlags_HDR))
+      env_look_.tint = Vec3(std::max(0.0f, tint[0]), std::max(0.0f, tint[1]), std::max(0.0f, tint[2])), edit = true;
+    ImGui::InputText("map", env_file_, sizeof env_file_);
+    ImGui::SameLine();
+    if (ImGui::Button("load##env")) guarded([&] { load_environment_map(env_file_); });
+    if (edit) environment_changed();
   }
 
   void compare_section() {
@@ -898,6 +972,14 @@ class Viewer {
   Image drag_last_;
   std::unique_ptr<Display> display_;
   std::vector<float> error_;
+  // The environment (a scene with one): its look this frame, the panel's yaw (degrees about +Y,
+  // the scene file's "rotation"), PRT or the irradiance preview, the map's file.
+  FrameSettings settings_;
+  EnvLook env_look_;
+  float env_yaw_deg_ = 0;
+  EnvMode env_mode_ = EnvMode::Prt;
+  char env_file_[512] = "";
+  bool env_changed_ = false;
   mutable Image frame_;             // the host frame (valid when host_valid_)
   mutable bool host_valid_ = false;  // false: the frame is on the device only
   std::unique_ptr<gpu::GpuViewportDisplay> gpu_display_;
