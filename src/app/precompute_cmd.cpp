@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <tuple>
 
 #include "core/error.h"
+#include "env/cpca.h"
 #include "scene/raytracer.h"
 #include "scene/scene.h"
 #include "transfer/precompute.h"
@@ -36,8 +38,42 @@ std::pair<uint32_t, uint32_t> parse_rows(const std::string& text) {
   }
 }
 
+// "CxN" (clusters x vectors) of --env-cpca; empty: none.
+std::optional<CpcaOptions> parse_cpca(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  CpcaOptions o;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &o.clusters, &x, &o.vectors, &extra) != 3 || (x != 'x' && x != 'X') ||
+      o.clusters < 1 || o.clusters > kMaxCpcaClusters || o.vectors < 0 || o.vectors > 16 * 16 * 3)
+    fail("", "--env-cpca", "'" + text + "' is not CLUSTERSxVECTORS (clusters 1-" + std::to_string(kMaxCpcaClusters) +
+                               ", vectors 0-768), e.g. 64x8");
+  return o;
+}
+
+// Replaces the environment part's coefficients with their CPCA compression (the transfer must
+// hold every pixel's row) and says what it cost.
+void compress_environment(Transfer& t, const CpcaOptions& o, const std::string& file) {
+  if (!t.env.present()) fail(file, "--env-cpca", "the transfer has no environment part to compress");
+  if (t.env.pixel_begin != 0 || t.env.pixel_end != uint32_t(t.view.width * t.view.height))
+    fail(file, "--env-cpca", "a slice's environment part cannot be compressed: merge the slices with --env-cpca");
+  const auto t0 = std::chrono::steady_clock::now();
+  CpcaReport report;
+  t.env_cpca = compress_cpca(t.env, o, &report);
+  const size_t raw = t.env.bytes();
+  t.env.coeffs.clear();
+  t.env.coeffs.shrink_to_fit();
+  std::fprintf(stderr,
+               "environment CPCA: %zu clusters x %d vectors, %.1f MiB (uncompressed %.1f MiB), relative squared error "
+               "%.3g, %d passes, %.2f s\n",
+               t.env_cpca.clusters(), t.env_cpca.vectors, t.env_cpca.bytes() / 1048576.0, raw / 1048576.0, report.error,
+               report.passes, seconds_since(t0));
+}
+
 int cmd_precompute(const std::string& scene_path, const std::string& out, PrecomputeSettings s, EnvSettings env,
-                   const std::string& rows, int width, int height, bool reuse, bool quiet) {
+                   const std::string& cpca, const std::string& rows, int width, int height, bool reuse, bool quiet) {
+  const std::optional<CpcaOptions> cpca_options = parse_cpca(cpca);
+  if (cpca_options && !rows.empty())
+    fail("", "--env-cpca", "is for the whole transfer; a slice's is compressed when merging (merge --env-cpca)");
   if (fs::path(out).extension() != ".xfer") fail(out, "", "output must be a .xfer file");
   Scene scene = load_scene(scene_path, {width, height, 0});
   // The environment's part: by default where the scene has an environment (order 4: 16
@@ -76,6 +112,7 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
   PrecomputeStats st;
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = precompute(rt, s, a, b, !quiet, &st, env);
+  if (cpca_options) compress_environment(t, *cpca_options, out);
   save_transfer(out, t);
   double total = seconds_since(t0);
   if (t.env.present())
@@ -91,12 +128,14 @@ int cmd_precompute(const std::string& scene_path, const std::string& out, Precom
   return 0;
 }
 
-int cmd_merge(const std::string& out, const std::vector<std::string>& parts) {
+int cmd_merge(const std::string& out, const std::vector<std::string>& parts, const std::string& cpca) {
+  const std::optional<CpcaOptions> cpca_options = parse_cpca(cpca);
   for (const auto& p : parts)
     if (same_file(out, p)) fail(out, "-o", "is one of the slices: the merged file would replace it");
   std::vector<Transfer> ts;
   for (const auto& p : parts) ts.push_back(load_transfer(p));
   Transfer t = merge_transfers(std::move(ts), parts);
+  if (cpca_options) compress_environment(t, *cpca_options, out);
   save_transfer(out, t);
   std::fprintf(stderr, "merged %zu slices into %s (%u rows)\n", parts.size(), out.c_str(), t.total_rows);
   return 0;
@@ -106,12 +145,13 @@ struct PrecomputeArgs {
   std::string scene, out, rows;
   PrecomputeSettings settings;
   EnvSettings env{-1, 256, -1};  // order -1: 4 where the scene has an environment, else 0
+  std::string cpca;
   int width = 0, height = 0;
   bool reuse = false;
 };
 
 struct MergeArgs {
-  std::string out;
+  std::string out, cpca;
   std::vector<std::string> parts;
 };
 
@@ -142,11 +182,14 @@ Command add_precompute_command(CLI::App& app, const GlobalOptions& global) {
   pre->add_option("--env-bounces", a->env.bounces,
                   "Environment PRT: reflections a path may make after the first before it escapes (default: --bounces)")
       ->check(CLI::Range(0, 1024));
+  pre->add_option("--env-cpca", a->cpca,
+                  "Environment PRT: store its transfer CPCA-compressed (Sloan et al. 2003), CLUSTERSxVECTORS, e.g. 64x8");
   pre->add_option("--rows", a->rows, "Compute only rows A:B (a slice for a farm; join with merge)");
   pre->add_flag("--reuse", a->reuse, "Keep the output if it is already a valid transfer for this scene, film and settings");
   add_film_size(pre, a->width, a->height, "the scene's film");
   return {pre, [a, &global] {
-    return cmd_precompute(a->scene, a->out, a->settings, a->env, a->rows, a->width, a->height, a->reuse, global.quiet);
+    return cmd_precompute(a->scene, a->out, a->settings, a->env, a->cpca, a->rows, a->width, a->height, a->reuse,
+                          global.quiet);
   }};
 }
 
@@ -155,7 +198,8 @@ Command add_merge_command(CLI::App& app, const GlobalOptions&) {
   auto a = std::make_shared<MergeArgs>();
   mrg->add_option("-o,--output", a->out, "Output transfer file")->required();
   mrg->add_option("parts", a->parts, "Slice files")->required();
-  return {mrg, [a] { return cmd_merge(a->out, a->parts); }};
+  mrg->add_option("--env-cpca", a->cpca, "Store the merged environment part CPCA-compressed, CLUSTERSxVECTORS (e.g. 64x8)");
+  return {mrg, [a] { return cmd_merge(a->out, a->parts, a->cpca); }};
 }
 
 }  // namespace relight

@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "env/cpca.h"
 #include "gpu/env_gpu.h"
 #include "scene/raytracer.h"
 
@@ -98,8 +99,11 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
     m.env = std::make_unique<EnvLighting>(scene.environment->image, std::max(3, t.env.order));
     m.scene_look = env_look(*scene.environment);
     m.camera = scene.camera, m.film = scene.film;
+    // A CPCA-compressed environment part: the CPU path relights from the clusters; the GPU
+    // path's shader reads whole vectors, so it gets them decompressed once.
     if (m.gpu && t.env.present())
-      m.gpu_env = std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env, size_t(t.view.width) * t.view.height);
+      m.gpu_env = std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env.coeffs.empty() ? decompress(t.env_cpca) : t.env,
+                                                   size_t(t.view.width) * t.view.height);
   }
   m.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -135,6 +139,8 @@ void FrameEngine::Impl::env_lighting(const FrameSettings& s, bool to_host) {
       for (int c = 0; c < 3; ++c) env_coeffs[size_t(k) * 3 + c] = static_cast<float>(l(k, c));
     gpu_env->apply(env_coeffs);
     if (to_host) gpu_env->read(env_rgb);
+  } else if (transfer->env.coeffs.empty()) {
+    cpca_radiance(transfer->env_cpca, pixels, l, env_rgb);
   } else {
     env_radiance(transfer->env, pixels, l, env_rgb);
   }

@@ -27,31 +27,8 @@ struct CpcaOptions {
 };
 
 // Cluster ids are 16-bit; kNoCluster marks a pixel whose transfer is all zero (radiance 0).
-inline constexpr int kMaxCpcaClusters = 65535;
-inline constexpr uint16_t kNoCluster = 0xffff;
+// (CpcaTransfer, kMaxCpcaClusters and kNoCluster: transfer/transfer.h, which stores them.)
 
-struct CpcaTransfer {
-  int32_t order = 0;  // SH order of the transfer it was made from (0: nothing)
-  int32_t vectors = 0;  // N
-  int32_t paths = 0, bounces = 0;  // carried from the EnvTransfer
-  uint32_t pixel_begin = 0, pixel_end = 0;  // the pixels it covers, as EnvTransfer's
-  // Per cluster, its mean then its N orthonormal vectors, each stride() floats in EnvTransfer's
-  // row layout (SH index major, R, G, B innermost): clusters() × (N + 1) × stride().
-  std::vector<float> basis;
-  std::vector<uint16_t> cluster;  // per pixel (rows()): its cluster or kNoCluster
-  std::vector<float> weights;     // per pixel, N weights (0 for kNoCluster)
-  bool present() const { return order > 0; }
-  size_t rows() const { return pixel_end - pixel_begin; }
-  size_t stride() const { return size_t(order) * order * 3; }
-  size_t clusters() const { return stride() ? basis.size() / ((size_t(vectors) + 1) * stride()) : 0; }
-  size_t bytes() const {
-    return basis.size() * sizeof(float) + cluster.size() * sizeof(uint16_t) + weights.size() * sizeof(float);
-  }
-};
-
-// How the compression went: the total squared reconstruction error sum_x |T_x − T'_x|² after
-// each pass's assignment (k-means passes first, then CPCA), relative to sum_x |T_x|². It never
-// increases: each assignment and each refit can only lower it.
 struct CpcaReport {
   std::vector<double> pass_error;
   double error = 0;  // of the result (float weights and vectors), the same measure

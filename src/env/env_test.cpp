@@ -10,6 +10,7 @@
 #include "core/image.h"
 #include "engine/frame_engine.h"
 #include "gpu/vulkan.h"
+#include "env/cpca.h"
 #include "env/env_lighting.h"
 #include "reference/pathtracer.h"
 #include "scene/raytracer.h"
@@ -235,8 +236,6 @@ TEST(EnvPrt, GpuFramesAreTheCpuFrames) {
   gpu::Context ctx(co);
   FrameEngine g(c.scene, c.t, true, {}, &ctx), cpu(c.scene, c.t, false, {});
   ASSERT_TRUE(g.has_environment());
-  ASSERT_NE(g.env_buffer(), nullptr);
-  EXPECT_EQ(cpu.env_buffer(), nullptr);
   FrameSettings fs;
   fs.relight.exposure = 0.5f;
   const Image a = g.render({}, fs), b = cpu.render({}, fs);
@@ -254,6 +253,9 @@ TEST(EnvPrt, GpuFramesAreTheCpuFrames) {
   turned.rotation = sh::environment_rotation(0.7);
   fs.env = turned;
   g.render_on_device({}, fs);
+  ASSERT_NE(g.env_buffer(), nullptr);
+  cpu.render_on_device({}, fs);
+  EXPECT_EQ(cpu.env_buffer(), nullptr);
   std::vector<float> on_device(size_t(kW) * kH * 4);
   g.env_buffer()->download(on_device.data(), on_device.size() * 4);
   const Image host = g.host_frame();
@@ -284,6 +286,51 @@ TEST(EnvPrt, TheTransferFileCarriesItAndSlicesMerge) {
   const Transfer merged = merge_transfers(std::move(parts), {"a.xfer", "b.xfer"});
   EXPECT_EQ(merged.env.coeffs, c.t.env.coeffs);
   EXPECT_EQ(merged.env.pixel_end, uint32_t(kW * kH));
+}
+
+// A CPCA-compressed environment part (precompute --env-cpca) survives the file, and frames from
+// it (CPU: from the clusters; GPU: decompressed at set-up) are the decompressed transfer's.
+TEST(EnvPrt, ACpcaCompressedTransferRelightsAsItsDecompression) {
+  test::TempDir dir;
+  const Eigen::Vector3d sun = Eigen::Vector3d(0.4, 0.7, 0.2).normalized();
+  EnvCase c = make_case(dir, sh::disc_environment(64, 32, sun, 0.3, Vec3(5), Vec3(0.2f)), 3, 32);
+  CpcaOptions o;
+  o.clusters = 8, o.vectors = 4;
+  Transfer z = c.t;
+  z.env_cpca = compress_cpca(z.env, o);
+  z.env.coeffs.clear();
+  save_transfer(dir / "z.xfer", z);
+  const Transfer back = load_transfer(dir / "z.xfer");
+  ASSERT_TRUE(back.env_cpca.present());
+  EXPECT_TRUE(back.env.coeffs.empty());
+  EXPECT_EQ(back.env_cpca.weights, z.env_cpca.weights);
+  EXPECT_NE(describe_transfer(back).find("8 clusters x 4 vectors"), std::string::npos) << describe_transfer(back);
+  Transfer plain = c.t;
+  plain.env = decompress(back.env_cpca);
+  const Image a = FrameEngine(c.scene, back, false, {}).render({}, {});
+  const Image b = FrameEngine(c.scene, plain, false, {}).render({}, {});
+  const int e = a.channel("env.R");
+  ASSERT_GE(e, 0);
+  for (size_t p = 0; p < size_t(kW) * kH; ++p)
+    for (int k = 0; k < 3; ++k)
+      ASSERT_NEAR(a.data[p * a.nc() + e + k], b.data[p * b.nc() + e + k], 1e-4f * (1 + std::abs(b.data[p * b.nc() + e + k])));
+  // Not the uncompressed transfer's exactly (4 vectors of 27 dimensions), but near it.
+  double num = 0, den = 0;
+  const Image full = FrameEngine(c.scene, c.t, false, {}).render({}, {});
+  for (size_t p = 0; p < size_t(kW) * kH; ++p)
+    for (int k = 0; k < 3; ++k) {
+      const double d = a.data[p * a.nc() + e + k] - full.data[p * full.nc() + e + k];
+      num += d * d, den += double(full.data[p * full.nc() + e + k]) * full.data[p * full.nc() + e + k];
+    }
+  EXPECT_GT(num, 0);
+  EXPECT_LT(std::sqrt(num / den), 0.2);
+  std::string why;
+  if (gpu::Context::available(&why)) {
+    gpu::Context ctx;
+    const Image g = FrameEngine(c.scene, back, true, {}, &ctx).render({}, {});
+    for (size_t p = 0; p < size_t(kW) * kH; ++p)
+      ASSERT_NEAR(g.data[p * g.nc() + e], b.data[p * b.nc() + e], 1e-4f * (1 + std::abs(b.data[p * b.nc() + e])));
+  }
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "transfer/transfer.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -73,7 +74,7 @@ uint64_t scene_hash(const Scene& s) {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'L', 'X', 'F', 'E', 'R', 0, 0};
-enum Tag : uint32_t { kHead = 1, kView = 2, kGather = 3, kFRows = 4, kMRows = 5, kEnv = 6 };
+enum Tag : uint32_t { kHead = 1, kView = 2, kGather = 3, kFRows = 4, kMRows = 5, kEnv = 6, kEnvCpca = 7 };
 
 void put_rows(ByteWriter& w, const RowSet& r) {
   w.put_vector(r.info);
@@ -142,14 +143,29 @@ void save_transfer(const std::filesystem::path& path, const Transfer& t) {
   put_rows(sections[4].second, t.M);
   if (t.env.present()) {  // (optional: a transfer without it is as before)
     sections.emplace_back();
-    sections[5].first = kEnv;
-    ByteWriter& w = sections[5].second;
+    sections.back().first = kEnv;
+    ByteWriter& w = sections.back().second;
     w.put(t.env.order);
     w.put(t.env.paths);
     w.put(t.env.bounces);
     w.put(t.env.pixel_begin);
     w.put(t.env.pixel_end);
     w.put_vector(t.env.coeffs);
+  }
+  if (t.env_cpca.present()) {  // (the environment part compressed: its coefficients above are empty)
+    sections.emplace_back();
+    sections.back().first = kEnvCpca;
+    ByteWriter& w = sections.back().second;
+    const CpcaTransfer& c = t.env_cpca;
+    w.put(c.order);
+    w.put(c.vectors);
+    w.put(c.paths);
+    w.put(c.bounces);
+    w.put(c.pixel_begin);
+    w.put(c.pixel_end);
+    w.put_vector(c.basis);
+    w.put_vector(c.cluster);
+    w.put_vector(c.weights);
   }
   atomic_write(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
@@ -179,7 +195,7 @@ Transfer load_transfer(const std::filesystem::path& path) {
   const uint32_t count = check_file_head(data.data(), data.size(), file);
   Transfer t;
   size_t pos = 16;
-  bool seen[7] = {};
+  bool seen[8] = {};
   for (uint32_t s = 0; s < count; ++s) {
     if (data.size() - pos < 24) fail(file, "", "file is truncated (section header)");
     uint32_t tag;
@@ -190,9 +206,10 @@ Transfer load_transfer(const std::filesystem::path& path) {
     pos += 24;
     if (size > data.size() - pos) fail(file, "", "file is truncated");
     const uint8_t* p = data.data() + pos;
-    const char* names[] = {"?", "header", "view samples", "gather samples", "F rows", "M rows", "environment"};
-    const char* name = tag >= 1 && tag <= 6 ? names[tag] : "unknown section";
-    if (tag >= 1 && tag <= 6 && seen[tag]) fail(file, name, "section appears twice");
+    const char* names[] = {"?", "header", "view samples", "gather samples", "F rows", "M rows", "environment",
+                           "environment (CPCA)"};
+    const char* name = tag >= 1 && tag <= 7 ? names[tag] : "unknown section";
+    if (tag >= 1 && tag <= 7 && seen[tag]) fail(file, name, "section appears twice");
     if (fnv1a(p, size) != sum) fail(file, name, "checksum mismatch: the file is corrupted");
     ByteReader r(p, size, file);
     switch (tag) {
@@ -231,14 +248,32 @@ Transfer load_transfer(const std::filesystem::path& path) {
             t.env.pixel_end < t.env.pixel_begin)
           fail(file, name, "settings are impossible: the file is corrupted");
         t.env.coeffs = r.get_vector<float>();
-        if (t.env.coeffs.size() != t.env.rows() * t.env.stride())
+        if (!t.env.coeffs.empty() && t.env.coeffs.size() != t.env.rows() * t.env.stride())
           fail(file, name, "coefficient count is inconsistent with its pixels");
         break;
+      case kEnvCpca: {
+        CpcaTransfer& c = t.env_cpca;
+        c.order = r.get<int32_t>();
+        c.vectors = r.get<int32_t>();
+        c.paths = r.get<int32_t>();
+        c.bounces = r.get<int32_t>();
+        c.pixel_begin = r.get<uint32_t>();
+        c.pixel_end = r.get<uint32_t>();
+        c.basis = r.get_vector<float>();
+        c.cluster = r.get_vector<uint16_t>();
+        c.weights = r.get_vector<float>();
+        if (c.order < 1 || c.order > 16 || c.vectors < 0 || c.pixel_end < c.pixel_begin || c.cluster.size() != c.rows() ||
+            c.weights.size() != c.rows() * size_t(c.vectors) || c.basis.size() % ((size_t(c.vectors) + 1) * c.stride()) != 0)
+          fail(file, name, "sizes are inconsistent: the file is corrupted");
+        for (uint16_t k : c.cluster)
+          if (k != kNoCluster && k >= c.clusters()) fail(file, name, "cluster index out of range");
+        break;
+      }
       default:
         fail(file, "", "unknown section " + std::to_string(tag));
     }
     if (!r.at_end()) fail(file, name, "section has trailing data");
-    if (tag <= 6) seen[tag] = true;
+    if (tag <= 7) seen[tag] = true;
     pos += size;
   }
   for (int k = 1; k <= 5; ++k)
@@ -258,6 +293,11 @@ Transfer load_transfer(const std::filesystem::path& path) {
     fail(file, "header", "row range is inconsistent with the rows present");
   if (t.env.present() && t.env.pixel_end > static_cast<uint32_t>(t.view.width * t.view.height))
     fail(file, "environment", "pixel range is outside the film");
+  if (t.env.present() && t.env.coeffs.empty() &&
+      (!t.env_cpca.present() || t.env_cpca.order != t.env.order || t.env_cpca.pixel_begin != t.env.pixel_begin ||
+       t.env_cpca.pixel_end != t.env.pixel_end))
+    fail(file, "environment", "has no coefficients and no CPCA section of its pixels");
+  if (t.env_cpca.present() && !t.env.present()) fail(file, "environment (CPCA)", "without the environment section");
   for (const auto& ri : t.F.info)
     if (ri.target >= static_cast<uint32_t>(t.view.width * t.view.height))
       fail(file, "F rows", "pixel index out of range");
@@ -347,6 +387,8 @@ Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::str
                                               std::to_string(p.row_begin) + " uncovered");
     for (size_t r = 0; r < p.F.rows(); ++r) out.F.append(p.F, r);
     for (size_t r = 0; r < p.M.rows(); ++r) out.M.append(p.M, r);
+    if (p.env_cpca.present())
+      fail(name, "environment (CPCA)", "a compressed slice cannot be merged: merge the slices, then compress (merge --env-cpca)");
     if (p.env.present()) {  // (slices in row order: their pixel ranges follow each other)
       if (!out.env.present()) {
         out.env.order = p.env.order, out.env.paths = p.env.paths, out.env.bounces = p.env.bounces;
@@ -371,6 +413,11 @@ Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::str
 std::string describe_transfer(const Transfer& t) {
   std::ostringstream o;
   auto mb = [](size_t b) { return static_cast<double>(b) / (1 << 20); };
+  auto mib = [](size_t b) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.2f MiB", static_cast<double>(b) / (1 << 20));
+    return std::string(text);
+  };
   auto kept = [](const RowSet& r) {
     double num = 0, den = 0;
     for (const auto& ri : r.info) num += ri.norm * ri.norm * (1 - ri.kept), den += ri.norm * ri.norm;
@@ -398,9 +445,14 @@ std::string describe_transfer(const Transfer& t) {
     << (t.env.present() ? "SH order " + std::to_string(t.env.order) + " (" + std::to_string(t.env.order * t.env.order) +
                               " coefficients, RGB), pixels " + std::to_string(t.env.pixel_begin) + ":" +
                               std::to_string(t.env.pixel_end) + ", " + std::to_string(t.env.paths) + " paths/pixel, " +
-                              std::to_string(t.env.bounces) + " bounces, " + std::to_string(mb(t.env.bytes())) + " MiB"
+                              std::to_string(t.env.bounces) + " bounces, " +
+                              (t.env.coeffs.empty() ? std::string("stored CPCA-compressed") : mib(t.env.bytes()))
                         : std::string("none (precompute --env-order N adds it)"))
     << "\n"
+    << (t.env_cpca.present()
+            ? "environment CPCA: " + std::to_string(t.env_cpca.clusters()) + " clusters x " +
+                  std::to_string(t.env_cpca.vectors) + " vectors, " + mib(t.env_cpca.bytes()) + "\n"
+            : std::string())
     << "scene hash:      " << std::hex << t.scene_hash << std::dec << "\n";
   return o.str();
 }

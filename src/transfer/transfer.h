@@ -97,6 +97,33 @@ struct EnvTransfer {
   size_t bytes() const { return coeffs.size() * sizeof(float); }
 };
 
+// The environment's transfer compressed by CPCA (Sloan et al. 2003; env/cpca.h makes and uses
+// it): `precompute --env-cpca CxN` stores it instead of EnvTransfer's coefficients.
+inline constexpr int kMaxCpcaClusters = 65535;
+inline constexpr uint16_t kNoCluster = 0xffff;
+
+struct CpcaTransfer {
+  int32_t order = 0;  // SH order of the transfer it was made from (0: nothing)
+  int32_t vectors = 0;  // N
+  int32_t paths = 0, bounces = 0;  // carried from the EnvTransfer
+  uint32_t pixel_begin = 0, pixel_end = 0;  // the pixels it covers, as EnvTransfer's
+  // Per cluster, its mean then its N orthonormal vectors, each stride() floats in EnvTransfer's
+  // row layout (SH index major, R, G, B innermost): clusters() × (N + 1) × stride().
+  std::vector<float> basis;
+  std::vector<uint16_t> cluster;  // per pixel (rows()): its cluster or kNoCluster
+  std::vector<float> weights;     // per pixel, N weights (0 for kNoCluster)
+  bool present() const { return order > 0; }
+  size_t rows() const { return pixel_end - pixel_begin; }
+  size_t stride() const { return size_t(order) * order * 3; }
+  size_t clusters() const { return stride() ? basis.size() / ((size_t(vectors) + 1) * stride()) : 0; }
+  size_t bytes() const {
+    return basis.size() * sizeof(float) + cluster.size() * sizeof(uint16_t) + weights.size() * sizeof(float);
+  }
+};
+
+// How the compression went: the total squared reconstruction error sum_x |T_x − T'_x|² after
+// each pass's assignment (k-means passes first, then CPCA), relative to sum_x |T_x|². It never
+// increases: each assignment and each refit can only lower it.
 // What `precompute` makes of the environment (order 0: nothing; the defaults of
 // `relight precompute --env-order`).
 struct EnvSettings {
@@ -113,7 +140,8 @@ struct Transfer {
   // The pixel groups of F (one per F row, in row order) are derived from the view samples;
   // F and M rows; for a slice, only rows [row_begin, row_end) of F-then-M are present.
   RowSet F, M;
-  EnvTransfer env;          // optional (env.present())
+  EnvTransfer env;          // optional (env.present()); its coeffs empty when env_cpca holds them
+  CpcaTransfer env_cpca;    // optional: the environment part CPCA-compressed
   uint32_t total_rows = 0;  // F rows + M rows (+ pixels with an environment part) of the complete transfer
   uint32_t row_begin = 0, row_end = 0;
   bool complete() const { return row_begin == 0 && row_end == total_rows; }
