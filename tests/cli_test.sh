@@ -160,6 +160,51 @@ expect_ok "$relight" -q reference "$tmp/env.json" -o "$tmp/envref.exr" --spp 2 -
 sed 's|"environment": { "file": "\([^"]*\)" }|"environment": { "file": "\1", "intensity": 2 }|' "$tmp/env.json" >"$tmp/env2.json"
 check "(the second environment is brighter)" grep -q '"intensity": 2 }' "$tmp/env2.json"
 expect_error 'envref\.exr: --resume: made for another scene' "$relight" -q reference "$tmp/env2.json" -o "$tmp/envref.exr" --spp 4 --width 8 --height 8 --no-png --resume
+# ... with the environment's share as env.R/G/B after the usual channels (a scene without one
+# has none), so a relit frame's env channels compare with the reference's.
+expect_rc 0 "reference: env.R/G/B with an environment" "$relight" compare "$tmp/envref.exr" "$tmp/envref.exr" --channels env.R,env.G,env.B
+expect_error "channel 'env\.R' missing" "$relight" compare "$tmp/ok.exr" "$tmp/ok.exr" --channels env.R
+expect_ok "$relight" -q reference "$tmp/env.json" -o "$tmp/envref16.exr" --spp 2 --width 16 --height 16 --no-png
+expect_rc 0 "compare: a relit frame's env channels against the reference's" "$relight" compare "$tmp/env.exr" "$tmp/envref16.exr" --channels env.R,env.G,env.B --failrelative 1e300
+# An axis-and-angle rotation is in the reference's hash: --resume refuses another axis.
+sed 's|"environment": { "file": "\([^"]*\)" }|"environment": { "file": "\1", "rotation": { "axis": [1, 0, 0], "angle": 30 } }|' "$tmp/env.json" >"$tmp/envx.json"
+sed 's|"axis": \[1, 0, 0\]|"axis": [0, 0, 1]|' "$tmp/envx.json" >"$tmp/envz.json"
+check "(the two rotations differ in their axis alone)" grep -q '"axis": \[0, 0, 1\], "angle": 30' "$tmp/envz.json"
+expect_ok "$relight" -q reference "$tmp/envx.json" -o "$tmp/envrefx.exr" --spp 2 --width 8 --height 8 --no-png
+expect_error 'envrefx\.exr: --resume: made for another scene' "$relight" -q reference "$tmp/envz.json" -o "$tmp/envrefx.exr" --spp 4 --width 8 --height 8 --no-png --resume
+# A shot keys the environment: its rotation turns over 3 frames, so env.R differs frame to frame;
+# a rerun skips the complete frames, a changed key re-renders the frames it changes.
+cat >"$tmp/envshot.json" <<EOF
+{ "scene": "$tmp/env.json", "transfer": "$tmp/env.xfer", "frames": { "start": 1, "end": 3 },
+  "output": "envseq/f.####.exr", "aovs": ["beauty", "env"],
+  "environment": { "intensity": 1.5, "tint": [1, 0.9, 0.8],
+                   "rotation": { "keys": [ { "frame": 1, "value": 0 }, { "frame": 3, "value": 180 } ] } } }
+EOF
+expect_ok "$relight" -q render "$tmp/envshot.json"
+check "env shot: 3 frames written" test -s "$tmp/envseq/f.0001.exr" -a -s "$tmp/envseq/f.0002.exr" -a -s "$tmp/envseq/f.0003.exr"
+expect_rc 1 "env shot: the keyed rotation changes env.R (frames 1, 2)" "$relight" compare "$tmp/envseq/f.0001.exr" "$tmp/envseq/f.0002.exr" --channels env.R --failrelative 0
+expect_rc 1 "env shot: ... and again (frames 2, 3)" "$relight" compare "$tmp/envseq/f.0002.exr" "$tmp/envseq/f.0003.exr" --channels env.R --failrelative 0
+"$relight" -q render "$tmp/envshot.json" --progress-json >"$tmp/lines" 2>&1
+check "env shot: a rerun skips the complete frames" test "$(grep -c '"status":"skipped"' "$tmp/lines")" -eq 3
+sed 's/"value": 180/"value": 90/' "$tmp/envshot.json" >"$tmp/envshot2.json"
+"$relight" -q render "$tmp/envshot2.json" --progress-json >"$tmp/lines" 2>&1
+check "env shot: a changed rotation key re-renders frames 2 and 3" test "$(grep -c '"status":"done"' "$tmp/lines")" -eq 2
+check "... and keeps frame 1" grep -q '"frame":1,.*"status":"skipped"' "$tmp/lines"
+cp "$tmp/envseq/f.0001.exr" "$tmp/envseq1.exr"
+sed 's|"intensity": 1.5,|"file": "'"$tmp"'/cpu.exr",|' "$tmp/envshot2.json" >"$tmp/envshot3.json"
+"$relight" -q render "$tmp/envshot3.json" --frames 1 --progress-json >"$tmp/lines" 2>&1
+check "env shot: another map (\"file\") re-renders" grep -q '"frame":1,.*"status":"done"' "$tmp/lines"
+expect_rc 1 "env shot: ... with another env.R" "$relight" compare "$tmp/envseq/f.0001.exr" "$tmp/envseq1.exr" --channels env.R --failrelative 0
+# The shot's rotation is the scene's, in the same convention: a shot keying 30 degrees about +X
+# gives the frame of the scene that has that rotation itself.
+"$relight" -q render "$tmp/envx.json" --transfer "$tmp/env.xfer" -o "$tmp/envx.exr" --no-png 2>/dev/null
+sed 's|"frames": { "start": 1, "end": 3 }|"frames": { "start": 1, "end": 1 }|; s|envseq/f|envrot/f|; s|"intensity": 1.5, "tint": \[1, 0.9, 0.8\],||; s|"rotation": {.*|"rotation": { "axis": [3, 0, 0], "angle": 30 } } }|' "$tmp/envshot.json" >"$tmp/envrot.json"
+expect_ok "$relight" -q render "$tmp/envrot.json"
+expect_rc 0 "env shot: a keyed axis-and-angle rotation is the scene's own" "$relight" compare "$tmp/envrot/f.0001.exr" "$tmp/envx.exr" --channels env.R,env.G,env.B --failrelative 1e-5
+sed 's|"scene": "[^"]*"|"scene": "'"$cornell"'"|; s|"transfer": "[^"]*"|"transfer": "'"$tmp"'/t.xfer"|' "$tmp/envshot.json" >"$tmp/envshot_noenv.json"
+expect_error 'envshot_noenv\.json: environment: the scene .*cornell_box\.json has no environment' "$relight" -q render "$tmp/envshot_noenv.json"
+sed 's/"tint": \[1, 0.9, 0.8\]/"tint": [1, 0.9]/' "$tmp/envshot.json" >"$tmp/envshot_bad.json"
+expect_error 'envshot_bad\.json: environment\.tint: must be an array of 3 numbers' "$relight" -q render "$tmp/envshot_bad.json"
 # More enabled lights than the GPU path holds (1024): auto takes the CPU path and says so, gpu is refused.
 {
   sed -n '1,/"lights"/p' "$cornell" | sed 's|"cornell_box.obj"|"'"$src"'/scenes/cornell_box.obj"|'

@@ -28,6 +28,7 @@ std::string reference_hash(const Scene& scene, int max_bounces) {
     const Environment& e = *scene.environment;
     w.put(fnv1a(e.image.data.data(), e.image.data.size() * sizeof(float)));
     w.put<int32_t>(e.image.width), w.put(e.intensity), w.put(e.rotation);
+    for (const auto& row : e.orientation.m) w.put(row);  // (an axis-and-angle rotation)
   }
   put_lights(w, scene.lights);
   w.put<int32_t>(max_bounces);
@@ -83,7 +84,7 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
     if (earlier.width != scene.film.width || earlier.height != scene.film.height)
       throw Error(a.out + ": --resume: " + std::to_string(earlier.width) + "x" + std::to_string(earlier.height) +
                   ", not this film's size");
-    earlier = select_channels(earlier, render_channels());
+    earlier = select_channels(earlier, reference_channels(scene));
     opt.first_sample = n0;
   } else if (a.resume && !quiet) {
     std::fprintf(stderr, "note: %s does not exist yet: --resume renders all %d samples\n", a.out.c_str(), opt.spp);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "core/error.h"
 #include "core/fileio.h"
@@ -73,13 +74,42 @@ int render_scene(const RenderArgs& a) {
   return 0;
 }
 
+// A shot's environment look as the frame engine takes it (Mat3 -> Eigen, same convention).
+EnvLook to_env_look(const EnvironmentLook& l) {
+  EnvLook e;
+  e.enabled = l.enabled;
+  e.intensity = l.intensity;
+  e.exposure = l.exposure;
+  e.tint = l.tint;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) e.rotation(i, k) = l.rotation.m[i][k];
+  return e;
+}
+
+// The environment map a shot's frames use (its own "file", else the scene's), by content: 0
+// without an environment. (scene_hash leaves the environment out: no transfer depends on it.)
+uint64_t environment_map_hash(const Shot& shot, const Scene& scene) {
+  if (!scene.environment) return 0;
+  const Image& m = shot.environment && !shot.environment->file.empty() ? shot.environment->map
+                                                                      : scene.environment->image;
+  uint64_t h = fnv1a(m.data.data(), m.data.size() * sizeof(float));
+  const int32_t size[2] = {m.width, m.height};
+  return fnv1a(size, sizeof size, h);
+}
+
 // Everything a frame's pixels depend on, so a complete frame from an earlier run is skipped
-// only when it would come out the same (the transfer file by path, size and modification time).
+// only when it would come out the same (the transfer file by path, size and modification time;
+// the environment map by content, its look as the frame's).
 std::string frame_hash(const Scene& scene, const std::string& transfer, const RenderArgs& a,
                        const std::vector<Light>& lights, float exposure, const std::vector<std::string>& channels,
-                       const std::string& png_display) {
+                       const std::string& png_display, uint64_t env_map, const std::optional<EnvironmentLook>& env) {
   ByteWriter w;
   w.put(scene_hash(scene));
+  w.put(env_map);
+  if (env) {
+    w.put<uint8_t>(env->enabled), w.put(env->intensity), w.put(env->exposure), w.put(env->tint);
+    for (const auto& row : env->rotation.m) w.put(row);
+  }
   std::error_code ec;
   auto size = fs::file_size(transfer, ec);
   auto mtime = fs::last_write_time(transfer, ec).time_since_epoch().count();
@@ -159,6 +189,7 @@ int render_shot(const RenderArgs& args) {
     std::string exr, png, hash;
     std::vector<Light> lights;
     float exposure;
+    std::optional<EnvironmentLook> env;  // none: the scene has no environment
   };
   std::vector<const Job*> todo;
   ProgressLines lines(a.progress_json);
@@ -172,6 +203,7 @@ int render_shot(const RenderArgs& args) {
     lines.emit(e);
   };
   std::vector<Job> jobs;
+  const uint64_t env_map = environment_map_hash(shot, scene);
   for (int f : frames) {
     Job j;
     j.index = jobs.size() + 1;
@@ -180,7 +212,9 @@ int render_shot(const RenderArgs& args) {
     if (!png.empty()) j.png = expand_frame_pattern(png, f);
     j.lights = shot.lights_at(scene, f);
     j.exposure = shot.exposure_at(f) + a.relight.exposure;
-    j.hash = frame_hash(scene, transfer, a, j.lights, j.exposure, channels, png.empty() ? "" : display.description());
+    j.env = shot.environment_at(scene, f);
+    j.hash = frame_hash(scene, transfer, a, j.lights, j.exposure, channels, png.empty() ? "" : display.description(),
+                        env_map, j.env);
     jobs.push_back(std::move(j));
   }
   lines.emit({{"event", "start"}, {"shot", shot.source}, {"frames", frames.size()},
@@ -208,6 +242,10 @@ int render_shot(const RenderArgs& args) {
     for (const Job* j : todo) lights = std::max(lights, gpu::GpuRelighter::lit_lights(j->lights));
     FrameEngine fr(scene, t, choose_device(a.device, lights, shot.source), engine_options(a));
     where = fr.where();
+    // The shot's own map for all its frames: a swap, no new precompute (the transfer's
+    // environment part is the same for any map; without one warn_if_environment said so).
+    if (shot.environment && !shot.environment->file.empty() && fr.has_environment())
+      fr.set_environment_map(shot.environment->map);
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",
                    shot.source.c_str(), todo.size(), where.c_str(), seconds_since(t0));
@@ -225,7 +263,11 @@ int render_shot(const RenderArgs& args) {
         RelightOptions ro = a.relight;
         ro.exposure = j.exposure;
         std::string stats;
-        const Image& img = fr.render(j.lights, {ro, a.shadows}, a.stats ? &stats : nullptr);
+        FrameSettings settings;
+        settings.relight = ro;
+        settings.shadows = a.shadows;
+        if (j.env) settings.env = to_env_look(*j.env);  // (none: the engine takes the scene's look)
+        const Image& img = fr.render(j.lights, settings, a.stats ? &stats : nullptr);
         if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},
                       {"relight:shot", shot.source}, {"relight:transfer", transfer},

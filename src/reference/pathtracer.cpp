@@ -120,10 +120,17 @@ RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec
   return out;
 }
 
+std::vector<std::string> reference_channels(const Scene& scene) {
+  std::vector<std::string> c = render_channels();
+  if (scene.environment) c.insert(c.end(), {"env.R", "env.G", "env.B"});
+  return c;
+}
+
 Image PathTracer::render() const {
   const Scene& scene = rt_.scene();
   const int W = scene.film.width, H = scene.film.height;
-  Image img(W, H, render_channels());
+  Image img(W, H, reference_channels(scene));
+  const int nc = img.nc();  // 17, or 20 with env.R/G/B
   constexpr int kTile = 16;
   const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile;
   Progress progress("reference", static_cast<uint64_t>(tx) * ty, opt_.progress);
@@ -141,20 +148,21 @@ Image PathTracer::render() const {
               light{rng.uniform(), rng.uniform()};
           if (s0 > 0) rng = Rng(mix64(mix64(opt_.seed) ^ (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(s0))),
                                 static_cast<uint64_t>(y) * W + x);
-          double acc[17] = {};
+          double acc[20] = {};
           for (int s = s0; s < s1; ++s) {
             Vec2 j = r2_point(static_cast<uint32_t>(s), offset);
             Ray ray = camera_ray(scene.camera, scene.film, x + j.x, y + j.y);
             RadianceSample rs = radiance(ray, rng, s, bounce, light);
             Vec3 beauty = rs.direct + rs.indirect;
-            const float v[17] = {beauty.x,      beauty.y,      beauty.z,      rs.hit ? 1.0f : 0.0f,
-                                 rs.direct.x,   rs.direct.y,   rs.direct.z,   rs.indirect.x,
-                                 rs.indirect.y, rs.indirect.z, rs.albedo.x,   rs.albedo.y,
-                                 rs.albedo.z,   rs.normal.x,   rs.normal.y,   rs.normal.z,
-                                 rs.depth};
-            for (int c = 0; c < 17; ++c) acc[c] += v[c];
+            const float v[20] = {beauty.x,         beauty.y,         beauty.z,      rs.hit ? 1.0f : 0.0f,
+                                 rs.direct.x,      rs.direct.y,      rs.direct.z,   rs.indirect.x,
+                                 rs.indirect.y,    rs.indirect.z,    rs.albedo.x,   rs.albedo.y,
+                                 rs.albedo.z,      rs.normal.x,      rs.normal.y,   rs.normal.z,
+                                 rs.depth,         rs.environment.x, rs.environment.y,
+                                 rs.environment.z};
+            for (int c = 0; c < nc; ++c) acc[c] += v[c];
           }
-          for (int c = 0; c < 17; ++c) img.at(x, y, c) = static_cast<float>(acc[c] / (s1 - s0));
+          for (int c = 0; c < nc; ++c) img.at(x, y, c) = static_cast<float>(acc[c] / (s1 - s0));
         }
       progress.advance();
     }

@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "core/rng.h"
 
@@ -38,12 +40,16 @@ struct ReferenceOptions {
 struct RadianceSample {
   Vec3 direct;    // light that reached the camera after one reflection (or env seen directly)
   Vec3 indirect;  // everything after two or more reflections
-  Vec3 environment;  // the environment's part of direct + indirect (for an env AOV; not a channel yet)
+  Vec3 environment;  // the environment's part of direct + indirect (the env.R/G/B AOV)
   bool hit = false;
   // First-hit AOVs (zero on a miss).
   Vec3 albedo, normal;
   float depth = 0;  // along the camera's forward axis
 };
+
+// A reference image's channels: render_channels(), then env.R/G/B (the environment's share of
+// beauty, as a relit frame's) when the scene has an environment.
+std::vector<std::string> reference_channels(const Scene& scene);
 
 class PathTracer {
  public:
@@ -53,7 +59,7 @@ class PathTracer {
   // random.
   RadianceSample radiance(const Ray& ray, Rng& rng, int sample = -1, Vec2 bounce_offset = {},
                           Vec2 light_offset = {}) const;
-  // The whole film, tiles in parallel. Channels: render_channels().
+  // The whole film, tiles in parallel. Channels: reference_channels(scene).
   Image render() const;
   uint64_t rays_traced() const { return rays_; }
 

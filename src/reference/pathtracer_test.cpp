@@ -251,6 +251,39 @@ TEST(ReferenceEnvironment, DiffusePlaneUnderAConstantSkyReflectsAlbedoTimesL) {
   }
 }
 
+// env.R/G/B: the environment's share of beauty, after render_channels(), only when the scene has
+// an environment. Under a constant sky L with a point light: env = a·L (as above) and beauty −
+// env = the light's part; without the light env and beauty are the same sums.
+TEST(ReferenceEnvironment, EnvChannelsHoldTheEnvironmentsShare) {
+  test::TempDir dir;
+  const Vec3 L(1, 2, 0.5f);
+  const float a = 0.6f;
+  write_exr(dir / "env.exr", constant_map(L), "lin_rec709");
+  std::string text = env_plane_scene(a);
+  const std::string no_lights = R"("lights": [ ])";
+  text.replace(text.find(no_lights), no_lights.size(),
+               R"("lights": [ { "type": "point", "position": [0, 1, 0], "intensity": 1 } ])");
+  const Scene lit = load_scene(dir.write("lit.json", text));
+  std::vector<std::string> want = render_channels();
+  for (const char* c : {"env.R", "env.G", "env.B"}) want.push_back(c);
+  EXPECT_EQ(reference_channels(lit), want);
+  const Image img = render_with(lit, 64, true);
+  ASSERT_EQ(img.channels, want);
+  const int env = img.channel("env.R");
+  const Vec3 e = film_mean(img, env), beauty = film_mean(img, 0);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(e[c] / (a * L[c]), 1.0, 0.01) << "channel " << c;
+  EXPECT_GT(beauty.x - e.x, 0.01f);  // the point light's part (a/π · I cos/r² at the centre ≈ 0.19)
+  const Image sky = render_with(load_scene(dir.write("sky.json", env_plane_scene(a))), 16, true);
+  for (int y = 0; y < sky.height; ++y)
+    for (int x = 0; x < sky.width; ++x)
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(sky.at(x, y, env + c), sky.at(x, y, c)) << x << ", " << y;
+  // No environment: exactly the channels of before.
+  const Scene plain = load_scene(dir.write("plain.json", plane_scene(
+      R"({ "type": "point", "position": [0, 1, 0], "intensity": 1 })", a)));
+  EXPECT_EQ(reference_channels(plain), render_channels());
+  EXPECT_EQ(render_with(plain, 4, true).channels, render_channels());
+}
+
 // Shadow rays: a black square (half-size 1, height 1) over the point the camera sees removes
 // its form factor from the sky's irradiance: E = π L − 4 · corner_irradiance(L, 1, 1, 1).
 TEST(ReferenceEnvironment, OccluderRemovesItsFormFactor) {

@@ -45,6 +45,10 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
 void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOptions& options,
                bool full_scene);
 Scene load_json_scene(const std::string& path);
+// An environment map (lat-long EXR): its R, G and B channels (by name, else its first three),
+// every value finite and non-negative, else an Error naming the file. Scenes and shots read
+// their maps through it.
+Image load_environment_map(const std::string& path);
 
 // Texture from an image file via OpenImageIO; 8-bit sources are treated as sRGB-encoded.
 Texture load_texture_file(const std::string& path);

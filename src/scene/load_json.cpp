@@ -62,6 +62,28 @@ Material parse_material(JsonObject o, const std::string& name, SceneBuilder& bui
 
 }  // namespace
 
+Image load_environment_map(const std::string& path) {
+  Image map = read_exr(path);
+  // Its R, G and B channels (by name; else its first three), whatever else the file holds
+  // (a render's AOVs: normals are negative).
+  if (map.channel("R") >= 0 && map.channel("G") >= 0 && map.channel("B") >= 0)
+    map = select_channels(map, {"R", "G", "B"});
+  else if (map.nc() >= 3)
+    map = select_channels(map, {map.channels[0], map.channels[1], map.channels[2]});
+  else
+    fail(path, "", "environment map needs RGB channels");
+  for (size_t i = 0; i < map.data.size(); ++i) {
+    const float v = map.data[i];
+    if (!std::isfinite(v) || v < 0) {
+      const size_t p = i / 3;
+      fail(path, "", "environment map has a negative or non-finite value at (" +
+                         std::to_string(p % static_cast<size_t>(map.width)) + ", " +
+                         std::to_string(p / static_cast<size_t>(map.width)) + ")");
+    }
+  }
+  return map;
+}
+
 Scene load_json_scene(const std::string& path) {
   const nlohmann::json j = read_json_file(path);
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
@@ -189,24 +211,7 @@ Scene load_json_scene(const std::string& path) {
     JsonObject e = root.object("environment");
     Environment env;
     env.source = (dir / e.string("file")).string();
-    env.image = read_exr(env.source);
-    // Its R, G and B channels (by name; else its first three), whatever else the file holds
-    // (a render's AOVs: normals are negative).
-    if (env.image.channel("R") >= 0 && env.image.channel("G") >= 0 && env.image.channel("B") >= 0)
-      env.image = select_channels(env.image, {"R", "G", "B"});
-    else if (env.image.nc() >= 3)
-      env.image = select_channels(env.image, {env.image.channels[0], env.image.channels[1], env.image.channels[2]});
-    else
-      fail(env.source, "", "environment map needs RGB channels");
-    for (size_t i = 0; i < env.image.data.size(); ++i) {
-      const float v = env.image.data[i];
-      if (!std::isfinite(v) || v < 0) {
-        const size_t p = i / 3;
-        fail(env.source, "", "environment map has a negative or non-finite value at (" +
-                                 std::to_string(p % static_cast<size_t>(env.image.width)) + ", " +
-                                 std::to_string(p / static_cast<size_t>(env.image.width)) + ")");
-      }
-    }
+    env.image = load_environment_map(env.source);
     env.intensity = e.number("intensity", 1);
     if (env.intensity < 0) fail(path, e.key("intensity"), "must not be negative");
     if (e.has("rotation") && e.raw("rotation").is_object()) {

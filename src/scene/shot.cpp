@@ -2,6 +2,7 @@
 #include "scene/shot.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -81,6 +82,47 @@ Curve parse_curve(JsonObject& parent, const std::string& k, Kind kind, Interpola
   }
   o.finish();
   return c;
+}
+
+// "environment": { "file", "intensity", "exposure", "tint", "rotation", "enabled" }, each of the
+// last five a constant or keys; "rotation" is degrees about +Y (a number or keys) or
+// {"axis": [x, y, z], "angle": degrees or keys}.
+ShotEnvironment parse_environment(JsonObject& root, const std::filesystem::path& dir, double first, double rate) {
+  JsonObject e = root.object("environment");
+  ShotEnvironment env;
+  if (e.has("file")) {
+    const std::string f = e.string("file");
+    if (f.empty()) fail(e.file(), e.key("file"), "must not be empty");
+    env.file = (dir / f).lexically_normal();
+  }
+  auto curve = [&](JsonObject& o, const char* k, Kind kind, Interpolation dflt) -> std::optional<Curve> {
+    if (!o.has(k)) return std::nullopt;
+    return parse_curve(o, k, kind, dflt, first, rate);
+  };
+  env.intensity = curve(e, "intensity", Kind::Number, Interpolation::Linear);
+  env.exposure = curve(e, "exposure", Kind::Number, Interpolation::Linear);
+  env.tint = curve(e, "tint", Kind::Vector, Interpolation::Linear);
+  env.enabled = curve(e, "enabled", Kind::Boolean, Interpolation::Step);
+  if (e.has("rotation")) {
+    const nlohmann::json& r = e.raw("rotation");
+    const bool axis_form = r.is_object() && r.contains("axis");
+    if (!r.is_number() && !(r.is_object() && (axis_form || r.contains("keys"))))
+      fail(e.file(), e.key("rotation"),
+           R"(must be degrees about +Y (a number or {"keys": [...]}) or {"axis": [x, y, z], "angle": degrees or {"keys": [...]}})");
+    if (axis_form) {
+      JsonObject ro(r, e.file(), e.key("rotation"));
+      const Vec3 axis = ro.vec3("axis");
+      if (!(max_abs(axis) > 0)) fail(e.file(), ro.key("axis"), "must not be the zero vector");
+      env.axis = normalize(axis);
+      env.angle = curve(ro, "angle", Kind::Number, Interpolation::Linear);
+      if (!env.angle) fail(e.file(), ro.key("angle"), "missing required key");
+      ro.finish();
+    } else {
+      env.angle = curve(e, "rotation", Kind::Number, Interpolation::Linear);
+    }
+  }
+  e.finish();
+  return env;
 }
 
 }  // namespace
@@ -174,6 +216,36 @@ std::vector<Light> Shot::lights_at(const Scene& base, int frame) const {
       out.push_back(l);
     }
   return out;
+}
+
+std::optional<EnvironmentLook> Shot::environment_at(const Scene& base, int frame) const {
+  if (!base.environment) return std::nullopt;
+  const Environment& scene_env = *base.environment;
+  EnvironmentLook look;
+  look.intensity = scene_env.intensity;
+  look.rotation = scene_env.rotation_matrix();
+  if (!environment) return look;
+  const ShotEnvironment& e = *environment;
+  const std::string when = " at frame " + std::to_string(frame);
+  if (e.intensity) look.intensity = e.intensity->evaluate(frame).x;
+  if (e.exposure) look.exposure = e.exposure->evaluate(frame).x;
+  if (e.tint) look.tint = e.tint->evaluate(frame);
+  if (e.enabled) look.enabled = e.enabled->evaluate(frame).x > 0.5f;
+  // As the scene's "rotation": the map is read at the direction turned by the angle, so the
+  // environment turns by -angle (Environment::rotation_matrix()).
+  if (e.angle) look.rotation = Mat3::rotate_axis_angle(e.axis, -e.angle->evaluate(frame).x * kDeg);
+  if (look.intensity < 0) fail(source, "environment.intensity" + when, "must not be negative");
+  if (look.tint.x < 0 || look.tint.y < 0 || look.tint.z < 0)
+    fail(source, "environment.tint" + when, "must not be negative");
+  const double scale = double(look.intensity) * std::exp2(double(look.exposure)) * double(max_component(look.tint));
+  if (!(scale <= detail::kMaxLightRadiance)) {
+    char v[32], limit[32];
+    std::snprintf(v, sizeof v, "%g", scale);
+    std::snprintf(limit, sizeof limit, "%g", static_cast<double>(detail::kMaxLightRadiance));
+    fail(source, "environment.intensity" + when,
+         std::string("intensity x 2^exposure x tint is ") + v + ", over the largest supported, " + limit);
+  }
+  return look;
 }
 
 bool is_shot_file(const std::filesystem::path& path) {
@@ -334,6 +406,7 @@ Shot load_shot(const std::filesystem::path& path_in) {
   if (root.has("shadingRate")) s.shading_rate = parse_shading_rate(root.string("shadingRate"), path, "shadingRate");
   if (root.has("shadowMapSize"))
     s.shadow_map_size = check_shadow_map_size(root.integer("shadowMapSize"), path, "shadowMapSize");
+  if (root.has("environment")) s.environment = parse_environment(root, dir, s.first, s.rate);
   s.keep_scene_lights = root.boolean("sceneLights", true);
   if (root.has("lights")) {
     const auto& lights = root.array("lights");
@@ -436,7 +509,16 @@ void bind_shot(Shot& shot, const Scene& scene) {
     if (t == Light::Type::Rect && !r.size_given) fail(path, key + ".size", "missing required key");
     if (t != Light::Type::Rect && r.size_given) fail(path, key + ".size", "only rect lights have a size");
   }
-  for (int f = shot.first; f <= shot.last; ++f) shot.lights_at(scene, f);
+  if (shot.environment) {
+    if (!scene.environment)
+      fail(path, "environment", "the scene " + scene.source + " has no environment to key (give it one there)");
+    if (!shot.environment->file.empty())
+      shot.environment->map = detail::load_environment_map(shot.environment->file.string());
+  }
+  for (int f = shot.first; f <= shot.last; ++f) {
+    shot.lights_at(scene, f);
+    shot.environment_at(scene, f);
+  }
 }
 
 }  // namespace relight

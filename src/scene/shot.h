@@ -1,9 +1,11 @@
 #pragma once
 // Shot files: a light animation over a locked scene (format in scenes/README.md, "Shot files").
 // A shot names its scene and transfer file, a frame range and rate, a light rig whose
-// parameters are keyframed, the output path pattern (`#` = one digit of frame padding), the AOVs
-// to write and optional display PNGs. Parsed as strictly as scenes; every frame of the range is
-// evaluated and checked at load, so a bad key fails before any frame is rendered.
+// parameters are keyframed, optional keys over the scene's environment (intensity, exposure,
+// tint, rotation, on/off; another map for the whole shot), the output path pattern (`#` = one
+// digit of frame padding), the AOVs to write and optional display PNGs. Parsed as strictly as
+// scenes; every frame of the range is evaluated and checked at load, so a bad key fails before
+// any frame is rendered.
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -45,6 +47,24 @@ struct RigLight {
   Light at(double frame) const;  // the light at a frame (not checked; Shot::lights_at checks)
 };
 
+// The environment's look at a frame (what a frame engine needs besides the map itself).
+struct EnvironmentLook {
+  bool enabled = true;
+  float intensity = 1;  // Environment::intensity
+  float exposure = 0;   // stops, on top of intensity
+  Vec3 tint{1, 1, 1};   // linear RGB multiplier
+  Mat3 rotation = Mat3::identity();  // Environment::rotation_matrix()'s convention (map to world)
+};
+
+// A shot's "environment": keys over the scene's environment; what it does not give stays the
+// scene's. The rotation, when given, replaces the scene's (it does not compose with it).
+struct ShotEnvironment {
+  std::filesystem::path file;  // another map for the whole shot; empty: the scene's
+  Image map;                   // `file`'s map (read by bind_shot)
+  std::optional<Curve> intensity, exposure, tint, angle, enabled;  // angle: degrees
+  Vec3 axis{0, 1, 0};          // unit ("rotation": DEG is about +Y); the environment turns by -angle
+};
+
 struct Shot {
   std::string source;                  // the shot file
   std::filesystem::path scene, transfer;  // resolved against the shot file's folder
@@ -60,18 +80,24 @@ struct Shot {
   std::optional<uint32_t> shadow_map_size;  // "shadowMapSize" (render --shadow-map-size overrides it)
   bool keep_scene_lights = true;       // false: only the rig's lights are used
   std::vector<RigLight> rig;
+  std::optional<ShotEnvironment> environment;  // "environment"; none: the scene's look every frame
 
   // The full light list at a frame: scene lights (overridden by the rig where named) then the
   // rig's new lights. Throws Error naming the shot file, light and frame on an invalid light.
   std::vector<Light> lights_at(const Scene& base, int frame) const;
   float exposure_at(int frame) const { return exposure ? exposure->evaluate(frame).x : 0.0f; }
+  // The environment's look at a frame: the shot's keys over the scene environment's intensity
+  // and rotation (exposure 0, tint 1, enabled where not keyed); none when the scene has no
+  // environment. Throws Error naming the shot file, key and frame on an invalid value.
+  std::optional<EnvironmentLook> environment_at(const Scene& base, int frame) const;
 };
 
 // Parses a shot file (syntax, types, ranges, key order). Throws Error naming file and key.
 Shot load_shot(const std::filesystem::path& path);
 // Binds the rig to the scene's lights by name (an entry without a type must name a scene light;
 // one with a type and a new name adds a light), then evaluates and checks every frame of the
-// range, so a bad value fails before any frame is rendered.
+// range, so a bad value fails before any frame is rendered. A shot "environment" needs a scene
+// with one; its "file" is read here.
 void bind_shot(Shot& shot, const Scene& scene);
 
 // True when `path` is a JSON file whose top level names a "scene": a shot, not a scene. Fails

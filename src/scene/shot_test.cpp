@@ -2,6 +2,7 @@
 
 #include "core/color.h"
 #include "core/error.h"
+#include "core/image.h"
 #include "scene/shot.h"
 #include "test_util.h"
 
@@ -205,6 +206,113 @@ TEST(Shot, BadInputNamesTheKey) {
                     {"frames.end", "100000000 frames", "1000000"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "temperature": { "keys": [ { "frame": 1, "value": 2000 },
       { "frame": 9, "value": 500 } ] } })"), {"temperature", "frame 7"});
+}
+
+// scene_text() with `environment` (the JSON object) added; its map env.exr written beside it.
+Loaded load_with_environment(const test::TempDir& dir, const std::string& shot,
+                             const std::string& environment = R"({ "file": "env.exr", "intensity": 2, "rotation": 30 })") {
+  Image map(8, 4, {"R", "G", "B"});
+  for (float& v : map.data) v = 0.5f;
+  write_exr(dir / "env.exr", map, "lin_rec709");
+  std::string scene = scene_text();
+  scene.insert(scene.rfind('}'), R"(, "environment": )" + environment);
+  dir.write("scene.json", scene);
+  Loaded l{load_scene(dir / "scene.json"), load_shot(dir.write("shot.json", shot))};
+  bind_shot(l.shot, l.scene);
+  return l;
+}
+
+void expect_same(const Mat3& a, const Mat3& b) {
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.m[i][k], b.m[i][k], 1e-6) << "(" << i << ", " << k << ")";
+}
+
+TEST(Shot, EnvironmentKeysOverTheScenesOwn) {
+  test::TempDir dir;
+  // No "environment" in the shot: the scene's look (intensity 2, 30 degrees about +Y).
+  auto plain = load_with_environment(dir, shot_text(""));
+  const EnvironmentLook own = *plain.shot.environment_at(plain.scene, 3);
+  EXPECT_TRUE(own.enabled);
+  EXPECT_FLOAT_EQ(own.intensity, 2);
+  EXPECT_FLOAT_EQ(own.exposure, 0);
+  EXPECT_EQ(own.tint.x, 1);
+  EXPECT_EQ(own.tint.y, 1);
+  EXPECT_EQ(own.tint.z, 1);
+  expect_same(own.rotation, plain.scene.environment->rotation_matrix());
+
+  auto l = load_with_environment(dir, shot_text("", R"(, "environment": {
+      "exposure": { "keys": [ { "frame": 1, "value": 0 }, { "frame": 9, "value": 4 } ] },
+      "tint": [1, 0.5, 0.25],
+      "rotation": { "keys": [ { "frame": 1, "value": 0 }, { "frame": 9, "value": 90 } ] },
+      "enabled": { "keys": [ { "frame": 1, "value": true }, { "frame": 7, "value": false } ] } })"));
+  const EnvironmentLook f5 = *l.shot.environment_at(l.scene, 5);
+  EXPECT_FLOAT_EQ(f5.intensity, 2);  // not keyed: the scene's
+  EXPECT_FLOAT_EQ(f5.exposure, 2);   // halfway from 0 to 4
+  EXPECT_FLOAT_EQ(f5.tint.y, 0.5f);
+  EXPECT_TRUE(f5.enabled);
+  EXPECT_FALSE(l.shot.environment_at(l.scene, 7)->enabled);  // step at frame 7
+  // 45 degrees about +Y at frame 5, in the scene's convention: as a scene "rotation": 45 (which
+  // the shot's rotation replaces, not adds to).
+  Environment e45;
+  e45.rotation = 45 * kDeg;
+  expect_same(f5.rotation, e45.rotation_matrix());
+  expect_same(l.shot.environment_at(l.scene, 1)->rotation, Mat3::identity());
+
+  // The general form: the axis (any length) fixed, the angle keyed, as the scene's axis form.
+  auto a = load_with_environment(dir, shot_text("", R"(, "environment": { "intensity": 0.5,
+      "rotation": { "axis": [2, 0, 0], "angle": { "keys": [ { "frame": 1, "value": 0 }, { "frame": 9, "value": 80 } ] } } })"));
+  auto ref = load_with_environment(dir, shot_text(""), R"({ "file": "env.exr", "rotation": { "axis": [1, 0, 0], "angle": 40 } })");
+  const EnvironmentLook a5 = *a.shot.environment_at(a.scene, 5);
+  EXPECT_FLOAT_EQ(a5.intensity, 0.5f);
+  expect_same(a5.rotation, ref.scene.environment->rotation_matrix());
+
+  // "file": another map for the whole shot, next to the shot file; read by bind_shot.
+  Image other(6, 3, {"R", "G", "B", "A"});
+  write_exr(dir / "other.exr", other, "lin_rec709");
+  auto f = load_with_environment(dir, shot_text("", R"(, "environment": { "file": "other.exr" })"));
+  EXPECT_EQ(f.shot.environment->file, (dir / "other.exr").lexically_normal());
+  EXPECT_EQ(f.shot.environment->map.width, 6);
+  EXPECT_EQ(f.shot.environment->map.channels, (std::vector<std::string>{"R", "G", "B"}));
+
+  // A scene without an environment has no look.
+  auto none = load(dir, shot_text(""));
+  EXPECT_FALSE(none.shot.environment_at(none.scene, 1).has_value());
+}
+
+TEST(Shot, BadEnvironmentNamesTheKey) {
+  test::TempDir dir;
+  auto expect_error = [&](const std::string& env, std::initializer_list<std::string> fragments) {
+    try {
+      load_with_environment(dir, shot_text("", R"(, "environment": )" + env));
+      ADD_FAILURE() << "accepted " << env;
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+      for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << msg << " lacks " << f;
+    }
+  };
+  expect_error(R"({ "brightness": 2 })", {"shot.json", "environment.brightness", "unknown key"});
+  expect_error(R"({ "intensity": "bright" })", {"shot.json", "environment.intensity", "number"});
+  expect_error(R"({ "intensity": { "keys": [ { "frame": 1, "value": 1 }, { "frame": 9, "value": -1 } ] } })",
+               {"shot.json", "environment.intensity at frame 6", "negative"});
+  expect_error(R"({ "exposure": 200 })", {"environment.intensity at frame 1", "1e+18"});
+  expect_error(R"({ "tint": [1, 1] })", {"environment.tint", "3 numbers"});
+  expect_error(R"({ "tint": [1, -1, 1] })", {"environment.tint at frame 1", "negative"});
+  expect_error(R"({ "enabled": 1 })", {"environment.enabled", "true or false"});
+  expect_error(R"({ "enabled": { "keys": [ { "frame": 1, "value": true } ], "interpolation": "linear" } })",
+               {"environment.enabled", "step"});
+  expect_error(R"({ "rotation": "north" })", {"environment.rotation", "degrees about +Y"});
+  expect_error(R"({ "rotation": { "angle": 30 } })", {"environment.rotation", "axis"});
+  expect_error(R"({ "rotation": { "axis": [0, 0, 0], "angle": 30 } })", {"environment.rotation.axis", "zero"});
+  expect_error(R"({ "rotation": { "axis": [0, 1, 0] } })", {"environment.rotation.angle", "missing"});
+  expect_error(R"({ "rotation": { "axis": [0, 1, 0], "angle": 3, "speed": 1 } })", {"environment.rotation.speed", "unknown key"});
+  expect_error(R"({ "rotation": { "keys": [ { "frame": 4, "value": 0 }, { "frame": 2, "value": 9 } ] } })",
+               {"environment.rotation.keys[1].frame", "increasing"});
+  expect_error(R"({ "file": "missing.exr" })", {"missing.exr"});
+  expect_error(R"([1])", {"shot.json", "environment", "object"});
+  // A shot environment over a scene without one: named at bind_shot.
+  expect_shot_error(dir, shot_text("", R"(, "environment": { "intensity": 2 })"),
+                    {"shot.json", "environment", "scene.json has no environment"});
 }
 
 TEST(Shot, DetectsShotFiles) {
