@@ -99,11 +99,12 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
     m.env = std::make_unique<EnvLighting>(scene.environment->image, std::max(3, t.env.order));
     m.scene_look = env_look(*scene.environment);
     m.camera = scene.camera, m.film = scene.film;
-    // A CPCA-compressed environment part: the CPU path relights from the clusters; the GPU
-    // path's shader reads whole vectors, so it gets them decompressed once.
+    // A CPCA-compressed environment part: both paths relight from the clusters (the lighting
+    // projected on each cluster's vectors once a frame, a few weights a pixel).
+    const size_t pixels = size_t(t.view.width) * t.view.height;
     if (m.gpu && t.env.present())
-      m.gpu_env = std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env.coeffs.empty() ? decompress(t.env_cpca) : t.env,
-                                                   size_t(t.view.width) * t.view.height);
+      m.gpu_env = t.env.coeffs.empty() ? std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env_cpca, pixels)
+                                       : std::make_unique<gpu::GpuEnvPrt>(*m.ctx, t.env, pixels);
   }
   m.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -133,10 +134,14 @@ void FrameEngine::Impl::env_lighting(const FrameSettings& s, bool to_host) {
   }
   on_device = gpu_env != nullptr;
   if (gpu_env) {
-    const int n2 = transfer->env.order * transfer->env.order;
-    env_coeffs.resize(size_t(n2) * 3);
-    for (int k = 0; k < n2; ++k)
-      for (int c = 0; c < 3; ++c) env_coeffs[size_t(k) * 3 + c] = static_cast<float>(l(k, c));
+    if (gpu_env->cpca()) {
+      env_coeffs = cpca_project(transfer->env_cpca, l);
+    } else {
+      const int n2 = transfer->env.order * transfer->env.order;
+      env_coeffs.resize(size_t(n2) * 3);
+      for (int k = 0; k < n2; ++k)
+        for (int c = 0; c < 3; ++c) env_coeffs[size_t(k) * 3 + c] = static_cast<float>(l(k, c));
+    }
     gpu_env->apply(env_coeffs);
     if (to_host) gpu_env->read(env_rgb);
   } else if (transfer->env.coeffs.empty()) {

@@ -258,14 +258,12 @@ CpcaTransfer compress_cpca(const EnvTransfer& t, const CpcaOptions& o, CpcaRepor
   return out;
 }
 
-void cpca_radiance(const CpcaTransfer& c, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb) {
-  rgb.assign(pixels * 3, 0.0f);
-  if (!c.present()) return;
+std::vector<float> cpca_project(const CpcaTransfer& c, const sh::CoeffsRgb& l) {
+  if (!c.present()) return {};
   const int n2 = c.order * c.order;
   if (l.rows() < n2)
     throw Error("environment lighting of order " + std::to_string(sh::order_of(l.rows())) +
                 " is lower than the compressed transfer's " + std::to_string(c.order));
-  if (c.pixel_end > pixels) throw Error("environment transfer rows are outside the film");
   // Once a frame: every cluster's mean and vectors against the lighting, channel by channel.
   const size_t stride = c.stride(), per = size_t(c.vectors) + 1, columns = c.clusters() * per;
   std::vector<float> proj(columns * 3);
@@ -278,6 +276,15 @@ void cpca_radiance(const CpcaTransfer& c, size_t pixels, const sh::CoeffsRgb& l,
       for (int ch = 0; ch < 3; ++ch) proj[v * 3 + size_t(ch)] = float(acc[ch]);
     }
   });
+  return proj;
+}
+
+void cpca_radiance(const CpcaTransfer& c, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb) {
+  rgb.assign(pixels * 3, 0.0f);
+  if (!c.present()) return;
+  if (c.pixel_end > pixels) throw Error("environment transfer rows are outside the film");
+  const std::vector<float> proj = cpca_project(c, l);
+  const size_t per = size_t(c.vectors) + 1;
   // Each pixel: its cluster's mean term plus N weighted vector terms.
   const size_t n = size_t(c.vectors);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, c.rows(), 2048), [&](const auto& r) {

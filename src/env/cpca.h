@@ -40,6 +40,9 @@ CpcaTransfer compress_cpca(const EnvTransfer& t, const CpcaOptions& options, Cpc
 
 // Each pixel's environment radiance as env_radiance (env/env_lighting.h) computes it, from the
 // compressed transfer: equal to env_radiance(decompress(c), …) up to float rounding.
+// Each cluster's mean and vectors projected on the lighting: clusters() x (N + 1) x 3 floats
+// (R, G, B innermost): the once-a-frame part of cpca_radiance (the GPU path uploads it).
+std::vector<float> cpca_project(const CpcaTransfer& c, const sh::CoeffsRgb& l);
 void cpca_radiance(const CpcaTransfer& c, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb);
 
 // The transfer the compressed one stands for (M_k + sum_j w_j B_k,j per pixel), for tests.

@@ -2,6 +2,7 @@
 
 #include "common.h"
 #include "core/error.h"
+#include "env_cpca.spv.h"
 #include "env_prt.spv.h"
 
 namespace relight::gpu {
@@ -18,16 +19,32 @@ GpuEnvPrt::GpuEnvPrt(const Context& ctx, const EnvTransfer& t, size_t pixels)
   set_ = pipeline_->bind({transfer_.get(), lighting_.get(), env_.get()});
 }
 
+GpuEnvPrt::GpuEnvPrt(const Context& ctx, const CpcaTransfer& c, size_t pixels)
+    : ctx_(ctx), pixels_(pixels), stride_(c.clusters() * (size_t(c.vectors) + 1) * 3), cpca_(true),
+      vectors_(static_cast<uint32_t>(c.vectors)) {
+  if (!c.present() || c.pixel_begin != 0 || c.pixel_end != pixels)
+    throw Error("GPU environment PRT: the compressed transfer must cover every pixel");
+  pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvCpcaSpv, sizeof(kEnvCpcaSpv) / 4, 4, 16, "env_cpca");
+  std::vector<uint32_t> ids(c.cluster.begin(), c.cluster.end());
+  transfer_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, ids.size() * 4), false);
+  transfer_->upload(ids.data(), ids.size() * 4);
+  weights_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, c.weights.size() * 4), false);
+  if (!c.weights.empty()) weights_->upload(c.weights.data(), c.weights.size() * 4);
+  lighting_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, stride_ * 4), true);
+  env_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, pixels * 16), true);
+  set_ = pipeline_->bind({transfer_.get(), weights_.get(), lighting_.get(), env_.get()});
+}
+
 GpuEnvPrt::~GpuEnvPrt() = default;
 
-void GpuEnvPrt::apply(const std::vector<float>& lighting) {
+void GpuEnvPrt::apply(const std::vector<float>& lighting) {  // (lighting or projections)
   if (lighting.size() != stride_)
-    throw Error("GPU environment PRT: " + std::to_string(lighting.size()) + " lighting coefficients, the transfer has " +
+    throw Error("GPU environment PRT: " + std::to_string(lighting.size()) + " values, the transfer takes " +
                 std::to_string(stride_));
   lighting_->upload(lighting.data(), lighting.size() * 4);
   Commands cmd(ctx_, 0);
   VkCommandBuffer cb = cmd.begin();
-  const uint32_t push[4] = {static_cast<uint32_t>(pixels_), static_cast<uint32_t>(stride_), 0, 0};
+  const uint32_t push[4] = {static_cast<uint32_t>(pixels_), cpca_ ? vectors_ : static_cast<uint32_t>(stride_), 0, 0};
   pipeline_->dispatch(cb, set_, push, static_cast<uint32_t>((pixels_ + RELIGHT_WG - 1) / RELIGHT_WG));
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;

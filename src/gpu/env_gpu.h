@@ -14,9 +14,15 @@ class GpuEnvPrt {
  public:
   // `t` must be complete (pixels [0, pixels)); throws Error otherwise.
   GpuEnvPrt(const Context& ctx, const EnvTransfer& t, size_t pixels);
+  // From a CPCA-compressed transfer (shaders/env_cpca.comp: per pixel a cluster id and N
+  // weights are read, not the whole vector).
+  GpuEnvPrt(const Context& ctx, const CpcaTransfer& c, size_t pixels);
   ~GpuEnvPrt();
-  // `lighting`: order² x 3 floats (R, G, B innermost), the frame's coefficients. Blocking.
-  void apply(const std::vector<float>& lighting);
+  bool cpca() const { return cpca_; }
+  // Uncompressed: `values` = the lighting, order² x 3 floats (R, G, B innermost), the frame's
+  // coefficients. CPCA: `values` = cpca_project of the lighting (clusters x (N + 1) x 3).
+  // Blocking.
+  void apply(const std::vector<float>& values);
   // Per pixel vec4 (RGB, 0) of the last apply; host-visible. Its writes are made visible to
   // later shaders, transfers and the host.
   const Buffer& env() const { return *env_; }
@@ -26,9 +32,11 @@ class GpuEnvPrt {
 
  private:
   const Context& ctx_;
-  size_t pixels_, stride_;
+  size_t pixels_, stride_;  // stride_: floats of `values` apply() takes
+  bool cpca_ = false;
+  uint32_t vectors_ = 0;
   std::unique_ptr<ComputePipeline> pipeline_;
-  std::unique_ptr<Buffer> transfer_, lighting_, env_;
+  std::unique_ptr<Buffer> transfer_, weights_, lighting_, env_;  // (CPCA: transfer_ holds the cluster ids)
   VkDescriptorSet set_ = VK_NULL_HANDLE;
 };
 
