@@ -155,6 +155,19 @@ check "--env-order 0: precompute warns the environment is not in the transfer" g
 "$relight" -q render "$tmp/env.json" --transfer "$tmp/noenv.xfer" -o "$tmp/noenv.exr" --no-png 2>"$tmp/err"
 check "... and so does the render" grep -q '^warning: .*env\.json: environment: the transfer has no environment part' "$tmp/err"
 expect_error 'env-order' "$relight" -q precompute "$tmp/env.json" -o "$tmp/x.xfer" $tiny --env-order 17
+# The irradiance preview needs no environment part (and no warning), but an environment.
+"$relight" -q render "$tmp/env.json" --transfer "$tmp/noenv.xfer" -o "$tmp/preview.exr" --no-png --env-mode irradiance 2>"$tmp/err"
+check "--env-mode irradiance: no warning" bash -c "! grep -q warning \"$tmp/err\""
+check "--env-mode irradiance: env.R/G/B written" "$relight" -q compare "$tmp/preview.exr" "$tmp/preview.exr" --channels env.R,env.G,env.B
+expect_error 'cornell_box\.json: --env-mode: irradiance: the scene has no environment' "$relight" -q render "$cornell" --transfer "$tmp/t.xfer" -o "$tmp/x.exr" --width 16 --height 16 --env-mode irradiance
+expect_error 'env-mode' "$relight" -q render "$tmp/env.json" --transfer "$tmp/env.xfer" -o "$tmp/x.exr" --env-mode sh
+# CPCA: stored compressed, shown by info, rendered.
+"$relight" -q precompute "$tmp/env.json" -o "$tmp/cpca.xfer" $tiny --env-paths 8 --env-cpca 4x3 2>"$tmp/err"
+"$relight" info "$tmp/cpca.xfer" >"$tmp/out"
+check "--env-cpca: info shows the clusters" grep -q 'environment CPCA: 4 clusters x 3 vectors' "$tmp/out"
+expect_ok "$relight" -q render "$tmp/env.json" --transfer "$tmp/cpca.xfer" -o "$tmp/cpca.exr" --no-png
+expect_error 'env-cpca.*not CLUSTERSxVECTORS' "$relight" -q precompute "$tmp/env.json" -o "$tmp/x.xfer" $tiny --env-cpca 4
+expect_error 'env-cpca.*slice' "$relight" -q precompute "$tmp/env.json" -o "$tmp/x.xfer" $tiny --env-cpca 4x3 --rows 0:10
 # The reference does include it: a brighter environment is another reference (--resume refuses it).
 expect_ok "$relight" -q reference "$tmp/env.json" -o "$tmp/envref.exr" --spp 2 --width 8 --height 8 --no-png
 sed 's|"environment": { "file": "\([^"]*\)" }|"environment": { "file": "\1", "intensity": 2 }|' "$tmp/env.json" >"$tmp/env2.json"

@@ -44,6 +44,14 @@ void make_parent(const std::string& path) {
   if (ec) fail(dir.string(), "", "cannot create output folder: " + ec.message());
 }
 
+// --env-mode against the scene and transfer: the preview needs an environment; PRT warns where
+// the transfer has no environment part (the frame then carries the local lights only).
+void check_env_mode(const RenderArgs& a, const Scene& scene, const Transfer& t) {
+  if (a.env_mode == EnvMode::Irradiance && !scene.environment)
+    fail(scene.source, "--env-mode", "irradiance: the scene has no environment");
+  if (a.env_mode == EnvMode::Prt) warn_if_environment(scene, &t);
+}
+
 int render_scene(const RenderArgs& a) {
   if (a.output.empty()) fail(a.input, "", "-o/--output is required when rendering a scene");
   if (a.transfer.empty()) fail(a.input, "", "--transfer is required when rendering a scene");
@@ -58,13 +66,15 @@ int render_scene(const RenderArgs& a) {
   Scene scene = load_scene(a.input, relight_film(a.transfer, a.io.width, a.io.height));
   auto t0 = std::chrono::steady_clock::now();
   Transfer t = load_checked_transfer(a.transfer, scene, a.coeffs, a.coeffs_m);
-  warn_if_environment(scene, &t);
+  check_env_mode(a, scene, t);
   double load = seconds_since(t0);
   FrameEngine fr(scene, t, choose_device(a.device, gpu::GpuRelighter::lit_lights(scene.lights), scene.source),
                  engine_options(a));
   std::string stats;
   t0 = std::chrono::steady_clock::now();
-  const Image& img = fr.render(scene.lights, {a.relight, a.shadows}, a.stats ? &stats : nullptr);
+  FrameSettings settings{a.relight, a.shadows};
+  settings.env_mode = a.env_mode;
+  const Image& img = fr.render(scene.lights, settings, a.stats ? &stats : nullptr);
   double frame = seconds_since(t0);
   std::fputs(stats.c_str(), stderr);
   make_parent(a.output);
@@ -124,6 +134,7 @@ std::string frame_hash(const Scene& scene, const std::string& transfer, const Re
   w.put<uint8_t>(a.relight.shading_rate == ShadingRate::Pixel);
   w.put<uint32_t>(a.shadow_map_size);
   w.put<uint8_t>(a.surface_lookups);
+  if (a.env_mode != EnvMode::Prt) w.put<uint8_t>(static_cast<uint8_t>(a.env_mode));  // (earlier hashes unchanged)
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a(w.bytes().data(), w.bytes().size()));
   return hex;
@@ -237,14 +248,14 @@ int render_shot(const RenderArgs& args) {
   if (!todo.empty()) {
     auto t0 = std::chrono::steady_clock::now();
     Transfer t = load_checked_transfer(transfer, scene, a.coeffs, a.coeffs_m);
-    warn_if_environment(scene, &t);
+    check_env_mode(a, scene, t);
     uint32_t lights = 0;
     for (const Job* j : todo) lights = std::max(lights, gpu::GpuRelighter::lit_lights(j->lights));
     FrameEngine fr(scene, t, choose_device(a.device, lights, shot.source), engine_options(a));
     where = fr.where();
     // The shot's own map for all its frames: a swap, no new precompute (the transfer's
     // environment part is the same for any map; without one warn_if_environment said so).
-    if (shot.environment && !shot.environment->file.empty() && fr.has_environment())
+    if (shot.environment && !shot.environment->file.empty() && fr.can_preview_environment())
       fr.set_environment_map(shot.environment->map);
     if (!a.quiet)
       std::fprintf(stderr, "shot %s: %zu frames to render (%s), transfer and relighter ready in %.2f s\n",
@@ -266,6 +277,7 @@ int render_shot(const RenderArgs& args) {
         FrameSettings settings;
         settings.relight = ro;
         settings.shadows = a.shadows;
+        settings.env_mode = a.env_mode;
         if (j.env) settings.env = to_env_look(*j.env);  // (none: the engine takes the scene's look)
         const Image& img = fr.render(j.lights, settings, a.stats ? &stats : nullptr);
         if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
@@ -328,7 +340,7 @@ namespace {
 struct RenderCommandArgs {
   RenderArgs args;
   bool no_shadows = false, single_bounce = false;
-  std::string rate = "sample", lookups = "surface";
+  std::string rate = "sample", lookups = "surface", env_mode = "prt";
 };
 }  // namespace
 
@@ -341,6 +353,12 @@ Command add_render_command(CLI::App& app, const GlobalOptions& global) {
   ren->add_option("-o,--output", ra.output, "Output EXR (shots: a pattern with '#' frame padding, overrides the shot's)");
   ren->add_option("--device", ra.device, "gpu (Vulkan compute), cpu (the reference path) or auto: gpu where a Vulkan device exists")->capture_default_str();
   ren->add_flag("--no-shadows", a->no_shadows, "No light casts shadows");
+  ren->add_option("--env-mode", a->env_mode,
+                  "The environment (a scene with one): prt (the transfer's environment part: shadows, bounces, every "
+                  "BRDF) or irradiance (Ramamoorthi-Hanrahan's unshadowed 9-term preview of diffuse surfaces; needs "
+                  "no environment part)")
+      ->check(CLI::IsMember({"prt", "irradiance"}))
+      ->capture_default_str();
   ren->add_option("--gpu-shadows", ra.gpu_shadows,
                   "GPU shadows: maps (raster shadow maps), rays (shadow rays through a BVH) or auto "
                   "(maps on GPUs; on CPU devices such as lavapipe, per light whichever its estimated cost favours)")
@@ -400,6 +418,7 @@ Command add_render_command(CLI::App& app, const GlobalOptions& global) {
                    "is for the GPU path; --device cpu traces Embree's shadow rays");
     args.surface_lookups = a->lookups == "surface";
     args.shadows = !a->no_shadows;
+    args.env_mode = a->env_mode == "irradiance" ? EnvMode::Irradiance : EnvMode::Prt;
     args.quiet = global.quiet;
     return cmd_render(args);
   }};

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "app/common.h"
+#include "env/env_lighting.h"
 #include "scene/shading.h"
 #include "transfer/relight_cpu.h"
 
@@ -21,6 +22,7 @@ struct RenderArgs {
   bool surface_lookups = true;  // --map-lookups surface (GpuFrameOptions::surface_lookups); sample: false
   int coeffs = 0, coeffs_m = 0;
   bool shadows = true, stats = false, quiet = false;
+  EnvMode env_mode = EnvMode::Prt;  // --env-mode: PRT, or the unshadowed irradiance preview
   ImageOptions io;
   // Shots only.
   std::string frames;          // "1-48", "1-48x2", "1,5,9" (frames_given); else the shot's whole range
