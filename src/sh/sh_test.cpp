@@ -2,6 +2,8 @@
 // that depend on a lat-long map's resolution were measured; each says what it measured.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -556,6 +558,7 @@ TEST(ShIrradiance, DiscBruteForceMatchesItsClosedForm) {
 struct IrradianceError {
   double mean, max, max_of_mean;
 };
+IrradianceError map_irradiance_error(const Image& map);
 IrradianceError sky_irradiance_error(const std::function<float(double)>& sun) {
   const Eigen::Vector3d sun_dir = Eigen::Vector3d(0.5, std::sin(35 * kPi / 180), -0.6).normalized();
   const Image map = latlong_from_function(512, 256, [&](const Eigen::Vector3d& w) {
@@ -564,6 +567,10 @@ IrradianceError sky_irradiance_error(const std::function<float(double)>& sun) {
                                      Vec3(0.3f, 0.5f, 1.0f) * static_cast<float>(w.y());
     return sky + Vec3(1.0f, 0.95f, 0.88f) * sun(w.dot(sun_dir));
   }, 4);
+  return map_irradiance_error(map);
+}
+
+IrradianceError map_irradiance_error(const Image& map) {
   const CoeffsRgb e = irradiance_coefficients(map);
   const std::vector<Eigen::Vector3d> normals = fibonacci_directions(2000);
   const std::vector<Eigen::Vector3d> brute = irradiance_brute_force(map, normals);
@@ -607,6 +614,37 @@ TEST(ShIrradiance, NineTermsAgainstBruteForceOnAClearSkyWithASun) {
   EXPECT_LT(err.max, 0.33);
   EXPECT_LT(err.max_of_mean, 0.135);
 }
+
+// Ramamoorthi & Hanrahan's 9 terms against brute force on real HDR maps: the CC0 lat-long maps
+// of Debian's blender-data (scripts/bootstrap.sh installs it; skipped without it), at their
+// own resolution, luminance, 2000 normals. Measured (mean / max / max as a share of the mean
+// irradiance) in kRealMaps; each bound is 10 % above its measured value.
+struct RealMap {
+  const char* name;
+  double mean, max, max_of_mean;  // measured
+};
+// These maps hold small bright sources (windows, lamps, a low sun): bands 3 and up of the
+// clamped cosine matter, most for normals facing away from them (the large relative maxima are
+// dim normals: see the share of the mean). Ramamoorthi & Hanrahan's ≈ 1 % was on light probes
+// whose irradiance is smoother; only sunset comes near it here.
+constexpr RealMap kRealMaps[] = {
+    {"interior", 0.0496, 0.4612, 0.1245}, {"courtyard", 0.0471, 0.3445, 0.0952}, {"sunset", 0.0159, 0.1462, 0.0358},
+    {"city", 0.0671, 0.2889, 0.1127},     {"forest", 0.0502, 0.4360, 0.0902},    {"night", 0.0592, 3.6494, 0.1730},
+    {"studio", 0.0868, 0.6436, 0.2359},   {"sunrise", 0.2638, 2.1361, 0.2431}};
+class ShIrradianceRealMaps : public ::testing::TestWithParam<RealMap> {};
+TEST_P(ShIrradianceRealMaps, NineTermsAgainstBruteForce) {
+  const std::string path = std::string("/usr/share/blender/datafiles/studiolights/world/") + GetParam().name + ".exr";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is not installed (blender-data)";
+  const Image map = read_exr(path);
+  const IrradianceError err = map_irradiance_error(map);
+  std::printf("%s (%dx%d), 9-term vs brute force: mean %.2f %%, max %.2f %%, max %.2f %% of mean E\n",
+              GetParam().name, map.width, map.height, 100 * err.mean, 100 * err.max, 100 * err.max_of_mean);
+  EXPECT_LT(err.mean, GetParam().mean * 1.1 + 1e-4);
+  EXPECT_LT(err.max, GetParam().max * 1.1 + 1e-4);
+  EXPECT_LT(err.max_of_mean, GetParam().max_of_mean * 1.1 + 1e-4);
+}
+INSTANTIATE_TEST_SUITE_P(Blender, ShIrradianceRealMaps, ::testing::ValuesIn(kRealMaps),
+                         [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace
 }  // namespace relight::sh
