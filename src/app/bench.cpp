@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <Eigen/Geometry>
 #include <thread>
 
 #include "app/common.h"
@@ -223,6 +224,30 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       frame = &engine.render(lights, {}, nullptr, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       for (const auto& [name, ms] : timings.gpu) stages[name].push_back(ms);
+      if (engine.has_environment()) stages["environment (PRT, read back)"].push_back(timings.env_ms);
+    }
+    if (engine.has_environment()) {
+      // The environment alone as the window makes it: the rig unchanged (the relighter runs only
+      // its composite), the environment turned each frame (PRT on the device, nothing read back).
+      std::vector<double> env_frames;
+      for (int f = 0; f < o.frames; ++f) {
+        FrameSettings fs;
+        EnvLook look = env_look(*scene.environment);
+        look.rotation = look.rotation * Eigen::AngleAxisd(0.1 * (f + 1), Eigen::Vector3d::UnitY()).toRotationMatrix();
+        fs.env = look;
+        const auto e0 = std::chrono::steady_clock::now();
+        engine.render_on_device(lights, fs);
+        env_frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - e0).count());
+      }
+      std::printf("gpu: the environment turned, lights unchanged, left on the device (%s, SH order %d): %.2f ms median\n",
+                  (t.env_cpca.present() ? "CPCA " + std::to_string(t.env_cpca.clusters()) + "x" +
+                                              std::to_string(t.env_cpca.vectors)
+                                        : std::string("SH vectors"))
+                      .c_str(),
+                  t.env.order, median(env_frames));
+      out["gpu_env_frame_ms"] = median(env_frames);
+      lights = moving_lights(scene, o.lights, moving, o.frames - 1);
+      frame = &engine.render(lights, {});  // (the last frame again, for the comparison below)
     }
     const double frame_ms = median(frames);
     const bool mapped = relighter.lights_mapped() > 0;
@@ -318,7 +343,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   }
   if (o.cpu) {
     out["view_points"] = cpu.view_points();
-    std::vector<double> frames, dv, dg, m, fm;
+    std::vector<double> frames, dv, dg, m, fm, env;
     for (int f = 0; f < o.cpu_frames; ++f) {
       FrameTimings timings;
       const RelightStats& st = timings.cpu;
@@ -327,6 +352,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       cpu.render(lights, {}, nullptr, &timings);
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       dv.push_back(st.seconds_direct_view * 1e3), dg.push_back(st.seconds_direct_gather * 1e3);
+      env.push_back(timings.env_ms);
       m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3);
     }
     std::printf("cpu (Embree + TBB): frame %.2f ms median = %.1f fps; direct view %.2f, direct gather %.2f, "
@@ -343,6 +369,10 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F rows in %.3f ms, F + "
                   "composite = %s\n",
                   host_read * 1e-9, f_bytes / host_read * 1e3, times(median(fm), f_bytes / host_read * 1e3, " that").c_str());
+    if (cpu.has_environment()) {
+      std::printf("  environment PRT (%s): %.3f ms median\n", t.env_cpca.present() ? "CPCA" : "SH vectors", median(env));
+      out["cpu_env_ms"] = median(env);
+    }
     out["cpu_frame_ms"] = median(frames), out["cpu_fps"] = 1000 / median(frames);
     out["cpu_direct_view_ms"] = median(dv), out["cpu_direct_gather_ms"] = median(dg);
     out["cpu_direct_ms"] = median(dv) + median(dg);

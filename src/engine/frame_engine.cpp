@@ -161,6 +161,8 @@ const Image& FrameEngine::Impl::with_environment(const FrameSettings& s) {
     for (const char* c : {"env.R", "env.G", "env.B"}) names.push_back(c);
     env_frame = Image(frame.width, frame.height, names);
   }
+  for (float v : env_rgb)
+    if (!std::isfinite(v)) throw Error("the environment's radiance has non-finite values (a bug: please report)");
   const int r = frame.channel("R");
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& b) {
     for (size_t p = b.begin(); p != b.end(); ++p) {
@@ -197,7 +199,17 @@ const Image& FrameEngine::render(const std::vector<Light>& lights, const FrameSe
   m.statics_checked = true;
   m.first = false;
   m.last = settings;
-  return m.with_environment(settings);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Image& out = m.with_environment(settings);
+  const double env_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (timings) timings->env_ms = env_ms;
+  if (stats && &out != &m.frame) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  environment (%s%s)             %8.3f ms\n", env_mode_name(settings.env_mode),
+                  m.gpu_env && settings.env_mode == EnvMode::Prt ? ", on the device, read back" : "", env_ms);
+    *stats += line;
+  }
+  return out;
 }
 
 void FrameEngine::render_on_device(const std::vector<Light>& lights, const FrameSettings& settings) {

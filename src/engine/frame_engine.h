@@ -49,6 +49,7 @@ struct FrameSettings {
 struct FrameTimings {
   std::vector<std::pair<std::string, double>> gpu;  // GPU path: (stage, ms) from GPU timestamps
   RelightStats cpu;                                  // CPU path: its stages (seconds) and counts
+  double env_ms = 0;  // the environment's part (PRT or the preview, and adding it), host wall time
 };
 
 // `device`: auto, gpu or cpu (else an Error naming --device); `lights`: the most lit lights of

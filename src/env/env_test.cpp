@@ -231,8 +231,11 @@ TEST(EnvPrt, GpuFramesAreTheCpuFrames) {
   const Eigen::Vector3d sun = Eigen::Vector3d(-0.3, 0.8, 0.4).normalized();
   const Image disc = sh::disc_environment(64, 32, sun, 0.4, Vec3(3, 2.5, 2), Vec3(0.2f, 0.25f, 0.3f));
   EnvCase c = make_case(dir, disc, 4, 32, R"({"axis": [0, 1, 1], "angle": 30})");
+  for (const gpu::Loads loads : {gpu::Loads::Storage, gpu::Loads::Texels}) {
+  SCOPED_TRACE(loads == gpu::Loads::Storage ? "storage buffers" : "texel buffers");
   gpu::ContextOptions co;
   co.validation = true;
+  co.loads = loads;
   gpu::Context ctx(co);
   FrameEngine g(c.scene, c.t, true, {}, &ctx), cpu(c.scene, c.t, false, {});
   ASSERT_TRUE(g.has_environment());
@@ -262,6 +265,7 @@ TEST(EnvPrt, GpuFramesAreTheCpuFrames) {
   for (size_t p = 0; p < size_t(kW) * kH; ++p)
     for (int k = 0; k < 3; ++k) ASSERT_EQ(on_device[p * 4 + k], host.data[p * host.nc() + e + k]);
   for (const auto& m : ctx.validation_messages()) ADD_FAILURE() << "validation: " << m;
+  }
 }
 
 // The environment section survives the file, and slices (their rows over F, M and the

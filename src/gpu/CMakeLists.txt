@@ -1,5 +1,6 @@
 # Shaders compile to SPIR-V at build time (a shader error fails the build), with dependency
-# tracking of their includes, and are embedded into the library.
+# tracking of their includes, and are embedded into the library. src/ is on their include path
+# for the headers written in the common subset of C++ and GLSL (core/cpu_gpu.h).
 set(shader_dir ${PROJECT_SOURCE_DIR}/shaders)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
 file(MAKE_DIRECTORY ${gen_dir})
@@ -9,7 +10,7 @@ set(headers)
 # kRowsTexelSpv, the texel-buffer variant for CPU devices).
 foreach(entry haar_forward.comp rows.comp rows.comp:texel rows_tiles.comp direct.comp direct.comp:texel composite.comp
         composite.comp:texel sum.comp sum.comp:texel stream.comp stream.comp:texel
-        env_prt.comp env_cpca.comp shadow.vert)
+        env_prt.comp env_prt.comp:texel env_cpca.comp shadow.vert)
   string(REPLACE ":" ";" entry_parts ${entry})
   list(GET entry_parts 0 file)
   set(defines)
@@ -34,8 +35,8 @@ foreach(entry haar_forward.comp rows.comp rows.comp:texel rows_tiles.comp direct
   endforeach()
   string(APPEND cname "Spv")
   add_custom_command(OUTPUT ${spv}
-    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir} ${defines} --depfile ${spv}.d
-            ${src} -o ${spv}
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir} -I${PROJECT_SOURCE_DIR}/src ${defines}
+            --depfile ${spv}.d ${src} -o ${spv}
     DEPENDS ${src} DEPFILE ${spv}.d
     COMMENT "glslang ${entry}")
   add_custom_command(OUTPUT ${spv}.h

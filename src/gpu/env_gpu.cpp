@@ -4,6 +4,7 @@
 #include "core/error.h"
 #include "env_cpca.spv.h"
 #include "env_prt.spv.h"
+#include "env_prt_texel.spv.h"
 
 namespace relight::gpu {
 
@@ -11,10 +12,30 @@ GpuEnvPrt::GpuEnvPrt(const Context& ctx, const EnvTransfer& t, size_t pixels)
     : ctx_(ctx), pixels_(pixels), stride_(t.stride()) {
   if (!t.present() || t.pixel_begin != 0 || t.pixel_end != pixels)
     throw Error("GPU environment PRT: the transfer's environment part must cover every pixel");
-  pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvPrtSpv, sizeof(kEnvPrtSpv) / 4, 3, 16, "env_prt");
-  transfer_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, t.bytes()), false);
-  transfer_->upload(t.coeffs.data(), t.bytes());
-  lighting_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, stride_ * 4), true);
+  const size_t n2 = size_t(t.order) * t.order;
+  planes_ = (n2 + 3) / 4;
+  texels_ = ctx.texel_loads() && pixels * 3 * planes_ <= ctx.max_texel_elements() && 3 * planes_ <= 192;
+  if (texels_) {
+    // Per pixel the R, G and B planes, each n² coefficients padded with zeros to whole texels.
+    pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvPrtTexelSpv, sizeof(kEnvPrtTexelSpv) / 4, 3, 16,
+                                                  "env_prt (texels)", 0,
+                                                  std::vector<VkFormat>{VK_FORMAT_R32G32B32A32_SFLOAT}, 1u << 1);
+    const size_t per = 3 * planes_ * 4;
+    transfer_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, pixels * per * 4), false);
+    transfer_->upload_fill(pixels * per * 4, [&](void* dst) {
+      float* out = static_cast<float*>(dst);
+      for (size_t p = 0; p < pixels; ++p)
+        for (size_t c = 0; c < 3; ++c)
+          for (size_t k = 0; k < planes_ * 4; ++k)
+            out[p * per + c * planes_ * 4 + k] = k < n2 ? t.coeffs[p * stride_ + k * 3 + c] : 0.0f;
+    });
+    lighting_ = std::make_unique<Buffer>(ctx, 192 * 16, true);
+  } else {
+    pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvPrtSpv, sizeof(kEnvPrtSpv) / 4, 3, 16, "env_prt");
+    transfer_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, t.bytes()), false);
+    transfer_->upload(t.coeffs.data(), t.bytes());
+    lighting_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, stride_ * 4), true);
+  }
   env_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, pixels * 16), true);
   set_ = pipeline_->bind({transfer_.get(), lighting_.get(), env_.get()});
 }
@@ -41,10 +62,19 @@ void GpuEnvPrt::apply(const std::vector<float>& lighting) {  // (lighting or pro
   if (lighting.size() != stride_)
     throw Error("GPU environment PRT: " + std::to_string(lighting.size()) + " values, the transfer takes " +
                 std::to_string(stride_));
-  lighting_->upload(lighting.data(), lighting.size() * 4);
+  if (texels_) {  // (the planes of the uniform block: R, G, B, each padded)
+    const size_t n2 = stride_ / 3;
+    planar_.assign(192 * 4, 0.0f);
+    for (size_t c = 0; c < 3; ++c)
+      for (size_t k = 0; k < n2; ++k) planar_[c * planes_ * 4 + k] = lighting[k * 3 + c];
+    lighting_->upload(planar_.data(), planar_.size() * 4);
+  } else {
+    lighting_->upload(lighting.data(), lighting.size() * 4);
+  }
   Commands cmd(ctx_, 0);
   VkCommandBuffer cb = cmd.begin();
-  const uint32_t push[4] = {static_cast<uint32_t>(pixels_), cpca_ ? vectors_ : static_cast<uint32_t>(stride_), 0, 0};
+  const uint32_t push[4] = {static_cast<uint32_t>(pixels_), cpca_ ? vectors_ : static_cast<uint32_t>(stride_),
+                            static_cast<uint32_t>(planes_), 0};
   pipeline_->dispatch(cb, set_, push, static_cast<uint32_t>((pixels_ + RELIGHT_WG - 1) / RELIGHT_WG));
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;

@@ -34,6 +34,9 @@ class GpuEnvPrt {
   const Context& ctx_;
   size_t pixels_, stride_;  // stride_: floats of `values` apply() takes
   bool cpca_ = false;
+  bool texels_ = false;  // uncompressed, read through texel buffers (CPU devices): planar layout
+  size_t planes_ = 0;    // texels a channel plane (n² / 4, rounded up)
+  std::vector<float> planar_;
   uint32_t vectors_ = 0;
   std::unique_ptr<ComputePipeline> pipeline_;
   std::unique_ptr<Buffer> transfer_, weights_, lighting_, env_;  // (CPCA: transfer_ holds the cluster ids)
