@@ -4,6 +4,8 @@
 #ifndef RELIGHT_SHADERS_COMMON_H
 #define RELIGHT_SHADERS_COMMON_H
 
+#include "scene/light_types.h"  // LIGHT_* (with src/ on the include path, as for every shader)
+
 #ifdef __cplusplus
 #include <cstdint>
 namespace relight::gpu {
@@ -95,11 +97,7 @@ struct TilesPush {
 #define RL_VEC3(name) vec3 name
 #endif
 
-// Lights (direct.comp). Types match relight::Light::Type.
-#define LIGHT_POINT 0u
-#define LIGHT_SPOT 1u
-#define LIGHT_DIRECTIONAL 2u
-#define LIGHT_RECT 3u
+// Lights (direct.comp; what scene/shading_common.h's ShadedLight stands for). type: LIGHT_*.
 struct GpuLight {
   RL_VEC3(position);
   uint type;

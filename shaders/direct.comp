@@ -1,6 +1,7 @@
 #version 450
 // Shadowed direct light at view samples (full BRDF towards the fixed eye) or gather samples
-// (Lambertian of the gather albedo), one invocation per point: src/scene/direct.h mirrored.
+// (Lambertian of the gather albedo), one invocation per point: unshadowed_light() of
+// src/scene/shading_common.h (the CPU's src/scene/direct.h uses the same), then visibility.
 // Visibility from the light's shadow maps (rendered by shadow.vert) or, as the fallback,
 // shadow rays traversing the flat BVH of src/gpu/bvh.h. A fused variant shades every changed
 // cached light in one pass, each into its cache slot (and, where they are all of the frame's
@@ -39,7 +40,7 @@ layout(constant_id = DIRECT_SPEC_UNCACHED) const uint kUncached = 0u;
 #endif
 FUSED_CONSTANTS(0) FUSED_CONSTANTS(1) FUSED_CONSTANTS(2) FUSED_CONSTANTS(3)
 FUSED_CONSTANTS(4) FUSED_CONSTANTS(5) FUSED_CONSTANTS(6) FUSED_CONSTANTS(7)
-#define ANY_SPECULAR (kSpecular != 0u)
+#define RL_ANY_SPECULAR (kSpecular != 0u)
 #ifdef RELIGHT_TEXEL
 // The texel-buffer variant (CPU devices, see ComputePipeline): the same arrays read as
 // RGBA32UI texels, one per 16-byte slot of the std430 structs (integer texels keep every bit).
@@ -92,7 +93,7 @@ layout(std430, binding = DIRECT_BIND_SURFACE_VIS_READ) readonly buffer SurfaceVi
 #define SURFACE_VIS(i) surface_vis_read[i]
 #endif
 
-#include "shading.glsl"
+#include "scene/shading_common.h"
 #include "shadow_common.glsl"
 #include "light_sum.glsl"
 
@@ -197,16 +198,12 @@ struct Visibility {
 
 // direct_from_light() for one light sample.
 vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b, float u0, float u1) {
-  vec3 wi, li;
-  float dist;
-  if (!sample_light(l, q.p, u0, u1, wi, dist, li)) return vec3(0.0);
-  float cos_i = dot(q.ns, wi);
-  if (cos_i <= 0.0 || dot(q.ng, wi) <= 0.0) return vec3(0.0);
-  vec3 f = brdf_eval(b, q.ns, q.wo, wi);
-  if (max_component(f) <= 0.0) return vec3(0.0);
+  vec3 wi, f_li;
+  float dist, cos_i;
+  if (!unshadowed_light(l, q.p, q.ng, q.ns, q.wo, b, u0, u1, wi, dist, f_li, cos_i)) return vec3(0.0);
   float visible = 1.0;
   if (vis.technique == SHADOW_RAYS) {
-    float tmax = isinf(dist) ? inf() : dist * (1.0 - 1e-4);
+    float tmax = isinf(dist) ? RL_INFINITY : dist * (1.0 - 1e-4);
     if (occluded(offset_point(q.p, q.ng, wi), wi, tmax)) return vec3(0.0);
   } else if (vis.technique == SHADOW_MAPS || vis.technique == SHADOW_SURFACE) {
     visible = vis.technique == SHADOW_SURFACE && kSurfaces == SURFACES_READ
@@ -214,7 +211,7 @@ vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, Gp
                   : map_visibility(light_maps, vis.view_first, vis.map_size, vis.faces, q.p, q.ng, wi);
     if (visible <= 0.0) return vec3(0.0);
   }
-  return f * li * (cos_i * visible);
+  return f_li * (cos_i * visible);
 }
 
 // direct_from_light() averaged over the light's samples (rect lights: rect_side^2 jittered).
@@ -222,9 +219,8 @@ vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Br
   uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
   vec3 acc = vec3(0.0);
   for (uint s = 0u; s < side * side; ++s) {
-    vec2 j = light_jitter(q.id, l.index, s);
-    float u0 = (float(s % side) + j.x) / float(side), u1 = (float(s / side) + j.y) / float(side);
-    acc += direct_from_light(l, vis, light_maps, q, b, u0, u1);
+    vec2 u = light_stratum(q.id, l.index, s, side);
+    acc += direct_from_light(l, vis, light_maps, q, b, u.x, u.y);
   }
   return acc / float(side * side);
 }

@@ -5,11 +5,12 @@
 //   out[t] = sum over the target's rows of multiplier * sum_k value_k * coef[index_k]
 // F (targets = pixels, clamp_negative = 1) gives indirect radiance; M (targets = gather
 // samples, clamp_negative = 0) gives D' = D + M D with the addend D. Words are packed as in
-// src/transfer/transfer.h: scalar rows index << 16 | half(v); RGB rows add half(G) << 16 | half(B).
+// src/transfer/transfer.h and decoded by src/transfer/rows_common.h (the CPU path's decode too).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #include "common.h"
+#include "transfer/rows_common.h"
 
 layout(local_size_x = RELIGHT_WG) in;
 layout(std430, binding = ROWS_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
@@ -53,10 +54,8 @@ void store(uint t, vec3 total) {
 // a fetch (each row padded to a multiple of four words with zero coefficients on upload): a
 // CPU's SIMD lanes pay per fetch, not per byte, and a subgroup per target would pay for the
 // row headers and a reduction per target.
-vec3 coefficient(uint a) { return COEF(a >> 16) * unpackHalf2x16(a & 0xffffu).x; }
-vec3 coefficient(uint a, uint b) {
-  return COEF(a >> 16) * vec3(unpackHalf2x16(a & 0xffffu).x, unpackHalf2x16(b).yx);
-}
+vec3 coefficient(uint a) { return COEF(row_index(a)) * row_scalar(a); }
+vec3 coefficient(uint a, uint b) { return COEF(row_index(a)) * row_rgb(a, b); }
 void main() {
   uint t = gl_GlobalInvocationID.x;
   if (t >= pc.targets) return;
@@ -91,14 +90,12 @@ void main() {
     if (h.channels == 1u) {
       for (uint w = h.word_begin + lane; w < h.word_end; w += width) {
         uint a = WORD(w);
-        acc += COEF(a >> 16) * unpackHalf2x16(a & 0xffffu).x;
+        acc += COEF(row_index(a)) * row_scalar(a);
       }
     } else {
       for (uint w = h.word_begin + 2u * lane; w < h.word_end; w += 2u * width) {
         uint a = WORD(w), b = WORD(w + 1u);
-        vec3 v = vec3(unpackHalf2x16(a & 0xffffu).x, unpackHalf2x16(b >> 16).x,
-                      unpackHalf2x16(b & 0xffffu).x);
-        acc += COEF(a >> 16) * v;
+        acc += COEF(row_index(a)) * row_rgb(a, b);
       }
     }
     total += subgroupAdd(acc) * vec3(h.mr, h.mg, h.mb);

@@ -17,6 +17,11 @@ relight_test(reference_test ${PROJECT_SOURCE_DIR}/src/reference/pathtracer_test.
 relight_test(sh_test ${PROJECT_SOURCE_DIR}/src/sh/sh_test.cpp)
 target_link_libraries(sh_test PRIVATE relight_sh)
 
+# The shading math and the row decode are defined only in the headers shared by C++ and GLSL.
+add_test(NAME one_shading_definition COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/one_shading_definition.sh
+  ${PROJECT_SOURCE_DIR})
+set_tests_properties(one_shading_definition PROPERTIES LABELS unit)
+
 # End-to-end: the CLI's exit codes, its one-line errors, and that nothing is left half-written.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR})

@@ -8,7 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "common.h"
-#include "transfer/half.h"
+#include "transfer/rows_common.h"
 #include "transfer/haar.h"
 #include "haar_forward.spv.h"
 #include "rows.spv.h"
@@ -189,7 +189,7 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit) 
     for_slots(tiles[i], [&](uint32_t, uint32_t r) {
       if (F.info[r].channels != 1) kind[i] = 1;
       entries.next_slot();
-      for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) entries.entry(F.words[w] >> 16);
+      for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) entries.entry(row_index(F.words[w]));
     });
     count[i] = (entries.count() + 7) / 8 * 8;
   });
@@ -228,17 +228,17 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit) 
       for (int c = 0; c < 3; ++c) k.mult[(size_t(in_kind[i]) * T + j) * 4 + c] = ri.multiplier[c];
       entries.next_slot();
       for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
-        const uint32_t a = F.words[w], index = a >> 16;
+        const uint32_t a = F.words[w], index = row_index(a);
         const uint64_t e = entry_begin[i] + entries.entry(index);
         k.indices[e / 2] |= index << (16 * (e & 1));
         const uint32_t shift = 16 * (j & 1);
         if (!rgb) {
-          k.values[e * 4 + j / 2] |= (a & 0xffffu) << shift;
+          k.values[e * 4 + j / 2] |= row_half(a) << shift;
           continue;
         }
         const uint32_t b = ri.channels == 1 ? 0 : F.words[w + 1];
-        const uint32_t h[3] = {a & 0xffffu, ri.channels == 1 ? a & 0xffffu : b >> 16,
-                               ri.channels == 1 ? a & 0xffffu : b & 0xffffu};
+        const uint32_t h[3] = {row_half(a), ri.channels == 1 ? row_half(a) : row_half_g(b),
+                               ri.channels == 1 ? row_half(a) : row_half_b(b)};
         for (int c = 0; c < 3; ++c) k.values[(e * 3 + c) * 4 + j / 2] |= h[c] << shift;
       }
     });

@@ -1,6 +1,7 @@
 #pragma once
-// Direct light from one light sample at a surface point, shadowed: the one definition used by
-// the reference path tracer's next-event estimation and by the relighting paths.
+// Direct light from one light sample at a surface point, shadowed by tracing rays: the one
+// definition used by the reference path tracer's next-event estimation and by the CPU relighting
+// path (unshadowed_light() of scene/shading_common.h, which the GPU's direct.comp shares).
 #include "scene/raytracer.h"
 #include "scene/shading.h"
 
@@ -11,19 +12,16 @@ namespace relight {
 inline Vec3 direct_from_light(const RayTracer& rt, const Light& light, const Vec3& p,
                               const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& brdf,
                               float u0, float u1, uint64_t& shadow_rays) {
-  LightSample ls = sample_light(light, p, u0, u1);
-  if (!ls.valid) return Vec3(0);
-  float cos_i = dot(ns, ls.wi);
-  if (cos_i <= 0 || dot(ng, ls.wi) <= 0) return Vec3(0);
-  Vec3 f = brdf_eval(brdf, ns, wo, ls.wi);
-  if (max_component(f) <= 0) return Vec3(0);
+  Vec3 wi, f_li;
+  float distance, cos_i;
+  if (!unshadowed_light(shaded_light(light), p, ng, ns, wo, brdf, u0, u1, wi, distance, f_li, cos_i))
+    return Vec3(0);
   if (light.shadows) {
-    Ray shadow{rt.offset(p, ng, ls.wi), ls.wi, 0,
-               std::isinf(ls.distance) ? INFINITY : ls.distance * (1 - 1e-4f)};
+    Ray shadow{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
     ++shadow_rays;
     if (rt.occluded(shadow)) return Vec3(0);
   }
-  return f * ls.radiance * cos_i;
+  return f_li * cos_i;
 }
 
 }  // namespace relight

@@ -38,56 +38,24 @@ Brdf make_brdf(const Scene& scene, uint32_t material, Vec2 uv) {
   return b;
 }
 
+static_assert(static_cast<uint32_t>(Light::Type::Point) == LIGHT_POINT &&
+              static_cast<uint32_t>(Light::Type::Spot) == LIGHT_SPOT &&
+              static_cast<uint32_t>(Light::Type::Directional) == LIGHT_DIRECTIONAL &&
+              static_cast<uint32_t>(Light::Type::Rect) == LIGHT_RECT, "scene/light_types.h");
+
 namespace {
-
-inline float pow5(float x) {
-  float x2 = x * x;
-  return x2 * x2 * x;
-}
-
-inline float ggx_d(float noh, float a2) {
-  float d = noh * noh * (a2 - 1) + 1;
-  return a2 / (kPi * d * d);
-}
-
-// Height-correlated Smith visibility term: G2 / (4 n.l n.v).
-inline float smith_vis(float nol, float nov, float a2) {
-  float gv = nol * std::sqrt(nov * nov * (1 - a2) + a2);
-  float gl = nov * std::sqrt(nol * nol * (1 - a2) + a2);
-  float s = gv + gl;
-  return s > 0 ? 0.5f / s : 0;
-}
-
-inline float smith_g1(float nov, float a2) {
-  return 2 * nov / (nov + std::sqrt(a2 + (1 - a2) * nov * nov));
-}
 
 // Probability of picking the specular lobe.
 float specular_probability(const Brdf& b, float nov) {
   if (!b.has_specular()) return 0;
   float fw = pow5(1 - nov);
-  float ws = luminance(b.f0 + (Vec3(b.f90) - b.f0) * fw);
-  float wd = luminance(b.diffuse) * (1 - b.spec_d * (0.04f + 0.96f * fw));
+  float ws = luminance(fresnel(b, fw));
+  float wd = luminance(b.diffuse) * diffuse_share(b, fw);
   if (wd <= 0) return 1;
   return std::clamp(ws / (ws + wd), 0.1f, 0.9f);
 }
 
 }  // namespace
-
-Vec3 brdf_eval(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi) {
-  float nol = dot(n, wi), nov = dot(n, wo);
-  if (nol <= 0 || nov <= 0) return Vec3(0);
-  Vec3 h = normalize(wo + wi);
-  float voh = clamp01(dot(wo, h));
-  float fw = pow5(1 - voh);
-  Vec3 f = b.diffuse * (kInvPi * (1 - b.spec_d * (0.04f + 0.96f * fw)));
-  if (b.has_specular()) {
-    float a2 = b.alpha * b.alpha;
-    Vec3 F = b.f0 + (Vec3(b.f90) - b.f0) * fw;
-    f += F * (ggx_d(clamp01(dot(n, h)), a2) * smith_vis(nol, nov, a2));
-  }
-  return f;
-}
 
 float brdf_pdf(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi) {
   float nol = dot(n, wi), nov = dot(n, wo);
@@ -140,55 +108,32 @@ BrdfSample brdf_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u0, f
   return s;
 }
 
+ShadedLight shaded_light(const Light& l) {
+  ShadedLight s;
+  s.type = static_cast<uint32_t>(l.type);
+  s.position = l.position;
+  s.direction = l.direction;
+  s.scaled = l.scaled();
+  if (l.type == Light::Type::Spot) {
+    s.cos_outer = std::cos(l.cone_angle);
+    s.cos_inner = std::cos(l.cone_angle * (1 - l.softness));
+  }
+  s.rect_u = l.rect_u;
+  s.rect_v = l.rect_v;
+  return s;
+}
+
 float spot_falloff(const Light& l, const Vec3& light_to_point) {
-  float cos_outer = std::cos(l.cone_angle);
-  float cos_inner = std::cos(l.cone_angle * (1 - l.softness));
-  float scale = 1.0f / std::max(1e-3f, cos_inner - cos_outer);
-  float offset = -cos_outer * scale;
-  float t = clamp01(dot(l.direction, light_to_point) * scale + offset);
-  return t * t;
+  ShadedLight s;  // (the cone of any light, not only of a spot as shaded_light gives it)
+  s.direction = l.direction;
+  s.cos_outer = std::cos(l.cone_angle);
+  s.cos_inner = std::cos(l.cone_angle * (1 - l.softness));
+  return spot_falloff(s, light_to_point);
 }
 
 LightSample sample_light(const Light& l, const Vec3& p, float u0, float u1) {
   LightSample s;
-  // A light so close to the point that its radiance there would leave the range frames are
-  // computed in contributes nothing rather than an infinity. A bound on the radiance, not on the
-  // distance, so that it holds at any scene scale (a 56 nm box as a 560,000 km one).
-  constexpr float kMaxRadiance = 1e24f;
-  switch (l.type) {
-    case Light::Type::Point:
-    case Light::Type::Spot: {
-      Vec3 d = l.position - p;
-      float d2 = length2(d);
-      if (!(d2 > 0)) return s;
-      s.distance = std::sqrt(d2);
-      s.wi = d / s.distance;
-      float att = l.type == Light::Type::Spot ? spot_falloff(l, -s.wi) : 1.0f;
-      if (att <= 0) return s;
-      s.radiance = l.scaled() * (att / d2);  // I / r^2
-      break;
-    }
-    case Light::Type::Directional:
-      s.wi = -l.direction;
-      s.distance = INFINITY;
-      s.radiance = l.scaled();  // E at normal incidence
-      break;
-    case Light::Type::Rect: {
-      Vec3 q = l.position + l.rect_u * (u0 - 0.5f) + l.rect_v * (u1 - 0.5f);
-      Vec3 d = q - p;
-      float d2 = length2(d);
-      if (!(d2 > 0)) return s;
-      s.distance = std::sqrt(d2);
-      s.wi = d / s.distance;
-      float cos_l = -dot(s.wi, l.direction);
-      if (cos_l <= 0) return s;  // one-sided emitter
-      float area = length(cross(l.rect_u, l.rect_v));
-      s.radiance = l.scaled() * (cos_l * area / d2);  // L cos_l / (r^2 pdf_A)
-      break;
-    }
-  }
-  s.valid = max_component(s.radiance) > 0 && max_component(s.radiance) <= kMaxRadiance;
-  if (!s.valid) s.radiance = Vec3(0);
+  s.valid = sample_light(shaded_light(l), p, u0, u1, s.wi, s.distance, s.radiance);
   return s;
 }
 

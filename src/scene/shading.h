@@ -1,12 +1,14 @@
 #pragma once
-// The shading math, written once: the BRDF (glTF metallic-roughness: Lambert + GGX/Smith,
-// Schlick Fresnel) and the incident light of each light type. The reference path tracer, the
-// precompute and the relighting paths all call these; the GPU shaders mirror them term by term.
+// The shading math for the CPU paths: the reference path tracer, the precompute and the CPU
+// relighting path call these. The BRDF, the light model and the light jitter are defined once
+// for both devices in scene/shading_common.h (shaders/direct.comp compiles the same text);
+// this header adds what only the CPU uses (materials, BRDF sampling, relight::Light).
 #include <cstdint>
 #include <string>
 
 #include "core/math.h"
 #include "scene/scene.h"
+#include "scene/shading_common.h"
 
 namespace relight {
 
@@ -31,23 +33,7 @@ inline constexpr uint32_t kDefaultShadowMapSize = 1024, kMinShadowMapSize = 64, 
 // `size` when it lies in [kMinShadowMapSize, kMaxShadowMapSize]; else fails naming `file` and `key`.
 uint32_t check_shadow_map_size(int64_t size, const std::string& file, const std::string& key);
 
-// The BRDF at one point, in the form every stage stores (a view sample keeps exactly this).
-//   f(wo, wi) = diffuse/pi * (1 - F_d(wo.h)) + F(wo.h) D(h) Vis(wo, wi)
-//   F(c)   = f0 + (f90 - f0)(1 - c)^5                    (specular Fresnel, RGB)
-//   F_d(c) = spec_d * (0.04 + 0.96 (1 - c)^5)            (dielectric Fresnel taken from diffuse)
-//   D      = GGX, alpha = roughness^2; Vis = height-correlated Smith G2 / (4 n.wo n.wi)
-// This is glTF's mix of dielectric and metal BRDFs expanded: diffuse = (1-metallic) base,
-// f0 = mix(0.04 specular, base, metallic), f90 = mix(specular, 1, metallic),
-// spec_d = (1-metallic) * specular.
-struct Brdf {
-  Vec3 diffuse;     // Lambert albedo
-  Vec3 f0;          // Fresnel at normal incidence
-  float f90 = 0;    // Fresnel at grazing incidence
-  float spec_d = 0; // dielectric specular weight (removes energy from the diffuse lobe)
-  float alpha = 1;  // GGX alpha, clamped to >= kMinAlpha
-  bool has_specular() const { return f90 > 0 || max_component(f0) > 0; }
-};
-
+// The BRDF (struct Brdf, brdf_eval) is scene/shading_common.h's.
 inline constexpr float kMinAlpha = 2e-3f;
 
 // The albedo of a surface seen as a diffuse reflector (how gather samples and the
@@ -62,10 +48,6 @@ inline Vec3 gather_albedo(const Brdf& b) {
 Brdf make_brdf(const Scene& scene, uint32_t material, Vec2 uv);
 // Base colour at a point (textures applied): the albedo AOV.
 Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv);
-
-// All vectors world space and unit; n the shading normal; wo towards the viewer, wi towards
-// the light. Returns f (without the cosine).
-Vec3 brdf_eval(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi);
 
 struct BrdfSample {
   Vec3 wi;
@@ -85,24 +67,12 @@ struct LightSample {
   Vec3 radiance;      // L_i / pdf: multiply by f * cos(theta_i) to get the contribution
   bool valid = false;
 };
-// Point, spot and directional lights are deltas (u ignored); rect lights are sampled
-// uniformly over their area (u in [0,1)^2) and emit one-sided along `direction`.
+// sample_light() of shading_common.h for a relight::Light.
 LightSample sample_light(const Light& light, const Vec3& p, float u0, float u1);
+// What the shared shading reads of a light (the spot's cone cosines computed).
+ShadedLight shaded_light(const Light& light);
 
-// Stratified jitter for the relighting paths' light samples, from integer hashing only so the
-// GPU reproduces it bit for bit (shaders/shading.glsl): point `id`, light `light`, stratum k.
-inline uint32_t hash32(uint32_t x) {  // lowbias32 (C. Wellons)
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
-inline Vec2 light_jitter(uint32_t id, uint32_t light, uint32_t k) {
-  uint32_t s = hash32(hash32(id) ^ hash32(light * 4096u + k));
-  return {static_cast<float>(s >> 8) * 0x1p-24f, static_cast<float>(hash32(s) >> 8) * 0x1p-24f};
-}
+// The relighting paths' light jitter (light_jitter, light_stratum) is shading_common.h's.
 
 // Rect lights in the relighting paths get a jittered side x side grid of samples (soft
 // shadows), side = round(sqrt(rect_samples)); delta lights one sample.
@@ -113,8 +83,7 @@ inline int rect_side(int rect_samples) {
 inline uint32_t view_point_id(size_t i) { return static_cast<uint32_t>(i) * 2u; }
 inline uint32_t gather_point_id(size_t g) { return static_cast<uint32_t>(g) * 2u + 1u; }
 
-// glTF KHR_lights_punctual spot falloff: smoothstep-like square of a linear ramp in cos angle
-// between the inner and outer cones.
+// spot_falloff() of shading_common.h for a relight::Light.
 float spot_falloff(const Light& light, const Vec3& light_to_point_unit);
 
 }  // namespace relight

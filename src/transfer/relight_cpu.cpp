@@ -7,7 +7,7 @@
 
 #include "core/rng.h"
 #include "scene/direct.h"
-#include "transfer/half.h"
+#include "transfer/rows_common.h"
 
 namespace relight {
 
@@ -16,7 +16,7 @@ using clock = std::chrono::steady_clock;
 double since(clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); }
 
 // Direct light from every enabled light at one point; rect lights on a jittered grid of
-// side x side strata (light_jitter, mirrored by the GPU). `id` names the point.
+// side x side strata (light_stratum, shared with the GPU). `id` names the point.
 Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec3& p,
                 const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& b, uint32_t id,
                 int rect_samples, uint64_t& rays) {
@@ -27,9 +27,8 @@ Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec
     const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
     Vec3 acc(0);
     for (int k = 0; k < side * side; ++k) {
-      Vec2 j = light_jitter(id, li, static_cast<uint32_t>(k));
-      float u0 = (k % side + j.x) / side, u1 = (k / side + j.y) / side;
-      acc += direct_from_light(rt, l, p, ng, ns, wo, b, u0, u1, rays);
+      Vec2 u = light_stratum(id, li, static_cast<uint32_t>(k), static_cast<uint32_t>(side));
+      acc += direct_from_light(rt, l, p, ng, ns, wo, b, u.x, u.y, rays);
     }
     sum += acc / static_cast<float>(side * side);
   }
@@ -85,9 +84,8 @@ std::vector<Vec3> CpuRelighter::multibounce(const std::vector<Vec3>& D) const {
     const RowInfo& ri = M.info[r];
     Vec3 acc(0);
     for (uint64_t w = M.wbegin[r]; w < M.wbegin[r + 1]; w += 2) {
-      uint32_t a = M.words[w], b = M.words[w + 1], g = a >> 16;
-      acc += Vec3(half_to_float(a & 0xffff) * H[g], half_to_float(b >> 16) * H[N + g],
-                  half_to_float(b & 0xffff) * H[2 * N + g]);
+      uint32_t g = row_index(M.words[w]);
+      acc += row_rgb(M.words[w], M.words[w + 1]) * Vec3(H[g], H[N + g], H[2 * N + g]);
     }
     Dp[ri.target] += acc * ri.multiplier;
   });
@@ -102,8 +100,7 @@ std::vector<float> CpuRelighter::apply_f_rows(const std::vector<Vec3>& Dp) const
     float acc = 0;
     const uint64_t step = F.info[r].channels == 1 ? 1 : 2;
     for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step) {
-      uint32_t a = F.words[w];
-      acc += half_to_float(a & 0xffff) * H[a >> 16];
+      acc += row_scalar(F.words[w]) * H[row_index(F.words[w])];
     }
     out[r] = acc;
   });
@@ -121,14 +118,13 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
       Vec3 acc(0);
       if (ri.channels == 1) {
         for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; ++w) {
-          uint32_t a = F.words[w], g = a >> 16;
-          acc += Vec3(H[g], H[N + g], H[2 * N + g]) * half_to_float(a & 0xffff);
+          uint32_t g = row_index(F.words[w]);
+          acc += Vec3(H[g], H[N + g], H[2 * N + g]) * row_scalar(F.words[w]);
         }
       } else {
         for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += 2) {
-          uint32_t a = F.words[w], b = F.words[w + 1], g = a >> 16;
-          acc += Vec3(half_to_float(a & 0xffff) * H[g], half_to_float(b >> 16) * H[N + g],
-                      half_to_float(b & 0xffff) * H[2 * N + g]);
+          uint32_t g = row_index(F.words[w]);
+          acc += row_rgb(F.words[w], F.words[w + 1]) * Vec3(H[g], H[N + g], H[2 * N + g]);
         }
       }
       row_value[r] = acc * ri.multiplier;

@@ -95,7 +95,7 @@ RowSet get_rows(ByteReader& rd, const std::string& file, const char* what, size_
     if (!ok) break;
     const uint64_t step = ch == 1 ? 1 : 2;
     ok = (r.wbegin[i + 1] - r.wbegin[i]) % step == 0;
-    for (uint64_t w = r.wbegin[i]; ok && w < r.wbegin[i + 1]; w += step) ok = (r.words[w] >> 16) < gather_count;
+    for (uint64_t w = r.wbegin[i]; ok && w < r.wbegin[i + 1]; w += step) ok = row_index(r.words[w]) < gather_count;
   }
   if (!ok) fail(file, what, "row data are inconsistent");
   return r;

@@ -13,7 +13,8 @@
 // the best shorter row), packed in 32-bit words:
 //   1 channel:  word = index << 16 | half(value)                          (4 bytes a coefficient)
 //   3 channels: words = index << 16 | half(R),  half(G) << 16 | half(B)    (8 bytes)
-// so gather sample counts are limited to 65536 (kMaxGatherSamples).
+// so gather sample counts are limited to 65536 (kMaxGatherSamples). The decode of these words,
+// for both devices: transfer/rows_common.h.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -22,6 +23,7 @@
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
 #include "scene/scene.h"
+#include "transfer/rows_common.h"
 
 namespace relight {
 
