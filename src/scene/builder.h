@@ -46,7 +46,8 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
                bool full_scene);
 Scene load_json_scene(const std::string& path);
 // An environment map (lat-long EXR): its R, G and B channels (by name, else its first three),
-// every value finite and non-negative, else an Error naming the file. Scenes and shots read
+// every value finite and non-negative (slightly negative ones, resampling ringing, are clamped to
+// 0 with a warning), else an Error naming the file. Scenes and shots read
 // their maps through it.
 Image load_environment_map(const std::string& path);
 

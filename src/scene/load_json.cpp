@@ -1,4 +1,7 @@
 // JSON scene files. Format documented in scenes/README.md.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 
@@ -72,15 +75,29 @@ Image load_environment_map(const std::string& path) {
     map = select_channels(map, {map.channels[0], map.channels[1], map.channels[2]});
   else
     fail(path, "", "environment map needs RGB channels");
+  // Negative texels: resampled HDR maps ring slightly below zero around bright sources (every
+  // map of Debian's blender-data has a few hundred to a few thousand, down to -0.004 beside
+  // values of 30000); those are clamped to 0 with a warning. A value further below zero (more
+  // than 0.01 and 1e-3 of the map's largest) is not radiance: an error, as NaN and infinity are.
+  float largest = 0;
+  for (float v : map.data)
+    if (std::isfinite(v)) largest = std::max(largest, v);
+  const float allowed = std::max(0.01f, 1e-3f * largest);
+  size_t clamped = 0;
+  float lowest = 0;
   for (size_t i = 0; i < map.data.size(); ++i) {
-    const float v = map.data[i];
-    if (!std::isfinite(v) || v < 0) {
+    float& v = map.data[i];
+    if (!std::isfinite(v) || v < -allowed) {
       const size_t p = i / 3;
-      fail(path, "", "environment map has a negative or non-finite value at (" +
-                         std::to_string(p % static_cast<size_t>(map.width)) + ", " +
+      fail(path, "", "environment map has a " + std::string(std::isfinite(v) ? "negative" : "non-finite") +
+                         " value at (" + std::to_string(p % static_cast<size_t>(map.width)) + ", " +
                          std::to_string(p / static_cast<size_t>(map.width)) + ")");
     }
+    if (v < 0) lowest = std::min(lowest, v), ++clamped, v = 0;
   }
+  if (clamped)
+    std::fprintf(stderr, "warning: %s: %zu slightly negative values (down to %g; the map's largest is %g) clamped to 0\n",
+                 path.c_str(), clamped, lowest, largest);
   return map;
 }
 

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "scene/builder.h"
 #include "scene/env_sampling.h"
 #include "scene/raytracer.h"
 #include "scene/scene.h"
@@ -413,6 +414,28 @@ int radiance_mismatches(A a, B b, int n) {
     if (la.x != lb.x || la.y != lb.y || la.z != lb.z) ++bad;
   }
   return bad;
+}
+
+// Resampled HDR maps ring slightly below zero beside bright sources (Debian's blender-data maps
+// do): clamped to 0. A clearly negative value (here a normals-like -0.5) is refused.
+TEST(EnvironmentMap, SlightlyNegativeTexelsAreClampedAndOthersRefused) {
+  test::TempDir dir;
+  Image map(8, 4, {"R", "G", "B"});
+  for (float& v : map.data) v = 1;
+  map.at(2, 1, 0) = 5000, map.at(3, 1, 1) = -0.003f;
+  write_exr(dir / "ring.exr", map, "lin_rec709");
+  const Image loaded = detail::load_environment_map((dir / "ring.exr").string());
+  EXPECT_EQ(loaded.at(3, 1, 1), 0.0f);
+  EXPECT_EQ(loaded.at(2, 1, 0), 5000.0f);
+  map.at(3, 1, 1) = -0.5f, map.at(2, 1, 0) = 1;
+  write_exr(dir / "bad.exr", map, "lin_rec709");
+  try {
+    detail::load_environment_map((dir / "bad.exr").string());
+    ADD_FAILURE() << "a map with -0.5 loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.exr: environment map has a negative value at (3, 1)"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(EnvironmentRotation, AxisAngleAboutYIsTheLegacyForm) {
