@@ -66,6 +66,7 @@ add_subdirectory(src/gpu)
 add_subdirectory(src/ui)
 add_subdirectory(src/engine)
 add_subdirectory(src/app)
+add_subdirectory(bench)  # bench/env.sh's helpers: relight_make_env, relight_env_frames
 if(RELIGHT_SANITIZE)
   # UBSan's vptr check needs the type_info of every polymorphic class it sees; Debian's glslang
   # is built with -fno-rtti (no typeinfo for glslang::TShader and TProgram: the link fails), so

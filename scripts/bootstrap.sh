@@ -12,6 +12,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools glslang-dev
   libglfw3-dev libimgui-dev
   xvfb xauth xdotool
+  blender-data  # CC0 lat-long HDR maps (datafiles/studiolights/world/*.exr) for bench/env.sh
 )
 
 missing=()

@@ -122,3 +122,9 @@ target_link_libraries(env_test PRIVATE relight_env relight_engine relight_sh rel
 # against plain SH truncation, per-frame time.
 relight_test(cpca_test ${PROJECT_SOURCE_DIR}/src/env/cpca_test.cpp)
 target_link_libraries(cpca_test PRIVATE relight_env relight_engine relight_sh)
+
+# The environment benchmark's harness, quick mode (bench/env.sh: tiny films, two scenes, two maps;
+# a smoke test of the harness, not timed; needs blender-data's maps, scripts/bootstrap.sh).
+add_test(NAME bench_env_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/env.sh --quick)
+set_tests_properties(bench_env_quick PROPERTIES LABELS bench TIMEOUT 300
+  ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;MAKE_ENV=$<TARGET_FILE:relight_make_env>;ENV_FRAMES=$<TARGET_FILE:relight_env_frames>;OUT=${CMAKE_BINARY_DIR}/bench-env-quick")

@@ -1,0 +1,7 @@
+# Benchmark helpers used by bench/env.sh (not part of relight itself).
+# relight_make_env: the known-answer environment maps, cleaned real maps and block means.
+add_executable(relight_make_env tools/make_env.cpp)
+target_link_libraries(relight_make_env PRIVATE relight_sh relight_core)
+# relight_env_frames: environment frame times (PRT or the irradiance preview) through FrameEngine.
+add_executable(relight_env_frames tools/env_frames.cpp)
+target_link_libraries(relight_env_frames PRIVATE relight_engine relight_scene relight_transfer)
