@@ -3,6 +3,7 @@
 #include "common.h"
 #include "core/error.h"
 #include "env_cpca.spv.h"
+#include "env_cpca_texel.spv.h"
 #include "env_prt.spv.h"
 #include "env_prt_texel.spv.h"
 
@@ -45,13 +46,31 @@ GpuEnvPrt::GpuEnvPrt(const Context& ctx, const CpcaTransfer& c, size_t pixels)
       vectors_(static_cast<uint32_t>(c.vectors)) {
   if (!c.present() || c.pixel_begin != 0 || c.pixel_end != pixels)
     throw Error("GPU environment PRT: the compressed transfer must cover every pixel");
-  pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvCpcaSpv, sizeof(kEnvCpcaSpv) / 4, 4, 16, "env_cpca");
   std::vector<uint32_t> ids(c.cluster.begin(), c.cluster.end());
   transfer_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, ids.size() * 4), false);
   transfer_->upload(ids.data(), ids.size() * 4);
-  weights_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, c.weights.size() * 4), false);
-  if (!c.weights.empty()) weights_->upload(c.weights.data(), c.weights.size() * 4);
-  lighting_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, stride_ * 4), true);
+  quads_ = (size_t(c.vectors) + 3) / 4;
+  const size_t columns = c.clusters() * (size_t(c.vectors) + 1);
+  texels_ = ctx.texel_loads() && columns <= 4096 && pixels * std::max<size_t>(1, quads_) <= ctx.max_texel_elements();
+  if (texels_) {
+    // The weights four to a texel (zero padded), the projections as RGB0 texels.
+    pipeline_ = std::make_unique<ComputePipeline>(
+        ctx, kEnvCpcaTexelSpv, sizeof(kEnvCpcaTexelSpv) / 4, 4, 16, "env_cpca (texels)", 0,
+        std::vector<VkFormat>{VK_FORMAT_R32_UINT, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT});
+    const size_t per = std::max<size_t>(1, quads_) * 4;
+    weights_ = std::make_unique<Buffer>(ctx, pixels * per * 4, false);
+    weights_->upload_fill(pixels * per * 4, [&](void* dst) {
+      float* out = static_cast<float*>(dst);
+      for (size_t p = 0; p < pixels; ++p)
+        for (size_t j = 0; j < per; ++j) out[p * per + j] = j < size_t(c.vectors) ? c.weights[p * c.vectors + j] : 0.0f;
+    });
+    lighting_ = std::make_unique<Buffer>(ctx, 4096 * 16, true);
+  } else {
+    pipeline_ = std::make_unique<ComputePipeline>(ctx, kEnvCpcaSpv, sizeof(kEnvCpcaSpv) / 4, 4, 16, "env_cpca");
+    weights_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, c.weights.size() * 4), false);
+    if (!c.weights.empty()) weights_->upload(c.weights.data(), c.weights.size() * 4);
+    lighting_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, stride_ * 4), true);
+  }
   env_ = std::make_unique<Buffer>(ctx, std::max<size_t>(16, pixels * 16), true);
   set_ = pipeline_->bind({transfer_.get(), weights_.get(), lighting_.get(), env_.get()});
 }
@@ -62,7 +81,13 @@ void GpuEnvPrt::apply(const std::vector<float>& lighting) {  // (lighting or pro
   if (lighting.size() != stride_)
     throw Error("GPU environment PRT: " + std::to_string(lighting.size()) + " values, the transfer takes " +
                 std::to_string(stride_));
-  if (texels_) {  // (the planes of the uniform block: R, G, B, each padded)
+  if (texels_ && cpca_) {  // (RGB0 texels)
+    const size_t columns = lighting.size() / 3;
+    planar_.assign(4096 * 4, 0.0f);
+    for (size_t v = 0; v < columns; ++v)
+      for (size_t c = 0; c < 3; ++c) planar_[v * 4 + c] = lighting[v * 3 + c];
+    lighting_->upload(planar_.data(), planar_.size() * 4);
+  } else if (texels_) {  // (the planes of the uniform block: R, G, B, each padded)
     const size_t n2 = stride_ / 3;
     planar_.assign(192 * 4, 0.0f);
     for (size_t c = 0; c < 3; ++c)
@@ -74,7 +99,7 @@ void GpuEnvPrt::apply(const std::vector<float>& lighting) {  // (lighting or pro
   Commands cmd(ctx_, 0);
   VkCommandBuffer cb = cmd.begin();
   const uint32_t push[4] = {static_cast<uint32_t>(pixels_), cpca_ ? vectors_ : static_cast<uint32_t>(stride_),
-                            static_cast<uint32_t>(planes_), 0};
+                            static_cast<uint32_t>(cpca_ ? quads_ : planes_), 0};
   pipeline_->dispatch(cb, set_, push, static_cast<uint32_t>((pixels_ + RELIGHT_WG - 1) / RELIGHT_WG));
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;

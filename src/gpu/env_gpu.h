@@ -34,8 +34,9 @@ class GpuEnvPrt {
   const Context& ctx_;
   size_t pixels_, stride_;  // stride_: floats of `values` apply() takes
   bool cpca_ = false;
-  bool texels_ = false;  // uncompressed, read through texel buffers (CPU devices): planar layout
+  bool texels_ = false;  // read through texel buffers (CPU devices): planar layout, or CPCA's quads
   size_t planes_ = 0;    // texels a channel plane (n² / 4, rounded up)
+  size_t quads_ = 0;     // CPCA: weight texels a pixel (N / 4, rounded up)
   std::vector<float> planar_;
   uint32_t vectors_ = 0;
   std::unique_ptr<ComputePipeline> pipeline_;

@@ -52,6 +52,8 @@ struct GpuRelighter::Impl {
   const Transfer& t;
   float eps;
   size_t views, gathers, pixels;  // views: the shaded view points (shading_points())
+  bool composite_valid = false;   // `out` holds the composite of the cache's last frame ...
+  float composite_exposure = 0;   // ... at this exposure
   uint32_t bvh_nodes = 0;        // the shadow BVH's node count (DirectPush::nodes)
   ShadingRate rate;
   GpuTransfer transfer;
@@ -398,6 +400,15 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
   const LightCache::Start start = m.cache.begin_frame(gl, key);
   if (start.reset)
     for (Impl::SlotShadows& slot : m.slot_shadows) slot.drawn.clear();
+  // The same lights, settings and exposure as the last complete frame (an environment turned,
+  // the window redrawn): its composite is still in `out`, nothing to record.
+  if (start.unchanged && m.composite_valid && m.composite_exposure == o.exposure) {
+    m.cache.end_frame();
+    m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
+    if (timings) timings->clear();
+    return;
+  }
+  m.composite_valid = false;
 
   Commands cmd(m.ctx);
   // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots
@@ -422,6 +433,7 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
   m.record_composite(f);
   cmd.submit_and_wait();
   m.cache.end_frame();
+  m.composite_valid = true, m.composite_exposure = o.exposure;
   if (timings) *timings = cmd.timings();
 }
 
