@@ -15,10 +15,11 @@
 # receiver, roughness 0.15) and `spheres` (scenes/glossy_spheres.json, its lights removed).
 # The open scenes are framed so that no pixel sees the sky itself (relit frames show the map's
 # SH projection there, the reference the map). Maps: `constant` (1 everywhere), `sky` (a linear
-# gradient), `sun` (the sky plus a 3-degree disc of radiance 400: 96 % of the irradiance facing
-# it), made by relight_make_env; and Debian blender-data's CC0 maps `courtyard`, `interior`,
-# `sunset` (/usr/share/blender/datafiles/studiolights/world, 1024x512; their few small negative
-# values are set to 0: relight refuses them).
+# gradient), `sun` (the sky plus a 3-degree disc of radiance 400 at 40 degrees elevation: about
+# three quarters of the irradiance facing it, in luminance), made by relight_make_env; and
+# Debian blender-data's CC0 maps `courtyard`, `interior`, `sunset`
+# (/usr/share/blender/datafiles/studiolights/world, 1024x512; their few small negative values
+# are set to 0: relight refuses them).
 #
 # Per scene and SH order (ORDERS, default 3 4 6 8) one precompute (its environment part timed
 # from relight's own line; the transfer does not depend on the map), then per map a render
@@ -92,7 +93,7 @@ for m in $MAPS; do
     *)
       [ -s "$WORLD/$m.exr" ] || { echo "bench/env.sh: $WORLD/$m.exr: missing (apt-get install blender-data; scripts/bootstrap.sh)" >&2; exit 2; }
       [ -s "$f" ] || "$MAKE_ENV" clean "$WORLD/$m.exr" "$f" >"$OUT/log/map_$m.txt"
-      map_notes="$map_notes; $m: $(cat "$OUT/log/map_$m.txt")" ;;
+      map_notes="$map_notes; $m: $(sed "s/, 0 non-finite//" "$OUT/log/map_$m.txt")" ;;
   esac
 done
 
@@ -271,20 +272,38 @@ if [ "$FRAME640" = 1 ] && [ ! -s "$frames" ]; then
 fi
 
 # --- Report -----------------------------------------------------------------------------------
-gpu_name=$(sed -nE 's/^env frames: gpu: ([^,]*),.*/\1/p' "$OUT/log/frames.txt" | head -1)
+gpu_name=$(sed -nE 's/^env frames: gpu: (.*), (prt|irradiance), .*/\1/p' "$OUT/log/frames.txt" | head -1)
 {
   echo "# Environment PRT against the path-traced reference"
   echo
   echo "Films ${W}x${H} (spheres ${W}x$((W * 5 / 8))); references ${REF_SPP} spp (seed 11), noise references"
   echo "${NOISE_SPP} spp (seed 13); transfers ${ENV_PATHS} paths/pixel; ${BOUNCES} bounces in both; machine:"
   echo "$(sed -nE 's/^model name\s*: //p' /proc/cpuinfo | head -1), $(nproc) cores; GPU path: ${gpu_name:-?}."
-  echo "Maps${map_notes:+ (real ones cleaned$map_notes)}."
+  echo "Real maps as read${map_notes:+ (what relight_make_env clean changed)$map_notes}."
   echo "Scenes have no local lights: beauty = env (the beauty column checks it). Order \`irr\` is the"
   echo "irradiance preview (9 coefficients, no shadows or interreflections; \`relight render\`"
   echo "$([ $render_irr = 1 ] && echo "--env-mode irradiance" || echo "no --env-mode option yet: rendered through relight_env_frames")). Frame times: median of ${FRAMES} frames through"
   echo "FrameEngine, the map turned each frame, at the film above. relRMSE over env.R/G/B: per pixel, on 2x2"
   echo "and 4x4 block means; 'noise' is the reference's own relRMSE at the same scale; the last"
   echo "column removes it in quadrature from the 4x4 error: sqrt(e^2 - noise^2)."
+  echo
+  echo "Summary: env relRMSE on 4x4 blocks per SH order (\`irr\`: the irradiance preview), and the reference's own"
+  echo "noise at that scale:"
+  echo
+  echo "| scene | map | $(for n in $ORDERS; do printf 'order %s | ' $n; done)irr | ref noise |"
+  echo "|---|---|$(for n in $ORDERS irr; do printf -- '---|'; done)---|"
+  for s in $SCENES; do
+    for m in $MAPS; do
+      row="| $s | $m |"
+      for n in $ORDERS irr; do
+        e=$(awk -F, -v s=$s -v m=$m -v n=$n '$1 == s && $2 == m && $3 == n { printf "%.4f", $11 }' "$csv")
+        row="$row ${e:--} |"
+      done
+      echo "$row $(awk -F, -v s=$s -v m=$m '$1 == s && $2 == m { printf "%.4f", $6 }' "$refs") |"
+    done
+  done
+  echo
+  echo "All of it:"
   echo
   echo "| scene | map | order | precompute env s | env MiB | frame CPU ms | frame GPU ms | relRMSE px | 2x2 | 4x4 | mean ratio | beauty px | ref s | noise px | noise 4x4 | 4x4 noise removed |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
