@@ -292,7 +292,7 @@ void cpca_radiance(const CpcaTransfer& c, size_t pixels, const sh::CoeffsRgb& l,
       const uint16_t k = c.cluster[p];
       if (k == kNoCluster) continue;
       const float* pr = &proj[size_t(k) * per * 3];
-      const float* w = &c.weights[p * n];
+      const float* w = c.weights.data() + p * n;  // (no weights at all when N = 0)
       float acc[3] = {pr[0], pr[1], pr[2]};
       for (size_t j = 0; j < n; ++j)
         for (int ch = 0; ch < 3; ++ch) acc[ch] += w[j] * pr[(j + 1) * 3 + size_t(ch)];
