@@ -16,6 +16,7 @@
 #include "env/env_lighting.h"
 #include "scene/raytracer.h"
 #include "sh/known_envs.h"
+#include "env/env_test_scene.h"
 #include "test_util.h"
 #include "transfer/precompute.h"
 
@@ -24,29 +25,6 @@ namespace {
 
 constexpr int kW = 64, kH = 48, kOrder = 8;
 constexpr size_t kPixels = size_t(kW) * kH;
-
-// env_test's open scene under `env_file`: a Lambertian floor, a glTF-default dielectric, a rough
-// metal and a glossy sphere; nothing closes it.
-std::string open_scene(const test::TempDir& dir, const std::string& env_file) {
-  return dir.write("scene.json", R"({
-  "camera": {"position": [0, 1.2, 3.6], "target": [0, 0.4, 0], "fov": 40},
-  "film": {"width": 40, "height": 30, "spp": 16},
-  "materials": {
-    "floor": {"baseColor": [0.6, 0.55, 0.5], "roughness": 1.0, "specular": 0},
-    "dielectric": {"baseColor": [0.7, 0.7, 0.7], "roughness": 1.0},
-    "metal": {"baseColor": [0.95, 0.64, 0.54], "metallic": 1.0, "roughness": 0.45},
-    "glossy": {"baseColor": [0.1, 0.25, 0.6], "roughness": 0.2, "specular": 1.0}
-  },
-  "geometry": [
-    {"shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]},
-    {"shape": "sphere", "center": [-0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "dielectric"},
-    {"shape": "sphere", "center": [0, 0.4, 0.3], "radius": 0.4, "segments": 48, "material": "metal"},
-    {"shape": "sphere", "center": [0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "glossy"}
-  ],
-  "lights": [],
-  "environment": {"file": ")" + env_file + R"(", "intensity": 1.0}
-})");
-}
 
 // A sky gradient with a sun (a 6° disc): the sun puts energy in every band.
 Image sky_and_sun() {
@@ -66,7 +44,7 @@ Case make_case(uint32_t seed) {
   test::TempDir dir;
   const Image map = sky_and_sun();
   write_exr(dir / "env.exr", map, "lin_rec709");
-  const Scene scene = load_scene(open_scene(dir, "env.exr"), {kW, kH, 0});
+  const Scene scene = load_scene(test::open_env_scene(dir, "env.exr", 1.0f), {kW, kH, 0});
   const RayTracer rt(scene);
   PrecomputeSettings ps;
   ps.gather_count = 256, ps.paths = 16, ps.gather_paths = 8, ps.coeffs = 32, ps.view_spp = 4;

@@ -15,6 +15,7 @@
 #include "reference/pathtracer.h"
 #include "scene/raytracer.h"
 #include "sh/known_envs.h"
+#include "env/env_test_scene.h"
 #include "test_util.h"
 #include "transfer/precompute.h"
 
@@ -22,31 +23,6 @@ namespace relight {
 namespace {
 
 constexpr int kW = 40, kH = 30;
-
-// An open scene under `env_file`: nothing closes it, every path escapes sooner or later.
-std::string open_scene(const test::TempDir& dir, const std::string& env_file, const std::string& rotation = "0",
-                       bool spheres = true) {
-  const std::string sphere_geometry = R"(,
-    {"shape": "sphere", "center": [-0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "dielectric"},
-    {"shape": "sphere", "center": [0, 0.4, 0.3], "radius": 0.4, "segments": 48, "material": "metal"},
-    {"shape": "sphere", "center": [0.9, 0.4, 0], "radius": 0.4, "segments": 48, "material": "glossy"})";
-  return dir.write("scene.json", R"({
-  "camera": {"position": [0, 1.2, 3.6], "target": [0, 0.4, 0], "fov": 40},
-  "film": {"width": 40, "height": 30, "spp": 16},
-  "materials": {
-    "floor": {"baseColor": [0.6, 0.55, 0.5], "roughness": 1.0, "specular": 0},
-    "dielectric": {"baseColor": [0.7, 0.7, 0.7], "roughness": 1.0},
-    "metal": {"baseColor": [0.95, 0.64, 0.54], "metallic": 1.0, "roughness": 0.45},
-    "glossy": {"baseColor": [0.1, 0.25, 0.6], "roughness": 0.2, "specular": 1.0}
-  },
-  "geometry": [
-    {"shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]})" +
-                                      (spheres ? sphere_geometry : std::string()) + R"(
-  ],
-  "lights": [],
-  "environment": {"file": ")" + env_file + R"(", "intensity": 1.5, "rotation": )" + rotation + R"(}
-})");
-}
 
 struct EnvCase {
   Scene scene;
@@ -57,7 +33,7 @@ struct EnvCase {
 EnvCase make_case(const test::TempDir& dir, const Image& map, int order, int paths, const std::string& rotation = "0") {
   write_exr(dir / "env.exr", map, "lin_rec709");
   EnvCase c;
-  c.scene = load_scene(open_scene(dir, "env.exr", rotation), {kW, kH, 0});
+  c.scene = load_scene(test::open_env_scene(dir, "env.exr", 1.5f, rotation), {kW, kH, 0});
   c.rt = std::make_unique<RayTracer>(c.scene);
   PrecomputeSettings ps;
   ps.gather_count = 256, ps.paths = 16, ps.gather_paths = 8, ps.coeffs = 32, ps.view_spp = 4;
@@ -184,7 +160,7 @@ TEST(EnvPrt, TheIrradiancePreviewOfAnOpenFloorIsTheClosedForm) {
   test::TempDir dir;
   const Vec3 bottom(0.1f, 0.1f, 0.1f), top(0.3f, 0.5f, 0.9f);
   write_exr(dir / "env.exr", sh::sky_gradient_environment(64, 32, bottom, top), "lin_rec709");
-  const std::string file = open_scene(dir, "env.exr", "0", /*spheres=*/false);  // the floor alone
+  const std::string file = test::open_env_scene(dir, "env.exr", 1.5f, "0", /*spheres=*/false);  // the floor alone
   Scene scene = load_scene(file, {kW, kH, 0});
   ASSERT_EQ(scene.triangles.size(), 2u);
   RayTracer rt(scene);
