@@ -112,7 +112,8 @@ struct GpuLight {
 };
 
 // Points to shade (direct.comp): the view samples that are not background (6 vec4) or gather
-// samples (same layout: ns = n, wo = n, diffuse = albedo, no specular).
+// samples (same layout: ns = n, wo = n, the surface's BRDF, surface = POINT_STANDIN: shaded as
+// their Lambertian stand-ins, standin_light of scene/shading_common.h).
 struct GpuPoint {
   RL_VEC3(p);
   float f90;
@@ -127,6 +128,7 @@ struct GpuPoint {
   RL_VEC3(f0);
   uint surface;     // view points: its surface (ShadingPoints::surface_first), for DIRECT_SPEC_SURFACES
 };
+#define POINT_STANDIN 0xffffffffu  // GpuPoint::surface of a gather point
 
 // direct.comp bindings and push constants.
 #define DIRECT_BIND_POINTS 0
@@ -141,7 +143,8 @@ struct GpuPoint {
 #define DIRECT_BIND_SURFACES 9     // DIRECT_SPEC_SURFACES: the view points' surfaces (GpuSurface[])
 #define DIRECT_BIND_SURFACE_VIS 10 // ... their visibility from each fused light (2 vec4 a surface: lights 0-3, 4-7)
 #define DIRECT_BIND_SURFACE_VIS_READ 11  // the same buffer, as SURFACES_READ reads it (texel variant: RGBA32F texels)
-#define DIRECT_BIND_MAPS 12  // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
+#define DIRECT_BIND_ALBEDO 12  // uniform block of vec4[RL_ALBEDO_FLOATS / 4]: the directional-albedo table
+#define DIRECT_BIND_MAPS 13  // sampler2DArray[RELIGHT_CACHE_SLOTS]: element j, fused light j's depth maps
 // How direct.comp decides visibility.
 #define SHADOW_NONE 0u  // unshadowed
 #define SHADOW_RAYS 1u  // shadow rays through the flat BVH (any device; the fallback)

@@ -1,7 +1,7 @@
 #version 450
 // Shadowed direct light at view samples (full BRDF towards the fixed eye) or gather samples
-// (Lambertian of the gather albedo), one invocation per point: unshadowed_light() of
-// src/scene/shading_common.h (the CPU's src/scene/direct.h uses the same), then visibility.
+// (their Lambertian stand-ins), one invocation per point: unshadowed_light() or standin_light()
+// of src/scene/shading_common.h (the CPU's src/scene/direct.h uses the same), then visibility.
 // Visibility from the light's shadow maps (rendered by shadow.vert) or, as the fallback,
 // shadow rays traversing the flat BVH of src/gpu/bvh.h. A fused variant shades every changed
 // cached light in one pass, each into its cache slot (and, where they are all of the frame's
@@ -93,7 +93,10 @@ layout(std430, binding = DIRECT_BIND_SURFACE_VIS_READ) readonly buffer SurfaceVi
 #define SURFACE_VIS(i) surface_vis_read[i]
 #endif
 
+#define RL_ALBEDO_TABLE 1
 #include "scene/shading_common.h"
+layout(std140, binding = DIRECT_BIND_ALBEDO) uniform AlbedoTable { vec4 albedo_table[RL_ALBEDO_FLOATS / 4u]; };
+float albedo_table_value(uint k) { return albedo_table[k >> 2u][k & 3u]; }
 #include "shadow_common.glsl"
 #include "light_sum.glsl"
 
@@ -200,7 +203,9 @@ struct Visibility {
 vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b, float u0, float u1) {
   vec3 wi, f_li;
   float dist, cos_i;
-  if (!unshadowed_light(l, q.p, q.ng, q.ns, q.wo, b, u0, u1, wi, dist, f_li, cos_i)) return vec3(0.0);
+  bool lit = q.surface == POINT_STANDIN ? standin_light(l, q.p, q.ng, q.ns, b, u0, u1, wi, dist, f_li, cos_i)
+                                        : unshadowed_light(l, q.p, q.ng, q.ns, q.wo, b, u0, u1, wi, dist, f_li, cos_i);
+  if (!lit) return vec3(0.0);
   float visible = 1.0;
   if (vis.technique == SHADOW_RAYS) {
     float tmax = isinf(dist) ? RL_INFINITY : dist * (1.0 - 1e-4);

@@ -11,7 +11,8 @@ endfunction()
 
 relight_test(core_test ${PROJECT_SOURCE_DIR}/src/core/core_test.cpp)
 relight_test(scene_test ${PROJECT_SOURCE_DIR}/src/scene/scene_test.cpp
-  ${PROJECT_SOURCE_DIR}/src/scene/gltf_test.cpp ${PROJECT_SOURCE_DIR}/src/scene/shot_test.cpp)
+  ${PROJECT_SOURCE_DIR}/src/scene/gltf_test.cpp ${PROJECT_SOURCE_DIR}/src/scene/shot_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/scene/albedo_test.cpp)
 relight_test(gather_test ${PROJECT_SOURCE_DIR}/src/gather/gather_test.cpp)
 relight_test(reference_test ${PROJECT_SOURCE_DIR}/src/reference/pathtracer_test.cpp)
 relight_test(sh_test ${PROJECT_SOURCE_DIR}/src/sh/sh_test.cpp)

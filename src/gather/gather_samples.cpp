@@ -10,6 +10,7 @@
 #include "core/fileio.h"
 #include "core/rng.h"
 #include "gather/grid.h"
+#include "scene/albedo.h"
 #include "scene/shading.h"
 
 namespace relight {
@@ -227,7 +228,7 @@ GatherSamples make_gather_samples(const RayTracer& rt, const GatherOptions& opt)
     g.p = cp[i];
     g.n = cn[i];
     g.prim = cprim[i];
-    g.albedo = gather_albedo(make_brdf(scene, scene.triangles[cprim[i]].material, cuv[i]));
+    g.brdf = make_brdf(scene, scene.triangles[cprim[i]].material, cuv[i]);
     g.area = static_cast<float>(area[k]);
   }
   // 4. The hierarchy (reorders samples into leaf order).
@@ -271,8 +272,9 @@ void write_gather_ply(const std::filesystem::path& path, const GatherSamples& gs
         << "property float area\nend_header\n";
     for (const auto& g : gs.samples) {
       auto c = [](float v) { return int(clamp01(v) * 255 + 0.5f); };
+      const Vec3 albedo = hemispherical_albedo(g.brdf);
       out << g.p.x << ' ' << g.p.y << ' ' << g.p.z << ' ' << g.n.x << ' ' << g.n.y << ' ' << g.n.z
-          << ' ' << c(g.albedo.x) << ' ' << c(g.albedo.y) << ' ' << c(g.albedo.z) << ' ' << g.area
+          << ' ' << c(albedo.x) << ' ' << c(albedo.y) << ' ' << c(albedo.z) << ' ' << g.area
           << '\n';
     }
     out.close();

@@ -8,17 +8,20 @@
 #include <vector>
 
 #include "scene/raytracer.h"
+#include "scene/shading.h"
 
 namespace relight {
 
 struct GatherSample {
   Vec3 p;          // world position on the surface
   Vec3 n;          // unit shading normal (front side by winding: gather samples are one-sided)
-  Vec3 albedo;     // gather_albedo() at p: the surface as a diffuse reflector
   float area = 0;  // surface area this sample stands for (scene units^2); they sum to the total
   uint32_t prim = 0;
+  // The surface's BRDF at p. A gather sample reflects as a Lambertian stand-in of albedo
+  // directional_albedo(brdf, mu) at each incidence mu (scene/shading_common.h).
+  Brdf brdf;
 };
-static_assert(sizeof(GatherSample) == 44);
+static_assert(sizeof(GatherSample) == 68);
 
 // Node of the hierarchy. Samples [first, first + count) lie under it; leaves hold one sample.
 // Node 0 is the root; children are -1 for leaves. Every internal node has two children.
@@ -47,7 +50,7 @@ GatherSamples make_gather_samples(const RayTracer& rt, const GatherOptions& opti
 
 void save_gather_samples(const std::filesystem::path& path, const GatherSamples& gs);
 GatherSamples load_gather_samples(const std::filesystem::path& path);
-// ASCII PLY with position, normal, albedo colour and area, for inspection in any viewer.
+// ASCII PLY with position, normal, colour (the stand-in's hemispherical albedo) and area, for inspection in any viewer.
 void write_gather_ply(const std::filesystem::path& path, const GatherSamples& gs);
 
 }  // namespace relight

@@ -18,6 +18,7 @@
 #include "gpu/bvh.h"
 #include "gpu/light_cache.h"
 #include "gpu/shadow_maps.h"
+#include "scene/albedo.h"
 #include "scene/shading.h"
 
 namespace relight::gpu {
@@ -68,6 +69,7 @@ struct GpuRelighter::Impl {
   std::vector<SurfaceSpread> surface_sample;      // for share_surface_lookups
   std::unique_ptr<Buffer> view_cache, gather_cache;
   std::unique_ptr<Buffer> fused;  // FusedLight[kCacheSlots]: the lights of this frame's fused pass
+  std::unique_ptr<Buffer> albedo;  // the directional-albedo table (scene/albedo.h) for the stand-ins
   VkDescriptorSet view_set = VK_NULL_HANDLE, gather_set = VK_NULL_HANDLE, comp_set = VK_NULL_HANDLE;
   // The fused pass's sets (output: the caches); map element j is fused light j's maps.
   VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
@@ -142,15 +144,16 @@ struct GpuRelighter::Impl {
     // (The surfaces' visibility, 2 texels a surface, fits where the points' 6 a point do.)
     texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
-    const uint32_t uniforms = 1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES;
+    const uint32_t uniforms =
+        1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES | 1u << DIRECT_BIND_ALBEDO;
     static_assert(DIRECT_BIND_SURFACES == 9 && DIRECT_BIND_SURFACE_VIS == 10 && DIRECT_BIND_SURFACE_VIS_READ == 11);
-    static_assert(DIRECT_BIND_MAPS == 12);  // after the 12 buffer bindings
+    static_assert(DIRECT_BIND_ALBEDO == 12 && DIRECT_BIND_MAPS == 13);  // after the 13 buffer bindings
     if (!texel)
-      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 12, sizeof(DirectPush), "direct", kCacheSlots, {},
+      return ComputePipeline(c, kDirectSpv, sizeof(kDirectSpv) / 4, 13, sizeof(DirectPush), "direct", kCacheSlots, {},
                              uniforms);
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT, none = VK_FORMAT_UNDEFINED;
-    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 12, sizeof(DirectPush), "direct (texels)",
-                           kCacheSlots, {u4, u4, u4, u4, none, none, none, none, none, u4, none, f4}, uniforms);
+    return ComputePipeline(c, kDirectTexelSpv, sizeof(kDirectTexelSpv) / 4, 13, sizeof(DirectPush), "direct (texels)",
+                           kCacheSlots, {u4, u4, u4, u4, none, none, none, none, none, u4, none, f4, none}, uniforms);
   }
 
   // A frame as its passes record it (render_into).
@@ -258,10 +261,14 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     Vec3 ng = dot(face, s.n) < 0 ? -face : face;
     GpuPoint& q = gp[g];
     std::memset(&q, 0, sizeof q);
-    put3(q.p, s.p), put3(q.ng, ng), put3(q.ns, s.n), put3(q.wo, s.n), put3(q.diffuse, s.albedo);
-    q.alpha = 1;
+    put3(q.p, s.p), put3(q.ng, ng), put3(q.ns, s.n), put3(q.wo, s.n), put3(q.diffuse, s.brdf.diffuse);
+    put3(q.f0, s.brdf.f0);
+    q.f90 = s.brdf.f90;
+    q.spec_d = s.brdf.spec_d;
+    q.alpha = s.brdf.alpha;
     q.weight = 1;
     q.id = gather_point_id(g);
+    q.surface = POINT_STANDIN;
   }
   m.view_points = upload(vp.data(), vp.size() * sizeof(GpuPoint));
   m.gather_points = upload(gp.data(), gp.size() * sizeof(GpuPoint));
@@ -310,6 +317,8 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     once.submit_and_wait();
   }
   m.fused = std::make_unique<Buffer>(ctx, kCacheSlots * sizeof(FusedLight), true);
+  m.albedo = std::make_unique<Buffer>(ctx, RL_ALBEDO_FLOATS * sizeof(float), true);
+  m.albedo->upload(albedo_table(), RL_ALBEDO_FLOATS * sizeof(float));
   m.scales = std::make_unique<Buffer>(ctx, kCacheSlots * 16, true);
   // (total: where a fused pass that shades every light writes their sum; the general shader's
   // sets name their output, unused.)
@@ -320,7 +329,7 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     const Buffer *vis_write = m.surface_vis.get(), *vis_read = m.no_surface_vis.get();
     if (reads_surface_vis) std::swap(vis_write, vis_read);
     VkDescriptorSet set = m.direct.bind({points, m.lights.get(), m.nodes.get(), m.tris.get(), out, views, m.fused.get(),
-                                         total, m.scales.get(), m.surfaces.get(), vis_write, vis_read});
+                                         total, m.scales.get(), m.surfaces.get(), vis_write, vis_read, m.albedo.get()});
     for (uint32_t j = 0; j < kCacheSlots; ++j) m.direct.set_image(set, j, m.placeholder->view(), m.sampler->handle());
     return set;
   };

@@ -24,4 +24,19 @@ inline Vec3 direct_from_light(const RayTracer& rt, const Light& light, const Vec
   return f_li * cos_i;
 }
 
+// The same for a gather sample's Lambertian stand-in of the BRDF (standin_light: f = E(n.wi) / pi)
+// at p with shading normal n: the light it reflects, as outgoing radiance in every direction.
+inline Vec3 standin_from_light(const RayTracer& rt, const Light& light, const Vec3& p, const Vec3& ng,
+                               const Vec3& n, const Brdf& brdf, float u0, float u1, uint64_t& shadow_rays) {
+  Vec3 wi, f_li;
+  float distance, cos_i;
+  if (!standin_light(shaded_light(light), p, ng, n, brdf, u0, u1, wi, distance, f_li, cos_i)) return Vec3(0);
+  if (light.shadows) {
+    Ray shadow{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
+    ++shadow_rays;
+    if (rt.occluded(shadow)) return Vec3(0);
+  }
+  return f_li * cos_i;
+}
+
 }  // namespace relight

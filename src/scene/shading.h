@@ -36,15 +36,6 @@ uint32_t check_shadow_map_size(int64_t size, const std::string& file, const std:
 // The BRDF (struct Brdf, brdf_eval) is scene/shading_common.h's.
 inline constexpr float kMinAlpha = 2e-3f;
 
-// The albedo of a surface seen as a diffuse reflector (how gather samples and the
-// multi-bounce operator treat every surface, docs/DESIGN.md "Transfer"): the Lambert lobe less the
-// energy the dielectric Fresnel takes, plus the specular lobe's hemispherical-average Fresnel
-// f0 + (f90 - f0) / 21. Exact for Lambertian surfaces; an approximation for glossy ones.
-inline Vec3 gather_albedo(const Brdf& b) {
-  const float fd_avg = b.spec_d * (0.04f + 0.96f / 21.0f);
-  return b.diffuse * (1 - fd_avg) + b.f0 * (20.0f / 21.0f) + Vec3(b.f90 / 21.0f);
-}
-
 Brdf make_brdf(const Scene& scene, uint32_t material, Vec2 uv);
 // Base colour at a point (textures applied): the albedo AOV.
 Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv);

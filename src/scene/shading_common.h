@@ -184,6 +184,69 @@ RL_INLINE bool unshadowed_light(RL_IN(ShadedLight) l, RL_IN(vec3) p, RL_IN(vec3)
   return true;
 }
 
+// Gather samples' diffuse stand-ins
+
+// A gather sample stands for its surface as a Lambertian reflector whose albedo is the surface
+// BRDF's directional albedo E(mu) = integral of f(wo, wi) cos(theta_i) dwi at the light's
+// incidence mu = n.wi (reciprocity: the share of that light the BRDF reflects into all
+// directions). So the light a gather sample passes on carries exactly the energy the BRDF
+// reflects; only its distribution over directions is the stand-in's (docs/DESIGN.md "Gather
+// samples' reflectance"). E is linear in the BRDF's colours,
+//   E(mu) = diffuse (1 - spec_d B(mu)) + f0 S0(mu, alpha) + f90 S1(mu, alpha),
+// and the three scalar terms are tabulated once (scene/albedo.cpp makes them by quadrature of
+// brdf_eval's lobes) over RL_ALBEDO_MU values of mu in [0, 1] and RL_ALBEDO_ROUGH of sqrt(alpha)
+// in [0, 1], read bilinearly. The table is RL_ALBEDO_FLOATS floats: B (mu), then S0 and S1
+// (row sqrt(alpha), column mu). C++: albedo_table_value (scene/albedo.cpp); GLSL: a shader that
+// defines RL_ALBEDO_TABLE provides albedo_table_value(k) from a uniform block.
+#define RL_ALBEDO_MU 32u
+#define RL_ALBEDO_ROUGH 32u
+#define RL_ALBEDO_S0 RL_ALBEDO_MU
+#define RL_ALBEDO_S1 (RL_ALBEDO_MU + RL_ALBEDO_MU * RL_ALBEDO_ROUGH)
+#define RL_ALBEDO_FLOATS (RL_ALBEDO_MU + 2u * RL_ALBEDO_MU * RL_ALBEDO_ROUGH)
+
+#if defined(__cplusplus) || defined(RL_ALBEDO_TABLE)
+// Value k of the table (defined by scene/albedo.cpp; in GLSL by the shader, after this header).
+float albedo_table_value(uint k);
+
+// Table `base` (S0 or S1) at mu node i + fx and roughness node j + fy.
+RL_INLINE float albedo_bilinear(uint base, uint i, uint j, float fx, float fy) {
+  uint row0 = base + j * RL_ALBEDO_MU + i, row1 = row0 + RL_ALBEDO_MU;
+  float lo = albedo_table_value(row0) * (1.0f - fx) + albedo_table_value(row0 + 1u) * fx;
+  float hi = albedo_table_value(row1) * (1.0f - fx) + albedo_table_value(row1 + 1u) * fx;
+  return lo * (1.0f - fy) + hi * fy;
+}
+
+// E(mu) of the BRDF b, RGB.
+RL_INLINE vec3 directional_albedo(RL_IN(Brdf) b, float mu) {
+  float x = clamp01(mu) * float(RL_ALBEDO_MU - 1u);
+  float y = sqrt(clamp01(b.alpha)) * float(RL_ALBEDO_ROUGH - 1u);
+  uint i = min(uint(x), RL_ALBEDO_MU - 2u), j = min(uint(y), RL_ALBEDO_ROUGH - 2u);
+  float fx = x - float(i), fy = y - float(j);
+  float bterm = albedo_table_value(i) * (1.0f - fx) + albedo_table_value(i + 1u) * fx;
+  vec3 e = b.diffuse * (1.0f - b.spec_d * bterm);
+  if (has_specular(b))
+    e += b.f0 * albedo_bilinear(RL_ALBEDO_S0, i, j, fx, fy) + vec3(b.f90 * albedo_bilinear(RL_ALBEDO_S1, i, j, fx, fy));
+  return e;
+}
+
+// unshadowed_light() for a gather sample's stand-in at p (ng geometric, n shading normal, b the
+// surface's BRDF): f = E(n.wi) / pi.
+RL_INLINE bool standin_light(RL_IN(ShadedLight) l, RL_IN(vec3) p, RL_IN(vec3) ng, RL_IN(vec3) n,
+                             RL_IN(Brdf) b, float u0, float u1, RL_OUT(vec3) wi, RL_OUT(float) dist,
+                             RL_OUT(vec3) f_li, RL_OUT(float) cos_i) {
+  vec3 li;
+  f_li = vec3(0.0f);
+  cos_i = 0.0f;
+  if (!sample_light(l, p, u0, u1, wi, dist, li)) return false;
+  cos_i = dot(n, wi);
+  if (cos_i <= 0.0f || dot(ng, wi) <= 0.0f) return false;
+  vec3 f = directional_albedo(b, cos_i) * kInvPi;
+  if (max_component(f) <= 0.0f) return false;
+  f_li = f * li;
+  return true;
+}
+#endif
+
 // Light jitter
 
 // Stratified jitter for the relighting paths' light samples, from integer hashing only so that

@@ -12,6 +12,7 @@
 #include "core/progress.h"
 #include "core/rng.h"
 #include "scene/camera.h"
+#include "scene/albedo.h"
 #include "scene/direct.h"
 #include "scene/shading.h"
 #include "transfer/env_precompute.h"
@@ -219,6 +220,15 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
     for (int k = 0; k < kw.count; ++k)
       for (uint32_t c = 0; c < channels; ++c) dense[c * N + kw.sample[k]] += kw.weight[k] * value[c];
   };
+  // The share of a stand-in's reflected light that leaves y towards the path's origin (the
+  // reverse of wi): standin_spread, RGB, or for a scalar row its luminance (the row has one
+  // channel; the receiver's colour differs little between channels where the spread is not 1).
+  auto spread = [&](const SurfacePoint& y, const Vec3& wi, uint32_t channels) {
+    const Brdf by = make_brdf(scene, y.material, y.uv);
+    if (channels == 3) return standin_spread(by, dot(y.ns, -wi));
+    const float avg = luminance(hemispherical_albedo(by));
+    return Vec3(avg > 0 ? luminance(directional_albedo(by, dot(y.ns, -wi))) / avg : 1.0f);
+  };
   auto finish_row = [&](Scratch& sc, uint32_t channels, int K, CompressedRow& out) {
     sc.coef.assign(channels * N, 0);
     for (uint32_t c = 0; c < channels; ++c) haar.forward(&sc.dense[c * N], &sc.coef[c * N], sc.haar);
@@ -267,7 +277,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
             if (!h.valid()) continue;
             SurfacePoint y = rt.surface(h, wi);
             if (y.flipped) continue;  // back faces carry no gather samples
-            deposit(sc.dense, g.channels, y, w * scale);
+            deposit(sc.dense, g.channels, y, w * spread(y, wi, g.channels) * scale);
           }
         }
         CompressedRow& out = frows[r - f_begin];
@@ -302,8 +312,17 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
         const Vec3 ng0 = dot(face, gh.n) < 0 ? -face : face;
         const float inv = 1.0f / s.gather_paths;
         const Vec2 offset{rng.uniform(), rng.uniform()};
+        // Each vertex reflects as its stand-in: the path's weight takes the vertex's
+        // directional albedo E(n.wi) for the direction wi it continues in (cosine-sampled, so
+        // the mean of E over them is the stand-in's reflectance under uniform light). Russian
+        // roulette decides at a hit whether the path goes on, from the throughput times the
+        // vertex's mean reflectance (the direction is not drawn yet); its 1/q is applied with
+        // the vertex's E. (For Lambertian surfaces this is the former gather-albedo walk to the
+        // bit: the same random numbers in the same order, the same products.)
         for (int i = 0; i < s.gather_paths; ++i) {
-          Vec3 beta = gh.albedo, p = gh.p, n = gh.n, ng = ng0;
+          Vec3 beta(1), p = gh.p, n = gh.n, ng = ng0;
+          Brdf brdf = gh.brdf;
+          float survive = 1;  // q of the roulette the path passed at its current vertex
           for (int bounce = 1; bounce <= s.bounces; ++bounce) {
             float u1 = rng.uniform(), u2 = rng.uniform();
             if (bounce == 1) {  // stratify the first bounce
@@ -313,19 +332,22 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
             float rr = std::sqrt(u1), phi = 2 * kPi * u2;
             Vec3 wi = Frame(n).to_world(Vec3(rr * std::cos(phi), rr * std::sin(phi), std::sqrt(std::max(0.0f, 1 - u1))));
             if (dot(ng, wi) <= 0) break;
+            beta *= directional_albedo(brdf, dot(n, wi));
+            if (survive != 1) beta /= survive;
             ++local_rays;
             Hit hit = rt.intersect(Ray{rt.offset(p, ng, wi), wi});
             if (!hit.valid()) break;
             SurfacePoint y = rt.surface(hit, wi);
             if (y.flipped) break;
-            deposit(sc.dense, 3, y, beta * inv);
+            deposit(sc.dense, 3, y, beta * spread(y, wi, 3) * inv);
             if (bounce == s.bounces) break;
-            beta *= gather_albedo(make_brdf(scene, y.material, y.uv));
-            float q = std::min(0.95f, max_component(beta));
+            brdf = make_brdf(scene, y.material, y.uv);
+            float q = std::min(0.95f, max_component(beta * hemispherical_albedo(brdf)));
             if (q < 1e-4f) break;  // what is left is negligible
-            if (bounce >= 2) {     // Russian roulette
+            survive = 1;
+            if (bounce >= 2) {  // Russian roulette
               if (!(rng.uniform() < q)) break;
-              beta /= q;
+              survive = q;
             }
             p = y.p, n = y.ns, ng = y.ng;
           }

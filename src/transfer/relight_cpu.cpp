@@ -16,10 +16,11 @@ using clock = std::chrono::steady_clock;
 double since(clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); }
 
 // Direct light from every enabled light at one point; rect lights on a jittered grid of
-// side x side strata (light_stratum, shared with the GPU). `id` names the point.
+// side x side strata (light_stratum, shared with the GPU). `id` names the point; a stand-in
+// point (a gather sample) reflects as standin_from_light, a view sample with its BRDF towards wo.
 Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec3& p,
                 const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& b, uint32_t id,
-                int rect_samples, uint64_t& rays) {
+                int rect_samples, uint64_t& rays, bool standin = false) {
   Vec3 sum(0);
   for (uint32_t li = 0; li < lights.size(); ++li) {
     const Light& l = lights[li];
@@ -28,7 +29,8 @@ Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec
     Vec3 acc(0);
     for (int k = 0; k < side * side; ++k) {
       Vec2 u = light_stratum(id, li, static_cast<uint32_t>(k), static_cast<uint32_t>(side));
-      acc += direct_from_light(rt, l, p, ng, ns, wo, b, u.x, u.y, rays);
+      acc += standin ? standin_from_light(rt, l, p, ng, ns, b, u.x, u.y, rays)
+                     : direct_from_light(rt, l, p, ng, ns, wo, b, u.x, u.y, rays);
     }
     sum += acc / static_cast<float>(side * side);
   }
@@ -54,10 +56,7 @@ std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
       const GatherSample& s = gs[g];
       Vec3 face = rt_.scene().face_normal(s.prim);
       Vec3 ng = dot(face, s.n) < 0 ? -face : face;
-      // A Lambertian reflector of the gather albedo: brdf_eval gives rho / pi.
-      Brdf b;
-      b.diffuse = s.albedo;
-      D[g] = direct_all(rt_, lights, s.p, ng, s.n, s.n, b, gather_point_id(g), o.rect_samples, local);
+      D[g] = direct_all(rt_, lights, s.p, ng, s.n, s.n, s.brdf, gather_point_id(g), o.rect_samples, local, true);
     }
     total += local;
   });

@@ -282,6 +282,12 @@ Transfer load_transfer(const std::filesystem::path& path) {
   size_t n = static_cast<size_t>(t.view.width) * t.view.height * t.view.spp;
   if (t.view.samples.size() != n || t.view.film.size() != n)
     fail(file, "view samples", "inconsistent with the film size");
+  for (const GatherSample& g : t.gather.samples) {
+    const Brdf& b = g.brdf;
+    bool ok = is_finite(b.diffuse) && is_finite(b.f0) && std::isfinite(b.f90) && std::isfinite(b.spec_d) &&
+              b.alpha >= kMinAlpha && b.alpha <= 1;
+    if (!ok) fail(file, "gather samples", "a gather sample's BRDF is not finite or its GGX alpha is outside [0.002, 1]");
+  }
   if (t.gather.nodes.size() + 1 != 2 * t.gather.samples.size())
     fail(file, "gather samples", "hierarchy is inconsistent");
   for (const auto& nd : t.gather.nodes)

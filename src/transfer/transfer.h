@@ -155,7 +155,7 @@ uint64_t scene_hash(const Scene& scene);
 
 // Transfer file: magic "RLXFER", format version, then sections (header, view samples, gather
 // samples, F, M), each with its own size and checksum; written to a temporary and renamed.
-inline constexpr uint32_t kTransferVersion = 1;
+inline constexpr uint32_t kTransferVersion = 2;  // 2: gather samples keep their BRDF (stand-ins)
 void save_transfer(const std::filesystem::path& path, const Transfer& t);
 Transfer load_transfer(const std::filesystem::path& path);
 // The film size (width, height) a transfer file was made at, from its section headers and the

@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/rng.h"
+#include "reference/pathtracer.h"
 #include "transfer/half.h"
 #include "transfer/haar.h"
 #include "transfer/kernel.h"
@@ -172,6 +174,67 @@ TEST(Transfer, ClosedSphereFurnaceRelitFromItsTransferFile) {
   // Direct: rho E / pi.
   EXPECT_NEAR(img.data[4] / (rho * E / kPi), 1.0, 0.005);
 }
+
+// White furnaces of non-Lambertian materials: a closed sphere lit by a point light at its
+// centre, seen from the centre, so every pixel sees the same radiance and the mean over the
+// film is one number for relit and path traced. The gather samples' stand-ins take the BRDF's
+// directional albedo E(mu) and spread their light as E(mu_o) (docs/DESIGN.md "Gather samples'
+// reflectance"); where that is exact in energy and the light field inside the sphere is
+// near-uniform in direction (the rough lobes here), the relit indirect is the path-traced one
+// within 1 %. Measured (12x12, reference 1024 spp), relit / path-traced indirect per channel:
+// dielectric 0.8/0.6/0.3 roughness 1: 1.0007, 1.0009, 1.0005; dielectric 0.5 roughness 0.5:
+// 1.0018 (each channel); metal f0 0.9/0.7/0.5 roughness 1: 0.9982, 1.0052, 1.0100 (a metal's
+// Schlick Fresnel varies the more with angle the lower its f0: the blue channel, f0 0.5, is at
+// the edge; its bound is 1.5 %). With the former gather albedo (hemispherical-average Fresnel,
+// no shadowing) the same furnaces gave 1.04 and 0.94 at 32x32. Glossier lobes are not separable
+// and are left to the accuracy suite (bench/accuracy.sh), which states their error.
+struct FurnaceCase {
+  const char* name;
+  const char* material;
+  double tolerance;  // on relit / path-traced indirect, per channel
+};
+class MaterialFurnace : public testing::TestWithParam<FurnaceCase> {};
+
+TEST_P(MaterialFurnace, RelitIndirectIsThePathTracedOne) {
+  test::TempDir dir;
+  Scene s = load_scene(dir.write("s.json", std::string(R"({ "camera": { "position": [0, 0, 0], "direction": [0, 0, -1], "fov": 90 },
+    "film": { "width": 12, "height": 12 },
+    "materials": { "m": )") + GetParam().material + R"( },
+    "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 2, "segments": 96, "inward": true, "material": "m" } ],
+    "lights": [ { "type": "point", "position": [0, 0, 0], "intensity": 3 } ] })"));
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 2048;
+  ps.paths = 128;
+  ps.gather_paths = 256;
+  ps.bounces = 32;
+  ps.coeffs = 0;
+  ps.coeffs_m = 0;
+  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  Image relit = CpuRelighter(rt, t).render(s.lights);
+  ReferenceOptions ro;
+  ro.spp = 1024;
+  ro.progress = false;
+  Image ref = PathTracer(rt, ro).render();
+  for (int c = 0; c < 3; ++c) {
+    double a = 0, b = 0, da = 0, db = 0;
+    for (int i = 0; i < 144; ++i) {
+      a += relit.data[i * relit.nc() + 7 + c], b += ref.data[i * ref.nc() + 7 + c];  // indirect
+      da += relit.data[i * relit.nc() + 4 + c], db += ref.data[i * ref.nc() + 4 + c];  // direct
+    }
+    ASSERT_GT(b, 0);
+    std::printf("%s channel %d: relit / path-traced indirect %.4f, direct %.4f\n", GetParam().name, c, a / b, da / db);
+    EXPECT_NEAR(a / b, 1.0, GetParam().tolerance) << GetParam().name << " indirect, channel " << c;
+    EXPECT_NEAR(da / db, 1.0, 0.003) << GetParam().name << " direct, channel " << c;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Materials, MaterialFurnace,
+    testing::Values(FurnaceCase{"dielectric_diffuse_layer", R"({ "baseColor": [0.8, 0.6, 0.3], "roughness": 1, "specular": 1 })", 0.01},
+                    FurnaceCase{"dielectric_rough_half", R"({ "baseColor": [0.5, 0.5, 0.5], "roughness": 0.5, "specular": 1 })", 0.01},
+                    FurnaceCase{"rough_metal", R"({ "baseColor": [0.9, 0.7, 0.5], "metallic": 1, "roughness": 1 })", 0.015}),
+    [](const testing::TestParamInfo<FurnaceCase>& i) { return std::string(i.param.name); });
 
 TEST(Transfer, SlicesMergeBitIdentically) {
   test::TempDir dir;
