@@ -1,6 +1,8 @@
 #include "gather/view_samples.h"
 
 #include <algorithm>
+#include <cmath>
+#include <vector>
 
 #include <tbb/parallel_for.h>
 
@@ -56,6 +58,33 @@ ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
   return sp;
 }
 
+// Specular anti-aliasing by a filtered lobe (after Kaplanyan et al. 2016, "Filtering distributions
+// of normals for shading antialiasing"): the sub-samples of one pixel on one material reflect the
+// eye into a spread of mirror directions r = 2 (n.wo) n - wo (a curved surface's normals, and on
+// any surface the pixel's own footprint), and a lobe narrower than that spread makes the highlight
+// of a small light fall between them, all or nothing. Each such sub-sample's GGX alpha is widened
+// to alpha'^2 = min(1, alpha^2 + (1 - |mean r|) / 2): for small angles 1 - |mean r| is the mirror
+// directions' variance per axis, the half vector (towards a light far from the pixel) moves half
+// as far, so its slope variance per axis is (1 - |mean r|) / 4, and a GGX lobe of alpha has slope
+// variance alpha^2 / 2: the widened lobe is the lobe convolved with the pixel's half vectors.
+// A rough lobe hardly changes; the mirror directions are the fixed view's, so this is made once.
+namespace {
+void filter_lobes(ViewSample* px, const std::vector<uint32_t>& material) {
+  const size_t S = material.size();
+  for (size_t s = 0; s < S; ++s) {
+    if (material[s] == UINT32_MAX || !px[s].brdf().has_specular()) continue;
+    Vec3 sum(0);
+    int count = 0;
+    for (size_t k = 0; k < S; ++k)
+      if (material[k] == material[s]) sum += px[k].ns * (2 * dot(px[k].ns, px[k].wo)) - px[k].wo, ++count;
+    if (count < 2) continue;
+    const float spread = std::max(0.0f, 1 - length(sum) / count);
+    if (spread <= 0) continue;
+    px[s].alpha = std::sqrt(std::min(1.0f, px[s].alpha * px[s].alpha + 0.5f * spread));
+  }
+}
+}  // namespace
+
 ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
   const Scene& scene = rt.scene();
   if (spp <= 0) fail("", "view samples per pixel", "must be positive");
@@ -70,6 +99,7 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
     for (int x = 0; x < vs.width; ++x) {
       Rng rng(mix64(seed ^ 0x5eed), static_cast<uint64_t>(y) * vs.width + x);
       Vec2 offset{rng.uniform(), rng.uniform()};
+      std::vector<uint32_t> material(spp, UINT32_MAX);
       for (int s = 0; s < spp; ++s) {
         size_t i = (static_cast<size_t>(y) * vs.width + x) * spp + s;
         Vec2 j = spp == 1 ? Vec2{0.5f, 0.5f} : r2_point(static_cast<uint32_t>(s), offset);
@@ -93,7 +123,9 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
         v.prim = sp.prim;
         v.albedo = base_color(scene, sp.material, sp.uv);
         v.depth = dot(sp.p - ray.org, scene.camera.forward);
+        material[s] = sp.material;
       }
+      filter_lobes(&vs.samples[(static_cast<size_t>(y) * vs.width + x) * spp], material);
     }
   });
   return vs;
