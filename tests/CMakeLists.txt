@@ -50,7 +50,7 @@ set_tests_properties(cli PROPERTIES LABELS e2e)
 # The benchmark harness itself (quick mode, tiny sizes): a smoke test, not a timed test.
 add_test(NAME bench_accuracy_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/accuracy.sh --quick)
 set_tests_properties(bench_accuracy_quick PROPERTIES LABELS bench
-  ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;OUT=${CMAKE_BINARY_DIR}/bench-accuracy-quick")
+  ENVIRONMENT "RELIGHT=$<TARGET_FILE:relight>;MAKE_ENV=$<TARGET_FILE:relight_make_env>;OUT=${CMAKE_BINARY_DIR}/bench-accuracy-quick")
 
 # compare end to end on constructed images (runs the relight binary).
 relight_test(compare_test ${PROJECT_SOURCE_DIR}/tests/compare_test.cpp)
@@ -81,7 +81,8 @@ set_tests_properties(golden_selftest PROPERTIES LABELS golden ENVIRONMENT "${gol
 # Relit frames against path-traced references, tolerances from measured variance.
 add_test(NAME accuracy_vs_reference COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/accuracy)
-set_tests_properties(accuracy_vs_reference PROPERTIES LABELS accuracy)
+set_tests_properties(accuracy_vs_reference PROPERTIES LABELS accuracy
+  ENVIRONMENT "MAKE_ENV=$<TARGET_FILE:relight_make_env>")
 # The time-against-error sweep harness, quick mode (a smoke test of the harness, not timed).
 add_test(NAME bench_sweep_quick COMMAND bash ${PROJECT_SOURCE_DIR}/bench/sweep.sh --quick)
 set_tests_properties(bench_sweep_quick PROPERTIES LABELS bench
