@@ -289,13 +289,9 @@ TEST(View, UndoReturnsTheFrameToTheBit) {
   EXPECT_EQ(diff(a, viewport(read_rgb(p("b.png")))).max, 0) << "two undos: the frame as it was";
 }
 
-// The environment panel, replayed: an open scene under a sky (a transfer with its environment
-// part); the viewport equals `relight render` of the scene; rotating the environment changes
-// the frame and rotating it back returns it to the bit; off leaves the local lights alone (here
-// none: black); the irradiance preview differs from PRT (no shadows, no bounces) but not by much.
-TEST(View, TheEnvironmentPanelRotatesAndSwitchesTheEnvironment) {
-  NEED_XVFB();
-  test::TempDir dir;
+// An open scene under a sky (a floor and a ball, no lights) and its transfer with the
+// environment part, in `dir`: open.json, sky.exr, open.xfer.
+void open_sky_scene(const test::TempDir& dir) {
   // A sky map: dim below, bright blue above, and a warm patch (so a turn shows).
   Image sky(64, 32, {"R", "G", "B"});
   for (int y = 0; y < 32; ++y)
@@ -316,14 +312,26 @@ TEST(View, TheEnvironmentPanelRotatesAndSwitchesTheEnvironment) {
   "lights": [],
   "environment": {"file": "sky.exr", "intensity": 1}
 })");
-  const std::string xfer = (dir / "open.xfer").string();
-  const Proc pre = run(relight_bin() + " -q precompute " + scene + " -o " + xfer +
+  const Proc pre = run(relight_bin() + " -q precompute " + scene + " -o " + (dir / "open.xfer").string() +
                        " --gather 256 --paths 16 --gather-paths 8 --env-order 3 --env-paths 64");
   ASSERT_EQ(pre.status, 0) << pre.out;
+}
+
+// The environment panel, replayed: an open scene under a sky (a transfer with its environment
+// part); the viewport equals `relight render` of the scene; rotating the environment changes
+// the frame, and undoing the turn or rotating it back returns it to the bit; off leaves the
+// local lights alone (here none: black); the irradiance preview differs from PRT (no shadows, no
+// bounces) but not by much.
+TEST(View, TheEnvironmentPanelRotatesAndSwitchesTheEnvironment) {
+  NEED_XVFB();
+  test::TempDir dir;
+  ASSERT_NO_FATAL_FAILURE(open_sky_scene(dir));
+  const std::string scene = (dir / "open.json").string(), xfer = (dir / "open.xfer").string();
   auto p = [&](const char* n) { return (dir / n).string(); };
   const std::string events = dir.write("events.json", std::string(R"({"events": [)") +
       R"({"screenshot": ")" + p("a.png") + R"("}, {"environment": {"rotation": 120}}, {"screenshot": ")" + p("turned.png") +
-      R"("}, {"environment": {"rotation": 0}}, {"screenshot": ")" + p("back.png") + R"("},
+      R"("}, {"undo": true}, {"screenshot": ")" + p("undone.png") + R"("}, {"redo": true},
+      {"environment": {"rotation": 0}}, {"screenshot": ")" + p("back.png") + R"("},
       {"environment": {"enabled": false}}, {"screenshot": ")" + p("off.png") + R"("},
       {"environment": {"enabled": true, "mode": "irradiance"}}, {"screenshot": ")" + p("preview.png") + R"("}]})");
   const Proc r = run("xvfb-run -a -s '-screen 0 1280x1024x24' " + relight_bin() + " view " + scene + " --transfer " + xfer +
@@ -335,12 +343,75 @@ TEST(View, TheEnvironmentPanelRotatesAndSwitchesTheEnvironment) {
   const Diff d = diff(a, read_rgb(p("render.png")));
   EXPECT_LE(d.max, 1) << "the viewport against relight render: mean " << d.mean;
   EXPECT_GT(diff(a, viewport(read_rgb(p("turned.png")))).mean, 1.0) << "turning the environment changed nothing";
+  EXPECT_EQ(diff(a, viewport(read_rgb(p("undone.png")))).max, 0) << "the turn undone: the frame as it was";
   EXPECT_EQ(diff(a, viewport(read_rgb(p("back.png")))).max, 0) << "turned back: the frame as it was";
   const Rgb off = viewport(read_rgb(p("off.png")));
   EXPECT_EQ(*std::max_element(off.px.begin(), off.px.end()), 0) << "no lights, environment off: black";
   const Diff pv = diff(a, viewport(read_rgb(p("preview.png"))));
   EXPECT_GT(pv.mean, 0.2) << "the preview is PRT";
   EXPECT_LT(pv.mean, 20) << "the preview is far from PRT";
+}
+
+// The environment's look is a session edit: edited (one edit undone), saved, and the saved scene
+// rendered by `relight render` is the viewport (as the saved rig's test: within 2 levels nearly
+// everywhere); the same in a shot session, whose keyframe renders on the farm as the window showed it.
+TEST(View, TheSavedEnvironmentLookRendersAsTheViewport) {
+  NEED_XVFB();
+  test::TempDir dir;
+  ASSERT_NO_FATAL_FAILURE(open_sky_scene(dir));
+  const std::string scene = (dir / "open.json").string(), xfer = (dir / "open.xfer").string();
+  auto p = [&](const char* n) { return (dir / n).string(); };
+  auto read_json = [](const std::string& path) {
+    std::ifstream in(path);
+    return nlohmann::json::parse(in);
+  };
+  // A scene session.
+  {
+    const std::string events = dir.write("events.json", R"({"events": [
+      {"environment": {"intensity": 0.6, "exposure": 0.5, "tint": [1, 0.8, 0.6], "rotation": 75}},
+      {"environment": {"enabled": false}}, {"undo": true},
+      {"save": "saved.json"}, {"screenshot": "shot.png"}]})");
+    const Proc r = run("xvfb-run -a -s '-screen 0 1280x1024x24' " + relight_bin() + " view " + scene + " --transfer " +
+                       xfer + " --replay " + events + " --validation");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const nlohmann::json env = read_json(p("saved.json"))["environment"];
+    EXPECT_EQ(env, nlohmann::json({{"file", "sky.exr"}, {"intensity", 0.6}, {"rotation", 75}, {"exposure", 0.5},
+                                   {"tint", {1, 0.8, 0.6}}}));
+    const Proc rr = run(relight_bin() + " -q render " + p("saved.json") + " --transfer " + xfer + " -o " + p("render.exr"));
+    ASSERT_EQ(rr.status, 0) << rr.out;
+    const Diff d = diff(viewport(read_rgb(p("shot.png"))), read_rgb(p("render.png")));
+    EXPECT_LE(d.over2, 0.001) << "max " << d.max << ", mean " << d.mean;
+    EXPECT_LE(d.mean, 0.5) << "max " << d.max;
+    // (and the edit shows: the scene as it was renders otherwise)
+    const Proc ro = run(relight_bin() + " -q render " + scene + " --transfer " + xfer + " -o " + p("original.exr"));
+    ASSERT_EQ(ro.status, 0) << ro.out;
+    EXPECT_GT(diff(read_rgb(p("original.png")), read_rgb(p("render.png"))).mean, 1.0) << "the edit changed nothing";
+  }
+  // A shot session at frame 5 of a shot that turns the sky: the look keyed at 5.
+  {
+    dir.write("turn.shot.json", R"({"scene": "open.json", "transfer": "open.xfer", "frames": {"start": 1, "end": 9},
+      "output": "frames/turn.####.exr", "png": true,
+      "environment": {"rotation": {"axis": [0, 1, 0],
+                                   "angle": {"keys": [{"frame": 1, "value": 0}, {"frame": 9, "value": 160}]}}}})");
+    const std::string events = dir.write("shot_events.json", R"({"events": [
+      {"environment": {"rotation": 40, "tint": [0.7, 0.9, 1], "intensity": 1.4}},
+      {"save": "keyed.shot.json"}, {"screenshot": "shot5.png"}]})");
+    const Proc r = run("xvfb-run -a -s '-screen 0 1280x1024x24' " + relight_bin() + " view " + p("turn.shot.json") +
+                       " --frame 5 --replay " + events + " --save " + p("keyed.shot.json") + " --validation");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const nlohmann::json env = read_json(p("keyed.shot.json"))["environment"];
+    ASSERT_EQ(env["rotation"]["angle"]["keys"].size(), 3u) << env.dump();
+    EXPECT_EQ(env["rotation"]["angle"]["keys"][1], nlohmann::json({{"frame", 5}, {"value", 40}}));
+    const Proc rr = run(relight_bin() + " -q render " + p("keyed.shot.json") + " --frames 5");
+    ASSERT_EQ(rr.status, 0) << rr.out;
+    const Diff d = diff(viewport(read_rgb(p("shot5.png"))), read_rgb(p("frames/turn.0005.png")));
+    EXPECT_LE(d.over2, 0.001) << "max " << d.max << ", mean " << d.mean;
+    EXPECT_LE(d.mean, 0.5) << "max " << d.max;
+    const Proc ro = run(relight_bin() + " -q render " + p("turn.shot.json") + " --frames 5 -o " + p("before/turn.####.exr"));
+    ASSERT_EQ(ro.status, 0) << ro.out;
+    EXPECT_GT(diff(read_rgb(p("before/turn.0005.png")), read_rgb(p("frames/turn.0005.png"))).mean, 1.0)
+        << "the keyframe changed nothing";
+  }
 }
 
 // Real input: the X server gets mouse and key events from xdotool, as from a person. Dragging

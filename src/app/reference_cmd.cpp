@@ -29,6 +29,9 @@ std::string reference_hash(const Scene& scene, int max_bounces) {
     w.put(fnv1a(e.image.data.data(), e.image.data.size() * sizeof(float)));
     w.put<int32_t>(e.image.width), w.put(e.intensity), w.put(e.rotation);
     for (const auto& row : e.orientation.m) w.put(row);  // (an axis-and-angle rotation)
+    // Its exposure, tint and on/off only where not the defaults (earlier hashes unchanged).
+    if (e.exposure != 0 || !(e.tint.x == 1 && e.tint.y == 1 && e.tint.z == 1) || !e.enabled)
+      w.put(e.exposure), w.put(e.tint), w.put<uint8_t>(e.enabled);
   }
   put_lights(w, scene.lights);
   w.put<int32_t>(max_bounces);

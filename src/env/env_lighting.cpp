@@ -25,7 +25,10 @@ Eigen::Matrix3d env_rotation(const Environment& env, float yaw) {
 
 EnvLook env_look(const Environment& env) {
   EnvLook l;
+  l.enabled = env.enabled;
   l.intensity = env.intensity;
+  l.exposure = env.exposure;
+  l.tint = env.tint;
   l.rotation = env_rotation(env, env.rotation);
   return l;
 }

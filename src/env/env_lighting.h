@@ -33,7 +33,7 @@ struct EnvLook {
 // The environment's rotation with its legacy angle replaced: orientation · R_y(−yaw) (yaw in
 // radians about +Y, the scene file's "rotation"), as Environment::rotation_matrix().
 Eigen::Matrix3d env_rotation(const Environment& env, float yaw);
-// The scene's environment's own look (its intensity and rotation matrix).
+// The scene's environment's own look (on/off, intensity, exposure, tint, rotation matrix).
 EnvLook env_look(const Environment& env);
 
 class EnvLighting {

@@ -1,6 +1,8 @@
 #pragma once
 // Internal to src/scene: assembles a Scene from loaders' meshes, then validates it.
+#include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -45,6 +47,11 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
 void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOptions& options,
                bool full_scene);
 Scene load_json_scene(const std::string& path);
+// A JSON scene's "environment" object (scenes/README.md; `path` names the scene file in errors,
+// "file" is relative to `dir`); its map is read only when `read_map` (the session checks a
+// saved look without it).
+Environment environment_from_json(const nlohmann::json& environment, const std::string& path,
+                                  const std::filesystem::path& dir, bool read_map);
 // An environment map (lat-long EXR): its R, G and B channels (by name, else its first three),
 // every value finite and non-negative (slightly negative ones, resampling ringing, are clamped to
 // 0 with a warning), else an Error naming the file. Scenes and shots read

@@ -65,6 +65,44 @@ Material parse_material(JsonObject o, const std::string& name, SceneBuilder& bui
 
 }  // namespace
 
+Environment environment_from_json(const nlohmann::json& j, const std::string& path, const std::filesystem::path& dir,
+                                  bool read_map) {
+  JsonObject e(j, path, "environment");
+  Environment env;
+  env.source = (dir / e.string("file")).string();
+  if (read_map) env.image = load_environment_map(env.source);
+  env.intensity = e.number("intensity", 1);
+  if (env.intensity < 0) fail(path, e.key("intensity"), "must not be negative");
+  env.exposure = e.number("exposure", 0);
+  env.tint = e.vec3("tint", Vec3(1));
+  if (env.tint.x < 0 || env.tint.y < 0 || env.tint.z < 0) fail(path, e.key("tint"), "must not be negative");
+  env.enabled = e.boolean("enabled", true);
+  const double scale = double(env.intensity) * std::exp2(double(env.exposure)) * double(max_component(env.tint));
+  if (!(scale <= kMaxLightRadiance)) {
+    char v[32], limit[32];
+    std::snprintf(v, sizeof v, "%g", scale);
+    std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxLightRadiance));
+    fail(path, e.key(e.has("exposure") ? "exposure" : "intensity"),
+         std::string("intensity x 2^exposure x tint is ") + v + ", over the largest supported, " + limit);
+  }
+  if (e.has("rotation") && e.raw("rotation").is_object()) {
+    // The general form: the map is read at the direction turned by `angle` degrees about
+    // `axis` (as "rotation": DEG does about +Y), i.e. the environment turns by -angle.
+    JsonObject r = e.object("rotation");
+    const Vec3 axis = r.vec3("axis");
+    if (!(max_abs(axis) > 0)) fail(path, r.key("axis"), "must not be the zero vector");
+    const float angle = r.number("angle");
+    r.finish();
+    env.orientation = Mat3::rotate_axis_angle(normalize(axis), -angle * kDeg);
+  } else if (e.has("rotation")) {
+    if (!e.raw("rotation").is_number())
+      fail(path, e.key("rotation"), R"(must be a number (degrees about +Y) or {"axis": [x, y, z], "angle": degrees})");
+    env.rotation = e.number("rotation") * kDeg;
+  }
+  e.finish();
+  return env;
+}
+
 Image load_environment_map(const std::string& path) {
   Image map = read_exr(path);
   // Its R, G and B channels (by name; else its first three), whatever else the file holds
@@ -223,31 +261,7 @@ Scene load_json_scene(const std::string& path) {
       scene.lights.push_back(light_from_json(lights[i], path, key));
     }
   }
-  // Environment.
-  if (root.has("environment")) {
-    JsonObject e = root.object("environment");
-    Environment env;
-    env.source = (dir / e.string("file")).string();
-    env.image = load_environment_map(env.source);
-    env.intensity = e.number("intensity", 1);
-    if (env.intensity < 0) fail(path, e.key("intensity"), "must not be negative");
-    if (e.has("rotation") && e.raw("rotation").is_object()) {
-      // The general form: the map is read at the direction turned by `angle` degrees about
-      // `axis` (as "rotation": DEG does about +Y), i.e. the environment turns by -angle.
-      JsonObject r = e.object("rotation");
-      const Vec3 axis = r.vec3("axis");
-      if (!(max_abs(axis) > 0)) fail(path, r.key("axis"), "must not be the zero vector");
-      const float angle = r.number("angle");
-      r.finish();
-      env.orientation = Mat3::rotate_axis_angle(normalize(axis), -angle * kDeg);
-    } else if (e.has("rotation")) {
-      if (!e.raw("rotation").is_number())
-        fail(path, e.key("rotation"), R"(must be a number (degrees about +Y) or {"axis": [x, y, z], "angle": degrees})");
-      env.rotation = e.number("rotation") * kDeg;
-    }
-    e.finish();
-    scene.environment = std::move(env);
-  }
+  if (root.has("environment")) scene.environment = environment_from_json(root.raw("environment"), path, dir, true);
   root.finish();
   return builder.finish();
 }

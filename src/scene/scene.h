@@ -78,10 +78,16 @@ struct Film {
 // scene file's `"rotation": DEG`). The scene file's `"rotation": {"axis": a, "angle": A}` sets
 // orientation = rot(a, −A) (right-handed about a): the map is read at ω turned by A about a, so
 // axis +Y with angle A is the same as `"rotation": A`.
+//
+// Its look (the scene file's "intensity", "exposure", "tint", "enabled"; shots key the same):
+// the radiance is intensity · 2^exposure · tint · map, and none at all while it is off.
 struct Environment {
   std::string source;
   Image image;  // R, G, B
   float intensity = 1.0f;
+  float exposure = 0.0f;                 // stops, on top of intensity
+  Vec3 tint{1.0f, 1.0f, 1.0f};           // linear RGB multiplier
+  bool enabled = true;                   // false: no environment light (the map and transfer stay)
   float rotation = 0.0f;                 // radians about +Y (the legacy form above)
   Mat3 orientation = Mat3::identity();   // proper rotation, applied after `rotation`
   Mat3 rotation_matrix() const;          // R above
@@ -90,9 +96,11 @@ struct Environment {
   // The world direction at map position u (azimuth, 2πu) and cos θ (θ from the map's +Y):
   // map_uv's inverse.
   Vec3 map_direction(float u, float cos_theta) const;
-  // intensity · texel (x, y): the radiance of every direction map_uv puts in that texel.
+  // What multiplies the map: tint · intensity · 2^exposure, 0 while off.
+  Vec3 scale() const { return enabled ? tint * (intensity * std::exp2(exposure)) : Vec3(0.0f); }
+  // scale() · texel (x, y): the radiance of every direction map_uv puts in that texel.
   Vec3 texel(int x, int y) const {
-    return Vec3(image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)) * intensity;
+    return Vec3(image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)) * scale();
   }
   Vec3 radiance(const Vec3& dir) const;
 };

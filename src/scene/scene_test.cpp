@@ -155,6 +155,37 @@ TEST(SceneJson, EnvironmentMapTakesItsRgbChannels) {
   expect_error(dir.write("t.json", scene_json("", "", "", "", with_env)), {"env.exr", "negative", "(1, 1)"});
 }
 
+// The environment's look keys (as a shot's): radiance = intensity x 2^exposure x tint x map, none
+// while off; bad values name the key.
+TEST(SceneJson, EnvironmentLookKeys) {
+  test::TempDir dir;
+  Image env(4, 2, {"R", "G", "B"});
+  for (int p = 0; p < 8; ++p) env.data[p * 3 + 0] = 1, env.data[p * 3 + 1] = 2, env.data[p * 3 + 2] = 3;
+  write_exr(dir / "env.exr", env, "lin_rec709");
+  auto with = [&](const std::string& keys) {
+    return scene_json("", "", "", "", R"(, "environment": { "file": "env.exr", "intensity": 2)" + keys + " }");
+  };
+  Scene s = load_scene(dir.write("s.json", with(R"(, "exposure": -1, "tint": [1, 0.5, 0.25])")));
+  ASSERT_TRUE(s.environment.has_value());
+  EXPECT_TRUE(s.environment->enabled);
+  const Vec3 l = s.environment->radiance(Vec3(0, 1, 0));
+  EXPECT_FLOAT_EQ(l.x, 1);
+  EXPECT_FLOAT_EQ(l.y, 1);
+  EXPECT_FLOAT_EQ(l.z, 0.75f);
+  Scene off = load_scene(dir.write("off.json", with(R"(, "enabled": false)")));
+  EXPECT_FALSE(off.environment->enabled);
+  EXPECT_EQ(max_component(off.environment->radiance(Vec3(0, 1, 0))), 0);
+  // The defaults: radiance = intensity x map, as before.
+  Scene plain = load_scene(dir.write("plain.json", with("")));
+  EXPECT_EQ(plain.environment->exposure, 0);
+  EXPECT_FLOAT_EQ(plain.environment->radiance(Vec3(0, 1, 0)).z, 6);
+  expect_error(dir.write("a.json", with(R"(, "tint": [1, -0.5, 1])")), {"a.json", "environment.tint", "negative"});
+  expect_error(dir.write("b.json", with(R"(, "tint": [1, 1])")), {"b.json", "environment.tint", "3 numbers"});
+  expect_error(dir.write("c.json", with(R"(, "exposure": "up")")), {"c.json", "environment.exposure", "number"});
+  expect_error(dir.write("d.json", with(R"(, "enabled": 1)")), {"d.json", "environment.enabled", "true or false"});
+  expect_error(dir.write("e.json", with(R"(, "exposure": 100)")), {"e.json", "environment.exposure", "largest supported"});
+}
+
 // Bad input: one clear line naming the file and the key.
 TEST(SceneErrors, MissingFile) { expect_error("/nonexistent/scene.json", {"/nonexistent/scene.json", "not found"}); }
 

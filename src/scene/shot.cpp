@@ -222,7 +222,10 @@ std::optional<EnvironmentLook> Shot::environment_at(const Scene& base, int frame
   if (!base.environment) return std::nullopt;
   const Environment& scene_env = *base.environment;
   EnvironmentLook look;
+  look.enabled = scene_env.enabled;
   look.intensity = scene_env.intensity;
+  look.exposure = scene_env.exposure;
+  look.tint = scene_env.tint;
   look.rotation = scene_env.rotation_matrix();
   if (!environment) return look;
   const ShotEnvironment& e = *environment;

@@ -86,9 +86,9 @@ struct Shot {
   // rig's new lights. Throws Error naming the shot file, light and frame on an invalid light.
   std::vector<Light> lights_at(const Scene& base, int frame) const;
   float exposure_at(int frame) const { return exposure ? exposure->evaluate(frame).x : 0.0f; }
-  // The environment's look at a frame: the shot's keys over the scene environment's intensity
-  // and rotation (exposure 0, tint 1, enabled where not keyed); none when the scene has no
-  // environment. Throws Error naming the shot file, key and frame on an invalid value.
+  // The environment's look at a frame: the shot's keys over the scene environment's own look
+  // (its intensity, exposure, tint, on/off and rotation where the shot keys none); none when the
+  // scene has no environment. Throws Error naming the shot file, key and frame on an invalid value.
   std::optional<EnvironmentLook> environment_at(const Scene& base, int frame) const;
 };
 

@@ -289,8 +289,29 @@ std::vector<Event> parse_events(const json& root, const std::string& file) {
             if (m != "prt" && m != "irradiance") r.bad(where, "'" + m + "' is not prt or irradiance");
           } else if (it.key() == "intensity") {
             if (r.number(it.value(), where) < 0) r.bad(where, "must be >= 0");
-          } else if (it.key() == "exposure" || it.key() == "rotation") {
+          } else if (it.key() == "exposure") {
             r.number(it.value(), where);
+          } else if (it.key() == "rotation") {
+            // Degrees about +Y, or the scene format's {"axis": [x, y, z], "angle": DEG}.
+            const json& rot = it.value();
+            if (rot.is_object()) {
+              for (auto f = rot.begin(); f != rot.end(); ++f)
+                if (f.key() != "axis" && f.key() != "angle")
+                  r.bad(where + "." + f.key(), "unknown key (a rotation has axis and angle)");
+              for (const char* f : {"axis", "angle"})
+                if (!rot.contains(f)) r.bad(where + "." + f, "missing required key");
+              const json& axis = rot["axis"];
+              if (!axis.is_array() || axis.size() != 3) r.bad(where + ".axis", "must be an array of 3 numbers");
+              bool zero = true;
+              for (size_t c = 0; c < 3; ++c)
+                zero = r.number(axis[c], where + ".axis[" + std::to_string(c) + "]") == 0 && zero;
+              if (zero) r.bad(where + ".axis", "must not be the zero vector");
+              r.number(rot["angle"], where + ".angle");
+            } else if (rot.is_number()) {
+              r.number(rot, where);
+            } else {
+              r.bad(where, R"(must be degrees about +Y or {"axis": [x, y, z], "angle": degrees})");
+            }
           } else if (it.key() == "tint") {
             if (!it.value().is_array() || it.value().size() != 3) r.bad(where, "must be [r, g, b]");
             for (size_t c = 0; c < 3; ++c)
@@ -384,6 +405,15 @@ bool apply_model_event(Session& s, const Event& e) {
         return true;
       case Event::Kind::Key:
         return apply_shortcut(s, e.name);
+      case Event::Kind::Environment: {
+        // The look is the session's (one undo step, saved); the mode and another map are the
+        // window's.
+        json look = json::object();
+        for (auto it = e.values.begin(); it != e.values.end(); ++it)
+          if (it.key() != "mode" && it.key() != "file") look[it.key()] = *it;
+        if (!look.empty()) s.set_environment(look);
+        return !e.values.contains("mode") && !e.values.contains("file");
+      }
       case Event::Kind::Click:
       case Event::Kind::Drag:
       case Event::Kind::Wheel:
@@ -391,7 +421,6 @@ bool apply_model_event(Session& s, const Event& e) {
       case Event::Kind::Wait:
       case Event::Kind::Mode:
       case Event::Kind::Look:
-      case Event::Kind::Environment:
         return false;
     }
   } catch (const Error& err) {

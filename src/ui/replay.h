@@ -19,6 +19,13 @@
 //   {"solo": NAME}, {"mute": NAME}       toggle the light's solo or mute
 //   {"undo": true}, {"redo": true}
 //   {"frame": N}                         go to a frame of the shot
+//   {"look": {"aov": NAME, "exposure": STOPS, "raw": BOOL}}   the View panel (window)
+//   {"environment": {"enabled": B, "intensity": X, "exposure": STOPS, "tint": [r, g, b],
+//                    "rotation": DEG | {"axis": [x, y, z], "angle": DEG}, "mode": "prt" | "irradiance",
+//                    "file": "map.exr"}}
+//                                        the Environment panel (any of them): the look is one undo
+//                                        step of the session (Session::set_environment, saved); the
+//                                        mode and another map are the window's (not saved)
 //
 // Coordinates are in the frame's own pixels (x right, y down, from the top-left corner).
 // Relative paths (screenshot, save) are relative to the events file's folder. Strict: an
@@ -48,7 +55,8 @@ struct Event {
                       // (lower case, modifiers as "ctrl+shift+alt+"); screenshot, save: the path, resolved
   nlohmann::json values;  // set: {KEY: VALUE, ...}; look: {"aov": NAME, "exposure": STOPS, "raw": BOOL};
                           // environment: {"enabled", "mode", "intensity", "exposure", "tint", "rotation", "file"}
-                          // (any of them; "file" resolved against the events file's folder)
+                          // (any of them; "rotation" a number or {"axis", "angle"}; "file" resolved
+                          // against the events file's folder)
   Vec2 at;            // click: the point; drag: from
   Vec2 to;            // drag: to
   int count = 0;      // drag: frames (>= 1); wait: frames (>= 0); frame: the shot frame
@@ -79,10 +87,11 @@ std::string normalize_key(const std::string& key, const std::string& where);
 bool apply_shortcut(Session& session, const std::string& key);
 
 // Applies an event that is an edit of the model (select, set, add, solo, mute, undo, redo,
-// frame, save, the keys of apply_shortcut, and a snapshot's name) and returns true when the
-// window has nothing more to do for it. Returns false for the events the window handles
-// (click, drag, wheel, screenshot, wait, mode, other keys) and for snapshot, whose name it has
-// registered (the window stores the frame). Errors are prefixed with the event's where().
+// frame, save, the keys of apply_shortcut, a snapshot's name, an environment event's look) and
+// returns true when the window has nothing more to do for it. Returns false for the events the
+// window handles (click, drag, wheel, screenshot, wait, mode, look, other keys), for snapshot,
+// whose name it has registered (the window stores the frame), and for an environment event with
+// a "mode" or "file" (the window's). Errors are prefixed with the event's where().
 bool apply_model_event(Session& session, const Event& event);
 
 }  // namespace relight::ui

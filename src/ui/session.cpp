@@ -2,13 +2,17 @@
 #include "ui/session.h"
 
 #include <algorithm>
+#include <charconv>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <numeric>
 
 #include "core/color.h"
 #include "core/error.h"
 #include "core/fileio.h"
+#include "scene/builder.h"
 #include "scene/light_json.h"
 
 namespace relight::ui {
@@ -283,7 +287,122 @@ std::vector<Light> effective(const std::vector<SessionLight>& rig) {
   return out;
 }
 
+constexpr float kDeg = kPi / 180.0f;
+
+bool is_y(const Vec3& a) { return a.x == 0 && a.y == 1 && a.z == 0; }
+
+// An environment's look as the session holds it: the rotation as an axis and an angle in degrees
+// (the formats' own form). The plain "rotation" (no orientation) is about +Y; any other is read
+// back off the rotation matrix (Shepperd's quaternion), the angle in [0, 180].
+SessionEnvironment env_of(const Environment& env) {
+  SessionEnvironment e;
+  e.enabled = env.enabled;
+  e.intensity = env.intensity;
+  e.exposure = env.exposure;
+  e.tint = env.tint;
+  bool identity = true;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) identity = identity && env.orientation.m[i][k] == (i == k ? 1.0f : 0.0f);
+  if (identity) {
+    // The degrees the file gave (DEG with DEG * kDeg == rotation; of those within a few ulps
+    // the shortest written), so the look turns exactly as the scene's.
+    const float a0 = static_cast<float>(double(env.rotation) * 180 / M_PI);
+    e.angle = a0;
+    size_t best = SIZE_MAX;
+    float down = a0, up = a0;
+    for (int k = 0; k <= 4; ++k, down = std::nextafter(down, -INFINITY), up = std::nextafter(up, INFINITY))
+      for (float a : {down, up}) {
+        if (a * kDeg != env.rotation) continue;
+        char buf[48];
+        const size_t n = static_cast<size_t>(std::to_chars(buf, buf + sizeof buf, a).ptr - buf);
+        if (n < best) best = n, e.angle = a;
+      }
+    return e;
+  }
+  const Mat3 r = env.rotation_matrix();
+  auto m = [&](int i, int k) { return double(r.m[i][k]); };
+  double w, x, y, z;
+  const double tr = m(0, 0) + m(1, 1) + m(2, 2);
+  if (tr > 0) {
+    const double q = std::sqrt(tr + 1) * 2;
+    w = q / 4, x = (m(2, 1) - m(1, 2)) / q, y = (m(0, 2) - m(2, 0)) / q, z = (m(1, 0) - m(0, 1)) / q;
+  } else if (m(0, 0) > m(1, 1) && m(0, 0) > m(2, 2)) {
+    const double q = std::sqrt(1 + m(0, 0) - m(1, 1) - m(2, 2)) * 2;
+    w = (m(2, 1) - m(1, 2)) / q, x = q / 4, y = (m(0, 1) + m(1, 0)) / q, z = (m(0, 2) + m(2, 0)) / q;
+  } else if (m(1, 1) > m(2, 2)) {
+    const double q = std::sqrt(1 + m(1, 1) - m(0, 0) - m(2, 2)) * 2;
+    w = (m(0, 2) - m(2, 0)) / q, x = (m(0, 1) + m(1, 0)) / q, y = q / 4, z = (m(1, 2) + m(2, 1)) / q;
+  } else {
+    const double q = std::sqrt(1 + m(2, 2) - m(0, 0) - m(1, 1)) * 2;
+    w = (m(1, 0) - m(0, 1)) / q, x = (m(0, 2) + m(2, 0)) / q, y = (m(1, 2) + m(2, 1)) / q, z = q / 4;
+  }
+  if (w < 0) w = -w, x = -x, y = -y, z = -z;
+  const double s = std::sqrt(x * x + y * y + z * z);
+  if (!(s > 1e-12)) return e;  // (no turn at all)
+  // R = rot(a, theta) = rot(-a, -theta): the environment turns by -angle about axis = -a.
+  e.axis = Vec3(static_cast<float>(-x / s), static_cast<float>(-y / s), static_cast<float>(-z / s));
+  e.angle = static_cast<float>(2 * std::atan2(s, w) * 180 / M_PI);
+  return e;
+}
+
+bool same_env(const std::optional<SessionEnvironment>& a, const std::optional<SessionEnvironment>& b) {
+  return a.has_value() == b.has_value() && (!a || *a == *b);
+}
+
+// The rotation in the formats' form: degrees about +Y, or {"axis": [x, y, z], "angle": DEG}.
+ojson rotation_oj(const SessionEnvironment& e) {
+  if (is_y(e.axis)) return json_float(e.angle);
+  ojson r = ojson::object();
+  r["axis"] = vec_oj(e.axis);
+  r["angle"] = json_float(e.angle);
+  return r;
+}
+
+// intensity x 2^exposure x tint within what frames can hold (as the scene and shot loaders check).
+void check_env_scale(const SessionEnvironment& e, const std::string& file, const std::string& key) {
+  const double scale = double(e.intensity) * std::exp2(double(e.exposure)) * double(max_component(e.tint));
+  if (!(scale <= detail::kMaxLightRadiance)) {
+    char v[32], limit[32];
+    std::snprintf(v, sizeof v, "%g", scale);
+    std::snprintf(limit, sizeof limit, "%g", static_cast<double>(detail::kMaxLightRadiance));
+    fail(file, key, std::string("intensity x 2^exposure x tint is ") + v + ", over the largest supported, " + limit);
+  }
+}
+
+// Two looks the same up to float round-off (a saved one read back against the session's).
+bool same_look(const EnvironmentLook& a, const EnvironmentLook& b, float tol = 2e-6f) {
+  auto close = [&](float x, float y) { return std::fabs(x - y) <= tol * std::max({1.0f, std::fabs(x), std::fabs(y)}); };
+  if (a.enabled != b.enabled || !close(a.intensity, b.intensity) || !close(a.exposure, b.exposure) ||
+      !close_vec(a.tint, b.tint, tol))
+    return false;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k)
+      if (std::fabs(a.rotation.m[i][k] - b.rotation.m[i][k]) > 1e-5f) return false;
+  return true;
+}
+
+EnvironmentLook look_of(const Environment& env) {
+  EnvironmentLook l;
+  l.enabled = env.enabled, l.intensity = env.intensity, l.exposure = env.exposure, l.tint = env.tint;
+  l.rotation = env.rotation_matrix();
+  return l;
+}
+
 }  // namespace
+
+Mat3 SessionEnvironment::rotation() const { return Mat3::rotate_axis_angle(axis, -angle * kDeg); }
+
+EnvironmentLook SessionEnvironment::look() const {
+  EnvironmentLook l;
+  l.enabled = enabled, l.intensity = intensity, l.exposure = exposure, l.tint = tint;
+  l.rotation = rotation();
+  return l;
+}
+
+bool operator==(const SessionEnvironment& a, const SessionEnvironment& b) {
+  return a.enabled == b.enabled && a.intensity == b.intensity && a.exposure == b.exposure && eq(a.tint, b.tint) &&
+         eq(a.axis, b.axis) && a.angle == b.angle;
+}
 
 bool same_light(const Light& a, const Light& b, float tol) {
   auto close = [&](float x, float y) {
@@ -310,6 +429,7 @@ void Session::take_scene(const fs::path& path, const Scene& scene) {
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
   if (ext == ".json") scene_json_ = scene_path_;
   scene_lights_ = scene.lights;
+  if (scene.environment) scene_env_ = env_of(*scene.environment);
   bounds_min_ = scene.bounds_min;
   bounds_max_ = scene.bounds_max;
 }
@@ -318,6 +438,7 @@ Session::Session(const Scene& scene) {
   take_scene(scene.source, scene);
   std::vector<int> indices(scene.lights.size());
   std::iota(indices.begin(), indices.end(), 0);
+  state_.env = scene_env_;
   open(scene.lights, indices);
 }
 
@@ -325,12 +446,17 @@ Session::Session(const Shot& shot, const Scene& scene, int frame) {
   take_scene(shot.scene.empty() ? fs::path(scene.source) : shot.scene, scene);
   shot_scene_.source = scene.source;
   shot_scene_.lights = scene.lights;
+  if (scene.environment) {  // (what Shot::environment_at reads: the look, not the map)
+    shot_scene_.environment = *scene.environment;
+    shot_scene_.environment->image = Image();
+  }
   shot_ = shot;
   bind_shot(*shot_, shot_scene_);
   if (frame < shot.first || frame > shot.last)
     fail(shot.source, "frame",
          "frame " + std::to_string(frame) + " is outside the shot (" + frame_range(shot) + ")");
   state_.frame = frame;
+  state_.env = shot_environment_at(*shot_, frame);
   base_ = shot_->lights_at(shot_scene_, frame);
   base_scene_index_ = lights_at_scene_indices(*shot_, scene_lights_.size());
   open(base_, base_scene_index_);
@@ -444,7 +570,7 @@ void Session::edit(const std::string& label, F&& fn) {
 }
 
 void Session::commit(const std::string& label, State next) {
-  if (same_rig(next.lights, state_.lights) && next.frame == state_.frame) {
+  if (same_rig(next.lights, state_.lights) && next.frame == state_.frame && same_env(next.env, state_.env)) {
     // Nothing to undo (a value set to what it was); the selection may still have moved.
     if (next.selection != state_.selection || next.primary != state_.primary) {
       state_.selection = std::move(next.selection);
@@ -729,12 +855,81 @@ void Session::place(size_t i, const Vec3& point, const Vec3& normal, float dista
   edit("Place " + at(i).light.name, [&](State& s) { apply_set(s, i, values); });
 }
 
+void Session::set_environment(const nlohmann::json& values) {
+  if (!state_.env) fail("", "environment", "the scene has no environment (give it one in the scene file)");
+  if (!values.is_object() || values.empty())
+    fail("", "environment", "set needs an object of {key: value, ...} (enabled, intensity, exposure, tint, rotation)");
+  SessionEnvironment e = *state_.env;
+  auto number = [&](const json& v, const std::string& where) {
+    if (!v.is_number()) fail("", where, "must be a number");
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || std::fabs(d) > 3.4e38) fail("", where, "must be a finite number");
+    return static_cast<float>(d);
+  };
+  for (auto it = values.begin(); it != values.end(); ++it) {
+    const std::string& k = it.key();
+    const std::string w = "environment." + k;
+    const json& v = *it;
+    if (k == "enabled") {
+      if (!v.is_boolean()) fail("", w, "must be true or false");
+      e.enabled = v.get<bool>();
+    } else if (k == "intensity") {
+      e.intensity = number(v, w);
+      if (e.intensity < 0) fail("", w, "must not be negative");
+    } else if (k == "exposure") {
+      e.exposure = number(v, w);
+    } else if (k == "tint") {
+      e.tint = vec3_value(v, w);
+      if (e.tint.x < 0 || e.tint.y < 0 || e.tint.z < 0) fail("", w, "must not be negative");
+    } else if (k == "rotation") {
+      if (v.is_number()) {
+        e.axis = Vec3(0, 1, 0);
+        e.angle = number(v, w);
+      } else if (v.is_object()) {
+        for (auto r = v.begin(); r != v.end(); ++r)
+          if (r.key() != "axis" && r.key() != "angle") fail("", w + "." + r.key(), "unknown key (a rotation has axis and angle)");
+        if (!v.contains("axis")) fail("", w + ".axis", "missing required key");
+        if (!v.contains("angle")) fail("", w + ".angle", "missing required key");
+        const Vec3 a = vec3_value(v["axis"], w + ".axis");
+        if (!(max_abs(a) > 0)) fail("", w + ".axis", "must not be the zero vector");
+        const Vec3 unit = normalize(a);
+        if (!close_vec(unit, e.axis, 1e-6f)) e.axis = unit;
+        e.angle = number(v["angle"], w + ".angle");
+      } else {
+        fail("", w, R"(must be degrees about +Y or {"axis": [x, y, z], "angle": degrees})");
+      }
+    } else {
+      fail("", w, "unknown key (the environment's keys: enabled, intensity, exposure, tint, rotation)");
+    }
+  }
+  check_env_scale(e, "", values.contains("exposure") ? "environment.exposure" : "environment.intensity");
+  const std::string k = values.size() == 1 ? values.begin().key() : "";
+  const std::string label = k == "enabled"    ? (e.enabled ? "Environment on" : "Environment off")
+                            : k == "rotation" ? "Turn environment"
+                            : k.empty()       ? "Set environment"
+                                              : "Set environment " + k;
+  edit(label, [&](State& s) { s.env = e; });
+}
+
+std::optional<SessionEnvironment> Session::shot_environment_at(const Shot& shot, int frame) const {
+  if (!shot_scene_.environment) return std::nullopt;
+  const std::optional<EnvironmentLook> look = shot.environment_at(shot_scene_, frame);
+  SessionEnvironment e = env_of(*shot_scene_.environment);
+  e.enabled = look->enabled, e.intensity = look->intensity, e.exposure = look->exposure, e.tint = look->tint;
+  if (shot.environment && shot.environment->angle) {  // (it replaces the scene's rotation)
+    e.axis = shot.environment->axis;
+    e.angle = shot.environment->angle->evaluate(frame).x;
+  }
+  return e;
+}
+
 void Session::restore_snapshot(const std::string& name) {
   auto it = snapshots_.find(name);
   if (it == snapshots_.end()) fail("", "snapshot '" + name + "'", "no snapshot has this name");
   const State snap = it->second;
   edit("Restore " + name, [&](State& s) {
     s.lights = snap.lights;
+    s.env = snap.env;
     s.frame = snap.frame;
     s.selection.clear();
     s.primary.reset();
@@ -748,6 +943,7 @@ void Session::set_frame(int frame) {
          "frame " + std::to_string(frame) + " is outside the shot (" + frame_range(*shot_) + ")");
   if (frame == state_.frame) return;
   const std::vector<Light> lights = shot_->lights_at(shot_scene_, frame);
+  const std::optional<SessionEnvironment> look = shot_environment_at(*shot_, frame);
   edit("Frame " + std::to_string(frame), [&](State& s) {
     std::vector<SessionLight> rig;
     for (size_t b = 0; b < lights.size(); ++b) {
@@ -769,9 +965,10 @@ void Session::set_frame(int frame) {
       if (!primary.empty() && rig[i].light.name == primary) s.primary = i;
     }
     s.lights = std::move(rig);
+    s.env = look;
     s.frame = frame;
   });
-  clean_.insert(state_.revision);  // the shot's own lights at the frame: nothing to save
+  clean_.insert(state_.revision);  // the shot's own lights and look at the frame: nothing to save
 }
 
 const Session::Origin* Session::origin(uint64_t id) const {
@@ -790,7 +987,8 @@ void Session::begin_gesture(const std::string& label) {
 void Session::end_gesture() {
   if (gesture_depth_ == 0) return;
   if (--gesture_depth_ > 0) return;
-  if (same_rig(state_.lights, gesture_before_.lights) && state_.frame == gesture_before_.frame) {
+  if (same_rig(state_.lights, gesture_before_.lights) && state_.frame == gesture_before_.frame &&
+      same_env(state_.env, gesture_before_.env)) {
     state_.revision = gesture_before_.revision;  // moved and put back: nothing to undo
     return;
   }
@@ -926,6 +1124,22 @@ void Session::save_scene(const std::filesystem::path& path) {
     entries.push_back(std::move(entry));
   }
   root["lights"] = std::move(entries);
+  if (state_.env) {
+    // The environment's look: the keys that changed, its other keys as written.
+    if (!root.contains("environment") || !root["environment"].is_object())
+      fail(scene_json_.string(), "environment", "is not an object any more (the session opened it with one)");
+    ojson& en = root["environment"];
+    const SessionEnvironment& e = *state_.env;
+    const SessionEnvironment was = scene_env_.value_or(SessionEnvironment{});
+    if (e.intensity != was.intensity) en["intensity"] = json_float(e.intensity);
+    if (e.exposure != was.exposure) en["exposure"] = json_float(e.exposure);
+    if (!eq(e.tint, was.tint)) en["tint"] = vec_oj(e.tint);
+    if (e.enabled != was.enabled) en["enabled"] = e.enabled;
+    if (!eq(e.axis, was.axis) || e.angle != was.angle) en["rotation"] = rotation_oj(e);
+    const Environment got = detail::environment_from_json(json::parse(en.dump()), file, folder(path), false);
+    if (!same_look(look_of(got), e.look()))
+      fail(file, "environment", "does not read back as the session has it (please report)");
+  }
   const fs::path from = folder(scene_json_), to = folder(path);
   if (from != to) {
     if (root.contains("geometry") && root["geometry"].is_array())
@@ -938,6 +1152,7 @@ void Session::save_scene(const std::filesystem::path& path) {
   clean_ = {state_.revision};
   if (!shot_) {  // the session goes on from the saved file
     scene_path_ = scene_json_ = path;
+    scene_env_ = state_.env;
     scene_lights_.clear();
     origins_.clear();
     for (size_t k = 0; k < state_.lights.size(); ++k) {
@@ -1084,10 +1299,49 @@ void Session::save_shot_keyframe(const std::filesystem::path& path, int frame) {
     keyable_name(was[b], "lights '" + was[b].name + "'");
     put_key(entry_for(was[b].name), "enabled", false, frame, shot.first, shot.rate);
   }
+  // The environment's look: a key at the frame for each parameter the shot gives otherwise there.
+  if (state_.env) {
+    const SessionEnvironment& e = *state_.env;
+    const SessionEnvironment at = *shot_environment_at(shot, frame);
+    if (e != at) {
+      if (!root.contains("environment")) root["environment"] = ojson::object();
+      ojson& en = root["environment"];
+      if (!en.is_object()) fail(shot.source, "environment", "must be an object");
+      auto key = [&](ojson& o, const std::string& param, ojson v) {
+        put_key(o, param, std::move(v), frame, shot.first, shot.rate);
+      };
+      if (e.intensity != at.intensity) key(en, "intensity", json_float(e.intensity));
+      if (e.exposure != at.exposure) key(en, "exposure", json_float(e.exposure));
+      if (!eq(e.tint, at.tint)) key(en, "tint", vec_oj(e.tint));
+      if (e.enabled != at.enabled) key(en, "enabled", e.enabled);
+      if (!eq(e.axis, at.axis) || e.angle != at.angle) {
+        const bool keyed = shot.environment && shot.environment->angle;
+        if (keyed && !close_vec(e.axis, shot.environment->axis, 1e-6f)) {
+          const Vec3& a = shot.environment->axis;
+          char axis[96];
+          std::snprintf(axis, sizeof axis, "[%g, %g, %g]", double(a.x), double(a.y), double(a.z));
+          fail(file, "environment.rotation.axis",
+               std::string("the shot turns its environment about ") + axis +
+                   " at every frame: a keyframe cannot change the axis (turn it about that axis, or edit the shot's "
+                   "rotation)");
+        }
+        if (keyed && en["rotation"].is_object() && en["rotation"].contains("axis")) {
+          key(en["rotation"], "angle", json_float(e.angle));
+        } else if (keyed || is_y(e.axis)) {
+          key(en, "rotation", json_float(e.angle));
+        } else {  // (the scene's rotation until now: one about the session's axis)
+          en["rotation"] = ojson::object();
+          en["rotation"]["axis"] = vec_oj(e.axis);
+          key(en["rotation"], "angle", json_float(e.angle));
+        }
+      }
+    }
+  }
   const fs::path from = folder(shot.source), to = folder(path);
   if (from != to) {
     for (const char* k : {"scene", "transfer", "output", "png"}) rebase_key(root, k, from, to);
     if (root.contains("display")) rebase_key(root["display"], "config", from, to);
+    if (root.contains("environment")) rebase_key(root["environment"], "file", from, to);
   }
 
   std::optional<Shot> saved;
@@ -1113,6 +1367,13 @@ void Session::save_shot_keyframe(const std::filesystem::path& path, int frame) {
       for (size_t g = 0; g < got.size(); ++g)
         if (!seen[g] && got[g].enabled)
           fail(file, "lights '" + got[g].name + "'", "a light removed in the session is still on (please report)");
+      if (state_.env) {
+        const std::optional<EnvironmentLook> look = s.environment_at(shot_scene_, frame);
+        if (!look || !same_look(*look, state_.env->look()))
+          fail(file, "environment",
+               "the saved shot gives another environment look at frame " + std::to_string(frame) +
+                   " than the session (please report)");
+      }
       s.source = file;
       saved = std::move(s);
     } catch (const Error& e) {

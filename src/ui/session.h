@@ -43,6 +43,29 @@ struct SessionLight {
   uint64_t id = 0;
 };
 
+// The environment's look in a session over a scene with an environment: what the window's
+// Environment panel edits, in the scene format's and shots' own names and units
+// (scenes/README.md): saved into the scene's "environment", keyed in a shot's. The map itself is
+// the scene's (or the shot's "file"): not part of the look.
+struct SessionEnvironment {
+  bool enabled = true;
+  float intensity = 1;  // >= 0
+  float exposure = 0;   // stops, on top of intensity
+  Vec3 tint{1, 1, 1};   // linear RGB multiplier, each >= 0
+  // The rotation as the formats give it: the map is read at the direction turned by `angle`
+  // degrees about `axis` (right-handed), i.e. the environment turns by -angle. Axis +Y is the
+  // formats' plain "rotation": DEG.
+  Vec3 axis{0, 1, 0};   // unit
+  float angle = 0;      // degrees
+  // Map to world, as Environment::rotation_matrix() (rot(axis, -angle)).
+  Mat3 rotation() const;
+  // As Shot::environment_at gives a frame's look (what a frame engine takes).
+  EnvironmentLook look() const;
+};
+// Every value equal (==: -0 equals 0).
+bool operator==(const SessionEnvironment& a, const SessionEnvironment& b);
+inline bool operator!=(const SessionEnvironment& a, const SessionEnvironment& b) { return !(a == b); }
+
 class Session {
  public:
   // The scene's lights. `scene.source` is the file save_scene rewrites (.json) or stands beside
@@ -63,6 +86,10 @@ class Session {
   // not soloed. Mute wins over solo.
   std::vector<Light> effective_lights() const;
   bool lit(size_t i) const;  // effective_lights()[i].enabled
+
+  // ---- The environment's look (a scene with an environment; none otherwise) ------------------
+  const std::optional<SessionEnvironment>& environment() const { return state_.env; }
+  bool has_environment() const { return state_.env.has_value(); }
 
   // ---- Selection (not an undo step of its own; undo and redo restore it with the rig) --------
   void select(size_t i, bool extend = false);  // extend: add to the selection; i becomes primary
@@ -111,9 +138,18 @@ class Session {
   // Places the light `distance` off a surface point along the surface's normal, aimed back at
   // the point (spot, rect, directional).
   void place(size_t i, const Vec3& point, const Vec3& normal, float distance);
-  // Restores the rig stored by snapshot(name) (its frame too, in a shot).
+  // The environment's look, any of {"enabled": B, "intensity": X (>= 0), "exposure": STOPS,
+  // "tint": [r, g, b] (each >= 0), "rotation": DEG (about +Y) or {"axis": [x, y, z], "angle":
+  // DEG}} (the scene format's keys and units), as one undo step; all or nothing. Only what is
+  // given changes. An axis within 1e-6 of the current one keeps it bit for bit (the panel turns
+  // about the axis it shows). Error naming "environment.KEY" for a bad value (not finite, out of
+  // range, intensity x 2^exposure x tint over the largest supported radiance) or when the scene
+  // has no environment.
+  void set_environment(const nlohmann::json& values);
+  // Restores the rig stored by snapshot(name) (its frame and environment too).
   void restore_snapshot(const std::string& name);
-  // A shot session: moves to another frame of the shot, the rig re-evaluated there (edits not
+  // A shot session: moves to another frame of the shot, the rig and the environment's look
+  // re-evaluated there (edits not
   // saved as keyframes are dropped: ask before; undo brings them back). Solo, mute and the
   // selection are kept by name. Throws Error outside the shot's range or in a scene session.
   void set_frame(int frame);
@@ -125,8 +161,8 @@ class Session {
   bool in_gesture() const { return gesture_depth_ > 0; }
 
   // ---- Undo -----------------------------------------------------------------------------------
-  // Undo restores the rig, selection and frame exactly (bit-identical lights). Undo or redo
-  // during a gesture ends the gesture first.
+  // Undo restores the rig, the environment's look, selection and frame exactly (bit-identical
+  // lights and look). Undo or redo during a gesture ends the gesture first.
   bool undo();
   bool redo();
   bool can_undo() const { return !undo_.empty(); }
@@ -160,9 +196,13 @@ class Session {
   // (relative paths are rebased when `path` is in another folder). A glTF scene has no JSON to
   // rewrite: `path` gets a rig file instead, a one-frame shot over the glTF (sceneLights false,
   // every light of the rig with all its parameters) that `relight render` and `relight view`
-  // open. Solo and mute are not saved. Atomic (temporary file and rename); the written lights
-  // are read back and checked against the rig before the rename. Clears dirty. In a shot
-  // session it writes the rig at the current frame, and `path` must not be the shot's scene.
+  // open. Solo and mute are not saved. The environment's look goes into the JSON scene's
+  // "environment" object: only the keys that changed ("intensity", "exposure", "tint", "enabled",
+  // "rotation" as degrees about +Y or {"axis", "angle"}), its other keys ("file") as written; a
+  // scene without one gets none (a glTF has none). Atomic (temporary file and rename); the
+  // written lights and look are read back and checked against the session before the rename.
+  // Clears dirty. In a shot session it writes the rig and look at the current frame, and `path`
+  // must not be the shot's scene.
   void save_scene(const std::filesystem::path& path);
   // A shot session: writes the shot file with a key at `frame` for every parameter in which the
   // shot at `frame` differs from the session's rig, so that the shot, rendered on the farm,
@@ -175,19 +215,26 @@ class Session {
   // the way the entry gives them (a target curve gets a target, a temperature curve a
   // temperature; one becomes a colour curve when the session's colour is no temperature).
   // Static parameters (shadows, a rect's size and up) are written as such: they change every
-  // frame. Every other key of the shot is kept (relative paths rebased when `path` is in
-  // another folder). The written shot is loaded, bound (every frame checked) and compared with
-  // the rig before the rename; the session goes on with it. Solo and mute are not saved.
+  // frame. The environment's look is keyed the same way in the shot's "environment" (made
+  // when the shot has none): "intensity", "exposure", "tint", "enabled" and the rotation's angle
+  // ("rotation", or "rotation"."angle" in the axis form; a shot that does not key the rotation
+  // gets one about the session's axis). Every other key of the shot is kept (relative paths
+  // rebased when `path` is in another folder). The written shot is loaded, bound (every frame
+  // checked) and compared with the rig and look before the rename; the session goes on with it.
+  // Solo and mute are not saved.
   // Clears dirty. Throws Error in a scene session, for a frame outside the shot, for a scene
   // light renamed in the session (a shot cannot rename it), for shadows turned on for a scene
   // light that has them off (a shot can only turn them off), for a changed scene light whose
   // name is not its own (unnamed, or named twice in the scene), and with bind_shot's message
-  // when a key makes another frame invalid (a smooth curve undershooting to a negative value).
+  // when a key makes another frame invalid (a smooth curve undershooting to a negative value),
+  // and for a rotation axis other than the one the shot keys its environment's angle about (a
+  // shot's axis is fixed for the whole shot).
   void save_shot_keyframe(const std::filesystem::path& path, int frame);
 
  private:
   struct State {
     std::vector<SessionLight> lights;
+    std::optional<SessionEnvironment> env;
     std::set<size_t> selection;
     std::optional<size_t> primary;
     int frame = 0;
@@ -218,6 +265,8 @@ class Session {
   bool step(std::vector<Step>& from, std::vector<Step>& to, bool before);
   void apply_set(State& s, size_t i, const nlohmann::json& values) const;
   void rebuild_shot_base();  // base_, base_ids_, base_scene_index_ and origins_ from shot_
+  // The environment's look the shot gives at `frame` (none without an environment).
+  std::optional<SessionEnvironment> shot_environment_at(const Shot& shot, int frame) const;
   const Origin* origin(uint64_t id) const;
 
   State state_;
@@ -236,6 +285,7 @@ class Session {
   std::filesystem::path scene_path_;  // the scene file (JSON or glTF)
   std::filesystem::path scene_json_;  // the JSON save_scene reads (the scene, or last saved); empty: glTF
   std::vector<Light> scene_lights_;   // the lights of scene_json_ (or of the glTF), as loaded
+  std::optional<SessionEnvironment> scene_env_;  // the environment of scene_json_, as loaded
   Vec3 bounds_min_, bounds_max_;
   // The shot, bound to scene_lights_.
   std::optional<Shot> shot_;

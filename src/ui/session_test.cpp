@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 
@@ -1140,6 +1141,373 @@ TEST(Replay, SaveInAShotKeysTheFrame) {
   for (const Event& e : load_events(path)) EXPECT_TRUE(apply_model_event(s, e));
   EXPECT_EQ(s.frame(), 8);
   f.expect_renders(s, f.dir / "keyed.shot.json", 8);
+}
+
+
+// ---- The environment's look ------------------------------------------------------------------
+
+// kScene with an environment (sky.exr beside it, written by EnvFixture), turned 30 degrees.
+std::string env_scene(const std::string& environment = R"({ "file": "sky.exr", "intensity": 1.5, "rotation": 30 })") {
+  std::string text = kScene;
+  const size_t end = text.rfind('}');
+  return text.substr(0, end) + ",\n  \"environment\": " + environment + "\n}\n";
+}
+
+void write_sky(const test::TempDir& dir) {
+  Image sky(8, 4, {"R", "G", "B"});
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 8; ++x) sky.at(x, y, 0) = 0.2f + 0.1f * x, sky.at(x, y, 1) = 0.5f, sky.at(x, y, 2) = 1.0f - 0.2f * y;
+  write_exr(dir / "sky.exr", sky, "lin_rec709");
+}
+
+struct EnvFixture {
+  test::TempDir& dir;
+  std::string scene_path;
+  Scene scene;
+  explicit EnvFixture(test::TempDir& d, const std::string& environment = "")
+      : dir(d), scene_path((write_sky(d), d.write("s.json", environment.empty() ? env_scene() : env_scene(environment)))),
+        scene(load_scene(scene_path)) {}
+};
+
+::testing::AssertionResult bit_equal(const SessionEnvironment& a, const SessionEnvironment& b) {
+  auto v = [](const Vec3& x, const Vec3& y) { return bits(x.x) == bits(y.x) && bits(x.y) == bits(y.y) && bits(x.z) == bits(y.z); };
+  if (a.enabled != b.enabled || bits(a.intensity) != bits(b.intensity) || bits(a.exposure) != bits(b.exposure) ||
+      !v(a.tint, b.tint) || !v(a.axis, b.axis) || bits(a.angle) != bits(b.angle))
+    return ::testing::AssertionFailure() << "the environment looks differ";
+  return ::testing::AssertionSuccess();
+}
+
+// A look (as a frame engine takes it) against the session's, to float round-off.
+void expect_look(const EnvironmentLook& got, const SessionEnvironment& e) {
+  const EnvironmentLook want = e.look();
+  EXPECT_EQ(got.enabled, want.enabled);
+  EXPECT_FLOAT_EQ(got.intensity, want.intensity);
+  EXPECT_FLOAT_EQ(got.exposure, want.exposure);
+  for (int c = 0; c < 3; ++c) EXPECT_FLOAT_EQ(got.tint[c], want.tint[c]) << c;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(got.rotation.m[i][k], want.rotation.m[i][k], 2e-6f) << i << k;
+}
+
+EnvironmentLook scene_look(const Scene& s) {
+  EnvironmentLook l;
+  const Environment& e = *s.environment;
+  l.enabled = e.enabled, l.intensity = e.intensity, l.exposure = e.exposure, l.tint = e.tint;
+  l.rotation = e.rotation_matrix();
+  return l;
+}
+
+TEST(SessionEnvironment, OpensWithTheScenesLook) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  Session s(f.scene);
+  ASSERT_TRUE(s.has_environment());
+  const SessionEnvironment& e = *s.environment();
+  EXPECT_EQ(e.intensity, 1.5f);
+  EXPECT_EQ(e.angle, 30.0f);  // the degrees the file gave
+  EXPECT_TRUE(e.axis.x == 0 && e.axis.y == 1 && e.axis.z == 0);
+  // Turned exactly as the scene's (the same float operations).
+  const Mat3 r = e.rotation(), want = f.scene.environment->rotation_matrix();
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(r.m[i][k], want.m[i][k]) << i << k;
+  // The axis form is read back as an axis and an angle.
+  test::TempDir dir2;
+  EnvFixture tilted(dir2, R"({ "file": "sky.exr", "rotation": { "axis": [1, 2, 0], "angle": -40 } })");
+  Session t(tilted.scene);
+  expect_look(scene_look(tilted.scene), *t.environment());
+  EXPECT_NEAR(std::fabs(t.environment()->angle), 40, 1e-4);
+  EXPECT_NEAR(std::fabs(dot(t.environment()->axis, normalize(Vec3(1, 2, 0)))), 1, 1e-6);
+  // A scene without one: none, and an edit of it is refused.
+  test::TempDir dir3;
+  Fixture plain(dir3);
+  Session p(plain.scene);
+  EXPECT_FALSE(p.has_environment());
+  expect_error([&] { p.set_environment({{"intensity", 2}}); }, {"environment", "the scene has no environment"});
+  EXPECT_FALSE(p.dirty());
+}
+
+TEST(SessionEnvironment, EveryEditUndoesToTheBitAndMarksDirty) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  const std::vector<std::pair<std::string, json>> edits = {
+      {"off", {{"enabled", false}}},
+      {"intensity", {{"intensity", 0.7}}},
+      {"exposure", {{"exposure", -1.5}}},
+      {"tint", {{"tint", {1, 0.8, 0.6}}}},
+      {"rotation", {{"rotation", 75.5}}},
+      {"rotation about an axis", {{"rotation", {{"axis", {1, 1, 0}}, {"angle", 20}}}}},
+      {"several", {{"intensity", 2}, {"exposure", 0.5}, {"tint", {0.5, 0.5, 1}}, {"rotation", -10}}},
+  };
+  for (const auto& [what, values] : edits) {
+    SCOPED_TRACE(what);
+    Session s(f.scene);
+    s.select(1);
+    const SessionEnvironment before = *s.environment();
+    const std::vector<Light> lights = rig(s);
+    s.set_environment(values);
+    const SessionEnvironment after = *s.environment();
+    EXPECT_NE(after, before);
+    EXPECT_TRUE(s.dirty());
+    ASSERT_TRUE(s.can_undo());
+    EXPECT_FALSE(s.undo_label().empty());
+    EXPECT_TRUE(bit_equal(rig(s), lights));  // the lights stay
+    EXPECT_TRUE(s.undo());
+    EXPECT_TRUE(bit_equal(*s.environment(), before));
+    EXPECT_FALSE(s.dirty());
+    EXPECT_EQ(s.selection(), std::set<size_t>{1});
+    EXPECT_TRUE(s.redo());
+    EXPECT_TRUE(bit_equal(*s.environment(), after));
+    EXPECT_TRUE(s.dirty());
+  }
+  Session s(f.scene);
+  // Only what is given changes.
+  s.set_environment({{"exposure", 2}});
+  EXPECT_EQ(s.environment()->intensity, 1.5f);
+  EXPECT_EQ(s.environment()->angle, 30.0f);
+  EXPECT_EQ(s.undo_label(), "Set environment exposure");
+  // A value set to what it is: no undo step.
+  const uint64_t r = s.revision();
+  s.set_environment({{"exposure", 2}});
+  EXPECT_EQ(s.revision(), r);
+  s.undo();
+  EXPECT_FALSE(s.can_undo());
+  // A drag of the rotation is one gesture, one undo step; the axis it turns about stays bit for bit.
+  s.set_environment({{"rotation", {{"axis", {0.3, 1, 0.2}}, {"angle", 5}}}});
+  const SessionEnvironment tilted = *s.environment();
+  s.begin_gesture("Turn environment");
+  for (int k = 1; k <= 30; ++k) {
+    const Vec3 a = s.environment()->axis;
+    s.set_environment({{"rotation", {{"axis", {a.x, a.y, a.z}}, {"angle", 5 + 2 * k}}}});
+  }
+  s.end_gesture();
+  EXPECT_EQ(bits(s.environment()->axis.x), bits(tilted.axis.x));
+  EXPECT_EQ(bits(s.environment()->axis.y), bits(tilted.axis.y));
+  EXPECT_EQ(bits(s.environment()->axis.z), bits(tilted.axis.z));
+  EXPECT_EQ(s.environment()->angle, 65.0f);
+  EXPECT_TRUE(s.undo());
+  EXPECT_TRUE(bit_equal(*s.environment(), tilted));
+  // A snapshot keeps the look; restoring it is an edit.
+  s.snapshot("warm");
+  s.set_environment({{"tint", {0.2, 0.2, 0.2}}});
+  s.restore_snapshot("warm");
+  EXPECT_TRUE(bit_equal(*s.environment(), tilted));
+}
+
+TEST(SessionEnvironment, BadValuesNameTheKeyAndChangeNothing) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  Session s(f.scene);
+  const SessionEnvironment before = *s.environment();
+  expect_error([&] { s.set_environment({{"intensity", -1}}); }, {"environment.intensity", "negative"});
+  expect_error([&] { s.set_environment({{"intensity", std::nan("")}}); }, {"environment.intensity", "finite"});
+  expect_error([&] { s.set_environment({{"exposure", INFINITY}}); }, {"environment.exposure", "finite"});
+  expect_error([&] { s.set_environment({{"exposure", 200}}); }, {"environment.exposure", "largest supported"});
+  expect_error([&] { s.set_environment({{"tint", {1, -0.1, 1}}}); }, {"environment.tint", "negative"});
+  expect_error([&] { s.set_environment({{"tint", {1, 1}}}); }, {"environment.tint", "3 numbers"});
+  expect_error([&] { s.set_environment({{"enabled", 1}}); }, {"environment.enabled", "true or false"});
+  expect_error([&] { s.set_environment({{"rotation", "north"}}); }, {"environment.rotation", "degrees about +Y"});
+  expect_error([&] { s.set_environment({{"rotation", {{"axis", {0, 0, 0}}, {"angle", 3}}}}); },
+               {"environment.rotation.axis", "zero"});
+  expect_error([&] { s.set_environment({{"rotation", {{"angle", 3}}}}); }, {"environment.rotation.axis", "missing"});
+  expect_error([&] { s.set_environment({{"gamma", 2}}); }, {"environment.gamma", "unknown key"});
+  // All or nothing: a good value beside a bad one is not taken.
+  expect_error([&] { s.set_environment({{"intensity", 3}, {"tint", {1, -1, 1}}}); }, {"environment.tint"});
+  EXPECT_TRUE(bit_equal(*s.environment(), before));
+  EXPECT_FALSE(s.can_undo());
+  EXPECT_FALSE(s.dirty());
+}
+
+TEST(SessionEnvironment, SaveSceneWritesTheLook) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  Session s(f.scene);
+  // Only the keys that changed are written; the others (the map's file) as written.
+  s.set_environment({{"exposure", -0.5}});
+  const std::filesystem::path out = dir / "saved.json";
+  s.save_scene(out);
+  EXPECT_FALSE(s.dirty());
+  json saved = read_json(out);
+  EXPECT_EQ(saved["environment"], json({{"file", "sky.exr"}, {"intensity", 1.5}, {"rotation", 30}, {"exposure", -0.5}}));
+  // Every parameter; the scene read back has the session's look.
+  s.set_environment({{"enabled", false}, {"intensity", 0.8}, {"tint", {1, 0.9, 0.7}}, {"rotation", 123.25}});
+  EXPECT_TRUE(s.dirty());
+  s.save_scene(out);
+  EXPECT_FALSE(s.dirty());
+  Scene back = load_scene(out);
+  ASSERT_TRUE(back.environment);
+  EXPECT_FALSE(back.environment->enabled);
+  EXPECT_EQ(back.environment->intensity, 0.8f);
+  EXPECT_EQ(back.environment->exposure, -0.5f);
+  EXPECT_EQ(back.environment->tint.y, 0.9f);
+  expect_look(scene_look(back), *s.environment());
+  EXPECT_EQ(read_json(out)["environment"]["rotation"], 123.25);
+  // Opened again, the session has the same look to the bit (the formats' own numbers).
+  Session again(back);
+  EXPECT_TRUE(bit_equal(*again.environment(), *s.environment()));
+  // About another axis: the scene format's axis form; elsewhere: the map's path rebased.
+  s.set_environment({{"enabled", true}, {"rotation", {{"axis", {1, 0, 0}}, {"angle", 20}}}});
+  std::filesystem::create_directories(dir / "sub");
+  s.save_scene(dir / "sub" / "tilted.json");
+  saved = read_json(dir / "sub" / "tilted.json");
+  EXPECT_EQ(saved["environment"]["file"], "../sky.exr");
+  EXPECT_EQ(saved["environment"]["rotation"], json({{"axis", {1, 0, 0}}, {"angle", 20}}));
+  EXPECT_EQ(saved["environment"]["enabled"], true);
+  back = load_scene(dir / "sub" / "tilted.json");
+  expect_look(scene_look(back), *s.environment());
+  // Undo back to the look the file holds: clean again.
+  s.undo();
+  EXPECT_TRUE(s.dirty());
+  s.redo();
+  EXPECT_FALSE(s.dirty());
+  // A scene without an environment gets none.
+  test::TempDir dir2;
+  Fixture plain(dir2);
+  Session p(plain.scene);
+  p.set(0, "intensity", 3);
+  p.save_scene(dir2 / "saved.json");
+  EXPECT_FALSE(read_json(dir2 / "saved.json").contains("environment"));
+}
+
+// A shot over the environment scene that keys its intensity and turns it about +Y.
+const char* kEnvShot = R"({
+  "scene": "s.json",
+  "frames": { "start": 1, "end": 24 },
+  "output": "out/s.####.exr",
+  "environment": {
+    "intensity": { "keys": [ { "frame": 1, "value": 1 }, { "frame": 24, "value": 3 } ] },
+    "rotation": { "axis": [0, 1, 0], "angle": { "keys": [ { "frame": 1, "value": 0 }, { "frame": 24, "value": 92 } ] } }
+  },
+  "lights": [ { "name": "fill", "intensity": 0.5 } ]
+})";
+
+TEST(SessionEnvironment, AShotSessionHasTheShotsLookAtItsFrame) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  Shot shot = load_shot(dir.write("s.shot.json", kEnvShot));
+  bind_shot(shot, f.scene);
+  Session s(shot, f.scene, 12);
+  ASSERT_TRUE(s.has_environment());
+  expect_look(*shot.environment_at(f.scene, 12), *s.environment());
+  EXPECT_EQ(s.environment()->angle, 44.0f);
+  s.set_environment({{"exposure", 1}});
+  s.set_frame(24);  // the shot's look there: the edit is dropped
+  expect_look(*shot.environment_at(f.scene, 24), *s.environment());
+  EXPECT_FALSE(s.dirty());
+  s.undo();  // and comes back
+  EXPECT_EQ(s.frame(), 12);
+  EXPECT_EQ(s.environment()->exposure, 1.0f);
+  EXPECT_TRUE(s.dirty());
+}
+
+TEST(SessionEnvironment, SaveShotKeyframeKeysTheLook) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  const std::string shot_path = dir.write("s.shot.json", kEnvShot);
+  Shot shot = load_shot(shot_path);
+  bind_shot(shot, f.scene);
+  Session s(shot, f.scene, 12);
+  const EnvironmentLook at1 = *shot.environment_at(f.scene, 1), at24 = *shot.environment_at(f.scene, 24);
+  s.set_environment({{"intensity", 5}, {"exposure", 1}, {"tint", {1, 0.5, 0.25}}, {"enabled", false},
+                     {"rotation", {{"axis", {0, 1, 0}}, {"angle", 10}}}});
+  const std::filesystem::path out = dir / "keyed.shot.json";
+  s.save_shot_keyframe(out, 12);
+  EXPECT_FALSE(s.dirty());
+  Shot saved = load_shot(out);
+  bind_shot(saved, f.scene);
+  expect_look(*saved.environment_at(f.scene, 12), *s.environment());
+  // The animated parameters' other keys stay; the others are one key that holds.
+  EXPECT_EQ(saved.environment_at(f.scene, 1)->intensity, at1.intensity);
+  EXPECT_EQ(saved.environment_at(f.scene, 24)->intensity, at24.intensity);
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(saved.environment_at(f.scene, 24)->rotation.m[i][k], at24.rotation.m[i][k]);
+  const json j = read_json(out)["environment"];
+  ASSERT_EQ(j["intensity"]["keys"].size(), 3u);
+  EXPECT_EQ(j["intensity"]["keys"][1], json({{"frame", 12}, {"value", 5}}));
+  EXPECT_EQ(j["exposure"], json({{"keys", {{{"frame", 12}, {"value", 1}}}}}));
+  EXPECT_EQ(j["tint"]["keys"][0]["value"], json({1, 0.5, 0.25}));
+  EXPECT_EQ(j["enabled"]["keys"][0]["value"], false);
+  EXPECT_EQ(j["rotation"]["axis"], json({0, 1, 0}));
+  ASSERT_EQ(j["rotation"]["angle"]["keys"].size(), 3u);
+  EXPECT_EQ(j["rotation"]["angle"]["keys"][1], json({{"frame", 12}, {"value", 10}}));
+  // The session goes on with the saved shot: its look at 12 is what the file holds.
+  s.set_frame(1);
+  s.set_frame(12);
+  EXPECT_FALSE(s.dirty());
+  expect_look(*saved.environment_at(f.scene, 12), *s.environment());
+  // The shot turns about +Y at every frame: a keyframe cannot change the axis.
+  s.set_environment({{"rotation", {{"axis", {1, 0, 0}}, {"angle", 10}}}});
+  expect_error([&] { s.save_shot_keyframe(out, 12); }, {"keyed.shot.json", "environment.rotation.axis", "cannot change the axis"});
+  EXPECT_TRUE(s.dirty());
+  // A shot that keys no environment: one made, a rotation about the session's axis.
+  test::TempDir dir2;
+  EnvFixture g(dir2);
+  Shot plain = load_shot(dir2.write("p.shot.json", kShot));
+  bind_shot(plain, g.scene);
+  Session p(plain, g.scene, 6);
+  p.set_environment({{"rotation", {{"axis", {0, 0, 1}}, {"angle", 15}}}, {"intensity", 2.5}});
+  p.save_shot_keyframe(dir2 / "p.shot.json", 6);
+  Shot back = load_shot(dir2 / "p.shot.json");
+  bind_shot(back, g.scene);
+  expect_look(*back.environment_at(g.scene, 6), *p.environment());
+  expect_look(*back.environment_at(g.scene, 24), *p.environment());  // one key holds at every frame
+  const json pj = read_json(dir2 / "p.shot.json")["environment"];
+  EXPECT_EQ(pj["rotation"]["axis"], json({0, 0, 1}));
+  EXPECT_EQ(pj["intensity"]["keys"][0], json({{"frame", 6}, {"value", 2.5}}));
+  // A scene session has no shot to key.
+  Session scene_session(g.scene);
+  scene_session.set_environment({{"intensity", 2}});
+  expect_error([&] { scene_session.save_shot_keyframe(dir2 / "x.json", 1); }, {"no shot"});
+}
+
+TEST(SessionEnvironment, ReplayedEnvironmentEventsAreSessionEdits) {
+  test::TempDir dir;
+  EnvFixture f(dir);
+  Session s(f.scene);
+  const SessionEnvironment before = *s.environment();
+  const std::string path = dir.write("events.json", R"({ "events": [
+    { "environment": { "intensity": 2, "rotation": { "axis": [1, 0, 0], "angle": 30 } } },
+    { "environment": { "mode": "irradiance" } },
+    { "environment": { "exposure": -1, "file": "other.exr" } },
+    { "undo": true },
+    { "save": "out.json" }
+  ] })");
+  const std::vector<Event> ev = load_events(path);
+  ASSERT_EQ(ev.size(), 5u);
+  EXPECT_TRUE(apply_model_event(s, ev[0]));
+  EXPECT_EQ(s.environment()->intensity, 2.0f);
+  EXPECT_EQ(s.environment()->angle, 30.0f);
+  EXPECT_TRUE(s.dirty());
+  EXPECT_FALSE(apply_model_event(s, ev[1]));  // the window's: nothing of the session's
+  EXPECT_EQ(s.undo_label(), "Set environment");
+  EXPECT_FALSE(apply_model_event(s, ev[2]));  // the exposure is the session's, the map the window's
+  EXPECT_EQ(s.environment()->exposure, -1.0f);
+  EXPECT_TRUE(apply_model_event(s, ev[3]));
+  EXPECT_EQ(s.environment()->exposure, 0.0f);
+  EXPECT_TRUE(apply_model_event(s, ev[4]));
+  EXPECT_FALSE(s.dirty());
+  const Scene saved = load_scene(dir / "out.json");
+  expect_look(scene_look(saved), *s.environment());
+  EXPECT_NE(*s.environment(), before);
+  // Bad events: one line naming the file, event and key, before anything runs.
+  auto bad = [&](const std::string& event, std::initializer_list<std::string> fragments) {
+    const std::string p = dir.write("bad.json", R"({ "events": [ { "select": "key" }, )" + event + " ] }");
+    expect_error([&] { load_events(p); }, fragments);
+  };
+  bad(R"({ "environment": { "rotation": { "axis": [0, 0, 0], "angle": 5 } } })",
+      {"bad.json", "events[1].environment.rotation.axis", "zero"});
+  bad(R"({ "environment": { "rotation": { "angle": 5 } } })", {"events[1].environment.rotation.axis", "missing"});
+  bad(R"({ "environment": { "rotation": { "axis": [0, 1, 0], "angle": 5, "up": 1 } } })",
+      {"events[1].environment.rotation.up", "unknown key"});
+  bad(R"({ "environment": { "rotation": "west" } })", {"events[1].environment.rotation", "degrees about +Y"});
+  bad(R"({ "environment": { "tint": [1, "x", 1] } })", {"events[1].environment.tint[1]", "finite number"});
+  bad(R"({ "environment": { "exposure": 1e999 } })", {"bad.json"});  // (not a finite number: malformed)
+  // The session refuses what the file's shape allows (the radiance limit), naming the event.
+  const std::string p = dir.write("big.json", R"({ "events": [ { "environment": { "exposure": 300 } } ] })");
+  expect_error([&] { apply_model_event(s, load_events(p)[0]); }, {"big.json: events[0].environment", "largest supported"});
+  // A scene without an environment.
+  test::TempDir dir2;
+  Fixture plain(dir2);
+  Session q(plain.scene);
+  expect_error([&] { apply_model_event(q, ev[0]); }, {"events[0].environment", "the scene has no environment"});
 }
 
 }  // namespace

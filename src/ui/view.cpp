@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "gpu/display_gpu.h"
 #include "env/env_lighting.h"
+#include "scene/builder.h"
 #include "ui/replay.h"
 #include "ui/viewport.h"
 #include "ui/window.h"
@@ -68,6 +69,19 @@ double beauty_rel_rmse(const Image& a, const Image& b) {
   return den > 0 ? std::sqrt(num / den) : (num > 0 ? INFINITY : 0.0);
 }
 
+// The session's environment look as the frame engine takes it (Mat3 -> Eigen, same convention).
+EnvLook engine_look(const SessionEnvironment& e) {
+  const EnvironmentLook l = e.look();
+  EnvLook out;
+  out.enabled = l.enabled;
+  out.intensity = l.intensity;
+  out.exposure = l.exposure;
+  out.tint = l.tint;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) out.rotation(i, k) = l.rotation.m[i][k];
+  return out;
+}
+
 void write_screenshot(const std::string& path, const Window::Screenshot& shot) {
   std::vector<float> rgb(shot.rgb.size());
   for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = shot.rgb[i] / 255.0f;
@@ -96,13 +110,17 @@ class Viewer {
     engine_ = std::make_unique<LeveledEngine>(scene, transfer, gpu, o.engine, &win_->context(), cheaper);
     settings_ = o.frame;
     if (scene.environment) {
-      env_look_ = env_look(*scene.environment);
-      env_yaw_deg_ = scene.environment->rotation * 180 / kPi;
-      settings_.env = env_look_;
+      // The look is the session's (a shot's at its frame); a shot may light with a map of its own.
+      if (s_.environment()) settings_.env = engine_look(*s_.environment());
+      last_env_ = s_.environment();
       // No environment part in the transfer: the irradiance preview is what can light it.
       if (!engine_->engine(0).has_environment()) env_mode_ = EnvMode::Irradiance;
       settings_.env_mode = env_mode_;
       std::snprintf(env_file_, sizeof env_file_, "%s", scene.environment->source.c_str());
+      if (const Shot* shot = s_.shot(); shot && shot->environment && !shot->environment->file.empty()) {
+        for (size_t i = 0; i < engine_->levels(); ++i) engine_->engine(i).set_environment_map(shot->environment->map);
+        std::snprintf(env_file_, sizeof env_file_, "%s", shot->environment->file.string().c_str());
+      }
     }
     reset_view();
   }
@@ -167,6 +185,12 @@ class Viewer {
     bool rendered = false;
     // While dragging, the cheaper level; once the drag ends, full quality again.
     // (Pressing on a light changes nothing yet: the level drops with the first move.)
+    // The environment's look is the session's (edits, undo, a frame of the shot).
+    if (s_.environment() != last_env_) {
+      last_env_ = s_.environment();
+      if (last_env_) settings_.env = engine_look(*last_env_);
+      env_changed_ = true;
+    }
     const bool changed = !have_frame_ || !same_rig(lights, last_lights_) || env_changed_;
     env_changed_ = false;
     size_t level = 0;
@@ -717,59 +741,79 @@ class Viewer {
   }
 
   // ---- Environment ---------------------------------------------------------------------------------
-  void environment_changed() {
-    env_look_.rotation = env_rotation(*scene_.environment, env_yaw_deg_ * kPi / 180);
-    settings_.env = env_look_;
-    settings_.env_mode = env_mode_;
-    env_changed_ = true;
-  }
-  void load_environment_map(const std::string& path) {
-    Image map = read_exr(path);
-    if (map.nc() < 3) throw Error(path + ": an environment map needs R, G and B channels");
+  // The look (on/off, intensity, exposure, tint, rotation) is the session's: undoable, saved. PRT or
+  // the preview, and another map, are the window's (a preview: not saved).
+  // (Read and checked as a scene's map: its R, G and B, every texel finite and not negative.)
+  Image read_environment_map(const std::string& path) { return detail::load_environment_map(path); }
+  void use_environment_map(const Image& map, const std::string& path) {
     for (size_t i = 0; i < engine_->levels(); ++i) engine_->engine(i).set_environment_map(map);
     std::snprintf(env_file_, sizeof env_file_, "%s", path.c_str());
+    env_changed_ = true;
+  }
+  void set_env_mode(EnvMode m) {
+    env_mode_ = m;
+    settings_.env_mode = m;
     env_changed_ = true;
   }
   void apply_environment_event(const Event& e) {
     if (!scene_.environment) throw Error(e.where() + ".environment: the scene has no environment");
     const nlohmann::json& v = e.values;
-    if (v.contains("file")) load_environment_map(v["file"].get<std::string>());
-    if (v.contains("enabled")) env_look_.enabled = v["enabled"].get<bool>();
+    // Everything checked (and the map read) before anything changes.
+    std::optional<EnvMode> mode;
     if (v.contains("mode")) {
-      const EnvMode m = v["mode"].get<std::string>() == "prt" ? EnvMode::Prt : EnvMode::Irradiance;
-      if (m == EnvMode::Prt && !engine_->engine(0).has_environment())
+      mode = v["mode"].get<std::string>() == "prt" ? EnvMode::Prt : EnvMode::Irradiance;
+      if (*mode == EnvMode::Prt && !engine_->engine(0).has_environment())
         throw Error(e.where() + ".environment.mode: prt: the transfer has no environment part (relight precompute "
                     "--env-order N)");
-      env_mode_ = m;
     }
-    if (v.contains("intensity")) env_look_.intensity = v["intensity"].get<float>();
-    if (v.contains("exposure")) env_look_.exposure = v["exposure"].get<float>();
-    if (v.contains("tint")) env_look_.tint = Vec3(v["tint"][0].get<float>(), v["tint"][1].get<float>(), v["tint"][2].get<float>());
-    if (v.contains("rotation")) env_yaw_deg_ = v["rotation"].get<float>();
-    environment_changed();
+    std::optional<Image> map;
+    if (v.contains("file")) {
+      try {
+        map = read_environment_map(v["file"].get<std::string>());
+      } catch (const Error& err) {
+        throw Error(e.where() + ".environment.file: " + err.what());
+      }
+    }
+    apply_model_event(s_, e);  // the look: the session's edit (one undo step)
+    if (map) use_environment_map(*map, v["file"].get<std::string>());
+    if (mode) set_env_mode(*mode);
   }
   void environment_section() {
-    if (!scene_.environment || !ImGui::CollapsingHeader("Environment", ImGuiTreeNodeFlags_DefaultOpen)) return;
-    bool edit = ImGui::Checkbox("on", &env_look_.enabled);
+    if (!scene_.environment || !s_.environment() || !ImGui::CollapsingHeader("Environment", ImGuiTreeNodeFlags_DefaultOpen))
+      return;
+    const SessionEnvironment e = *s_.environment();
+    bool on = e.enabled;
+    if (ImGui::Checkbox("on", &on)) guarded([&] { s_.set_environment({{"enabled", on}}); });
     int mode = env_mode_ == EnvMode::Prt ? 0 : 1;
     const char* modes[] = {"PRT (shadows, bounces)", "irradiance preview"};
     if (ImGui::Combo("mode", &mode, modes, 2)) {
       if (mode == 0 && !engine_->engine(0).has_environment())
         status_error_ = "PRT needs the transfer's environment part (relight precompute --env-order N)";
       else
-        env_mode_ = mode == 0 ? EnvMode::Prt : EnvMode::Irradiance, edit = true;
+        set_env_mode(mode == 0 ? EnvMode::Prt : EnvMode::Irradiance);
     }
-    edit |= ImGui::DragFloat("intensity##env", &env_look_.intensity, 0.01f, 0, 1e6f, "%.3f");
-    env_look_.intensity = std::max(0.0f, env_look_.intensity);
-    edit |= ImGui::DragFloat("exposure##env", &env_look_.exposure, 0.05f, -20, 20, "%.2f stops");
-    edit |= ImGui::DragFloat("rotation##env", &env_yaw_deg_, 0.5f, -3600, 3600, "%.1f deg");
-    float tint[3] = {env_look_.tint.x, env_look_.tint.y, env_look_.tint.z};
-    if (ImGui::ColorEdit3("tint", tint, ImGuiColorEditFlags_Float | ImGuiColorEditFlags_HDR))
-      env_look_.tint = Vec3(std::max(0.0f, tint[0]), std::max(0.0f, tint[1]), std::max(0.0f, tint[2])), edit = true;
+    float v = e.intensity;
+    widget_edit(ImGui::DragFloat("intensity##env", &v, 0.01f, 0, 1e6f, "%.3f"), "Environment intensity",
+                [&] { s_.set_environment({{"intensity", std::max(0.0f, v)}}); });
+    v = e.exposure;
+    widget_edit(ImGui::DragFloat("exposure##env", &v, 0.05f, -20, 20, "%.2f stops"), "Environment exposure",
+                [&] { s_.set_environment({{"exposure", v}}); });
+    v = e.angle;
+    const bool about_y = e.axis.x == 0 && e.axis.y == 1 && e.axis.z == 0;
+    widget_edit(ImGui::DragFloat("rotation##env", &v, 0.5f, -3600, 3600, "%.1f deg"), "Turn environment", [&] {
+      if (about_y) s_.set_environment({{"rotation", v}});
+      else s_.set_environment({{"rotation", {{"axis", {e.axis.x, e.axis.y, e.axis.z}}, {"angle", v}}}});
+    });
+    if (!about_y) ImGui::Text("about the axis %.3f %.3f %.3f", e.axis.x, e.axis.y, e.axis.z);
+    float tint[3] = {e.tint.x, e.tint.y, e.tint.z};
+    widget_edit(ImGui::ColorEdit3("tint", tint, ImGuiColorEditFlags_Float | ImGuiColorEditFlags_HDR), "Environment tint",
+                [&] {
+                  s_.set_environment(
+                      {{"tint", {std::max(0.0f, tint[0]), std::max(0.0f, tint[1]), std::max(0.0f, tint[2])}}});
+                });
     ImGui::InputText("map", env_file_, sizeof env_file_);
     ImGui::SameLine();
-    if (ImGui::Button("load##env")) guarded([&] { load_environment_map(env_file_); });
-    if (edit) environment_changed();
+    if (ImGui::Button("load##env")) guarded([&] { use_environment_map(read_environment_map(env_file_), env_file_); });
   }
 
   void compare_section() {
@@ -972,11 +1016,10 @@ class Viewer {
   Image drag_last_;
   std::unique_ptr<Display> display_;
   std::vector<float> error_;
-  // The environment (a scene with one): its look this frame, the panel's yaw (degrees about +Y,
-  // the scene file's "rotation"), PRT or the irradiance preview, the map's file.
+  // The environment (a scene with one): the session's look the frame was last set up with, PRT
+  // or the irradiance preview, the map's file.
   FrameSettings settings_;
-  EnvLook env_look_;
-  float env_yaw_deg_ = 0;
+  std::optional<SessionEnvironment> last_env_;
   EnvMode env_mode_ = EnvMode::Prt;
   char env_file_[512] = "";
   bool env_changed_ = false;
