@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <numeric>
 
 #include "core/error.h"
@@ -64,10 +65,13 @@ std::vector<PixelGroup> make_pixel_groups(const ViewSamples& view) {
 
 namespace {
 
-// Keeps the K most important coefficients of a row (channels x N, Haar domain).
-void compress_row(const std::vector<float>& coef, uint32_t channels, size_t n, int K,
-                  const std::vector<float>& sigma, RowInfo& info, std::vector<uint32_t>& words,
-                  std::vector<std::pair<float, uint32_t>>& order) {
+// Keeps the K most important coefficients of a row (channels x N, Haar domain; `coef` is
+// modified). With a fold (the transfer's prior), the root's coefficient is always kept, first, and
+// the dropped coefficients' expected contribution is folded into the kept coarser ones
+// (HaarFold: into the root's, docs/DESIGN.md "Truncation without bias").
+void compress_row(std::vector<float>& coef, uint32_t channels, size_t n, int K, const std::vector<float>& sigma,
+                  const HaarFold* fold, RowInfo& info, std::vector<uint32_t>& words,
+                  std::vector<std::pair<float, uint32_t>>& order, std::vector<uint8_t>& kept_flags) {
   order.clear();
   double total = 0;
   for (uint32_t j = 0; j < n; ++j) {
@@ -78,24 +82,31 @@ void compress_row(const std::vector<float>& coef, uint32_t channels, size_t n, i
     float imp = std::sqrt(e) * sigma[j];
     order.emplace_back(imp, j);
   }
+  if (fold) {  // the root first, kept whatever its size (even 0): the fold ends there
+    if (!order.empty() && order.front().second == 0)
+      order.front().first = INFINITY;
+    else
+      order.insert(order.begin(), {INFINITY, 0u});
+  }
   size_t keep = K > 0 ? std::min<size_t>(K, order.size()) : order.size();
-  if (keep < order.size())
-    std::nth_element(order.begin(), order.begin() + keep, order.end(),
-                     [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  auto before = [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
+  if (keep < order.size()) std::nth_element(order.begin(), order.begin() + keep, order.end(), before);
+  const bool folds = fold && keep < order.size();
   order.resize(keep);
   // Most important first, so that any K' < K is a prefix (render --coeffs, level of detail).
-  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
-    return a.first > b.first || (a.first == b.first && a.second < b.second);
-  });
-  words.clear();
+  std::sort(order.begin(), order.end(), before);
   double kept = 0;
+  for (const auto& [imp, j] : order)
+    for (uint32_t c = 0; c < channels; ++c) kept += double(coef[c * n + j]) * coef[c * n + j];
+  if (folds) {
+    kept_flags.assign(n, 0);
+    for (const auto& [imp, j] : order) kept_flags[j] = 1;
+    fold->fold(coef.data(), channels, kept_flags.data());
+  }
+  words.clear();
   for (const auto& [imp, j] : order) {
     uint16_t h[3];
-    for (uint32_t c = 0; c < channels; ++c) {
-      float v = std::clamp(coef[c * n + j], -65504.0f, 65504.0f);
-      kept += double(v) * v;
-      h[c] = float_to_half(v);
-    }
+    for (uint32_t c = 0; c < channels; ++c) h[c] = float_to_half(std::clamp(coef[c * n + j], -65504.0f, 65504.0f));
     words.push_back(pack_scalar(j, h[0]));
     if (channels == 3) words.push_back(uint32_t(h[1]) << 16 | h[2]);
   }
@@ -106,6 +117,7 @@ void compress_row(const std::vector<float>& coef, uint32_t channels, size_t n, i
 struct Scratch {
   std::vector<float> dense, coef, tmp, haar;
   std::vector<std::pair<float, uint32_t>> order;
+  std::vector<uint8_t> kept;
 };
 
 struct CompressedRow {
@@ -118,18 +130,22 @@ struct CompressedRow {
 uint64_t row_seed(uint32_t seed, uint64_t kind) { return mix64(uint64_t(seed) * 0x9e3779b97f4a7c15ULL + kind); }
 
 // The expected magnitude of each Haar coefficient of the direct lighting (see
-// PrecomputeSettings::prior_lights): RMS over random unit-normalized point-light setups.
+// PrecomputeSettings::prior_lights): RMS over random unit-normalized point-light setups. `fold`
+// gets each coefficient's mean over the root's (Transfer::prior_mean, the ratios of HaarFold);
+// empty without a prior.
 std::vector<float> coefficient_scales(const RayTracer& rt, const GatherSamples& gs,
-                                      const HaarBasis& haar, const PrecomputeSettings& s) {
+                                      const HaarBasis& haar, const PrecomputeSettings& s,
+                                      std::vector<float>& fold) {
   const size_t N = gs.samples.size();
   std::vector<float> sigma(N, 0);
+  fold.clear();
   if (s.prior_lights <= 0) {
     for (size_t j = 0; j < N; ++j) sigma[j] = std::pow(static_cast<float>(haar.support(j)), s.importance);
     return sigma;
   }
   const float extent = rt.scene().extent();
   Rng rng(row_seed(s.seed, 3), 0);
-  std::vector<double> acc(N, 0);
+  std::vector<double> acc(N, 0), sum(N, 0);
   std::vector<float> D(N), W(N), scratch;
   int made = 0;
   for (int attempt = 0; made < s.prior_lights && attempt < 20 * s.prior_lights; ++attempt) {
@@ -157,19 +173,24 @@ std::vector<float> coefficient_scales(const RayTracer& rt, const GatherSamples& 
     float norm = static_cast<float>(1 / std::sqrt(sum2 / N));
     for (auto& v : D) v *= norm;
     haar.forward(D.data(), W.data(), scratch);
-    for (size_t j = 0; j < N; ++j) acc[j] += double(W[j]) * W[j];
+    for (size_t j = 0; j < N; ++j) acc[j] += double(W[j]) * W[j], sum[j] += W[j];
     ++made;
   }
   if (made == 0) {  // nothing could be lit: fall back to the support weighting
     PrecomputeSettings fallback = s;
     fallback.prior_lights = 0;
-    return coefficient_scales(rt, gs, haar, fallback);
+    return coefficient_scales(rt, gs, haar, fallback, fold);
   }
   // A floor keeps coefficients no training light excited from being ignored entirely.
   double mean = 0;
   for (size_t j = 0; j < N; ++j) mean += acc[j] / made;
   mean /= N;
   for (size_t j = 0; j < N; ++j) sigma[j] = static_cast<float>(std::sqrt(acc[j] / made + 1e-3 * mean));
+  // The fold's ratios: each coefficient's mean over the root's (positive: the lights' mean D).
+  if (sum[0] > 0) {
+    fold.resize(N);
+    for (size_t j = 0; j < N; ++j) fold[j] = static_cast<float>(sum[j] / sum[0]);
+  }
   return sigma;
 }
 
@@ -212,7 +233,9 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   const GatherKernel kernel(t.gather, s.kernel_radius * t.gather.spacing);
   tbb::enumerable_thread_specific<Scratch> scratch;
   std::atomic<uint64_t> rays{0};
-  const std::vector<float> sigma = coefficient_scales(rt, t.gather, haar, s);
+  const std::vector<float> sigma = coefficient_scales(rt, t.gather, haar, s, t.prior_mean);
+  if (!s.fold) t.prior_mean.clear();
+  const std::unique_ptr<HaarFold> fold = t.prior_mean.empty() ? nullptr : std::make_unique<HaarFold>(t.prior_mean);
 
   // Deposits a path hit at y onto the kernel's gather samples: dense[c*N + g] += w_g * value_c.
   auto deposit = [&](std::vector<float>& dense, uint32_t channels, const SurfacePoint& y, const Vec3& value) {
@@ -232,7 +255,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   auto finish_row = [&](Scratch& sc, uint32_t channels, int K, CompressedRow& out) {
     sc.coef.assign(channels * N, 0);
     for (uint32_t c = 0; c < channels; ++c) haar.forward(&sc.dense[c * N], &sc.coef[c * N], sc.haar);
-    compress_row(sc.coef, channels, N, K, sigma, out.info, out.words, sc.order);
+    compress_row(sc.coef, channels, N, K, sigma, fold.get(), out.info, out.words, sc.order, sc.kept);
   };
 
   // F: the final gather from view samples.

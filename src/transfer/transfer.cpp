@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "transfer/half.h"
 
 namespace relight {
 
@@ -29,17 +30,39 @@ void RowSet::append(const RowSet& o, size_t r) {
   wbegin.push_back(words.size());
 }
 
-RowSet RowSet::truncated(size_t K) const {
+RowSet RowSet::truncated(size_t K, const HaarFold* fold) const {
   RowSet out;
   out.info = info;
   out.wbegin.reserve(wbegin.size());
   for (size_t r = 0; r < rows(); ++r) {
     const uint64_t step = info[r].channels == 1 ? 1 : 2;
-    const uint64_t n = std::min<uint64_t>(K, coefficients(r));
+    const uint64_t all = coefficients(r), n = std::min<uint64_t>(K, all);
+    const size_t first = out.words.size();
     out.words.insert(out.words.end(), words.begin() + wbegin[r], words.begin() + wbegin[r] + n * step);
+    if (fold && n > 0 && n < all && row_index(words[wbegin[r]]) == 0) {
+      // HaarFold's fold of the cut coefficients into the root's (the row's first).
+      double tail[3] = {0, 0, 0};
+      for (uint64_t k = n; k < all; ++k) {
+        const uint64_t w = wbegin[r] + k * step;
+        const float m = fold->ratio(row_index(words[w]));
+        const Vec3 v = step == 1 ? Vec3(row_scalar(words[w])) : row_rgb(words[w], words[w + 1]);
+        for (int c = 0; c < 3; ++c) tail[c] += double(v[c]) * m;
+      }
+      uint32_t* root = &out.words[first];
+      const Vec3 v0 = step == 1 ? Vec3(row_scalar(root[0])) : row_rgb(root[0], root[1]);
+      auto h = [&](int c) { return float_to_half(std::clamp(float(v0[c] + tail[c]), -65504.0f, 65504.0f)); };
+      root[0] = pack_scalar(0, h(0));
+      if (step == 2) root[1] = uint32_t(h(1)) << 16 | h(2);
+    }
     out.wbegin.push_back(out.words.size());
   }
   return out;
+}
+
+RowSet truncate_rows(const Transfer& t, const RowSet& rows, size_t K) {
+  if (t.prior_mean.empty()) return rows.truncated(K);
+  const HaarFold fold(t.prior_mean);
+  return rows.truncated(K, &fold);
 }
 
 uint64_t scene_hash(const Scene& s) {
@@ -137,6 +160,7 @@ void save_transfer(const std::filesystem::path& path, const Transfer& t) {
   sections[2].second.put(t.gather.spacing);
   sections[2].second.put_vector(t.gather.samples);
   sections[2].second.put_vector(t.gather.nodes);
+  sections[2].second.put_vector(t.prior_mean);
   sections[3].first = kFRows;
   put_rows(sections[3].second, t.F);
   sections[4].first = kMRows;
@@ -231,6 +255,7 @@ Transfer load_transfer(const std::filesystem::path& path) {
         t.gather.spacing = r.get<float>();
         t.gather.samples = r.get_vector<GatherSample>();
         t.gather.nodes = r.get_vector<GatherNode>();
+        t.prior_mean = r.get_vector<float>();
         break;
       case kFRows:
         t.F = get_rows(r, file, name, t.gather.samples.size());
@@ -282,6 +307,11 @@ Transfer load_transfer(const std::filesystem::path& path) {
   size_t n = static_cast<size_t>(t.view.width) * t.view.height * t.view.spp;
   if (t.view.samples.size() != n || t.view.film.size() != n)
     fail(file, "view samples", "inconsistent with the film size");
+  if (!t.prior_mean.empty() && t.prior_mean.size() != t.gather.samples.size())
+    fail(file, "gather samples", "the lighting prior's mean has " + std::to_string(t.prior_mean.size()) +
+                                     " values for " + std::to_string(t.gather.samples.size()) + " gather samples");
+  for (float m : t.prior_mean)
+    if (!std::isfinite(m)) fail(file, "gather samples", "the lighting prior's mean is not finite");
   for (const GatherSample& g : t.gather.samples) {
     const Brdf& b = g.brdf;
     bool ok = is_finite(b.diffuse) && is_finite(b.f0) && std::isfinite(b.f90) && std::isfinite(b.spec_d) &&
@@ -380,6 +410,7 @@ Transfer merge_transfers(std::vector<Transfer> parts, const std::vector<std::str
   out.row_end = first.total_rows;
   out.view = first.view;
   out.gather = first.gather;
+  out.prior_mean = first.prior_mean;
   uint32_t next = 0;
   for (size_t oi : order) {
     const Transfer& p = parts[oi];

@@ -236,6 +236,53 @@ INSTANTIATE_TEST_SUITE_P(
                     FurnaceCase{"rough_metal", R"({ "baseColor": [0.9, 0.7, 0.5], "metallic": 1, "roughness": 1 })", 0.015}),
     [](const testing::TestParamInfo<FurnaceCase>& i) { return std::string(i.param.name); });
 
+// Truncation without bias: a row cut to its K most important coefficients loses what the
+// dropped ones add, which for light (positive) is mostly positive, so the indirect light falls
+// with K (0.939 of the uncompressed at K = 128 on the 640x480 Cornell box before). Folding their
+// expected contribution under the lighting prior into the root coefficient keeps the mean.
+TEST(Transfer, FoldingTheDroppedCoefficientsReducesTheTruncationBias) {
+  Scene s = cornell(48, 48);
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 1024;
+  ps.paths = 128;
+  ps.gather_paths = 32;
+  ps.coeffs = 0;  // all: prefixes of it are the truncations at any K
+  ps.coeffs_m = 0;
+  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  ASSERT_EQ(t.prior_mean.size(), t.gather.samples.size());
+  EXPECT_EQ(t.prior_mean[0], 1.0f);
+  std::vector<double> ref;
+  double err2 = 0;
+  auto indirect_sum = [&](const Transfer& tr) {
+    Image img = CpuRelighter(rt, tr).render(s.lights);
+    double sum = 0, e2 = 0, r2 = 0;
+    std::vector<double> v;
+    for (int i = 0; i < 48 * 48; ++i)
+      for (int c = 0; c < 3; ++c) v.push_back(img.data[i * img.nc() + 7 + c]), sum += v.back();
+    if (ref.empty()) ref = v;
+    for (size_t k = 0; k < v.size(); ++k) e2 += (v[k] - ref[k]) * (v[k] - ref[k]), r2 += ref[k] * ref[k];
+    err2 = e2 / r2;
+    return sum;
+  };
+  const double full = indirect_sum(t);
+  for (size_t K : {16, 32, 64}) {
+    Transfer cut = t, folded = t;
+    cut.F = t.F.truncated(K), cut.M = t.M.truncated(K);
+    folded.F = truncate_rows(t, t.F, K), folded.M = truncate_rows(t, t.M, K);
+    const double plain = indirect_sum(cut) / full, e_plain = std::sqrt(err2);
+    const double fold = indirect_sum(folded) / full, e_fold = std::sqrt(err2);
+    std::printf("K = %zu: indirect mean over the uncompressed %.4f (relRMSE %.4f), folded %.4f (%.4f)\n", K, plain,
+                e_plain, fold, e_fold);
+    // Measured (48x48, 1024 gather samples): plain 0.900 / 0.905 / 0.929, folded 0.967 / 0.957 /
+    // 0.965 at K = 16 / 32 / 64, relRMSE against the uncompressed 0.173 -> 0.153, 0.146 -> 0.120,
+    // 0.105 -> 0.084: the fold takes away half the bias or more and lowers the error; it does not
+    // reach issue 28's 1 % (docs/DESIGN.md "Truncation without bias" says why).
+    EXPECT_LT(std::abs(fold - 1), 0.6 * std::abs(plain - 1)) << "K " << K;
+    EXPECT_LT(e_fold, e_plain) << "K " << K;
+  }
+}
+
 TEST(Transfer, SlicesMergeBitIdentically) {
   test::TempDir dir;
   Scene s = cornell(10, 8);
@@ -276,12 +323,29 @@ TEST(Transfer, TruncatingRowsEqualsPrecomputingFewerCoefficients) {
   ps.gather_paths = 8;
   ps.coeffs = 64;
   ps.coeffs_m = 64;
-  Transfer big = precompute(rt, ps, 0, UINT32_MAX, false);
-  ps.coeffs = 16;
-  Transfer small = precompute(rt, ps, 0, UINT32_MAX, false);
-  RowSet cut = big.F.truncated(16);
-  EXPECT_EQ(cut.words, small.F.words);
-  EXPECT_EQ(cut.wbegin, small.F.wbegin);
+  for (int fold : {0, 1}) {
+    ps.fold = fold;
+    ps.coeffs = 64;
+    Transfer big = precompute(rt, ps, 0, UINT32_MAX, false);
+    ps.coeffs = 16;
+    Transfer small = precompute(rt, ps, 0, UINT32_MAX, false);
+    RowSet cut = truncate_rows(big, big.F, 16);
+    ASSERT_EQ(cut.wbegin, small.F.wbegin) << "fold " << fold;
+    if (!fold) {  // without a fold, a prefix is the shorter precompute to the bit
+      EXPECT_EQ(cut.words, small.F.words);
+      continue;
+    }
+    // With it, the same coefficients; the root's differs by the half-float rounding of the
+    // values folded (the prefix folds stored halves, the precompute the exact values).
+    for (size_t r = 0; r < cut.rows(); ++r) {
+      const uint64_t step = cut.info[r].channels == 1 ? 1 : 2;
+      for (uint64_t w = cut.wbegin[r]; w < cut.wbegin[r + 1]; w += step) {
+        ASSERT_EQ(row_index(cut.words[w]), row_index(small.F.words[w])) << "row " << r;
+        const float a = row_scalar(cut.words[w]), b = row_scalar(small.F.words[w]);
+        EXPECT_NEAR(a, b, 2e-3f * std::max(std::abs(b), 1e-3f)) << "row " << r << " coefficient " << row_index(cut.words[w]);
+      }
+    }
+  }
 }
 
 void expect_load_error(const std::filesystem::path& f, const std::string& fragment) {
