@@ -15,7 +15,7 @@ namespace relight {
 
 namespace {
 constexpr char kMagic[8] = {'R', 'L', 'V', 'I', 'E', 'W', 0, 0};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: ViewSample has surface_alpha
 }  // namespace
 
 size_t ViewSamples::background_count() const {
@@ -119,7 +119,7 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
         v.f0 = b.f0;
         v.f90 = b.f90;
         v.spec_d = b.spec_d;
-        v.alpha = b.alpha;
+        v.alpha = v.surface_alpha = b.alpha;
         v.prim = sp.prim;
         v.albedo = base_color(scene, sp.material, sp.uv);
         v.depth = dot(sp.p - ray.org, scene.camera.forward);

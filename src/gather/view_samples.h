@@ -21,14 +21,19 @@ struct ViewSample {
   Vec3 f0;          // Brdf::f0
   float f90 = 0;    // Brdf::f90
   float spec_d = 0; // Brdf::spec_d
-  float alpha = 1;  // Brdf::alpha
+  float alpha = 1;  // Brdf::alpha for direct light: the lobe filtered by the pixel (make_view_samples)
   uint32_t prim = UINT32_MAX;  // triangle index in the Scene; UINT32_MAX for background
   Vec3 albedo;      // base colour (the albedo AOV)
   float depth = 0;  // along the camera's forward axis
+  float surface_alpha = 1;  // the surface's own GGX alpha (what F's and the environment's paths sample)
   bool background() const { return prim == UINT32_MAX; }
+  // The BRDF that shades direct light (small lights' highlights anti-aliased by the filtered lobe).
   Brdf brdf() const { return Brdf{diffuse, f0, f90, spec_d, alpha}; }
+  // The surface's BRDF: the paths of F and of the environment's transfer sample it (their many
+  // directions over the pixel's sub-samples resolve the footprint themselves).
+  Brdf surface_brdf() const { return Brdf{diffuse, f0, f90, spec_d, surface_alpha}; }
 };
-static_assert(sizeof(ViewSample) == 104);
+static_assert(sizeof(ViewSample) == 108);
 
 struct ViewSamples {
   int width = 0, height = 0, spp = 0;  // sample (x, y, s) at index (y * width + x) * spp + s

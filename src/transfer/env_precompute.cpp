@@ -61,7 +61,7 @@ EnvTransfer precompute_env(const RayTracer& rt, const ViewSamples& view, const E
         const Vec3 weight0 = Vec3(per_sample / n_s);
         for (uint32_t i = 0; i < n_s; ++i) {
           Vec3 beta = weight0, p = v.p, ng = v.ng, ns = v.ns, wo = v.wo;
-          Brdf brdf = v.brdf();
+          Brdf brdf = v.surface_brdf();
           for (int depth = 0; depth <= e.bounces; ++depth) {
             float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
             if (depth == 0) {  // the first reflection stratified over the pixel's paths

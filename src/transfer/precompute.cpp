@@ -274,7 +274,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
         const float scale = 1.0f / (n_s * (g.channels == 1 ? g.samples.size() : 1));
         for (uint32_t vi : g.samples) {
           const ViewSample& v = t.view.samples[vi];
-          const Brdf b = v.brdf();
+          const Brdf b = v.surface_brdf();
           Rng rng(row_seed(s.seed, 1), vi);
           const Frame frame(v.ns);
           // Directions from a rotated Halton sequence: stratified over the hemisphere.
