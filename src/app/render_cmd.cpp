@@ -84,18 +84,6 @@ int render_scene(const RenderArgs& a) {
   return 0;
 }
 
-// A shot's environment look as the frame engine takes it (Mat3 -> Eigen, same convention).
-EnvLook to_env_look(const EnvironmentLook& l) {
-  EnvLook e;
-  e.enabled = l.enabled;
-  e.intensity = l.intensity;
-  e.exposure = l.exposure;
-  e.tint = l.tint;
-  for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) e.rotation(i, k) = l.rotation.m[i][k];
-  return e;
-}
-
 // The environment map a shot's frames use (its own "file", else the scene's), by content: 0
 // without an environment. (scene_hash leaves the environment out: no transfer depends on it.)
 uint64_t environment_map_hash(const Shot& shot, const Scene& scene) {
@@ -278,7 +266,7 @@ int render_shot(const RenderArgs& args) {
         settings.relight = ro;
         settings.shadows = a.shadows;
         settings.env_mode = a.env_mode;
-        if (j.env) settings.env = to_env_look(*j.env);  // (none: the engine takes the scene's look)
+        if (j.env) settings.env = env_look(*j.env);  // (none: the engine takes the scene's look)
         const Image& img = fr.render(j.lights, settings, a.stats ? &stats : nullptr);
         if (a.stats) std::fprintf(stderr, "frame %d:\n%s", j.frame, stats.c_str());
         attrs.text = {{"relight:frame", std::to_string(j.frame)}, {"relight:frameHash", j.hash},

@@ -13,14 +13,19 @@ namespace relight {
 
 const char* env_mode_name(EnvMode m) { return m == EnvMode::Prt ? "prt" : "irradiance"; }
 
-Eigen::Matrix3d env_rotation(const Environment& env, float yaw) {
-  Environment e;
-  e.orientation = env.orientation, e.rotation = yaw;
-  const Mat3 r = e.rotation_matrix();
+namespace {
+Eigen::Matrix3d to_eigen(const Mat3& r) {
   Eigen::Matrix3d out;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) out(i, j) = r.m[i][j];
   return out;
+}
+}  // namespace
+
+Eigen::Matrix3d env_rotation(const Environment& env, float yaw) {
+  Environment e;
+  e.orientation = env.orientation, e.rotation = yaw;
+  return to_eigen(e.rotation_matrix());
 }
 
 EnvLook env_look(const Environment& env) {
@@ -30,6 +35,16 @@ EnvLook env_look(const Environment& env) {
   l.exposure = env.exposure;
   l.tint = env.tint;
   l.rotation = env_rotation(env, env.rotation);
+  return l;
+}
+
+EnvLook env_look(const EnvironmentLook& look) {
+  EnvLook l;
+  l.enabled = look.enabled;
+  l.intensity = look.intensity;
+  l.exposure = look.exposure;
+  l.tint = look.tint;
+  l.rotation = to_eigen(look.rotation);
   return l;
 }
 

@@ -10,6 +10,7 @@
 #include "core/math.h"
 #include "gather/view_samples.h"
 #include "scene/scene.h"
+#include "scene/shot.h"
 #include "sh/sh.h"
 #include "transfer/transfer.h"
 
@@ -35,6 +36,9 @@ struct EnvLook {
 Eigen::Matrix3d env_rotation(const Environment& env, float yaw);
 // The scene's environment's own look (on/off, intensity, exposure, tint, rotation matrix).
 EnvLook env_look(const Environment& env);
+// A shot's or a session's look at a frame, as the frame engine takes it (Mat3 -> Eigen, the
+// same convention).
+EnvLook env_look(const EnvironmentLook& look);
 
 class EnvLighting {
  public:

@@ -69,19 +69,6 @@ double beauty_rel_rmse(const Image& a, const Image& b) {
   return den > 0 ? std::sqrt(num / den) : (num > 0 ? INFINITY : 0.0);
 }
 
-// The session's environment look as the frame engine takes it (Mat3 -> Eigen, same convention).
-EnvLook engine_look(const SessionEnvironment& e) {
-  const EnvironmentLook l = e.look();
-  EnvLook out;
-  out.enabled = l.enabled;
-  out.intensity = l.intensity;
-  out.exposure = l.exposure;
-  out.tint = l.tint;
-  for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) out.rotation(i, k) = l.rotation.m[i][k];
-  return out;
-}
-
 void write_screenshot(const std::string& path, const Window::Screenshot& shot) {
   std::vector<float> rgb(shot.rgb.size());
   for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = shot.rgb[i] / 255.0f;
@@ -111,7 +98,7 @@ class Viewer {
     settings_ = o.frame;
     if (scene.environment) {
       // The look is the session's (a shot's at its frame); a shot may light with a map of its own.
-      if (s_.environment()) settings_.env = engine_look(*s_.environment());
+      if (s_.environment()) settings_.env = env_look(s_.environment()->look());
       last_env_ = s_.environment();
       // No environment part in the transfer: the irradiance preview is what can light it.
       if (!engine_->engine(0).has_environment()) env_mode_ = EnvMode::Irradiance;
@@ -188,7 +175,7 @@ class Viewer {
     // The environment's look is the session's (edits, undo, a frame of the shot).
     if (s_.environment() != last_env_) {
       last_env_ = s_.environment();
-      if (last_env_) settings_.env = engine_look(*last_env_);
+      if (last_env_) settings_.env = env_look(last_env_->look());
       env_changed_ = true;
     }
     const bool changed = !have_frame_ || !same_rig(lights, last_lights_) || env_changed_;
