@@ -7,6 +7,16 @@
 
 namespace relight {
 
+// Whether `light`'s sample along wi over `distance` is blocked at p (false for a light that casts
+// no shadows). `shadow_rays` counts the rays traced.
+inline bool light_blocked(const RayTracer& rt, const Light& light, const Vec3& p, const Vec3& ng, const Vec3& wi,
+                          float distance, uint64_t& shadow_rays) {
+  if (!light.shadows) return false;
+  Ray shadow{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
+  ++shadow_rays;
+  return rt.occluded(shadow);
+}
+
 // Outgoing radiance towards wo from one sample (u0, u1) of `light` at p (ng geometric normal
 // and ns shading normal, both on wo's side). `shadow_rays` counts the rays traced.
 inline Vec3 direct_from_light(const RayTracer& rt, const Light& light, const Vec3& p,
@@ -14,13 +24,9 @@ inline Vec3 direct_from_light(const RayTracer& rt, const Light& light, const Vec
                               float u0, float u1, uint64_t& shadow_rays) {
   Vec3 wi, f_li;
   float distance, cos_i;
-  if (!unshadowed_light(shaded_light(light), p, ng, ns, wo, brdf, u0, u1, wi, distance, f_li, cos_i))
+  if (!unshadowed_light(shaded_light(light), p, ng, ns, wo, brdf, u0, u1, wi, distance, f_li, cos_i) ||
+      light_blocked(rt, light, p, ng, wi, distance, shadow_rays))
     return Vec3(0);
-  if (light.shadows) {
-    Ray shadow{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
-    ++shadow_rays;
-    if (rt.occluded(shadow)) return Vec3(0);
-  }
   return f_li * cos_i;
 }
 
@@ -30,12 +36,9 @@ inline Vec3 standin_from_light(const RayTracer& rt, const Light& light, const Ve
                                const Vec3& n, const Brdf& brdf, float u0, float u1, uint64_t& shadow_rays) {
   Vec3 wi, f_li;
   float distance, cos_i;
-  if (!standin_light(shaded_light(light), p, ng, n, brdf, u0, u1, wi, distance, f_li, cos_i)) return Vec3(0);
-  if (light.shadows) {
-    Ray shadow{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
-    ++shadow_rays;
-    if (rt.occluded(shadow)) return Vec3(0);
-  }
+  if (!standin_light(shaded_light(light), p, ng, n, brdf, u0, u1, wi, distance, f_li, cos_i) ||
+      light_blocked(rt, light, p, ng, wi, distance, shadow_rays))
+    return Vec3(0);
   return f_li * cos_i;
 }
 

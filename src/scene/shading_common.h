@@ -164,6 +164,16 @@ RL_INLINE bool sample_light(RL_IN(ShadedLight) l, RL_IN(vec3) p, float u0, float
   return true;
 }
 
+// Light from one light sample arriving at a surface point (ng geometric and ns shading normal):
+// sample_light(), then false where it arrives from behind ns or ng; cos_i = ns.wi.
+RL_INLINE bool incident_light(RL_IN(ShadedLight) l, RL_IN(vec3) p, RL_IN(vec3) ng, RL_IN(vec3) ns, float u0,
+                              float u1, RL_OUT(vec3) wi, RL_OUT(float) dist, RL_OUT(vec3) li, RL_OUT(float) cos_i) {
+  cos_i = 0.0f;
+  if (!sample_light(l, p, u0, u1, wi, dist, li)) return false;
+  cos_i = dot(ns, wi);
+  return cos_i > 0.0f && dot(ng, wi) > 0.0f;
+}
+
 // Direct light from one light sample at a surface point before visibility (ng geometric and ns
 // shading normal, both on wo's side): false where it is nothing (no light arrives, or it arrives
 // from behind ns or ng, or f is 0); else the contribution is f_li * cos_i times the fraction of
@@ -174,10 +184,7 @@ RL_INLINE bool unshadowed_light(RL_IN(ShadedLight) l, RL_IN(vec3) p, RL_IN(vec3)
                                 RL_OUT(float) dist, RL_OUT(vec3) f_li, RL_OUT(float) cos_i) {
   vec3 li;
   f_li = vec3(0.0f);
-  cos_i = 0.0f;
-  if (!sample_light(l, p, u0, u1, wi, dist, li)) return false;
-  cos_i = dot(ns, wi);
-  if (cos_i <= 0.0f || dot(ng, wi) <= 0.0f) return false;
+  if (!incident_light(l, p, ng, ns, u0, u1, wi, dist, li, cos_i)) return false;
   vec3 f = brdf_eval(b, ns, wo, wi);
   if (max_component(f) <= 0.0f) return false;
   f_li = f * li;
@@ -236,10 +243,7 @@ RL_INLINE bool standin_light(RL_IN(ShadedLight) l, RL_IN(vec3) p, RL_IN(vec3) ng
                              RL_OUT(vec3) f_li, RL_OUT(float) cos_i) {
   vec3 li;
   f_li = vec3(0.0f);
-  cos_i = 0.0f;
-  if (!sample_light(l, p, u0, u1, wi, dist, li)) return false;
-  cos_i = dot(n, wi);
-  if (cos_i <= 0.0f || dot(ng, wi) <= 0.0f) return false;
+  if (!incident_light(l, p, ng, n, u0, u1, wi, dist, li, cos_i)) return false;
   vec3 f = directional_albedo(b, cos_i) * kInvPi;
   if (max_component(f) <= 0.0f) return false;
   f_li = f * li;
