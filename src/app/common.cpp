@@ -52,8 +52,8 @@ void ImageOptions::add(CLI::App* app, const std::string& film_default) {
 Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m) {
   Transfer t = load_transfer(path);
   check_transfer_for(t, scene, path);
-  if (coeffs > 0) t.F = truncate_rows(t, t.F, static_cast<size_t>(coeffs));
-  if (coeffs_m > 0) t.M = truncate_rows(t, t.M, static_cast<size_t>(coeffs_m));
+  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs), t.prior_mean);
+  if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m), t.prior_mean);
   return t;
 }
 

@@ -92,8 +92,8 @@ LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu
     if (l.map_size > 0) lo.map_size = std::min(l.map_size, options.map_size);
     if (cuts_f || cuts_m) {
       auto cut = std::make_unique<Transfer>(t);
-      if (cuts_f) cut->F = truncate_rows(t, t.F, size_t(l.coeffs));
-      if (cuts_m) cut->M = truncate_rows(t, t.M, size_t(l.coeffs_m));
+      if (cuts_f) cut->F = t.F.truncated(size_t(l.coeffs), t.prior_mean);
+      if (cuts_m) cut->M = t.M.truncated(size_t(l.coeffs_m), t.prior_mean);
       engines_.push_back(std::make_unique<FrameEngine>(scene, *cut, use_gpu, lo, shared));
       cut_.push_back(std::move(cut));
     } else {

@@ -66,17 +66,4 @@ void HaarBasis::inverse(const float* in, float* out, std::vector<float>& s) cons
   }
 }
 
-HaarFold::HaarFold(std::vector<float> ratio) : ratio_(std::move(ratio)) {}
-
-void HaarFold::fold(float* x, uint32_t channels, const uint8_t* kept) const {
-  const size_t N = ratio_.size();
-  for (uint32_t c = 0; c < channels; ++c) {
-    float* xc = x + c * N;
-    double tail = 0;
-    for (size_t j = 1; j < N; ++j)
-      if (!kept[j]) tail += double(xc[j]) * ratio_[j];
-    xc[0] += static_cast<float>(tail);
-  }
-}
-
 }  // namespace relight

@@ -42,25 +42,4 @@ class HaarBasis {
   size_t leaves_ = 0;
 };
 
-// Truncation without bias (docs/DESIGN.md "Truncation without bias"): a row that drops
-// coefficient j loses x_j H_j(D). Under the lighting prior, H_j is expected to be ratio[j] times
-// the root's scaling coefficient H_0 (the light's overall level; ratio[j] = mean H_j / mean H_0
-// over the prior's lights), so the dropped term is replaced by x_j ratio[j] H_0: the dropped
-// coefficients' expected contribution lands on the root's coefficient, which is always kept.
-// (Folding each into its own node's scaling coefficient instead, through the kept ancestors, was
-// measured no better: the bias that remains is not the light's level but the correlation of the
-// row with the light, which no mean captures.) ratio[0] = 1.
-class HaarFold {
- public:
-  explicit HaarFold(std::vector<float> ratio);
-  size_t size() const { return ratio_.size(); }
-  float ratio(size_t j) const { return ratio_[j]; }
-  // x: `channels` blocks of size(), all of one row's coefficients; kept[j] != 0 for the kept
-  // ones (kept[0] must be). Adds the dropped ones' expected contribution to x[0] of each block.
-  void fold(float* x, uint32_t channels, const uint8_t* kept) const;
-
- private:
-  std::vector<float> ratio_;
-};
-
 }  // namespace relight

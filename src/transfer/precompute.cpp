@@ -68,10 +68,10 @@ namespace {
 // Keeps the K most important coefficients of a row (channels x N, Haar domain; `coef` is
 // modified). With a fold (the transfer's prior), the root's coefficient is always kept, first, and
 // the dropped coefficients' expected contribution is folded into the kept coarser ones
-// (HaarFold: into the root's, docs/DESIGN.md "Truncation without bias").
+// (Transfer::prior_mean: into the root's, docs/DESIGN.md "Truncation without bias").
 void compress_row(std::vector<float>& coef, uint32_t channels, size_t n, int K, const std::vector<float>& sigma,
-                  const HaarFold* fold, RowInfo& info, std::vector<uint32_t>& words,
-                  std::vector<std::pair<float, uint32_t>>& order, std::vector<uint8_t>& kept_flags) {
+                  const std::vector<float>& fold, RowInfo& info, std::vector<uint32_t>& words,
+                  std::vector<std::pair<float, uint32_t>>& order) {
   order.clear();
   double total = 0;
   for (uint32_t j = 0; j < n; ++j) {
@@ -82,7 +82,7 @@ void compress_row(std::vector<float>& coef, uint32_t channels, size_t n, int K, 
     float imp = std::sqrt(e) * sigma[j];
     order.emplace_back(imp, j);
   }
-  if (fold) {  // the root first, kept whatever its size (even 0): the fold ends there
+  if (!fold.empty()) {  // the root first, kept whatever its size (even 0): the fold ends there
     if (!order.empty() && order.front().second == 0)
       order.front().first = INFINITY;
     else
@@ -91,18 +91,18 @@ void compress_row(std::vector<float>& coef, uint32_t channels, size_t n, int K, 
   size_t keep = K > 0 ? std::min<size_t>(K, order.size()) : order.size();
   auto before = [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
   if (keep < order.size()) std::nth_element(order.begin(), order.begin() + keep, order.end(), before);
-  const bool folds = fold && keep < order.size();
+  // The dropped coefficients' expected contribution goes to the root's (kept, so not among them).
+  double tail[3] = {0, 0, 0};
+  if (!fold.empty())
+    for (size_t k = keep; k < order.size(); ++k)
+      for (uint32_t c = 0; c < channels; ++c) tail[c] += double(coef[c * n + order[k].second]) * fold[order[k].second];
   order.resize(keep);
   // Most important first, so that any K' < K is a prefix (render --coeffs, level of detail).
   std::sort(order.begin(), order.end(), before);
   double kept = 0;
   for (const auto& [imp, j] : order)
     for (uint32_t c = 0; c < channels; ++c) kept += double(coef[c * n + j]) * coef[c * n + j];
-  if (folds) {
-    kept_flags.assign(n, 0);
-    for (const auto& [imp, j] : order) kept_flags[j] = 1;
-    fold->fold(coef.data(), channels, kept_flags.data());
-  }
+  for (uint32_t c = 0; c < channels && !fold.empty() && keep > 0; ++c) coef[c * n] += static_cast<float>(tail[c]);
   words.clear();
   for (const auto& [imp, j] : order) {
     uint16_t h[3];
@@ -117,7 +117,6 @@ void compress_row(std::vector<float>& coef, uint32_t channels, size_t n, int K, 
 struct Scratch {
   std::vector<float> dense, coef, tmp, haar;
   std::vector<std::pair<float, uint32_t>> order;
-  std::vector<uint8_t> kept;
 };
 
 struct CompressedRow {
@@ -131,8 +130,7 @@ uint64_t row_seed(uint32_t seed, uint64_t kind) { return mix64(uint64_t(seed) * 
 
 // The expected magnitude of each Haar coefficient of the direct lighting (see
 // PrecomputeSettings::prior_lights): RMS over random unit-normalized point-light setups. `fold`
-// gets each coefficient's mean over the root's (Transfer::prior_mean, the ratios of HaarFold);
-// empty without a prior.
+// gets each coefficient's mean over the root's (Transfer::prior_mean); empty without a prior.
 std::vector<float> coefficient_scales(const RayTracer& rt, const GatherSamples& gs,
                                       const HaarBasis& haar, const PrecomputeSettings& s,
                                       std::vector<float>& fold) {
@@ -235,7 +233,6 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   std::atomic<uint64_t> rays{0};
   const std::vector<float> sigma = coefficient_scales(rt, t.gather, haar, s, t.prior_mean);
   if (!s.fold) t.prior_mean.clear();
-  const std::unique_ptr<HaarFold> fold = t.prior_mean.empty() ? nullptr : std::make_unique<HaarFold>(t.prior_mean);
 
   // Deposits a path hit at y onto the kernel's gather samples: dense[c*N + g] += w_g * value_c.
   auto deposit = [&](std::vector<float>& dense, uint32_t channels, const SurfacePoint& y, const Vec3& value) {
@@ -255,7 +252,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   auto finish_row = [&](Scratch& sc, uint32_t channels, int K, CompressedRow& out) {
     sc.coef.assign(channels * N, 0);
     for (uint32_t c = 0; c < channels; ++c) haar.forward(&sc.dense[c * N], &sc.coef[c * N], sc.haar);
-    compress_row(sc.coef, channels, N, K, sigma, fold.get(), out.info, out.words, sc.order, sc.kept);
+    compress_row(sc.coef, channels, N, K, sigma, t.prior_mean, out.info, out.words, sc.order);
   };
 
   // F: the final gather from view samples.

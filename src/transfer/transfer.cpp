@@ -30,7 +30,7 @@ void RowSet::append(const RowSet& o, size_t r) {
   wbegin.push_back(words.size());
 }
 
-RowSet RowSet::truncated(size_t K, const HaarFold* fold) const {
+RowSet RowSet::truncated(size_t K, const std::vector<float>& fold) const {
   RowSet out;
   out.info = info;
   out.wbegin.reserve(wbegin.size());
@@ -39,12 +39,12 @@ RowSet RowSet::truncated(size_t K, const HaarFold* fold) const {
     const uint64_t all = coefficients(r), n = std::min<uint64_t>(K, all);
     const size_t first = out.words.size();
     out.words.insert(out.words.end(), words.begin() + wbegin[r], words.begin() + wbegin[r] + n * step);
-    if (fold && n > 0 && n < all && row_index(words[wbegin[r]]) == 0) {
-      // HaarFold's fold of the cut coefficients into the root's (the row's first).
+    if (!fold.empty() && n > 0 && n < all && row_index(words[wbegin[r]]) == 0) {
+      // The cut coefficients' expected contribution, into the root's (the row's first).
       double tail[3] = {0, 0, 0};
       for (uint64_t k = n; k < all; ++k) {
         const uint64_t w = wbegin[r] + k * step;
-        const float m = fold->ratio(row_index(words[w]));
+        const float m = fold[row_index(words[w])];
         const Vec3 v = step == 1 ? Vec3(row_scalar(words[w])) : row_rgb(words[w], words[w + 1]);
         for (int c = 0; c < 3; ++c) tail[c] += double(v[c]) * m;
       }
@@ -57,12 +57,6 @@ RowSet RowSet::truncated(size_t K, const HaarFold* fold) const {
     out.wbegin.push_back(out.words.size());
   }
   return out;
-}
-
-RowSet truncate_rows(const Transfer& t, const RowSet& rows, size_t K) {
-  if (t.prior_mean.empty()) return rows.truncated(K);
-  const HaarFold fold(t.prior_mean);
-  return rows.truncated(K, &fold);
 }
 
 uint64_t scene_hash(const Scene& s) {

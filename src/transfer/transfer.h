@@ -23,7 +23,6 @@
 #include "gather/gather_samples.h"
 #include "gather/view_samples.h"
 #include "scene/scene.h"
-#include "transfer/haar.h"
 #include "transfer/rows_common.h"
 
 namespace relight {
@@ -45,7 +44,7 @@ struct PrecomputeSettings {
   float importance = 0.5f;
   uint32_t seed = 0;
   // 1: what truncation drops is folded into each row's root coefficient as the prior expects it
-  // (Transfer::prior_mean, HaarFold; needs prior_lights > 0); 0: dropped (precompute --no-fold).
+  // (Transfer::prior_mean; needs prior_lights > 0); 0: dropped (precompute --no-fold).
   int32_t fold = 1;
 };
 static_assert(sizeof(PrecomputeSettings) == 48);
@@ -75,11 +74,11 @@ struct RowSet {
   size_t bytes() const { return info.size() * sizeof(RowInfo) + words.size() * sizeof(uint32_t); }
   void append(const RowInfo& ri, const std::vector<uint32_t>& row_words);
   void append(const RowSet& other, size_t row);
-  // The same rows cut to at most K coefficients each (their K most important). With `fold`, what
-  // the cut coefficients contribute on average is folded into the kept coarser ones of each row
-  // whose first coefficient is the root's, as the precompute folds the coefficients it drops
-  // (docs/DESIGN.md "Truncation without bias"; truncate_rows makes the fold of a transfer).
-  RowSet truncated(size_t K, const HaarFold* fold = nullptr) const;
+  // The same rows cut to at most K coefficients each (their K most important). With `fold` (a
+  // transfer's prior_mean), what the cut coefficients contribute on average is added to each
+  // row's first coefficient where that is the root's, as the precompute folds the coefficients
+  // it drops (docs/DESIGN.md "Truncation without bias").
+  RowSet truncated(size_t K, const std::vector<float>& fold = {}) const;
 };
 
 // Packing of one coefficient (see above).
@@ -150,9 +149,10 @@ struct Transfer {
   // F and M rows; for a slice, only rows [row_begin, row_end) of F-then-M are present.
   RowSet F, M;
   // The lighting prior's mean Haar coefficient of the direct light, each over the root's (N
-  // values, prior_mean[0] = 1; empty: no fold): what a dropped coefficient j of a row is
-  // expected to contribute, w_j prior_mean[j] times the root's coefficient of D. Stored in the
-  // gather section.
+  // values, prior_mean[0] = 1; empty: no fold): a dropped coefficient c_j of a row is expected to
+  // contribute c_j prior_mean[j] times the root's coefficient of D, so truncation adds
+  // sum over dropped of c_j prior_mean[j] to the row's root coefficient (always kept, first).
+  // Stored in the gather section.
   std::vector<float> prior_mean;
   EnvTransfer env;          // optional (env.present()); its coeffs empty when env_cpca holds them
   CpcaTransfer env_cpca;    // optional: the environment part CPCA-compressed
@@ -160,10 +160,6 @@ struct Transfer {
   uint32_t row_begin = 0, row_end = 0;
   bool complete() const { return row_begin == 0 && row_end == total_rows; }
 };
-
-// t.F or t.M (`rows`) cut to K coefficients a row, with the fold of t's lighting prior where it
-// has one (RowSet::truncated).
-RowSet truncate_rows(const Transfer& t, const RowSet& rows, size_t K);
 
 // Hash of everything a transfer depends on except the lights and the sampling settings
 // (which the file stores beside it): geometry, materials, textures, camera, film size.

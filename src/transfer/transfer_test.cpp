@@ -141,16 +141,19 @@ TEST(Transfer, FAppliedToOneIsOneInAClosedScene) {
   }
 }
 
-TEST(Transfer, ClosedSphereFurnaceRelitFromItsTransferFile) {
-  // rho^2 E / (pi (1 - rho)) everywhere, from a saved and reloaded transfer with K = all.
-  test::TempDir dir;
-  const float R = 2, I = 3, rho = 0.5f;
-  Scene s = load_scene(dir.write("s.json", R"({ "camera": { "position": [0, 0, 0], "direction": [0, 0, -1], "fov": 90 },
-    "film": { "width": 8, "height": 8 },
-    "materials": { "m": { "baseColor": [0.5, 0.5, 0.5], "specular": 0, "roughness": 1 } },
-    "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 2, "segments": 128, "inward": true, "material": "m" } ],
+// A furnace: a closed sphere of radius 2 of `material` (scene JSON), a point light of intensity 3
+// and the camera (90°, side x side pixels) at its centre.
+Scene furnace_sphere(test::TempDir& dir, const std::string& material, int side, int segments) {
+  return load_scene(dir.write("s.json", R"({ "camera": { "position": [0, 0, 0], "direction": [0, 0, -1], "fov": 90 },
+    "film": { "width": )" + std::to_string(side) + R"(, "height": )" + std::to_string(side) + R"( },
+    "materials": { "m": )" + material + R"( },
+    "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 2, "segments": )" + std::to_string(segments) +
+                                               R"(, "inward": true, "material": "m" } ],
     "lights": [ { "type": "point", "position": [0, 0, 0], "intensity": 3 } ] })"));
-  RayTracer rt(s);
+}
+
+// The furnaces' precompute: enough gather samples and bounces for 1 %, every coefficient kept.
+PrecomputeSettings furnace_settings() {
   PrecomputeSettings ps;
   ps.gather_count = 2048;
   ps.paths = 128;
@@ -158,6 +161,16 @@ TEST(Transfer, ClosedSphereFurnaceRelitFromItsTransferFile) {
   ps.bounces = 32;
   ps.coeffs = 0;
   ps.coeffs_m = 0;
+  return ps;
+}
+
+TEST(Transfer, ClosedSphereFurnaceRelitFromItsTransferFile) {
+  // rho^2 E / (pi (1 - rho)) everywhere, from a saved and reloaded transfer with K = all.
+  test::TempDir dir;
+  const float R = 2, I = 3, rho = 0.5f;
+  Scene s = furnace_sphere(dir, R"({ "baseColor": [0.5, 0.5, 0.5], "specular": 0, "roughness": 1 })", 8, 128);
+  RayTracer rt(s);
+  const PrecomputeSettings ps = furnace_settings();
   save_transfer(dir / "f.xfer", precompute(rt, ps, 0, UINT32_MAX, false));
   Transfer t = load_transfer(dir / "f.xfer");
   check_transfer_for(t, s, "f.xfer");
@@ -197,20 +210,9 @@ class MaterialFurnace : public testing::TestWithParam<FurnaceCase> {};
 
 TEST_P(MaterialFurnace, RelitIndirectIsThePathTracedOne) {
   test::TempDir dir;
-  Scene s = load_scene(dir.write("s.json", std::string(R"({ "camera": { "position": [0, 0, 0], "direction": [0, 0, -1], "fov": 90 },
-    "film": { "width": 12, "height": 12 },
-    "materials": { "m": )") + GetParam().material + R"( },
-    "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 2, "segments": 96, "inward": true, "material": "m" } ],
-    "lights": [ { "type": "point", "position": [0, 0, 0], "intensity": 3 } ] })"));
+  Scene s = furnace_sphere(dir, GetParam().material, 12, 96);
   RayTracer rt(s);
-  PrecomputeSettings ps;
-  ps.gather_count = 2048;
-  ps.paths = 128;
-  ps.gather_paths = 256;
-  ps.bounces = 32;
-  ps.coeffs = 0;
-  ps.coeffs_m = 0;
-  Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  Transfer t = precompute(rt, furnace_settings(), 0, UINT32_MAX, false);
   Image relit = CpuRelighter(rt, t).render(s.lights);
   ReferenceOptions ro;
   ro.spp = 1024;
@@ -269,7 +271,7 @@ TEST(Transfer, FoldingTheDroppedCoefficientsReducesTheTruncationBias) {
   for (size_t K : {16, 32, 64}) {
     Transfer cut = t, folded = t;
     cut.F = t.F.truncated(K), cut.M = t.M.truncated(K);
-    folded.F = truncate_rows(t, t.F, K), folded.M = truncate_rows(t, t.M, K);
+    folded.F = t.F.truncated(K, t.prior_mean), folded.M = t.M.truncated(K, t.prior_mean);
     const double plain = indirect_sum(cut) / full, e_plain = std::sqrt(err2);
     const double fold = indirect_sum(folded) / full, e_fold = std::sqrt(err2);
     std::printf("K = %zu: indirect mean over the uncompressed %.4f (relRMSE %.4f), folded %.4f (%.4f)\n", K, plain,
@@ -329,7 +331,7 @@ TEST(Transfer, TruncatingRowsEqualsPrecomputingFewerCoefficients) {
     Transfer big = precompute(rt, ps, 0, UINT32_MAX, false);
     ps.coeffs = 16;
     Transfer small = precompute(rt, ps, 0, UINT32_MAX, false);
-    RowSet cut = truncate_rows(big, big.F, 16);
+    RowSet cut = big.F.truncated(16, big.prior_mean);
     ASSERT_EQ(cut.wbegin, small.F.wbegin) << "fold " << fold;
     if (!fold) {  // without a fold, a prefix is the shorter precompute to the bit
       EXPECT_EQ(cut.words, small.F.words);
