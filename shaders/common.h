@@ -86,7 +86,7 @@ struct RowsPush {
 struct TilesPush {
   uint tiles;
   uint width;  // the image's, in pixels
-  uint pad0;
+  uint grid;   // a block's pixels are `grid` apart (a coarse-grid level's corners), else 1
   uint pad1;
 };
 
@@ -253,11 +253,12 @@ struct SumPush {
 #define COMP_BIND_INDIRECT 1
 #define COMP_BIND_OUTPUT 2
 #define COMP_BIND_FIRST 3  // uint per pixel + 1: the pixel's first shaded view sample
+#define COMP_BIND_UPSAMPLE 4  // a coarse-grid level's UpsampleEntry per pixel (two uvec4), else a placeholder
 struct CompositePush {
   uint pixels;
   uint spp;
   float exposure_scale;  // 2^exposure applied to every output
-  uint pad;
+  uint upsample;         // 1: indirect from a coarse grid's corners (COMP_BIND_UPSAMPLE), 0: per pixel
 };
 
 // stream.comp (the bench's shader streaming-read probe): 16-byte texels in, one word out per

@@ -64,7 +64,7 @@ void main() {
     uint n = (h.w >> (4 * j)) & 15u, next = j + 1 < RELIGHT_F_TILE ? (h.w >> (4 * j + 4)) & 15u : 15u;
     total += acc[j] * texelFetch(mult_t, int(tile) * RELIGHT_F_TILE + j).xyz;
     if (n != 15u && next != n) {
-      result[h.x + n % RELIGHT_F_TILE_W + n / RELIGHT_F_TILE_W * pc.width] = vec4(max(total, vec3(0.0)), 0.0);
+      result[h.x + (n % RELIGHT_F_TILE_W + n / RELIGHT_F_TILE_W * pc.width) * pc.grid] = vec4(max(total, vec3(0.0)), 0.0);
       total = vec3(0.0);
     }
   }

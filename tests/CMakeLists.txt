@@ -27,7 +27,8 @@ set_tests_properties(one_shading_definition PROPERTIES LABELS unit)
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:relight>
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS e2e)
-relight_test(transfer_test ${PROJECT_SOURCE_DIR}/src/transfer/transfer_test.cpp)
+relight_test(transfer_test ${PROJECT_SOURCE_DIR}/src/transfer/transfer_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/transfer/coarse_grid_test.cpp)
 target_link_libraries(scene_test PRIVATE PkgConfig::OIIO)
 relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)
@@ -90,7 +91,7 @@ set_tests_properties(bench_sweep_quick PROPERTIES LABELS bench
 
 # The frame engine (src/engine) and the GPU path's light cache (plain C++, no device needed).
 relight_test(engine_test ${PROJECT_SOURCE_DIR}/src/engine/frame_engine_test.cpp
-  ${PROJECT_SOURCE_DIR}/src/gpu/light_cache_test.cpp)
+  ${PROJECT_SOURCE_DIR}/src/engine/levels_test.cpp ${PROJECT_SOURCE_DIR}/src/gpu/light_cache_test.cpp)
 target_link_libraries(engine_test PRIVATE relight_engine)
 target_include_directories(engine_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)  # (light_cache.h: GpuLight)
 # Every harness fails when relight fails: each run with a relight that exits 1 and with one that

@@ -387,7 +387,8 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
 }
 
 const std::vector<QualityLevel> kDefaultInteractiveLevels = {
-    {128, 128, false, 0}, {64, 64, true, 256}, {32, 32, true, 256}, {16, 16, true, 128}};
+    {128, 128, false, 0}, {64, 64, true, 256},   {64, 64, true, 256, 2},
+    {32, 32, true, 256},  {32, 32, true, 256, 2}, {16, 16, true, 128}};
 
 // The session's quality levels measured as `relight view` uses them while a light is dragged:
 // `moving` lights move every frame (the others keep their cached shadows), each level's frame is
@@ -436,7 +437,7 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
     }
     LeveledEngine levels(scene, t, use_gpu, eo, ctx.get(), ladder);
     const int frames = use_gpu ? o.frames : o.cpu_frames;
-    std::printf("%s, %d frames a level:\n  %-34s %10s %7s %15s %15s %15s\n",
+    std::printf("%s, %d frames a level:\n  %-46s %10s %7s %15s %15s %15s\n",
                 levels.engine(0).where().c_str(), frames, "level", "frame ms", "fps", "beauty relRMSE",
                 "direct relRMSE", "indirect ratio");
     nlohmann::json rows = nlohmann::json::array();
@@ -462,12 +463,12 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
       const QualityLevel& l = levels.level(i);
       const std::string name = i == 0 ? "full (the refined frame)" : l.name();
       if (i == 0)
-        std::printf("  %-34s %10.2f %7.1f %15s %15s %15s\n", name.c_str(), m, 1000 / m, "0", "0", "1");
+        std::printf("  %-46s %10.2f %7.1f %15s %15s %15s\n", name.c_str(), m, 1000 / m, "0", "0", "1");
       else
-        std::printf("  %-34s %10.2f %7.1f %15.4f %15.4f %15.4f\n", name.c_str(), m, 1000 / m, median(beauty_rel),
+        std::printf("  %-46s %10.2f %7.1f %15.4f %15.4f %15.4f\n", name.c_str(), m, 1000 / m, median(beauty_rel),
                     median(direct_rel), median(indirect_ratio));
       nlohmann::json row = {{"level", l.name()}, {"coeffs", l.coeffs},    {"coeffs_m", l.coeffs_m},
-                            {"pixel_rate", l.pixel_rate}, {"map_size", l.map_size}, {"frame_ms", m},
+                            {"pixel_rate", l.pixel_rate}, {"map_size", l.map_size}, {"grid", l.grid}, {"frame_ms", m},
                             {"fps", 1000 / m}};
       if (i > 0)
         row["beauty_rel_rmse"] = median(beauty_rel), row["direct_rel_rmse"] = median(direct_rel),
@@ -533,8 +534,9 @@ Command add_bench_command(CLI::App& app, const GlobalOptions&) {
                                     "error against the full-quality frame");
   bch->add_option("--level", a->levels,
                   "With --interactive, a level to measure (repeatable; default: f=128,m=128 / "
-                  "f=64,m=64,rate=pixel,maps=256 / f=32,m=32,rate=pixel,maps=256 / f=16,m=16,rate=pixel,maps=128): "
-                  "keys f=K and m=K (coefficients kept per F and M row), rate=pixel|sample, maps=N")
+                  "f=64,m=64,rate=pixel,maps=256 / the same,grid=2 / f=32,m=32,rate=pixel,maps=256 / the same,grid=2 / "
+                  "f=16,m=16,rate=pixel,maps=128): keys f=K and m=K (coefficients kept per F and M row), "
+                  "rate=pixel|sample, maps=N, grid=G (indirect on GxG-pixel cells, upsampled)")
       ->needs(interactive);
   add_film_size(bch, a->width, a->height, "the transfer's film");
   return {bch, [a, bch] {

@@ -6,6 +6,7 @@
 #include "app/common.h"
 #include "core/error.h"
 #include "scene/shot.h"
+#include "transfer/coarse_grid.h"
 #include "ui/session.h"
 #include "ui/view.h"
 #include "ui/window.h"
@@ -41,7 +42,13 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
                            "The dragging level's shadow maps (GPU path; at most --shadow-map-size)")
                 ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
                 ->capture_default_str();
+  auto* dg = v->add_option("--drag-grid", a.drag_grid,
+                           "The dragging level's indirect light on cells of GxG pixels, upsampled with the view "
+                           "samples' depth and normals (1: per pixel)")
+                ->check(CLI::Range(1, kMaxCoarseGrid))
+                ->capture_default_str();
   v->add_flag("--no-progressive", a.no_progressive, "Every frame at full quality, dragging or not")
+      ->excludes(dg)
       ->excludes(dc)
       ->excludes(dr)
       ->excludes(dm);
@@ -66,7 +73,7 @@ int cmd_view(const ViewArgs& a) {
   o.stats = a.stats;
   o.device_display = !a.host_display;
   o.progressive = !a.no_progressive;
-  o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size};
+  o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size, a.drag_grid};
   if (!a.window.empty()) {
     int w = 0, h = 0;
     char x = 0;

@@ -26,6 +26,7 @@ struct ViewArgs {
   bool no_progressive = false;  // every frame at full quality
   std::string drag_rate = "pixel";  // the dragging level's shading rate: pixel or sample
   uint32_t drag_map_size = 256;     // the dragging level's shadow maps (texels a side)
+  int drag_grid = 2;                // the dragging level's indirect on GxG-pixel cells (1: per pixel)
   bool stats = false, validation = false, host_display = false;
   DisplayOptions display;
 };

@@ -59,6 +59,7 @@ struct FrameEngine::Impl {
   bool statics_checked = false;  // ... and they were checked finite
   bool host_stale = false;      // GPU path: the last frame is on the device only (render_on_device)
 
+  gpu::GpuFrameOptions gpu_options(const FrameSettings& s) const;
   // `read_back`: also into `frame` (else the frame stays on the device: host_stale).
   void render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings,
                   bool read_back = true);
@@ -244,8 +245,7 @@ const Image& FrameEngine::host_frame() {
   return m.env && (m.last.env_mode == EnvMode::Irradiance || m.transfer->env.present()) ? m.env_frame : m.frame;
 }
 
-void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,
-                                   FrameTimings* timings, bool read_back) {
+gpu::GpuFrameOptions FrameEngine::Impl::gpu_options(const FrameSettings& s) const {
   gpu::GpuFrameOptions go;
   go.rect_samples = s.relight.rect_samples;
   go.multibounce = s.relight.multibounce;
@@ -254,6 +254,17 @@ void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const Frame
   go.technique = options.technique;
   go.map_size = options.map_size;
   go.surface_lookups = options.surface_lookups;
+  return go;
+}
+
+size_t FrameEngine::warm(const std::vector<Light>& lights, const FrameSettings& settings, size_t budget) {
+  Impl& m = *impl_;
+  return m.gpu ? m.gpu->warm_variants(lights, m.gpu_options(settings), budget) : 0;
+}
+
+void FrameEngine::Impl::render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats,
+                                   FrameTimings* timings, bool read_back) {
+  const gpu::GpuFrameOptions go = gpu_options(s);
   std::vector<std::pair<std::string, double>> stages;
   // frame is ours (callers see it const): its static AOVs, written by the first read-back, stay.
   gpu->render_on_device(lights, go, stats || timings ? &stages : nullptr);

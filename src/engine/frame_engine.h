@@ -104,6 +104,10 @@ class FrameEngine {
   // The last frame on the host: after render_on_device, read back (and checked finite) on the
   // first call; else the frame render() returned.
   const Image& host_frame();
+  // GPU path: compiles up to `budget` of the shader variants a frame of `lights` needs when one
+  // of them changes alone (GpuRelighter::warm_variants), for a viewer to call while idle; returns
+  // how many are left. The CPU path compiles nothing: 0.
+  size_t warm(const std::vector<Light>& lights, const FrameSettings& settings, size_t budget);
 
  private:
   struct Impl;

@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "core/error.h"
+#include "transfer/coarse_grid.h"
 
 namespace relight {
 
@@ -18,17 +19,19 @@ size_t most_coefficients(const RowSet& rows) {
 bool level_cuts(const Transfer& t, const QualityLevel& l, const EngineOptions& o) {
   return (l.coeffs > 0 && size_t(l.coeffs) < most_coefficients(t.F)) ||
          (l.coeffs_m > 0 && size_t(l.coeffs_m) < most_coefficients(t.M)) ||
-         (l.pixel_rate && o.rate != ShadingRate::Pixel) || (l.map_size > 0 && l.map_size < o.map_size);
+         (l.pixel_rate && o.rate != ShadingRate::Pixel) || (l.map_size > 0 && l.map_size < o.map_size) ||
+         l.grid > 1;
 }
 
 std::string QualityLevel::name() const {
-  if (coeffs == 0 && coeffs_m == 0 && !pixel_rate && map_size == 0) return "full";
+  if (coeffs == 0 && coeffs_m == 0 && !pixel_rate && map_size == 0 && grid <= 1) return "full";
   std::string n;
   if (coeffs || coeffs_m)
     n = "K=" + (coeffs ? std::to_string(coeffs) : std::string("all")) + "/" +
         (coeffs_m ? std::to_string(coeffs_m) : std::string("all"));
   if (pixel_rate) n += std::string(n.empty() ? "" : ", ") + "pixel rate";
   if (map_size) n += std::string(n.empty() ? "" : ", ") + std::to_string(map_size) + " maps";
+  if (grid > 1) n += std::string(n.empty() ? "" : ", ") + std::to_string(grid) + "x" + std::to_string(grid) + " indirect";
   return n;
 }
 
@@ -36,10 +39,10 @@ QualityLevel parse_quality_level(const std::string& spec, const std::string& opt
   QualityLevel l;
   if (spec == "full") return l;
   auto bad = [&](const std::string& why) -> Error {
-    return Error(option + ": '" + spec + "': " + why + " (expected full, or keys f=K, m=K, rate=pixel|sample, maps=N)");
+    return Error(option + ": '" + spec + "': " + why + " (expected full, or keys f=K, m=K, rate=pixel|sample, maps=N, grid=G)");
   };
   if (spec.empty()) throw bad("empty");
-  bool seen_f = false, seen_m = false, seen_rate = false, seen_maps = false;
+  bool seen_f = false, seen_m = false, seen_rate = false, seen_maps = false, seen_grid = false;
   size_t at = 0;
   while (at <= spec.size()) {
     const size_t end = std::min(spec.find(',', at), spec.size());
@@ -68,6 +71,8 @@ QualityLevel parse_quality_level(const std::string& spec, const std::string& opt
       l.pixel_rate = value == "pixel";
     } else if (key == "maps") {
       once(seen_maps), l.map_size = static_cast<uint32_t>(number(kMinShadowMapSize, kMaxShadowMapSize));
+    } else if (key == "grid") {
+      once(seen_grid), l.grid = static_cast<int>(number(1, kMaxCoarseGrid));
     } else {
       throw bad("unknown key '" + key + "'");
     }
@@ -90,10 +95,17 @@ LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu
     EngineOptions lo = options;
     if (l.pixel_rate) lo.rate = ShadingRate::Pixel;
     if (l.map_size > 0) lo.map_size = std::min(l.map_size, options.map_size);
-    if (cuts_f || cuts_m) {
+    if (l.grid < 1 || l.grid > kMaxCoarseGrid)
+      throw Error("quality level " + l.name() + ": grid must be 1-" + std::to_string(kMaxCoarseGrid));
+    if (cuts_f || cuts_m || l.grid > 1) {
       auto cut = std::make_unique<Transfer>(t);
       if (cuts_f) cut->F = t.F.truncated(size_t(l.coeffs), t.prior_mean);
       if (cuts_m) cut->M = t.M.truncated(size_t(l.coeffs_m), t.prior_mean);
+      if (l.grid > 1) {
+        auto grid = std::make_shared<CoarseGrid>(make_coarse_grid(t.view, cut->F, l.grid));
+        cut->F = coarse_rows(cut->F, *grid);
+        cut->f_grid = std::move(grid);
+      }
       engines_.push_back(std::make_unique<FrameEngine>(scene, *cut, use_gpu, lo, shared));
       cut_.push_back(std::move(cut));
     } else {

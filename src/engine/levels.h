@@ -18,17 +18,19 @@ struct QualityLevel {
   int coeffs = 0, coeffs_m = 0;  // F and M coefficients kept per row (0: as the transfer has them)
   bool pixel_rate = false;       // direct light shaded once a pixel (ShadingRate::Pixel)
   uint32_t map_size = 0;         // shadow-map texels a side (0: the engine's)
-  std::string name() const;      // "full", "K=64/64, pixel rate, 512 maps"
+  // Indirect light on cells of grid x grid pixels, upsampled (transfer/coarse_grid.h); 1: per pixel.
+  int grid = 1;
+  std::string name() const;      // "full", "K=64/64, pixel rate, 512 maps, 2x2 indirect"
 };
 
 // A level from its command-line form: "full", or comma-separated keys f=K (F coefficients),
-// m=K (M coefficients), rate=pixel|sample, maps=N (shadow-map texels a side), e.g.
-// "f=64,m=64,rate=pixel,maps=256". Throws Error naming `option` and the key or value at fault.
+// m=K (M coefficients), rate=pixel|sample, maps=N (shadow-map texels a side), grid=G (indirect
+// on G x G cells, 1-8), e.g. "f=64,m=64,rate=pixel,maps=256,grid=2". Throws Error naming `option` and the key or value at fault.
 QualityLevel parse_quality_level(const std::string& spec, const std::string& option);
 
 // Whether `level` is cheaper than full quality for `transfer` and `options`: fewer
-// coefficients than some F or M row has, the pixel rate where the engine shades samples, or
-// smaller shadow maps.
+// coefficients than some F or M row has, the pixel rate where the engine shades samples,
+// smaller shadow maps, or indirect on a coarser grid.
 bool level_cuts(const Transfer& transfer, const QualityLevel& level, const EngineOptions& options);
 
 class LeveledEngine {

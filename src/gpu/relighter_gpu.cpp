@@ -1,6 +1,7 @@
 #include "gpu/relighter_gpu.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <tuple>
@@ -20,6 +21,7 @@
 #include "gpu/shadow_maps.h"
 #include "scene/albedo.h"
 #include "scene/shading.h"
+#include "transfer/coarse_grid.h"
 
 namespace relight::gpu {
 
@@ -62,6 +64,7 @@ struct GpuRelighter::Impl {
   ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1)
+  std::unique_ptr<Buffer> upsample;     // a coarse-grid level's UpsampleEntry per pixel (placeholder: none)
   // The view points' surfaces (GpuSurface[], DIRECT_SPEC_SURFACES) and their visibility where
   // some has more than one point (the sample rate), else placeholders and surface_count = 0.
   std::unique_ptr<Buffer> surfaces, surface_vis, no_surface_vis;
@@ -116,9 +119,9 @@ struct GpuRelighter::Impl {
         transfer(c, tr),
         direct(make_direct(c, scene, tr, texels)),
         composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
-                                 sizeof(kCompositeTexelSpv), 4,
+                                 sizeof(kCompositeTexelSpv), 5,
                                  {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_UNDEFINED,
-                                  VK_FORMAT_R32_UINT},
+                                  VK_FORMAT_R32_UINT, VK_FORMAT_R32G32B32A32_UINT},
                                  sizeof(CompositePush), "composite", "composite (texels)")),
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3,
                            {VK_FORMAT_R32G32B32A32_SFLOAT}, sizeof(SumPush), "sum", "sum (texels)",
@@ -335,7 +338,15 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   };
   m.view_set = direct_set(m.view_points.get(), m.view_direct.get(), m.view_direct.get());
   m.gather_set = direct_set(m.gather_points.get(), &m.transfer.d_buffer(), &m.transfer.d_buffer());
-  m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get()});
+  // A coarse-grid level's upsampling (transfer/coarse_grid.h), else a placeholder.
+  if (t.f_grid) {
+    const auto& e = t.f_grid->entries;
+    m.upsample = upload(e.data(), e.size() * sizeof(UpsampleEntry));
+  } else {
+    m.upsample = std::make_unique<Buffer>(ctx, 32, false);
+  }
+  m.comp_set = m.composite.bind(
+      {m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get(), m.upsample.get()});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
   m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get(), true);
@@ -364,6 +375,95 @@ size_t GpuRelighter::view_points() const { return impl_->views; }
 size_t GpuRelighter::lookup_surfaces() const { return impl_->lookup_surfaces; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
 size_t GpuRelighter::direct_variants() const { return impl_->direct.variants(); }
+
+size_t GpuRelighter::warm_variants(const std::vector<Light>& lights, const GpuFrameOptions& o, size_t budget) {
+  Impl& m = *impl_;
+  const std::vector<GpuLight> gl = upload_lights(lights);
+  if (gl.empty() || gl.size() > kCacheSlots) return 0;  // (more lights: the general shader, no variants)
+  // As render_on_device and record_shadow_maps choose each changed light's visibility.
+  const bool want_maps = o.technique == ShadowTechnique::Maps || o.technique == ShadowTechnique::Auto;
+  const bool maps = o.shadows && want_maps && m.raster;
+  const bool weigh = o.technique == ShadowTechnique::Auto && m.ctx.cpu_device();
+  std::vector<std::vector<uint32_t>> specs;  // (in order of priority, each once: a Lambertian
+  // scene's view and gather passes are one variant)
+  auto push = [&](const std::vector<uint32_t>& spec) {
+    if (std::find(specs.begin(), specs.end(), spec) == specs.end()) specs.push_back(spec);
+  };
+  std::vector<std::array<uint32_t, 3>> first_way;  // per light: (type, visibility, faces), its likeliest
+  // A variant's view-point pass (or passes, with lookups by surface) and gather-point pass.
+  auto add_passes = [&](std::vector<uint32_t> spec, bool by_surface) {
+    spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
+    if (by_surface) {
+      spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP, push(spec);
+      spec[DIRECT_SPEC_SURFACES] = SURFACES_READ, push(spec);
+    } else {
+      spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE, push(spec);
+    }
+    spec[DIRECT_SPEC_SPECULAR] = 0, spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
+    push(spec);
+  };
+  auto fused_spec = [&](const std::vector<std::array<uint32_t, 3>>& fuse, bool total, uint32_t uncached) {
+    std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
+    spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
+    spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
+    spec[DIRECT_SPEC_UNCACHED] = uncached;
+    for (uint32_t j = 0; j < kCacheSlots; ++j) {
+      uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
+      c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;
+      if (j < fuse.size()) c[0] = fuse[j][0], c[1] = fuse[j][1], c[2] = fuse[j][2];
+    }
+    return spec;
+  };
+  for (const GpuLight& l : gl) {
+    std::vector<std::pair<uint32_t, uint32_t>> ways;  // (visibility, faces)
+    if (!o.shadows || !l.shadows) {
+      ways = {{SHADOW_NONE, 1}};
+    } else if (!maps) {
+      ways = {{SHADOW_RAYS, 1}};
+    } else {
+      const ShadowPlan sp = plan_shadow_views(l, m.bounds, o.map_size, m.max_map);
+      if (sp.layers() == 0 || sp.layers() > m.max_layers ||
+          (weigh && !maps_pay_off_on_cpu(sp.layers(), sp.size, m.triangles, m.views + m.gathers))) {
+        ways = {{SHADOW_RAYS, 1}};
+      } else {
+        // Where the light is now first (the way a frame of this rig takes), then the other.
+        const bool can_share = o.surface_lookups && m.surface_count > 0;
+        if (can_share && share_surface_lookups(sp, l, m.surface_sample))
+          ways = {{SHADOW_SURFACE, sp.faces}, {SHADOW_MAPS, sp.faces}};
+        else if (can_share)
+          ways = {{SHADOW_MAPS, sp.faces}, {SHADOW_SURFACE, sp.faces}};
+        else
+          ways = {{SHADOW_MAPS, sp.faces}};
+      }
+    }
+    first_way.push_back({l.type, ways[0].first, ways[0].second});
+    // One light changed: fused alone; with no other light the pass also writes the total, and
+    // the light may have been left out of the cache (DIRECT_SPEC_UNCACHED) or not.
+    const bool alone = gl.size() == 1;
+    for (const auto& [visibility, faces] : ways)
+      for (uint32_t uncached = 0; uncached <= (alone ? 1u : 0u); ++uncached)
+        add_passes(fused_spec({{l.type, visibility, faces}}, alone, uncached), visibility == SHADOW_SURFACE);
+  }
+  // Every light changed (a level's first frame, e.g. the dragging level's at the first drag):
+  // fused in Term order, writing the total.
+  if (gl.size() > 1) {
+    std::sort(first_way.begin(), first_way.end());
+    bool by_surface = false;
+    for (const auto& w : first_way) by_surface |= w[1] == SHADOW_SURFACE;
+    add_passes(fused_spec(first_way, true, 0), by_surface);
+  }
+  size_t missing = 0;
+  for (const auto& spec : specs) {
+    if (m.direct.has_variant(spec)) continue;
+    if (budget > 0) {
+      m.direct.warm(spec);
+      --budget;
+    } else {
+      ++missing;
+    }
+  }
+  return missing;
+}
 
 size_t GpuRelighter::uploaded_bytes() const { return impl_->uploaded + impl_->transfer.uploaded_bytes(); }
 
@@ -634,8 +734,9 @@ void GpuRelighter::Impl::record_sum(Frame& f) {
 
 // Direct and indirect light per pixel, with the exposure (out: two vec4 a pixel).
 void GpuRelighter::Impl::record_composite(Frame& f) {
-  CompositePush cp{static_cast<uint32_t>(pixels), static_cast<uint32_t>(t.view.spp), std::exp2(f.o.exposure), 0};
-  f.cmd.pass({view_direct.get(), &transfer.indirect_buffer()}, {out.get()});
+  CompositePush cp{static_cast<uint32_t>(pixels), static_cast<uint32_t>(t.view.spp), std::exp2(f.o.exposure),
+                   t.f_grid ? 1u : 0u};
+  f.cmd.pass({view_direct.get(), &transfer.indirect_buffer(), upsample.get()}, {out.get()});
   composite.dispatch(f.cb, comp_set, &cp, groups(pixels));
   f.cmd.timestamp("composite");
 }

@@ -137,6 +137,13 @@ class GpuRelighter {
   // Specialized variants of the direct-light shader compiled so far (one per combination of
   // changed lights' types, shadow techniques and view counts seen, for view and gather points).
   size_t direct_variants() const;
+  // Compiles, without running anything, up to `budget` of the direct-light variants a frame of
+  // `lights` needs when one of them changes alone (an artist drags one light, the others stay
+  // cached): per lit light, each way its shadows may be made with `options` (maps, maps looked
+  // up once a surface, rays). On lavapipe a variant costs 100-200 ms to compile, so the first
+  // frame after a drag would wait for one; a viewer calls this while idle. Returns how many of
+  // those variants are still to compile.
+  size_t warm_variants(const std::vector<Light>& lights, const GpuFrameOptions& options, size_t budget);
 
  private:
   struct Impl;

@@ -8,8 +8,9 @@
 #include <tbb/parallel_for.h>
 
 #include "common.h"
-#include "transfer/rows_common.h"
+#include "transfer/coarse_grid.h"
 #include "transfer/haar.h"
+#include "transfer/rows_common.h"
 #include "haar_forward.spv.h"
 #include "rows.spv.h"
 #include "rows_texel.spv.h"
@@ -126,16 +127,19 @@ class TileEntries {
 };
 
 // Empty (no tiles of either kind) when an array would exceed `limit` texels or a pixel has more
-// rows than a tile has slots: F then stays rows.
-FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit) {
+// rows than a tile has slots: F then stays rows. `grid` > 1 (a coarse-grid level's F, whose
+// rows are the cells' corners: transfer/coarse_grid.h): the blocks are of corners, `grid`
+// pixels apart (TilesPush::grid).
+FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, size_t grid = 1) {
   constexpr uint32_t T = RELIGHT_F_TILE, TW = RELIGHT_F_TILE_W, TH = T / TW;
   static_assert(T == 8, "a tile's slot pixels are eight nibbles of one word");
   const size_t pixels = width * height;
-  const size_t blocks_x = (width + TW - 1) / TW, blocks_y = (height + TH - 1) / TH;
+  const size_t cells_x = (width + grid - 1) / grid, cells_y = (height + grid - 1) / grid;
+  const size_t blocks_x = (cells_x + TW - 1) / TW, blocks_y = (cells_y + TH - 1) / TH;
   // Block b's pixel n (row-major within the block), or `pixels` outside the image.
   auto pixel_of = [&](size_t b, uint32_t n) {
     const size_t x = b % blocks_x * TW + n % TW, y = b / blocks_x * TH + n / TW;
-    return x < width && y < height ? y * width + x : pixels;
+    return x < cells_x && y < cells_y ? y * grid * width + x * grid : pixels;
   };
   std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
   for (const RowInfo& ri : F.info) first[ri.target + 1]++;
@@ -259,6 +263,7 @@ struct GpuTransfer::Impl {
   const Context& ctx;
   size_t N, pixels;
   uint32_t width;
+  uint32_t grid;  // F's rows are every `grid`-th pixel's (a coarse-grid level), else 1
   bool texels = false;  // rows reads through texel buffers (initialized by make_rows)
   std::vector<std::pair<uint32_t, uint32_t>> levels;  // (first, count) leaves first, then deepest up
   ComputePipeline haar, rows;
@@ -281,6 +286,7 @@ struct GpuTransfer::Impl {
         N(t.gather.samples.size()),
         pixels(static_cast<size_t>(t.view.width) * t.view.height),
         width(static_cast<uint32_t>(t.view.width)),
+        grid(t.f_grid ? static_cast<uint32_t>(t.f_grid->grid) : 1u),
         haar(c, kHaarForwardSpv, sizeof(kHaarForwardSpv) / 4, 5, sizeof(HaarPush), "haar_forward"),
         rows(make_rows(c, t, texels)) {}
 
@@ -357,7 +363,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
   FTiles ft;
   if (m.texels && f_tiles) {
-    ft = make_f_tiles(t.F, t.view.width, t.view.height, ctx.max_texel_elements());
+    ft = make_f_tiles(t.F, t.view.width, t.view.height, ctx.max_texel_elements(), m.grid);
     // No tiles: they would not fit (F stays rows), unless F has no rows (the output stays 0).
     f_tiles = ft.kind[0].tiles() + ft.kind[1].tiles() > 0 || t.F.rows() == 0;
   }
@@ -451,7 +457,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
   if (m.tiles) {
     for (uint32_t k = 0; k < 2; ++k) {
       if (m.tile_count[k] == 0) continue;
-      TilesPush tp{m.tile_count[k], m.width, 0, 0};
+      TilesPush tp{m.tile_count[k], m.width, m.grid, 0};
       cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.tile_values[k].get(), m.tile_mult[k].get(),
                 m.coef_dp.get()},
                {m.out.get()});

@@ -634,6 +634,10 @@ void ComputePipeline::dispatch(VkCommandBuffer cmd, VkDescriptorSet set, const v
   record(cmd, it->second, set, push, groups);
 }
 
+void ComputePipeline::warm(const std::vector<uint32_t>& spec) const {
+  if (!has_variant(spec)) variants_.emplace(spec, create(spec));
+}
+
 void ComputePipeline::record(VkCommandBuffer cmd, VkPipeline pipeline, VkDescriptorSet set, const void* push,
                              uint32_t groups) const {
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);

@@ -196,6 +196,10 @@ class ComputePipeline {
                 const std::vector<uint32_t>& spec) const;
   // Specialized variants compiled so far.
   size_t variants() const { return variants_.size(); }
+  // Whether the variant for `spec` is compiled; compiles it now (no dispatch), so a later
+  // dispatch does not wait for it (a viewer warms the variants it expects while idle).
+  bool has_variant(const std::vector<uint32_t>& spec) const { return spec.empty() || variants_.count(spec) > 0; }
+  void warm(const std::vector<uint32_t>& spec) const;
   const char* name() const { return name_; }
 
  private:

@@ -7,6 +7,7 @@
 
 #include "core/rng.h"
 #include "scene/direct.h"
+#include "transfer/coarse_grid.h"
 #include "transfer/rows_common.h"
 
 namespace relight {
@@ -132,6 +133,8 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
   // A pixel may have two rows (diffuse + RGB); sum them in row order (deterministic).
   std::vector<Vec3> pixel(static_cast<size_t>(t_.view.width) * t_.view.height, Vec3(0));
   for (size_t r = 0; r < F.rows(); ++r) pixel[F.info[r].target] += row_value[r];
+  // A coarse-grid level's rows are the cells' corners: every pixel from them (clamped first).
+  if (t_.f_grid) return upsample(*t_.f_grid, pixel);
   return pixel;
 }
 

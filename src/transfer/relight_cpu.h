@@ -41,7 +41,8 @@ class CpuRelighter {
                                   uint64_t& rays) const;
   // D' = D + M D.
   std::vector<Vec3> multibounce(const std::vector<Vec3>& D) const;
-  // Indirect radiance per pixel (before clamping) from D'.
+  // Indirect radiance per pixel (before clamping) from D'. On a coarse-grid level's transfer
+  // (Transfer::f_grid) the corners' values are clamped, then upsampled to every pixel.
   std::vector<Vec3> indirect(const std::vector<Vec3>& Dp) const;
   // The view points whose direct light render() shades at `rate` (shading_points()).
   size_t view_points(ShadingRate rate) const { return points(rate).size(); }

@@ -1,6 +1,7 @@
 // The decode of the packed words of F and M rows (transfer/transfer.h), written once in the
 // common subset of C++ and GLSL (core/cpu_gpu.h) for the CPU relighting path, the GPU library's
-// F tiles (gpu/transfer_gpu.cpp) and shaders/rows.comp:
+// F tiles (gpu/transfer_gpu.cpp) and shaders/rows.comp (and a coarse-grid level's upsampling,
+// for the CPU path and shaders/composite.comp):
 //   1 channel:  a = index << 16 | half(value)
 //   3 channels: a = index << 16 | half(R),  b = half(G) << 16 | half(B)
 // half: IEEE binary16 bits (transfer/half.h; GLSL's unpackHalf2x16 reads the same bits).
@@ -30,6 +31,14 @@ RL_INLINE float row_scalar(uint a) { return RL_HALF_TO_FLOAT(row_half(a)); }
 // An RGB row's coefficient (R, G, B) from its two words.
 RL_INLINE vec3 row_rgb(uint a, uint b) {
   return vec3(RL_HALF_TO_FLOAT(row_half(a)), RL_HALF_TO_FLOAT(row_half_g(b)), RL_HALF_TO_FLOAT(row_half_b(b)));
+}
+
+// A coarse-grid level's upsampling (transfer/coarse_grid.h, UpsampleEntry): the weight of
+// corner k from the entry's weights word (unorm8 each, byte k), and the pixel's own directional
+// albedo from its two half words (R | G << 16, B).
+RL_INLINE float upsample_weight(uint weights, uint k) { return float((weights >> (8u * k)) & 255u) / 255.0f; }
+RL_INLINE vec3 upsample_albedo(uint rg, uint b) {
+  return vec3(RL_HALF_TO_FLOAT(rg & 0xffffu), RL_HALF_TO_FLOAT(rg >> 16u), RL_HALF_TO_FLOAT(b & 0xffffu));
 }
 
 #undef RL_HALF_TO_FLOAT

@@ -17,6 +17,7 @@
 // for both devices: transfer/rows_common.h.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -140,6 +141,8 @@ struct EnvSettings {
   int bounces = -1;  // -1: the transfer's (PrecomputeSettings::bounces)
 };
 
+struct CoarseGrid;
+
 struct Transfer {
   uint64_t scene_hash = 0;  // scene_hash() of the scene it was made for
   PrecomputeSettings settings;
@@ -156,6 +159,10 @@ struct Transfer {
   std::vector<float> prior_mean;
   EnvTransfer env;          // optional (env.present()); its coeffs empty when env_cpca holds them
   CpcaTransfer env_cpca;    // optional: the environment part CPCA-compressed
+  // A quality level's F on a coarser pixel grid (transfer/coarse_grid.h; made in memory, never
+  // saved): F's rows are the cells' corners, each pixel's indirect light is upsampled from them.
+  // Null: every pixel has its own rows.
+  std::shared_ptr<const CoarseGrid> f_grid;
   uint32_t total_rows = 0;  // F rows + M rows (+ pixels with an environment part) of the complete transfer
   uint32_t row_begin = 0, row_end = 0;
   bool complete() const { return row_begin == 0 && row_end == total_rows; }

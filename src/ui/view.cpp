@@ -126,7 +126,7 @@ class Viewer {
       replay_step();
       if (events_done()) break;
       real_input();
-      update_frame();
+      if (!update_frame() && !dragging_) warm_variants();
       win_->begin_frame();
       draw_panels();
       draw_overlay();
@@ -166,6 +166,24 @@ class Viewer {
     return true;
   }
 
+  // While idle: compiles one of the shader variants the next drag and its refined frame will
+  // need (FrameEngine::warm; on lavapipe each costs 100-200 ms, which the first frame of a drag
+  // or after it would otherwise wait for), the selected lights' first, the refined level's first.
+  void warm_variants() {
+    if (warm_done_ || !have_frame_) return;
+    std::vector<Light> lights = s_.effective_lights(), order;
+    for (size_t i : s_.selection())
+      if (i < lights.size()) order.push_back(lights[i]);
+    for (size_t i = 0; i < lights.size(); ++i)
+      if (!s_.selection().count(i)) order.push_back(lights[i]);
+    for (size_t level = 0; level < engine_->levels(); ++level)
+      if (engine_->engine(level).warm(order, settings_, 0) > 0) {
+        engine_->engine(level).warm(order, settings_, 1);
+        return;
+      }
+    warm_done_ = true;  // (until the rig changes: update_frame re-arms it)
+  }
+
   // Relights when the rig changed; returns whether it did.
   bool update_frame() {
     std::vector<Light> lights = s_.effective_lights();
@@ -199,6 +217,7 @@ class Viewer {
       (dragging_ ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
       level_ = level;
       if (refine && o_.stats) stats_level_error_.push_back(beauty_rel_rmse(drag_last_, host()));
+      if (!same_rig(lights, last_lights_)) warm_done_ = false;
       last_lights_ = std::move(lights);
       have_frame_ = true;
       rendered = true;
@@ -1027,6 +1046,7 @@ class Viewer {
   double last_ms_ = 0;
   // Dragging a light.
   bool dragging_ = false;
+  bool warm_done_ = false;  // every variant warm_variants() expects is compiled (for this rig)
   float drag_depth_ = 1;
   Vec2 drag_offset_;
   bool mouse_down_ = false, mouse_moved_ = false;

@@ -1,0 +1,126 @@
+// Quality levels (engine/levels.h): the coarse-grid indirect level on both devices against full
+// quality, its parsing, and the GPU path's warmed shader variants (a drag's frames compile none).
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "core/error.h"
+#include "core/metrics.h"
+#include "engine/levels.h"
+#include "scene/raytracer.h"
+#include "test_util.h"
+#include "transfer/precompute.h"
+
+namespace relight {
+namespace {
+
+struct Box {
+  explicit Box(int w = 32, int h = 24)
+      : scene(load_scene(test::source_dir() + "/scenes/cornell_box.json", {w, h, 0})), rt(scene) {
+    PrecomputeSettings ps;
+    ps.gather_count = 400;
+    ps.paths = 512;
+    ps.gather_paths = 8;
+    ps.coeffs = 64;
+    t = precompute(rt, ps, 0, UINT32_MAX, false);
+  }
+  Scene scene;
+  RayTracer rt;
+  Transfer t;
+};
+
+std::unique_ptr<gpu::Context> make_context() {
+  std::string why;
+  if (!gpu::Context::available(&why)) return nullptr;
+  gpu::ContextOptions o;
+  o.validation = true;
+  return std::make_unique<gpu::Context>(o);
+}
+
+TEST(QualityLevel, ParsesTheGridKey) {
+  const QualityLevel l = parse_quality_level("f=64,m=32,rate=pixel,grid=2", "--level");
+  EXPECT_EQ(l.grid, 2);
+  EXPECT_EQ(l.name(), "K=64/32, pixel rate, 2x2 indirect");
+  EXPECT_EQ(parse_quality_level("grid=3", "--level").name(), "3x3 indirect");
+  EXPECT_EQ(parse_quality_level("full", "--level").grid, 1);
+  for (const char* bad : {"grid=0", "grid=9", "grid=2,grid=2", "grid=x"}) {
+    try {
+      parse_quality_level(bad, "--level");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--level"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("grid"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The coarse-grid level relights close to full quality (the indirect smooth, edges kept), and
+// the GPU path's frame at that level is the CPU path's.
+TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
+  // (At 64x48 a cell is 1/32 of the frame's width: the interpolation's error is larger than at
+  // the session's sizes, 0.2 % in beauty at 640x480, bench --interactive.)
+  Box box(64, 48);
+  EngineOptions eo;
+  eo.rate = ShadingRate::Pixel;  // (so both devices shade the same points)
+  QualityLevel coarse;
+  coarse.grid = 2;
+  EXPECT_TRUE(level_cuts(box.t, coarse, eo));
+  LeveledEngine cpu(box.scene, box.t, false, eo, nullptr, {coarse});
+  ASSERT_EQ(cpu.levels(), 2u);
+  EXPECT_EQ(cpu.level(1).name(), "2x2 indirect");
+  const std::vector<std::string> beauty = {"R", "G", "B"}, indirect = {"indirect.R", "indirect.G", "indirect.B"},
+                                 direct = {"direct.R", "direct.G", "direct.B"};
+  const Image full = cpu.render(0, box.scene.lights, {});
+  const Image cut = cpu.render(1, box.scene.lights, {});
+  const ImageMetrics ind = compare_images(cut, full, indirect), all = compare_images(cut, full, beauty);
+  EXPECT_EQ(compare_images(cut, full, direct).rel_rmse, 0);  // direct light is untouched
+  EXPECT_GT(ind.rel_rmse, 0);                                  // (it is a different frame)
+  EXPECT_LT(ind.rel_rmse, 0.15) << "indirect";  // (measured 0.104)
+  EXPECT_NEAR(ind.mean_ratio, 1.0, 0.02);
+  EXPECT_LT(all.rel_rmse, 0.05) << "beauty";  // (measured 0.036)
+
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  eo.technique = gpu::ShadowTechnique::Rays;
+  LeveledEngine gpu(box.scene, box.t, true, eo, ctx.get(), {coarse});
+  const Image g = gpu.render(1, box.scene.lights, {});
+  const ImageMetrics gi = compare_images(g, cut, indirect);
+  EXPECT_LT(gi.rel_rmse, 2e-3) << "GPU coarse-grid indirect against the CPU path's";
+  EXPECT_NEAR(gi.mean_ratio, 1.0, 1e-3);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+// After warm(), moving one light (any of them), or a level's first frame, compiles no variant.
+TEST(FrameEngine, WarmedVariantsLeaveNothingToCompileWhenALightMoves) {
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  Box box(24, 16);
+  for (const ShadingRate rate : {ShadingRate::Sample, ShadingRate::Pixel}) {
+    SCOPED_TRACE(rate == ShadingRate::Sample ? "sample rate" : "pixel rate");
+    EngineOptions eo;
+    eo.rate = rate;
+    eo.technique = gpu::ShadowTechnique::Maps;
+    FrameEngine engine(box.scene, box.t, true, eo, ctx.get());
+    std::vector<Light> lights = box.scene.lights;
+    ASSERT_GE(lights.size(), 2u);
+    EXPECT_GT(engine.warm(lights, {}, 0), 0u);  // nothing compiled yet
+    for (size_t budget = 1; engine.warm(lights, {}, 0) > 0; ++budget) {
+      const size_t before = engine.warm(lights, {}, 0);
+      EXPECT_EQ(engine.warm(lights, {}, 1), before - 1);  // one a call
+      ASSERT_LT(budget, 100u);
+    }
+    const size_t warmed = engine.gpu_relighter()->direct_variants();
+    engine.render(lights, {});  // every light changed: warmed too
+    EXPECT_EQ(engine.gpu_relighter()->direct_variants(), warmed);
+    for (size_t k = 0; k < lights.size(); ++k) {
+      lights[k].position.x += 0.03f;
+      engine.render(lights, {});
+      EXPECT_EQ(engine.gpu_relighter()->lights_recomputed(), 1u);
+      EXPECT_EQ(engine.gpu_relighter()->direct_variants(), warmed) << "moving light " << k << " compiled a variant";
+    }
+  }
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+}  // namespace
+}  // namespace relight
