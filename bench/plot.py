@@ -106,14 +106,16 @@ def main():
         lines += [f"## {s}", "",
                   f"Path tracer: beauty relRMSE ∝ t^{b_b:.2f} (fit over {len([r for r in pt if r['scene'] == s])} renders).", "",
                   "| sweep | value | K | precompute s | MiB | GPU ms | CPU ms | beauty | indirect | beauty vs uncompr. | "
-                  "indirect vs uncompr. | PT s at equal beauty error | speed-up GPU / CPU | F GPU × bound | F CPU × bound |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "indirect vs uncompr. | indirect mean ratio vs uncompr. | PT s at equal beauty error | "
+                  "speed-up GPU / CPU | F GPU × bound | F CPU × bound |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for p in sp:
             lines.append(
                 f"| {p['sweep']} | {p['value']} | {p['K']} | {float(p['precompute_s']):.1f} | {float(p['xfer_mib']):.1f} | "
                 f"{float(p['gpu_frame_ms']):.1f} | {float(p['cpu_frame_ms']):.1f} | {float(p['beauty_vs_ref']):.4f} | "
                 f"{float(p['indirect_vs_ref']):.4f} | {float(p['beauty_vs_uncompressed']):.4f} | "
-                f"{float(p['indirect_vs_uncompressed']):.4f} | {p['pt_s_beauty']:.3g} | "
+                f"{float(p['indirect_vs_uncompressed']):.4f} | {float(p['indirect_ratio_vs_uncompressed']):.4f} | "
+                f"{p['pt_s_beauty']:.3g} | "
                 f"{p['speedup_gpu_beauty']:.3g} / {p['speedup_cpu_beauty']:.3g} | "
                 f"{float(p['gpu_f_ms']) / max(1e-9, float(p['gpu_f_bound_ms'])):.1f} | "
                 f"{float(p['cpu_f_ms']) / max(1e-9, float(p['cpu_f_bound_ms'])):.1f} |")

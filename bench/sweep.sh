@@ -11,7 +11,8 @@
 # is precomputed once with no truncation (K = all for F and M) and rendered twice on the CPU path
 # with the scene's lights: truncated to the point's K (and the default K for M) and untruncated,
 # so its error is measured against a high-sample path-traced reference and against its own
-# uncompressed transfer. Its per-frame time per stage, GPU and CPU, comes from `relight bench`
+# uncompressed transfer, with the indirect mean ratio against each (the bias). Its per-frame
+# time per stage, GPU and CPU, comes from `relight bench`
 # with the scene's lights moving every frame, and both multiplies are set against the bytes they
 # stream and the bandwidth measured in the same run. The path tracer's own error-vs-time curve
 # is measured in the same run (renders at increasing spp, independent seed), giving the time it
@@ -71,12 +72,21 @@ rel() {
   number "$v" || { echo "bench/sweep.sh: compare $1 $2: no relRMSE in: $json" >&2; return 1; }
   echo "$v"
 }
+# mean ratio sum(TEST) / sum(REF) over channels: the bias (truncation's, against the
+# uncompressed frame), a finite number or the run fails.
+ratio() {
+  local json v
+  json=$("$R" compare "$1" "$2" --channels "$3" --json --failrelative 1e300)
+  v=$(sed -nE 's/.*"mean_ratio": *([-+0-9.eE]+)[,}].*/\1/p' <<<"$json")
+  number "$v" || { echo "bench/sweep.sh: compare $1 $2: no mean ratio in: $json" >&2; return 1; }
+  echo "$v"
+}
 # fail MESSAGE: the run fails, saying why
 fail() { echo "bench/sweep.sh: FAILED: $*" >&2; exit 1; }
 
 points=$OUT/points.csv
 ptcsv=$OUT/pathtracer.csv
-echo "scene,sweep,value,K,gather,paths,bounces,view_spp,precompute_s,xfer_mib,gpu_device,gpu_frame_ms,gpu_direct_ms,gpu_m_ms,gpu_m_bound_ms,gpu_f_ms,gpu_f_bound_ms,gpu_bw_gbs,cpu_frame_ms,cpu_direct_ms,cpu_m_ms,cpu_m_bound_ms,cpu_f_ms,cpu_f_bound_ms,cpu_bw_gbs,beauty_vs_ref,indirect_vs_ref,beauty_vs_uncompressed,indirect_vs_uncompressed" >"$points"
+echo "scene,sweep,value,K,gather,paths,bounces,view_spp,precompute_s,xfer_mib,gpu_device,gpu_frame_ms,gpu_direct_ms,gpu_m_ms,gpu_m_bound_ms,gpu_f_ms,gpu_f_bound_ms,gpu_bw_gbs,cpu_frame_ms,cpu_direct_ms,cpu_m_ms,cpu_m_bound_ms,cpu_f_ms,cpu_f_bound_ms,cpu_bw_gbs,beauty_vs_ref,indirect_vs_ref,beauty_vs_uncompressed,indirect_vs_uncompressed,indirect_ratio_vs_ref,indirect_ratio_vs_uncompressed" >"$points"
 echo "scene,spp,seconds,beauty_vs_ref,indirect_vs_ref" >"$ptcsv"
 
 for entry in $SCENES; do
@@ -145,9 +155,12 @@ for entry in $SCENES; do
     ki=$(rel "$d/k.exr" "$d/ref.exr" indirect)
     ub=$(rel "$d/k.exr" "$d/all.exr" beauty)
     ui=$(rel "$d/k.exr" "$d/all.exr" indirect)
+    local ri ru  # the bias: indirect mean ratios (truncation's: against the uncompressed frame)
+    ri=$(ratio "$d/k.exr" "$d/ref.exr" indirect)
+    ru=$(ratio "$d/k.exr" "$d/all.exr" indirect)
     awk -v b="$kb" 'BEGIN { exit !(b > 0 && b < 0.9) }' ||
       fail "$name $sweep=$value: the relit frame's beauty relRMSE $kb against the reference is not in (0, 0.9): not an image of the scene (a black frame is 1)"
-    echo "$name,$sweep,$value,$K,$vals,$(cat "$x.seconds"),$(printf '%.3f' "$mib"),$gdev,$g,$kb,$ki,$ub,$ui" >>"$points"
+    echo "$name,$sweep,$value,$K,$vals,$(cat "$x.seconds"),$(printf '%.3f' "$mib"),$gdev,$g,$kb,$ki,$ub,$ui,$ri,$ru" >>"$points"
     echo "  $name $sweep=$value done" >&2
   }
   with() { echo " $BASE " | sed -E "s/ $1 [0-9]+ / $1 $2 /; s/^ //; s/ $//"; }  # BASE, one flag replaced

@@ -447,6 +447,7 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
       std::vector<double> ms, beauty_rel, direct_rel, indirect_ratio;
       for (int f = 0; f < frames; ++f) {
         const std::vector<Light> lights = moving_lights(scene, o.lights, moving, f);
+        const bool last = f + 1 == frames;
         // As the window makes it: on the GPU path the frame stays on the device (the viewport's
         // pixels are made there); the read-back for the comparison is not timed.
         const auto t0 = std::chrono::steady_clock::now();
@@ -458,6 +459,11 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
         beauty_rel.push_back(compare_images(cheap, full, beauty).rel_rmse);
         direct_rel.push_back(compare_images(cheap, full, direct).rel_rmse);
         indirect_ratio.push_back(compare_images(cheap, full, indirect).mean_ratio);
+        if (last && !o.level_images.empty()) {
+          const std::string base = o.level_images + "/level" + std::to_string(i) + (use_gpu ? "-gpu" : "-cpu");
+          write_exr(base + ".exr", cheap, "lin_rec709");
+          write_exr(base + "-full.exr", full, "lin_rec709");
+        }
       }
       const double m = median(ms);
       const QualityLevel& l = levels.level(i);
@@ -538,6 +544,11 @@ Command add_bench_command(CLI::App& app, const GlobalOptions&) {
                   "f=16,m=16,rate=pixel,maps=128): keys f=K and m=K (coefficients kept per F and M row), "
                   "rate=pixel|sample, maps=N, grid=G (indirect on GxG-pixel cells, upsampled)")
       ->needs(interactive);
+  bch->add_option("--level-images", bo.level_images,
+                  "With --interactive, write each level's last frame and the full-quality frame of its rig as EXRs "
+                  "(levelN-gpu.exr, levelN-gpu-full.exr, ...) into this folder")
+      ->needs(interactive)
+      ->check(CLI::ExistingDirectory);
   add_film_size(bch, a->width, a->height, "the transfer's film");
   return {bch, [a, bch] {
     BenchOptions& o = a->options;

@@ -29,6 +29,10 @@ struct BenchOptions {
   // lights dragged, and its error against the full-quality frame of the same rig).
   bool interactive = false;
   std::vector<QualityLevel> levels;  // the cheaper levels (empty: kDefaultInteractiveLevels)
+  // --interactive: write each cheaper level's last frame, and the full-quality frame of the same
+  // rig, as EXRs into this folder (to look at what a level costs: level<i>-<device>.exr and
+  // level<i>-<device>-full.exr); empty: none.
+  std::string level_images;
 };
 
 // The ladder `bench --interactive` measures when no --level is given, most expensive first

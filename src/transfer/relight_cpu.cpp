@@ -75,19 +75,35 @@ std::vector<float> CpuRelighter::haar3(const std::vector<Vec3>& D) const {
   return out;
 }
 
+namespace {
+// A Haar coefficient's three channels side by side (one 16-byte load a coefficient in the row
+// multiplies, which gather them by index). Each lane's arithmetic is the Vec3 code's, so the
+// sums are the same to the bit.
+struct alignas(16) Coef4 {
+  float v[4];
+};
+std::vector<Coef4> interleave(const std::vector<float>& H) {
+  const size_t N = H.size() / 3;
+  std::vector<Coef4> out(N);
+  for (size_t g = 0; g < N; ++g) out[g] = {{H[g], H[N + g], H[2 * N + g], 0.0f}};
+  return out;
+}
+}  // namespace
+
 std::vector<Vec3> CpuRelighter::multibounce(const std::vector<Vec3>& D) const {
-  const size_t N = D.size();
-  std::vector<float> H = haar3(D);
+  const std::vector<Coef4> H = interleave(haar3(D));
   std::vector<Vec3> Dp = D;
   const RowSet& M = t_.M;
   tbb::parallel_for(size_t(0), M.rows(), [&](size_t r) {
     const RowInfo& ri = M.info[r];
-    Vec3 acc(0);
+    float acc[4] = {0, 0, 0, 0};
     for (uint64_t w = M.wbegin[r]; w < M.wbegin[r + 1]; w += 2) {
-      uint32_t g = row_index(M.words[w]);
-      acc += row_rgb(M.words[w], M.words[w + 1]) * Vec3(H[g], H[N + g], H[2 * N + g]);
+      const Coef4& h = H[row_index(M.words[w])];
+      const Vec3 c = row_rgb(M.words[w], M.words[w + 1]);
+      const float cv[4] = {c.x, c.y, c.z, 0.0f};
+      for (int k = 0; k < 4; ++k) acc[k] += cv[k] * h.v[k];
     }
-    Dp[ri.target] += acc * ri.multiplier;
+    Dp[ri.target] += Vec3(acc[0], acc[1], acc[2]) * ri.multiplier;
   });
   return Dp;
 }
@@ -108,26 +124,28 @@ std::vector<float> CpuRelighter::apply_f_rows(const std::vector<Vec3>& Dp) const
 }
 
 std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
-  const size_t N = Dp.size();
-  std::vector<float> H = haar3(Dp);
+  const std::vector<Coef4> H = interleave(haar3(Dp));
   const RowSet& F = t_.F;
   std::vector<Vec3> row_value(F.rows());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, F.rows(), 256), [&](const auto& range) {
     for (size_t r = range.begin(); r != range.end(); ++r) {
       const RowInfo& ri = F.info[r];
-      Vec3 acc(0);
+      float acc[4] = {0, 0, 0, 0};
       if (ri.channels == 1) {
         for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; ++w) {
-          uint32_t g = row_index(F.words[w]);
-          acc += Vec3(H[g], H[N + g], H[2 * N + g]) * row_scalar(F.words[w]);
+          const Coef4& h = H[row_index(F.words[w])];
+          const float s = row_scalar(F.words[w]);
+          for (int k = 0; k < 4; ++k) acc[k] += h.v[k] * s;
         }
       } else {
         for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += 2) {
-          uint32_t g = row_index(F.words[w]);
-          acc += row_rgb(F.words[w], F.words[w + 1]) * Vec3(H[g], H[N + g], H[2 * N + g]);
+          const Coef4& h = H[row_index(F.words[w])];
+          const Vec3 c = row_rgb(F.words[w], F.words[w + 1]);
+          const float cv[4] = {c.x, c.y, c.z, 0.0f};
+          for (int k = 0; k < 4; ++k) acc[k] += cv[k] * h.v[k];
         }
       }
-      row_value[r] = acc * ri.multiplier;
+      row_value[r] = Vec3(acc[0], acc[1], acc[2]) * ri.multiplier;
     }
   });
   // A pixel may have two rows (diffuse + RGB); sum them in row order (deterministic).
