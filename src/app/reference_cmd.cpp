@@ -44,6 +44,7 @@ struct ReferenceArgs {
   std::string scene, out;
   int spp = 0, max_bounces = 64;
   uint64_t seed = 0;
+  std::string strategy = "pt";
   bool resume = false;
   ImageOptions io;
 };
@@ -64,6 +65,7 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
   opt.seed = a.seed;
   opt.max_bounces = a.max_bounces;
   opt.progress = !quiet;
+  opt.strategy = parse_strategy(a.strategy, "--strategy");
   const std::string hash = reference_hash(scene, a.max_bounces);
   Image earlier;
   if (a.resume && fs::exists(a.out)) {
@@ -77,6 +79,12 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
                   have_hash + ", this one " + hash + ")");
     if (have_seed != std::to_string(a.seed))
       throw Error(a.out + ": --resume: rendered with --seed " + have_seed + ", not " + std::to_string(a.seed));
+    // (references from before there were strategies have no relight:strategy: they are pt's)
+    std::string have_strategy = read_image_attribute(a.out, "relight:strategy");
+    if (have_strategy.empty()) have_strategy = "pt";
+    if (have_strategy != a.strategy)
+      throw Error(a.out + ": --resume: rendered with --strategy " + have_strategy + ", not " + a.strategy +
+                  " (the two halves would be different estimators)");
     const int n0 = std::stoi(have_spp);
     if (n0 >= opt.spp) {
       std::fprintf(stderr, "reference: %s already has %d spp (asked for %d): left as it is\n", a.out.c_str(), n0,
@@ -105,12 +113,13 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
   attrs.text = {{"relight:spp", std::to_string(opt.spp)},
                 {"relight:seed", std::to_string(a.seed)},
                 {"relight:referenceHash", hash},
-                {"relight:maxBounces", std::to_string(a.max_bounces)}};
+                {"relight:maxBounces", std::to_string(a.max_bounces)},
+                {"relight:strategy", strategy_name(opt.strategy)}};
   write_outputs(img, a.out, a.io, quiet, nullptr, attrs);
-  std::fprintf(stderr, "reference: %dx%d, %d spp%s, %.3f s, %.3g rays, %.2f Mrays/s\n",
+  std::fprintf(stderr, "reference: %dx%d, %d spp%s, %.3f s, %.3g rays, %.2f Mrays/s (--strategy %s)\n",
                scene.film.width, scene.film.height, opt.spp,
                opt.first_sample > 0 ? (" (" + std::to_string(opt.spp - opt.first_sample) + " added)").c_str() : "",
-               t, double(pt.rays_traced()), pt.rays_traced() / t * 1e-6);
+               t, double(pt.rays_traced()), pt.rays_traced() / t * 1e-6, strategy_name(opt.strategy));
   return 0;
 }
 
@@ -124,6 +133,12 @@ Command add_reference_command(CLI::App& app, const GlobalOptions& global) {
   ref->add_option("--spp", ra_ref->spp, "Samples per pixel (default: the scene's film.spp)")->check(CLI::Range(1, 1 << 24));
   ref->add_option("--seed", ra_ref->seed, "Random seed (same seed, same image)");
   ref->add_option("--max-bounces", ra_ref->max_bounces, "Longest path in reflections after the first")->check(CLI::Range(0, 4096));
+  ref->add_option("--strategy", ra_ref->strategy,
+                  "Estimator: pt (camera paths with next-event estimation) or bidir (those and light paths "
+                  "connected to the camera, by multiple importance sampling: converges where light reaches "
+                  "diffuse surfaces by way of glossy ones)")
+      ->check(CLI::IsMember({"pt", "bidir"}))
+      ->capture_default_str();
   ref->add_flag("--resume", ra_ref->resume,
                 "Add samples to an existing output (same scene, lights, seed) up to --spp instead of starting over");
   ra_ref->io.add(ref, "the scene's film");

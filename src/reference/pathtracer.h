@@ -1,13 +1,25 @@
 #pragma once
-// The reference: an Embree unidirectional path tracer with next-event estimation for every
-// light, the same BRDF and lights as the relighting paths, Russian roulette, deterministic for
-// a seed (each pixel has its own random stream). Lights are not visible to camera or BRDF rays
-// (so every light's contribution is by next-event estimation, as in the relighting method).
-// The environment, if any, is reached both ways: at every surface vertex one direction sampled
-// from its map (EnvSampler, shadow ray) and the BRDF-sampled ray that escapes, the two combined
-// by multiple importance sampling (power heuristic, Veach 1997); camera rays see it directly.
+// The reference: an Embree path tracer with the same BRDF and lights as the relighting paths,
+// Russian roulette, deterministic for a seed whatever the thread scheduling. Lights are not
+// visible to camera or BRDF rays. Two estimators (ReferenceStrategy):
+//   pt:    unidirectional. Camera paths with next-event estimation (NEE) of every light at every
+//          vertex (each pixel has its own random stream). Light reaching a diffuse surface by way
+//          of a glossy one (light -> near-mirror -> floor -> camera) is then found only when a
+//          BRDF-sampled ray hits the glossy surface and its NEE falls in the narrow lobe: fireflies.
+//   bidir: the camera paths above plus light tracing: per pixel sample one light path (a light
+//          picked by power, its emission sampled, continued by BRDF sampling), every surface
+//          vertex of it connected to the pinhole camera and splatted into the pixel it lands in.
+//          The two strategies meet on every light path: each full path's contribution is weighted
+//          by the power heuristic (Veach 1997) over the area-measure densities the camera
+//          strategy (NEE at the last vertex) and the light strategy (connection to the camera) give
+//          it, so the weights sum to one and the estimate stays unbiased (bidir.cpp).
+// The environment, if any, is reached both ways by camera paths only: at every surface vertex one
+// direction sampled from its map (EnvSampler, shadow ray) and the BRDF-sampled ray that escapes,
+// the two combined by multiple importance sampling (power heuristic); camera rays see it directly.
+// Light tracing does not start from the environment, so environment paths are the same in both.
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +32,12 @@
 #include "scene/shading.h"
 
 namespace relight {
+
+// The estimator of a reference (see above): "pt" or "bidir" on the command line and in the header.
+enum class ReferenceStrategy { PathTracing, Bidirectional };
+const char* strategy_name(ReferenceStrategy strategy);
+// "pt" or "bidir"; anything else throws Error naming `what` (e.g. "--strategy").
+ReferenceStrategy parse_strategy(const std::string& name, const std::string& what);
 
 struct ReferenceOptions {
   int spp = 64;
@@ -35,6 +53,7 @@ struct ReferenceOptions {
   // Next-event estimation of the environment (with MIS). false: the environment is reached by
   // BRDF sampling alone, unweighted (the tests' comparison; a bright sun then barely converges).
   bool environment_nee = true;
+  ReferenceStrategy strategy = ReferenceStrategy::PathTracing;
 };
 
 struct RadianceSample {
@@ -54,16 +73,23 @@ std::vector<std::string> reference_channels(const Scene& scene);
 class PathTracer {
  public:
   PathTracer(const RayTracer& rt, const ReferenceOptions& options);
-  // One path along `ray`. `sample` (with `offsets`) picks low-discrepancy points for the first
-  // reflection and the first light samples, so a pixel's paths stratify them; sample < 0: all
-  // random.
+  ~PathTracer();
+  // One unidirectional path along `ray` (the pt estimator's sample, whatever the strategy).
+  // `sample` (with `offsets`) picks low-discrepancy points for the first reflection and the first
+  // light samples, so a pixel's paths stratify them; sample < 0: all random.
   RadianceSample radiance(const Ray& ray, Rng& rng, int sample = -1, Vec2 bounce_offset = {},
                           Vec2 light_offset = {}) const;
-  // The whole film, tiles in parallel. Channels: reference_channels(scene).
+  // The whole film with the options' strategy, tiles (and for bidir, fixed chunks of light
+  // paths) in parallel. Channels: reference_channels(scene).
   Image render() const;
   uint64_t rays_traced() const { return rays_; }
 
+  struct LightTracer;  // bidir's light paths and their weights (bidir.cpp)
+
  private:
+  // radiance(), its NEE contributions weighted against light tracing when `lt` is not null.
+  RadianceSample camera_path(const Ray& ray, Rng& rng, int sample, Vec2 bounce_offset, Vec2 light_offset,
+                             const LightTracer* lt) const;
   // One environment sample at a surface point, shadowed, MIS-weighted against BRDF sampling
   // unless `brdf_too` is false (the path ends there: no BRDF ray follows).
   Vec3 environment_nee(const SurfacePoint& sp, const Vec3& wo, const Brdf& brdf, float u0,
@@ -72,6 +98,7 @@ class PathTracer {
   const RayTracer& rt_;
   ReferenceOptions opt_;
   std::optional<EnvSampler> env_;  // built once, when the scene has a (non-black) environment
+  std::unique_ptr<LightTracer> lt_;  // bidir only
   mutable std::atomic<uint64_t> rays_{0};
 };
 

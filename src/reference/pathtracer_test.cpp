@@ -1,7 +1,9 @@
 // Known answers for the reference path tracer: its radiometry must be exact.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "core/error.h"
+#include "core/image.h"
 #include "core/metrics.h"
 #include "reference/pathtracer.h"
 #include "scene/camera.h"
@@ -418,6 +420,194 @@ TEST(ReferenceEnvironment, MisAndBrdfSamplingAgreeOnGlossyAndIndirectLight) {
     EXPECT_NEAR(i_mis[c] / i_brdf[c], 1.0, 0.03) << c;
   }
   EXPECT_GT(i_mis.x, 0.02f * d_mis.x);  // the sphere and plane do light each other
+}
+
+// The bidir strategy (light tracing with MIS, reference/bidir.h) --------------------------------
+
+Image render_strategy(const Scene& s, ReferenceStrategy strategy, int spp, uint64_t seed, int first_sample = 0) {
+  RayTracer rt(s);
+  ReferenceOptions opt;
+  opt.spp = spp, opt.seed = seed, opt.progress = false, opt.strategy = strategy, opt.first_sample = first_sample;
+  return PathTracer(rt, opt).render();
+}
+
+// The means of channels c0 ... c0 + 2 over n x n blocks, one value a block and channel.
+std::vector<double> block_means(const Image& img, int c0, int n) {
+  std::vector<double> out;
+  for (int by = 0; by + n <= img.height; by += n)
+    for (int bx = 0; bx + n <= img.width; bx += n)
+      for (int c = 0; c < 3; ++c) {
+        double s = 0;
+        for (int y = by; y < by + n; ++y)
+          for (int x = bx; x < bx + n; ++x) s += img.at(x, y, c0 + c);
+        out.push_back(s / (n * n));
+      }
+  return out;
+}
+
+// Two estimators (a, b), each rendered with two seeds, against each other on block means:
+//   chi2  = sum (mean_a - mean_b)^2 / sum (var mean_a + var mean_b), each variance estimated from
+//           its pair ((a1 - a2)^2 / 4 for the mean of two): about 1 when they agree in expectation;
+//   diff  = sum (mean_a - mean_b) / sum mean_b: the relative difference of the film sums;
+//   noise = sqrt(sum (var mean_a + var mean_b)) / sum mean_b: its standard deviation were the
+//           blocks independent (a light path splats into several blocks, and a variance from one
+//           pair is rough: measured, |diff| / noise reaches 5 on Lambertian direct light, where
+//           noise is 3e-5);
+//   block_noise = sqrt(sum (var mean_a + var mean_b) / sum mean_b^2): a block's, so that a test
+//           knows its power.
+struct Agreement {
+  double chi2 = 0, diff = 0, noise = 0, block_noise = 0;
+};
+Agreement agreement(const Image& a1, const Image& a2, const Image& b1, const Image& b2, int c0, int n) {
+  const auto A1 = block_means(a1, c0, n), A2 = block_means(a2, c0, n), B1 = block_means(b1, c0, n),
+             B2 = block_means(b2, c0, n);
+  double d2 = 0, var = 0, dsum = 0, bsum = 0, b2sum = 0;
+  for (size_t i = 0; i < A1.size(); ++i) {
+    const double a = 0.5 * (A1[i] + A2[i]), b = 0.5 * (B1[i] + B2[i]);
+    const double v = (A1[i] - A2[i]) * (A1[i] - A2[i]) / 4 + (B1[i] - B2[i]) * (B1[i] - B2[i]) / 4;
+    d2 += (a - b) * (a - b), var += v, dsum += a - b, bsum += b, b2sum += b * b;
+  }
+  Agreement g;
+  g.chi2 = var > 0 ? d2 / var : INFINITY;
+  g.diff = bsum > 0 ? dsum / bsum : INFINITY;
+  g.noise = bsum > 0 ? std::sqrt(var) / bsum : INFINITY;
+  g.block_noise = b2sum > 0 ? std::sqrt(var / b2sum) : INFINITY;
+  return g;
+}
+
+// A Lambertian corner (floor, two walls, a box) under all four kinds of light, where camera
+// paths with NEE converge well: the bidirectional estimate has the same expectation, per block of
+// 4 x 4 pixels and over the film, in direct and in indirect light. Measured over ten sets of
+// seeds: chi2 0.4 to 2.0 (direct; its variance is in few blocks) and 0.5 to 1.0 (indirect);
+// |diff| up to 1.3e-4 (direct, noise 3e-5) and 3e-3 (indirect, noise 1.7e-3). A bias of 1 %
+// in the indirect light over the film, or of a few percent over part of it, fails.
+TEST(ReferenceBidir, AgreesWithPathTracingOnALambertianScene) {
+  test::TempDir dir;
+  const Scene s = load_scene(dir.write("s.json", R"({
+    "camera": { "position": [1.6, 1.3, 2.6], "target": [0, 0.4, 0], "fov": 55 },
+    "film": { "width": 32, "height": 24 },
+    "materials": { "w": { "baseColor": [0.7, 0.7, 0.7], "specular": 0, "roughness": 1 },
+                   "r": { "baseColor": [0.7, 0.2, 0.15], "specular": 0, "roughness": 1 } },
+    "geometry": [
+      { "shape": "quad", "material": "w", "corners": [[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]] },
+      { "shape": "quad", "material": "w", "corners": [[-2, 0, -2], [2, 0, -2], [2, 2, -2], [-2, 2, -2]] },
+      { "shape": "quad", "material": "r", "corners": [[-2, 0, -2], [-2, 2, -2], [-2, 2, 2], [-2, 0, 2]] },
+      { "shape": "box", "material": "w", "min": [-0.6, 0, -0.9], "max": [0.2, 0.7, -0.1] } ],
+    "lights": [
+      { "type": "point", "position": [0.8, 1.5, 0.6], "intensity": 1.5 },
+      { "type": "spot", "position": [-1.2, 1.8, 1.2], "target": [-1.5, 0.3, -1], "coneAngle": 35, "softness": 0.4, "intensity": 4 },
+      { "type": "rect", "position": [1.2, 1.7, -1.0], "target": [0, 0, -1], "size": [0.6, 0.4], "intensity": 6 },
+      { "type": "directional", "direction": [-0.5, -1, -0.3], "intensity": 0.6 } ] })"));
+  const int spp = 192;
+  const Image p1 = render_strategy(s, ReferenceStrategy::PathTracing, spp, 1);
+  const Image p2 = render_strategy(s, ReferenceStrategy::PathTracing, spp, 2);
+  const Image b1 = render_strategy(s, ReferenceStrategy::Bidirectional, spp, 3);
+  const Image b2 = render_strategy(s, ReferenceStrategy::Bidirectional, spp, 4);
+  for (const char* aov : {"direct.R", "indirect.R"}) {
+    const int c0 = p1.channel(aov);
+    const Agreement g = agreement(b1, b2, p1, p2, c0, 4);
+    std::printf("%s: bidir against pt, 4x4 blocks: chi2 %.3f, film sums differ by %.5f (noise %.5f, of a block "
+                "%.4f)\n", aov, g.chi2, g.diff, g.noise, g.block_noise);
+    EXPECT_LT(g.chi2, 3.0) << aov;
+    EXPECT_LT(std::fabs(g.diff), 5 * g.noise + 1e-3) << aov;
+    EXPECT_LT(g.noise, 0.003) << aov;  // (the power to see 1 %)
+    EXPECT_LT(g.block_noise, 0.03) << aov;
+  }
+}
+
+// A near-mirror sphere (GGX alpha 0.0025) over a diffuse floor, a spot aimed at it: the light the
+// sphere throws onto the floor (light -> mirror -> floor -> camera) is found by camera paths only
+// when the floor's BRDF sample hits the sphere and its NEE falls in the lobe (fireflies), by light
+// paths directly. Measured over twelve pairs of seeds at 128 spp, indirect relRMSE of the two
+// seeds: pt 0.69 to 39, bidir 0.17 to 0.29 (ratio 2.4 to 200), bidir's mean ratio 0.978 to 1.026.
+TEST(ReferenceBidir, LightReflectedByANearMirrorConverges) {
+  test::TempDir dir;
+  const Scene s = load_scene(dir.write("s.json", R"({
+    "camera": { "position": [0, 2.2, 2.6], "target": [0, 0, 0], "fov": 50 },
+    "film": { "width": 32, "height": 24 },
+    "materials": { "floor": { "baseColor": [0.6, 0.6, 0.6], "specular": 0, "roughness": 1 },
+                   "mirror": { "baseColor": [0.95, 0.93, 0.9], "metallic": 1, "roughness": 0.05 } },
+    "geometry": [
+      { "shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]] },
+      { "shape": "sphere", "center": [0, 0.5, 0], "radius": 0.5, "segments": 96, "material": "mirror" } ],
+    "lights": [ { "type": "spot", "position": [0.9, 1.6, -0.4], "target": [0, 0.5, 0], "coneAngle": 22, "softness": 0.2,
+                  "intensity": 8 } ] })"));
+  const int spp = 128;
+  const Image p1 = render_strategy(s, ReferenceStrategy::PathTracing, spp, 61);
+  const Image p2 = render_strategy(s, ReferenceStrategy::PathTracing, spp, 62);
+  const Image b1 = render_strategy(s, ReferenceStrategy::Bidirectional, spp, 63);
+  const Image b2 = render_strategy(s, ReferenceStrategy::Bidirectional, spp, 64);
+  const std::vector<std::string> indirect = {"indirect.R", "indirect.G", "indirect.B"};
+  const ImageMetrics pt = compare_images(p1, p2, indirect), bd = compare_images(b1, b2, indirect);
+  std::printf("mirror over a floor, indirect, %d spp: relRMSE of two seeds pt %.3f (mean ratio %.3f), bidir %.3f "
+              "(mean ratio %.4f): %.1f times closer\n", spp, pt.rel_rmse, pt.mean_ratio, bd.rel_rmse, bd.mean_ratio,
+              pt.rel_rmse / bd.rel_rmse);
+  EXPECT_GT(pt.rel_rmse / bd.rel_rmse, 2.0);
+  EXPECT_LT(bd.rel_rmse, 0.35);
+  EXPECT_NEAR(bd.mean_ratio, 1.0, 0.04);
+  // (there is such light: measured, 13 % of the direct light over the film)
+  const Vec3 di = film_mean(b1, b1.channel("direct.R")), in = film_mean(b1, b1.channel("indirect.R"));
+  std::printf("indirect / direct over the film: %.3f\n", in.x / di.x);
+  EXPECT_GT(in.x, 0.05f * di.x);
+}
+
+// Light paths are traced in fixed chunks, each with its own film, summed in chunk order: the same
+// seed gives the same bits however many threads run them; another seed, or a continuation (samples
+// [first_sample, spp), its own light paths), does not.
+TEST(ReferenceBidir, DeterministicForASeedWhateverTheThreads) {
+  const Scene s = load_scene(test::source_dir() + "/scenes/glossy_spheres.json", {32, 20, 0});
+  const Image a = render_strategy(s, ReferenceStrategy::Bidirectional, 8, 0);
+  const Image b = render_strategy(s, ReferenceStrategy::Bidirectional, 8, 0);
+  Image one_thread;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one_thread = render_strategy(s, ReferenceStrategy::Bidirectional, 8, 0);
+  }
+  EXPECT_EQ(a.data, b.data);
+  EXPECT_EQ(a.data, one_thread.data);
+  EXPECT_NE(a.data, render_strategy(s, ReferenceStrategy::Bidirectional, 8, 1).data);
+  EXPECT_NE(a.data, render_strategy(s, ReferenceStrategy::PathTracing, 8, 0).data);
+  const Image second = render_strategy(s, ReferenceStrategy::Bidirectional, 16, 0, 8);
+  EXPECT_NE(a.data, second.data);
+  for (float v : a.data) ASSERT_TRUE(std::isfinite(v));
+  for (int i = 0; i < a.width * a.height; ++i) {  // beauty = direct + indirect
+    const float* p = &a.data[i * a.nc()];
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], p[4 + c] + p[7 + c], 1e-5f * (1 + p[c]));
+  }
+  // The first-hit AOVs are the camera paths' alone: the same as pt's.
+  const Image pt = render_strategy(s, ReferenceStrategy::PathTracing, 8, 0);
+  for (const char* c : {"A", "albedo.R", "N.X", "Z"})
+    for (int i = 0; i < a.width * a.height; ++i)
+      ASSERT_EQ(a.data[i * a.nc() + a.channel(c)], pt.data[i * a.nc() + a.channel(c)]) << c;
+}
+
+// The closed diffuse sphere of ClosedSphereFurnace, rendered: every pixel sees direct rho E / pi
+// and indirect rho^2 E / (pi (1 - rho)), by camera and light paths together.
+TEST(ReferenceBidir, ClosedSphereFurnace) {
+  test::TempDir dir;
+  const Scene s = load_scene(dir.write("s.json", R"({ "camera": { "position": [0.3, -0.2, 0.1], "direction": [0.2, 0.1, -1], "fov": 90 },
+    "film": { "width": 8, "height": 8 },
+    "materials": { "m": { "baseColor": [0.5, 0.5, 0.5], "specular": 0, "roughness": 1 } },
+    "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 2, "segments": 256, "inward": true, "material": "m" } ],
+    "lights": [ { "type": "point", "position": [0, 0, 0], "intensity": 3 } ] })"));
+  RayTracer rt(s);
+  ReferenceOptions opt;
+  opt.max_bounces = 200, opt.spp = 512, opt.progress = false, opt.strategy = ReferenceStrategy::Bidirectional;
+  const Image img = PathTracer(rt, opt).render();
+  const double E = 3 / 4.0, rho = 0.5;
+  const double direct = rho * E / kPi, indirect = rho * rho * E / (kPi * (1 - rho));
+  const Vec3 d = film_mean(img, img.channel("direct.R")), i = film_mean(img, img.channel("indirect.R"));
+  std::printf("bidir furnace: direct %.4f, indirect %.4f of the expected\n", d.x / direct, i.x / indirect);
+  EXPECT_NEAR(d.x / direct, 1.0, 0.01);
+  EXPECT_NEAR(i.x / indirect, 1.0, 0.01);
+}
+
+TEST(ReferenceBidir, StrategyNames) {
+  EXPECT_EQ(parse_strategy("pt", "--strategy"), ReferenceStrategy::PathTracing);
+  EXPECT_EQ(parse_strategy("bidir", "--strategy"), ReferenceStrategy::Bidirectional);
+  EXPECT_STREQ(strategy_name(ReferenceStrategy::Bidirectional), "bidir");
+  EXPECT_STREQ(strategy_name(ReferenceStrategy::PathTracing), "pt");
+  EXPECT_THROW(parse_strategy("bdpt", "--strategy"), Error);
 }
 
 }  // namespace
