@@ -83,6 +83,7 @@ struct RowsPush {
 #define TILE_BIND_COEFS 4     // RGBA32F: the Haar coefficients of D'
 #define TILE_BIND_OUTPUT 5    // vec4 a pixel: indirect radiance, clamped at 0
 #define TILE_SPEC_RGB 0       // specialization: 0 scalar tiles, 1 RGB tiles
+#define TILE_SPEC_SNORM8 1    // specialization: 1 values as snorm8 (RG32UI: slot j in byte j), 0 halves
 struct TilesPush {
   uint tiles;
   uint width;  // the image's, in pixels

@@ -19,11 +19,31 @@ layout(binding = TILE_BIND_COEFS) uniform samplerBuffer coef_t;
 layout(std430, binding = TILE_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
 layout(push_constant) uniform Push { TilesPush pc; };
 layout(constant_id = TILE_SPEC_RGB) const uint kRgb = 0u;
+layout(constant_id = TILE_SPEC_SNORM8) const uint kSnorm8 = 0u;
 
 vec3 acc[RELIGHT_F_TILE];
 
 // Entry e, its coefficient c: every slot's value times c.
 void add_entry(uint e, vec3 c) {
+  if (kSnorm8 == 1u) {
+    // Slot j's value is byte j of the entry's two words (per channel in RGB tiles), over 127.
+    if (kRgb == 0u) {
+      uvec4 v = texelFetch(values_t, int(e));
+      vec4 a = unpackSnorm4x8(v.x), b = unpackSnorm4x8(v.y);
+      acc[0] += c * a.x, acc[1] += c * a.y, acc[2] += c * a.z, acc[3] += c * a.w;
+      acc[4] += c * b.x, acc[5] += c * b.y, acc[6] += c * b.z, acc[7] += c * b.w;
+    } else {
+      uvec4 r = texelFetch(values_t, int(3u * e)), g = texelFetch(values_t, int(3u * e + 1u)),
+            b = texelFetch(values_t, int(3u * e + 2u));
+      vec4 r0 = unpackSnorm4x8(r.x), r1 = unpackSnorm4x8(r.y), g0 = unpackSnorm4x8(g.x), g1 = unpackSnorm4x8(g.y),
+           b0 = unpackSnorm4x8(b.x), b1 = unpackSnorm4x8(b.y);
+      for (int k = 0; k < 4; ++k) {
+        acc[k] += c * vec3(r0[k], g0[k], b0[k]);
+        acc[4 + k] += c * vec3(r1[k], g1[k], b1[k]);
+      }
+    }
+    return;
+  }
   if (kRgb == 0u) {
     uvec4 v = texelFetch(values_t, int(e));
     vec2 a = unpackHalf2x16(v.x), b = unpackHalf2x16(v.y), d = unpackHalf2x16(v.z), f = unpackHalf2x16(v.w);

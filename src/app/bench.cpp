@@ -211,7 +211,9 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     const double bw = gpu::measure_copy_bandwidth(ctx, size_t(256) << 20, 5);
     const double read_bw = gpu::measure_shader_read_bandwidth(ctx, size_t(256) << 20, 5);
     // The frames as a shot's frame loop makes them: one engine on this context, its frame reused.
-    FrameEngine engine(scene, t, /*use_gpu=*/true, eo, &ctx);
+    EngineOptions geo = eo;
+    geo.f_values = gpu::parse_f_values(o.f_values, "--f-values");
+    FrameEngine engine(scene, t, /*use_gpu=*/true, geo, &ctx);
     const gpu::GpuRelighter& relighter = *engine.gpu_relighter();
     std::map<std::string, std::vector<double>> stages;
     std::vector<double> frames;
@@ -264,9 +266,12 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       const auto [scalar, rgb] = relighter.transfer().f_tile_kinds();
       const double per_tile = double(relighter.transfer().f_tile_entries()) / std::max(1u, scalar + rgb);
       const auto [tw, th] = gpu::GpuTransfer::f_tile_size();
+      const bool snorm8 = relighter.transfer().f_values() == gpu::FValues::Snorm8;
       std::printf("  F multiply in pixel tiles of %dx%d: %u (%u of them RGB), %.1f entries a tile = %.1f coefficient "
-                  "fetches a pixel\n",
-                  tw, th, scalar + rgb, rgb, per_tile, per_tile / (tw * th));
+                  "fetches a pixel; values %s (%d bytes a slot and entry)\n",
+                  tw, th, scalar + rgb, rgb, per_tile, per_tile / (tw * th), snorm8 ? "snorm8" : "half",
+                  snorm8 ? 1 : 2);
+      out["gpu_f_values"] = snorm8 ? "snorm8" : "half";
       out["gpu_f_tiles"] = scalar + rgb, out["gpu_f_tile_entries"] = relighter.transfer().f_tile_entries();
     }
     if (mapped) {
@@ -296,11 +301,14 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       const double over = luminance_over_fraction(*frame, ref, direct, 0.05);
       const double direct_rel = compare_images(*frame, ref, direct).rel_rmse;
       const double beauty_rel = compare_images(*frame, ref, {"R", "G", "B"}).rel_rmse;
+      const ImageMetrics ind = compare_images(*frame, ref, {"indirect.R", "indirect.G", "indirect.B"});
       std::printf("  against the CPU path (Embree's shadow rays), the last frame: direct light differs by > 5%% on "
-                  "%.3f%% of pixels\n    (1%% allowed), direct relRMSE %.4f, beauty relRMSE %.4f\n",
-                  100 * over, direct_rel, beauty_rel);
+                  "%.3f%% of pixels\n    (1%% allowed), direct relRMSE %.4f, beauty relRMSE %.4f, indirect relRMSE "
+                  "%.4f (mean ratio %.4f)\n",
+                  100 * over, direct_rel, beauty_rel, ind.rel_rmse, ind.mean_ratio);
       out["gpu_vs_cpu_direct_over_5pct"] = over;
       out["gpu_vs_cpu_direct_rel_rmse"] = direct_rel, out["gpu_vs_cpu_beauty_rel_rmse"] = beauty_rel;
+      out["gpu_vs_cpu_indirect_rel_rmse"] = ind.rel_rmse, out["gpu_vs_cpu_indirect_mean_ratio"] = ind.mean_ratio;
     }
     out["gpu_shadows"] = mapped ? "maps" : "rays";
     if (mapped) out["shadow_map_size"] = o.shadow_map_size;
@@ -529,6 +537,11 @@ Command add_bench_command(CLI::App& app, const GlobalOptions&) {
       ->capture_default_str();
   bch->add_option("--shadow-map-size", bo.shadow_map_size, "GPU shadow maps: texels per side (as for render)")
       ->check(CLI::Range(kMinShadowMapSize, kMaxShadowMapSize))
+      ->capture_default_str();
+  bch->add_option("--f-values", bo.f_values,
+                  "GPU path, F in tiles (CPU devices): the tiles' values as half (the rows' own) or snorm8 (8 bits, "
+                  "a scale per row); the frame's error against the CPU path says what snorm8 costs")
+      ->check(CLI::IsMember({"half", "snorm8"}))
       ->capture_default_str();
   bch->add_option("--map-lookups", bo.map_lookups,
                   "GPU shadow maps at the sample rate: surface or sample (as for render)")

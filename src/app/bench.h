@@ -24,6 +24,7 @@ struct BenchOptions {
   std::string shading_rate = "sample";  // sample, pixel (ShadingRate)
   uint32_t shadow_map_size = kDefaultShadowMapSize;  // GPU shadow maps: texels per side
   std::string map_lookups = "surface";  // surface, sample (GpuFrameOptions::surface_lookups)
+  std::string f_values = "half";        // half, snorm8 (gpu::FValues: the F tiles' values)
   std::string json;  // also write every figure to this JSON file
   // --interactive: the session's quality levels instead (each level's frame time with `moving`
   // lights dragged, and its error against the full-quality frame of the same rig).

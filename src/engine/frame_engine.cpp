@@ -87,7 +87,7 @@ FrameEngine::FrameEngine(const Scene& scene, const Transfer& t, bool use_gpu, co
   if (use_gpu) {
     if (!shared) m.own_ctx = std::make_unique<gpu::Context>();
     m.ctx = shared ? shared : m.own_ctx.get();
-    m.gpu = std::make_unique<gpu::GpuRelighter>(*m.ctx, scene, t, options.rate);
+    m.gpu = std::make_unique<gpu::GpuRelighter>(*m.ctx, scene, t, options.rate, options.f_values);
     m.where = "gpu: " + m.ctx->name();
   } else {
     m.rt = std::make_unique<RayTracer>(scene);

@@ -31,6 +31,7 @@ struct EngineOptions {
   uint32_t map_size = kDefaultShadowMapSize;                     // GPU shadow maps
   bool surface_lookups = true;                                   // GpuFrameOptions::surface_lookups
   ShadingRate rate = ShadingRate::Sample;                        // fixed for the engine's life
+  gpu::FValues f_values = gpu::FValues::Half;                    // GPU path: the F tiles' values
 };
 
 // What a frame depends on besides its lights.

@@ -184,7 +184,7 @@ TEST(Vulkan, ErrorsNameTheCall) {
 void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::Auto, bool f_tiles = true,
                    const std::string& scene = "cornell_box.json", int width = 24, int height = 20,
                    const std::function<void(Transfer&)>& edit = {},
-                   std::pair<uint32_t, uint32_t>* kinds = nullptr) {
+                   std::pair<uint32_t, uint32_t>* kinds = nullptr, gpu::FValues values = gpu::FValues::Half) {
   auto ctx = make_context(loads);
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   Scene s = load_scene(test::source_dir() + "/scenes/" + scene, {width, height, 0});
@@ -201,7 +201,12 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
   uint64_t rays = 0;
   std::vector<Vec3> D = cpu.gather_direct(s.lights, {}, rays);
   std::vector<Vec3> want = cpu.indirect(multibounce ? cpu.multibounce(D) : D);
-  gpu::GpuTransfer g(*ctx, t, f_tiles);
+  gpu::GpuTransfer g(*ctx, t, f_tiles, values);
+  if (values == gpu::FValues::Snorm8) {
+    ASSERT_TRUE(g.f_tiles());
+    EXPECT_EQ(g.f_values(), gpu::FValues::Snorm8);
+    EXPECT_LT(g.f_stream_bytes(), gpu::GpuTransfer(*ctx, t, f_tiles).f_stream_bytes());
+  }
   if (loads != gpu::Loads::Auto) {
     EXPECT_EQ(g.texel_loads(), loads == gpu::Loads::Texels);
   }
@@ -224,7 +229,15 @@ void compare_stage(bool multibounce, int coeffs, gpu::Loads loads = gpu::Loads::
       den += w[c] * w[c];
     }
   }
-  EXPECT_LT(std::sqrt(num / den), 1e-5) << "GPU vs CPU relRMSE of the indirect";
+  if (values == gpu::FValues::Snorm8) {
+    // 8 bits a value, the row's largest at 127: a quantization error, bounded (measured here 0.53 %
+    // on the Cornell box, 1.03 % on the glossy spheres; 1.2 % on the Cornell box at 640x480,
+    // K = 128), and not zero.
+    EXPECT_LT(std::sqrt(num / den), 0.03) << "GPU (snorm8 tiles) vs CPU relRMSE of the indirect";
+    EXPECT_GT(std::sqrt(num / den), 1e-5);
+  } else {
+    EXPECT_LT(std::sqrt(num / den), 1e-5) << "GPU vs CPU relRMSE of the indirect";
+  }
   EXPECT_FALSE(timings.empty());
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
   if (kinds) *kinds = g.f_tile_kinds();
@@ -241,6 +254,11 @@ TEST(GpuTransfer, MatchesCpuThroughTexelBuffers) { compare_stage(true, 64, gpu::
 TEST(GpuTransfer, MatchesCpuThroughTexelBuffersRowByRow) { compare_stage(true, 64, gpu::Loads::Texels, false); }
 TEST(GpuTransfer, MatchesCpuThroughTexelBuffersInRgbTiles) {
   compare_stage(true, 64, gpu::Loads::Texels, true, "glossy_spheres.json");
+}
+// The tiles' values as snorm8 (bench --f-values), scalar and RGB tiles.
+TEST(GpuTransfer, Snorm8TilesStayWithinTheirQuantizationError) {
+  compare_stage(true, 64, gpu::Loads::Texels, true, "cornell_box.json", 24, 20, {}, nullptr, gpu::FValues::Snorm8);
+  compare_stage(true, 64, gpu::Loads::Texels, true, "glossy_spheres.json", 24, 20, {}, nullptr, gpu::FValues::Snorm8);
 }
 // Tiles cut by the image's right and bottom edges (neither side a multiple of the tile's).
 TEST(GpuTransfer, MatchesCpuInTilesCutByTheImageEdges) {

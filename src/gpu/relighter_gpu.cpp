@@ -109,14 +109,14 @@ struct GpuRelighter::Impl {
   Image aovs;  // the static first-hit AOVs (A, albedo, N, Z)
   size_t uploaded = 0;
 
-  Impl(const Context& c, const Scene& scene, const Transfer& tr)
+  Impl(const Context& c, const Scene& scene, const Transfer& tr, FValues f_values)
       : ctx(c),
         t(tr),
         eps(scene.ray_epsilon()),
         views(0),
         gathers(tr.gather.samples.size()),
         pixels(static_cast<size_t>(tr.view.width) * tr.view.height),
-        transfer(c, tr),
+        transfer(c, tr, true, f_values),
         direct(make_direct(c, scene, tr, texels)),
         composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
                                  sizeof(kCompositeTexelSpv), 5,
@@ -201,8 +201,9 @@ ShadowTechnique parse_shadow_technique(const std::string& name) {
   throw Error("--gpu-shadows: '" + name + "' is not one of auto, maps, rays");
 }
 
-GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t, ShadingRate rate)
-    : impl_(std::make_unique<Impl>(ctx, scene, t)) {
+GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& t, ShadingRate rate,
+                           FValues f_values)
+    : impl_(std::make_unique<Impl>(ctx, scene, t, f_values)) {
   Impl& m = *impl_;
   m.rate = rate;
   auto upload = [&](const void* data, size_t bytes) {

@@ -86,8 +86,9 @@ class GpuRelighter {
   static bool lit(const Light& light);
   static uint32_t lit_lights(const std::vector<Light>& lights);
   // `rate`: where direct light is shaded (scene/shading.h), fixed for the relighter's life.
+  // `f_values`: how the F tiles store their values (transfer_gpu.h; CPU devices).
   GpuRelighter(const Context& ctx, const Scene& scene, const Transfer& transfer,
-               ShadingRate rate = ShadingRate::Sample);
+               ShadingRate rate = ShadingRate::Sample, FValues f_values = FValues::Half);
   ~GpuRelighter();
   // Channels: render_channels(). `timings`: (stage, ms) from GPU timestamps.
   Image render(const std::vector<Light>& lights, const GpuFrameOptions& options,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 
 #include <tbb/blocked_range.h>
@@ -130,7 +131,9 @@ class TileEntries {
 // rows than a tile has slots: F then stays rows. `grid` > 1 (a coarse-grid level's F, whose
 // rows are the cells' corners: transfer/coarse_grid.h): the blocks are of corners, `grid`
 // pixels apart (TilesPush::grid).
-FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, size_t grid = 1) {
+FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, size_t grid = 1,
+                    FValues values = FValues::Half) {
+  const bool snorm8 = values == FValues::Snorm8;
   constexpr uint32_t T = RELIGHT_F_TILE, TW = RELIGHT_F_TILE_W, TH = T / TW;
   static_assert(T == 8, "a tile's slot pixels are eight nibbles of one word");
   const size_t pixels = width * height;
@@ -220,7 +223,7 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
   for (int c = 0; c < 2; ++c) {
     FTiles::Kind& k = out.kind[c];
     k.indices.assign(k.entries / 2, 0);
-    k.values.assign(k.entries * (c == 0 ? 4 : 12), 0);
+    k.values.assign(k.entries * (c == 0 ? 1 : 3) * (snorm8 ? 2 : 4), 0);
     k.mult.assign(k.tiles() * T * 4, 0.0f);
   }
   // Pass 2: indices, values and multipliers (tiles write disjoint ranges).
@@ -229,12 +232,33 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
     FTiles::Kind& k = out.kind[kind[i]];
     for_slots(tiles[i], [&](uint32_t j, uint32_t r) {
       const RowInfo& ri = F.info[r];
-      for (int c = 0; c < 3; ++c) k.mult[(size_t(in_kind[i]) * T + j) * 4 + c] = ri.multiplier[c];
+      // Snorm8: per slot and channel, the row's largest |value| maps to 127 and goes into the
+      // slot's multiplier (rows_tiles.comp: TILE_SPEC_SNORM8).
+      Vec3 scale(1);
+      if (snorm8) {
+        scale = Vec3(0);
+        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
+          const Vec3 v = ri.channels == 1 ? Vec3(row_scalar(F.words[w])) : row_rgb(F.words[w], F.words[w + 1]);
+          for (int c = 0; c < 3; ++c) scale[c] = std::max(scale[c], std::fabs(v[c]));
+        }
+        for (int c = 0; c < 3; ++c)
+          if (!(scale[c] > 0) || !std::isfinite(scale[c])) scale[c] = 1;
+      }
+      for (int c = 0; c < 3; ++c) k.mult[(size_t(in_kind[i]) * T + j) * 4 + c] = ri.multiplier[c] * scale[c];
       entries.next_slot();
       for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += step(r)) {
         const uint32_t a = F.words[w], index = row_index(a);
         const uint64_t e = entry_begin[i] + entries.entry(index);
         k.indices[e / 2] |= index << (16 * (e & 1));
+        if (snorm8) {
+          const Vec3 v = ri.channels == 1 ? Vec3(row_scalar(a)) : row_rgb(a, F.words[w + 1]);
+          const uint32_t shift8 = 8 * (j & 3);
+          for (int c = 0; c < (rgb ? 3 : 1); ++c) {
+            const long q = std::clamp(std::lround(127.0f * v[c] / scale[c]), -127L, 127L);
+            k.values[(e * (rgb ? 3 : 1) + c) * 2 + j / 4] |= (static_cast<uint32_t>(q) & 0xffu) << shift8;
+          }
+          continue;
+        }
         const uint32_t shift = 16 * (j & 1);
         if (!rgb) {
           k.values[e * 4 + j / 2] |= row_half(a) << shift;
@@ -264,6 +288,7 @@ struct GpuTransfer::Impl {
   size_t N, pixels;
   uint32_t width;
   uint32_t grid;  // F's rows are every `grid`-th pixel's (a coarse-grid level), else 1
+  FValues f_values = FValues::Half;  // the F tiles' values (the rows path: always the rows' halves)
   bool texels = false;  // rows reads through texel buffers (initialized by make_rows)
   std::vector<std::pair<uint32_t, uint32_t>> levels;  // (first, count) leaves first, then deepest up
   ComputePipeline haar, rows;
@@ -306,7 +331,8 @@ struct GpuTransfer::Impl {
   }
 };
 
-GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : impl_(std::make_unique<Impl>(ctx, t)) {
+GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles, FValues f_values)
+    : impl_(std::make_unique<Impl>(ctx, t)) {
   Impl& m = *impl_;
   // Haar tree: the CPU basis's own node records (one numbering, one set of weights), and the
   // node ids of each level, leaves first then bottom-up.
@@ -363,15 +389,18 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
   m.m_targets = upload(mu.target_rows.data(), mu.target_rows.size() * 4);
   FTiles ft;
   if (m.texels && f_tiles) {
-    ft = make_f_tiles(t.F, t.view.width, t.view.height, ctx.max_texel_elements(), m.grid);
+    ft = make_f_tiles(t.F, t.view.width, t.view.height, ctx.max_texel_elements(), m.grid, f_values);
     // No tiles: they would not fit (F stays rows), unless F has no rows (the output stays 0).
     f_tiles = ft.kind[0].tiles() + ft.kind[1].tiles() > 0 || t.F.rows() == 0;
   }
   if (m.texels && f_tiles) {
     const VkFormat u4 = VK_FORMAT_R32G32B32A32_UINT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT;
     static_assert(TILE_BIND_OUTPUT == 5);
+    const VkFormat values = f_values == FValues::Snorm8 ? VK_FORMAT_R32G32_UINT : u4;
     m.tiles = std::make_unique<ComputePipeline>(ctx, kRowsTilesSpv, sizeof(kRowsTilesSpv) / 4, 6, sizeof(TilesPush),
-                                                "rows (tiles)", 0, std::vector<VkFormat>{u4, u4, u4, f4, f4, VK_FORMAT_UNDEFINED});
+                                                "rows (tiles)", 0,
+                                                std::vector<VkFormat>{u4, u4, values, f4, f4, VK_FORMAT_UNDEFINED});
+    m.f_values = f_values;
     // Each array as a buffer of at least one zero texel (a kind without tiles still binds one).
     static const uint32_t zeros[4] = {0, 0, 0, 0};
     auto upload_array = [&](const auto& v) { return v.empty() ? upload(zeros, sizeof zeros) : upload(v.data(), v.size() * 4); };
@@ -404,6 +433,14 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles) : 
 }
 
 GpuTransfer::~GpuTransfer() = default;
+
+FValues GpuTransfer::f_values() const { return impl_->tiles ? impl_->f_values : FValues::Half; }
+
+FValues parse_f_values(const std::string& name, const std::string& option) {
+  if (name == "half") return FValues::Half;
+  if (name == "snorm8") return FValues::Snorm8;
+  throw Error(option + ": '" + name + "' is not one of half, snorm8");
+}
 
 size_t GpuTransfer::f_stream_bytes() const {
   const Impl& m = *impl_;
@@ -461,7 +498,7 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
       cmd.pass({m.tile_headers[k].get(), m.tile_indices[k].get(), m.tile_values[k].get(), m.tile_mult[k].get(),
                 m.coef_dp.get()},
                {m.out.get()});
-      m.tiles->dispatch(cb, m.tile_set[k], &tp, groups(m.tile_count[k]), {k});
+      m.tiles->dispatch(cb, m.tile_set[k], &tp, groups(m.tile_count[k]), {k, m.f_values == FValues::Snorm8 ? 1u : 0u});
     }
   } else {
     RowsPush fp{static_cast<uint32_t>(m.pixels), 1, 0, 0};

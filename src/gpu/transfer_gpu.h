@@ -12,12 +12,22 @@
 
 namespace relight::gpu {
 
+// How the F tiles store their values: Half, the rows' own binary16 (2 bytes a slot and entry);
+// Snorm8, 8 bits a slot and entry, each slot's row scaled so its largest |value| is 127, the
+// scale folded into the slot's multiplier (half the values' bytes; the error is measured by
+// `bench --f-values`). Only the tiles (CPU devices) have the choice: rows.comp reads the rows.
+enum class FValues { Half, Snorm8 };
+// "half" or "snorm8"; throws Error naming `option` and the value otherwise.
+FValues parse_f_values(const std::string& name, const std::string& option);
+
 class GpuTransfer {
  public:
   // Where the row multiplies read through texel buffers (CPU devices), F goes through pixel
-  // tiles (shaders/rows_tiles.comp) unless `f_tiles` is false (then through rows.comp's texel
-  // variant, as M always does).
-  GpuTransfer(const Context& ctx, const Transfer& transfer, bool f_tiles = true);
+  // tiles (shaders/rows_tiles.comp), their values stored as `f_values`, unless `f_tiles` is false
+  // (then through rows.comp's texel variant, as M always does).
+  GpuTransfer(const Context& ctx, const Transfer& transfer, bool f_tiles = true, FValues f_values = FValues::Half);
+  // The tiles' value encoding (Half where F is not in tiles).
+  FValues f_values() const;
   ~GpuTransfer();
   // D: direct radiance at gather samples -> indirect radiance per pixel (clamped at 0).
   // `timings` (optional) gets (stage, ms) from GPU timestamps.

@@ -319,6 +319,7 @@ VkDeviceSize texel_bytes(VkFormat format) {
   switch (format) {
     case VK_FORMAT_R32_UINT:
     case VK_FORMAT_R32_SFLOAT: return 4;
+    case VK_FORMAT_R32G32_UINT: return 8;
     case VK_FORMAT_R32G32B32A32_UINT:
     case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
     default: throw Error("Vulkan: unsupported texel buffer format " + std::to_string(format));
