@@ -84,6 +84,18 @@ struct RowsPush {
 #define TILE_BIND_OUTPUT 5    // vec4 a pixel: indirect radiance, clamped at 0
 #define TILE_SPEC_RGB 0       // specialization: 0 scalar tiles, 1 RGB tiles
 #define TILE_SPEC_SNORM8 1    // specialization: 1 values as snorm8 (RG32UI: slot j in byte j), 0 halves
+// probes.comp (transfer/probes.h: the truncation probes' ratios per cell; the composite scales
+// every pixel's indirect light by them).
+#define PROBES_BIND_VALUES 0    // vec4 a probe's chunk: its rows' value (rows.comp, not clamped)
+#define PROBES_BIND_PIXELS 1    // uint a probe: its pixel
+#define PROBES_BIND_CELLS 2     // uint a cell + 1: its first probe
+#define PROBES_BIND_RATIOS 3    // vec4 a cell: the ratio
+#define PROBES_BIND_INDIRECT 4  // vec4 a pixel: the F multiply's output
+#define PROBES_BIND_CHUNKS 5    // uint a probe + 1: its first chunk
+#define RELIGHT_PROBE_CELLS 8   // kProbeCells
+#define RELIGHT_PROBE_RATIO_MIN 0.25  // kProbeRatioMin, kProbeRatioMax
+#define RELIGHT_PROBE_RATIO_MAX 4.0
+
 struct TilesPush {
   uint tiles;
   uint width;  // the image's, in pixels
@@ -255,11 +267,15 @@ struct SumPush {
 #define COMP_BIND_OUTPUT 2
 #define COMP_BIND_FIRST 3  // uint per pixel + 1: the pixel's first shaded view sample
 #define COMP_BIND_UPSAMPLE 4  // a coarse-grid level's UpsampleEntry per pixel (two uvec4), else a placeholder
+#define COMP_BIND_RATIOS 5    // the truncation probes' ratios, vec4 a cell (probes.comp), else a placeholder
 struct CompositePush {
   uint pixels;
   uint spp;
   float exposure_scale;  // 2^exposure applied to every output
   uint upsample;         // 1: indirect from a coarse grid's corners (COMP_BIND_UPSAMPLE), 0: per pixel
+  uint width, height;    // the film's
+  uint probes;           // 1: indirect times the truncation probes' ratios (COMP_BIND_RATIOS), 0: as it is
+  uint pad;
 };
 
 // stream.comp (the bench's shader streaming-read probe): 16-byte texels in, one word out per

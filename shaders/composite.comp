@@ -5,6 +5,8 @@
 // A coarse-grid level (pc.upsample): F wrote the cells' corners, demodulated; each pixel takes
 // up to four of them by its UpsampleEntry (two uvec4: the corners, then the unorm8 weights and
 // its own directional albedo as halves) and multiplies by its albedo (transfer/coarse_grid.h).
+// F cut at render time (pc.probes): indirect times the truncation probes' ratios, interpolated
+// (transfer/probes.h).
 #extension GL_GOOGLE_include_directive : require
 #include "common.h"
 #include "transfer/rows_common.h"
@@ -30,7 +32,25 @@ layout(std430, binding = COMP_BIND_UPSAMPLE) readonly buffer Upsample { uvec4 up
 #define INDIRECT(i) indirect[i]
 #endif
 layout(std430, binding = COMP_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
+layout(std430, binding = COMP_BIND_RATIOS) readonly buffer Ratios { vec4 ratio[]; };
 layout(push_constant) uniform Push { CompositePush pc; };
+
+// Cell (cx, cy)'s ratio, held at the film's edges.
+vec3 cell_ratio(int cx, int cy) {
+  cx = clamp(cx, 0, RELIGHT_PROBE_CELLS - 1), cy = clamp(cy, 0, RELIGHT_PROBE_CELLS - 1);
+  return ratio[cy * RELIGHT_PROBE_CELLS + cx].xyz;
+}
+// The probes' ratio at pixel p: bilinear between the cells' centres (transfer/probes.cpp's
+// probe_ratio_at, the CPU path's).
+vec3 probe_ratio(uint p) {
+  int x = int(p % pc.width), y = int(p / pc.width);
+  float gx = (float(x) + 0.5) * float(RELIGHT_PROBE_CELLS) / float(pc.width) - 0.5;
+  float gy = (float(y) + 0.5) * float(RELIGHT_PROBE_CELLS) / float(pc.height) - 0.5;
+  int x0 = int(floor(gx)), y0 = int(floor(gy));
+  float fx = gx - float(x0), fy = gy - float(y0);
+  return (cell_ratio(x0, y0) * (1.0 - fx) + cell_ratio(x0 + 1, y0) * fx) * (1.0 - fy) +
+         (cell_ratio(x0, y0 + 1) * (1.0 - fx) + cell_ratio(x0 + 1, y0 + 1) * fx) * fy;
+}
 
 void main() {
   uint p = gl_GlobalInvocationID.x;
@@ -47,6 +67,7 @@ void main() {
     for (uint k = 0u; k < 4u; ++k) ind += upsample_weight(e.x, k) * INDIRECT(from[k]).xyz;
     ind *= upsample_albedo(e.y, e.z);
   }
+  if (pc.probes != 0u) ind *= probe_ratio(p);
   result[2u * p] = vec4(d * pc.exposure_scale, 0.0);
   result[2u * p + 1u] = vec4(ind * pc.exposure_scale, 0.0);
 }

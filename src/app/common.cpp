@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "transfer/probes.h"
 #include "gpu/display_gpu.h"
 
 namespace relight {
@@ -52,7 +53,11 @@ void ImageOptions::add(CLI::App* app, const std::string& film_default) {
 Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m) {
   Transfer t = load_transfer(path);
   check_transfer_for(t, scene, path);
-  if (coeffs > 0) t.F = t.F.truncated(static_cast<size_t>(coeffs), t.prior_mean);
+  if (coeffs > 0) {
+    const RowSet stored = std::move(t.F);
+    t.F = stored.truncated(static_cast<size_t>(coeffs), t.prior_mean);
+    attach_truncation_probes(t, stored);  // (the bias of the cut, divided out each frame)
+  }
   if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m), t.prior_mean);
   return t;
 }

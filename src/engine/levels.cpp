@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "transfer/coarse_grid.h"
+#include "transfer/probes.h"
 
 namespace relight {
 
@@ -100,6 +101,7 @@ LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu
     if (cuts_f || cuts_m || l.grid > 1) {
       auto cut = std::make_unique<Transfer>(t);
       if (cuts_f) cut->F = t.F.truncated(size_t(l.coeffs), t.prior_mean);
+      if (cuts_f && l.grid <= 1) attach_truncation_probes(*cut, t.F);
       if (cuts_m) cut->M = t.M.truncated(size_t(l.coeffs_m), t.prior_mean);
       if (l.grid > 1) {
         auto grid = std::make_shared<CoarseGrid>(make_coarse_grid(t.view, cut->F, l.grid));

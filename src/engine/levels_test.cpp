@@ -2,6 +2,7 @@
 // quality, its parsing, and the GPU path's warmed shader variants (a drag's frames compile none).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 
 #include "core/error.h"
@@ -87,6 +88,36 @@ TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
   const ImageMetrics gi = compare_images(g, cut, indirect);
   EXPECT_LT(gi.rel_rmse, 2e-3) << "GPU coarse-grid indirect against the CPU path's";
   EXPECT_NEAR(gi.mean_ratio, 1.0, 1e-3);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+// A level that cuts F's rows relights with the truncation probes (transfer/probes.h) on both
+// devices, the GPU's frame the CPU's, and nearer the full frame's mean than the cut alone.
+TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
+  Box box(48, 40);
+  Transfer all = box.t;  // (Box keeps 64 coefficients)
+  EngineOptions eo;
+  eo.rate = ShadingRate::Pixel;
+  eo.technique = gpu::ShadowTechnique::Rays;
+  QualityLevel cut;
+  cut.coeffs = 16;  // (measured: mean ratio 1.0038 with the probes, 0.9714 with the fold alone)
+  LeveledEngine cpu(box.scene, all, false, eo, nullptr, {cut});
+  const std::vector<std::string> ind = {"indirect.R", "indirect.G", "indirect.B"};
+  const Image full = cpu.render(0, box.scene.lights, {});
+  const Image c = cpu.render(1, box.scene.lights, {});
+  Transfer plain = all;
+  plain.F = all.F.truncated(cut.coeffs, all.prior_mean);
+  const ImageMetrics probed = compare_images(c, full, ind);
+  const ImageMetrics fold = compare_images(FrameEngine(box.scene, plain, false, eo).render(box.scene.lights, {}), full, ind);
+  EXPECT_LT(std::fabs(probed.mean_ratio - 1), std::fabs(fold.mean_ratio - 1));
+  EXPECT_NEAR(probed.mean_ratio, 1.0, 0.01);
+  EXPECT_LT(probed.rel_rmse, fold.rel_rmse);
+  auto ctx = make_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  LeveledEngine gpu(box.scene, all, true, eo, ctx.get(), {cut});
+  const ImageMetrics gc = compare_images(gpu.render(1, box.scene.lights, {}), c, ind);
+  EXPECT_LT(gc.rel_rmse, 1e-3) << "GPU (probes) against the CPU path";
+  EXPECT_NEAR(gc.mean_ratio, 1.0, 1e-4);
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

@@ -31,7 +31,7 @@ static_assert(sizeof(DirectPush) == 32);
 static_assert(sizeof(GpuSurface) == 32);
 static_assert(sizeof(FusedLight) == 96);  // std140 array stride: a multiple of 16
 static_assert(sizeof(SumPush) == 16);
-static_assert(sizeof(CompositePush) == 16);
+static_assert(sizeof(CompositePush) == 32);
 
 namespace {
 constexpr uint32_t kMaxLights = GpuRelighter::kMaxLights;
@@ -65,6 +65,7 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1)
   std::unique_ptr<Buffer> upsample;     // a coarse-grid level's UpsampleEntry per pixel (placeholder: none)
+  std::unique_ptr<Buffer> no_ratios;    // the placeholder of the truncation probes' ratios
   // The view points' surfaces (GpuSurface[], DIRECT_SPEC_SURFACES) and their visibility where
   // some has more than one point (the sample rate), else placeholders and surface_count = 0.
   std::unique_ptr<Buffer> surfaces, surface_vis, no_surface_vis;
@@ -119,9 +120,9 @@ struct GpuRelighter::Impl {
         transfer(c, tr, true, f_values),
         direct(make_direct(c, scene, tr, texels)),
         composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
-                                 sizeof(kCompositeTexelSpv), 5,
+                                 sizeof(kCompositeTexelSpv), 6,
                                  {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_UNDEFINED,
-                                  VK_FORMAT_R32_UINT, VK_FORMAT_R32G32B32A32_UINT},
+                                  VK_FORMAT_R32_UINT, VK_FORMAT_R32G32B32A32_UINT, VK_FORMAT_UNDEFINED},
                                  sizeof(CompositePush), "composite", "composite (texels)")),
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3,
                            {VK_FORMAT_R32G32B32A32_SFLOAT}, sizeof(SumPush), "sum", "sum (texels)",
@@ -346,8 +347,11 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   } else {
     m.upsample = std::make_unique<Buffer>(ctx, 32, false);
   }
-  m.comp_set = m.composite.bind(
-      {m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get(), m.upsample.get()});
+  // The truncation probes' ratios (F cut at render time), else a placeholder.
+  m.no_ratios = std::make_unique<Buffer>(ctx, 16, false);
+  const Buffer* ratios = m.transfer.probe_ratios() ? m.transfer.probe_ratios() : m.no_ratios.get();
+  m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get(),
+                                 m.upsample.get(), ratios});
   m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
   m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
   m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get(), true);
@@ -735,9 +739,17 @@ void GpuRelighter::Impl::record_sum(Frame& f) {
 
 // Direct and indirect light per pixel, with the exposure (out: two vec4 a pixel).
 void GpuRelighter::Impl::record_composite(Frame& f) {
-  CompositePush cp{static_cast<uint32_t>(pixels), static_cast<uint32_t>(t.view.spp), std::exp2(f.o.exposure),
-                   t.f_grid ? 1u : 0u};
-  f.cmd.pass({view_direct.get(), &transfer.indirect_buffer(), upsample.get()}, {out.get()});
+  const Buffer* ratios = transfer.probe_ratios();
+  CompositePush cp{static_cast<uint32_t>(pixels),
+                   static_cast<uint32_t>(t.view.spp),
+                   std::exp2(f.o.exposure),
+                   t.f_grid ? 1u : 0u,
+                   static_cast<uint32_t>(t.view.width),
+                   static_cast<uint32_t>(t.view.height),
+                   ratios ? 1u : 0u,
+                   0};
+  f.cmd.pass({view_direct.get(), &transfer.indirect_buffer(), upsample.get(), ratios ? ratios : no_ratios.get()},
+             {out.get()});
   composite.dispatch(f.cb, comp_set, &cp, groups(pixels));
   f.cmd.timestamp("composite");
 }

@@ -10,12 +10,14 @@
 
 #include "common.h"
 #include "transfer/coarse_grid.h"
+#include "transfer/probes.h"
 #include "transfer/haar.h"
 #include "transfer/rows_common.h"
 #include "haar_forward.spv.h"
 #include "rows.spv.h"
 #include "rows_texel.spv.h"
 #include "rows_tiles.spv.h"
+#include "probes.spv.h"
 
 namespace relight::gpu {
 
@@ -305,6 +307,12 @@ struct GpuTransfer::Impl {
   uint32_t tile_count[2] = {0, 0};
   uint64_t tile_entries = 0;
   size_t tile_bytes = 0;
+  // Truncation probes (transfer/probes.h), where F was cut at render time: their long rows
+  // (through rows.comp), their values, pixels, cells and the cells' ratios, and probes.comp.
+  std::unique_ptr<ComputePipeline> probes;
+  std::unique_ptr<Buffer> p_headers, p_words, p_targets, p_values, p_zeros, p_pixels, p_cells, p_chunks, p_ratios;
+  VkDescriptorSet p_rows_set = VK_NULL_HANDLE, p_set = VK_NULL_HANDLE;
+  uint32_t probe_chunks = 0;
 
   Impl(const Context& c, const Transfer& t)
       : ctx(c),
@@ -425,6 +433,28 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles, FV
     m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
   }
 
+  if (t.f_probes) {
+    static_assert(kProbeCells == RELIGHT_PROBE_CELLS);
+    static_assert(kProbeRatioMin == float(RELIGHT_PROBE_RATIO_MIN) && kProbeRatioMax == float(RELIGHT_PROBE_RATIO_MAX));
+    const TruncationProbes& p = *t.f_probes;
+    m.probe_chunks = static_cast<uint32_t>(p.rows.rows());  // (one target a chunk)
+    RowUpload pu = row_headers(p.rows, p.rows.rows(), m.texels);
+    m.p_headers = upload(pu.headers.data(), pu.headers.size() * sizeof(RowHeader));
+    m.p_words = upload_words(p.rows, pu);
+    m.p_targets = upload(pu.target_rows.data(), pu.target_rows.size() * 4);
+    m.p_values = std::make_unique<Buffer>(ctx, p.rows.rows() * v4, false);
+    const std::vector<float> zeros(p.rows.rows() * 4, 0.0f);  // (rows.comp's addend: the chunks' sums as they are)
+    m.p_zeros = upload(zeros.data(), zeros.size() * 4);
+    m.p_pixels = upload(p.pixel.data(), p.pixel.size() * 4);
+    m.p_cells = upload(p.cell_first.data(), p.cell_first.size() * 4);
+    m.p_chunks = upload(p.chunk_first.data(), p.chunk_first.size() * 4);
+    m.p_ratios = std::make_unique<Buffer>(ctx, kProbeCells * kProbeCells * v4, true);
+    m.probes = std::make_unique<ComputePipeline>(ctx, kProbesSpv, sizeof(kProbesSpv) / 4, 6, 0, "probes");
+    m.p_rows_set = m.rows.bind({m.p_headers.get(), m.p_words.get(), m.coef_dp.get(), m.p_values.get(),
+                                m.p_zeros.get(), m.p_targets.get()});
+    m.p_set = m.probes->bind(
+        {m.p_values.get(), m.p_pixels.get(), m.p_cells.get(), m.p_ratios.get(), m.out.get(), m.p_chunks.get()});
+  }
   m.haar_d = m.haar.bind({m.nodes.get(), m.level_list.get(), m.d.get(), m.scratch.get(), m.coef_d.get()});
   m.haar_dp = m.haar.bind({m.nodes.get(), m.level_list.get(), m.dp.get(), m.scratch.get(), m.coef_dp.get()});
   m.m_set = m.rows.bind({m.m_headers.get(), m.m_words.get(), m.coef_d.get(), m.dp.get(), m.d.get(), m.m_targets.get()});
@@ -459,6 +489,7 @@ uint64_t GpuTransfer::f_tile_entries() const { return impl_->tile_entries; }
 std::pair<int, int> GpuTransfer::f_tile_size() { return {RELIGHT_F_TILE_W, RELIGHT_F_TILE / RELIGHT_F_TILE_W}; }
 const Buffer& GpuTransfer::d_buffer() const { return *impl_->d; }
 const Buffer& GpuTransfer::indirect_buffer() const { return *impl_->out; }
+const Buffer* GpuTransfer::probe_ratios() const { return impl_->p_ratios.get(); }
 
 void GpuTransfer::record(Commands& cmd, bool multibounce) {
   Impl& m = *impl_;
@@ -506,6 +537,16 @@ void GpuTransfer::record(Commands& cmd, bool multibounce) {
     m.rows.dispatch(cb, m.f_set, &fp, row_groups(m.pixels));
   }
   cmd.timestamp("F multiply");
+  if (m.probes) {
+    // This frame's truncation bias at the probes, divided out of every pixel.
+    RowsPush pp{m.probe_chunks, 0, 0, 0};
+    cmd.pass({m.p_headers.get(), m.p_words.get(), m.coef_dp.get(), m.p_zeros.get(), m.p_targets.get()},
+             {m.p_values.get()});
+    m.rows.dispatch(cb, m.p_rows_set, &pp, row_groups(m.probe_chunks));
+    cmd.pass({m.p_values.get(), m.p_pixels.get(), m.p_cells.get(), m.p_chunks.get(), m.out.get()}, {m.p_ratios.get()});
+    m.probes->dispatch(cb, m.p_set, nullptr, groups(size_t(kProbeCells) * kProbeCells));
+    cmd.timestamp("truncation probes");
+  }
 }
 
 std::vector<Vec3> GpuTransfer::indirect(const std::vector<Vec3>& D, bool multibounce,
@@ -528,6 +569,14 @@ std::vector<Vec3> GpuTransfer::indirect(const std::vector<Vec3>& D, bool multibo
   m.out->download(o4.data(), o4.size() * 4);
   std::vector<Vec3> out(m.pixels);
   for (size_t p = 0; p < m.pixels; ++p) out[p] = Vec3(o4[p * 4], o4[p * 4 + 1], o4[p * 4 + 2]);
+  if (m.p_ratios) {  // (the composite's scaling by the truncation probes' ratios, here on the host)
+    std::vector<float> r4(size_t(kProbeCells) * kProbeCells * 4);
+    m.p_ratios->download(r4.data(), r4.size() * 4);
+    std::vector<Vec3> ratios(size_t(kProbeCells) * kProbeCells);
+    for (size_t c = 0; c < ratios.size(); ++c) ratios[c] = Vec3(r4[c * 4], r4[c * 4 + 1], r4[c * 4 + 2]);
+    const int W = static_cast<int>(m.width), H = static_cast<int>(m.pixels / m.width);
+    for (size_t p = 0; p < m.pixels; ++p) out[p] *= probe_ratio_at(ratios, int(p % W), int(p / W), W, H);
+  }
   return out;
 }
 

@@ -51,6 +51,10 @@ class GpuTransfer {
   // appends the transfer stage; indirect_buffer() then holds vec4 indirect radiance per pixel.
   const Buffer& d_buffer() const;
   const Buffer& indirect_buffer() const;
+  // Where F was cut at render time (Transfer::f_probes): the truncation probes' ratios, vec4 a
+  // cell (shaders/probes.comp), by which the composite scales indirect_buffer()'s pixels; null
+  // otherwise. (indirect() applies them on the host.)
+  const Buffer* probe_ratios() const;
   void record(Commands& cmd, bool multibounce);
 
  private:

@@ -8,6 +8,7 @@
 #include "core/rng.h"
 #include "scene/direct.h"
 #include "transfer/coarse_grid.h"
+#include "transfer/probes.h"
 #include "transfer/rows_common.h"
 
 namespace relight {
@@ -123,9 +124,10 @@ std::vector<float> CpuRelighter::apply_f_rows(const std::vector<Vec3>& Dp) const
   return out;
 }
 
-std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
-  const std::vector<Coef4> H = interleave(haar3(Dp));
-  const RowSet& F = t_.F;
+namespace {
+// Per target of `rows` (`targets` of them), the sum of its rows' values against H (rows in
+// target order, summed in row order: deterministic).
+std::vector<Vec3> multiply_rows(const RowSet& F, const std::vector<Coef4>& H, size_t targets) {
   std::vector<Vec3> row_value(F.rows());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, F.rows(), 256), [&](const auto& range) {
     for (size_t r = range.begin(); r != range.end(); ++r) {
@@ -148,9 +150,25 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
       row_value[r] = Vec3(acc[0], acc[1], acc[2]) * ri.multiplier;
     }
   });
-  // A pixel may have two rows (diffuse + RGB); sum them in row order (deterministic).
-  std::vector<Vec3> pixel(static_cast<size_t>(t_.view.width) * t_.view.height, Vec3(0));
-  for (size_t r = 0; r < F.rows(); ++r) pixel[F.info[r].target] += row_value[r];
+  std::vector<Vec3> out(targets, Vec3(0));
+  for (size_t r = 0; r < F.rows(); ++r) out[F.info[r].target] += row_value[r];
+  return out;
+}
+}  // namespace
+
+std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
+  const std::vector<Coef4> H = interleave(haar3(Dp));
+  const int W = t_.view.width, Hh = t_.view.height;
+  // A pixel may have two rows (diffuse + RGB): their sum.
+  std::vector<Vec3> pixel = multiply_rows(t_.F, H, static_cast<size_t>(W) * Hh);
+  // F cut at render time: this frame's truncation bias, measured at the probes, divided out.
+  if (t_.f_probes) {
+    const TruncationProbes& p = *t_.f_probes;
+    const std::vector<Vec3> ratios = probe_ratios(p, multiply_rows(p.rows, H, p.rows.rows()), pixel);
+    tbb::parallel_for(0, Hh, [&](int y) {
+      for (int x = 0; x < W; ++x) pixel[size_t(y) * W + x] *= probe_ratio_at(ratios, x, y, W, Hh);
+    });
+  }
   // A coarse-grid level's rows are the cells' corners: every pixel from them (clamped first).
   if (t_.f_grid) return upsample(*t_.f_grid, pixel);
   return pixel;

@@ -134,6 +134,7 @@ uint32_t check_file_head(const uint8_t* head, size_t size, const std::string& fi
 }  // namespace
 
 void save_transfer(const std::filesystem::path& path, const Transfer& t) {
+  if (t.f_probes) throw Error(path.string() + ": a transfer cut at render time (with its truncation probes) is not a file's (save the transfer it was cut from)");
   if (t.f_grid) throw Error(path.string() + ": a quality level's coarse-grid transfer is not a file's (save the transfer it was cut from)");
   std::vector<std::pair<uint32_t, ByteWriter>> sections(5);
   sections[0].first = kHead;

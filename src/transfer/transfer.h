@@ -142,6 +142,7 @@ struct EnvSettings {
 };
 
 struct CoarseGrid;
+struct TruncationProbes;
 
 struct Transfer {
   uint64_t scene_hash = 0;  // scene_hash() of the scene it was made for
@@ -163,6 +164,10 @@ struct Transfer {
   // saved): F's rows are the cells' corners, each pixel's indirect light is upsampled from them.
   // Null: every pixel has its own rows.
   std::shared_ptr<const CoarseGrid> f_grid;
+  // F cut at render time below what is stored (transfer/probes.h; in memory, never saved): the
+  // probe pixels' longer rows, whose ratio to the cut ones divides out each frame's truncation
+  // bias. Null: no correction.
+  std::shared_ptr<const TruncationProbes> f_probes;
   uint32_t total_rows = 0;  // F rows + M rows (+ pixels with an environment part) of the complete transfer
   uint32_t row_begin = 0, row_end = 0;
   bool complete() const { return row_begin == 0 && row_end == total_rows; }

@@ -1,0 +1,128 @@
+#include "transfer/probes.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace relight {
+
+int probe_spacing(int W, int H) { return std::clamp(std::min(W, H) / (2 * kProbeCells), 1, kProbeSpacing); }
+
+TruncationProbes make_truncation_probes(const RowSet& full, const RowSet& cut, const std::vector<float>& fold,
+                                        int W, int H) {
+  TruncationProbes p;
+  p.width = W, p.height = H;
+  const size_t pixels = size_t(W) * H;
+  if (full.rows() != cut.rows()) throw Error("truncation probes: the cut F has another row count than the full one");
+  std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
+  for (const RowInfo& ri : full.info) {
+    if (ri.target >= pixels) throw Error("truncation probes: an F row's target pixel is outside the film");
+    first[ri.target + 1]++;
+  }
+  for (size_t q = 0; q < pixels; ++q) first[q + 1] += first[q];
+  // Per block, the pixel with rows nearest its centre; a probe only where truncation cut a row.
+  struct Probe {
+    uint32_t cell, pixel;
+  };
+  std::vector<Probe> found;
+  const int S = probe_spacing(W, H);
+  for (int by = 0; by * S < H; ++by)
+    for (int bx = 0; bx * S < W; ++bx) {
+      const int x0 = bx * S, y0 = by * S;
+      const int x1 = std::min(W, x0 + S), y1 = std::min(H, y0 + S);
+      const float cx = 0.5f * (x0 + x1) - 0.5f, cy = 0.5f * (y0 + y1) - 0.5f;
+      int best = -1;
+      float best_d = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const size_t q = size_t(y) * W + x;
+          if (first[q + 1] == first[q]) continue;
+          const float d = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+          if (best < 0 || d < best_d) best = int(q), best_d = d;
+        }
+      if (best < 0) continue;
+      bool shorter = false;
+      for (uint32_t r = first[best]; r < first[best + 1]; ++r)
+        shorter |= cut.coefficients(r) < std::min(full.coefficients(r), kProbeCoefficients);
+      if (!shorter) continue;
+      const int x = best % W, y = best / W;
+      const uint32_t cell = uint32_t(std::min(kProbeCells - 1, y * kProbeCells / H) * kProbeCells +
+                                     std::min(kProbeCells - 1, x * kProbeCells / W));
+      found.push_back({cell, uint32_t(best)});
+    }
+  if (found.empty()) return p;
+  std::stable_sort(found.begin(), found.end(), [](const Probe& a, const Probe& b) { return a.cell < b.cell; });
+  p.cell_first.assign(kProbeCells * kProbeCells + 1, 0);
+  RowSet longer;
+  for (const Probe& f : found) {
+    p.cell_first[f.cell + 1]++;
+    const uint32_t i = uint32_t(p.pixel.size());
+    p.pixel.push_back(f.pixel);
+    for (uint32_t r = first[f.pixel]; r < first[f.pixel + 1]; ++r) {
+      longer.append(full, r);
+      longer.info.back().target = i;
+    }
+  }
+  for (int c = 0; c < kProbeCells * kProbeCells; ++c) p.cell_first[c + 1] += p.cell_first[c];
+  const RowSet folded = longer.truncated(kProbeCoefficients, fold);
+  // The chunks: each row's coefficients kProbeChunk at a time, the row's multiplier on each.
+  p.chunk_first.assign(p.probes() + 1, 0);
+  std::vector<uint32_t> words;
+  for (size_t r = 0; r < folded.rows(); ++r) {
+    const RowInfo& ri = folded.info[r];
+    const uint64_t step = ri.channels == 1 ? 1 : 2, n = folded.coefficients(r);
+    for (uint64_t k = 0; k < std::max<uint64_t>(n, 1); k += kProbeChunk) {
+      const uint64_t end = std::min<uint64_t>(n, k + kProbeChunk);
+      words.assign(folded.words.begin() + folded.wbegin[r] + k * step, folded.words.begin() + folded.wbegin[r] + end * step);
+      RowInfo chunk = ri;
+      chunk.target = uint32_t(p.rows.rows());
+      p.rows.append(chunk, words);
+      p.chunk_first[ri.target + 1]++;
+    }
+  }
+  for (size_t i = 0; i < p.probes(); ++i) p.chunk_first[i + 1] += p.chunk_first[i];
+  return p;
+}
+
+std::vector<Vec3> probe_ratios(const TruncationProbes& p, const std::vector<Vec3>& chunk_values,
+                               const std::vector<Vec3>& indirect) {
+  std::vector<Vec3> ratios(kProbeCells * kProbeCells, Vec3(1));
+  if (p.probes() == 0) return ratios;
+  for (int c = 0; c < kProbeCells * kProbeCells; ++c) {
+    Vec3 num(0), den(0);
+    // (the same order as shaders/probes.comp: a cell's probes, or every probe)
+    const bool empty = p.cell_first[c + 1] == p.cell_first[c];
+    const uint32_t begin = empty ? 0 : p.cell_first[c], end = empty ? uint32_t(p.probes()) : p.cell_first[c + 1];
+    for (uint32_t i = begin; i < end; ++i) {
+      Vec3 v(0);
+      for (uint32_t k = p.chunk_first[i]; k < p.chunk_first[i + 1]; ++k) v += chunk_values[k];
+      num += vmax(v, Vec3(0));
+      den += vmax(indirect[p.pixel[i]], Vec3(0));
+    }
+    for (int k = 0; k < 3; ++k)
+      ratios[c][k] = den[k] > 0 ? std::clamp(num[k] / den[k], kProbeRatioMin, kProbeRatioMax) : 1.0f;
+  }
+  return ratios;
+}
+
+Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int W, int H) {
+  const float gx = (float(x) + 0.5f) * kProbeCells / float(W) - 0.5f;
+  const float gy = (float(y) + 0.5f) * kProbeCells / float(H) - 0.5f;
+  const int x0 = int(std::floor(gx)), y0 = int(std::floor(gy));
+  const float fx = gx - float(x0), fy = gy - float(y0);
+  auto at = [&](int cx, int cy) {
+    cx = std::clamp(cx, 0, kProbeCells - 1), cy = std::clamp(cy, 0, kProbeCells - 1);
+    return ratios[size_t(cy) * kProbeCells + cx];
+  };
+  return (at(x0, y0) * (1 - fx) + at(x0 + 1, y0) * fx) * (1 - fy) + (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy;
+}
+
+void attach_truncation_probes(Transfer& cut, const RowSet& full_F) {
+  if (cut.f_grid) return;  // (a coarse-grid level's rows are the cells' corners: no probes)
+  auto p = std::make_shared<TruncationProbes>(
+      make_truncation_probes(full_F, cut.F, cut.prior_mean, cut.view.width, cut.view.height));
+  cut.f_probes = p->probes() ? std::move(p) : nullptr;
+}
+
+}  // namespace relight
