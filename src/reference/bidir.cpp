@@ -25,13 +25,14 @@ PathTracer::LightTracer::LightTracer(const RayTracer& rt_, int max_bounces)
   film_area = 4.0 * double(tan_half) * tan_half * aspect;
 
   emitter_of_light.assign(scene.lights.size(), -1);
+  for (const Light& l : scene.lights) shaded.push_back(shaded_light(l));
   double total = 0;
   for (size_t i = 0; i < scene.lights.size(); ++i) {
     const Light& l = scene.lights[i];
     if (!l.enabled || !l.shadows) continue;
     Emitter e;
     e.light = i;
-    e.shaded = shaded_light(l);
+    e.shaded = shaded[i];
     // Emitted power (luminance), the weight a light is picked by.
     const double lum = luminance(e.shaded.scaled);
     double power = 0;

@@ -75,6 +75,7 @@ struct PathTracer::LightTracer {
   int max_vertices;                  // max_bounces + 1
   std::vector<Emitter> emitters;
   std::vector<int> emitter_of_light; // per scene light: index into emitters, -1 for none
+  std::vector<ShadedLight> shaded;   // per scene light: shaded_light(), made once
   Vec3 centre;                       // the scene's bounding sphere (directional lights' disk)
   float radius = 0;
   // The pinhole and film (scene/camera.h's camera_ray, inverted).

@@ -143,7 +143,7 @@ RadianceSample PathTracer::camera_path(const Ray& camera, Rng& rng, int sample, 
       // a rect light, against the BRDF-sampled ray that meets it (below).
       Vec3 wi, f_li;
       float distance, cos_i;
-      if (!unshadowed_light(shaded_light(light), sp.p, sp.ng, sp.ns, wo, brdf, u0, u1, wi, distance, f_li, cos_i) ||
+      if (!unshadowed_light(lt->shaded[li], sp.p, sp.ng, sp.ns, wo, brdf, u0, u1, wi, distance, f_li, cos_i) ||
           light_blocked(rt_, light, sp.p, sp.ng, wi, distance, rays))
         continue;
       const double r = lt_here ? ratio * (depth >= 1 ? brdf_pdf(brdf, sp.ns, wi, wo) * g_last : 1.0) *
