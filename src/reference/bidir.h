@@ -12,6 +12,12 @@
 //   light:   x0 with P(light) p_nee(x0) (the same point density; lights picked by power), x1 by
 //            the light's emission, each xi above it by BRDF sampling at x(i-1) with wo towards
 //            x(i-2).
+// (Light paths connect x(k-1) to the camera only for k >= 3: for k = 2, direct light, the
+// camera strategy's weight is 1. With the connection there the power heuristic gave light paths
+// ~10 % of a near-mirror's highlight of a spot, and their unstratified samples spoiled the camera's
+// low-discrepancy convergence of it; bench/results/reference-convergence.md.) For rect lights a
+// third strategy makes x0: the camera path's BRDF-sampled ray at x1 meeting the light (density
+// brdf_pdf cos_l / d^2 at x0); its ratio to NEE's enters every weight of those paths as well.
 // Both samplers draw one path per pixel sample (spp W H of each over the film), so the power
 // heuristic's weight of the camera strategy is 1 / (1 + R^2), R = p_light / p_camera, and the
 // light strategy's 1 / (1 + 1/R^2): for every path they sum to one. R is formed as a product of

@@ -7,12 +7,15 @@
 //          of a glossy one (light -> near-mirror -> floor -> camera) is then found only when a
 //          BRDF-sampled ray hits the glossy surface and its NEE falls in the narrow lobe: fireflies.
 //   bidir: the camera paths above plus light tracing: per pixel sample one light path (a light
-//          picked by power, its emission sampled, continued by BRDF sampling), every surface
-//          vertex of it connected to the pinhole camera and splatted into the pixel it lands in.
-//          The two strategies meet on every light path: each full path's contribution is weighted
-//          by the power heuristic (Veach 1997) over the area-measure densities the camera
-//          strategy (NEE at the last vertex) and the light strategy (connection to the camera) give
-//          it, so the weights sum to one and the estimate stays unbiased (bidir.cpp).
+//          picked by power, its emission sampled, continued by BRDF sampling), its surface
+//          vertices from the second on connected to the pinhole camera and splatted into the
+//          pixel they land in. The two strategies meet on every path of two or more reflections:
+//          each full path's contribution is weighted by the power heuristic (Veach 1997) over the
+//          area-measure densities the camera strategy (NEE at the last vertex) and the light
+//          strategy (connection to the camera) give it, so the weights sum to one and the estimate
+//          stays unbiased. Rect lights are also met by the camera paths' BRDF-sampled rays, a
+//          third strategy in the same weights. Light after one reflection is the camera paths'
+//          alone (NEE, and those rays). bidir.h has the details.
 // The environment, if any, is reached both ways by camera paths only: at every surface vertex one
 // direction sampled from its map (EnvSampler, shadow ray) and the BRDF-sampled ray that escapes,
 // the two combined by multiple importance sampling (power heuristic); camera rays see it directly.
