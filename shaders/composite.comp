@@ -32,13 +32,19 @@ layout(std430, binding = COMP_BIND_UPSAMPLE) readonly buffer Upsample { uvec4 up
 #define INDIRECT(i) indirect[i]
 #endif
 layout(std430, binding = COMP_BIND_OUTPUT) writeonly buffer Output { vec4 result[]; };
+#ifdef RELIGHT_TEXEL
+layout(binding = COMP_BIND_RATIOS) uniform samplerBuffer ratio_t;
+#define RATIO(i) texelFetch(ratio_t, int(i)).xyz
+#else
 layout(std430, binding = COMP_BIND_RATIOS) readonly buffer Ratios { vec4 ratio[]; };
+#define RATIO(i) ratio[i].xyz
+#endif
 layout(push_constant) uniform Push { CompositePush pc; };
 
 // Cell (cx, cy)'s ratio, held at the film's edges.
 vec3 cell_ratio(int cx, int cy) {
   cx = clamp(cx, 0, RELIGHT_PROBE_CELLS - 1), cy = clamp(cy, 0, RELIGHT_PROBE_CELLS - 1);
-  return ratio[cy * RELIGHT_PROBE_CELLS + cx].xyz;
+  return RATIO(cy * RELIGHT_PROBE_CELLS + cx);
 }
 // The probes' ratio at pixel p: bilinear between the cells' centres (transfer/probes.cpp's
 // probe_ratio_at, the CPU path's).

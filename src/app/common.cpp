@@ -53,11 +53,9 @@ void ImageOptions::add(CLI::App* app, const std::string& film_default) {
 Transfer load_checked_transfer(const std::string& path, const Scene& scene, int coeffs, int coeffs_m) {
   Transfer t = load_transfer(path);
   check_transfer_for(t, scene, path);
-  if (coeffs > 0) {
-    const RowSet stored = std::move(t.F);
-    t.F = stored.truncated(static_cast<size_t>(coeffs), t.prior_mean);
-    attach_truncation_probes(t, stored);  // (the bias of the cut, divided out each frame)
-  }
+  // F cut to --coeffs, or to the precompute's own K (the probe pixels' rows are kept longer),
+  // with the truncation probes that divide the cut's bias out of each frame.
+  cut_with_probes(t, static_cast<size_t>(coeffs > 0 ? coeffs : std::max(0, t.settings.coeffs)));
   if (coeffs_m > 0) t.M = t.M.truncated(static_cast<size_t>(coeffs_m), t.prior_mean);
   return t;
 }

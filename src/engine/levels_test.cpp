@@ -11,6 +11,7 @@
 #include "scene/raytracer.h"
 #include "test_util.h"
 #include "transfer/precompute.h"
+#include "transfer/probes.h"
 
 namespace relight {
 namespace {
@@ -95,7 +96,9 @@ TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
 // devices, the GPU's frame the CPU's, and nearer the full frame's mean than the cut alone.
 TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
   Box box(48, 40);
-  Transfer all = box.t;  // (Box keeps 64 coefficients)
+  Transfer all = box.t;  // (Box keeps 64 coefficients, its probe pixels' rows more)
+  cut_with_probes(all, 64);  // (as load_checked_transfer does: level 0 corrected by the probes too)
+  ASSERT_TRUE(all.f_probes);
   EngineOptions eo;
   eo.rate = ShadingRate::Pixel;
   eo.technique = gpu::ShadowTechnique::Rays;
@@ -105,8 +108,9 @@ TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
   const std::vector<std::string> ind = {"indirect.R", "indirect.G", "indirect.B"};
   const Image full = cpu.render(0, box.scene.lights, {});
   const Image c = cpu.render(1, box.scene.lights, {});
-  Transfer plain = all;
+  Transfer plain = all;  // (the cut without probes: the fold alone)
   plain.F = all.F.truncated(cut.coeffs, all.prior_mean);
+  plain.f_probes = nullptr;
   const ImageMetrics probed = compare_images(c, full, ind);
   const ImageMetrics fold = compare_images(FrameEngine(box.scene, plain, false, eo).render(box.scene.lights, {}), full, ind);
   EXPECT_LT(std::fabs(probed.mean_ratio - 1), std::fabs(fold.mean_ratio - 1));

@@ -122,7 +122,7 @@ struct GpuRelighter::Impl {
         composite(plain_or_texel(c, texels, kCompositeSpv, sizeof(kCompositeSpv), kCompositeTexelSpv,
                                  sizeof(kCompositeTexelSpv), 6,
                                  {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_UNDEFINED,
-                                  VK_FORMAT_R32_UINT, VK_FORMAT_R32G32B32A32_UINT, VK_FORMAT_UNDEFINED},
+                                  VK_FORMAT_R32_UINT, VK_FORMAT_R32G32B32A32_UINT, VK_FORMAT_R32G32B32A32_SFLOAT},
                                  sizeof(CompositePush), "composite", "composite (texels)")),
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3,
                            {VK_FORMAT_R32G32B32A32_SFLOAT}, sizeof(SumPush), "sum", "sum (texels)",

@@ -433,7 +433,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles, FV
     m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
   }
 
-  if (t.f_probes) {
+  if (t.f_probes && !t.f_grid) {  // (a coarse grid's rows are corners: no probes, levels.cpp)
     static_assert(kProbeCells == RELIGHT_PROBE_CELLS);
     static_assert(kProbeRatioMin == float(RELIGHT_PROBE_RATIO_MIN) && kProbeRatioMax == float(RELIGHT_PROBE_RATIO_MAX));
     const TruncationProbes& p = *t.f_probes;

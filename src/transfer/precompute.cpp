@@ -20,6 +20,7 @@
 #include "transfer/half.h"
 #include "transfer/haar.h"
 #include "transfer/kernel.h"
+#include "transfer/probes.h"
 
 namespace relight {
 
@@ -255,6 +256,16 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
     compress_row(sc.coef, channels, N, K, sigma, t.prior_mean, out.info, out.words, sc.order);
   };
 
+  // The truncation probes' pixels keep their F rows long (transfer/probes.h): the relighters
+  // divide the bias of everyone else's cut out by them.
+  std::vector<uint8_t> probe(size_t(t.view.width) * t.view.height, 0);
+  {
+    std::vector<uint8_t> has_rows(probe.size(), 0);
+    for (const PixelGroup& g : groups) has_rows[g.pixel] = 1;
+    for (uint32_t q : probe_pixels(has_rows, t.view.width, t.view.height)) probe[q] = 1;
+  }
+  const int probe_coeffs = s.coeffs > 0 ? std::max(s.coeffs, int(kProbeCoefficients)) : 0;
+
   // F: the final gather from view samples.
   const uint32_t f_begin = std::min(t.row_begin, nf), f_end = std::min(t.row_end, nf);
   std::vector<CompressedRow> frows(f_end - f_begin);
@@ -301,7 +312,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
           }
         }
         CompressedRow& out = frows[r - f_begin];
-        finish_row(sc, g.channels, s.coeffs, out);
+        finish_row(sc, g.channels, probe[g.pixel] ? probe_coeffs : s.coeffs, out);
         out.info.target = g.pixel;
         out.info.channels = g.channels;
         out.info.multiplier = g.multiplier;

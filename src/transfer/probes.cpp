@@ -7,7 +7,31 @@
 
 namespace relight {
 
-int probe_spacing(int W, int H) { return std::clamp(std::min(W, H) / (2 * kProbeCells), 1, kProbeSpacing); }
+int probe_spacing(int W, int H) {
+  return std::clamp(std::min(W, H) / (2 * kProbeCells), kMinProbeSpacing, kProbeSpacing);
+}
+
+std::vector<uint32_t> probe_pixels(const std::vector<uint8_t>& has_rows, int W, int H) {
+  std::vector<uint32_t> out;
+  const int S = probe_spacing(W, H);
+  for (int by = 0; by * S < H; ++by)
+    for (int bx = 0; bx * S < W; ++bx) {
+      const int x0 = bx * S, y0 = by * S;
+      const int x1 = std::min(W, x0 + S), y1 = std::min(H, y0 + S);
+      const float cx = 0.5f * float(x0 + x1) - 0.5f, cy = 0.5f * float(y0 + y1) - 0.5f;
+      int best = -1;
+      float best_d = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const size_t q = size_t(y) * W + x;
+          if (!has_rows[q]) continue;
+          const float d = (float(x) - cx) * (float(x) - cx) + (float(y) - cy) * (float(y) - cy);
+          if (best < 0 || d < best_d) best = int(q), best_d = d;
+        }
+      if (best >= 0) out.push_back(uint32_t(best));
+    }
+  return out;
+}
 
 TruncationProbes make_truncation_probes(const RowSet& full, const RowSet& cut, const std::vector<float>& fold,
                                         int W, int H) {
@@ -21,36 +45,23 @@ TruncationProbes make_truncation_probes(const RowSet& full, const RowSet& cut, c
     first[ri.target + 1]++;
   }
   for (size_t q = 0; q < pixels; ++q) first[q + 1] += first[q];
-  // Per block, the pixel with rows nearest its centre; a probe only where truncation cut a row.
+  // A probe only where truncation cut a row.
   struct Probe {
     uint32_t cell, pixel;
   };
   std::vector<Probe> found;
-  const int S = probe_spacing(W, H);
-  for (int by = 0; by * S < H; ++by)
-    for (int bx = 0; bx * S < W; ++bx) {
-      const int x0 = bx * S, y0 = by * S;
-      const int x1 = std::min(W, x0 + S), y1 = std::min(H, y0 + S);
-      const float cx = 0.5f * (x0 + x1) - 0.5f, cy = 0.5f * (y0 + y1) - 0.5f;
-      int best = -1;
-      float best_d = 0;
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const size_t q = size_t(y) * W + x;
-          if (first[q + 1] == first[q]) continue;
-          const float d = (x - cx) * (x - cx) + (y - cy) * (y - cy);
-          if (best < 0 || d < best_d) best = int(q), best_d = d;
-        }
-      if (best < 0) continue;
-      bool shorter = false;
-      for (uint32_t r = first[best]; r < first[best + 1]; ++r)
-        shorter |= cut.coefficients(r) < std::min(full.coefficients(r), kProbeCoefficients);
-      if (!shorter) continue;
-      const int x = best % W, y = best / W;
-      const uint32_t cell = uint32_t(std::min(kProbeCells - 1, y * kProbeCells / H) * kProbeCells +
-                                     std::min(kProbeCells - 1, x * kProbeCells / W));
-      found.push_back({cell, uint32_t(best)});
-    }
+  std::vector<uint8_t> has_rows(pixels, 0);
+  for (size_t q = 0; q < pixels; ++q) has_rows[q] = first[q + 1] > first[q];
+  for (const uint32_t best : probe_pixels(has_rows, W, H)) {
+    bool shorter = false;
+    for (uint32_t r = first[best]; r < first[best + 1]; ++r)
+      shorter |= cut.coefficients(r) < std::min(full.coefficients(r), kProbeCoefficients);
+    if (!shorter) continue;
+    const int x = int(best) % W, y = int(best) / W;
+    const uint32_t cell = uint32_t(std::min(kProbeCells - 1, y * kProbeCells / H) * kProbeCells +
+                                   std::min(kProbeCells - 1, x * kProbeCells / W));
+    found.push_back({cell, best});
+  }
   if (found.empty()) return p;
   std::stable_sort(found.begin(), found.end(), [](const Probe& a, const Probe& b) { return a.cell < b.cell; });
   p.cell_first.assign(kProbeCells * kProbeCells + 1, 0);
@@ -123,6 +134,13 @@ void attach_truncation_probes(Transfer& cut, const RowSet& full_F) {
   auto p = std::make_shared<TruncationProbes>(
       make_truncation_probes(full_F, cut.F, cut.prior_mean, cut.view.width, cut.view.height));
   cut.f_probes = p->probes() ? std::move(p) : nullptr;
+}
+
+void cut_with_probes(Transfer& t, size_t K) {
+  if (K == 0) return;
+  const RowSet stored = std::move(t.F);
+  t.F = stored.truncated(K, t.prior_mean);
+  attach_truncation_probes(t, stored);
 }
 
 }  // namespace relight

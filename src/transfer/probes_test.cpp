@@ -34,15 +34,14 @@ RowSet rows(int W, int H, size_t n, int bg = 1) {
 
 TEST(TruncationProbes, OnePixelABlockNearItsCentreItsRowsInChunks) {
   EXPECT_EQ(probe_spacing(640, 480), kProbeSpacing);
-  EXPECT_EQ(probe_spacing(64, 64), 4);
-  EXPECT_EQ(probe_spacing(8, 8), 1);
-  const int W = 82, H = 40;  // blocks of 2: 41 x 20
-  const RowSet full = rows(W, H, 300, 3);
+  EXPECT_EQ(probe_spacing(128, 96), 6);
+  EXPECT_EQ(probe_spacing(8, 8), kMinProbeSpacing);
+  const int W = 164, H = 80;  // blocks of 5: 33 x 16
+  const RowSet full = rows(W, H, 300, 7);
   const TruncationProbes p = make_truncation_probes(full, full.truncated(8), {}, W, H);
-  ASSERT_EQ(p.probes(), 40u * 20u);  // (block x = 0, all background, has none)
-  // Block (1, 0), pixels x 2..3, y 0..1, centre (2.5, 0.5): x = 2 is background, so (3, 0), the
-  // first of the nearest with rows.
-  EXPECT_EQ(p.pixel[0], 3u);
+  ASSERT_EQ(p.probes(), 32u * 16u);  // (block x = 0, all background, has none)
+  // Block (1, 0), pixels x 5..9, y 0..4, centre (7, 2): x 5, 6 are background, so (7, 2).
+  EXPECT_EQ(p.pixel[0], 2u * W + 7);
   for (size_t i = 0; i < p.probes(); ++i) {
     // Each probe's one row, 300 coefficients, in chunks of kProbeChunk.
     ASSERT_EQ(p.chunk_first[i + 1] - p.chunk_first[i], (300 + kProbeChunk - 1) / kProbeChunk);
@@ -55,14 +54,14 @@ TEST(TruncationProbes, OnePixelABlockNearItsCentreItsRowsInChunks) {
   }
   // Cells: every probe in exactly one, in cell order.
   ASSERT_EQ(p.cell_first.size(), size_t(kProbeCells * kProbeCells + 1));
-  EXPECT_EQ(p.cell_first.back(), 800u);
+  EXPECT_EQ(p.cell_first.back(), 512u);
   // Nothing cut: no probes.
   EXPECT_EQ(make_truncation_probes(full, full, {}, W, H).probes(), 0u);
   EXPECT_THROW(make_truncation_probes(full, rows(W, H - 1, 4), {}, W, H), Error);
 }
 
 TEST(TruncationProbes, RatiosAreClampedAndInterpolatedBetweenCellCentres) {
-  const int W = 64, H = 32;  // cells of 8 x 4 pixels; background x < 10: cell column 0 empty
+  const int W = 64, H = 32;  // cells of 8 x 4 pixels, probes 4 apart; background x < 10: cell column 0 empty
   const RowSet full = rows(W, H, 40, 10);
   const TruncationProbes p = make_truncation_probes(full, full.truncated(4), {}, W, H);
   ASSERT_GT(p.probes(), 0u);

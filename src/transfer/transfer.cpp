@@ -39,6 +39,16 @@ RowSet RowSet::truncated(size_t K, const std::vector<float>& fold) const {
     const uint64_t all = coefficients(r), n = std::min<uint64_t>(K, all);
     const size_t first = out.words.size();
     out.words.insert(out.words.end(), words.begin() + wbegin[r], words.begin() + wbegin[r] + n * step);
+    if (n < all) {  // the share of the row's energy kept: of what was stored, the prefix's
+      double kept = 0, stored = 0;
+      for (uint64_t k = 0; k < all; ++k) {
+        const uint64_t w = wbegin[r] + k * step;
+        const Vec3 v = step == 1 ? Vec3(row_scalar(words[w])) : row_rgb(words[w], words[w + 1]);
+        const double e = double(v.x) * v.x + double(v.y) * v.y + double(v.z) * v.z;
+        stored += e, kept += k < n ? e : 0;
+      }
+      if (stored > 0) out.info[r].kept = float(info[r].kept * kept / stored);
+    }
     if (!fold.empty() && n > 0 && n < all && row_index(words[wbegin[r]]) == 0) {
       // The cut coefficients' expected contribution, into the root's (the row's first).
       double tail[3] = {0, 0, 0};

@@ -331,7 +331,9 @@ TEST(Transfer, TruncatingRowsEqualsPrecomputingFewerCoefficients) {
     Transfer big = precompute(rt, ps, 0, UINT32_MAX, false);
     ps.coeffs = 16;
     Transfer small = precompute(rt, ps, 0, UINT32_MAX, false);
+    // (Both keep their probe pixels' rows long, transfer/probes.h: cut those to 16 too.)
     RowSet cut = big.F.truncated(16, big.prior_mean);
+    small.F = small.F.truncated(16, small.prior_mean);
     ASSERT_EQ(cut.wbegin, small.F.wbegin) << "fold " << fold;
     if (!fold) {  // without a fold, a prefix is the shorter precompute to the bit
       EXPECT_EQ(cut.words, small.F.words);
