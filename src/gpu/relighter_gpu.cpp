@@ -192,6 +192,25 @@ struct GpuRelighter::Impl {
   std::vector<uint32_t> bind_fused_lights(const LightCache::Plan& plan, const std::vector<Term>& fuse);
   void record_sum(Frame& f);
   void record_composite(Frame& f);
+
+  // The frame's shadow technique for lights that change (SHADOW_NONE, SHADOW_MAPS for the
+  // cache's lights where the device has the raster pipeline, else SHADOW_RAYS), and whether
+  // Auto weighs maps against rays per light (a CPU device).
+  uint32_t frame_shadows(const GpuFrameOptions& o, size_t lit) const;
+  bool weighs_maps(const GpuFrameOptions& o) const;
+  // How a changed light's shadows are made (its visibility SHADOW_* and views), given the
+  // frame's `shadows`; `plan` gets its maps' views where they are maps (record_shadow_maps,
+  // warm_variants).
+  struct Way {
+    uint32_t visibility = SHADOW_NONE, faces = 1;
+  };
+  Way shadow_way(const GpuLight& light, uint32_t shadows, bool weigh_maps, const GpuFrameOptions& o,
+                 ShadowPlan& plan) const;
+  // The direct pass's specialization for the fused lights (type, visibility, faces each, in
+  // Term order), whether it also writes their sum and which of them stay out of the cache
+  // (DIRECT_SPEC_*; the view points' lobe, SURFACES_NONE).
+  std::vector<uint32_t> direct_spec(const std::vector<std::array<uint32_t, 3>>& fuse, bool total,
+                                    uint32_t uncached) const;
   void read_back(Image& img, bool static_aovs) const;
 };
 
@@ -385,77 +404,48 @@ size_t GpuRelighter::warm_variants(const std::vector<Light>& lights, const GpuFr
   Impl& m = *impl_;
   const std::vector<GpuLight> gl = upload_lights(lights);
   if (gl.empty() || gl.size() > kCacheSlots) return 0;  // (more lights: the general shader, no variants)
-  // As render_on_device and record_shadow_maps choose each changed light's visibility.
-  const bool want_maps = o.technique == ShadowTechnique::Maps || o.technique == ShadowTechnique::Auto;
-  const bool maps = o.shadows && want_maps && m.raster;
-  const bool weigh = o.technique == ShadowTechnique::Auto && m.ctx.cpu_device();
   std::vector<std::vector<uint32_t>> specs;  // (in order of priority, each once: a Lambertian
   // scene's view and gather passes are one variant)
   auto push = [&](const std::vector<uint32_t>& spec) {
     if (std::find(specs.begin(), specs.end(), spec) == specs.end()) specs.push_back(spec);
   };
-  std::vector<std::array<uint32_t, 3>> first_way;  // per light: (type, visibility, faces), its likeliest
-  // A variant's view-point pass (or passes, with lookups by surface) and gather-point pass.
+  // A variant's view-point pass (or passes, with lookups by surface) and gather-point pass, as
+  // record_changed_lights dispatches them.
   auto add_passes = [&](std::vector<uint32_t> spec, bool by_surface) {
-    spec[DIRECT_SPEC_SPECULAR] = m.view_specular;
     if (by_surface) {
       spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP, push(spec);
       spec[DIRECT_SPEC_SURFACES] = SURFACES_READ, push(spec);
     } else {
-      spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE, push(spec);
+      push(spec);
     }
     spec[DIRECT_SPEC_SPECULAR] = 0, spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
     push(spec);
   };
-  auto fused_spec = [&](const std::vector<std::array<uint32_t, 3>>& fuse, bool total, uint32_t uncached) {
-    std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
-    spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
-    spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
-    spec[DIRECT_SPEC_UNCACHED] = uncached;
-    for (uint32_t j = 0; j < kCacheSlots; ++j) {
-      uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
-      c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;
-      if (j < fuse.size()) c[0] = fuse[j][0], c[1] = fuse[j][1], c[2] = fuse[j][2];
-    }
-    return spec;
-  };
+  const uint32_t shadows = m.frame_shadows(o, gl.size());
+  std::vector<std::array<uint32_t, 3>> now;  // per light: (type, visibility, faces) as it is
   for (const GpuLight& l : gl) {
-    std::vector<std::pair<uint32_t, uint32_t>> ways;  // (visibility, faces)
-    if (!o.shadows || !l.shadows) {
-      ways = {{SHADOW_NONE, 1}};
-    } else if (!maps) {
-      ways = {{SHADOW_RAYS, 1}};
-    } else {
-      const ShadowPlan sp = plan_shadow_views(l, m.bounds, o.map_size, m.max_map);
-      if (sp.layers() == 0 || sp.layers() > m.max_layers ||
-          (weigh && !maps_pay_off_on_cpu(sp.layers(), sp.size, m.triangles, m.views + m.gathers))) {
-        ways = {{SHADOW_RAYS, 1}};
-      } else {
-        // Where the light is now first (the way a frame of this rig takes), then the other.
-        const bool can_share = o.surface_lookups && m.surface_count > 0;
-        if (can_share && share_surface_lookups(sp, l, m.surface_sample))
-          ways = {{SHADOW_SURFACE, sp.faces}, {SHADOW_MAPS, sp.faces}};
-        else if (can_share)
-          ways = {{SHADOW_MAPS, sp.faces}, {SHADOW_SURFACE, sp.faces}};
-        else
-          ways = {{SHADOW_MAPS, sp.faces}};
-      }
-    }
-    first_way.push_back({l.type, ways[0].first, ways[0].second});
+    // The way a frame of this rig shades the light (shadow_way, as record_shadow_maps), then,
+    // for maps, the other way (looked up once a surface or not) a move may bring.
+    ShadowPlan plan;
+    const Impl::Way way = m.shadow_way(l, shadows, m.weighs_maps(o), o, plan);
+    std::vector<uint32_t> ways = {way.visibility};
+    if (way.visibility == SHADOW_SURFACE) ways.push_back(SHADOW_MAPS);
+    if (way.visibility == SHADOW_MAPS && o.surface_lookups && m.surface_count > 0) ways.push_back(SHADOW_SURFACE);
+    now.push_back({l.type, way.visibility, way.faces});
     // One light changed: fused alone; with no other light the pass also writes the total, and
     // the light may have been left out of the cache (DIRECT_SPEC_UNCACHED) or not.
     const bool alone = gl.size() == 1;
-    for (const auto& [visibility, faces] : ways)
+    for (const uint32_t visibility : ways)
       for (uint32_t uncached = 0; uncached <= (alone ? 1u : 0u); ++uncached)
-        add_passes(fused_spec({{l.type, visibility, faces}}, alone, uncached), visibility == SHADOW_SURFACE);
+        add_passes(m.direct_spec({{l.type, visibility, way.faces}}, alone, uncached), visibility == SHADOW_SURFACE);
   }
   // Every light changed (a level's first frame, e.g. the dragging level's at the first drag):
   // fused in Term order, writing the total.
   if (gl.size() > 1) {
-    std::sort(first_way.begin(), first_way.end());
+    std::sort(now.begin(), now.end());
     bool by_surface = false;
-    for (const auto& w : first_way) by_surface |= w[1] == SHADOW_SURFACE;
-    add_passes(fused_spec(first_way, true, 0), by_surface);
+    for (const auto& w : now) by_surface |= w[1] == SHADOW_SURFACE;
+    add_passes(m.direct_spec(now, true, 0), by_surface);
   }
   size_t missing = 0;
   for (const auto& spec : specs) {
@@ -527,15 +517,13 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
   Commands cmd(m.ctx);
   // Maps for the cached lights where the device can; rays otherwise (and for > kCacheSlots
   // lights). Auto on a CPU device: per light, whichever costs less (maps_pay_off_on_cpu).
-  const bool want_maps = o.technique == ShadowTechnique::Maps || o.technique == ShadowTechnique::Auto;
-  const bool maps = o.shadows && want_maps && m.raster && gl.size() <= kCacheSlots;
   Impl::Frame f{cmd,
                 cmd.begin(),
                 gl,
                 o,
                 side,
-                !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS,
-                o.technique == ShadowTechnique::Auto && m.ctx.cpu_device(),
+                m.frame_shadows(o, gl.size()),
+                m.weighs_maps(o),
                 m.raster ? &m.raster->views() : m.no_views.get()};
   cmd.timestamp("start");
   m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
@@ -602,23 +590,15 @@ void GpuRelighter::Impl::record_shadow_maps(Frame& f, const LightCache::Plan& pl
   for (uint32_t s : plan.recompute) {
     const GpuLight& light = cache.slot(s).light;
     SlotShadows& slot = slot_shadows[s];
-    slot.visibility = light.shadows ? f.shadows : SHADOW_NONE;
-    slot.faces = 1;
-    if (slot.visibility != SHADOW_MAPS) continue;
-    ShadowPlan sp = plan_shadow_views(light, bounds, f.o.map_size, max_map);
-    if (sp.layers() == 0 || sp.layers() > max_layers ||
-        (f.weigh_maps && !maps_pay_off_on_cpu(sp.layers(), sp.size, triangles, views + gathers))) {
-      slot.visibility = SHADOW_RAYS;
-      continue;
-    }
+    ShadowPlan sp;
+    const Way way = shadow_way(light, f.shadows, f.weigh_maps, f.o, sp);
+    slot.visibility = way.visibility, slot.faces = way.faces;
+    if (way.visibility != SHADOW_MAPS && way.visibility != SHADOW_SURFACE) continue;
     if (!slot.maps || slot.maps->size() != sp.size || slot.maps->layers() != sp.layers()) {
       slot.maps.reset();
       slot.maps = std::make_unique<DepthLayers>(ctx, sp.size, sp.layers());
       slot.drawn.clear();  // (a new image: nothing known of its texels)
     }
-    slot.faces = sp.faces;
-    if (f.o.surface_lookups && surface_count > 0 && share_surface_lookups(sp, light, surface_sample))
-      slot.visibility = SHADOW_SURFACE;
     raster->views().upload(sp.views.data(), sp.views.size() * sizeof(ShadowView),
                            sizeof(ShadowView) * RELIGHT_MAX_VIEWS_PER_SLOT * s);
     size_t rendered = 0;
@@ -656,29 +636,67 @@ std::vector<GpuRelighter::Impl::Term> GpuRelighter::Impl::record_scales(const Fr
   return fuse;
 }
 
+uint32_t GpuRelighter::Impl::frame_shadows(const GpuFrameOptions& o, size_t lit) const {
+  const bool want_maps = o.technique == ShadowTechnique::Maps || o.technique == ShadowTechnique::Auto;
+  const bool maps = o.shadows && want_maps && raster && lit <= kCacheSlots;
+  return !o.shadows ? SHADOW_NONE : maps ? SHADOW_MAPS : SHADOW_RAYS;
+}
+
+bool GpuRelighter::Impl::weighs_maps(const GpuFrameOptions& o) const {
+  return o.technique == ShadowTechnique::Auto && ctx.cpu_device();
+}
+
+GpuRelighter::Impl::Way GpuRelighter::Impl::shadow_way(const GpuLight& light, uint32_t shadows, bool weigh_maps,
+                                                       const GpuFrameOptions& o, ShadowPlan& plan) const {
+  Way way;
+  way.visibility = light.shadows ? shadows : SHADOW_NONE;
+  if (way.visibility != SHADOW_MAPS) return way;
+  plan = plan_shadow_views(light, bounds, o.map_size, max_map);
+  if (plan.layers() == 0 || plan.layers() > max_layers ||
+      (weigh_maps && !maps_pay_off_on_cpu(plan.layers(), plan.size, triangles, views + gathers))) {
+    way.visibility = SHADOW_RAYS;
+    return way;
+  }
+  way.faces = plan.faces;
+  if (o.surface_lookups && surface_count > 0 && share_surface_lookups(plan, light, surface_sample))
+    way.visibility = SHADOW_SURFACE;
+  return way;
+}
+
+std::vector<uint32_t> GpuRelighter::Impl::direct_spec(const std::vector<std::array<uint32_t, 3>>& fuse, bool total,
+                                                      uint32_t uncached) const {
+  std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
+  spec[DIRECT_SPEC_SPECULAR] = view_specular;
+  spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
+  spec[DIRECT_SPEC_TOTAL] = total ? 1u : 0u;
+  spec[DIRECT_SPEC_UNCACHED] = uncached;
+  for (uint32_t j = 0; j < kCacheSlots; ++j) {
+    uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
+    c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
+    if (j < fuse.size()) c[0] = fuse[j][0], c[1] = fuse[j][1], c[2] = fuse[j][2];
+  }
+  return spec;
+}
+
 // The fused pass's lights (`fuse`, FusedLight[] and each one's maps) and its specialization.
 std::vector<uint32_t> GpuRelighter::Impl::bind_fused_lights(const LightCache::Plan& plan,
                                                             const std::vector<Term>& fuse) {
   FusedLight fl[kCacheSlots];
   std::memset(fl, 0, sizeof fl);
-  std::vector<uint32_t> spec(DIRECT_SPEC_COUNT, 0);
-  spec[DIRECT_SPEC_SPECULAR] = view_specular;
-  spec[DIRECT_SPEC_FUSED] = static_cast<uint32_t>(fuse.size());
   // When every light changed, the fused pass also writes their sum (DIRECT_SPEC_TOTAL, the
   // scales in fused order), in place of the sum pass reading every slot back; the lights it
   // leaves out of the cache (LightCache::assign) are DIRECT_SPEC_UNCACHED.
-  spec[DIRECT_SPEC_TOTAL] = plan.total ? 1u : 0u;
+  std::vector<std::array<uint32_t, 3>> kinds;
   uint32_t uncached = 0;
-  for (uint32_t j = 0; j < fuse.size(); ++j)
+  for (uint32_t j = 0; j < fuse.size(); ++j) {
+    kinds.push_back({fuse[j].type, fuse[j].visibility, fuse[j].faces});
     if (!cache.slot(plan.slot_of[fuse[j].k]).cached) uncached |= 1u << j;
-  spec[DIRECT_SPEC_UNCACHED] = uncached;
+  }
+  std::vector<uint32_t> spec = direct_spec(kinds, plan.total, uncached);
   for (uint32_t j = 0; j < kCacheSlots; ++j) {
-    uint32_t* c = &spec[DIRECT_SPEC_FUSED_LIGHT + 3 * j];
-    c[0] = LIGHT_POINT, c[1] = SHADOW_NONE, c[2] = 1;  // the defaults of an unused light
-    VkImageView maps_view = placeholder->view();       // (every element stays valid)
+    VkImageView maps_view = placeholder->view();  // (every element stays valid)
     if (j < fuse.size()) {
       const uint32_t s = plan.slot_of[fuse[j].k];
-      c[0] = fuse[j].type, c[1] = fuse[j].visibility, c[2] = fuse[j].faces;
       fl[j].light = cache.slot(s).light;
       fl[j].slot = s;
       if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
