@@ -101,14 +101,9 @@ LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu
     if (cuts_f || cuts_m || l.grid > 1) {
       auto cut = std::make_unique<Transfer>(t);
       if (cuts_f) cut->F = t.F.truncated(size_t(l.coeffs), t.prior_mean);
-      // The cut's bias divided out by probes: the transfer's own (their long rows, against which
-      // level 0 is corrected too), else made from its rows.
-      if (cuts_f && l.grid <= 1) {
-        if (t.f_probes)
-          cut->f_probes = t.f_probes;
-        else
-          attach_truncation_probes(*cut, t.F);
-      }
+      // The cut's bias divided out by probes: the transfer's own, which the copy keeps (their
+      // long rows, against which level 0 is corrected too), else made from its rows.
+      if (cuts_f && l.grid <= 1 && !t.f_probes) attach_truncation_probes(*cut, t.F);
       if (cuts_m) cut->M = t.M.truncated(size_t(l.coeffs_m), t.prior_mean);
       if (l.grid > 1) {
         // (No truncation probes on a coarse grid: its rows are the cells' corners, and the probes'

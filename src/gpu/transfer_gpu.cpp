@@ -146,12 +146,9 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
     const size_t x = b % blocks_x * TW + n % TW, y = b / blocks_x * TH + n / TW;
     return x < cells_x && y < cells_y ? y * grid * width + x * grid : pixels;
   };
-  std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
-  for (const RowInfo& ri : F.info) first[ri.target + 1]++;
-  for (size_t p = 0; p < pixels; ++p) {
-    if (first[p + 1] > T) return {};
-    first[p + 1] += first[p];
-  }
+  const std::vector<uint32_t> first = F.target_first(pixels, "GPU F tiles");  // each pixel's rows
+  for (size_t p = 0; p < pixels; ++p)
+    if (first[p + 1] - first[p] > T) return {};
   // The tiles: a block and its slots' pixels, a nibble a slot (kNoSlot: unused, at the end).
   constexpr uint32_t kNoSlot = 15;
   struct Tile {
@@ -433,7 +430,7 @@ GpuTransfer::GpuTransfer(const Context& ctx, const Transfer& t, bool f_tiles, FV
     m.f_targets = upload(fu.target_rows.data(), fu.target_rows.size() * 4);
   }
 
-  if (t.f_probes && !t.f_grid) {  // (a coarse grid's rows are corners: no probes, levels.cpp)
+  if (t.f_probes) {
     static_assert(kProbeCells == RELIGHT_PROBE_CELLS);
     static_assert(kProbeRatioMin == float(RELIGHT_PROBE_RATIO_MIN) && kProbeRatioMax == float(RELIGHT_PROBE_RATIO_MAX));
     const TruncationProbes& p = *t.f_probes;

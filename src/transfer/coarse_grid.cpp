@@ -65,9 +65,8 @@ CoarseGrid make_coarse_grid(const ViewSamples& vs, const RowSet& F, int g) {
   out.grid = g, out.width = vs.width, out.height = vs.height;
   const int W = vs.width, H = vs.height;
   const size_t pixels = size_t(W) * H;
-  std::vector<uint8_t> has_rows(pixels, 0);
-  for (const RowInfo& ri : F.info)
-    if (ri.target < pixels) has_rows[ri.target] = 1;
+  const std::vector<uint32_t> first = F.target_first(pixels, "coarse grid");
+  auto has_rows = [&](size_t p) { return first[p + 1] > first[p]; };
   std::vector<Guide> guide(pixels);
   tbb::parallel_for(size_t(0), pixels, [&](size_t p) { guide[p] = pixel_guide(vs, p); });
   const int CX = out.cells_x(), CY = out.cells_y();
@@ -76,7 +75,7 @@ CoarseGrid make_coarse_grid(const ViewSamples& vs, const RowSet& F, int g) {
     for (int cx = 0; cx < CX; ++cx)
       for (int y = cy * g; y < std::min(H, cy * g + g) && out.source[size_t(cy) * CX + cx] == UINT32_MAX; ++y)
         for (int x = cx * g; x < std::min(W, cx * g + g); ++x)
-          if (has_rows[size_t(y) * W + x] && guide[size_t(y) * W + x].valid) {
+          if (has_rows(size_t(y) * W + x) && guide[size_t(y) * W + x].valid) {
             out.source[size_t(cy) * CX + cx] = uint32_t(y * W + x);
             break;
           }
@@ -139,12 +138,7 @@ CoarseGrid make_coarse_grid(const ViewSamples& vs, const RowSet& F, int g) {
 
 RowSet coarse_rows(const RowSet& F, const CoarseGrid& grid) {
   const size_t pixels = size_t(grid.width) * grid.height;
-  std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
-  for (const RowInfo& ri : F.info) {
-    if (ri.target >= pixels) throw Error("coarse grid: an F row's target pixel is outside the film");
-    first[ri.target + 1]++;
-  }
-  for (size_t p = 0; p < pixels; ++p) first[p + 1] += first[p];
+  const std::vector<uint32_t> first = F.target_first(pixels, "coarse grid");
   RowSet out;
   const int CX = grid.cells_x(), CY = grid.cells_y();
   for (int cy = 0; cy < CY; ++cy)

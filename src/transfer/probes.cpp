@@ -39,12 +39,7 @@ TruncationProbes make_truncation_probes(const RowSet& full, const RowSet& cut, c
   p.width = W, p.height = H;
   const size_t pixels = size_t(W) * H;
   if (full.rows() != cut.rows()) throw Error("truncation probes: the cut F has another row count than the full one");
-  std::vector<uint32_t> first(pixels + 1, 0);  // each pixel's rows (F is in target order)
-  for (const RowInfo& ri : full.info) {
-    if (ri.target >= pixels) throw Error("truncation probes: an F row's target pixel is outside the film");
-    first[ri.target + 1]++;
-  }
-  for (size_t q = 0; q < pixels; ++q) first[q + 1] += first[q];
+  const std::vector<uint32_t> first = full.target_first(pixels, "truncation probes");
   // A probe only where truncation cut a row.
   struct Probe {
     uint32_t cell, pixel;
@@ -130,7 +125,6 @@ Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int W, int H)
 }
 
 void attach_truncation_probes(Transfer& cut, const RowSet& full_F) {
-  if (cut.f_grid) return;  // (a coarse-grid level's rows are the cells' corners: no probes)
   auto p = std::make_shared<TruncationProbes>(
       make_truncation_probes(full_F, cut.F, cut.prior_mean, cut.view.width, cut.view.height));
   cut.f_probes = p->probes() ? std::move(p) : nullptr;

@@ -73,7 +73,7 @@ std::vector<Vec3> probe_ratios(const TruncationProbes& p, const std::vector<Vec3
 Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int width, int height);
 
 // Transfer::f_probes for a transfer whose F was cut from the rows `full_F` (its fold and film
-// are the transfer's own); none where nothing was cut, or on a coarse grid's F.
+// are the transfer's own); none where nothing was cut.
 void attach_truncation_probes(Transfer& cut, const RowSet& full_F);
 
 // F cut to K coefficients a row (folded), with its probes: the relighters' transfer from a

@@ -162,7 +162,7 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
   // A pixel may have two rows (diffuse + RGB): their sum.
   std::vector<Vec3> pixel = multiply_rows(t_.F, H, static_cast<size_t>(W) * Hh);
   // F cut at render time: this frame's truncation bias, measured at the probes, divided out.
-  if (t_.f_probes && !t_.f_grid) {
+  if (t_.f_probes) {
     const TruncationProbes& p = *t_.f_probes;
     const std::vector<Vec3> ratios = probe_ratios(p, multiply_rows(p.rows, H, p.rows.rows()), pixel);
     tbb::parallel_for(0, Hh, [&](int y) {

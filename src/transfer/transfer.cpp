@@ -30,6 +30,17 @@ void RowSet::append(const RowSet& o, size_t r) {
   wbegin.push_back(words.size());
 }
 
+std::vector<uint32_t> RowSet::target_first(size_t targets, const std::string& what) const {
+  std::vector<uint32_t> first(targets + 1, 0);
+  for (const RowInfo& ri : info) {
+    if (ri.target >= targets) throw Error(what + ": a row's target " + std::to_string(ri.target) + " is outside 0-" +
+                                          std::to_string(targets) + " (not this film's transfer)");
+    first[ri.target + 1]++;
+  }
+  for (size_t t = 0; t < targets; ++t) first[t + 1] += first[t];
+  return first;
+}
+
 RowSet RowSet::truncated(size_t K, const std::vector<float>& fold) const {
   RowSet out;
   out.info = info;

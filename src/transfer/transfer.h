@@ -80,6 +80,10 @@ struct RowSet {
   // row's first coefficient where that is the root's, as the precompute folds the coefficients
   // it drops (docs/DESIGN.md "Truncation without bias").
   RowSet truncated(size_t K, const std::vector<float>& fold = {}) const;
+  // Per target t < `targets`, its rows are [first[t], first[t + 1]) (rows in target order; an
+  // F's targets are pixels). Throws Error naming `what` for a row whose target is not below
+  // `targets`.
+  std::vector<uint32_t> target_first(size_t targets, const std::string& what) const;
 };
 
 // Packing of one coefficient (see above).
@@ -166,7 +170,7 @@ struct Transfer {
   std::shared_ptr<const CoarseGrid> f_grid;
   // F cut at render time below what is stored (transfer/probes.h; in memory, never saved): the
   // probe pixels' longer rows, whose ratio to the cut ones divides out each frame's truncation
-  // bias. Null: no correction.
+  // bias. Null: no correction (and always with f_grid: the probes' pixels are not its rows).
   std::shared_ptr<const TruncationProbes> f_probes;
   uint32_t total_rows = 0;  // F rows + M rows (+ pixels with an environment part) of the complete transfer
   uint32_t row_begin = 0, row_end = 0;
