@@ -63,24 +63,18 @@ SCENES="cornell:scenes/cornell_box.json:${side}x${side}:2 spheres:scenes/glossy_
 number() { [[ $1 =~ ^-?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$ ]]; }
 # value of a JSON key from a flat or nested one-line-per-key dump (first match); empty if absent
 jget() { sed -nE "s/.*\"$2\": *([-0-9.eE+]+).*/\1/p" "$1" | head -1; }
-# relRMSE of TEST against REF: a finite number, or the run fails. Measuring, not gating:
-# --failrelative 1e300 passes any finite difference (a non-finite one fails).
-rel() {
+# A metric of TEST against REF over channels (`relrmse`, or `mean_ratio`: sum(TEST) / sum(REF),
+# the bias): a finite number, or the run fails. Measuring, not gating: --failrelative 1e300
+# passes any finite difference (a non-finite one fails).
+metric() {
   local json v
-  json=$("$R" compare "$1" "$2" --channels "$3" --json --failrelative 1e300)
-  v=$(sed -nE 's/.*"relrmse": *([-+0-9.eE]+)[,}].*/\1/p' <<<"$json")
-  number "$v" || { echo "bench/sweep.sh: compare $1 $2: no relRMSE in: $json" >&2; return 1; }
+  json=$("$R" compare "$2" "$3" --channels "$4" --json --failrelative 1e300)
+  v=$(sed -nE "s/.*\"$1\": *([-+0-9.eE]+)[,}].*/\1/p" <<<"$json")
+  number "$v" || { echo "bench/sweep.sh: compare $2 $3: no $1 in: $json" >&2; return 1; }
   echo "$v"
 }
-# mean ratio sum(TEST) / sum(REF) over channels: the bias (truncation's, against the
-# uncompressed frame), a finite number or the run fails.
-ratio() {
-  local json v
-  json=$("$R" compare "$1" "$2" --channels "$3" --json --failrelative 1e300)
-  v=$(sed -nE 's/.*"mean_ratio": *([-+0-9.eE]+)[,}].*/\1/p' <<<"$json")
-  number "$v" || { echo "bench/sweep.sh: compare $1 $2: no mean ratio in: $json" >&2; return 1; }
-  echo "$v"
-}
+rel() { metric relrmse "$@"; }
+ratio() { metric mean_ratio "$@"; }
 # fail MESSAGE: the run fails, saying why
 fail() { echo "bench/sweep.sh: FAILED: $*" >&2; exit 1; }
 
