@@ -6,37 +6,11 @@
 #include <memory>
 
 #include "core/error.h"
+#include "engine/engine_test_util.h"
 #include "engine/frame_engine.h"
-#include "scene/raytracer.h"
-#include "test_util.h"
-#include "transfer/precompute.h"
 
 namespace relight {
 namespace {
-
-// The Cornell box at a small film with its transfer (built in place: the ray tracer refers to
-// the scene).
-struct Box {
-  Box() : scene(load_scene(test::source_dir() + "/scenes/cornell_box.json", {20, 16, 0})), rt(scene) {
-    PrecomputeSettings ps;
-    ps.gather_count = 300;
-    ps.paths = 16;
-    ps.gather_paths = 8;
-    ps.coeffs = 64;
-    t = precompute(rt, ps, 0, UINT32_MAX, false);
-  }
-  Scene scene;
-  RayTracer rt;
-  Transfer t;
-};
-
-std::unique_ptr<gpu::Context> make_context() {
-  std::string why;
-  if (!gpu::Context::available(&why)) return nullptr;
-  gpu::ContextOptions o;
-  o.validation = true;
-  return std::make_unique<gpu::Context>(o);
-}
 
 TEST(ChooseDevice, NamesTheOptionAndTheFile) {
   try {
@@ -62,7 +36,7 @@ TEST(ChooseDevice, NamesTheOptionAndTheFile) {
 }
 
 TEST(FrameEngine, CpuFramesAreTheCpuRelightersOwn) {
-  Box box;
+  test::CornellBox box(20, 16, 300, 16);
   EngineOptions eo;
   eo.rate = ShadingRate::Pixel;
   FrameEngine engine(box.scene, box.t, false, eo);
@@ -92,9 +66,9 @@ TEST(FrameEngine, CpuFramesAreTheCpuRelightersOwn) {
 }
 
 TEST(FrameEngine, GpuFramesAreTheGpuRelightersOwnOnASharedContext) {
-  auto ctx = make_context();
+  auto ctx = test::validated_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  Box box;
+  test::CornellBox box(20, 16, 300, 16);
   EngineOptions eo;
   eo.technique = gpu::ShadowTechnique::Rays;
   FrameEngine engine(box.scene, box.t, true, eo, ctx.get());
@@ -132,9 +106,9 @@ TEST(FrameEngine, GpuFramesAreTheGpuRelightersOwnOnASharedContext) {
 // the frame render() makes, to the bit, the first one with its static AOVs too; the CPU path
 // renders on the host either way.
 TEST(FrameEngine, FramesLeftOnTheDeviceReadBackAsRenderMakesThem) {
-  auto ctx = make_context();
+  auto ctx = test::validated_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  Box box;
+  test::CornellBox box(20, 16, 300, 16);
   EngineOptions eo;
   eo.technique = gpu::ShadowTechnique::Rays;
   FrameEngine on_device(box.scene, box.t, true, eo, ctx.get()), on_host(box.scene, box.t, true, eo, ctx.get());
@@ -157,7 +131,7 @@ TEST(FrameEngine, FramesLeftOnTheDeviceReadBackAsRenderMakesThem) {
 TEST(FrameEngine, GpuFramesOnItsOwnContext) {
   std::string why;
   if (!gpu::Context::available(&why)) GTEST_SKIP() << "no Vulkan device";
-  Box box;
+  test::CornellBox box(20, 16, 300, 16);
   FrameEngine engine(box.scene, box.t, true, {});
   ASSERT_NE(engine.context(), nullptr);
   const Image& img = engine.render(box.scene.lights, {});

@@ -7,37 +7,12 @@
 
 #include "core/error.h"
 #include "core/metrics.h"
+#include "engine/engine_test_util.h"
 #include "engine/levels.h"
-#include "scene/raytracer.h"
-#include "test_util.h"
-#include "transfer/precompute.h"
 #include "transfer/probes.h"
 
 namespace relight {
 namespace {
-
-struct Box {
-  explicit Box(int w = 32, int h = 24)
-      : scene(load_scene(test::source_dir() + "/scenes/cornell_box.json", {w, h, 0})), rt(scene) {
-    PrecomputeSettings ps;
-    ps.gather_count = 400;
-    ps.paths = 512;
-    ps.gather_paths = 8;
-    ps.coeffs = 64;
-    t = precompute(rt, ps, 0, UINT32_MAX, false);
-  }
-  Scene scene;
-  RayTracer rt;
-  Transfer t;
-};
-
-std::unique_ptr<gpu::Context> make_context() {
-  std::string why;
-  if (!gpu::Context::available(&why)) return nullptr;
-  gpu::ContextOptions o;
-  o.validation = true;
-  return std::make_unique<gpu::Context>(o);
-}
 
 TEST(QualityLevel, ParsesTheGridKey) {
   const QualityLevel l = parse_quality_level("f=64,m=32,rate=pixel,grid=2", "--level");
@@ -61,7 +36,7 @@ TEST(QualityLevel, ParsesTheGridKey) {
 TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
   // (At 64x48 a cell is 1/32 of the frame's width: the interpolation's error is larger than at
   // the session's sizes, 0.2 % in beauty at 640x480, bench --interactive.)
-  Box box(64, 48);
+  test::CornellBox box(64, 48, 400, 512);
   EngineOptions eo;
   eo.rate = ShadingRate::Pixel;  // (so both devices shade the same points)
   QualityLevel coarse;
@@ -81,7 +56,7 @@ TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
   EXPECT_NEAR(ind.mean_ratio, 1.0, 0.02);
   EXPECT_LT(all.rel_rmse, 0.05) << "beauty";  // (measured 0.036)
 
-  auto ctx = make_context();
+  auto ctx = test::validated_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   eo.technique = gpu::ShadowTechnique::Rays;
   LeveledEngine gpu(box.scene, box.t, true, eo, ctx.get(), {coarse});
@@ -95,8 +70,8 @@ TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
 // A level that cuts F's rows relights with the truncation probes (transfer/probes.h) on both
 // devices, the GPU's frame the CPU's, and nearer the full frame's mean than the cut alone.
 TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
-  Box box(48, 40);
-  Transfer all = box.t;  // (Box keeps 64 coefficients, its probe pixels' rows more)
+  test::CornellBox box(48, 40, 400, 512);
+  Transfer all = box.t;  // (the box keeps 64 coefficients, its probe pixels' rows more)
   cut_with_probes(all, 64);  // (as load_checked_transfer does: level 0 corrected by the probes too)
   ASSERT_TRUE(all.f_probes);
   EngineOptions eo;
@@ -116,7 +91,7 @@ TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
   EXPECT_LT(std::fabs(probed.mean_ratio - 1), std::fabs(fold.mean_ratio - 1));
   EXPECT_NEAR(probed.mean_ratio, 1.0, 0.01);
   EXPECT_LT(probed.rel_rmse, fold.rel_rmse);
-  auto ctx = make_context();
+  auto ctx = test::validated_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   LeveledEngine gpu(box.scene, all, true, eo, ctx.get(), {cut});
   const ImageMetrics gc = compare_images(gpu.render(1, box.scene.lights, {}), c, ind);
@@ -127,9 +102,9 @@ TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
 
 // After warm(), moving one light (any of them), or a level's first frame, compiles no variant.
 TEST(FrameEngine, WarmedVariantsLeaveNothingToCompileWhenALightMoves) {
-  auto ctx = make_context();
+  auto ctx = test::validated_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
-  Box box(24, 16);
+  test::CornellBox box(24, 16, 400, 512);
   for (const ShadingRate rate : {ShadingRate::Sample, ShadingRate::Pixel}) {
     SCOPED_TRACE(rate == ShadingRate::Sample ? "sample rate" : "pixel rate");
     EngineOptions eo;
