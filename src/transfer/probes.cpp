@@ -132,6 +132,9 @@ void attach_truncation_probes(Transfer& cut, const RowSet& full_F) {
 
 void cut_with_probes(Transfer& t, size_t K) {
   if (K == 0) return;
+  bool longer = false;  // (no row to cut, e.g. a file from before the probes: F stays, uncopied)
+  for (size_t r = 0; r < t.F.rows() && !longer; ++r) longer = t.F.coefficients(r) > K;
+  if (!longer) return;
   const RowSet stored = std::move(t.F);
   t.F = stored.truncated(K, t.prior_mean);
   attach_truncation_probes(t, stored);
