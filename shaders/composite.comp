@@ -1,6 +1,8 @@
 #version 450
 // Per pixel: direct = mean of its S sub-samples (those not background are the pixel's shaded
-// view samples [first[p], first[p + 1])) and indirect from the F multiply, exposure applied;
+// view samples [first[p], first[p + 1])) and indirect from the F multiply plus the direct light
+// of its chains' ends ([first[pixels + 1 + p], first[pixels + 2 + p]): shading_points()'s
+// chain_first), exposure applied;
 // the read-back adds them into beauty (one store fewer a pixel: CPU devices store lane by lane).
 // A coarse-grid level (pc.upsample): F wrote the cells' corners, demodulated; each pixel takes
 // up to four of them by its UpsampleEntry (two uvec4: the corners, then the unorm8 weights and
@@ -64,6 +66,9 @@ void main() {
   vec3 d = vec3(0.0);
   for (uint i = FIRST(p), end = FIRST(p + 1u); i < end; ++i) d += DIRECT(i).xyz;  // background: 0
   d /= float(pc.spp);
+  // The chains' ends (specular chains): their direct light is the pixel's indirect, after F's.
+  vec3 chained = vec3(0.0);
+  for (uint i = FIRST(pc.pixels + 1u + p), end = FIRST(pc.pixels + 2u + p); i < end; ++i) chained += DIRECT(i).xyz;
   vec3 ind;
   if (pc.upsample == 0u) {
     ind = INDIRECT(p).xyz;
@@ -74,6 +79,7 @@ void main() {
     ind *= upsample_albedo(e.y, e.z);
   }
   if (pc.probes != 0u) ind *= probe_ratio(p);
+  ind += chained / float(pc.spp);
   result[2u * p] = vec4(d * pc.exposure_scale, 0.0);
   result[2u * p + 1u] = vec4(ind * pc.exposure_scale, 0.0);
 }

@@ -172,6 +172,11 @@ Command add_precompute_command(CLI::App& app, const GlobalOptions& global) {
   pre->add_option("--coeffs-m", ps.coeffs_m, "Wavelet coefficients kept per M row (0: all)")->check(CLI::Range(0, 1 << 24))->capture_default_str();
   pre->add_flag_callback("--no-fold", [&ps] { ps.fold = 0; },
                          "Drop what truncation cuts instead of folding its expected share into each row's root coefficient (the bias comparison)");
+  pre->add_option("--chain-roughness", ps.chain_roughness,
+                  "Specular chains: view sub-samples on surfaces of roughness below this follow their specular lobe to the "
+                  "surface it reflects, shaded every frame (sharp reflections that move with the lights; 0: none)")
+      ->check(finite_in(0.0, 1.0))
+      ->capture_default_str();
   pre->add_option("--kernel", ps.kernel_radius, "Interpolation kernel radius in gather spacings")->check(finite_in(0.5, 16.0))->capture_default_str();
   pre->add_option("--prior-lights", ps.prior_lights, "Random lights that measure each coefficient's importance (0: use --importance)")->check(CLI::Range(0, 4096))->capture_default_str();
   pre->add_option("--importance", ps.importance, "With --prior-lights 0: importance |c| * support^E")->check(finite_in(0.0, 2.0))->capture_default_str();

@@ -85,9 +85,9 @@ void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, s
 
 EnvIrradiancePreview::EnvIrradiancePreview(const ViewSamples& view, const Camera& camera, const Film& film)
     : pixels_(size_t(view.width) * view.height), spp_(std::max(1, view.spp)) {
-  points_.reserve(view.samples.size());
+  points_.reserve(view.primaries());
   const float per = 1.0f / spp_;
-  for (size_t i = 0; i < view.samples.size(); ++i) {
+  for (size_t i = 0; i < view.primaries(); ++i) {  // (the chains' ends are not the environment's)
     const ViewSample& v = view.samples[i];
     Point p;
     p.pixel = static_cast<uint32_t>(i / spp_);

@@ -219,5 +219,147 @@ TEST(ViewSamples, ShadingPointsPerSampleAndPerPixel) {
   }
 }
 
+
+// Specular chains: a near-mirror metal floor reflecting a Lambertian wall. Every floor
+// sub-sample's chain ends on the wall where the mirror image of the camera ray meets it, with
+// the metal's Fresnel as its throughput (folded into the end's BRDF) and the floor's F marked to
+// gather its diffuse layer only; the wall's sub-samples and a floor too rough for the threshold
+// have none; chains and dense samples survive a save and load.
+Scene mirror_floor(const test::TempDir& dir, float roughness, int w = 24, int h = 16) {
+  const std::string json = R"({ "camera": { "position": [0, 1, 2], "target": [0, 0.3, -1], "fov": 50 },
+    "film": { "width": )" + std::to_string(w) + R"(, "height": )" + std::to_string(h) + R"( },
+    "materials": { "mirror": { "baseColor": [0.9, 0.9, 0.9], "metallic": 1, "roughness": )" +
+                           std::to_string(roughness) + R"( },
+                   "wall": { "baseColor": [0.7, 0.6, 0.5], "roughness": 1, "specular": 0 } },
+    "geometry": [ { "shape": "quad", "material": "mirror", "corners": [[-4, 0, -1], [-4, 0, 3], [4, 0, 3], [4, 0, -1]] },
+                  { "shape": "quad", "material": "wall", "corners": [[-4, 0, -1], [4, 0, -1], [4, 4, -1], [-4, 4, -1]] } ] })";
+  return load_scene(dir.write("mirror.json", json));
+}
+
+TEST(ViewSamples, SpecularChainsFollowANearMirrorToTheSurfaceItReflects) {
+  test::TempDir dir;
+  Scene s = mirror_floor(dir, 0.02f);
+  RayTracer rt(s);
+  const Vec3 cam = s.camera.position;
+  ViewSamples vs = make_view_samples(rt, 4, 0, kDefaultChainRoughness);
+  ASSERT_GT(vs.chains(), 100u);
+  EXPECT_EQ(vs.samples.size(), vs.primaries() + vs.chains() + vs.dense());
+  const std::vector<uint8_t> continued = vs.continued();
+  const std::vector<uint32_t> pixel = vs.chain_pixels();
+  size_t floor_samples = 0;
+  for (size_t i = 0; i < vs.primaries(); ++i) {
+    const ViewSample& v = vs.samples[i];
+    if (v.background()) continue;
+    const bool on_floor = v.p.y < 1e-3f && v.p.z > -1 + 1e-3f;
+    floor_samples += on_floor;
+    if (!on_floor) {
+      EXPECT_EQ(continued[i], 0) << "sample " << i << " is not on the mirror";
+    }
+  }
+  size_t chained = 0, off_lobe = 0;
+  for (size_t k = 0; k < vs.chains(); ++k) {
+    const uint32_t src = vs.chain_source[k];
+    ASSERT_LT(src, vs.primaries());  // one reflection: the wall is rough
+    const ViewSample& v = vs.samples[src];
+    const ViewSample& e = vs.samples[vs.primaries() + k];
+    EXPECT_EQ(continued[src], 1);
+    EXPECT_EQ(pixel[k], src / 4);
+    ASSERT_FALSE(e.background());
+    EXPECT_NEAR(e.p.z, -1.0f, 1e-3f) << "chain end " << k << " is on the wall";
+    // The end's mirror image in the floor lies on the camera ray through the primary (within the
+    // lobe: GGX alpha 0.002, whose tails reach a few hundredths of a radian).
+    const Vec3 image(e.p.x, -e.p.y, e.p.z);
+    const float off = length(cross(normalize(image - cam), normalize(v.p - cam)));
+    EXPECT_LT(off, 0.1f) << "chain end " << k;
+    off_lobe += off > 0.01f;
+    EXPECT_GT(dot(e.ng, e.wo), 0.0f);
+    EXPECT_NEAR(dot(e.wo, normalize(v.p - e.p)), 1.0f, 1e-3f);
+    // Throughput: the metal's Schlick Fresnel (f0 0.9) times G2 / G1 (~1 for a mirror).
+    const float T = e.diffuse.x / 0.7f;
+    EXPECT_GT(T, 0.88f) << "chain end " << k;
+    EXPECT_LE(T, 1.0f) << "chain end " << k;
+    EXPECT_NEAR(e.diffuse.y / 0.6f, T, 1e-4f);
+    ++chained;
+  }
+  // Nearly every floor sub-sample reflects the wall (a few look past its top), nearly all within
+  // 0.01 of the mirror direction.
+  EXPECT_GT(chained, floor_samples * 9 / 10);
+  EXPECT_LT(off_lobe, chained / 10);
+  // Shading points: the chains' ends after the primaries, by pixel.
+  const ShadingPoints sp = shading_points(vs, ShadingRate::Sample);
+  const size_t pixels = 24 * 16;
+  ASSERT_EQ(sp.chain_first.size(), pixels + 1);
+  EXPECT_EQ(sp.chain_first[0], sp.first[pixels]);
+  EXPECT_EQ(sp.chain_first[pixels], sp.size());
+  for (size_t p = 0; p < pixels; ++p)
+    for (uint32_t k = sp.chain_first[p]; k < sp.chain_first[p + 1]; ++k) {
+      ASSERT_GE(sp.sample[k], vs.primaries());
+      EXPECT_EQ(pixel[sp.sample[k] - vs.primaries()], p);
+    }
+  // Below the threshold only: a floor of roughness 0.3, or chains switched off, has none.
+  EXPECT_EQ(make_view_samples(rt, 4, 0, 0).chains(), 0u);
+  Scene rough = mirror_floor(dir, 0.3f);
+  RayTracer rt_rough(rough);
+  EXPECT_EQ(make_view_samples(rt_rough, 4, 0, kDefaultChainRoughness).chains(), 0u);
+  // Round trip.
+  save_view_samples(dir / "v.bin", vs);
+  ViewSamples back = load_view_samples(dir / "v.bin");
+  EXPECT_EQ(back.chain_source, vs.chain_source);
+  EXPECT_EQ(back.dense_pixel, vs.dense_pixel);
+  ASSERT_EQ(back.samples.size(), vs.samples.size());
+  EXPECT_EQ(std::memcmp(back.samples.data(), vs.samples.data(), vs.samples.size() * sizeof(ViewSample)), 0);
+}
+
+// Dense samples: on a near-mirror sphere (its normals turn across a pixel far more than its lobe
+// is wide) the pixels get 2S..64 more camera rays, which the sample rate shades in place of the
+// S sub-samples (weights S / n); the pixel rate keeps the sub-samples; a rough sphere has none.
+TEST(ViewSamples, NarrowLobesOnCurvedSurfacesGetDenseSamples) {
+  test::TempDir dir;
+  auto sphere = [&](float roughness) {
+    return load_scene(dir.write("sphere.json", R"({ "camera": { "position": [0, 0, 3], "target": [0, 0, 0], "fov": 40 },
+      "film": { "width": 16, "height": 16 },
+      "materials": { "m": { "baseColor": [0.2, 0.3, 0.6], "roughness": )" + std::to_string(roughness) + R"(, "specular": 1 } },
+      "geometry": [ { "shape": "sphere", "center": [0, 0, 0], "radius": 0.8, "segments": 64, "material": "m" } ] })"));
+  };
+  Scene s = sphere(0.05f);
+  RayTracer rt(s);
+  ViewSamples vs = make_view_samples(rt, 4, 0, 0);
+  ASSERT_GT(vs.dense(), 0u);
+  const size_t pixels = 16 * 16, d0 = vs.primaries() + vs.chains();
+  std::vector<int> count(pixels, 0);
+  for (size_t k = 0; k < vs.dense(); ++k) {
+    ASSERT_LT(vs.dense_pixel[k], pixels);
+    if (k) {
+      ASSERT_GE(vs.dense_pixel[k], vs.dense_pixel[k - 1]);
+    }
+    ++count[vs.dense_pixel[k]];
+    const ViewSample& d = vs.samples[d0 + k];
+    if (!d.background()) {
+      EXPECT_NEAR(length(d.p), 0.8f, 0.01f);
+      EXPECT_LE(d.alpha, vs.samples[vs.dense_pixel[k] * 4].alpha + 1e-6f) << "a dense sample's lobe is filtered over less";
+    }
+  }
+  size_t dense_pixels = 0;
+  const ShadingPoints all = shading_points(vs, ShadingRate::Sample), px = shading_points(vs, ShadingRate::Pixel);
+  for (size_t p = 0; p < pixels; ++p) {
+    if (count[p] == 0) continue;
+    ++dense_pixels;
+    EXPECT_GE(count[p], 8);
+    EXPECT_LE(count[p], kMaxDenseSamples);
+    float w = 0;
+    for (uint32_t k = all.first[p]; k < all.first[p + 1]; ++k) {
+      EXPECT_GE(all.sample[k], d0) << "pixel " << p << " shades its dense samples";
+      EXPECT_NEAR(all.weight[k], 4.0f / count[p], 1e-6f);
+      w += all.weight[k];
+    }
+    EXPECT_LE(w, 4.0f + 1e-4f);
+    for (uint32_t k = px.first[p]; k < px.first[p + 1]; ++k) EXPECT_LT(px.sample[k], vs.primaries());
+  }
+  EXPECT_GT(dense_pixels, 20u);
+  Scene r = sphere(0.8f);
+  RayTracer rt_r(r);
+  EXPECT_EQ(make_view_samples(rt_r, 4, 0, 0).dense(), 0u);
+}
+
 }  // namespace
 }  // namespace relight

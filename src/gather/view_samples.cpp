@@ -15,45 +15,112 @@ namespace relight {
 
 namespace {
 constexpr char kMagic[8] = {'R', 'L', 'V', 'I', 'E', 'W', 0, 0};
-constexpr uint32_t kVersion = 2;  // 2: ViewSample has surface_alpha
+constexpr uint32_t kVersion = 3;  // 2: ViewSample has surface_alpha; 3: specular chains
 }  // namespace
 
 size_t ViewSamples::background_count() const {
   size_t n = 0;
-  for (const auto& s : samples) n += s.background();
+  for (size_t i = 0; i < primaries(); ++i) n += samples[i].background();
   return n;
+}
+
+std::vector<uint32_t> ViewSamples::chain_pixels() const {
+  const size_t P = primaries();
+  std::vector<uint32_t> pixel(chains());
+  for (size_t k = 0; k < chains(); ++k) {
+    const uint32_t src = chain_source[k];
+    pixel[k] = src < P ? static_cast<uint32_t>(src / spp) : pixel[src - P];
+  }
+  return pixel;
+}
+
+std::vector<uint8_t> ViewSamples::continued() const {
+  std::vector<uint8_t> c(samples.size(), 0);
+  for (uint32_t src : chain_source) c[src] = 1;
+  return c;
+}
+
+void ViewSamples::check_chains(const std::string& file) const {
+  const size_t P = primaries();
+  if (samples.size() != P + chains() + dense())
+    fail(file, "view samples", std::to_string(samples.size()) + " samples for " + std::to_string(P) +
+                                   " primary ones, " + std::to_string(chains()) + " chain ends and " +
+                                   std::to_string(dense()) + " dense ones");
+  const size_t pixels = static_cast<size_t>(width) * height;
+  for (size_t k = 0; k < dense(); ++k)
+    if (dense_pixel[k] >= pixels || (k > 0 && dense_pixel[k] < dense_pixel[k - 1]))
+      fail(file, "view samples", "dense sample " + std::to_string(k) + "'s pixel " + std::to_string(dense_pixel[k]) +
+                                     " is outside the film or out of order");
+  for (size_t k = 0; k < chains(); ++k) {
+    const uint32_t src = chain_source[k];
+    if (src >= P + k || samples[src].background() || samples[P + k].background())
+      fail(file, "view samples", "chain end " + std::to_string(k) + " continues sample " + std::to_string(src) +
+                                     ", which is not an earlier surface sample");
+  }
 }
 
 ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
   ShadingPoints sp;
   const size_t pixels = static_cast<size_t>(vs.width) * vs.height, S = static_cast<size_t>(vs.spp);
   sp.first.assign(pixels + 1, 0);
+  sp.chain_first.assign(pixels + 1, 0);
   sp.sample.reserve(rate == ShadingRate::Pixel ? pixels : vs.samples.size());
   sp.weight.reserve(sp.sample.capacity());
   sp.surface_first.reserve(pixels + 1);
   std::vector<uint32_t> prims;  // the pixel's triangles, in the order they first appear
-  for (size_t p = 0; p < pixels; ++p) {
-    sp.first[p] = static_cast<uint32_t>(sp.sample.size());
+  // One pixel's points from its samples `ids` (in order), each standing for `w` sub-samples: by
+  // triangle, as above.
+  auto add_pixel = [&](const uint32_t* ids, size_t n, float w) {
     prims.clear();
-    for (size_t s = 0; s < S; ++s) {
-      const uint32_t prim = vs.samples[p * S + s].prim;
+    for (size_t s = 0; s < n; ++s) {
+      const uint32_t prim = vs.samples[ids[s]].prim;
       if (prim != UINT32_MAX && std::find(prims.begin(), prims.end(), prim) == prims.end()) prims.push_back(prim);
     }
     for (uint32_t prim : prims) {
       sp.surface_first.push_back(static_cast<uint32_t>(sp.sample.size()));
-      for (size_t s = 0; s < S; ++s) {
-        const size_t i = p * S + s;
-        if (vs.samples[i].prim != prim) continue;
+      for (size_t s = 0; s < n; ++s) {
+        if (vs.samples[ids[s]].prim != prim) continue;
         if (rate == ShadingRate::Pixel && sp.surface_first.back() < sp.sample.size()) {
-          sp.weight.back() += 1.0f;  // the surface's point: its first sub-sample
+          sp.weight.back() += w;  // the surface's point: its first sub-sample
         } else {
-          sp.sample.push_back(static_cast<uint32_t>(i));
-          sp.weight.push_back(1.0f);
+          sp.sample.push_back(ids[s]);
+          sp.weight.push_back(w);
         }
       }
     }
+  };
+  std::vector<uint32_t> ids(S);
+  const size_t dense0 = vs.primaries() + vs.chains();
+  size_t d = 0;  // the next dense sample
+  for (size_t p = 0; p < pixels; ++p) {
+    sp.first[p] = static_cast<uint32_t>(sp.sample.size());
+    size_t d_end = d;
+    while (d_end < vs.dense() && vs.dense_pixel[d_end] == p) ++d_end;
+    if (rate == ShadingRate::Sample && d_end > d) {
+      std::vector<uint32_t> dense_ids(d_end - d);
+      for (size_t k = d; k < d_end; ++k) dense_ids[k - d] = static_cast<uint32_t>(dense0 + k);
+      add_pixel(dense_ids.data(), dense_ids.size(), static_cast<float>(S) / static_cast<float>(d_end - d));
+    } else {
+      for (size_t s = 0; s < S; ++s) ids[s] = static_cast<uint32_t>(p * S + s);
+      add_pixel(ids.data(), S, 1.0f);
+    }
+    d = d_end;
   }
   sp.first[pixels] = static_cast<uint32_t>(sp.sample.size());
+  // The chains' ends, by pixel (in their order within a pixel).
+  const std::vector<uint32_t> pixel_of = vs.chain_pixels();
+  std::vector<uint32_t> start(pixels + 1, 0), by_pixel(pixel_of.size());
+  for (uint32_t p : pixel_of) ++start[p + 1];
+  for (size_t p = 0; p < pixels; ++p) start[p + 1] += start[p];
+  {
+    std::vector<uint32_t> at(start.begin(), start.end() - 1);
+    for (size_t k = 0; k < pixel_of.size(); ++k) by_pixel[at[pixel_of[k]]++] = static_cast<uint32_t>(vs.primaries() + k);
+  }
+  for (size_t p = 0; p < pixels; ++p) {
+    sp.chain_first[p] = static_cast<uint32_t>(sp.sample.size());
+    add_pixel(by_pixel.data() + start[p], start[p + 1] - start[p], 1.0f);
+  }
+  sp.chain_first[pixels] = static_cast<uint32_t>(sp.sample.size());
   sp.surface_first.push_back(static_cast<uint32_t>(sp.sample.size()));
   return sp;
 }
@@ -69,7 +136,10 @@ ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
 // variance alpha^2 / 2: the widened lobe is the lobe convolved with the pixel's half vectors.
 // A rough lobe hardly changes; the mirror directions are the fixed view's, so this is made once.
 namespace {
-void filter_lobes(ViewSample* px, const std::vector<uint32_t>& material) {
+// `footprint`: the share of the pixel's spread each sample stands for (1 for the primary
+// sub-samples: the lobe convolved with the whole pixel's half vectors; 1/n for a pixel's n dense
+// samples, each standing for its own part of the pixel).
+void filter_lobes(ViewSample* px, const std::vector<uint32_t>& material, float footprint = 1) {
   const size_t S = material.size();
   for (size_t s = 0; s < S; ++s) {
     if (material[s] == UINT32_MAX || !px[s].brdf().has_specular()) continue;
@@ -78,16 +148,77 @@ void filter_lobes(ViewSample* px, const std::vector<uint32_t>& material) {
     for (size_t k = 0; k < S; ++k)
       if (material[k] == material[s]) sum += px[k].ns * (2 * dot(px[k].ns, px[k].wo)) - px[k].wo, ++count;
     if (count < 2) continue;
-    const float spread = std::max(0.0f, 1 - length(sum) / count);
+    const float spread = footprint * std::max(0.0f, 1 - length(sum) / count);
     if (spread <= 0) continue;
     px[s].alpha = std::sqrt(std::min(1.0f, px[s].alpha * px[s].alpha + 0.5f * spread));
   }
 }
 }  // namespace
 
-ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
+namespace {
+// The chains of one row's primary samples (make_view_samples): ends in order, each with its
+// source: a primary's index, or kRowLocal + the index of an earlier end of the same row.
+constexpr uint32_t kRowLocal = 0x80000000u;
+struct RowChains {
+  std::vector<ViewSample> ends;
+  std::vector<uint32_t> source;
+  std::vector<ViewSample> dense;      // the row's dense samples (ViewSamples::dense_pixel)
+  std::vector<uint32_t> dense_pixel;
+};
+
+bool near_specular(const Brdf& b, float chain_roughness) {
+  return chain_roughness > 0 && b.has_specular() && b.alpha < chain_roughness * chain_roughness;
+}
+
+// Follows primary sample `i`'s specular lobe (docs/DESIGN.md "Specular chains").
+// `lobe`: the first reflection's (u1, u2), stratified over the pixel's sub-samples.
+void trace_chain(const RayTracer& rt, const ViewSample& v, uint32_t i, uint64_t seed, float chain_roughness,
+                 Vec2 lobe, RowChains& out) {
+  const Scene& scene = rt.scene();
+  Rng rng(mix64(seed ^ 0xc4a1), i);
+  Vec3 p = v.p, ng = v.ng, ns = v.ns, wo = v.wo, T(1);
+  Brdf b = v.surface_brdf();
+  uint32_t source = i;
+  float parent_a2 = 0;  // the lobes' widths the chain has passed through, as alpha^2
+  for (int depth = 0; depth < kMaxChainDepth && near_specular(b, chain_roughness); ++depth) {
+    float u1 = rng.uniform(), u2 = rng.uniform();
+    if (depth == 0) u1 = lobe.x, u2 = lobe.y;
+    const BrdfSample bs = specular_sample(b, ns, wo, u1, u2);
+    parent_a2 = std::min(1.0f, parent_a2 + b.alpha * b.alpha);
+    if (!bs.valid || dot(ng, bs.wi) <= 0) return;
+    T *= bs.weight;
+    if (!(max_component(T) > 1e-4f)) return;
+    const Hit hit = rt.intersect(Ray{rt.offset(p, ng, bs.wi), bs.wi});
+    if (!hit.valid()) return;
+    const SurfacePoint y = rt.surface(hit, bs.wi);
+    b = make_brdf(scene, y.material, y.uv);
+    ViewSample e;
+    e.p = y.p, e.ng = y.ng, e.ns = y.ns, e.wo = -bs.wi;
+    e.diffuse = b.diffuse * T;
+    e.f0 = b.f0 * T;
+    e.f90 = b.f90 * luminance(T);
+    e.spec_d = b.spec_d;
+    // The end sees the light through the lobe it was reached by: its lobe for direct light is
+    // widened by that lobe's spread of directions (half of it in its half vectors: alpha^2 adds
+    // the parent's alpha^2), so a small light's highlight there is not one sample's hit or miss.
+    e.surface_alpha = b.alpha;
+    e.alpha = std::sqrt(std::min(1.0f, b.alpha * b.alpha + parent_a2));
+    e.prim = y.prim;
+    e.albedo = base_color(scene, y.material, y.uv) * T;
+    e.depth = v.depth;
+    out.source.push_back(source);
+    source = kRowLocal + static_cast<uint32_t>(out.ends.size());
+    out.ends.push_back(e);
+    p = y.p, ng = y.ng, ns = y.ns, wo = e.wo;
+  }
+}
+}  // namespace
+
+ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed, float chain_roughness) {
   const Scene& scene = rt.scene();
   if (spp <= 0) fail("", "view samples per pixel", "must be positive");
+  if (!(chain_roughness >= 0 && chain_roughness <= 1)) fail("", "chain roughness", "must be in [0, 1]");
+  std::vector<RowChains> row_chains(static_cast<size_t>(std::max(0, scene.film.height)));
   ViewSamples vs;
   vs.width = scene.film.width;
   vs.height = scene.film.height;
@@ -100,16 +231,12 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
       Rng rng(mix64(seed ^ 0x5eed), static_cast<uint64_t>(y) * vs.width + x);
       Vec2 offset{rng.uniform(), rng.uniform()};
       std::vector<uint32_t> material(spp, UINT32_MAX);
-      for (int s = 0; s < spp; ++s) {
-        size_t i = (static_cast<size_t>(y) * vs.width + x) * spp + s;
-        Vec2 j = spp == 1 ? Vec2{0.5f, 0.5f} : r2_point(static_cast<uint32_t>(s), offset);
-        Vec2 f{x + j.x, y + j.y};
-        vs.film[i] = f;
+      // One camera ray's first hit into v (its material, or UINT32_MAX for background).
+      auto first_hit = [&](Vec2 f, ViewSample& v) -> uint32_t {
         Ray ray = camera_ray(scene.camera, scene.film, f.x, f.y);
         Hit hit = rt.intersect(ray);
-        ViewSample& v = vs.samples[i];
         v.wo = -ray.dir;
-        if (!hit.valid()) continue;
+        if (!hit.valid()) return UINT32_MAX;
         SurfacePoint sp = rt.surface(hit, ray.dir);
         Brdf b = make_brdf(scene, sp.material, sp.uv);
         v.p = sp.p;
@@ -123,11 +250,62 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed) {
         v.prim = sp.prim;
         v.albedo = base_color(scene, sp.material, sp.uv);
         v.depth = dot(sp.p - ray.org, scene.camera.forward);
-        material[s] = sp.material;
+        return sp.material;
+      };
+      for (int s = 0; s < spp; ++s) {
+        size_t i = (static_cast<size_t>(y) * vs.width + x) * spp + s;
+        Vec2 j = spp == 1 ? Vec2{0.5f, 0.5f} : r2_point(static_cast<uint32_t>(s), offset);
+        Vec2 f{x + j.x, y + j.y};
+        vs.film[i] = f;
+        material[s] = first_hit(f, vs.samples[i]);
       }
       filter_lobes(&vs.samples[(static_cast<size_t>(y) * vs.width + x) * spp], material);
+      // The first reflections' directions: an R2 set over the pixel's sub-samples (its own
+      // rotation), so that a pixel's chains cover the lobe evenly.
+      const Vec2 lobe_offset{rng.uniform(), rng.uniform()};
+      for (int s = 0; s < spp; ++s) {
+        const uint32_t i = static_cast<uint32_t>((static_cast<size_t>(y) * vs.width + x) * spp + s);
+        const ViewSample& v = vs.samples[i];
+        if (!v.background() && near_specular(v.surface_brdf(), chain_roughness))
+          trace_chain(rt, v, i, seed, chain_roughness, r2_point(static_cast<uint32_t>(s), lobe_offset), row_chains[y]);
+      }
+      // Dense samples where the filtered lobe is much wider than the surface's (a narrow lobe on a
+      // surface whose normals turn across the pixel): n = S (alpha' / alpha)^2 of them, so that
+      // each stands for a part of the pixel no wider in normals than the lobe itself.
+      float need = 0;
+      const ViewSample* px = &vs.samples[(static_cast<size_t>(y) * vs.width + x) * spp];
+      for (int s = 0; s < spp; ++s)
+        if (!px[s].background() && px[s].surface_brdf().has_specular())
+          need = std::max(need, (px[s].alpha * px[s].alpha) / (px[s].surface_alpha * px[s].surface_alpha));
+      if (need > kDenseRatio) {
+        const int count = std::clamp(static_cast<int>(std::ceil(spp * need)), 2 * spp, kMaxDenseSamples);
+        std::vector<ViewSample> d(count);
+        std::vector<uint32_t> dm(count);
+        const Vec2 dense_offset{rng.uniform(), rng.uniform()};
+        for (int k = 0; k < count; ++k) {
+          const Vec2 j = r2_point(static_cast<uint32_t>(k), dense_offset);
+          dm[k] = first_hit(Vec2{x + j.x, y + j.y}, d[k]);
+        }
+        filter_lobes(d.data(), dm, 2.0f / count);  // (twice its share: the footprints overlap, so a highlight between two samples is not lost)
+        RowChains& rc = row_chains[y];
+        rc.dense.insert(rc.dense.end(), d.begin(), d.end());
+        rc.dense_pixel.insert(rc.dense_pixel.end(), count, static_cast<uint32_t>(static_cast<size_t>(y) * vs.width + x));
+      }
     }
   });
+  // The rows' chains in row order (deterministic), their row-local sources made global.
+  for (const RowChains& rc : row_chains) {
+    const uint32_t base = static_cast<uint32_t>(vs.primaries() + vs.chains());
+    for (size_t k = 0; k < rc.ends.size(); ++k) {
+      const uint32_t src = rc.source[k];
+      vs.chain_source.push_back(src >= kRowLocal ? base + (src - kRowLocal) : src);
+      vs.samples.push_back(rc.ends[k]);
+    }
+  }
+  for (const RowChains& rc : row_chains) {  // then the dense samples
+    vs.samples.insert(vs.samples.end(), rc.dense.begin(), rc.dense.end());
+    vs.dense_pixel.insert(vs.dense_pixel.end(), rc.dense_pixel.begin(), rc.dense_pixel.end());
+  }
   return vs;
 }
 
@@ -159,6 +337,8 @@ void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs)
   w.put<int32_t>(vs.spp);
   w.put_vector(vs.samples);
   w.put_vector(vs.film);
+  w.put_vector(vs.chain_source);
+  w.put_vector(vs.dense_pixel);
   write_container(path, kMagic, kVersion, w.bytes());
 }
 
@@ -171,9 +351,12 @@ ViewSamples load_view_samples(const std::filesystem::path& path) {
   vs.spp = r.get<int32_t>();
   vs.samples = r.get_vector<ViewSample>();
   vs.film = r.get_vector<Vec2>();
+  vs.chain_source = r.get_vector<uint32_t>();
+  vs.dense_pixel = r.get_vector<uint32_t>();
   size_t n = static_cast<size_t>(std::max(0, vs.width)) * std::max(0, vs.height) * std::max(0, vs.spp);
-  if (vs.samples.size() != n || vs.film.size() != n || !r.at_end())
+  if (vs.film.size() != n || !r.at_end())
     fail(path.string(), "", "view samples are inconsistent with their header");
+  vs.check_chains(path.string());
   return vs;
 }
 

@@ -3,6 +3,7 @@
 // primary hit of a camera ray with everything later stages need to shade it for a fixed view.
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "core/image.h"
@@ -35,12 +36,52 @@ struct ViewSample {
 };
 static_assert(sizeof(ViewSample) == 108);
 
+// Specular chains (docs/DESIGN.md "Specular chains"): a sub-sample on a near-specular surface
+// (GGX alpha below chain_roughness^2, with a specular lobe) sees the room through its lobe
+// sharply, not through the gather samples' kernel. Its specular lobe is sampled once (GGX
+// visible normals) and followed to the surface it reflects, the chain's end: a view sample of its
+// own whose BRDF is that surface's times the lobe's throughput F G2 / G1 (its diffuse and f0
+// per channel, f90 by the throughput's luminance), looking back along the chain. Every frame
+// the ends are shaded like view samples (their direct light is the pixel's indirect: light that
+// reached the camera by way of a reflection), and F gathers at them (their indirect), while the
+// chained sub-sample's own F gathers its diffuse layer only; its direct light keeps the whole
+// BRDF (the small lights' highlights: nothing but next-event estimation finds a delta light).
+// An end that is itself near-specular is continued in turn, up to kMaxChainDepth reflections.
+inline constexpr float kDefaultChainRoughness = 0.06f;
+inline constexpr int kMaxChainDepth = 4;
+
+// Dense samples (docs/DESIGN.md "Highlights smaller than a pixel"): a pixel where the lobe
+// filtered over its sub-samples (ViewSample::alpha) is wider than the surface's own by more than
+// alpha'^2 / alpha^2 = kDenseRatio gets S alpha'^2 / alpha^2 more camera rays (at least 2 S, at
+// most kMaxDenseSamples), shaded for its direct light at the sample rate in place of its S
+// sub-samples, each with its lobe filtered over twice its share of the pixel only. So a small
+// light's highlight on a curved near-mirror lands in the pixels that see it, not spread by the
+// filter to their neighbours. F and the environment keep the S sub-samples.
+inline constexpr float kDenseRatio = 2.0f;
+inline constexpr int kMaxDenseSamples = 64;
+
 struct ViewSamples {
   int width = 0, height = 0, spp = 0;  // sample (x, y, s) at index (y * width + x) * spp + s
+  // The primary samples (width * height * spp, indexed as above), then the chains' ends.
   std::vector<ViewSample> samples;
-  // The film positions used (pixel units), same indexing; kept so results are reproducible.
+  // The film positions of the primary samples (pixel units); kept so results are reproducible.
   std::vector<Vec2> film;
+  // Chain end k is samples[primaries() + k]; it continues the specular lobe of sample
+  // chain_source[k] (a primary, or an earlier end: a lower index).
+  std::vector<uint32_t> chain_source;
+  // Dense sample k is samples[primaries() + chains() + k], of pixel dense_pixel[k] (ascending).
+  std::vector<uint32_t> dense_pixel;
+  size_t primaries() const { return static_cast<size_t>(width) * height * spp; }
+  size_t chains() const { return chain_source.size(); }
+  size_t dense() const { return dense_pixel.size(); }
   size_t background_count() const;
+  // Per chain end, the pixel it belongs to (its primary's).
+  std::vector<uint32_t> chain_pixels() const;
+  // Per sample, 1 where a chain carries its specular lobe (F gathers its diffuse layer only).
+  std::vector<uint8_t> continued() const;
+  // Throws Error naming `file` where the chains and dense samples do not fit the samples (sizes,
+  // sources, pixels).
+  void check_chains(const std::string& file) const;
 };
 
 // The shaded points of a frame at a ShadingRate (scene/shading.h), pixel by pixel: pixel p's
@@ -50,10 +91,15 @@ struct ViewSamples {
 // sample rate a pixel's points are ordered by the triangle, in the order their triangles first
 // appear; at the pixel rate each point is a surface): surface g's points are
 // [surface_first[g], surface_first[g + 1]). The GPU looks up shadow maps once per surface.
+// At the sample rate a pixel with dense samples has those as its points, each standing for S / n
+// sub-samples (its weight), in place of its S sub-samples. The chains' ends come after every
+// primary point, pixel by pixel in the same way: pixel p's are [chain_first[p], chain_first[p + 1])
+// (chain_first[0] = first[pixels]); their direct light is the pixel's indirect.
 struct ShadingPoints {
   std::vector<uint32_t> sample;
   std::vector<float> weight;
   std::vector<uint32_t> first;
+  std::vector<uint32_t> chain_first;
   std::vector<uint32_t> surface_first;
   size_t size() const { return sample.size(); }
   size_t surfaces() const { return surface_first.empty() ? 0 : surface_first.size() - 1; }
@@ -61,8 +107,8 @@ struct ShadingPoints {
 ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate);
 
 // S = spp sub-samples per pixel, R2-stratified within the pixel with a per-pixel rotation
-// from `seed`.
-ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed);
+// from `seed`; specular chains from surfaces with roughness below `chain_roughness` (0: none).
+ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed, float chain_roughness = 0);
 
 // The light-independent AOVs of every relit frame, averaged over each pixel's sub-samples:
 // A (coverage), albedo, N, Z in render_channels() layout; the light channels are zero.

@@ -63,7 +63,7 @@ struct GpuRelighter::Impl {
   bool texels = false;  // direct reads through texel buffers (set by make_direct)
   ComputePipeline direct, composite, sum;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
-  std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1)
+  std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1), then its first chain end (pixels + 1)
   std::unique_ptr<Buffer> upsample;     // a coarse-grid level's UpsampleEntry per pixel (placeholder: none)
   std::unique_ptr<Buffer> no_ratios;    // the placeholder of the truncation probes' ratios
   // The view points' surfaces (GpuSurface[], DIRECT_SPEC_SURFACES) and their visibility where
@@ -251,7 +251,11 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
     if (v.f90 > 0 || std::max({v.f0.x, v.f0.y, v.f0.z}) > 0) any_specular = true;
   }
   m.views = vp.size();
-  m.pixel_first = upload(sp.first.data(), sp.first.size() * 4);
+  {  // first, then chain_first (the composite reads both)
+    std::vector<uint32_t> firsts(sp.first);
+    firsts.insert(firsts.end(), sp.chain_first.begin(), sp.chain_first.end());
+    m.pixel_first = upload(firsts.data(), firsts.size() * 4);
+  }
   if (sp.surfaces() < sp.size()) {  // (else no point reads its surface)
     std::vector<GpuSurface> surfaces(sp.surfaces());
     const size_t step = std::max<size_t>(1, surfaces.size() / 4096);  // the sample share_surface_lookups weighs
@@ -264,7 +268,9 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
       GpuSurface& s = surfaces[g];
       std::memset(&s, 0, sizeof s);
       put3(s.p, c), put3(s.ng, ng);
-      if (g % step) continue;
+      // (The weighing is of the primary sub-samples' surfaces: a near-mirror's dense samples
+      // and the chains' ends are many small surfaces that would outvote the film's own.)
+      if (g % step || sp.sample[first] >= t.view.primaries()) continue;
       SurfaceSpread ss{c, ng, 0.0f};
       for (uint32_t k = first; k < end; ++k) ss.radius = std::max(ss.radius, length(t.view.samples[sp.sample[k]].p - c));
       m.surface_sample.push_back(ss);

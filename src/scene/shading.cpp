@@ -71,6 +71,24 @@ float brdf_pdf(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi) {
   return pdf;
 }
 
+namespace {
+// Heitz 2018, sampling the distribution of visible normals: a half vector, world space.
+Vec3 sample_vndf(const Brdf& b, const Frame& frame, const Vec3& wo, float u1, float u2) {
+  Vec3 v = frame.to_local(wo);
+  Vec3 vh = normalize(Vec3(b.alpha * v.x, b.alpha * v.y, v.z));
+  float lensq = vh.x * vh.x + vh.y * vh.y;
+  Vec3 t1 = lensq > 0 ? Vec3(-vh.y, vh.x, 0) / std::sqrt(lensq) : Vec3(1, 0, 0);
+  Vec3 t2 = cross(vh, t1);
+  float r = std::sqrt(u1), phi = 2 * kPi * u2;
+  float p1 = r * std::cos(phi), p2 = r * std::sin(phi);
+  float sh = 0.5f * (1 + vh.z);
+  p2 = (1 - sh) * std::sqrt(std::max(0.0f, 1 - p1 * p1)) + sh * p2;
+  Vec3 nh = t1 * p1 + t2 * p2 + vh * std::sqrt(std::max(0.0f, 1 - p1 * p1 - p2 * p2));
+  Vec3 hl = normalize(Vec3(b.alpha * nh.x, b.alpha * nh.y, std::max(1e-6f, nh.z)));
+  return frame.to_world(hl);
+}
+}  // namespace
+
 BrdfSample brdf_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u0, float u1,
                        float u2) {
   BrdfSample s;
@@ -79,19 +97,7 @@ BrdfSample brdf_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u0, f
   Frame frame(n);
   float ps = specular_probability(b, nov);
   if (u0 < ps) {
-    // Heitz 2018, sampling the distribution of visible normals.
-    Vec3 v = frame.to_local(wo);
-    Vec3 vh = normalize(Vec3(b.alpha * v.x, b.alpha * v.y, v.z));
-    float lensq = vh.x * vh.x + vh.y * vh.y;
-    Vec3 t1 = lensq > 0 ? Vec3(-vh.y, vh.x, 0) / std::sqrt(lensq) : Vec3(1, 0, 0);
-    Vec3 t2 = cross(vh, t1);
-    float r = std::sqrt(u1), phi = 2 * kPi * u2;
-    float p1 = r * std::cos(phi), p2 = r * std::sin(phi);
-    float sh = 0.5f * (1 + vh.z);
-    p2 = (1 - sh) * std::sqrt(std::max(0.0f, 1 - p1 * p1)) + sh * p2;
-    Vec3 nh = t1 * p1 + t2 * p2 + vh * std::sqrt(std::max(0.0f, 1 - p1 * p1 - p2 * p2));
-    Vec3 hl = normalize(Vec3(b.alpha * nh.x, b.alpha * nh.y, std::max(1e-6f, nh.z)));
-    Vec3 h = frame.to_world(hl);
+    Vec3 h = sample_vndf(b, frame, wo, u1, u2);
     s.wi = h * (2 * dot(wo, h)) - wo;
   } else {
     float r = std::sqrt(u1), phi = 2 * kPi * u2;
@@ -105,6 +111,25 @@ BrdfSample brdf_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u0, f
   if (!(s.pdf > 0) || !std::isfinite(s.pdf)) return s;
   s.weight = brdf_eval(b, n, wo, s.wi) * (nol / s.pdf);
   s.valid = is_finite(s.weight);
+  return s;
+}
+
+BrdfSample specular_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u1, float u2) {
+  BrdfSample s;
+  const float nov = dot(n, wo);
+  if (nov <= 0 || !b.has_specular()) return s;
+  const Vec3 h = sample_vndf(b, Frame(n), wo, u1, u2);
+  s.wi = normalize(h * (2 * dot(wo, h)) - wo);
+  const float nol = dot(n, s.wi);
+  if (nol <= 0) return s;
+  // f_s cos / pdf with pdf = G1(wo) D / (4 n.wo) and f_s = F D Vis, Vis = G2 / (4 n.wo n.wi):
+  // F G2 / G1 = F Vis 4 n.wo n.wi / G1.
+  const float a2 = b.alpha * b.alpha, voh = clamp01(dot(wo, h));
+  const float g1 = smith_g1(nov, a2);
+  if (!(g1 > 0)) return s;
+  s.weight = fresnel(b, pow5(1 - voh)) * (smith_vis(nol, nov, a2) * 4 * nov * nol / g1);
+  s.pdf = g1 * ggx_d(clamp01(dot(n, h)), a2) / (4 * nov);
+  s.valid = is_finite(s.weight) && s.pdf > 0;
   return s;
 }
 

@@ -50,6 +50,9 @@ struct BrdfSample {
 // with probabilities from their estimated albedos; pdf is the mixture pdf.
 BrdfSample brdf_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u0, float u1, float u2);
 float brdf_pdf(const Brdf& b, const Vec3& n, const Vec3& wo, const Vec3& wi);
+// Samples the specular lobe alone (GGX visible normals): weight = f_s cos / pdf of the specular
+// term f_s = F D Vis, i.e. F G2 / G1; pdf is the lobe's. Invalid for a BRDF without one.
+BrdfSample specular_sample(const Brdf& b, const Vec3& n, const Vec3& wo, float u1, float u2);
 
 // Light arriving at a point from one light, for one light sample.
 struct LightSample {

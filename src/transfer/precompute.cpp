@@ -27,6 +27,16 @@ namespace relight {
 std::vector<PixelGroup> make_pixel_groups(const ViewSamples& view) {
   std::vector<PixelGroup> groups;
   const uint32_t S = static_cast<uint32_t>(view.spp);
+  // The chains' ends gather with the RGB group of their pixel (their BRDF carries the lobe's
+  // throughput, and a chained sub-sample has a specular lobe: its pixel has that group).
+  const std::vector<uint32_t> chain_pixel = view.chain_pixels();
+  std::vector<uint32_t> chain_start(size_t(view.width) * view.height + 1, 0), chain_ends(chain_pixel.size());
+  for (uint32_t q : chain_pixel) ++chain_start[q + 1];
+  for (size_t q = 0; q + 1 < chain_start.size(); ++q) chain_start[q + 1] += chain_start[q];
+  {
+    std::vector<uint32_t> at(chain_start.begin(), chain_start.end() - 1);
+    for (size_t k = 0; k < chain_pixel.size(); ++k) chain_ends[at[chain_pixel[k]]++] = static_cast<uint32_t>(view.primaries() + k);
+  }
   for (uint32_t p = 0; p < static_cast<uint32_t>(view.width * view.height); ++p) {
     std::vector<uint32_t> diffuse, rgb;
     for (uint32_t s = 0; s < S; ++s) {
@@ -52,6 +62,7 @@ std::vector<PixelGroup> make_pixel_groups(const ViewSamples& view) {
       rgb.insert(rgb.end(), diffuse.begin(), diffuse.end());
       std::sort(rgb.begin(), rgb.end());
     }
+    rgb.insert(rgb.end(), chain_ends.begin() + chain_start[p], chain_ends.begin() + chain_start[p + 1]);
     if (!rgb.empty()) {
       PixelGroup g;
       g.pixel = p;
@@ -200,7 +211,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   using clock = std::chrono::steady_clock;
   const Scene& scene = rt.scene();
   if (s.view_spp < 1 || s.gather_count < 2 || s.paths < 1 || s.gather_paths < 1 || s.bounces < 0 ||
-      s.coeffs < 0 || s.coeffs_m < 0 || !(s.kernel_radius > 0))
+      s.coeffs < 0 || s.coeffs_m < 0 || !(s.kernel_radius > 0) || !(s.chain_roughness >= 0 && s.chain_roughness <= 1))
     throw Error("precompute: invalid settings");
   if (s.gather_count > kMaxGatherSamples)
     fail("", "--gather", "at most " + std::to_string(kMaxGatherSamples) + " gather samples (16-bit indices)");
@@ -208,7 +219,7 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   Transfer t;
   t.scene_hash = scene_hash(scene);
   t.settings = s;
-  t.view = make_view_samples(rt, s.view_spp, s.seed);
+  t.view = make_view_samples(rt, s.view_spp, s.seed, s.chain_roughness);
   GatherOptions go;
   go.count = s.gather_count;
   go.seed = s.seed;
@@ -266,7 +277,9 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
   }
   const int probe_coeffs = s.coeffs > 0 ? std::max(s.coeffs, int(kProbeCoefficients)) : 0;
 
-  // F: the final gather from view samples.
+  // F: the final gather from view samples. A sub-sample whose specular lobe a chain carries
+  // gathers its diffuse layer only (the chain's end gathers the rest).
+  const std::vector<uint8_t> continued = t.view.continued();
   const uint32_t f_begin = std::min(t.row_begin, nf), f_end = std::min(t.row_end, nf);
   std::vector<CompressedRow> frows(f_end - f_begin);
   auto t1 = clock::now();
@@ -282,7 +295,8 @@ Transfer precompute(const RayTracer& rt, const PrecomputeSettings& s, uint32_t r
         const float scale = 1.0f / (n_s * (g.channels == 1 ? g.samples.size() : 1));
         for (uint32_t vi : g.samples) {
           const ViewSample& v = t.view.samples[vi];
-          const Brdf b = v.surface_brdf();
+          Brdf b = v.surface_brdf();
+          if (continued[vi]) b.f0 = Vec3(0), b.f90 = 0;  // the diffuse layer (1 - F_d kept)
           Rng rng(row_seed(s.seed, 1), vi);
           const Frame frame(v.ns);
           // Directions from a rotated Halton sequence: stratified over the hemisphere.

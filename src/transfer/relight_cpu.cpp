@@ -186,19 +186,27 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   auto t0 = clock::now();
   std::atomic<uint64_t> rays{0};
   const ShadingPoints& sp = points(o.shading_rate);
+  // The chains' ends' direct light is the pixel's indirect (added in 4).
+  std::vector<Vec3> chained(vs.chains() ? static_cast<size_t>(W) * H : 0, Vec3(0));
   tbb::parallel_for(0, H, [&](int y) {
     uint64_t local = 0;
-    for (int x = 0; x < W; ++x) {
-      Vec3 direct(0);
-      const size_t px = static_cast<size_t>(y) * W + x;
-      for (uint32_t k = sp.first[px]; k < sp.first[px + 1]; ++k) {
+    auto shade = [&](uint32_t begin, uint32_t end) {
+      Vec3 sum(0);
+      for (uint32_t k = begin; k < end; ++k) {
         const uint32_t i = sp.sample[k];
         const ViewSample& v = vs.samples[i];
-        direct += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i),
-                             o.rect_samples, local) * sp.weight[k];
+        sum += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i), o.rect_samples, local) *
+               sp.weight[k];
       }
+      for (int c = 0; c < 3; ++c) sum[c] /= static_cast<float>(S);  // (per channel: the former sums to the bit)
+      return sum;
+    };
+    for (int x = 0; x < W; ++x) {
+      const size_t px = static_cast<size_t>(y) * W + x;
+      const Vec3 direct = shade(sp.first[px], sp.first[px + 1]);
+      if (!chained.empty()) chained[px] = shade(sp.chain_first[px], sp.chain_first[px + 1]);
       float* p = &img.at(x, y, 0);
-      for (int c = 0; c < 3; ++c) p[4 + c] = direct[c] / S;
+      for (int c = 0; c < 3; ++c) p[4 + c] = direct[c];
     }
     rays += local;
   });
@@ -223,6 +231,7 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   for (int i = 0; i < W * H; ++i) {
     float* p = &img.data[static_cast<size_t>(i) * img.nc()];
     Vec3 v = ind[i];
+    if (!chained.empty()) v += chained[i];
     float lum = luminance(v);
     bool negative = v.x < 0 || v.y < 0 || v.z < 0;
     if (negative) {

@@ -172,6 +172,8 @@ void save_transfer(const std::filesystem::path& path, const Transfer& t) {
     w.put<int32_t>(t.view.spp);
     w.put_vector(t.view.samples);
     w.put_vector(t.view.film);
+    w.put_vector(t.view.chain_source);
+    w.put_vector(t.view.dense_pixel);
   }
   sections[2].first = kGather;
   sections[2].second.put(t.gather.spacing);
@@ -267,6 +269,8 @@ Transfer load_transfer(const std::filesystem::path& path) {
         t.view.spp = r.get<int32_t>();
         t.view.samples = r.get_vector<ViewSample>();
         t.view.film = r.get_vector<Vec2>();
+        t.view.chain_source = r.get_vector<uint32_t>();
+        t.view.dense_pixel = r.get_vector<uint32_t>();
         break;
       case kGather:
         t.gather.spacing = r.get<float>();
@@ -322,8 +326,9 @@ Transfer load_transfer(const std::filesystem::path& path) {
     if (!seen[k]) fail(file, "", "file is missing a section");
   if (pos != data.size()) fail(file, "", "trailing data after the last section");
   size_t n = static_cast<size_t>(t.view.width) * t.view.height * t.view.spp;
-  if (t.view.samples.size() != n || t.view.film.size() != n)
+  if (t.view.film.size() != n)
     fail(file, "view samples", "inconsistent with the film size");
+  t.view.check_chains(file);
   if (!t.prior_mean.empty() && t.prior_mean.size() != t.gather.samples.size())
     fail(file, "gather samples", "the lighting prior's mean has " + std::to_string(t.prior_mean.size()) +
                                      " values for " + std::to_string(t.gather.samples.size()) + " gather samples");
@@ -481,7 +486,9 @@ std::string describe_transfer(const Transfer& t) {
   size_t glossy = 0;
   for (const auto& ri : t.F.info) glossy += ri.channels == 3;
   o << "film:            " << t.view.width << "x" << t.view.height << ", " << t.view.spp
-    << " view samples per pixel (" << t.view.background_count() << " background)\n"
+    << " view samples per pixel (" << t.view.background_count() << " background), " << t.view.chains()
+    << " specular chain ends (roughness below " << s.chain_roughness << "), " << t.view.dense()
+    << " dense samples\n"
     << "gather samples:  " << t.gather.samples.size() << " (spacing " << t.gather.spacing << ")\n"
     << "settings:        paths " << s.paths << "/pixel, " << s.gather_paths << "/gather sample, bounces "
     << s.bounces << ", K " << (s.coeffs ? std::to_string(s.coeffs) : "all") << " (F), "

@@ -47,8 +47,11 @@ struct PrecomputeSettings {
   // 1: what truncation drops is folded into each row's root coefficient as the prior expects it
   // (Transfer::prior_mean; needs prior_lights > 0); 0: dropped (precompute --no-fold).
   int32_t fold = 1;
+  // Sub-samples on surfaces of roughness below this follow their specular lobe to the surface
+  // it reflects (gather/view_samples.h, specular chains); 0: none.
+  float chain_roughness = kDefaultChainRoughness;
 };
-static_assert(sizeof(PrecomputeSettings) == 48);
+static_assert(sizeof(PrecomputeSettings) == 52);
 
 struct RowInfo {
   uint32_t target = 0;    // F: pixel index (y * width + x); M: gather sample index
@@ -183,7 +186,7 @@ uint64_t scene_hash(const Scene& scene);
 
 // Transfer file: magic "RLXFER", format version, then sections (header, view samples, gather
 // samples, F, M), each with its own size and checksum; written to a temporary and renamed.
-inline constexpr uint32_t kTransferVersion = 2;  // 2: gather samples keep their BRDF (stand-ins)
+inline constexpr uint32_t kTransferVersion = 3;  // 2: gather samples keep their BRDF (stand-ins); 3: specular chains
 void save_transfer(const std::filesystem::path& path, const Transfer& t);
 Transfer load_transfer(const std::filesystem::path& path);
 // The film size (width, height) a transfer file was made at, from its section headers and the

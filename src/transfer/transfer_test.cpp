@@ -238,6 +238,58 @@ INSTANTIATE_TEST_SUITE_P(
                     FurnaceCase{"rough_metal", R"({ "baseColor": [0.9, 0.7, 0.5], "metallic": 1, "roughness": 1 })", 0.015}),
     [](const testing::TestParamInfo<FurnaceCase>& i) { return std::string(i.param.name); });
 
+// Specular chains (gather/view_samples.h): a near-mirror metal floor (roughness 0.02) reflects
+// a Lambertian wall where a narrow spot draws a sharp disc. Through the gather samples the
+// floor shows that disc blurred by the kernel; through the chains, sharply, shaded every frame, so
+// the reflection follows the spot when it moves (the same transfer, the light moved). Relit
+// floor indirect against the path tracer (1024 spp; its noise there about 1 %), relRMSE, measured
+// at 48x32: chains 0.069 and 0.069 (two spot positions), through the gather alone 0.235 and
+// 0.254.
+TEST(Transfer, SpecularChainsShowTheLitRoomSharplyInANearMirror) {
+  test::TempDir dir;
+  Scene s = load_scene(dir.write("mirror.json", R"({ "camera": { "position": [0, 1, 2], "target": [0, 0.3, -1], "fov": 50 },
+    "film": { "width": 48, "height": 32 },
+    "materials": { "mirror": { "baseColor": [0.9, 0.9, 0.9], "metallic": 1, "roughness": 0.02 },
+                   "wall": { "baseColor": [0.7, 0.6, 0.5], "roughness": 1, "specular": 0 } },
+    "geometry": [ { "shape": "quad", "material": "mirror", "corners": [[-4, 0, -1], [-4, 0, 3], [4, 0, 3], [4, 0, -1]] },
+                  { "shape": "quad", "material": "wall", "corners": [[-4, 0, -1], [4, 0, -1], [4, 4, -1], [-4, 4, -1]] } ],
+    "lights": [ { "type": "spot", "position": [0.3, 1.2, 1.0], "target": [0.3, 0.6, -1], "coneAngle": 12,
+                  "softness": 0.2, "intensity": 10 } ] })"));
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 2048;
+  ps.paths = 512;
+  ps.gather_paths = 64;
+  const Transfer chained = precompute(rt, ps, 0, UINT32_MAX, false);
+  ps.chain_roughness = 0;
+  const Transfer gathered = precompute(rt, ps, 0, UINT32_MAX, false);
+  ASSERT_GT(chained.view.chains(), 0u);
+  ASSERT_EQ(gathered.view.chains(), 0u);
+  // relRMSE of the indirect light over the floor's rows (below the wall's foot in the frame).
+  auto floor_error = [](const Image& a, const Image& ref) {
+    double num = 0, den = 0;
+    for (int y = 19; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x)
+        for (int c = 7; c < 10; ++c) {
+          const double d = a.at(x, y, c) - ref.at(x, y, c);
+          num += d * d, den += double(ref.at(x, y, c)) * ref.at(x, y, c);
+        }
+    return std::sqrt(num / den);
+  };
+  for (int move = 0; move < 2; ++move) {
+    if (move) s.lights[0].position = Vec3(-0.6f, 1.2f, 1.0f), s.lights[0].direction = normalize(Vec3(0, -0.7f, -2));
+    ReferenceOptions ro;
+    ro.spp = 1024;
+    ro.progress = false;
+    const Image ref = PathTracer(rt, ro).render();
+    const double e_chain = floor_error(CpuRelighter(rt, chained).render(s.lights), ref);
+    const double e_gather = floor_error(CpuRelighter(rt, gathered).render(s.lights), ref);
+    std::printf("spot %d: floor indirect relRMSE, chains %.4f, gather only %.4f\n", move, e_chain, e_gather);
+    EXPECT_LT(e_chain, 0.10) << "spot " << move;
+    EXPECT_GT(e_gather, 2 * e_chain) << "spot " << move;
+  }
+}
+
 // Truncation without bias: a row cut to its K most important coefficients loses what the
 // dropped ones add, which for light (positive) is mostly positive, so the indirect light falls
 // with K (0.939 of the uncompressed at K = 128 on the 640x480 Cornell box before). Folding their
