@@ -1,5 +1,7 @@
 #include "transfer/kernel.h"
 
+#include <algorithm>
+
 namespace relight {
 
 namespace {
@@ -18,8 +20,52 @@ Vec3 lower_corner(const std::vector<Vec3>& p) {
 }
 }  // namespace
 
+// At most this many cells in the dense array (16 MiB of offsets); sparser scenes use the hash grid.
+constexpr int64_t kMaxDenseCells = int64_t(1) << 22;
+
 GatherKernel::GatherKernel(const GatherSamples& gs, float radius)
-    : gs_(gs), points_(positions(gs)), grid_(points_, lower_corner(points_), radius), radius_(radius) {}
+    : gs_(gs), points_(positions(gs)), grid_(points_, lower_corner(points_), radius), radius_(radius) {
+  if (points_.empty()) return;
+  Vec3 hi(-INFINITY);
+  for (const Vec3& v : points_) hi = vmax(hi, v);
+  const auto top = grid_.cell_of(hi);
+  int64_t cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    dims_[a] = top[a] + 1;  // (the lowest sample is in cell 0 of every axis)
+    if (dims_[a] <= 0 || dims_[a] > kMaxDenseCells) return;
+    cells *= dims_[a];
+    if (cells > kMaxDenseCells) return;
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> keyed(points_.size());
+  for (uint32_t i = 0; i < points_.size(); ++i) {
+    const auto c = grid_.cell_of(points_[i]);
+    keyed[i] = {static_cast<uint32_t>((c[0] * dims_[1] + c[1]) * dims_[2] + c[2]), i};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  start_.assign(static_cast<size_t>(cells) + 1, 0);
+  packed_.resize(points_.size());
+  for (size_t k = 0; k < keyed.size(); ++k) {
+    ++start_[keyed[k].first + 1];
+    packed_[k] = {gs.samples[keyed[k].second].p, gs.samples[keyed[k].second].n, keyed[k].second};
+  }
+  for (size_t c = 0; c + 1 < start_.size(); ++c) start_[c + 1] += start_[c];
+}
+
+template <class F>
+void GatherKernel::for_near(const Vec3& y, int ring, F&& f) const {
+  if (start_.empty()) {
+    grid_.for_near(y, ring, [&](uint32_t g) { f(g, gs_.samples[g].p, gs_.samples[g].n); });
+    return;
+  }
+  const auto c = grid_.cell_of(y);
+  const int64_t z0 = std::max<int64_t>(0, c[2] - ring), z1 = std::min<int64_t>(dims_[2] - 1, c[2] + ring);
+  if (z0 > z1) return;
+  for (int64_t x = std::max<int64_t>(0, c[0] - ring); x <= std::min<int64_t>(dims_[0] - 1, c[0] + ring); ++x)
+    for (int64_t yy = std::max<int64_t>(0, c[1] - ring); yy <= std::min<int64_t>(dims_[1] - 1, c[1] + ring); ++yy) {
+      const int64_t column = (x * dims_[1] + yy) * dims_[2];
+      for (uint32_t k = start_[column + z0], end = start_[column + z1 + 1]; k < end; ++k) f(packed_[k].g, packed_[k].p, packed_[k].n);
+    }
+}
 
 KernelWeights GatherKernel::weights(const Vec3& y, const Vec3& n) const {
   KernelWeights kw;
@@ -28,10 +74,9 @@ KernelWeights GatherKernel::weights(const Vec3& y, const Vec3& n) const {
     float total = 0;
     kw.count = 0;
     // Keep the kMax largest weights if more qualify (only in very dense corners).
-    grid_.for_near(y, ring, [&](uint32_t g) {
-      const GatherSample& s = gs_.samples[g];
-      if (dot(s.n, n) < kMinNormalDot) return;
-      float d2 = length2(s.p - y);
+    for_near(y, ring, [&](uint32_t g, const Vec3& sp, const Vec3& sn) {
+      if (dot(sn, n) < kMinNormalDot) return;
+      float d2 = length2(sp - y);
       if (d2 >= r2) return;
       float t = 1 - d2 / r2;
       float w = t * t;

@@ -24,12 +24,30 @@ class GatherKernel {
   // n: the front-facing (by winding) normal of the surface at y.
   KernelWeights weights(const Vec3& y, const Vec3& n) const;
   float radius() const { return radius_; }
+  // Whether the cells are a dense array (else the hash grid).
+  bool dense_cells() const { return !start_.empty(); }
 
  private:
+  // Calls f(g, p, n) for the gather samples in the cells within `ring` of y's, in Grid's order
+  // (cells by x, then y, then z; a cell's samples by index).
+  template <class F>
+  void for_near(const Vec3& y, int ring, F&& f) const;
+
   const GatherSamples& gs_;
   std::vector<Vec3> points_;
   Grid grid_;
   float radius_;
+  // The same cells as grid_ in a dense array where the samples' bounds hold few enough of them
+  // (the precompute's hot loop: one contiguous run of samples per (x, y) column of cells instead
+  // of a hash lookup per cell, and the samples' position and normal beside their index): cell
+  // (x, y, z) is (x * dims[1] + y) * dims[2] + z, its samples packed_[start_[c], start_[c + 1]).
+  struct Packed {
+    Vec3 p, n;
+    uint32_t g;
+  };
+  std::vector<Packed> packed_;
+  std::vector<uint32_t> start_;
+  int64_t dims_[3] = {0, 0, 0};
 };
 
 }  // namespace relight

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
+#include <algorithm>
 
 #include "core/error.h"
 #include "core/metrics.h"
@@ -104,6 +106,63 @@ TEST(Kernel, IsAPartitionOfUnityOnEverySurface) {
       sum += kw.weight[j];
     }
     EXPECT_NEAR(sum, 1.0f, 1e-5);
+  }
+}
+
+// The kernel's neighbour search (a dense array of cells where the samples' bounds are compact,
+// the hash grid where they are not: two small quads 100 km apart) finds what a brute-force
+// search finds: every compatible sample within the radius, weighted (1 - d^2/R^2)^2 and
+// normalised, for points on the surfaces, near them, and outside every cell (the widening rings).
+TEST(Kernel, NeighboursAreTheBruteForceOnesWithEitherCellIndex) {
+  test::TempDir dir;
+  Scene far = load_scene(dir.write("far.json", R"({ "camera": { "position": [0, 0, 3], "target": [0, 0, 0], "fov": 40 },
+    "film": { "width": 4, "height": 4 },
+    "geometry": [ { "shape": "quad", "corners": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]] },
+                  { "shape": "quad", "corners": [[99999, -1, 0], [100001, -1, 0], [100001, 1, 0], [99999, 1, 0]] } ] })"));
+  for (Scene* s : {new Scene(cornell(8, 8)), new Scene(far)}) {
+    std::unique_ptr<Scene> owned(s);
+    RayTracer rt(*s);
+    GatherOptions o;
+    o.count = 2000;
+    GatherSamples gs = make_gather_samples(rt, o);
+    const float R = 2 * gs.spacing;
+    GatherKernel k(gs, R);
+    EXPECT_EQ(k.dense_cells(), s->positions.size() != far.positions.size()) << "the Cornell box's cells are dense, the far quads' hashed";
+    Rng rng(7, 8);
+    int checked = 0;
+    for (int i = 0; i < 3000; ++i) {
+      size_t t = std::min(s->triangles.size() - 1, static_cast<size_t>(rng.uniform() * s->triangles.size()));
+      float a = rng.uniform(), b = rng.uniform();
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      const Triangle& tri = s->triangles[t];
+      const Vec3 n = s->face_normal(t);
+      Vec3 p = s->positions[tri.v[0]] * (1 - a - b) + s->positions[tri.v[1]] * a + s->positions[tri.v[2]] * b;
+      if (i % 3 == 1) p += n * (R * 0.5f * rng.uniform());  // near the surface
+      if (i % 3 == 2) p += n * (R * 3.0f);                    // beyond the first ring
+      const KernelWeights kw = k.weights(p, n);
+      ASSERT_GT(kw.count, 0);
+      float sum = 0;
+      for (int j = 0; j < kw.count; ++j) sum += kw.weight[j];
+      EXPECT_NEAR(sum, 1.0f, 1e-5);
+      // Brute force within R (the first ring's answer, where it has one and no more than kMax).
+      std::vector<std::pair<uint32_t, float>> want;
+      float total = 0;
+      for (uint32_t g = 0; g < gs.samples.size(); ++g) {
+        const float d2 = length2(gs.samples[g].p - p);
+        if (dot(gs.samples[g].n, n) < 0.25f || d2 >= R * R) continue;
+        const float w = (1 - d2 / (R * R)) * (1 - d2 / (R * R));
+        want.emplace_back(g, w), total += w;
+      }
+      if (want.empty() || want.size() > size_t(KernelWeights::kMax)) continue;
+      ASSERT_EQ(kw.count, static_cast<int>(want.size())) << "point " << i;
+      for (const auto& [g, w] : want) {
+        const uint32_t* at = std::find(kw.sample, kw.sample + kw.count, g);
+        ASSERT_NE(at, kw.sample + kw.count) << "point " << i << ": sample " << g << " missed";
+        EXPECT_NEAR(kw.weight[at - kw.sample], w / total, 1e-5f);
+      }
+      ++checked;
+    }
+    EXPECT_GT(checked, 1000);
   }
 }
 
