@@ -5,61 +5,93 @@
 # precompute: rows are stored most-important-first, so a prefix is exactly the top-K row),
 # plus the default precompute and, at 128x128, K = all (no truncation).
 #
-# And (issue 26, item 6: accuracy beyond the Lambertian Cornell box) the furnished glTF rooms of
-# bench/scenes (written by bench/tools/make_gltf_room.cpp): `gltf_room` (gltf_room.gltf, every
-# material glTF's default dielectric: roughness 1, specular 1), `gltf_metal` (gltf_room_metal.gltf,
-# the furniture rough metals) and, on request, `gltf_lambert` (gltf_room_lambert.json: the same
-# room with specular 0). Each at the precompute defaults (seed 0), its frame on the CPU path
-# against a reference (seed 11): beauty, direct and indirect relRMSE per pixel and on 2x2 block
-# means (relight_make_env blocks), mean ratios; the reference's own noise from an independent
-# render (seed 13) and the relit frame's own noise from a second precompute (seed 1). Issue 26's
-# targets for these rooms: beauty relRMSE on 2x2 blocks <= 3 % and mean ratio within 1.5 %
-# (stated met or not in the report, against the converged reference: reference noise removed).
+# And (issue 26, item 6: accuracy beyond the Lambertian Cornell box) the scene cases, each in a
+# group with its own folder, film, block size, reference counts and targets:
+#   group gltf (outputs in $OUT/gltf, report $OUT/accuracy-gltf.{md,csv}): the furnished glTF
+#     rooms of bench/scenes (written by bench/tools/make_gltf_room.cpp): `gltf_room`
+#     (gltf_room.gltf, every material glTF's default dielectric: roughness 1, specular 1),
+#     `gltf_metal` (gltf_room_metal.gltf, the furniture rough metals) and, on request,
+#     `gltf_lambert` (gltf_room_lambert.json: the same room with specular 0); film 160x120,
+#     2x2 block means. Issue 26's targets: beauty relRMSE on 2x2 blocks <= 3 % and beauty mean
+#     ratio within 1.5 %.
+#   group glossy (outputs in $OUT/glossy, report $OUT/accuracy-glossy.{md,csv}):
+#     `glossy_spheres` (scenes/glossy_spheres.json: gold, copper, plastic and ceramic under a
+#     softbox, a rim spot and a fill); film 320x200, 4x4 block means. Issue 26's targets: beauty
+#     relRMSE on 4x4 blocks <= 5 % and indirect relRMSE on 4x4 blocks <= 6 %.
+# Each case at the precompute defaults (seed 0), its frame on the CPU path against a reference
+# (seed 11): beauty, direct and indirect relRMSE per pixel and on block means (relight_make_env
+# blocks), mean ratios; the reference's own noise from an independent render (seed 13) and the
+# relit frame's own noise from a second precompute (seed 1). The targets are stated met or not in
+# the report, against the converged reference (the reference noise removed in quadrature).
+# The scene cases' references are bidirectional (`relight reference --strategy bidir`: light
+# paths connected to the camera by MIS, which converges where light reaches diffuse surfaces by
+# way of glossy ones and camera paths alone do not); the Cornell box's are pt, as before
+# (Lambertian: pt converges there, at 1/1.4 of bidir's time a sample). REF_STRATEGY=pt|bidir
+# sets both; the reports state the strategy read from the references' headers.
 #
 #   bench/accuracy.sh            full: Cornell 512x512, references at 16384 spp (about 1.5 h on 2
-#                                cores); glTF rooms 160x120, references at 4096 spp (~10 min)
-#   bench/accuracy.sh --quick    smoke test of the harness: 64x64 (rooms 64x48), tiny settings
+#                                cores); glTF rooms 160x120, references at 4096 spp (~15 min with
+#                                bidir); glossy spheres 320x200, 1024 spp (~6 min)
+#   bench/accuracy.sh --quick    smoke test of the harness: 64x64 (rooms 64x48, glossy spheres
+#                                64x40 with 4x4 blocks and 64-spp references), tiny settings
 #   SIDE=256 WALL=256 ...        a 256x256 film, K = all at the same size (its references are
 #                                then shared with the K rows)
-#   CASES="gltf_room gltf_metal gltf_lambert"   the cases to run (default: cornell gltf_room gltf_metal)
+#   CASES="gltf_room glossy_spheres"   the cases to run (cornell, gltf_room, gltf_metal,
+#                                gltf_lambert, glossy_spheres; default: all but gltf_lambert)
 #   GLTF_W=160 GLTF_H=120 SPP_GLTF=4096 SPP_GLTF_NOISE=1024   the rooms' film and reference counts
-#   MAKE_ENV=build/bench/relight_make_env                      the block-means tool (glTF cases)
+#   GLOSSY_W=320 GLOSSY_H=200 SPP_GLOSSY=1024 SPP_GLOSSY_NOISE=1024   the glossy spheres' (the film
+#                                in multiples of 4: the blocks cut the rest off)
+#   REF_STRATEGY=pt|bidir        every reference's strategy (default: Cornell pt, the others bidir)
+#   MAKE_ENV=build/bench/relight_make_env                      the block-means tool (scene cases)
 #
 # References, transfers and renders in $OUT are reused only when $OUT/inputs.key says they were
 # made by this relight binary (its checksum), from these scenes (every file of scenes/ and
-# bench/scenes/) and with these settings; otherwise they are removed first (the quick run always
-# starts from nothing; the glTF rooms' outputs are in $OUT/gltf with their own key). A longer
-# reference resumes a shorter one (`relight reference --resume` checks its seed and scene).
-# Writes $OUT/accuracy.csv and $OUT/accuracy.md (Cornell), $OUT/accuracy-gltf.csv and
-# $OUT/accuracy-gltf.md (the rooms); fails (non-zero) on
+# bench/scenes/) and with these settings, the reference strategy among them; otherwise they are
+# removed first (the quick run always starts from nothing). Each scene case has its own key,
+# $OUT/GROUP/CASE.key (relight, relight_make_env, the case's scene files, its group's settings and
+# the strategy), and only its own outputs are removed when that key does not match. A longer
+# reference resumes a shorter one (`relight reference --resume` checks its seed, scene and
+# strategy).
+# Writes $OUT/accuracy.csv and $OUT/accuracy.md (Cornell), $OUT/accuracy-gltf.{csv,md} (the
+# rooms) and $OUT/accuracy-glossy.{csv,md} (the glossy spheres); fails (non-zero) on
 # a failed command, a metric that is not a number, two independent renders that agree exactly
 # (a pair that measures nothing: a black image gives that) or a relit frame further than relRMSE
-# 0.5 from its reference (a black frame is 1; measured: quick <= 0.12, full <= 0.03).
+# 0.5 from its reference (a black frame is 1; measured per pixel: quick <= 0.17; full: the Cornell
+# box <= 0.03, the rooms and the glossy spheres 0.04-0.13).
 set -euo pipefail
 trap 'rc=$?; [ $rc -eq 0 ] || echo "bench/accuracy.sh: FAILED (exit $rc)" >&2' EXIT
 cd "$(dirname "$0")/.."
 R=${RELIGHT:-build/src/app/relight}
 quick=0
 [ "${1:-}" = "--quick" ] && quick=1
-CASES=${CASES:-cornell gltf_room gltf_metal}
-gltf_cases=""
+CASES=${CASES:-cornell gltf_room gltf_metal glossy_spheres}
+scene_cases=""  # every case but the Cornell box, each once, in the order given
 for c in $CASES; do
   case $c in
     cornell) ;;
-    gltf_room | gltf_metal | gltf_lambert) gltf_cases="$gltf_cases${gltf_cases:+ }$c" ;;
-    *) echo "bench/accuracy.sh: CASES: unknown case '$c' (cornell, gltf_room, gltf_metal, gltf_lambert)" >&2; exit 2 ;;
+    gltf_room | gltf_metal | gltf_lambert | glossy_spheres)
+      [[ " $scene_cases " == *" $c "* ]] || scene_cases="$scene_cases${scene_cases:+ }$c" ;;
+    *) echo "bench/accuracy.sh: CASES: unknown case '$c' (cornell, gltf_room, gltf_metal, gltf_lambert, glossy_spheres)" >&2; exit 2 ;;
   esac
 done
 want_cornell=0
 [[ " $CASES " == *" cornell "* ]] && want_cornell=1
+case ${REF_STRATEGY:-} in
+  "" | pt | bidir) ;;
+  *) echo "bench/accuracy.sh: REF_STRATEGY: unknown strategy '$REF_STRATEGY' (pt, bidir)" >&2; exit 2 ;;
+esac
+CSTRAT=${REF_STRATEGY:-pt}     # the Cornell box's references
+SSTRAT=${REF_STRATEGY:-bidir}  # the scene cases' (the glTF rooms, the glossy spheres)
 if [ $quick = 1 ]; then
   OUT=${OUT:-bench/out/accuracy-quick}; W=64; H=64; SPP=64; SPP_NOISE=16
   PRE="--gather 512 --paths 64 --gather-paths 16"; KS="64 32"; KMAX=64; WALL=32
   GW=64; GH=48; GSPP=64; GSPP_NOISE=16; GPRE="--gather 512 --paths 64 --gather-paths 16"
+  SW=64; SH=40; SSPP=64; SSPP_NOISE=64; SPRE="--gather 512 --paths 64 --gather-paths 16"
 else
   OUT=${OUT:-bench/out/accuracy}; W=${SIDE:-512}; H=$W; SPP=${SPP_BUNDLED:-16384}; SPP_NOISE=${SPP_NOISE:-1024}
   PRE=""; KS="1024 512 256 128 64 32"; KMAX=1024; WALL=${WALL:-128}
   GW=${GLTF_W:-160}; GH=${GLTF_H:-120}; GSPP=${SPP_GLTF:-4096}; GSPP_NOISE=${SPP_GLTF_NOISE:-1024}; GPRE=""
+  SW=${GLOSSY_W:-320}; SH=${GLOSSY_H:-200}; SSPP=${SPP_GLOSSY:-1024}; SSPP_NOISE=${SPP_GLOSSY_NOISE:-1024}; SPRE=""
 fi
 MAKE_ENV=${MAKE_ENV:-$(dirname "$R")/../../bench/relight_make_env}
 mkdir -p "$OUT"
@@ -71,13 +103,13 @@ clean() {
     "$OUT"/accuracy.csv "$OUT"/accuracy.md "$OUT"/inputs.key
 }
 [ -x "$R" ] || { echo "bench/accuracy.sh: $R: not an executable (set RELIGHT)" >&2; exit 2; }
-if [ -n "$gltf_cases" ] && [ ! -x "$MAKE_ENV" ]; then
-  echo "bench/accuracy.sh: $MAKE_ENV: not an executable (set MAKE_ENV: the glTF cases' block means)" >&2; exit 2
+if [ -n "$scene_cases" ] && [ ! -x "$MAKE_ENV" ]; then
+  echo "bench/accuracy.sh: $MAKE_ENV: not an executable (set MAKE_ENV: the scene cases' block means)" >&2; exit 2
 fi
 # What every output here depends on (the reference sample counts aside: --resume adds to them).
 if [ $want_cornell = 1 ]; then
   key=$( { sha256sum "$R" scenes/* bench/scenes/* | cut -d' ' -f1
-           echo "W=$W H=$H PRE=$PRE KS=$KS KMAX=$KMAX WALL=$WALL SPP_NOISE=$SPP_NOISE DEVICE=${DEVICE:-cpu}"; } |
+           echo "W=$W H=$H PRE=$PRE KS=$KS KMAX=$KMAX WALL=$WALL SPP_NOISE=$SPP_NOISE DEVICE=${DEVICE:-cpu} STRATEGY=$CSTRAT"; } |
          sha256sum | cut -d' ' -f1)
   if [ $quick = 1 ]; then
     clean
@@ -89,30 +121,55 @@ if [ $want_cornell = 1 ]; then
   fi
   echo "$key" >"$OUT/inputs.key"
 fi
-# The glTF rooms: their own folder and key (the binaries, the room files, the settings).
-GOUT=$OUT/gltf
-gsize="--width $GW --height $GH"
-declare -A gscene=([gltf_room]=bench/scenes/gltf_room.gltf [gltf_metal]=bench/scenes/gltf_room_metal.gltf
-  [gltf_lambert]=bench/scenes/gltf_room_lambert.json)
-gclean() {
-  rm -f "$GOUT"/*.exr "$GOUT"/*.exr.log "$GOUT"/*.xfer "$GOUT"/*.xfer.seconds "$GOUT"/*.log "$GOUT"/*.seconds \
-    "$GOUT"/inputs.key "$OUT"/accuracy-gltf.csv "$OUT"/accuracy-gltf.md
+
+# The scene cases. Each belongs to a group (its folder $OUT/GROUP and report $OUT/accuracy-GROUP.*)
+# whose settings it takes: film, block size (BxB block means: IMAGE_bB.exr), reference and noise
+# render sample counts, precompute settings, and issue 26's targets (CHANNEL:MEASURE:LIMIT, the
+# measure `blocks`, the relRMSE on block means against the converged reference, or `ratio`, the
+# mean ratio's distance from 1).
+declare -A cscene=([gltf_room]=bench/scenes/gltf_room.gltf [gltf_metal]=bench/scenes/gltf_room_metal.gltf
+  [gltf_lambert]=bench/scenes/gltf_room_lambert.json [glossy_spheres]=scenes/glossy_spheres.json)
+declare -A cfiles=([gltf_room]=bench/scenes/gltf_room.gltf [gltf_metal]=bench/scenes/gltf_room_metal.gltf
+  [gltf_lambert]="bench/scenes/gltf_room_lambert.json bench/scenes/gltf_room.gltf"
+  [glossy_spheres]=scenes/glossy_spheres.json)  # (what the key hashes: the scene and the files it names)
+declare -A cgroup=([gltf_room]=gltf [gltf_metal]=gltf [gltf_lambert]=gltf [glossy_spheres]=glossy)
+declare -A gtitle=([gltf]="the glTF rooms" [glossy]="the glossy spheres")
+declare -A gwidth=([gltf]=$GW [glossy]=$SW) gheight=([gltf]=$GH [glossy]=$SH) gblock=([gltf]=2 [glossy]=4)
+declare -A gspp=([gltf]=$GSPP [glossy]=$SSPP) gnoise=([gltf]=$GSPP_NOISE [glossy]=$SSPP_NOISE)
+declare -A gpre=([gltf]=$GPRE [glossy]=$SPRE)
+declare -A gtargets=([gltf]="beauty:blocks:0.03 beauty:ratio:0.015" [glossy]="beauty:blocks:0.05 indirect:blocks:0.06")
+groups=""  # the groups of the cases asked for
+for c in $scene_cases; do [[ " $groups " == *" ${cgroup[$c]} "* ]] || groups="$groups${groups:+ }${cgroup[$c]}"; done
+cclean() {  # cclean CASE: removes what CASE made in its group's folder, its key among them
+  local d=$OUT/${cgroup[$1]} f
+  for f in "ref_$1" "ref_${1}_noise" "${1}_default" "${1}_seed1"; do
+    rm -f "$d/$f.exr" "$d/$f.exr.log" "$d/$f.log" "$d/$f.seconds" "$d/${f}"_b[0-9]*.exr
+  done
+  rm -f "$d/$1.xfer" "$d/$1.xfer.seconds" "$d/$1.xfer.log" "$d/${1}_seed1.xfer" "$d/${1}_seed1.xfer.seconds" \
+    "$d/${1}_seed1.xfer.log" "$d/$1.key"
 }
-if [ -n "$gltf_cases" ]; then
-  mkdir -p "$GOUT"
-  gkey=$( { sha256sum "$R" "$MAKE_ENV" bench/scenes/gltf_room.gltf bench/scenes/gltf_room_metal.gltf \
-              bench/scenes/gltf_room_lambert.json | cut -d' ' -f1
-            echo "GW=$GW GH=$GH GPRE=$GPRE GSPP_NOISE=$GSPP_NOISE"; } | sha256sum | cut -d' ' -f1)
-  if [ $quick = 1 ]; then
-    gclean
-  elif [ "$(cat "$GOUT/inputs.key" 2>/dev/null || true)" != "$gkey" ]; then
-    if ls "$GOUT"/*.exr "$GOUT"/*.xfer >/dev/null 2>&1; then
-      echo "note: $GOUT holds outputs of other binaries, other rooms or other settings: removed, remade"
-    fi
-    gclean
-  fi
-  echo "$gkey" >"$GOUT/inputs.key"
+if [ $quick = 1 ]; then
+  for c in "${!cgroup[@]}"; do cclean "$c"; done
+  for g in "${!gtitle[@]}"; do rm -f "$OUT/$g/inputs.key" "$OUT/accuracy-$g.csv" "$OUT/accuracy-$g.md"; done
 fi
+for c in $scene_cases; do
+  g=${cgroup[$c]}
+  d=$OUT/$g
+  mkdir -p "$d"
+  rm -f "$d/inputs.key"  # (the rooms' one key, from before each case had its own)
+  # shellcheck disable=SC2086
+  ckey=$( { sha256sum "$R" "$MAKE_ENV" ${cfiles[$c]} | cut -d' ' -f1
+            echo "W=${gwidth[$g]} H=${gheight[$g]} PRE=${gpre[$g]} SPP_NOISE=${gnoise[$g]} BLOCK=${gblock[$g]} STRATEGY=$SSTRAT"; } |
+          sha256sum | cut -d' ' -f1)
+  if [ "$(cat "$d/$c.key" 2>/dev/null || true)" != "$ckey" ]; then
+    if ls "$d/ref_$c.exr" "$d/$c.xfer" "$d/${c}_default.exr" >/dev/null 2>&1; then
+      echo "note: $d holds outputs of $c made by other binaries, from another scene or with other settings: removed, remade"
+    fi
+    cclean "$c"
+    rm -f "$OUT/accuracy-$g.csv" "$OUT/accuracy-$g.md"
+  fi
+  echo "$ckey" >"$d/$c.key"
+done
 size="--width $W --height $H"
 declare -A scene=([bundled]=scenes/cornell_box.json [moved]=bench/scenes/cornell_moved.json)
 
@@ -179,36 +236,41 @@ if [ $want_cornell = 1 ] && [ "$PHASE" != report ]; then
   render "all_${WALL}px" "$OUT/all.xfer" "$small"
 fi
 
-# The glTF rooms: the default precompute (seed 0) and its frame, and a second precompute (seed 1)
-# whose frame measures the relit frame's own noise (its transfer is removed once rendered).
-gprecompute() {  # gprecompute XFER SCENE [args...]: writes XFER and XFER.seconds
-  local xfer=$1 sc=$2; shift 2
+# The scene cases: the default precompute (seed 0) and its frame, and a second precompute (seed 1)
+# whose frame measures the relit frame's own noise (its transfer is removed once rendered); each
+# at its group's film and precompute settings.
+csize() {  # csize CASE: its group's film as relight arguments
+  echo "--width ${gwidth[${cgroup[$1]}]} --height ${gheight[${cgroup[$1]}]}"
+}
+cprecompute() {  # cprecompute XFER CASE [args...]: writes XFER and XFER.seconds
+  local xfer=$1 c=$2 t0 t1; shift 2
   [ -s "$xfer" ] && [ -s "$xfer.seconds" ] && return 0
-  local t0 t1
   t0=$(date +%s.%N)
-  # shellcheck disable=SC2086
-  "$R" -q precompute "$sc" -o "$xfer" $GPRE $gsize "$@" >"$xfer.log" 2>&1 || { cat "$xfer.log" >&2; return 1; }
+  # shellcheck disable=SC2046,SC2086
+  "$R" -q precompute "${cscene[$c]}" -o "$xfer" ${gpre[${cgroup[$c]}]} $(csize "$c") "$@" >"$xfer.log" 2>&1 ||
+    { cat "$xfer.log" >&2; return 1; }
   t1=$(date +%s.%N)
   echo "$t1 - $t0" | bc >"$xfer.seconds"
 }
-grender() {  # grender OUT.exr XFER SCENE: the CPU path's frame, OUT.log (--stats) and OUT.seconds
-  local out=$1 xfer=$2 sc=$3 t0 t1
+crender() {  # crender OUT.exr XFER CASE: the CPU path's frame, OUT.log (--stats) and OUT.seconds
+  local out=$1 xfer=$2 c=$3 t0 t1
   [ -s "$out" ] && return 0
   t0=$(date +%s.%N)
-  # shellcheck disable=SC2086
-  "$R" -q render "$sc" --transfer "$xfer" -o "$out" --device cpu --no-png --stats $gsize 2>"${out%.exr}.log" ||
-    { cat "${out%.exr}.log" >&2; return 1; }
+  # shellcheck disable=SC2046,SC2086
+  "$R" -q render "${cscene[$c]}" --transfer "$xfer" -o "$out" --device cpu --no-png --stats $(csize "$c") \
+    2>"${out%.exr}.log" || { cat "${out%.exr}.log" >&2; return 1; }
   t1=$(date +%s.%N)
   echo "$t1 - $t0" | bc >"${out%.exr}.seconds"
 }
-if [ -n "$gltf_cases" ] && [ "$PHASE" != report ]; then
-  for c in $gltf_cases; do
-    gprecompute "$GOUT/$c.xfer" "${gscene[$c]}"
-    grender "$GOUT/${c}_default.exr" "$GOUT/$c.xfer" "${gscene[$c]}"
-    if [ ! -s "$GOUT/${c}_seed1.exr" ]; then
-      gprecompute "$GOUT/${c}_seed1.xfer" "${gscene[$c]}" --seed 1
-      grender "$GOUT/${c}_seed1.exr" "$GOUT/${c}_seed1.xfer" "${gscene[$c]}"
-      rm -f "$GOUT/${c}_seed1.xfer"
+if [ -n "$scene_cases" ] && [ "$PHASE" != report ]; then
+  for c in $scene_cases; do
+    d=$OUT/${cgroup[$c]}
+    cprecompute "$d/$c.xfer" "$c"
+    crender "$d/${c}_default.exr" "$d/$c.xfer" "$c"
+    if [ ! -s "$d/${c}_seed1.exr" ]; then
+      cprecompute "$d/${c}_seed1.xfer" "$c" --seed 1
+      crender "$d/${c}_seed1.exr" "$d/${c}_seed1.xfer" "$c"
+      rm -f "$d/${c}_seed1.xfer"
     fi
   done
 fi
@@ -221,33 +283,42 @@ fi
 # leaves a complete image with its sample count in the header, so a killed run goes on from
 # the last step (and an existing reference is only ever added to).
 STEP=${STEP:-2048}
-reference() {  # reference OUT SCENE SPP SIZE_ARGS...
-  local out=$1 sc=$2 spp=$3; shift 3
+reference() {  # reference OUT SCENE SPP STRATEGY SIZE_ARGS...
+  local out=$1 sc=$2 spp=$3 strategy=$4; shift 4
   local n
   for ((n = STEP; ; n += STEP)); do
     [ $n -gt "$spp" ] && n=$spp
-    "$R" -q reference "$sc" -o "$out" --spp $n --seed 11 --resume --no-png "$@" 2>>"$out.log"
+    "$R" -q reference "$sc" -o "$out" --spp $n --seed 11 --strategy "$strategy" --resume --no-png "$@" 2>>"$out.log"
     [ $n -ge "$spp" ] && break
   done
 }
+header_attr() {  # header_attr EXR NAME VALUE_REGEX: a string attribute of EXR's header (nothing if none)
+  # (read with the non-printing bytes blanked)
+  LC_ALL=C tr -c '[:print:]' ' ' <"$1" | sed -nE "s/.*$2 +string +($3).*/\1/p" | head -1
+}
 spp_of() {  # the sample count in a reference's header (what was rendered, whatever was asked)
-  # (the EXR header's string attribute relight:spp, read with the non-printing bytes blanked)
   local n
-  n=$(LC_ALL=C tr -c '[:print:]' ' ' <"$1" | sed -nE 's/.*relight:spp +string +([0-9]+).*/\1/p' | head -1)
+  n=$(header_attr "$1" relight:spp '[0-9]+')
   [ -n "$n" ] || { echo "bench/accuracy.sh: $1: no relight:spp in its header" >&2; return 1; }
   echo "$n"
+}
+strategy_of() {  # the strategy in a reference's header (none: from before there were strategies, pt)
+  local s
+  s=$(header_attr "$1" relight:strategy 'pt|bidir')
+  echo "${s:-pt}"
 }
 if [ $want_cornell = 1 ]; then
   declare -A ref_spp=([bundled]=$SPP [moved]=${SPP_MOVED:-$SPP})
   for setup in bundled moved; do
-    reference "$OUT/ref_${setup}.exr" "${scene[$setup]}" ${ref_spp[$setup]} $size
+    reference "$OUT/ref_${setup}.exr" "${scene[$setup]}" ${ref_spp[$setup]} "$CSTRAT" $size
     ref="$OUT/ref_${setup}_small.exr"
     [ "$WALL" = "$W" ] && [ ! -e "$ref" ] && ln -s "ref_${setup}.exr" "$ref"
-    [ -L "$ref" ] || reference "$ref" "${scene[$setup]}" ${SPP_SMALL:-$SPP} --width $WALL --height $WALL
+    [ -L "$ref" ] || reference "$ref" "${scene[$setup]}" ${SPP_SMALL:-$SPP} "$CSTRAT" --width $WALL --height $WALL
   done
   for setup in bundled moved; do
     [ -s "$OUT/ref_${setup}_noise.exr" ] ||
-      "$R" -q reference "${scene[$setup]}" -o "$OUT/ref_${setup}_noise.exr" --spp $SPP_NOISE --seed 13 $size --no-png
+      "$R" -q reference "${scene[$setup]}" -o "$OUT/ref_${setup}_noise.exr" --spp $SPP_NOISE --seed 13 \
+        --strategy "$CSTRAT" $size --no-png
   done
 
   csv="$OUT/accuracy.csv"
@@ -295,7 +366,7 @@ if [ $want_cornell = 1 ]; then
   {
     echo "# Accuracy: relighting vs path-traced reference (CPU path; rows *_gpu*: the GPU path)"
     echo
-    echo "Cornell box ${W}x${H}; references: bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
+    echo "Cornell box ${W}x${H}; references (\`relight reference --strategy $(strategy_of "$OUT/ref_bundled.exr")\`): bundled lights ${ref_spp[bundled]} spp, moved lights ${ref_spp[moved]} spp"
     echo "(K = all: ${WALL}x${WALL}, ${SPP_SMALL:-$SPP} spp); machine: $(nproc) cores, $(uname -m)."
     printf 'Reference noise (relRMSE, measured against an independent %s-spp render): bundled beauty %.4f, indirect %.4f; moved beauty %.4f, indirect %.4f.\n' \
       "$SPP_NOISE" "${n_bty[bundled]}" "${n_ind[bundled]}" "${n_bty[moved]}" "${n_ind[moved]}"
@@ -316,74 +387,103 @@ if [ $want_cornell = 1 ]; then
   cat "$OUT/accuracy.md"
 fi
 
-# --- The glTF rooms: references, block means, the report ------------------------------------
-if [ -n "$gltf_cases" ]; then
-  for c in $gltf_cases; do
-    # shellcheck disable=SC2086
-    reference "$GOUT/ref_$c.exr" "${gscene[$c]}" "$GSPP" $gsize
-    # shellcheck disable=SC2086
-    [ -s "$GOUT/ref_${c}_noise.exr" ] ||
-      "$R" -q reference "${gscene[$c]}" -o "$GOUT/ref_${c}_noise.exr" --spp "$GSPP_NOISE" --seed 13 $gsize --no-png
+# --- The scene cases: references, block means, a report per group ----------------------------
+tlabel() {  # tlabel CHANNEL:MEASURE:LIMIT B: a target in words
+  local ch m l
+  IFS=: read -r ch m l <<<"$1"
+  l=$(awk -v l="$l" 'BEGIN { printf "%g", 100 * l }')
+  case $m in
+    blocks) echo "$ch ${2}x$2 vs converged <= $l %" ;;
+    ratio) echo "$ch mean ratio within $l %" ;;
+  esac
+}
+cpu=$(sed -nE 's/^model name[[:space:]]*: *//p' /proc/cpuinfo | head -1)
+for g in $groups; do
+  B=${gblock[$g]} d=$OUT/$g gc=""
+  for c in $scene_cases; do [ "${cgroup[$c]}" = "$g" ] && gc="$gc${gc:+ }$c"; done
+  for c in $gc; do
+    # shellcheck disable=SC2046
+    reference "$d/ref_$c.exr" "${cscene[$c]}" "${gspp[$g]}" "$SSTRAT" $(csize "$c")
+    # shellcheck disable=SC2046
+    [ -s "$d/ref_${c}_noise.exr" ] ||
+      "$R" -q reference "${cscene[$c]}" -o "$d/ref_${c}_noise.exr" --spp "${gnoise[$g]}" --seed 13 --strategy "$SSTRAT" \
+        $(csize "$c") --no-png
     for f in "ref_$c" "ref_${c}_noise" "${c}_default" "${c}_seed1"; do
       # (made again when the image is newer than its block means: a reference resumed to more samples)
-      [ "$GOUT/${f}_b2.exr" -nt "$GOUT/$f.exr" ] || "$MAKE_ENV" blocks "$GOUT/$f.exr" 2 >/dev/null
+      [ "$d/${f}_b$B.exr" -nt "$d/$f.exr" ] || "$MAKE_ENV" blocks "$d/$f.exr" "$B" >/dev/null
     done
   done
-  # Per case and channel: the relit frame against the reference per pixel and on 2x2 block means,
+  # Per case and channel: the relit frame against the reference per pixel and on BxB block means,
   # the mean ratio; the reference's own noise (its difference from the independent render has
   # variance s^2 (1/n_ref + 1/n_noise), so it is diff / sqrt(n_ref / n_noise + 1)) and the relit
   # frame's (two precomputes of equal settings: diff / sqrt 2).
-  gcsv="$OUT/accuracy-gltf.csv"
-  echo "case,channel,relrmse,relrmse_b2,mean_ratio,ref_noise,ref_noise_b2,relit_noise,relit_noise_b2,ref_spp,noise_spp,precompute_s,frame_s,xfer_mib" >"$gcsv"
-  for c in $gltf_cases; do
-    d=$GOUT/${c}_default s1=$GOUT/${c}_seed1 r=$GOUT/ref_$c n=$GOUT/ref_${c}_noise
+  gcsv="$OUT/accuracy-$g.csv"
+  echo "case,channel,relrmse,relrmse_b$B,mean_ratio,ref_noise,ref_noise_b$B,relit_noise,relit_noise_b$B,ref_spp,noise_spp,precompute_s,frame_s,xfer_mib,strategy" >"$gcsv"
+  for c in $gc; do
+    t=$d/${c}_default s1=$d/${c}_seed1 r=$d/ref_$c n=$d/ref_${c}_noise
     rs=$(spp_of "$r.exr")
     ns=$(spp_of "$n.exr")
+    st=$(strategy_of "$r.exr")
     for ch in beauty direct indirect; do
-      e=$(metric "$d.exr" "$r.exr" $ch relrmse)
-      eb=$(metric "${d}_b2.exr" "${r}_b2.exr" $ch relrmse)
-      m=$(metric "$d.exr" "$r.exr" $ch mean_ratio)
+      e=$(metric "$t.exr" "$r.exr" $ch relrmse)
+      eb=$(metric "${t}_b$B.exr" "${r}_b$B.exr" $ch relrmse)
+      m=$(metric "$t.exr" "$r.exr" $ch mean_ratio)
       rn=$(metric "$n.exr" "$r.exr" $ch relrmse)
-      rnb=$(metric "${n}_b2.exr" "${r}_b2.exr" $ch relrmse)
-      sn=$(metric "$s1.exr" "$d.exr" $ch relrmse)
-      snb=$(metric "${s1}_b2.exr" "${d}_b2.exr" $ch relrmse)
+      rnb=$(metric "${n}_b$B.exr" "${r}_b$B.exr" $ch relrmse)
+      sn=$(metric "$s1.exr" "$t.exr" $ch relrmse)
+      snb=$(metric "${s1}_b$B.exr" "${t}_b$B.exr" $ch relrmse)
       awk -v c="$c" -v ch="$ch" -v e="$e" -v eb="$eb" -v m="$m" -v rn="$rn" -v rnb="$rnb" -v sn="$sn" -v snb="$snb" \
-        -v rs="$rs" -v ns="$ns" -v p="$(cat "$GOUT/$c.xfer.seconds")" -v f="$(cat "$d.seconds")" \
-        -v x="$(du -m "$GOUT/$c.xfer" | cut -f1)" 'BEGIN {
+        -v rs="$rs" -v ns="$ns" -v p="$(cat "$d/$c.xfer.seconds")" -v f="$(cat "$t.seconds")" \
+        -v x="$(du -m "$d/$c.xfer" | cut -f1)" -v st="$st" 'BEGIN {
           k = sqrt(rs / ns + 1);
-          printf "%s,%s,%s,%s,%s,%.6g,%.6g,%.6g,%.6g,%s,%s,%s,%s,%s\n", c, ch, e, eb, m, rn / k, rnb / k,
-                 sn / sqrt(2), snb / sqrt(2), rs, ns, p, f, x }' >>"$gcsv"
+          printf "%s,%s,%s,%s,%s,%.6g,%.6g,%.6g,%.6g,%s,%s,%s,%s,%s,%s\n", c, ch, e, eb, m, rn / k, rnb / k,
+                 sn / sqrt(2), snb / sqrt(2), rs, ns, p, f, x, st }' >>"$gcsv"
     done
   done
   # The metrics measure something: each relit frame is near its reference but not equal to it, and
   # each pair of independent renders differs.
   bad=$(awk -F, 'NR > 1 && $2 == "beauty" && !($3 > 0 && $3 < 0.5) { printf "%s: beauty relRMSE %s against the reference, not in (0, 0.5)\n", $1, $3 }
                  NR > 1 && $2 == "beauty" && !($6 > 0 && $8 > 0) { printf "%s: two independent renders agree exactly (reference pair %s, relit pair %s): no measurement\n", $1, $6, $8 }' "$gcsv")
-  [ -z "$bad" ] || { echo "$bad" >&2; echo "bench/accuracy.sh: FAILED: glTF rooms: relit frames that are not images of the scene, or pairs that measure nothing" >&2; exit 1; }
-  cpu=$(sed -nE 's/^model name[[:space:]]*: *//p' /proc/cpuinfo | head -1)
+  [ -z "$bad" ] || { echo "$bad" >&2; echo "bench/accuracy.sh: FAILED: ${gtitle[$g]}: relit frames that are not images of the scene, or pairs that measure nothing" >&2; exit 1; }
+  tl=() theads="" tsep=""
+  for tg in ${gtargets[$g]}; do tl+=("$(tlabel "$tg" "$B")"); theads="$theads ${tl[-1]} |"; tsep="$tsep---|"; done
   {
-    echo "# Accuracy: the glTF rooms, relit on the CPU path vs the path-traced reference"
+    echo "# Accuracy: ${gtitle[$g]}, relit on the CPU path vs the reference"
     echo
-    echo "Film ${GW}x${GH}; precompute ${GPRE:-defaults} (seed 0); references seed 11, spp below. Machine: $(nproc) cores, ${cpu:-$(uname -m)}."
+    echo "Film ${gwidth[$g]}x${gheight[$g]}; precompute ${gpre[$g]:-defaults} (seed 0); references \`relight reference --strategy $SSTRAT\`,"
+    echo "seed 11, spp below. Machine: $(nproc) cores, ${cpu:-$(uname -m)}."
     echo "Reference noise: its relRMSE from an independent seed-13 render; relit noise: the relit frame's own"
-    echo "relRMSE from a second precompute (seed 1). '2x2 vs converged' is the 2x2-block relRMSE with the"
-    echo "reference noise removed in quadrature, sqrt(e^2 - noise^2). Issue 26's targets for these rooms: beauty"
-    echo "relRMSE on 2x2 blocks <= 3 % and beauty mean ratio within 1.5 %."
+    echo "relRMSE from a second precompute (seed 1). '${B}x$B vs converged' is the ${B}x$B-block relRMSE with the"
+    echo "reference noise removed in quadrature, sqrt(e^2 - noise^2). Issue 26's targets for ${gtitle[$g]}:"
+    tjoin=$(printf '%s; ' "${tl[@]}")
+    echo "${tjoin%; }."
     echo
-    echo "| case | channel | relRMSE | 2x2 blocks | 2x2 vs converged | mean ratio | relit noise (px / 2x2) | reference noise (px / 2x2) |"
+    echo "| case | channel | relRMSE | ${B}x$B blocks | ${B}x$B vs converged | mean ratio | relit noise (px / ${B}x$B) | reference noise (px / ${B}x$B) |"
     echo "|---|---|---|---|---|---|---|---|"
-    tail -n +2 "$gcsv" | while IFS=, read -r c ch e eb m rn rnb sn snb rs ns p f x; do
+    tail -n +2 "$gcsv" | while IFS=, read -r c ch e eb m rn rnb sn snb _; do
       awk -v c="$c" -v ch="$ch" -v e="$e" -v eb="$eb" -v m="$m" -v rn="$rn" -v rnb="$rnb" -v sn="$sn" -v snb="$snb" 'BEGIN {
         v = eb * eb - rnb * rnb;
         printf "| %s | %s | %.4f | %.4f | %.4f | %.4f | %.4f / %.4f | %.4f / %.4f |\n", c, ch, e, eb, (v > 0 ? sqrt(v) : 0), m, sn, snb, rn, rnb }'
     done
     echo
-    echo "| case | reference spp (noise render) | precompute s | frame s (incl. load) | .xfer MiB | beauty 2x2 vs converged <= 3 % | beauty mean ratio within 1.5 % |"
-    echo "|---|---|---|---|---|---|---|"
-    awk -F, 'NR > 1 && $2 == "beauty" {
-      v = $4 * $4 - $7 * $7; b = v > 0 ? sqrt(v) : 0; d = $5 - 1;
-      printf "| %s | %s (%s) | %.1f | %.2f | %s | %s (%.2f %%) | %s (%+.2f %%) |\n", $1, $10, $11, $12, $13, $14,
-             (b <= 0.03 ? "met" : "not met"), 100 * b, (d <= 0.015 && d >= -0.015 ? "met" : "not met"), 100 * d }' "$gcsv"
-  } >"$OUT/accuracy-gltf.md"
-  cat "$OUT/accuracy-gltf.md"
-fi
+    echo "| case | reference spp (noise render) | strategy | precompute s | frame s (incl. load) | .xfer MiB |$theads"
+    echo "|---|---|---|---|---|---|$tsep"
+    # Each target per case: `blocks` against the converged reference, `ratio` as the mean ratio - 1.
+    awk -F, -v targets="${gtargets[$g]}" 'NR > 1 {
+        k = $1 SUBSEP $2; eb[k] = $4; rnb[k] = $7; m[k] = $5
+        if (!($1 in row)) { order[++n] = $1; row[$1] = sprintf("| %s | %s (%s) | %s | %.1f | %.2f | %s |", $1, $10, $11, $15, $12, $13, $14) } }
+      END {
+        nt = split(targets, T, " ")
+        for (i = 1; i <= n; i++) {
+          c = order[i]; line = row[c]
+          for (j = 1; j <= nt; j++) {
+            split(T[j], q, ":"); k = c SUBSEP q[1]; l = q[3] + 0
+            if (q[2] == "blocks") { v = eb[k] * eb[k] - rnb[k] * rnb[k]; x = v > 0 ? sqrt(v) : 0; ok = x <= l; s = sprintf("%.2f %%", 100 * x) }
+            else { x = m[k] - 1; ok = x <= l && x >= -l; s = sprintf("%+.2f %%", 100 * x) }
+            line = line sprintf(" %s (%s) |", ok ? "met" : "not met", s)
+          }
+          print line
+        } }' "$gcsv"
+  } >"$OUT/accuracy-$g.md"
+  cat "$OUT/accuracy-$g.md"
+done
