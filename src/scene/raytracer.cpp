@@ -2,6 +2,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <mutex>
 
 #include "core/error.h"
@@ -109,6 +110,28 @@ bool RayTracer::occluded(const Ray& ray) const {
   r.mask = 0xffffffff;
   rtcOccluded1(impl_->scene, &ctx, &r);
   return r.tfar < 0;  // Embree sets tfar = -inf when occluded
+}
+
+void RayTracer::occluded(const Ray* rays, size_t n, uint8_t* blocked) const {
+  constexpr size_t kStream = 256;
+  RTCRay r[kStream];
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (size_t begin = 0; begin < n; begin += kStream) {
+    const size_t m = std::min(kStream, n - begin);
+    for (size_t i = 0; i < m; ++i) {
+      const Ray& ray = rays[begin + i];
+      r[i] = RTCRay{};
+      r[i].org_x = ray.org.x, r[i].org_y = ray.org.y, r[i].org_z = ray.org.z;
+      r[i].dir_x = ray.dir.x, r[i].dir_y = ray.dir.y, r[i].dir_z = ray.dir.z;
+      r[i].tnear = ray.tmin;
+      r[i].tfar = ray.tmax;
+      r[i].mask = 0xffffffff;
+    }
+    rtcOccluded1M(impl_->scene, &ctx, r, static_cast<unsigned>(m), sizeof(RTCRay));
+    for (size_t i = 0; i < m; ++i) blocked[begin + i] = r[i].tfar < 0 ? 1 : 0;
+  }
 }
 
 SurfacePoint RayTracer::surface(const Hit& hit, const Vec3& ray_dir) const {

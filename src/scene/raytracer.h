@@ -42,6 +42,9 @@ class RayTracer {
 
   Hit intersect(const Ray& ray) const;
   bool occluded(const Ray& ray) const;
+  // occluded() of n rays at once (Embree's ray streams, told they are coherent: shadow rays of
+  // neighbouring points towards one light): blocked[i] = 1 where ray i is occluded, else 0.
+  void occluded(const Ray* rays, size_t n, uint8_t* blocked) const;
   SurfacePoint surface(const Hit& hit, const Vec3& ray_dir) const;
   const Scene& scene() const { return scene_; }
 

@@ -17,26 +17,64 @@ namespace {
 using clock = std::chrono::steady_clock;
 double since(clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); }
 
-// Direct light from every enabled light at one point; rect lights on a jittered grid of
-// side x side strata (light_stratum, shared with the GPU). `id` names the point; a stand-in
-// point (a gather sample) reflects as standin_from_light, a view sample with its BRDF towards wo.
-Vec3 direct_all(const RayTracer& rt, const std::vector<Light>& lights, const Vec3& p,
-                const Vec3& ng, const Vec3& ns, const Vec3& wo, const Brdf& b, uint32_t id,
-                int rect_samples, uint64_t& rays, bool standin = false) {
-  Vec3 sum(0);
-  for (uint32_t li = 0; li < lights.size(); ++li) {
-    const Light& l = lights[li];
-    if (!l.enabled) continue;
-    const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
-    Vec3 acc(0);
-    for (int k = 0; k < side * side; ++k) {
-      Vec2 u = light_stratum(id, li, static_cast<uint32_t>(k), static_cast<uint32_t>(side));
-      acc += standin ? standin_from_light(rt, l, p, ng, ns, b, u.x, u.y, rays)
-                     : direct_from_light(rt, l, p, ng, ns, wo, b, u.x, u.y, rays);
+// A point that direct light is shaded at: a view sample (its BRDF towards wo) or a gather
+// sample's stand-in (standin_light). `id` names it for the light jitter.
+struct DirectPoint {
+  Vec3 p, ng, ns, wo;
+  Brdf brdf;
+  uint32_t id = 0;
+};
+
+// Direct light from every enabled light at each of n points; rect lights on a jittered grid of
+// side x side strata (light_stratum, shared with the GPU). Every light sample's unshadowed term
+// first, then their shadow rays traced together (RayTracer's ray streams), then the sums: the
+// terms of direct_from_light / standin_from_light, added in their order (point by point, light by
+// light, stratum by stratum), so the result is theirs to the bit.
+void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const DirectPoint* pts, size_t n,
+                  int rect_samples, bool standin, Vec3* out, uint64_t& rays) {
+  std::vector<ShadedLight> shaded(lights.size());
+  for (size_t li = 0; li < lights.size(); ++li) shaded[li] = shaded_light(lights[li]);
+  std::vector<Vec3> term;
+  std::vector<int32_t> slot;  // the term's shadow ray, or -1
+  std::vector<Ray> shadow;
+  for (size_t k = 0; k < n; ++k) {
+    const DirectPoint& q = pts[k];
+    for (uint32_t li = 0; li < lights.size(); ++li) {
+      const Light& l = lights[li];
+      if (!l.enabled) continue;
+      const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
+      for (int s = 0; s < side * side; ++s) {
+        const Vec2 u = light_stratum(q.id, li, static_cast<uint32_t>(s), static_cast<uint32_t>(side));
+        Vec3 wi, f_li;
+        float dist, cos_i;
+        const bool lit = standin ? standin_light(shaded[li], q.p, q.ng, q.ns, q.brdf, u.x, u.y, wi, dist, f_li, cos_i)
+                                 : unshadowed_light(shaded[li], q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
+        term.push_back(lit ? f_li * cos_i : Vec3(0));
+        if (lit && l.shadows) {
+          slot.push_back(static_cast<int32_t>(shadow.size()));
+          shadow.push_back(Ray{rt.offset(q.p, q.ng, wi), wi, 0, std::isinf(dist) ? INFINITY : dist * (1 - 1e-4f)});
+        } else {
+          slot.push_back(-1);
+        }
+      }
     }
-    sum += acc / static_cast<float>(side * side);
   }
-  return sum;
+  std::vector<uint8_t> blocked(shadow.size());
+  rt.occluded(shadow.data(), shadow.size(), blocked.data());
+  rays += shadow.size();
+  size_t t = 0;
+  for (size_t k = 0; k < n; ++k) {
+    Vec3 sum(0);
+    for (uint32_t li = 0; li < lights.size(); ++li) {
+      const Light& l = lights[li];
+      if (!l.enabled) continue;
+      const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
+      Vec3 acc(0);
+      for (int s = 0; s < side * side; ++s, ++t) acc += slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t];
+      sum += acc / static_cast<float>(side * side);
+    }
+    out[k] = sum;
+  }
 }
 }  // namespace
 
@@ -54,12 +92,14 @@ std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
   std::atomic<uint64_t> total{0};
   tbb::parallel_for(tbb::blocked_range<size_t>(0, gs.size(), 256), [&](const auto& r) {
     uint64_t local = 0;
+    std::vector<DirectPoint> pts;
     for (size_t g = r.begin(); g != r.end(); ++g) {
       const GatherSample& s = gs[g];
       Vec3 face = rt_.scene().face_normal(s.prim);
       Vec3 ng = dot(face, s.n) < 0 ? -face : face;
-      D[g] = direct_all(rt_, lights, s.p, ng, s.n, s.n, s.brdf, gather_point_id(g), o.rect_samples, local, true);
+      pts.push_back({s.p, ng, s.n, s.n, s.brdf, gather_point_id(g)});
     }
+    direct_batch(rt_, lights, pts.data(), pts.size(), o.rect_samples, true, &D[r.begin()], local);
     total += local;
   });
   rays += total;
@@ -190,13 +230,25 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   std::vector<Vec3> chained(vs.chains() ? static_cast<size_t>(W) * H : 0, Vec3(0));
   tbb::parallel_for(0, H, [&](int y) {
     uint64_t local = 0;
+    // The row's points (its pixels' primary points, then their chains' ends), shaded together.
+    const size_t row0 = static_cast<size_t>(y) * W, row1 = row0 + W;
+    const uint32_t p0 = sp.first[row0], p1 = sp.first[row1], c0 = sp.chain_first[row0], c1 = sp.chain_first[row1];
+    std::vector<DirectPoint> pts;
+    pts.reserve((p1 - p0) + (c1 - c0));
+    auto add = [&](uint32_t k) {
+      const uint32_t i = sp.sample[k];
+      const ViewSample& v = vs.samples[i];
+      pts.push_back({v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i)});
+    };
+    for (uint32_t k = p0; k < p1; ++k) add(k);
+    for (uint32_t k = c0; k < c1; ++k) add(k);
+    std::vector<Vec3> radiance(pts.size());
+    direct_batch(rt_, lights, pts.data(), pts.size(), o.rect_samples, false, radiance.data(), local);
     auto shade = [&](uint32_t begin, uint32_t end) {
       Vec3 sum(0);
       for (uint32_t k = begin; k < end; ++k) {
-        const uint32_t i = sp.sample[k];
-        const ViewSample& v = vs.samples[i];
-        sum += direct_all(rt_, lights, v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i), o.rect_samples, local) *
-               sp.weight[k];
+        const size_t at = k < p1 ? k - p0 : (p1 - p0) + (k - c0);
+        sum += radiance[at] * sp.weight[k];
       }
       for (int c = 0; c < 3; ++c) sum[c] /= static_cast<float>(S);  // (per channel: the former sums to the bit)
       return sum;
