@@ -356,6 +356,9 @@ TEST(ViewSamples, NarrowLobesOnCurvedSurfacesGetDenseSamples) {
     for (uint32_t k = px.first[p]; k < px.first[p + 1]; ++k) EXPECT_LT(px.sample[k], vs.primaries());
   }
   EXPECT_GT(dense_pixels, 20u);
+  // The budget: this sphere fills most of the film and would want 64 a pixel; in all they are at
+  // most kDenseBudget times the primaries (each dense pixel keeping at least 2 S).
+  EXPECT_LE(static_cast<double>(vs.dense()), kDenseBudget * static_cast<double>(vs.primaries()) + 8.0 * dense_pixels);
   Scene r = sphere(0.8f);
   RayTracer rt_r(r);
   EXPECT_EQ(make_view_samples(rt_r, 4, 0, 0).dense(), 0u);

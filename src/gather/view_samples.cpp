@@ -226,32 +226,34 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed, float
   const size_t n = static_cast<size_t>(vs.width) * vs.height * spp;
   vs.samples.resize(n);
   vs.film.resize(n);
+  // One camera ray's first hit into v (its material, or UINT32_MAX for background).
+  auto first_hit = [&](Vec2 f, ViewSample& v) -> uint32_t {
+    Ray ray = camera_ray(scene.camera, scene.film, f.x, f.y);
+    Hit hit = rt.intersect(ray);
+    v.wo = -ray.dir;
+    if (!hit.valid()) return UINT32_MAX;
+    SurfacePoint sp = rt.surface(hit, ray.dir);
+    Brdf b = make_brdf(scene, sp.material, sp.uv);
+    v.p = sp.p;
+    v.ng = sp.ng;
+    v.ns = sp.ns;
+    v.diffuse = b.diffuse;
+    v.f0 = b.f0;
+    v.f90 = b.f90;
+    v.spec_d = b.spec_d;
+    v.alpha = v.surface_alpha = b.alpha;
+    v.prim = sp.prim;
+    v.albedo = base_color(scene, sp.material, sp.uv);
+    v.depth = dot(sp.p - ray.org, scene.camera.forward);
+    return sp.material;
+  };
+  std::vector<int> want(static_cast<size_t>(vs.width) * vs.height, 0);  // dense samples a pixel asks for
+  std::vector<Vec2> dense_offset(want.size());
   tbb::parallel_for(0, vs.height, [&](int y) {
     for (int x = 0; x < vs.width; ++x) {
       Rng rng(mix64(seed ^ 0x5eed), static_cast<uint64_t>(y) * vs.width + x);
       Vec2 offset{rng.uniform(), rng.uniform()};
       std::vector<uint32_t> material(spp, UINT32_MAX);
-      // One camera ray's first hit into v (its material, or UINT32_MAX for background).
-      auto first_hit = [&](Vec2 f, ViewSample& v) -> uint32_t {
-        Ray ray = camera_ray(scene.camera, scene.film, f.x, f.y);
-        Hit hit = rt.intersect(ray);
-        v.wo = -ray.dir;
-        if (!hit.valid()) return UINT32_MAX;
-        SurfacePoint sp = rt.surface(hit, ray.dir);
-        Brdf b = make_brdf(scene, sp.material, sp.uv);
-        v.p = sp.p;
-        v.ng = sp.ng;
-        v.ns = sp.ns;
-        v.diffuse = b.diffuse;
-        v.f0 = b.f0;
-        v.f90 = b.f90;
-        v.spec_d = b.spec_d;
-        v.alpha = v.surface_alpha = b.alpha;
-        v.prim = sp.prim;
-        v.albedo = base_color(scene, sp.material, sp.uv);
-        v.depth = dot(sp.p - ray.org, scene.camera.forward);
-        return sp.material;
-      };
       for (int s = 0; s < spp; ++s) {
         size_t i = (static_cast<size_t>(y) * vs.width + x) * spp + s;
         Vec2 j = spp == 1 ? Vec2{0.5f, 0.5f} : r2_point(static_cast<uint32_t>(s), offset);
@@ -271,26 +273,41 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed, float
       }
       // Dense samples where the filtered lobe is much wider than the surface's (a narrow lobe on a
       // surface whose normals turn across the pixel): n = S (alpha' / alpha)^2 of them, so that
-      // each stands for a part of the pixel no wider in normals than the lobe itself.
+      // each stands for a part of the pixel no wider in normals than the lobe itself (made below,
+      // once every pixel has said how many it wants).
       float need = 0;
       const ViewSample* px = &vs.samples[(static_cast<size_t>(y) * vs.width + x) * spp];
       for (int s = 0; s < spp; ++s)
         if (!px[s].background() && px[s].surface_brdf().has_specular())
           need = std::max(need, (px[s].alpha * px[s].alpha) / (px[s].surface_alpha * px[s].surface_alpha));
+      const size_t pixel = static_cast<size_t>(y) * vs.width + x;
       if (need > kDenseRatio) {
-        const int count = std::clamp(static_cast<int>(std::ceil(spp * need)), 2 * spp, kMaxDenseSamples);
-        std::vector<ViewSample> d(count);
-        std::vector<uint32_t> dm(count);
-        const Vec2 dense_offset{rng.uniform(), rng.uniform()};
-        for (int k = 0; k < count; ++k) {
-          const Vec2 j = r2_point(static_cast<uint32_t>(k), dense_offset);
-          dm[k] = first_hit(Vec2{x + j.x, y + j.y}, d[k]);
-        }
-        filter_lobes(d.data(), dm, 2.0f / count);  // (twice its share: the footprints overlap, so a highlight between two samples is not lost)
-        RowChains& rc = row_chains[y];
-        rc.dense.insert(rc.dense.end(), d.begin(), d.end());
-        rc.dense_pixel.insert(rc.dense_pixel.end(), count, static_cast<uint32_t>(static_cast<size_t>(y) * vs.width + x));
+        want[pixel] = std::clamp(static_cast<int>(std::ceil(spp * need)), 2 * spp, kMaxDenseSamples);
+        dense_offset[pixel] = Vec2{rng.uniform(), rng.uniform()};
       }
+    }
+  });
+  // At most kDenseBudget times the primary samples in all (a frame that is mostly curved
+  // near-mirror: the counts scale down, each pixel keeping at least 2 S).
+  double wanted = 0;
+  for (int w : want) wanted += w;
+  const double budget = kDenseBudget * static_cast<double>(n);
+  const double scale = wanted > budget ? budget / wanted : 1.0;
+  tbb::parallel_for(0, vs.height, [&](int y) {
+    for (int x = 0; x < vs.width; ++x) {
+      const size_t pixel = static_cast<size_t>(y) * vs.width + x;
+      if (want[pixel] == 0) continue;
+      const int count = std::max(2 * spp, static_cast<int>(want[pixel] * scale));
+      std::vector<ViewSample> d(count);
+      std::vector<uint32_t> dm(count);
+      for (int k = 0; k < count; ++k) {
+        const Vec2 j = r2_point(static_cast<uint32_t>(k), dense_offset[pixel]);
+        dm[k] = first_hit(Vec2{x + j.x, y + j.y}, d[k]);
+      }
+      filter_lobes(d.data(), dm, 2.0f / count);  // (twice its share: the footprints overlap, so a highlight between two samples is not lost)
+      RowChains& rc = row_chains[y];
+      rc.dense.insert(rc.dense.end(), d.begin(), d.end());
+      rc.dense_pixel.insert(rc.dense_pixel.end(), count, static_cast<uint32_t>(pixel));
     }
   });
   // The rows' chains in row order (deterministic), their row-local sources made global.

@@ -57,8 +57,11 @@ inline constexpr int kMaxChainDepth = 4;
 // sub-samples, each with its lobe filtered over twice its share of the pixel only. So a small
 // light's highlight on a curved near-mirror lands in the pixels that see it, not spread by the
 // filter to their neighbours. F and the environment keep the S sub-samples.
+// In all at most kDenseBudget times the primary samples (memory: a frame that is mostly curved
+// near-mirror scales its pixels' counts down, each keeping at least 2 S).
 inline constexpr float kDenseRatio = 2.0f;
 inline constexpr int kMaxDenseSamples = 64;
+inline constexpr double kDenseBudget = 2.0;
 
 struct ViewSamples {
   int width = 0, height = 0, spp = 0;  // sample (x, y, s) at index (y * width + x) * spp + s
