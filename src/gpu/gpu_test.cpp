@@ -545,6 +545,14 @@ TEST(GpuRelighter, ShadowMapsMatchCpuOnTheCornellBox) {
   compare_frames(test::source_dir() + "/scenes/cornell_box.json", 48, 48, gpu::ShadowTechnique::Maps);
 }
 
+// A near-mirror floor (bench/scenes/mirror_floor.json): most of the floor's light is its specular
+// chains' ends (shaded as view samples, added to the indirect by the composite), so the GPU's
+// chains are held to the CPU's, with shadow rays and with maps.
+TEST(GpuRelighter, SpecularChainsMatchCpu) {
+  compare_frames(test::source_dir() + "/bench/scenes/mirror_floor.json", 48, 32, gpu::ShadowTechnique::Rays);
+  compare_frames(test::source_dir() + "/bench/scenes/mirror_floor.json", 48, 32, gpu::ShadowTechnique::Maps);
+}
+
 TEST(GpuRelighter, ShadowMapsMatchCpuOnTheGlossySceneWithItsSun) {
   compare_frames(test::source_dir() + "/scenes/glossy_spheres.json", 48, 30, gpu::ShadowTechnique::Maps, true);
 }
