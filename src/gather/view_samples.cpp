@@ -34,6 +34,18 @@ std::vector<uint32_t> ViewSamples::chain_pixels() const {
   return pixel;
 }
 
+ViewSamples::ChainIndex ViewSamples::chains_by_pixel() const {
+  const std::vector<uint32_t> pixel = chain_pixels();
+  ChainIndex ix;
+  ix.first.assign(static_cast<size_t>(width) * height + 1, 0);
+  ix.end.resize(pixel.size());
+  for (uint32_t q : pixel) ++ix.first[q + 1];
+  for (size_t q = 0; q + 1 < ix.first.size(); ++q) ix.first[q + 1] += ix.first[q];
+  std::vector<uint32_t> at(ix.first.begin(), ix.first.end() - 1);
+  for (size_t k = 0; k < pixel.size(); ++k) ix.end[at[pixel[k]]++] = static_cast<uint32_t>(primaries() + k);
+  return ix;
+}
+
 std::vector<uint8_t> ViewSamples::continued() const {
   std::vector<uint8_t> c(samples.size(), 0);
   for (uint32_t src : chain_source) c[src] = 1;
@@ -108,17 +120,10 @@ ShadingPoints shading_points(const ViewSamples& vs, ShadingRate rate) {
   }
   sp.first[pixels] = static_cast<uint32_t>(sp.sample.size());
   // The chains' ends, by pixel (in their order within a pixel).
-  const std::vector<uint32_t> pixel_of = vs.chain_pixels();
-  std::vector<uint32_t> start(pixels + 1, 0), by_pixel(pixel_of.size());
-  for (uint32_t p : pixel_of) ++start[p + 1];
-  for (size_t p = 0; p < pixels; ++p) start[p + 1] += start[p];
-  {
-    std::vector<uint32_t> at(start.begin(), start.end() - 1);
-    for (size_t k = 0; k < pixel_of.size(); ++k) by_pixel[at[pixel_of[k]]++] = static_cast<uint32_t>(vs.primaries() + k);
-  }
+  const ViewSamples::ChainIndex chains = vs.chains_by_pixel();
   for (size_t p = 0; p < pixels; ++p) {
     sp.chain_first[p] = static_cast<uint32_t>(sp.sample.size());
-    add_pixel(by_pixel.data() + start[p], start[p + 1] - start[p], 1.0f);
+    add_pixel(chains.end.data() + chains.first[p], chains.first[p + 1] - chains.first[p], 1.0f);
   }
   sp.chain_first[pixels] = static_cast<uint32_t>(sp.sample.size());
   sp.surface_first.push_back(static_cast<uint32_t>(sp.sample.size()));
@@ -166,6 +171,25 @@ struct RowChains {
   std::vector<uint32_t> dense_pixel;
 };
 
+// The view sample of a surface point seen along -wo, at `depth` along the camera's axis.
+ViewSample surface_sample(const Scene& scene, const SurfacePoint& sp, const Vec3& wo, float depth) {
+  const Brdf b = make_brdf(scene, sp.material, sp.uv);
+  ViewSample v;
+  v.p = sp.p;
+  v.ng = sp.ng;
+  v.ns = sp.ns;
+  v.wo = wo;
+  v.diffuse = b.diffuse;
+  v.f0 = b.f0;
+  v.f90 = b.f90;
+  v.spec_d = b.spec_d;
+  v.alpha = v.surface_alpha = b.alpha;
+  v.prim = sp.prim;
+  v.albedo = base_color(scene, sp.material, sp.uv);
+  v.depth = depth;
+  return v;
+}
+
 bool near_specular(const Brdf& b, float chain_roughness) {
   return chain_roughness > 0 && b.has_specular() && b.alpha < chain_roughness * chain_roughness;
 }
@@ -191,21 +215,17 @@ void trace_chain(const RayTracer& rt, const ViewSample& v, uint32_t i, uint64_t 
     const Hit hit = rt.intersect(Ray{rt.offset(p, ng, bs.wi), bs.wi});
     if (!hit.valid()) return;
     const SurfacePoint y = rt.surface(hit, bs.wi);
-    b = make_brdf(scene, y.material, y.uv);
-    ViewSample e;
-    e.p = y.p, e.ng = y.ng, e.ns = y.ns, e.wo = -bs.wi;
-    e.diffuse = b.diffuse * T;
-    e.f0 = b.f0 * T;
-    e.f90 = b.f90 * luminance(T);
-    e.spec_d = b.spec_d;
+    // The end: that surface's sample times the throughput, looking back along the chain.
+    ViewSample e = surface_sample(scene, y, -bs.wi, v.depth);
+    b = e.surface_brdf();
+    e.diffuse *= T;
+    e.f0 *= T;
+    e.f90 *= luminance(T);
+    e.albedo *= T;
     // The end sees the light through the lobe it was reached by: its lobe for direct light is
     // widened by that lobe's spread of directions (half of it in its half vectors: alpha^2 adds
     // the parent's alpha^2), so a small light's highlight there is not one sample's hit or miss.
-    e.surface_alpha = b.alpha;
     e.alpha = std::sqrt(std::min(1.0f, b.alpha * b.alpha + parent_a2));
-    e.prim = y.prim;
-    e.albedo = base_color(scene, y.material, y.uv) * T;
-    e.depth = v.depth;
     out.source.push_back(source);
     source = kRowLocal + static_cast<uint32_t>(out.ends.size());
     out.ends.push_back(e);
@@ -233,18 +253,7 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed, float
     v.wo = -ray.dir;
     if (!hit.valid()) return UINT32_MAX;
     SurfacePoint sp = rt.surface(hit, ray.dir);
-    Brdf b = make_brdf(scene, sp.material, sp.uv);
-    v.p = sp.p;
-    v.ng = sp.ng;
-    v.ns = sp.ns;
-    v.diffuse = b.diffuse;
-    v.f0 = b.f0;
-    v.f90 = b.f90;
-    v.spec_d = b.spec_d;
-    v.alpha = v.surface_alpha = b.alpha;
-    v.prim = sp.prim;
-    v.albedo = base_color(scene, sp.material, sp.uv);
-    v.depth = dot(sp.p - ray.org, scene.camera.forward);
+    v = surface_sample(scene, sp, -ray.dir, dot(sp.p - ray.org, scene.camera.forward));
     return sp.material;
   };
   std::vector<int> want(static_cast<size_t>(vs.width) * vs.height, 0);  // dense samples a pixel asks for
@@ -347,8 +356,7 @@ Image first_hit_image(const ViewSamples& vs) {
   return img;
 }
 
-void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs) {
-  ByteWriter w;
+void put_view_samples(ByteWriter& w, const ViewSamples& vs) {
   w.put<int32_t>(vs.width);
   w.put<int32_t>(vs.height);
   w.put<int32_t>(vs.spp);
@@ -356,12 +364,9 @@ void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs)
   w.put_vector(vs.film);
   w.put_vector(vs.chain_source);
   w.put_vector(vs.dense_pixel);
-  write_container(path, kMagic, kVersion, w.bytes());
 }
 
-ViewSamples load_view_samples(const std::filesystem::path& path) {
-  std::vector<uint8_t> payload = read_container(path, kMagic, kVersion);
-  ByteReader r(payload.data(), payload.size(), path.string());
+ViewSamples get_view_samples(ByteReader& r, const std::string& file) {
   ViewSamples vs;
   vs.width = r.get<int32_t>();
   vs.height = r.get<int32_t>();
@@ -370,10 +375,23 @@ ViewSamples load_view_samples(const std::filesystem::path& path) {
   vs.film = r.get_vector<Vec2>();
   vs.chain_source = r.get_vector<uint32_t>();
   vs.dense_pixel = r.get_vector<uint32_t>();
-  size_t n = static_cast<size_t>(std::max(0, vs.width)) * std::max(0, vs.height) * std::max(0, vs.spp);
-  if (vs.film.size() != n || !r.at_end())
-    fail(path.string(), "", "view samples are inconsistent with their header");
-  vs.check_chains(path.string());
+  const size_t n = static_cast<size_t>(std::max(0, vs.width)) * std::max(0, vs.height) * std::max(0, vs.spp);
+  if (vs.film.size() != n) fail(file, "view samples", "inconsistent with the film size");
+  vs.check_chains(file);
+  return vs;
+}
+
+void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs) {
+  ByteWriter w;
+  put_view_samples(w, vs);
+  write_container(path, kMagic, kVersion, w.bytes());
+}
+
+ViewSamples load_view_samples(const std::filesystem::path& path) {
+  std::vector<uint8_t> payload = read_container(path, kMagic, kVersion);
+  ByteReader r(payload.data(), payload.size(), path.string());
+  ViewSamples vs = get_view_samples(r, path.string());
+  if (!r.at_end()) fail(path.string(), "", "view samples are inconsistent with their header");
   return vs;
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fileio.h"
 #include "core/image.h"
 #include "scene/raytracer.h"
 #include "scene/shading.h"
@@ -80,6 +81,12 @@ struct ViewSamples {
   size_t background_count() const;
   // Per chain end, the pixel it belongs to (its primary's).
   std::vector<uint32_t> chain_pixels() const;
+  // The chains' ends by pixel: pixel p's are the samples end[first[p]] .. end[first[p + 1] - 1]
+  // (sample indices, in their order).
+  struct ChainIndex {
+    std::vector<uint32_t> first, end;
+  };
+  ChainIndex chains_by_pixel() const;
   // Per sample, 1 where a chain carries its specular lobe (F gathers its diffuse layer only).
   std::vector<uint8_t> continued() const;
   // Throws Error naming `file` where the chains and dense samples do not fit the samples (sizes,
@@ -116,6 +123,12 @@ ViewSamples make_view_samples(const RayTracer& rt, int spp, uint64_t seed, float
 // The light-independent AOVs of every relit frame, averaged over each pixel's sub-samples:
 // A (coverage), albedo, N, Z in render_channels() layout; the light channels are zero.
 Image first_hit_image(const ViewSamples& vs);
+
+// The view samples as the sample file and the transfer file's view section hold them (width,
+// height, spp, samples, film, chain sources, dense pixels); get_view_samples checks them
+// (film size, chains, dense samples), failing naming `file`.
+void put_view_samples(ByteWriter& w, const ViewSamples& vs);
+ViewSamples get_view_samples(ByteReader& r, const std::string& file);
 
 void save_view_samples(const std::filesystem::path& path, const ViewSamples& vs);
 ViewSamples load_view_samples(const std::filesystem::path& path);

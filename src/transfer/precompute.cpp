@@ -29,14 +29,7 @@ std::vector<PixelGroup> make_pixel_groups(const ViewSamples& view) {
   const uint32_t S = static_cast<uint32_t>(view.spp);
   // The chains' ends gather with the RGB group of their pixel (their BRDF carries the lobe's
   // throughput, and a chained sub-sample has a specular lobe: its pixel has that group).
-  const std::vector<uint32_t> chain_pixel = view.chain_pixels();
-  std::vector<uint32_t> chain_start(size_t(view.width) * view.height + 1, 0), chain_ends(chain_pixel.size());
-  for (uint32_t q : chain_pixel) ++chain_start[q + 1];
-  for (size_t q = 0; q + 1 < chain_start.size(); ++q) chain_start[q + 1] += chain_start[q];
-  {
-    std::vector<uint32_t> at(chain_start.begin(), chain_start.end() - 1);
-    for (size_t k = 0; k < chain_pixel.size(); ++k) chain_ends[at[chain_pixel[k]]++] = static_cast<uint32_t>(view.primaries() + k);
-  }
+  const ViewSamples::ChainIndex chains = view.chains_by_pixel();
   for (uint32_t p = 0; p < static_cast<uint32_t>(view.width * view.height); ++p) {
     std::vector<uint32_t> diffuse, rgb;
     for (uint32_t s = 0; s < S; ++s) {
@@ -62,7 +55,7 @@ std::vector<PixelGroup> make_pixel_groups(const ViewSamples& view) {
       rgb.insert(rgb.end(), diffuse.begin(), diffuse.end());
       std::sort(rgb.begin(), rgb.end());
     }
-    rgb.insert(rgb.end(), chain_ends.begin() + chain_start[p], chain_ends.begin() + chain_start[p + 1]);
+    rgb.insert(rgb.end(), chains.end.begin() + chains.first[p], chains.end.begin() + chains.first[p + 1]);
     if (!rgb.empty()) {
       PixelGroup g;
       g.pixel = p;

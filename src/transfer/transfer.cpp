@@ -165,16 +165,7 @@ void save_transfer(const std::filesystem::path& path, const Transfer& t) {
   sections[0].second.put(t.row_begin);
   sections[0].second.put(t.row_end);
   sections[1].first = kView;
-  {
-    ByteWriter& w = sections[1].second;
-    w.put<int32_t>(t.view.width);
-    w.put<int32_t>(t.view.height);
-    w.put<int32_t>(t.view.spp);
-    w.put_vector(t.view.samples);
-    w.put_vector(t.view.film);
-    w.put_vector(t.view.chain_source);
-    w.put_vector(t.view.dense_pixel);
-  }
+  put_view_samples(sections[1].second, t.view);
   sections[2].first = kGather;
   sections[2].second.put(t.gather.spacing);
   sections[2].second.put_vector(t.gather.samples);
@@ -264,13 +255,7 @@ Transfer load_transfer(const std::filesystem::path& path) {
         t.row_end = r.get<uint32_t>();
         break;
       case kView:
-        t.view.width = r.get<int32_t>();
-        t.view.height = r.get<int32_t>();
-        t.view.spp = r.get<int32_t>();
-        t.view.samples = r.get_vector<ViewSample>();
-        t.view.film = r.get_vector<Vec2>();
-        t.view.chain_source = r.get_vector<uint32_t>();
-        t.view.dense_pixel = r.get_vector<uint32_t>();
+        t.view = get_view_samples(r, file);
         break;
       case kGather:
         t.gather.spacing = r.get<float>();
@@ -325,10 +310,6 @@ Transfer load_transfer(const std::filesystem::path& path) {
   for (int k = 1; k <= 5; ++k)
     if (!seen[k]) fail(file, "", "file is missing a section");
   if (pos != data.size()) fail(file, "", "trailing data after the last section");
-  size_t n = static_cast<size_t>(t.view.width) * t.view.height * t.view.spp;
-  if (t.view.film.size() != n)
-    fail(file, "view samples", "inconsistent with the film size");
-  t.view.check_chains(file);
   if (!t.prior_mean.empty() && t.prior_mean.size() != t.gather.samples.size())
     fail(file, "gather samples", "the lighting prior's mean has " + std::to_string(t.prior_mean.size()) +
                                      " values for " + std::to_string(t.gather.samples.size()) + " gather samples");
