@@ -9,12 +9,17 @@ namespace relight {
 
 // Whether `light`'s sample along wi over `distance` is blocked at p (false for a light that casts
 // no shadows). `shadow_rays` counts the rays traced.
+// The shadow ray from p (geometric normal ng) towards a light sample along wi at `distance`
+// (infinite for a directional light), stopping just short of it.
+inline Ray shadow_ray(const RayTracer& rt, const Vec3& p, const Vec3& ng, const Vec3& wi, float distance) {
+  return Ray{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
+}
+
 inline bool light_blocked(const RayTracer& rt, const Light& light, const Vec3& p, const Vec3& ng, const Vec3& wi,
                           float distance, uint64_t& shadow_rays) {
   if (!light.shadows) return false;
-  Ray shadow{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
   ++shadow_rays;
-  return rt.occluded(shadow);
+  return rt.occluded(shadow_ray(rt, p, ng, wi, distance));
 }
 
 // Outgoing radiance towards wo from one sample (u0, u1) of `light` at p (ng geometric normal

@@ -52,7 +52,7 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const D
         term.push_back(lit ? f_li * cos_i : Vec3(0));
         if (lit && l.shadows) {
           slot.push_back(static_cast<int32_t>(shadow.size()));
-          shadow.push_back(Ray{rt.offset(q.p, q.ng, wi), wi, 0, std::isinf(dist) ? INFINITY : dist * (1 - 1e-4f)});
+          shadow.push_back(shadow_ray(rt, q.p, q.ng, wi, dist));
         } else {
           slot.push_back(-1);
         }
