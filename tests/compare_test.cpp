@@ -218,6 +218,16 @@ TEST(Metrics, LuminanceOverFraction) {
   Image z = flat(0), w = flat(0);
   w.at(1, 1, 1) = 1e-3f;
   EXPECT_DOUBLE_EQ(luminance_over_fraction(w, z, rgb, 0.05), 0.01);
+  // With a floor: pixels darker in both than 1/100 of the reference's mean do not count.
+  Image c = flat(1), r = flat(1);
+  c.at(2, 2, 0) = c.at(2, 2, 1) = c.at(2, 2, 2) = 0.002f;  // both near black, 2x apart
+  r.at(2, 2, 0) = r.at(2, 2, 1) = r.at(2, 2, 2) = 0.001f;
+  c.at(4, 4, 1) = 1.2f;                                     // bright, 14 % apart: counts
+  r.at(6, 6, 0) = r.at(6, 6, 1) = r.at(6, 6, 2) = 0.001f;  // dark in the reference only: counts
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(c, r, rgb, 0.05), 0.03);
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(c, r, rgb, 0.05, 1e-2), 0.02);
+  c.at(2, 2, 0) = NAN;
+  EXPECT_DOUBLE_EQ(luminance_over_fraction(c, r, rgb, 0.05, 1e-2), 0.03) << "a NaN pixel is not below the floor";
   EXPECT_THROW(luminance_over_fraction(a, b, {"R", "G"}, 0.05), Error);
   EXPECT_THROW(luminance_over_fraction(a, b, {"R", "G", "direct.B"}, 0.05), Error);
 }

@@ -28,17 +28,25 @@ std::pair<std::vector<int>, std::vector<int>> channel_indices(const Image& a, co
 }
 }  // namespace
 
-double luminance_over_fraction(const Image& a, const Image& b, const std::vector<std::string>& rgb, double tol) {
+double luminance_over_fraction(const Image& a, const Image& b, const std::vector<std::string>& rgb, double tol,
+                               double floor_of_mean) {
   check_sizes(a, b);
   if (rgb.size() != 3) throw Error("luminance: three channels (red, green, blue) needed");
   auto [ia, ib] = channel_indices(a, b, rgb);
   const size_t n = static_cast<size_t>(a.width) * a.height;
+  auto lum = [](const Image& im, size_t p, const std::vector<int>& c) {
+    const float* x = &im.data[p * im.nc()];
+    return static_cast<double>(luminance(Vec3(x[c[0]], x[c[1]], x[c[2]])));
+  };
+  double floor = 0;
+  if (floor_of_mean > 0 && n > 0) {
+    for (size_t p = 0; p < n; ++p) floor += lum(b, p, ib);
+    floor *= floor_of_mean / static_cast<double>(n);
+  }
   size_t over = 0;
   for (size_t p = 0; p < n; ++p) {
-    const float* x = &a.data[p * a.nc()];
-    const float* y = &b.data[p * b.nc()];
-    const double lx = luminance(Vec3(x[ia[0]], x[ia[1]], x[ia[2]]));
-    const double ly = luminance(Vec3(y[ib[0]], y[ib[1]], y[ib[2]]));
+    const double lx = lum(a, p, ia), ly = lum(b, p, ib);
+    if (floor > 0 && lx < floor && ly < floor) continue;  // (a NaN is not below it: it counts)
     if (!(std::fabs(lx - ly) <= tol * std::max(ly, 1e-6))) ++over;  // (NaN counts as over)
   }
   return n ? static_cast<double>(over) / static_cast<double>(n) : 0.0;

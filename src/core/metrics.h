@@ -35,9 +35,12 @@ ImageMetrics compare_images(const Image& test, const Image& reference,
 // The share of pixels whose luminance of the three channels `rgb` (red, green, blue; by name)
 // differs from the reference's by more than `tol` times the reference's (at least 1e-6): the GPU
 // path's shadow criterion against the CPU path's rays (direct light, at most 1% of pixels over
-// 5%). Throws Error naming a missing channel or the size mismatch.
+// 5%). With floor_of_mean > 0, pixels darker in both images than that fraction of the
+// reference's mean luminance are not counted (near-black pixels differ relatively by more than
+// any tolerance while adding nothing to the frame). Throws Error naming a missing channel or the
+// size mismatch.
 double luminance_over_fraction(const Image& test, const Image& reference, const std::vector<std::string>& rgb,
-                               double tol);
+                               double tol, double floor_of_mean = 0);
 
 // |test - reference| of the channels (same names), for diff images.
 Image difference_image(const Image& test, const Image& reference, const std::vector<std::string>& channels);

@@ -366,21 +366,7 @@ double rel_rmse(const Image& a, const Image& b, int first_channel) {
 // ray: 0.0009 against 0.0010 on the glossy scene at 48x30) differs relatively by more than any
 // tolerance while adding nothing to the frame (the frame's relRMSE is checked beside this).
 double differing_pixels(const Image& a, const Image& b, double tol) {
-  const int ca = a.channel("direct.R"), cb = b.channel("direct.R");
-  const size_t n = static_cast<size_t>(a.width) * a.height;
-  auto lum = [](const Image& im, size_t p, int c) {
-    const float* x = &im.data[p * im.nc() + c];
-    return static_cast<double>(luminance(Vec3(x[0], x[1], x[2])));
-  };
-  double mean = 0;
-  for (size_t p = 0; p < n; ++p) mean += lum(b, p, cb) / static_cast<double>(n);
-  size_t over = 0;
-  for (size_t p = 0; p < n; ++p) {
-    const double la = lum(a, p, ca), lb = lum(b, p, cb);
-    if (std::max(la, lb) < 1e-2 * mean) continue;
-    if (!(std::fabs(la - lb) <= tol * std::max(lb, 1e-6))) ++over;  // (NaN counts as over)
-  }
-  return n ? static_cast<double>(over) / static_cast<double>(n) : 0.0;
+  return luminance_over_fraction(a, b, {"direct.R", "direct.G", "direct.B"}, tol, 1e-2);
 }
 
 // `enable_all`: also switch on the scene's disabled lights (the glossy scene's sun: a
