@@ -50,9 +50,19 @@ Proc run(const std::string& command) {
   return r;
 }
 
-// One transfer for every test of the suite (made once, in the build tree's temp area).
+// One transfer for every test of this process (made once, in the temp area, removed at exit:
+// ctest runs each test in a process of its own, so one left behind per test would pile up).
+struct TempTransfer {
+  std::string path;
+  ~TempTransfer() {
+    if (path.empty()) return;
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+};
 const std::string& transfer() {
-  static std::string path;
+  static TempTransfer file;
+  std::string& path = file.path;
   if (path.empty()) {
     path = (std::filesystem::temp_directory_path() / ("relight_view_test_" + std::to_string(::getpid()) + ".xfer")).string();
     const Proc r = run(relight_bin() + " -q precompute " + cornell() + " -o " + path + " --width " + std::to_string(kSize) +

@@ -25,8 +25,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "core/rng.h"
 #include "engine/frame_engine.h"
 #include "gpu/relighter_gpu.h"
+#include "transfer/rows_cpu.h"
 
 namespace relight {
 
@@ -351,7 +353,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   }
   if (o.cpu) {
     out["view_points"] = cpu.view_points();
-    std::vector<double> frames, dv, dg, m, fm, env;
+    std::vector<double> frames, dv, dg, m, fm, comp, env;
     for (int f = 0; f < o.cpu_frames; ++f) {
       FrameTimings timings;
       const RelightStats& st = timings.cpu;
@@ -361,22 +363,44 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       frames.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       dv.push_back(st.seconds_direct_view * 1e3), dg.push_back(st.seconds_direct_gather * 1e3);
       env.push_back(timings.env_ms);
-      m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3);
+      m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3), comp.push_back(st.seconds_composite * 1e3);
     }
     std::printf("cpu (Embree + TBB): frame %.2f ms median = %.1f fps; direct view %.2f, direct gather %.2f, "
-                "M %.2f, F + composite %.2f ms\n",
-                median(frames), 1000 / median(frames), median(dv), median(dg), median(m), median(fm));
+                "M %.2f, F %.2f, composite %.2f ms\n",
+                median(frames), 1000 / median(frames), median(dv), median(dg), median(m), median(fm), median(comp));
     // The CPU multiplies stream the packed rows (words + row headers) and the coefficients.
     const double hbw = host_copy_bandwidth(size_t(256) << 20, 5);
     const double f_bytes = static_cast<double>(t.F.bytes()), m_bytes = static_cast<double>(t.M.bytes());
     std::printf("  host streaming bandwidth (memcpy, read + write, median of 5): %.2f GB/s\n"
-                "  F rows %.1f MB: bound %.3f ms, F + composite %.3f ms = %s; M rows %.1f MB: bound %.3f ms, M %.3f ms = %s\n",
+                "  F rows %.1f MB: bound %.3f ms, F %.3f ms = %s; M rows %.1f MB: bound %.3f ms, M %.3f ms = %s\n",
                 hbw * 1e-9, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm), times(median(fm), f_bytes / hbw * 1e3).c_str(),
                 m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m), times(median(m), m_bytes / hbw * 1e3).c_str());
     if (host_read > 0)
-      std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F rows in %.3f ms, F + "
-                  "composite = %s\n",
+      std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F rows in %.3f ms, F = %s\n",
                   host_read * 1e-9, f_bytes / host_read * 1e3, times(median(fm), f_bytes / host_read * 1e3, " that").c_str());
+    // The row kernels side by side on F's rows (the frame's F stage also has the Haar transform,
+    // the probes and the per-pixel sums): the one the frames used and the portable one.
+    {
+      std::vector<Coef4> H(t.gather.samples.size());
+      Rng rng(7, 1);
+      for (Coef4& h : H) h = {{rng.uniform(), rng.uniform(), rng.uniform(), 0.0f}};
+      std::vector<Vec3> a(t.F.rows()), b(t.F.rows());
+      auto time_kernel = [&](RowKernel k, std::vector<Vec3>& values) {
+        std::vector<double> ms;
+        for (int i = 0; i < 5; ++i) {
+          auto k0 = std::chrono::steady_clock::now();
+          multiply_rows_cpu(t.F, H, values.data(), k);
+          ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - k0).count());
+        }
+        return median(ms);
+      };
+      const double fast = time_kernel(RowKernel::Auto, a), generic = time_kernel(RowKernel::Generic, b);
+      const bool same = std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+      std::printf("  F rows alone, median of 5: %s kernel %.3f ms, generic %.3f ms (%.2fx), the same bits: %s\n",
+                  row_kernel_name().c_str(), fast, generic, generic / std::max(1e-9, fast), same ? "yes" : "NO");
+      out["cpu_row_kernel"] = row_kernel_name();
+      out["cpu_f_rows_ms"] = fast, out["cpu_f_rows_generic_ms"] = generic, out["cpu_f_rows_same_bits"] = same;
+    }
     if (cpu.has_environment()) {
       std::printf("  environment PRT (%s): %.3f ms median\n", t.env_cpca.present() ? "CPCA" : "SH vectors", median(env));
       out["cpu_env_ms"] = median(env);
@@ -385,6 +409,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
     out["cpu_direct_view_ms"] = median(dv), out["cpu_direct_gather_ms"] = median(dg);
     out["cpu_direct_ms"] = median(dv) + median(dg);
     out["cpu_bandwidth_gbs"] = hbw * 1e-9, out["cpu_f_bytes"] = f_bytes, out["cpu_f_ms"] = median(fm);
+    out["cpu_composite_ms"] = median(comp);
     out["cpu_f_bound_ms"] = f_bytes / hbw * 1e3, out["cpu_m_bytes"] = m_bytes, out["cpu_m_ms"] = median(m);
     out["cpu_m_bound_ms"] = m_bytes / hbw * 1e3;
     if (host_read > 0) out["cpu_host_read_gbs"] = host_read * 1e-9, out["cpu_f_host_read_ms"] = f_bytes / host_read * 1e3;

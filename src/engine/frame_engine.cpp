@@ -316,9 +316,9 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
     char line[400];
     std::snprintf(line, sizeof line,
                   "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
-                  "F multiply + composite %.3f s, %.3g shadow rays\n"
+                  "F multiply %.3f s, composite %.3f s, %.3g shadow rays\n"
                   "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
-                  st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f,
+                  st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f, st.seconds_composite,
                   double(st.shadow_rays), st.negative_pixels,
                   100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
     *stats += line;

@@ -10,6 +10,7 @@
 #include "transfer/coarse_grid.h"
 #include "transfer/probes.h"
 #include "transfer/rows_common.h"
+#include "transfer/rows_cpu.h"
 
 namespace relight {
 
@@ -32,11 +33,24 @@ struct DirectPoint {
 // light, stratum by stratum), so the result is theirs to the bit.
 void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const DirectPoint* pts, size_t n,
                   int rect_samples, bool standin, Vec3* out, uint64_t& rays) {
-  std::vector<ShadedLight> shaded(lights.size());
-  for (size_t li = 0; li < lights.size(); ++li) shaded[li] = shaded_light(lights[li]);
-  std::vector<Vec3> term;
-  std::vector<int32_t> slot;  // the term's shadow ray, or -1
-  std::vector<Ray> shadow;
+  // The buffers are the thread's, kept from call to call (a film row's points make thousands
+  // of terms: growing them anew each call cost more than filling them).
+  thread_local std::vector<ShadedLight> shaded;
+  thread_local std::vector<Vec3> term;
+  thread_local std::vector<int32_t> slot;  // the term's shadow ray, or -1
+  thread_local std::vector<Ray> shadow;
+  thread_local std::vector<uint8_t> blocked;
+  shaded.resize(lights.size());
+  size_t per_point = 0;
+  for (size_t li = 0; li < lights.size(); ++li) {
+    shaded[li] = shaded_light(lights[li]);
+    if (lights[li].enabled) {
+      const size_t side = lights[li].type == Light::Type::Rect ? size_t(rect_side(rect_samples)) : 1;
+      per_point += side * side;
+    }
+  }
+  term.clear(), slot.clear(), shadow.clear();
+  term.reserve(n * per_point), slot.reserve(n * per_point), shadow.reserve(n * per_point);
   for (size_t k = 0; k < n; ++k) {
     const DirectPoint& q = pts[k];
     for (uint32_t li = 0; li < lights.size(); ++li) {
@@ -59,7 +73,7 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const D
       }
     }
   }
-  std::vector<uint8_t> blocked(shadow.size());
+  blocked.resize(shadow.size());
   rt.occluded(shadow.data(), shadow.size(), blocked.data());
   rays += shadow.size();
   size_t t = 0;
@@ -116,36 +130,14 @@ std::vector<float> CpuRelighter::haar3(const std::vector<Vec3>& D) const {
   return out;
 }
 
-namespace {
-// A Haar coefficient's three channels side by side (one 16-byte load a coefficient in the row
-// multiplies, which gather them by index). Each lane's arithmetic is the Vec3 code's, so the
-// sums are the same to the bit.
-struct alignas(16) Coef4 {
-  float v[4];
-};
-std::vector<Coef4> interleave(const std::vector<float>& H) {
-  const size_t N = H.size() / 3;
-  std::vector<Coef4> out(N);
-  for (size_t g = 0; g < N; ++g) out[g] = {{H[g], H[N + g], H[2 * N + g], 0.0f}};
-  return out;
-}
-}  // namespace
 
 std::vector<Vec3> CpuRelighter::multibounce(const std::vector<Vec3>& D) const {
-  const std::vector<Coef4> H = interleave(haar3(D));
+  const std::vector<Coef4> H = interleave_rgb(haar3(D));
   std::vector<Vec3> Dp = D;
   const RowSet& M = t_.M;
-  tbb::parallel_for(size_t(0), M.rows(), [&](size_t r) {
-    const RowInfo& ri = M.info[r];
-    float acc[4] = {0, 0, 0, 0};
-    for (uint64_t w = M.wbegin[r]; w < M.wbegin[r + 1]; w += 2) {
-      const Coef4& h = H[row_index(M.words[w])];
-      const Vec3 c = row_rgb(M.words[w], M.words[w + 1]);
-      const float cv[4] = {c.x, c.y, c.z, 0.0f};
-      for (int k = 0; k < 4; ++k) acc[k] += cv[k] * h.v[k];
-    }
-    Dp[ri.target] += Vec3(acc[0], acc[1], acc[2]) * ri.multiplier;
-  });
+  std::vector<Vec3> row_value(M.rows());
+  multiply_rows_cpu(M, H, row_value.data());
+  for (size_t r = 0; r < M.rows(); ++r) Dp[M.info[r].target] += row_value[r];
   return Dp;
 }
 
@@ -169,27 +161,7 @@ namespace {
 // target order, summed in row order: deterministic).
 std::vector<Vec3> multiply_rows(const RowSet& F, const std::vector<Coef4>& H, size_t targets) {
   std::vector<Vec3> row_value(F.rows());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, F.rows(), 256), [&](const auto& range) {
-    for (size_t r = range.begin(); r != range.end(); ++r) {
-      const RowInfo& ri = F.info[r];
-      float acc[4] = {0, 0, 0, 0};
-      if (ri.channels == 1) {
-        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; ++w) {
-          const Coef4& h = H[row_index(F.words[w])];
-          const float s = row_scalar(F.words[w]);
-          for (int k = 0; k < 4; ++k) acc[k] += h.v[k] * s;
-        }
-      } else {
-        for (uint64_t w = F.wbegin[r]; w < F.wbegin[r + 1]; w += 2) {
-          const Coef4& h = H[row_index(F.words[w])];
-          const Vec3 c = row_rgb(F.words[w], F.words[w + 1]);
-          const float cv[4] = {c.x, c.y, c.z, 0.0f};
-          for (int k = 0; k < 4; ++k) acc[k] += cv[k] * h.v[k];
-        }
-      }
-      row_value[r] = Vec3(acc[0], acc[1], acc[2]) * ri.multiplier;
-    }
-  });
+  multiply_rows_cpu(F, H, row_value.data());
   std::vector<Vec3> out(targets, Vec3(0));
   for (size_t r = 0; r < F.rows(); ++r) out[F.info[r].target] += row_value[r];
   return out;
@@ -197,7 +169,7 @@ std::vector<Vec3> multiply_rows(const RowSet& F, const std::vector<Coef4>& H, si
 }  // namespace
 
 std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
-  const std::vector<Coef4> H = interleave(haar3(Dp));
+  const std::vector<Coef4> H = interleave_rgb(haar3(Dp));
   const int W = t_.view.width, Hh = t_.view.height;
   // A pixel may have two rows (diffuse + RGB): their sum.
   std::vector<Vec3> pixel = multiply_rows(t_.F, H, static_cast<size_t>(W) * Hh);
@@ -279,26 +251,42 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   // 4. Indirect = multiplier * F Haar(D'); composite.
   t0 = clock::now();
   std::vector<Vec3> ind = indirect(Dp);
-  const float exposure = std::exp2(o.exposure);
-  for (int i = 0; i < W * H; ++i) {
-    float* p = &img.data[static_cast<size_t>(i) * img.nc()];
-    Vec3 v = ind[i];
-    if (!chained.empty()) v += chained[i];
-    float lum = luminance(v);
-    bool negative = v.x < 0 || v.y < 0 || v.z < 0;
-    if (negative) {
-      ++st.negative_pixels;
-      st.negative_energy += std::min(0.0f, lum) * -1.0;
-      v = vmax(v, Vec3(0));
-    }
-    st.indirect_energy += luminance(v);
-    for (int c = 0; c < 3; ++c) {
-      p[4 + c] *= exposure;
-      p[7 + c] = v[c] * exposure;
-      p[c] = p[4 + c] + p[7 + c];
-    }
-  }
   st.seconds_f = since(t0);
+  t0 = clock::now();
+  const float exposure = std::exp2(o.exposure);
+  // Per film row in parallel; the statistics summed over the rows in order afterwards.
+  struct RowStats {
+    size_t negative_pixels = 0;
+    double negative_energy = 0, indirect_energy = 0;
+  };
+  std::vector<RowStats> row_stats(static_cast<size_t>(H));
+  tbb::parallel_for(0, H, [&](int y) {
+    RowStats& rs = row_stats[static_cast<size_t>(y)];
+    for (int i = y * W; i < (y + 1) * W; ++i) {
+      float* p = &img.data[static_cast<size_t>(i) * img.nc()];
+      Vec3 v = ind[i];
+      if (!chained.empty()) v += chained[i];
+      float lum = luminance(v);
+      bool negative = v.x < 0 || v.y < 0 || v.z < 0;
+      if (negative) {
+        ++rs.negative_pixels;
+        rs.negative_energy += std::min(0.0f, lum) * -1.0;
+        v = vmax(v, Vec3(0));
+      }
+      rs.indirect_energy += luminance(v);
+      for (int c = 0; c < 3; ++c) {
+        p[4 + c] *= exposure;
+        p[7 + c] = v[c] * exposure;
+        p[c] = p[4 + c] + p[7 + c];
+      }
+    }
+  });
+  for (const RowStats& rs : row_stats) {
+    st.negative_pixels += rs.negative_pixels;
+    st.negative_energy += rs.negative_energy;
+    st.indirect_energy += rs.indirect_energy;
+  }
+  st.seconds_composite = since(t0);
   if (stats) *stats = st;
   return img;
 }

@@ -13,7 +13,9 @@
 namespace relight {
 
 struct RelightStats {
-  double seconds_direct_view = 0, seconds_direct_gather = 0, seconds_m = 0, seconds_f = 0;
+  // seconds_f: indirect = F Haar(D') (the truncation probes and a coarse level's upsampling
+  // included); seconds_composite: direct + indirect into the frame, and its checks.
+  double seconds_direct_view = 0, seconds_direct_gather = 0, seconds_m = 0, seconds_f = 0, seconds_composite = 0;
   uint64_t shadow_rays = 0;
   // Truncation can make a pixel's indirect negative; such values are clamped to 0 and counted.
   size_t negative_pixels = 0;
