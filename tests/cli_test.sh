@@ -87,6 +87,11 @@ check "--resume at the asked count leaves the file" cmp -s "$tmp/res.exr" "$tmp/
 expect_error 'res\.exr.*--seed 3, not 4' "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 8 --width 24 --height 16 --seed 4 --no-png --resume
 expect_error 'res\.exr.*another scene' "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 8 --width 24 --height 24 --seed 3 --no-png --resume
 check "a refused --resume leaves the file" cmp -s "$tmp/res.exr" "$tmp/res.before"
+# --standins (the transfer's model of light) is another estimate: --resume refuses to mix the two,
+# and it has no bidirectional form.
+expect_error 'res\.exr.*stand-ins off, not 0\.06' "$relight" -q reference "$cornell" -o "$tmp/res.exr" --spp 8 --width 24 --height 16 --seed 3 --no-png --resume --standins
+check "a refused --resume leaves the file" cmp -s "$tmp/res.exr" "$tmp/res.before"
+expect_error 'standins: is for --strategy pt' "$relight" -q reference "$cornell" -o "$tmp/st.exr" --spp 1 --width 8 --height 8 --standins --strategy bidir
 
 expect_ok "$relight" samples "$cornell" --width 16 --height 16 --view-spp 2 --gather 500 \
   --ply "$tmp/g.ply" --view-out "$tmp/v.bin" --gather-out "$tmp/g.bin"

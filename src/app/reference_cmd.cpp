@@ -45,7 +45,8 @@ struct ReferenceArgs {
   int spp = 0, max_bounces = 64;
   uint64_t seed = 0;
   std::string strategy = "pt";
-  bool resume = false;
+  bool resume = false, standins = false;
+  float chain_roughness = kDefaultChainRoughness;
   ImageOptions io;
 };
 
@@ -66,6 +67,13 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
   opt.max_bounces = a.max_bounces;
   opt.progress = !quiet;
   opt.strategy = parse_strategy(a.strategy, "--strategy");
+  opt.standins = a.standins;
+  opt.standin_chain_roughness = a.chain_roughness;
+  if (a.standins && opt.strategy != ReferenceStrategy::PathTracing)
+    throw Error("--standins: is for --strategy pt (the transfer's model has no light paths to weigh against)");
+  // (the stand-in model, in the header: "off" or the chain roughness it was rendered with)
+  char standins_value[32] = "off";
+  if (a.standins) std::snprintf(standins_value, sizeof standins_value, "%g", double(a.chain_roughness));
   const std::string hash = reference_hash(scene, a.max_bounces);
   Image earlier;
   if (a.resume && fs::exists(a.out)) {
@@ -85,6 +93,11 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
     if (have_strategy != a.strategy)
       throw Error(a.out + ": --resume: rendered with --strategy " + have_strategy + ", not " + a.strategy +
                   " (the two halves would be different estimators)");
+    std::string have_standins = read_image_attribute(a.out, "relight:standins");
+    if (have_standins.empty()) have_standins = "off";
+    if (have_standins != standins_value)
+      throw Error(a.out + ": --resume: rendered with stand-ins " + have_standins + ", not " + standins_value +
+                  " (the two halves would estimate different images)");
     const int n0 = std::stoi(have_spp);
     if (n0 >= opt.spp) {
       std::fprintf(stderr, "reference: %s already has %d spp (asked for %d): left as it is\n", a.out.c_str(), n0,
@@ -114,12 +127,14 @@ int cmd_reference(const ReferenceArgs& a, bool quiet) {
                 {"relight:seed", std::to_string(a.seed)},
                 {"relight:referenceHash", hash},
                 {"relight:maxBounces", std::to_string(a.max_bounces)},
-                {"relight:strategy", strategy_name(opt.strategy)}};
+                {"relight:strategy", strategy_name(opt.strategy)},
+                {"relight:standins", standins_value}};
   write_outputs(img, a.out, a.io, quiet, nullptr, attrs);
-  std::fprintf(stderr, "reference: %dx%d, %d spp%s, %.3f s, %.3g rays, %.2f Mrays/s (--strategy %s)\n",
+  std::fprintf(stderr, "reference: %dx%d, %d spp%s, %.3f s, %.3g rays, %.2f Mrays/s (--strategy %s%s)\n",
                scene.film.width, scene.film.height, opt.spp,
                opt.first_sample > 0 ? (" (" + std::to_string(opt.spp - opt.first_sample) + " added)").c_str() : "",
-               t, double(pt.rays_traced()), pt.rays_traced() / t * 1e-6, strategy_name(opt.strategy));
+               t, double(pt.rays_traced()), pt.rays_traced() / t * 1e-6, strategy_name(opt.strategy),
+               a.standins ? ", stand-ins" : "");
   return 0;
 }
 
@@ -138,6 +153,14 @@ Command add_reference_command(CLI::App& app, const GlobalOptions& global) {
                   "connected to the camera, by multiple importance sampling: converges where light reaches "
                   "diffuse surfaces by way of glossy ones)")
       ->check(CLI::IsMember({"pt", "bidir"}))
+      ->capture_default_str();
+  ref->add_flag("--standins", ra_ref->standins,
+                "The transfer's model of light (a diagnostic, pt only): after the first reflection, surfaces "
+                "reflect as the gather samples' Lambertian stand-ins (the BRDF's directional albedo), except along "
+                "near-mirror specular chains. Against the full reference: what the gather samples cannot carry");
+  ref->add_option("--chain-roughness", ra_ref->chain_roughness,
+                  "With --standins: the precompute's --chain-roughness (near-mirrors whose chains keep the BRDF)")
+      ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
   ref->add_flag("--resume", ra_ref->resume,
                 "Add samples to an existing output (same scene, lights, seed) up to --spp instead of starting over");

@@ -190,10 +190,6 @@ ViewSample surface_sample(const Scene& scene, const SurfacePoint& sp, const Vec3
   return v;
 }
 
-bool near_specular(const Brdf& b, float chain_roughness) {
-  return chain_roughness > 0 && b.has_specular() && b.alpha < chain_roughness * chain_roughness;
-}
-
 // Follows primary sample `i`'s specular lobe (docs/DESIGN.md "Specular chains").
 // `lobe`: the first reflection's (u1, u2), stratified over the pixel's sub-samples.
 void trace_chain(const RayTracer& rt, const ViewSample& v, uint32_t i, uint64_t seed, float chain_roughness,

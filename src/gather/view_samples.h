@@ -47,9 +47,8 @@ static_assert(sizeof(ViewSample) == 108);
 // reached the camera by way of a reflection), and F gathers at them (their indirect), while the
 // chained sub-sample's own F gathers its diffuse layer only; its direct light keeps the whole
 // BRDF (the small lights' highlights: nothing but next-event estimation finds a delta light).
-// An end that is itself near-specular is continued in turn, up to kMaxChainDepth reflections.
-inline constexpr float kDefaultChainRoughness = 0.06f;
-inline constexpr int kMaxChainDepth = 4;
+// An end that is itself near-specular is continued in turn, up to kMaxChainDepth reflections
+// (near_specular and the constants: scene/shading.h, shared with the reference's stand-in mode).
 
 // Dense samples (docs/DESIGN.md "Highlights smaller than a pixel"): a pixel where the lobe
 // filtered over its sub-samples (ViewSample::alpha) is wider than the surface's own by more than

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "reference/bidir.h"
+#include "scene/albedo.h"
 #include "scene/camera.h"
 #include "scene/direct.h"
 #include "scene/shading.h"
@@ -67,6 +68,33 @@ Vec3 PathTracer::environment_nee(const SurfacePoint& sp, const Vec3& wo, const B
   return f * es.radiance * (cos_i * w / es.pdf);
 }
 
+Vec3 PathTracer::environment_nee_standin(const SurfacePoint& sp, const Brdf& brdf, float u0, float u1,
+                                         bool brdf_too, uint64_t& rays) const {
+  const EnvSample es = env_->sample(u0, u1);
+  if (!es.valid) return Vec3(0);
+  const float cos_i = dot(sp.ns, es.wi);
+  if (cos_i <= 0 || dot(sp.ng, es.wi) <= 0) return Vec3(0);
+  const Vec3 f = directional_albedo(brdf, cos_i) * kInvPi;
+  if (!(max_component(f * es.radiance) > 0)) return Vec3(0);
+  ++rays;
+  if (rt_.occluded(Ray{rt_.offset(sp, es.wi), es.wi})) return Vec3(0);
+  const float w = brdf_too ? power_heuristic(es.pdf, cos_i * kInvPi) : 1.0f;
+  return f * es.radiance * (cos_i * w / es.pdf);
+}
+
+BrdfSample PathTracer::standin_sample(const Brdf& brdf, const Vec3& n, float u1, float u2) {
+  // Cosine-weighted: f cos / pdf = E(n.wi).
+  const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+  BrdfSample bs;
+  bs.wi = Frame(n).to_world(Vec3(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - u1))));
+  const float cos_i = dot(n, bs.wi);
+  if (!(cos_i > 0)) return bs;
+  bs.weight = directional_albedo(brdf, cos_i);
+  bs.pdf = cos_i * kInvPi;
+  bs.valid = max_component(bs.weight) > 0;
+  return bs;
+}
+
 RadianceSample PathTracer::radiance(const Ray& camera, Rng& rng, int sample, Vec2 bounce_offset,
                                     Vec2 light_offset) const {
   return camera_path(camera, rng, sample, bounce_offset, light_offset, nullptr);
@@ -87,6 +115,10 @@ RadianceSample PathTracer::camera_path(const Ray& camera, Rng& rng, int sample, 
   float pdf_rev = 0, cos_out = 0;  // at the previous vertex: the reverse BRDF density, |ng . wi|
   double g_before = 0;             // |ng . w| / d^2 at the vertex before it, towards it
   Vec3 prev = camera.org;
+  // ReferenceOptions::standins: whether the current vertex is a stand-in, and how many chain
+  // reflections led to it.
+  bool standin = false;
+  int chain = 0;
   Hit hit = rt_.intersect(ray);
   ++rays;
   for (int depth = 0;; ++depth) {
@@ -103,6 +135,9 @@ RadianceSample PathTracer::camera_path(const Ray& camera, Rng& rng, int sample, 
     const SurfacePoint sp = rt_.surface(hit, ray.dir);
     const Vec3 wo = -ray.dir;
     const Brdf brdf = make_brdf(scene, sp.material, sp.uv);
+    // A stand-in reflects E(mu_i) E(mu_o) / (pi E-bar): its share towards wo (standin_spread)
+    // weighs everything that leaves it, as the precompute's deposits do.
+    if (standin) beta *= standin_spread(brdf, dot(sp.ns, wo));
     if (depth == 0) {
       out.hit = true;
       out.albedo = base_color(scene, sp.material, sp.uv);
@@ -136,7 +171,8 @@ RadianceSample PathTracer::camera_path(const Ray& camera, Rng& rng, int sample, 
         u0 = u.x, u1 = u.y;
       }
       if (!lt) {
-        acc += beta * direct_from_light(rt_, light, sp.p, sp.ng, sp.ns, wo, brdf, u0, u1, rays);
+        acc += beta * (standin ? standin_from_light(rt_, light, sp.p, sp.ng, sp.ns, brdf, u0, u1, rays)
+                               : direct_from_light(rt_, light, sp.p, sp.ng, sp.ns, wo, brdf, u0, u1, rays));
         continue;
       }
       // direct_from_light, weighted against the light paths that end in the same path and, for
@@ -162,7 +198,8 @@ RadianceSample PathTracer::camera_path(const Ray& camera, Rng& rng, int sample, 
         Vec2 u = halton_point(static_cast<uint32_t>(sample), 11, 13, light_offset);
         u0 = u.x, u1 = u.y;
       }
-      const Vec3 le = beta * environment_nee(sp, wo, brdf, u0, u1, !last, rays);
+      const Vec3 le = beta * (standin ? environment_nee_standin(sp, brdf, u0, u1, !last, rays)
+                                      : environment_nee(sp, wo, brdf, u0, u1, !last, rays));
       acc += le;
       out.environment += le;
     }
@@ -172,9 +209,27 @@ RadianceSample PathTracer::camera_path(const Ray& camera, Rng& rng, int sample, 
       Vec2 u = halton_point(static_cast<uint32_t>(sample), 2, 3, bounce_offset);
       u1 = u.x, u2 = u.y;
     }
-    BrdfSample bs = brdf_sample(brdf, sp.ns, wo, u0, u1, u2);
+    BrdfSample bs = standin ? standin_sample(brdf, sp.ns, u1, u2) : brdf_sample(brdf, sp.ns, wo, u0, u1, u2);
     if (!bs.valid || dot(sp.ng, bs.wi) <= 0) break;
     beta *= bs.weight;
+    if (opt_.standins && !standin) {
+      // The next vertex is a stand-in, unless this one is a chain's near-mirror and the light
+      // comes through its specular lobe: the sample's f = f_d + f_s is split between the two
+      // by luminance (the same direction and density, so MIS is unchanged).
+      standin = true;
+      if (chain < kMaxChainDepth && near_specular(brdf, opt_.standin_chain_roughness)) {
+        Brdf layer = brdf;
+        layer.f0 = Vec3(0), layer.f90 = 0;
+        const Vec3 f = brdf_eval(brdf, sp.ns, wo, bs.wi), fd = brdf_eval(layer, sp.ns, wo, bs.wi), fs = f - fd;
+        const float p = luminance(f) > 0 ? std::clamp(luminance(fs) / luminance(f), 0.0f, 1.0f) : 0.0f;
+        const bool specular = rng.uniform() < p;
+        const Vec3 part = specular ? fs : fd;
+        const float chance = specular ? p : 1 - p;
+        if (!(chance > 0)) break;
+        for (int c = 0; c < 3; ++c) beta[c] *= f[c] > 0 ? part[c] / f[c] / chance : 0.0f;
+        if (specular) standin = false, ++chain;
+      }
+    }
     ray_pdf = bs.pdf;
     if (lt) {
       pdf_rev = brdf_pdf(brdf, sp.ns, bs.wi, wo);

@@ -57,6 +57,16 @@ struct ReferenceOptions {
   // BRDF sampling alone, unweighted (the tests' comparison; a bright sun then barely converges).
   bool environment_nee = true;
   ReferenceStrategy strategy = ReferenceStrategy::PathTracing;
+  // The transfer's model of light instead of the scene's (pt only; a diagnostic): a vertex after
+  // the first reflects as a gather sample's stand-in does (f = E(mu_i) E(mu_o) / (pi E-bar): the
+  // BRDF's directional albedo towards the light side, spread over the outgoing directions by
+  // standin_spread, docs/DESIGN.md "Gather samples' reflectance"), except along a specular chain: a vertex reached
+  // through the specular lobe of a near-mirror (roughness below `standin_chain_roughness`, at
+  // most kMaxChainDepth of them) keeps its BRDF, as a chain's end does. What relighting can
+  // represent at best; the difference to the full reference is what its gather samples cannot
+  // carry (docs/DESIGN.md "What the gather samples cannot carry").
+  bool standins = false;
+  float standin_chain_roughness = 0.06f;
 };
 
 struct RadianceSample {
@@ -95,6 +105,11 @@ class PathTracer {
                              const LightTracer* lt) const;
   // One environment sample at a surface point, shadowed, MIS-weighted against BRDF sampling
   // unless `brdf_too` is false (the path ends there: no BRDF ray follows).
+  // ReferenceOptions::standins: environment NEE at a stand-in (MIS against cosine sampling),
+  // and a stand-in's continuation (cosine-weighted; weight E(n.wi)).
+  Vec3 environment_nee_standin(const SurfacePoint& sp, const Brdf& brdf, float u0, float u1, bool brdf_too,
+                               uint64_t& rays) const;
+  static BrdfSample standin_sample(const Brdf& brdf, const Vec3& n, float u1, float u2);
   Vec3 environment_nee(const SurfacePoint& sp, const Vec3& wo, const Brdf& brdf, float u0,
                        float u1, bool brdf_too, uint64_t& rays) const;
 

@@ -610,5 +610,89 @@ TEST(ReferenceBidir, StrategyNames) {
   EXPECT_THROW(parse_strategy("bdpt", "--strategy"), Error);
 }
 
+// ReferenceOptions::standins: the transfer's model of light.
+Image render_standins(const Scene& s, bool standins, int spp, uint64_t seed) {
+  RayTracer rt(s);
+  ReferenceOptions opt;
+  opt.spp = spp, opt.seed = seed, opt.progress = false, opt.standins = standins;
+  return PathTracer(rt, opt).render();
+}
+Image render_standins(const Scene& s, float chain_roughness, int spp, uint64_t seed);
+
+// On Lambertian surfaces a stand-in is the surface itself (E = rho): the same paths, the same
+// image.
+TEST(ReferenceStandins, AreTheSurfacesThemselvesWhereTheyAreLambertian) {
+  const Scene s = load_scene(test::source_dir() + "/scenes/cornell_box.json", {32, 32, 0});
+  const Image full = render_standins(s, false, 16, 5), standins = render_standins(s, true, 16, 5);
+  const ImageMetrics m = compare_images(standins, full, {"R", "G", "B", "indirect.R", "indirect.G", "indirect.B"});
+  float peak = 0;
+  for (int y = 0; y < full.height; ++y)
+    for (int x = 0; x < full.width; ++x) peak = std::max(peak, full.at(x, y, 0));
+  EXPECT_GT(peak, 0.0f);
+  EXPECT_LT(m.max_abs, 1e-6 * peak);
+  EXPECT_EQ(m.non_finite, 0u);
+}
+
+Image render_standins(const Scene& s, float chain_roughness, int spp, uint64_t seed) {
+  RayTracer rt(s);
+  ReferenceOptions opt;
+  opt.spp = spp, opt.seed = seed, opt.progress = false, opt.standins = true;
+  opt.standin_chain_roughness = chain_roughness;
+  return PathTracer(rt, opt).render();
+}
+
+// A near-mirror floor (roughness 0.02: a chain) reflecting a glossy gold ball (roughness 0.45:
+// no chain) in a Lambertian room, a narrow spot on the ball. The ball seen in the floor is a
+// chain's end and keeps its BRDF in the stand-in model: the floor's reflection of the ball and
+// its highlight agrees with the full (bidirectional) reference within the reference's noise, and
+// is lost without the chains (the ball a stand-in there). The energy is the same (E is the BRDF's
+// albedo); what differs elsewhere (the walls see the ball's lobe spread evenly) is noisy at this
+// sample count and measured on the glossy spheres instead (docs/DESIGN.md).
+TEST(ReferenceStandins, KeepTheBrdfAlongChains) {
+  test::TempDir dir;
+  const Scene s = load_scene(dir.write("s.json", R"({
+    "camera": { "position": [0, 0.9, 3.0], "target": [0, 0.3, 0], "fov": 45 },
+    "film": { "width": 40, "height": 30 },
+    "materials": { "floor": { "baseColor": [0.9, 0.9, 0.9], "metallic": 1, "roughness": 0.02 },
+                   "wall": { "baseColor": [0.7, 0.7, 0.7], "specular": 0, "roughness": 1 },
+                   "ball": { "baseColor": [0.95, 0.8, 0.5], "metallic": 1, "roughness": 0.45 } },
+    "geometry": [
+      { "shape": "quad", "material": "floor", "corners": [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]] },
+      { "shape": "quad", "material": "wall", "corners": [[-3, 0, -1.5], [3, 0, -1.5], [3, 3, -1.5], [-3, 3, -1.5]] },
+      { "shape": "quad", "material": "wall", "corners": [[-1.8, 0, -3], [-1.8, 3, -3], [-1.8, 3, 3], [-1.8, 0, 3]] },
+      { "shape": "sphere", "center": [0, 0.5, 0], "radius": 0.5, "segments": 96, "material": "ball" } ],
+    "lights": [ { "type": "spot", "position": [0.6, 2.6, 0.9], "target": [0, 0.5, 0], "coneAngle": 9, "softness": 0.3,
+                  "intensity": 40 } ] })"));
+  const std::vector<std::string> ind = {"indirect.R", "indirect.G", "indirect.B"};
+  const int spp = 256;
+  const Image f1 = render_strategy(s, ReferenceStrategy::Bidirectional, spp, 1);
+  const Image f2 = render_strategy(s, ReferenceStrategy::Bidirectional, spp, 2);
+  const Image c1 = render_standins(s, kDefaultChainRoughness, spp, 3), c2 = render_standins(s, kDefaultChainRoughness, spp, 4);
+  const Image n1 = render_standins(s, 0.0f, spp, 5);
+  // Rows [y0, y1) of the film's indirect light.
+  auto rows = [&](const Image& img, int y0, int y1) {
+    Image out(img.width, y1 - y0, {"indirect.R", "indirect.G", "indirect.B"});
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < img.width; ++x)
+        for (int c = 0; c < 3; ++c) out.at(x, y - y0, c) = img.at(x, y, img.channel(ind[c]));
+    return out;
+  };
+  const int floor0 = 22;  // (the 40x30 film's rows below the ball: its reflection)
+  const std::vector<std::string> rgb = {"indirect.R", "indirect.G", "indirect.B"};
+  const ImageMetrics noise = compare_images(rows(f1, floor0, 30), rows(f2, floor0, 30), rgb);
+  const ImageMetrics chains = compare_images(rows(c1, floor0, 30), rows(f2, floor0, 30), rgb);
+  const ImageMetrics none = compare_images(rows(n1, floor0, 30), rows(f2, floor0, 30), rgb);
+  std::printf("the ball in the mirror floor, indirect relRMSE against the full reference: stand-ins with chains %.4f "
+              "(mean ratio %.4f), without %.4f (%.4f); two full seeds %.4f\n",
+              chains.rel_rmse, chains.mean_ratio, none.rel_rmse, none.mean_ratio, noise.rel_rmse);
+  EXPECT_LT(chains.rel_rmse, 1.5 * noise.rel_rmse + 0.02);
+  EXPECT_GT(none.rel_rmse, 2 * chains.rel_rmse);
+  const ImageMetrics all = compare_images(c1, f2, ind), all_noise = compare_images(c1, c2, ind);
+  std::printf("the whole film: stand-ins against the full reference %.4f (mean ratio %.4f), two stand-in seeds %.4f\n",
+              all.rel_rmse, all.mean_ratio, all_noise.rel_rmse);
+  EXPECT_NEAR(all.mean_ratio, 1.0, 0.1);
+  EXPECT_EQ(all.non_finite + chains.non_finite + none.non_finite, 0u);
+}
+
 }  // namespace
 }  // namespace relight

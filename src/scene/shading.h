@@ -36,6 +36,15 @@ uint32_t check_shadow_map_size(int64_t size, const std::string& file, const std:
 // The BRDF (struct Brdf, brdf_eval) is scene/shading_common.h's.
 inline constexpr float kMinAlpha = 2e-3f;
 
+// Specular chains (gather/view_samples.h): a surface is near-specular, and a chain follows its
+// specular lobe, where it has one and its GGX alpha is below chain_roughness^2 (0: no chains);
+// a chain has at most kMaxChainDepth reflections.
+inline constexpr float kDefaultChainRoughness = 0.06f;
+inline constexpr int kMaxChainDepth = 4;
+inline bool near_specular(const Brdf& b, float chain_roughness) {
+  return chain_roughness > 0 && b.has_specular() && b.alpha < chain_roughness * chain_roughness;
+}
+
 Brdf make_brdf(const Scene& scene, uint32_t material, Vec2 uv);
 // Base colour at a point (textures applied): the albedo AOV.
 Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv);
