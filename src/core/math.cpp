@@ -9,14 +9,16 @@ float Mat4::det3() const {
 }
 
 Mat4 Mat4::normal_matrix() const {
-  // Cofactor matrix of the 3x3 part equals det * inverse-transpose; the scale does not matter
-  // for normals (they are renormalized), and the cofactor form never divides by zero.
+  // Cofactor matrix of the 3x3 part equals det * inverse-transpose. Its scale does not matter
+  // for normals (they are renormalized), and the cofactor form never divides by zero; its sign
+  // does: times sign(det), so a mirroring transform (det < 0) keeps normals outward.
   Mat4 r = identity();
   auto a = [&](int row, int col) { return m[col][row]; };
+  const float sign = det3() < 0 ? -1.0f : 1.0f;
   for (int row = 0; row < 3; ++row)
     for (int col = 0; col < 3; ++col) {
       int r0 = (row + 1) % 3, r1 = (row + 2) % 3, c0 = (col + 1) % 3, c1 = (col + 2) % 3;
-      r.m[col][row] = a(r0, c0) * a(r1, c1) - a(r0, c1) * a(r1, c0);
+      r.m[col][row] = sign * (a(r0, c0) * a(r1, c1) - a(r0, c1) * a(r1, c0));
     }
   return r;
 }

@@ -158,7 +158,7 @@ struct Mat4 {
       }
     return r;
   }
-  // Inverse transpose of the upper 3x3, for normals.
+  // For normals: the upper 3x3's inverse transpose up to a positive scale (renormalize after).
   Mat4 normal_matrix() const;
   float det3() const;
   static Mat4 translate(const Vec3& t);
