@@ -27,7 +27,11 @@
 # paths connected to the camera by MIS, which converges where light reaches diffuse surfaces by
 # way of glossy ones and camera paths alone do not); the Cornell box's are pt, as before
 # (Lambertian: pt converges there, at 1/1.4 of bidir's time a sample). REF_STRATEGY=pt|bidir
-# sets both; the reports state the strategy read from the references' headers.
+# sets both; the reports state the strategy read from the references' headers. Each scene case
+# also has the transfer's own model of light rendered (`relight reference --standins`, pt, at the
+# noise render's count): the report splits the relit frame's error into relit vs that model (what
+# a denser representation would gain) and the model vs the reference (what stand-ins cannot
+# carry at any density).
 #
 #   bench/accuracy.sh            full: Cornell 512x512, references at 16384 spp (about 1.5 h on 2
 #                                cores); glTF rooms 160x120, references at 4096 spp (~15 min with
@@ -142,7 +146,7 @@ groups=""  # the groups of the cases asked for
 for c in $scene_cases; do [[ " $groups " == *" ${cgroup[$c]} "* ]] || groups="$groups${groups:+ }${cgroup[$c]}"; done
 cclean() {  # cclean CASE: removes what CASE made in its group's folder, its key among them
   local d=$OUT/${cgroup[$1]} f
-  for f in "ref_$1" "ref_${1}_noise" "${1}_default" "${1}_seed1"; do
+  for f in "ref_$1" "ref_${1}_noise" "ref_${1}_standins" "${1}_default" "${1}_seed1"; do
     rm -f "$d/$f.exr" "$d/$f.exr.log" "$d/$f.log" "$d/$f.seconds" "$d/${f}"_b[0-9]*.exr
   done
   rm -f "$d/$1.xfer" "$d/$1.xfer.seconds" "$d/$1.xfer.log" "$d/${1}_seed1.xfer" "$d/${1}_seed1.xfer.seconds" \
@@ -408,7 +412,11 @@ for g in $groups; do
     [ -s "$d/ref_${c}_noise.exr" ] ||
       "$R" -q reference "${cscene[$c]}" -o "$d/ref_${c}_noise.exr" --spp "${gnoise[$g]}" --seed 13 --strategy "$SSTRAT" \
         $(csize "$c") --no-png
-    for f in "ref_$c" "ref_${c}_noise" "${c}_default" "${c}_seed1"; do
+    # The transfer's own model of light (\`--standins\`, pt): splits the relit frame's error into the
+    # representation's (relit vs model) and what stand-ins cannot carry (model vs reference).
+    # shellcheck disable=SC2046
+    reference "$d/ref_${c}_standins.exr" "${cscene[$c]}" "${gnoise[$g]}" pt $(csize "$c") --standins
+    for f in "ref_$c" "ref_${c}_noise" "ref_${c}_standins" "${c}_default" "${c}_seed1"; do
       # (made again when the image is newer than its block means: a reference resumed to more samples)
       [ "$d/${f}_b$B.exr" -nt "$d/$f.exr" ] || "$MAKE_ENV" blocks "$d/$f.exr" "$B" >/dev/null
     done
@@ -418,9 +426,9 @@ for g in $groups; do
   # variance s^2 (1/n_ref + 1/n_noise), so it is diff / sqrt(n_ref / n_noise + 1)) and the relit
   # frame's (two precomputes of equal settings: diff / sqrt 2).
   gcsv="$OUT/accuracy-$g.csv"
-  echo "case,channel,relrmse,relrmse_b$B,mean_ratio,ref_noise,ref_noise_b$B,relit_noise,relit_noise_b$B,ref_spp,noise_spp,precompute_s,frame_s,xfer_mib,strategy" >"$gcsv"
+  echo "case,channel,relrmse,relrmse_b$B,mean_ratio,ref_noise,ref_noise_b$B,relit_noise,relit_noise_b$B,ref_spp,noise_spp,precompute_s,frame_s,xfer_mib,strategy,relit_vs_model_b$B,model_vs_ref_b$B,model_mean_ratio,model_spp" >"$gcsv"
   for c in $gc; do
-    t=$d/${c}_default s1=$d/${c}_seed1 r=$d/ref_$c n=$d/ref_${c}_noise
+    t=$d/${c}_default s1=$d/${c}_seed1 r=$d/ref_$c n=$d/ref_${c}_noise sm=$d/ref_${c}_standins
     rs=$(spp_of "$r.exr")
     ns=$(spp_of "$n.exr")
     st=$(strategy_of "$r.exr")
@@ -432,12 +440,16 @@ for g in $groups; do
       rnb=$(metric "${n}_b$B.exr" "${r}_b$B.exr" $ch relrmse)
       sn=$(metric "$s1.exr" "$t.exr" $ch relrmse)
       snb=$(metric "${s1}_b$B.exr" "${t}_b$B.exr" $ch relrmse)
+      emb=$(metric "${t}_b$B.exr" "${sm}_b$B.exr" $ch relrmse)
+      mrb=$(metric "${sm}_b$B.exr" "${r}_b$B.exr" $ch relrmse)
+      mm=$(metric "$sm.exr" "$r.exr" $ch mean_ratio)
       awk -v c="$c" -v ch="$ch" -v e="$e" -v eb="$eb" -v m="$m" -v rn="$rn" -v rnb="$rnb" -v sn="$sn" -v snb="$snb" \
         -v rs="$rs" -v ns="$ns" -v p="$(cat "$d/$c.xfer.seconds")" -v f="$(cat "$t.seconds")" \
-        -v x="$(du -m "$d/$c.xfer" | cut -f1)" -v st="$st" 'BEGIN {
+        -v x="$(du -m "$d/$c.xfer" | cut -f1)" -v st="$st" -v emb="$emb" -v mrb="$mrb" -v mm="$mm" \
+        -v ms="$(spp_of "$sm.exr")" 'BEGIN {
           k = sqrt(rs / ns + 1);
-          printf "%s,%s,%s,%s,%s,%.6g,%.6g,%.6g,%.6g,%s,%s,%s,%s,%s,%s\n", c, ch, e, eb, m, rn / k, rnb / k,
-                 sn / sqrt(2), snb / sqrt(2), rs, ns, p, f, x, st }' >>"$gcsv"
+          printf "%s,%s,%s,%s,%s,%.6g,%.6g,%.6g,%.6g,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n", c, ch, e, eb, m, rn / k, rnb / k,
+                 sn / sqrt(2), snb / sqrt(2), rs, ns, p, f, x, st, emb, mrb, mm, ms }' >>"$gcsv"
     done
   done
   # The metrics measure something: each relit frame is near its reference but not equal to it, and
@@ -464,6 +476,17 @@ for g in $groups; do
       awk -v c="$c" -v ch="$ch" -v e="$e" -v eb="$eb" -v m="$m" -v rn="$rn" -v rnb="$rnb" -v sn="$sn" -v snb="$snb" 'BEGIN {
         v = eb * eb - rnb * rnb;
         printf "| %s | %s | %.4f | %.4f | %.4f | %.4f | %.4f / %.4f | %.4f / %.4f |\n", c, ch, e, eb, (v > 0 ? sqrt(v) : 0), m, sn, snb, rn, rnb }'
+    done
+    echo
+    echo "What the gather samples cannot carry (docs/DESIGN.md): the relit frame against the transfer's own model"
+    echo "of light (\`relight reference --standins\`, pt, seed 11: stand-ins after the first reflection, BRDFs along"
+    echo "specular chains), and that model against the reference, on ${B}x$B blocks (neither noise removed):"
+    echo
+    echo "| case | channel | relit vs model | model vs reference | model's mean ratio | model spp |"
+    echo "|---|---|---|---|---|---|"
+    tail -n +2 "$gcsv" | while IFS=, read -r c ch _ _ _ _ _ _ _ _ _ _ _ _ _ emb mrb mm ms; do
+      awk -v c="$c" -v ch="$ch" -v emb="$emb" -v mrb="$mrb" -v mm="$mm" -v ms="$ms" 'BEGIN {
+        printf "| %s | %s | %.4f | %.4f | %.4f | %s |\n", c, ch, emb, mrb, mm, ms }'
     done
     echo
     echo "| case | reference spp (noise render) | strategy | precompute s | frame s (incl. load) | .xfer MiB |$theads"
