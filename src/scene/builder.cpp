@@ -114,7 +114,10 @@ Scene SceneBuilder::finish() {
 }
 
 Texture load_texture_file(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
+  // Straight (unassociated) colour: a base colour is not darkened where its alpha is below 1.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) fail(path, "", "cannot read texture: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   std::vector<float> px(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
@@ -126,15 +129,23 @@ Texture load_texture_file(const std::string& path) {
   t.width = spec.width;
   t.height = spec.height;
   t.texels.resize(static_cast<size_t>(spec.width) * spec.height);
+  // Grey, grey + alpha, RGB or RGBA: alpha (channel 1 of 2, 3 of 4) is not used (surfaces are
+  // opaque), with one warning when it is not all 1.
+  const bool grey = spec.nchannels < 3;
+  const int alpha = spec.nchannels == 2 ? 1 : spec.nchannels == 4 ? 3 : -1;
+  bool translucent = false;
   for (size_t i = 0; i < t.texels.size(); ++i) {
     const float* p = &px[i * spec.nchannels];
-    Vec3 c(p[0], spec.nchannels > 1 ? p[1] : p[0], spec.nchannels > 2 ? p[2] : p[0]);
+    Vec3 c = grey ? Vec3(p[0]) : Vec3(p[0], p[1], p[2]);
+    if (alpha >= 0 && p[alpha] < 1) translucent = true;
     if (srgb) c = Vec3(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z));
     if (!is_finite(c) || c.x < 0 || c.y < 0 || c.z < 0)
       fail(path, "", "texture has a negative or non-finite texel at (" + std::to_string(i % spec.width) + ", " +
                          std::to_string(i / spec.width) + ")");
     t.texels[i] = c;
   }
+  if (translucent)
+    std::fprintf(stderr, "warning: %s: the texture's alpha channel is ignored (surfaces are opaque)\n", path.c_str());
   return t;
 }
 

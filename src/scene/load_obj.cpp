@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <charconv>
+#include <climits>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <string_view>
 
 #include "core/error.h"
@@ -16,71 +19,246 @@
 namespace relight::detail {
 
 namespace {
-// tinyobjloader reads a number it cannot parse ("nan", "inf", "1.0f", "x") as 0: a wrong vertex
-// or colour with no word. The values on the lines of `path` whose keyword is in `keys` must be
-// finite numbers (but MTL's colours given as "spectral FILE" or "xyz X Y Z", left to
-// tinyobjloader). Returns the names on its mtllib lines.
-std::vector<std::string> check_numbers(const std::string& path, std::initializer_list<std::string_view> keys) {
+// A text file's contents without a UTF-8 byte order mark (some Windows tools write one; to
+// tinyobjloader it is part of the first keyword, so the first vertex or material is lost).
+std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  std::vector<std::string> mtllibs;
-  std::string line;
+  if (!in) fail(path, "", "cannot open file");
+  std::ostringstream s;
+  s << in.rdbuf();
+  std::string text = s.str();
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
+  return text;
+}
+
+// tinyobjloader's messages as one line of at most 200 characters: they end in newlines, run
+// several together, and one is "Degenerated face found\n.".
+std::string one_line(const std::string& text) {
+  std::string s;
+  std::istringstream in(text);
+  for (std::string part; std::getline(in, part);) {
+    while (!part.empty() && (part.back() == '\r' || part.back() == ' ')) part.pop_back();
+    if (part.empty() || part == ".") continue;
+    s += (s.empty() ? "" : "; ") + part;
+  }
+  constexpr size_t kMax = 200;
+  if (s.size() > kMax) s = s.substr(0, kMax) + "...";
+  return s;
+}
+
+std::vector<std::string_view> split_blanks(std::string_view line) {
   auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
-  for (size_t number = 1; std::getline(in, line); ++number) {
-    std::vector<std::string_view> tokens;
-    for (size_t j = 0; j < line.size();) {
-      while (j < line.size() && blank(line[j])) ++j;
-      size_t k = j;
-      while (k < line.size() && !blank(line[k])) ++k;
-      if (k > j) tokens.emplace_back(line.data() + j, k - j);
-      j = k;
-    }
-    if (tokens.empty()) continue;
+  std::vector<std::string_view> tokens;
+  for (size_t j = 0; j < line.size();) {
+    while (j < line.size() && blank(line[j])) ++j;
+    size_t k = j;
+    while (k < line.size() && !blank(line[k])) ++k;
+    if (k > j) tokens.push_back(line.substr(j, k - j));
+    j = k;
+  }
+  return tokens;
+}
+
+// Calls `each(number, line)` for every line of `text` (without its '\r\n').
+template <class F>
+void for_lines(std::string_view text, F&& each) {
+  size_t number = 1;
+  for (size_t j = 0; j < text.size(); ++number) {
+    size_t k = text.find('\n', j);
+    if (k == std::string_view::npos) k = text.size();
+    std::string_view line = text.substr(j, k - j);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    each(number, line);
+    j = k + 1;
+  }
+}
+
+// tinyobjloader reads a number it cannot parse ("nan", "inf", "1.0f", "x") as 0: a wrong vertex
+// or colour with no word. The values of a line whose keyword is a number key must be finite
+// numbers (but MTL's colours given as "spectral FILE" or "xyz X Y Z", left to tinyobjloader).
+void check_values(const std::string& path, size_t number, const std::vector<std::string_view>& tokens) {
+  for (size_t t = 1; t < tokens.size(); ++t) {
+    const std::string_view v = tokens[t];
+    const char* first = v.data() + (v[0] == '+' ? 1 : 0);
+    double x = 0;
+    const auto [end, ec] = std::from_chars(first, v.data() + v.size(), x);
+    if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x))
+      fail(path, "line " + std::to_string(number),
+           "'" + std::string(tokens[0]) + "' value '" + std::string(v) + "' is not a finite number");
+  }
+}
+
+struct ObjText {
+  std::string text;                   // without a BOM
+  std::vector<std::string> mtllibs;   // the material libraries its mtllib lines name
+};
+
+// Reads an OBJ and checks what tinyobjloader does not: finite v/vn/vt values, and `f` indices
+// (it parses them with atoi, so 99999999999999999999 wraps to some in-range vertex, and it
+// never checks a normal index against the vn count).
+ObjText scan_obj(const std::string& path) {
+  ObjText obj{read_text(path), {}};
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  static const char* const kKinds[3] = {"vertex", "texture coordinate", "normal"};
+  static const char* const kKeys[3] = {"v", "vt", "vn"};
+  size_t count[3] = {0, 0, 0};
+  long long largest[3] = {0, 0, 0};  // the largest positive index of each kind, and its line
+  size_t largest_line[3] = {0, 0, 0};
+  for_lines(obj.text, [&](size_t number, std::string_view line) {
+    const std::vector<std::string_view> tokens = split_blanks(line);
+    if (tokens.empty()) return;
+    const std::string at = "line " + std::to_string(number);
     if (tokens[0] == "mtllib") {
-      for (size_t t = 1; t < tokens.size(); ++t) mtllibs.emplace_back(tokens[t]);
-      continue;
+      // Blender writes `mtllib my mats.mtl` for "my mats.mtl": the whole rest of the line when
+      // that file exists, else blank-separated names.
+      std::string_view rest = line.substr(line.find("mtllib") + 6);
+      while (!rest.empty() && (rest.front() == ' ' || rest.front() == '\t')) rest.remove_prefix(1);
+      while (!rest.empty() && (rest.back() == ' ' || rest.back() == '\t')) rest.remove_suffix(1);
+      std::error_code ec;
+      if (tokens.size() > 2 && std::filesystem::is_regular_file(dir / std::string(rest), ec)) {
+        obj.mtllibs.emplace_back(rest);
+      } else {
+        for (size_t t = 1; t < tokens.size(); ++t) obj.mtllibs.emplace_back(tokens[t]);
+      }
+      return;
     }
-    if (std::find(keys.begin(), keys.end(), tokens[0]) == keys.end()) continue;
-    if (tokens.size() > 1 && (tokens[1] == "spectral" || tokens[1] == "xyz")) continue;
+    for (int kind = 0; kind < 3; ++kind)
+      if (tokens[0] == kKeys[kind]) {
+        check_values(path, number, tokens);
+        ++count[kind];
+        return;
+      }
+    if (tokens[0] != "f") return;
     for (size_t t = 1; t < tokens.size(); ++t) {
       const std::string_view v = tokens[t];
-      const char* first = v.data() + (v[0] == '+' ? 1 : 0);
-      double x = 0;
-      const auto [end, ec] = std::from_chars(first, v.data() + v.size(), x);
-      if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x))
-        fail(path, "line " + std::to_string(number),
-             "'" + std::string(tokens[0]) + "' value '" + std::string(v) + "' is not a finite number");
+      if (v[0] == '#') {  // a comment after the indices, which tinyobjloader would read as one
+        const std::ptrdiff_t from = v.data() - obj.text.data();
+        const std::ptrdiff_t to = line.data() + line.size() - obj.text.data();
+        std::fill(obj.text.begin() + from, obj.text.begin() + to, ' ');
+        break;
+      }
+      if (v == "\\") continue;     // a line continuation (likewise)
+      size_t from = 0;
+      for (int kind = 0; kind < 3 && from <= v.size(); ++kind) {
+        size_t to = v.find('/', from);
+        if (to == std::string_view::npos) to = v.size();
+        const std::string_view part = v.substr(from, to - from);
+        from = to + 1;
+        if (part.empty()) continue;  // "1//2": no texture coordinate
+        long long x = 0;
+        const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), x);
+        const std::string what = "'f' value '" + std::string(v) + "': " + kKinds[kind] + " index ";
+        if (ec == std::errc::result_out_of_range || (ec == std::errc() && (x > INT_MAX || x < -INT_MAX)))
+          fail(path, at, what + std::string(part) + " is out of range");
+        if (ec != std::errc() || end != part.data() + part.size())
+          fail(path, at, what + "'" + std::string(part) + "' is not an integer");
+        if (x == 0) fail(path, at, what + "0 (OBJ indices start at 1)");
+        if (x < 0 && static_cast<size_t>(-x) > count[kind])
+          fail(path, at, what + std::to_string(x) + " is out of range (" + std::to_string(count[kind]) + " '" +
+                             kKeys[kind] + "' lines before it)");
+        if (x > largest[kind]) largest[kind] = x, largest_line[kind] = number;
+      }
     }
-  }
-  return mtllibs;
+  });
+  for (int kind = 0; kind < 3; ++kind)
+    if (static_cast<size_t>(largest[kind]) > count[kind])
+      fail(path, "line " + std::to_string(largest_line[kind]),
+           std::string("'f' ") + kKinds[kind] + " index " + std::to_string(largest[kind]) +
+               " is out of range (the file has " + std::to_string(count[kind]) + " '" + kKeys[kind] + "' lines)");
+  return obj;
 }
+
+// Reads an MTL: checks its numbers (Pr and Pm in [0, 1], as the scene JSON's roughness and
+// metallic), and gives a one-value colour (`Kd 0.5`) its grey: the MTL spec says g and b default
+// to r, tinyobjloader sets them to 0.
+std::string scan_mtl(const std::string& path) {
+  const std::string text = read_text(path);
+  std::string out;
+  out.reserve(text.size());
+  for_lines(text, [&](size_t number, std::string_view line) {
+    const std::vector<std::string_view> tokens = split_blanks(line);
+    static const std::initializer_list<std::string_view> kNumbers = {
+        "Ka", "Kd", "Ks", "Ke", "Tf", "Ns", "Ni", "d", "Tr", "Pr", "Pm", "Ps", "Pc", "Pcr", "aniso", "anisor"};
+    static const std::initializer_list<std::string_view> kColours = {"Ka", "Kd", "Ks", "Ke", "Tf"};
+    const bool numbers = !tokens.empty() && std::find(kNumbers.begin(), kNumbers.end(), tokens[0]) != kNumbers.end() &&
+                         !(tokens.size() > 1 && (tokens[1] == "spectral" || tokens[1] == "xyz"));
+    if (numbers) {
+      check_values(path, number, tokens);
+      if ((tokens[0] == "Pr" || tokens[0] == "Pm") && tokens.size() > 1) {
+        const double x = std::strtod(std::string(tokens[1]).c_str(), nullptr);
+        if (!(x >= 0 && x <= 1))
+          fail(path, "line " + std::to_string(number),
+               "'" + std::string(tokens[0]) + "' value '" + std::string(tokens[1]) + "' must be in [0, 1]");
+      }
+      if (tokens.size() == 2 && std::find(kColours.begin(), kColours.end(), tokens[0]) != kColours.end()) {
+        const std::string v(tokens[1]);
+        out += std::string(tokens[0]) + " " + v + " " + v + " " + v + "\n";
+        return;
+      }
+    }
+    out += line;
+    out += '\n';
+  });
+  return out;
+}
+
+// Hands tinyobjloader the material libraries scan_obj found (checked and fixed by scan_mtl),
+// all at its first mtllib line, whatever name it split from that line.
+class MtlReader : public tinyobj::MaterialReader {
+ public:
+  explicit MtlReader(std::vector<std::string> texts) : texts_(std::move(texts)) {}
+  ~MtlReader() override = default;
+  bool operator()(const std::string&, std::vector<tinyobj::material_t>* materials, std::map<std::string, int>* map,
+                  std::string* warn, std::string* err) override {
+    if (done_) return true;
+    done_ = true;
+    for (const std::string& t : texts_) {
+      std::istringstream s(t);
+      tinyobj::LoadMtl(map, materials, &s, warn, err);
+    }
+    return true;
+  }
+
+ private:
+  std::vector<std::string> texts_;
+  bool done_ = false;
+};
 }  // namespace
 
 void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOptions& options) {
-  tinyobj::ObjReaderConfig config;
-  config.triangulate = true;
-  config.mtl_search_path = std::filesystem::path(path).parent_path().string();
-  tinyobj::ObjReader reader;
   {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) fail(path, "", "file not found");
   }
-  if (!reader.ParseFromFile(path, config)) fail(path, "", "cannot parse OBJ: " + reader.Error());
-  for (const std::string& mtl : check_numbers(path, {"v", "vn", "vt"})) {
-    const std::filesystem::path f = std::filesystem::path(config.mtl_search_path) / mtl;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  ObjText obj = scan_obj(path);
+  std::vector<std::string> mtl_texts;
+  for (const std::string& mtl : obj.mtllibs) {
+    const std::filesystem::path f = dir / mtl;
     std::error_code ec;
-    if (std::filesystem::is_regular_file(f, ec))  // (a missing one: tinyobjloader's warning)
-      check_numbers(f.string(), {"Ka", "Kd", "Ks", "Ke", "Tf", "Ns", "Ni", "d", "Tr", "Pr", "Pm", "Ps", "Pc", "Pcr",
-                                 "aniso", "anisor"});
+    if (std::filesystem::is_regular_file(f, ec))
+      mtl_texts.push_back(scan_mtl(f.string()));
+    else
+      std::fprintf(stderr, "warning: %s: material library '%s' not found (its materials are the default grey)\n",
+                   path.c_str(), mtl.c_str());
   }
-  if (!reader.Warning().empty())
-    std::fprintf(stderr, "warning: %s: %s", path.c_str(), reader.Warning().c_str());
-  const auto& attrib = reader.GetAttrib();
-  const auto& mtls = reader.GetMaterials();
+  MtlReader mtl_reader(std::move(mtl_texts));
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> mtls;
+  std::string warning, error;
+  {
+    std::istringstream in(obj.text);
+    obj.text.clear();
+    if (!tinyobj::LoadObj(&attrib, &shapes, &mtls, &warning, &error, &in, &mtl_reader, true, true))
+      fail(path, "", "cannot parse OBJ: " + (error.empty() ? std::string("malformed file") : one_line(error)));
+  }
+  if (!warning.empty()) std::fprintf(stderr, "warning: %s: %s\n", path.c_str(), one_line(warning).c_str());
+
 
   // Map OBJ materials to scene materials.
   std::vector<uint32_t> mat_index(mtls.size() + 1);
   std::map<std::string, int> unsupported;  // MTL features relight does not model, by name
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   for (size_t i = 0; i <= mtls.size(); ++i) {
     std::string name = i < mtls.size() ? mtls[i].name : std::string("default");
     if (options.override_material >= 0) {
@@ -132,7 +310,7 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
       fail(path, "materials." + from, "the OBJ has no material of that name");
   }
 
-  for (const auto& shape : reader.GetShapes()) {
+  for (const auto& shape : shapes) {
     MeshData mesh;
     const auto& idx = shape.mesh.indices;
     bool normals = !attrib.normals.empty();
@@ -143,6 +321,10 @@ void load_obj(const std::string& path, SceneBuilder& builder, const GeometryOpti
         fail(path, shape.name, "vertex index out of range");
       mesh.positions.push_back({attrib.vertices[3 * i.vertex_index], attrib.vertices[3 * i.vertex_index + 1],
                                 attrib.vertices[3 * i.vertex_index + 2]});
+      if (normals && 3 * static_cast<size_t>(i.normal_index) + 2 >= attrib.normals.size())
+        fail(path, shape.name, "f ... normal index out of range");
+      if (i.texcoord_index >= 0 && 2 * static_cast<size_t>(i.texcoord_index) + 1 >= attrib.texcoords.size())
+        fail(path, shape.name, "f ... texture coordinate index out of range");
       if (normals)
         mesh.normals.push_back({attrib.normals[3 * i.normal_index], attrib.normals[3 * i.normal_index + 1],
                                 attrib.normals[3 * i.normal_index + 2]});

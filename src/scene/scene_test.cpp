@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
+#include <OpenImageIO/imageio.h>
 
+#include <algorithm>
+
+#include "core/color.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "scene/builder.h"
@@ -320,6 +324,95 @@ TEST(SceneErrors, ObjAndMtlValues) {
   expect_error(m_json, {"m.mtl", "line 2: 'Kd' value 'nan'", "not a finite number"});
   dir.write("m.mtl", "newmtl red\nKd 0.5 0.5 0.5\nNs 1e999\n");
   expect_error(m_json, {"m.mtl", "line 3: 'Ns' value '1e999'"});
+}
+
+// Face indices tinyobjloader does not check (a normal index past the vn count crashed; an index
+// past int wrapped into range) are errors naming the file and line; messages are one line.
+TEST(SceneErrors, ObjFaceIndices) {
+  test::TempDir dir;
+  const std::string quad = "v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nvn 0 1 0\nvt 0 0\n";
+  const char* bad[][2] = {{"f 1//1 2//1 3//1000000\n", "line 7: 'f' normal index 1000000 is out of range"},
+                          {"f 1//1 2//1 3//5\n", "'f' normal index 5"},
+                          {"f 1/9 2/1 3/1\n", "texture coordinate index 9"},
+                          {"f 1 2 99999999999999999999\n", "line 7: 'f' value '99999999999999999999'"},
+                          {"f 1 2 -7\n", "vertex index -7 is out of range"},
+                          {"f 0 1 2\n", "vertex index 0"},
+                          {"f 1 2 5\n", "vertex index 5 is out of range"}};
+  for (int k = 0; k < 7; ++k) {
+    const std::string obj = "f" + std::to_string(k) + ".obj";
+    dir.write(obj, quad + bad[k][0]);
+    expect_error(dir.write("f" + std::to_string(k) + ".json", scene_json("", "", "", R"([ { "file": ")" + obj + R"(" } ])")),
+                 {obj, bad[k][1]});
+  }
+  // A comment after the indices is a comment; a degenerate face is a one-line warning.
+  dir.write("c.obj", quad + "f -4/1/1 2/1/1 3/1/1 4 # a comment\nf 1 2\n");
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(load_scene(dir.write("c.json", scene_json("", "", "", R"([ { "file": "c.obj" } ])"))).triangles.size(), 2u);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find("c.obj: Degenerated face found\n"), std::string::npos) << err;
+}
+
+// What Blender and Windows tools write: a UTF-8 BOM (OBJ and MTL), `mtllib` naming a file with
+// a blank, and `Kd 0.5` (the MTL spec: g and b default to r); MTL Pr/Pm outside [0, 1] refused.
+TEST(SceneJson, ObjAndMtlAsExportersWriteThem) {
+  test::TempDir dir;
+  const std::string json = dir.write("s.json", scene_json("", "", "", R"([ { "file": "m.obj" } ])"));
+  dir.write("my mats.mtl", "\xEF\xBB\xBFnewmtl red\nKd 0.5\nKs 0.25\n");
+  dir.write("m.obj", "\xEF\xBB\xBFmtllib my mats.mtl\nv -1 0 -1\nv -1 0 1\nv 1 0 1\nusemtl red\nf 1 2 3\n");
+  testing::internal::CaptureStderr();
+  Scene s = load_scene(json);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err, "");
+  ASSERT_EQ(s.triangles.size(), 1u);
+  const Material& m = s.materials[s.triangles[0].material];
+  EXPECT_EQ(m.name, "red");
+  EXPECT_EQ(m.base_color.x, 0.5f);
+  EXPECT_EQ(m.base_color.y, 0.5f);
+  EXPECT_EQ(m.base_color.z, 0.5f);
+  EXPECT_EQ(m.specular, 1.0f);
+  dir.write("my mats.mtl", "newmtl red\nKd 0.5\nPr 7\n");
+  expect_error(json, {"my mats.mtl", "line 3: 'Pr' value '7' must be in [0, 1]"});
+  dir.write("my mats.mtl", "newmtl red\nKd 0.5\nPm -0.5\n");
+  expect_error(json, {"my mats.mtl", "line 3: 'Pm' value '-0.5'"});
+  // A missing library: one warning line, the default material.
+  dir.write("m.obj", "mtllib gone.mtl\nv -1 0 -1\nv -1 0 1\nv 1 0 1\nusemtl red\nf 1 2 3\n");
+  testing::internal::CaptureStderr();
+  load_scene(json);
+  const std::string warned = testing::internal::GetCapturedStderr();
+  EXPECT_NE(warned.find("material library 'gone.mtl' not found"), std::string::npos) << warned;
+  EXPECT_EQ(std::count(warned.begin(), warned.end(), '\n'), 2) << warned;  // and tinyobj's usemtl line
+}
+
+// A grey + alpha texture is grey (its alpha was read as green); RGBA is read unassociated (OIIO
+// premultiplied it, darkening the colour where alpha < 1), the alpha ignored with a warning.
+TEST(SceneJson, TextureAlphaIsIgnored) {
+  test::TempDir dir;
+  auto png = [&](const std::string& name, int channels, const std::vector<uint8_t>& px) {
+    auto out = OIIO::ImageOutput::create((dir / name).string());
+    OIIO::ImageSpec spec(1, 1, channels, OIIO::TypeDesc::UINT8);
+    if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // the bytes as given (PNG's alpha is straight)
+    ASSERT_TRUE(out->open((dir / name).string(), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+    out->close();
+  };
+  png("la.png", 2, {128, 64});
+  png("rgba.png", 4, {128, 255, 0, 128});
+  testing::internal::CaptureStderr();
+  const Texture la = detail::load_texture_file((dir / "la.png").string());
+  const Texture rgba = detail::load_texture_file((dir / "rgba.png").string());
+  const std::string err = testing::internal::GetCapturedStderr();
+  const float g = srgb_to_linear(128 / 255.0f);
+  ASSERT_EQ(la.texels.size(), 1u);
+  EXPECT_NEAR(la.texels[0].x, g, 1e-4);
+  EXPECT_NEAR(la.texels[0].y, g, 1e-4);
+  EXPECT_NEAR(la.texels[0].z, g, 1e-4);
+  EXPECT_NEAR(rgba.texels[0].x, g, 1e-4);
+  EXPECT_NEAR(rgba.texels[0].y, 1.0f, 1e-4);
+  EXPECT_NEAR(rgba.texels[0].z, 0.0f, 1e-4);
+  EXPECT_NE(err.find("la.png: the texture's alpha channel is ignored"), std::string::npos) << err;
+  EXPECT_NE(err.find("rgba.png: the texture's alpha channel is ignored"), std::string::npos) << err;
 }
 
 TEST(SceneErrors, MalformedGltf) {
