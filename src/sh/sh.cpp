@@ -1,5 +1,6 @@
 #include "sh/sh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -145,12 +146,20 @@ CoeffsRgb project_latlong(const Image& map, int order, double rotation) {
   const int count = coefficient_count(order);
   CoeffsRgb out = CoeffsRgb::Zero(count, 3);
   Eigen::VectorXd basis(count);
-  for (int y = 0; y < map.height; ++y) {
-    const double d_omega = latlong_texel_solid_angle(y, map.width, map.height);
-    const double v = (y + 0.5) / map.height;
-    for (int x = 0; x < map.width; ++x) {
-      evaluate_basis(order, latlong_direction((x + 0.5) / map.width, v, rotation), basis.data());
-      const Eigen::RowVector3d radiance(map.at(x, y, 0), map.at(x, y, 1), map.at(x, y, 2));
+  // One point per texel (its centre, its exact solid angle) where the map has at least 8n x 4n
+  // texels; a smaller map's texels are split into sx x sy sub-texels of that much resolution:
+  // one point for a 1x1 map, on the equator, gave a 1x1 constant map band 2, 4, ... terms as
+  // large as its DC term, and negative relit images.
+  const int sx = std::max(1, (8 * order + map.width - 1) / map.width);
+  const int sy = std::max(1, (4 * order + map.height - 1) / map.height);
+  const int w = map.width * sx, h = map.height * sy;
+  for (int y = 0; y < h; ++y) {
+    const double d_omega = latlong_texel_solid_angle(y, w, h);
+    const double v = (y + 0.5) / h;
+    for (int x = 0; x < w; ++x) {
+      evaluate_basis(order, latlong_direction((x + 0.5) / w, v, rotation), basis.data());
+      const int tx = x / sx, ty = y / sy;
+      const Eigen::RowVector3d radiance(map.at(tx, ty, 0), map.at(tx, ty, 1), map.at(tx, ty, 2));
       out.noalias() += basis * (radiance * d_omega);
     }
   }

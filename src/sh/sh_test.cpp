@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <functional>
 #include <numbers>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -165,6 +166,20 @@ TEST(ShProjection, ConstantMapProjectsExactly) {
   // Bands ≥ 1 of a constant: exactly 0 for m ≠ 0 and odd l (symmetry), O(1/height²) otherwise
   // (measured 8.3e-3 at 64 × 32 in the channel of radiance 3, whose DC term is 10.6).
   EXPECT_LT(p.bottomRows(15).cwiseAbs().maxCoeff(), 9e-3);
+}
+
+// A map smaller than 8n x 4n is projected at that resolution (each texel split): a 1x1, 3x1 or
+// 1x3 constant map, one point per texel, had band-2 terms as large as its DC term (negative
+// relit images).
+TEST(ShProjection, TinyConstantMapsProjectToTheConstant) {
+  const int order = 8;
+  for (const auto& [w, h] : {std::pair{1, 1}, std::pair{3, 1}, std::pair{1, 3}, std::pair{2, 2}}) {
+    const CoeffsRgb p = project_latlong(constant_environment(w, h, Vec3(1, 2, 3)), order);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(p(0, c), (c + 1) * std::sqrt(4 * kPi), 1e-9) << w << "x" << h;
+    const double rest = p.bottomRows(p.rows() - 1).cwiseAbs().maxCoeff();
+    std::printf("%dx%d constant map, order %d: largest band >= 1 term %.2e (DC %.2f)\n", w, h, order, rest, p(0, 2));
+    EXPECT_LT(rest, 1e-2 * p(0, 2)) << w << "x" << h;
+  }
 }
 
 TEST(ShProjection, LatLongDirectionIsEnvironmentRadiancesInverse) {
