@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/math.h"
@@ -13,12 +14,41 @@
 namespace relight::detail {
 
 // A JSON file's contents; fails naming the file when it cannot be opened or is not JSON (a syntax
-// error, a number too large for a double).
+// error, a number too large for a double), or when an object has a key twice (nlohmann keeps the
+// last one silently: `"intensity": 5, "intensity": 5000`). A UTF-8 BOM is skipped by nlohmann.
 inline nlohmann::json read_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) fail(path, "", "cannot open file");
+  // The open objects and arrays: an object's keys so far, an array's child count.
+  struct Level {
+    bool array = false;
+    std::set<std::string> keys;
+    std::string key;
+    size_t count = 0;
+  };
+  std::vector<Level> levels;
+  auto key_path = [&](const std::string& last) {
+    std::string k;
+    for (size_t i = 0; i + 1 < levels.size(); ++i)
+      k += levels[i].array ? "[" + std::to_string(levels[i].count - 1) + "]" : (k.empty() ? "" : ".") + levels[i].key;
+    return k + (k.empty() ? "" : ".") + last;
+  };
+  using Event = nlohmann::json::parse_event_t;
+  auto callback = [&](int, Event event, nlohmann::json& parsed) {
+    if ((event == Event::object_start || event == Event::array_start || event == Event::value) && !levels.empty() &&
+        levels.back().array)
+      ++levels.back().count;
+    if (event == Event::object_start || event == Event::array_start) levels.push_back({event == Event::array_start, {}, {}, 0});
+    if ((event == Event::object_end || event == Event::array_end) && !levels.empty()) levels.pop_back();
+    if (event == Event::key && !levels.empty()) {
+      Level& l = levels.back();
+      l.key = parsed.get<std::string>();
+      if (!l.keys.insert(l.key).second) fail(path, key_path(l.key), "duplicate key (give each key once)");
+    }
+    return true;
+  };
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(in, callback);
   } catch (const nlohmann::json::exception& e) {
     fail(path, "", std::string("malformed JSON: ") + e.what());
   }

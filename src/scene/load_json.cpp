@@ -24,6 +24,11 @@ Mat4 parse_transform(JsonObject& o) {
     for (int r = 0; r < 4; ++r)
       for (int c = 0; c < 4; ++c)
         m.m[c][r] = o.as_number(a[r * 4 + c], o.key("matrix") + "[" + std::to_string(r * 4 + c) + "]");
+    // An affine transform: a bottom row other than 0 0 0 1 (projective, or a stray scale) would
+    // be ignored.
+    for (int c = 0; c < 4; ++c)
+      if (!(std::fabs(m.m[c][3] - (c == 3 ? 1.0f : 0.0f)) <= 1e-6f))
+        fail(o.file(), o.key("matrix"), "the bottom row must be 0 0 0 1 (an affine transform)");
     if (o.has("translate") || o.has("rotate") || o.has("scale"))
       fail(o.file(), o.key("matrix"), "give either matrix or translate/rotate/scale, not both");
     return m;
@@ -84,6 +89,17 @@ Environment environment_from_json(const nlohmann::json& j, const std::string& pa
     std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxLightRadiance));
     fail(path, e.key(e.has("exposure") ? "exposure" : "intensity"),
          std::string("intensity x 2^exposure x tint is ") + v + ", over the largest supported, " + limit);
+  }
+  // And times the map's largest texel (finite alone, 1e30 x 1e18 is not a float).
+  float largest = 0;
+  for (float v : env.image.data) largest = std::max(largest, v);
+  if (!(scale * double(largest) <= kMaxLightRadiance)) {
+    char v[32], limit[32];
+    std::snprintf(v, sizeof v, "%g", scale * double(largest));
+    std::snprintf(limit, sizeof limit, "%g", static_cast<double>(kMaxLightRadiance));
+    fail(path, e.key(e.has("exposure") ? "exposure" : "intensity"),
+         std::string("the map's largest texel x intensity x 2^exposure x tint is ") + v +
+             ", over the largest supported, " + limit);
   }
   if (e.has("rotation") && e.raw("rotation").is_object()) {
     // The general form: the map is read at the direction turned by `angle` degrees about
@@ -160,8 +176,14 @@ Scene load_json_scene(const std::string& path) {
       for (int i = 0; i < 16; ++i) m[i] = c.as_number(a[i], c.key("matrix"));
       // Camera-to-world, row-major; columns are the camera's x, y, z axes and position.
       scene.camera.position = Vec3(m[3], m[7], m[11]);
-      scene.camera.forward = -Vec3(m[2], m[6], m[10]);
-      up = Vec3(m[1], m[5], m[9]);
+      // Exporters write a scaled matrix_world: the axes' lengths are not the camera's.
+      Vec3 z(m[2], m[6], m[10]), y(m[1], m[5], m[9]);
+      if (!(max_abs(z) > 0) || !(max_abs(y) > 0))
+        fail(path, c.key("matrix"), "its y and z columns (the camera's up and back axes) must not be zero");
+      z = normalize(z / max_abs(z));
+      y = normalize(y / max_abs(y));
+      scene.camera.forward = -z;
+      up = y;
       if (c.has("position") || c.has("target") || c.has("direction") || c.has("up"))
         fail(path, c.key("matrix"), "give either matrix or position/target/up, not both");
     } else {
@@ -171,7 +193,9 @@ Scene load_json_scene(const std::string& path) {
     }
     scene.camera.right = normalize(cross(scene.camera.forward, up));
     if (!(length2(scene.camera.right) > 0.5f))
-      fail(path, c.key("up"), "must not be parallel to the view direction");
+      fail(path, c.key(c.has("matrix") ? "matrix" : "up"),
+           c.has("matrix") ? "its y and z columns (up and back) must not be parallel"
+                           : "must not be parallel to the view direction");
     scene.camera.up = cross(scene.camera.right, scene.camera.forward);
     c.finish();
   }
@@ -259,6 +283,11 @@ Scene load_json_scene(const std::string& path) {
     for (size_t i = 0; i < lights.size(); ++i) {
       std::string key = "lights[" + std::to_string(i) + "]";
       scene.lights.push_back(light_from_json(lights[i], path, key));
+      // Shots key lights by name: two of one name would bind only one.
+      const std::string& name = scene.lights.back().name;
+      for (size_t k = 0; k + 1 < scene.lights.size(); ++k)
+        if (!name.empty() && scene.lights[k].name == name)
+          fail(path, key + ".name", "'" + name + "' is also lights[" + std::to_string(k) + "]'s name");
     }
   }
   if (root.has("environment")) scene.environment = environment_from_json(root.raw("environment"), path, dir, true);

@@ -415,6 +415,68 @@ TEST(SceneJson, TextureAlphaIsIgnored) {
   EXPECT_NE(err.find("rgba.png: the texture's alpha channel is ignored"), std::string::npos) << err;
 }
 
+// Silent mistakes of the scene JSON refused, naming the key: a key given twice (nlohmann kept the
+// last), two lights of one name (a shot binds one), a mesh index past uint32 (it wrapped), a
+// matrix's bottom row (ignored), a zero camera matrix; a UTF-8 BOM is accepted.
+TEST(SceneErrors, SilentJsonMistakes) {
+  test::TempDir dir;
+  expect_error(dir.write("a.json", scene_json("", "", R"({ "type": "point", "position": [0, 1, 0], "intensity": 5, "intensity": 5000 })")),
+               {"a.json", "lights[0].intensity", "duplicate key"});
+  expect_error(dir.write("b.json", scene_json("40, \"fov\": 50")), {"b.json", "camera.fov", "duplicate key"});
+  expect_error(dir.write("c.json", scene_json("", "", R"({ "name": "a", "type": "point", "position": [0, 1, 0], "intensity": 1 },
+      { "name": "a", "type": "point", "position": [0, 2, 0], "intensity": 1 })")),
+               {"c.json", "lights[1].name", "'a'", "lights[0]"});
+  expect_error(dir.write("d.json", scene_json("", "", "", R"([ { "shape": "mesh",
+      "positions": [[0,0,0],[1,0,0],[0,0,1]], "indices": [0, 1, 4294967298] } ])")),
+               {"d.json", "geometry[0].indices[2]", "4294967298", "out of range"});
+  const std::string quad = R"("shape": "quad", "corners": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]])";
+  for (const char* row : {"0, 0, 0, 2", "0, 0, 0, 0", "0, 0.5, 0, 1"})
+    expect_error(dir.write("e.json", scene_json("", "", "", "[ { " + quad + R"(, "transform": { "matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, )" +
+                                                              row + "] } } ]")),
+                 {"e.json", "geometry[0].transform.matrix", "bottom row"});
+  EXPECT_EQ(load_scene(dir.write("f.json", "\xEF\xBB\xBF" + scene_json())).triangles.size(), 2u);
+}
+
+// A camera matrix's axes are directions: a scaled matrix (exporters write matrix_world) is the
+// unscaled camera; a zero axis is refused naming camera.matrix.
+TEST(SceneJson, ScaledCameraMatrixIsTheUnscaledCamera) {
+  test::TempDir dir;
+  auto with_matrix = [&](const std::string& name, const std::string& m) {
+    std::string text = scene_json("45");
+    const std::string aim = R"("position": [0, 1, 3], "target": [0, 0, 0], )";
+    text.replace(text.find(aim), aim.size(), R"("matrix": [)" + m + "], ");
+    return dir.write(name, text);
+  };
+  const Scene unit = load_scene(with_matrix("u.json", "1, 0, 0, 0, 0, 1, 0, 0.5, 0, 0, 1, 4, 0, 0, 0, 1"));
+  for (const char* m : {"1, 0, 0, 0, 0, 1, 0, 0.5, 0, 0, 3, 4, 0, 0, 0, 1", "100, 0, 0, 0, 0, 100, 0, 0.5, 0, 0, 100, 4, 0, 0, 0, 1",
+                        "1, 0, 0, 0, 0, 1e-30, 0, 0.5, 0, 0, 1e-30, 4, 0, 0, 0, 1"}) {
+    const Scene s = load_scene(with_matrix("s.json", m));
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(s.camera.forward[c], unit.camera.forward[c], 1e-6) << m;
+      EXPECT_NEAR(s.camera.up[c], unit.camera.up[c], 1e-6) << m;
+      EXPECT_NEAR(s.camera.right[c], unit.camera.right[c], 1e-6) << m;
+      EXPECT_NEAR(s.camera.position[c], unit.camera.position[c], 1e-6) << m;
+    }
+  }
+  expect_error(with_matrix("z.json", "0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1"), {"z.json", "camera.matrix", "zero"});
+  expect_error(with_matrix("p.json", "1, 0, 0, 0, 0, 0, 0, 0.5, 0, 1, 1, 4, 0, 0, 0, 1"), {"p.json", "camera.matrix", "parallel"});
+}
+
+// The map's largest texel x intensity must stay in float (each alone was accepted: Inf images).
+TEST(SceneErrors, EnvironmentTexelTimesIntensity) {
+  test::TempDir dir;
+  Image map(4, 2, {"R", "G", "B"});
+  for (float& v : map.data) v = 1;
+  map.data[5] = 1e30f;
+  write_exr(dir / "env.exr", map, "lin_rec709");
+  expect_error(dir.write("a.json", scene_json("", "", "", "", R"(, "environment": { "file": "env.exr", "intensity": 1e18 })")),
+               {"a.json", "environment.intensity", "largest texel", "1e+48"});
+  expect_error(dir.write("b.json", scene_json("", "", "", "", R"(, "environment": { "file": "env.exr", "exposure": 1 })")),
+               {"b.json", "environment.exposure", "largest texel"});
+  EXPECT_TRUE(load_scene(dir.write("c.json", scene_json("", "", "", "", R"(, "environment": { "file": "env.exr", "intensity": 1e-13 })")))
+                  .environment.has_value());
+}
+
 TEST(SceneErrors, MalformedGltf) {
   test::TempDir dir;
   expect_error(dir.write("a.gltf", "{ not json"), {"a.gltf", "glTF"});

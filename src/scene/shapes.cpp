@@ -123,7 +123,12 @@ MeshData make_shape(JsonObject& o) {
     for (size_t i = 0; i < idx.size(); ++i) {
       if (!idx[i].is_number_unsigned())
         fail(o.file(), o.key("indices") + "[" + std::to_string(i) + "]", "must be a non-negative integer");
-      m.indices.push_back(idx[i].get<uint32_t>());
+      // Checked as 64 bits: get<uint32_t>() would wrap 4294967298 to 2.
+      const uint64_t v = idx[i].get<uint64_t>();
+      if (v >= p.size())
+        fail(o.file(), o.key("indices") + "[" + std::to_string(i) + "]",
+             "index " + std::to_string(v) + " is out of range (" + std::to_string(p.size()) + " positions)");
+      m.indices.push_back(static_cast<uint32_t>(v));
     }
     if (o.has("normals")) {
       const auto& n = o.array("normals");

@@ -518,9 +518,31 @@ void bind_shot(Shot& shot, const Scene& scene) {
     if (!shot.environment->file.empty())
       shot.environment->map = detail::load_environment_map(shot.environment->file.string());
   }
+  // The map's largest texel times each frame's intensity x 2^exposure x tint must stay in
+  // float (environment_at checks the factor alone).
+  float largest = 0;
+  if (scene.environment)
+    for (float v : (shot.environment && !shot.environment->map.data.empty() ? shot.environment->map
+                                                                              : scene.environment->image).data)
+      largest = std::max(largest, v);
   for (int f = shot.first; f <= shot.last; ++f) {
     shot.lights_at(scene, f);
-    shot.environment_at(scene, f);
+    // As render --exposure: 2^500 is not a float.
+    if (!(std::fabs(shot.exposure_at(f)) <= 64))
+      fail(path, "exposure at frame " + std::to_string(f), "must be in [-64, 64] stops (as render --exposure)");
+    const std::optional<EnvironmentLook> look = shot.environment_at(scene, f);
+    if (look) {
+      const double scale = double(look->intensity) * std::exp2(double(look->exposure)) *
+                           double(max_component(look->tint)) * double(largest);
+      if (!(scale <= detail::kMaxLightRadiance)) {
+        char v[32], limit[32];
+        std::snprintf(v, sizeof v, "%g", scale);
+        std::snprintf(limit, sizeof limit, "%g", static_cast<double>(detail::kMaxLightRadiance));
+        fail(path, "environment.intensity at frame " + std::to_string(f),
+             std::string("the map's largest texel x intensity x 2^exposure x tint is ") + v +
+                 ", over the largest supported, " + limit);
+      }
+    }
   }
 }
 

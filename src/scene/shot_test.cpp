@@ -206,6 +206,34 @@ TEST(Shot, BadInputNamesTheKey) {
                     {"frames.end", "100000000 frames", "1000000"});
   expect_shot_error(dir, shot_text(R"({ "name": "key", "temperature": { "keys": [ { "frame": 1, "value": 2000 },
       { "frame": 9, "value": 500 } ] } })"), {"temperature", "frame 7"});
+  // The shot's exposure, as render --exposure: 2^500 made non-finite frames.
+  expect_shot_error(dir, shot_text("", R"(, "exposure": { "keys": [ { "frame": 1, "value": 0 }, { "frame": 9, "value": 500 } ] })"),
+                    {"shot.json", "exposure at frame 3", "[-64, 64]"});
+  expect_shot_error(dir, shot_text("", R"(, "exposure": -65)"), {"exposure at frame 1", "[-64, 64]"});
+  EXPECT_EQ(load(dir, shot_text("", R"(, "exposure": 64)")).shot.exposure_at(5), 64.0f);
+  expect_shot_error(dir, shot_text(R"({ "name": "key", "intensity": 1, "intensity": 2 })"), {"shot.json", "lights[0].intensity", "duplicate key"});
+}
+
+// A keyed environment intensity times the map's largest texel must stay in float.
+TEST(Shot, EnvironmentTexelTimesKeyedIntensity) {
+  test::TempDir dir;
+  Image map(8, 4, {"R", "G", "B"});
+  for (float& v : map.data) v = 1;
+  map.data[7] = 1e10f;
+  write_exr(dir / "env.exr", map, "lin_rec709");
+  std::string scene = scene_text();
+  scene.insert(scene.rfind('}'), R"(, "environment": { "file": "env.exr", "intensity": 1e-9 })");
+  dir.write("scene.json", scene);
+  Loaded l{load_scene(dir / "scene.json"),
+           load_shot(dir.write("shot.json", shot_text("", R"(, "environment": { "intensity": { "keys": [ { "frame": 1, "value": 1 },
+               { "frame": 9, "value": 1e9 } ] } })")))};
+  try {
+    bind_shot(l.shot, l.scene);
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("environment.intensity at frame 2: the map's largest texel"), std::string::npos) << msg;
+  }
 }
 
 // scene_text() with `environment` (the JSON object) added; its map env.exr written beside it.
