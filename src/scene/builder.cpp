@@ -2,6 +2,7 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "core/color.h"
@@ -181,6 +182,14 @@ void check_light(const Light& l, const std::string& file, const std::string& key
   }
   if (l.type == Light::Type::Rect && !(length(cross(l.rect_u, l.rect_v)) > 0))
     fail(file, at("size"), "rect light must have a non-zero area");
+  // Rect lights are sampled by area: a side of 1e8 lit a point 2 units away with ~1e-7 of its
+  // light (the samples land far off), 1e15 overflowed the area to black.
+  constexpr float kMaxRectSide = 1e6f;
+  if (l.type == Light::Type::Rect && !(std::max(length(l.rect_u), length(l.rect_v)) <= kMaxRectSide)) {
+    char v[32];
+    std::snprintf(v, sizeof v, "%g", static_cast<double>(std::max(length(l.rect_u), length(l.rect_v))));
+    fail(file, at("size"), std::string("rect light side ") + v + " is over the largest supported, 1e+06 (a unit mistake?)");
+  }
 }
 
 void warn_unmodelled(const std::string& file, const std::map<std::string, int>& features) {

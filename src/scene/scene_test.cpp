@@ -435,6 +435,9 @@ TEST(SceneErrors, SilentJsonMistakes) {
                                                               row + "] } } ]")),
                  {"e.json", "geometry[0].transform.matrix", "bottom row"});
   EXPECT_EQ(load_scene(dir.write("f.json", "\xEF\xBB\xBF" + scene_json())).triangles.size(), 2u);
+  // A rect light too large for area sampling (1e8: a near point got 1e-7 of its light).
+  expect_error(dir.write("g.json", scene_json("", "", R"({ "type": "rect", "position": [0, 2, 0], "target": [0, 0, 0],
+      "size": [1e8, 1e8], "intensity": 1 })")), {"g.json", "lights[0].size", "1e+08", "1e+06"});
 }
 
 // A camera matrix's axes are directions: a scaled matrix (exporters write matrix_world) is the
