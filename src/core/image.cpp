@@ -59,6 +59,18 @@ Image read_exr(const std::filesystem::path& path) {
   return img;
 }
 
+bool image_has_integer_pixels(const std::filesystem::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) {
+    OIIO::geterror();  // clear the error state (read_exr reports it)
+    return false;
+  }
+  const OIIO::TypeDesc f = in->spec().format;
+  in->close();
+  return f.basetype != OIIO::TypeDesc::FLOAT && f.basetype != OIIO::TypeDesc::HALF &&
+         f.basetype != OIIO::TypeDesc::DOUBLE;
+}
+
 std::string read_image_attribute(const std::filesystem::path& path, const std::string& name) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return {};

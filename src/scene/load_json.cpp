@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 
+#include "core/color.h"
 #include "scene/builder.h"
 #include "scene/json_reader.h"
 #include "scene/light_json.h"
@@ -121,6 +122,17 @@ Environment environment_from_json(const nlohmann::json& j, const std::string& pa
 
 Image load_environment_map(const std::string& path) {
   Image map = read_exr(path);
+  // An 8- or 16-bit map (a PNG or JPEG panorama) holds sRGB-encoded display values, not
+  // radiance: decoded to linear (as base-colour textures are), with a warning that it has no
+  // range above 1 (a sun or a window is clipped there).
+  if (image_has_integer_pixels(path)) {
+    const int colour = std::min(map.nc(), 3);
+    for (size_t i = 0; i < map.data.size(); ++i)
+      if (static_cast<int>(i % static_cast<size_t>(map.nc())) < colour) map.data[i] = srgb_to_linear(map.data[i]);
+    std::fprintf(stderr,
+                 "warning: %s: integer pixels (not an HDR map): decoded from sRGB; nothing in it is brighter than 1\n",
+                 path.c_str());
+  }
   // Its R, G and B channels (by name; else its first three), whatever else the file holds
   // (a render's AOVs: normals are negative).
   if (map.channel("R") >= 0 && map.channel("G") >= 0 && map.channel("B") >= 0)

@@ -480,6 +480,30 @@ TEST(SceneErrors, EnvironmentTexelTimesIntensity) {
                   .environment.has_value());
 }
 
+// An 8-bit panorama (PNG) is display-referred and sRGB-encoded: decoded to linear, not read as
+// if its values were radiance.
+TEST(Scene, EightBitEnvironmentMapsAreDecodedFromSrgb) {
+  test::TempDir dir;
+  const std::string png = (dir / "env.png").string();
+  {
+    std::vector<uint8_t> px(8 * 4 * 3, 128);
+    auto out = OIIO::ImageOutput::create(png);
+    ASSERT_TRUE(out);
+    ASSERT_TRUE(out->open(png, OIIO::ImageSpec(8, 4, 3, OIIO::TypeDesc::UINT8)));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+    out->close();
+  }
+  const Image map = detail::load_environment_map(png);
+  ASSERT_EQ(map.nc(), 3);
+  EXPECT_NEAR(map.data[0], srgb_to_linear(128.0f / 255.0f), 1e-5);
+  EXPECT_NEAR(map.data[0], 0.2159, 1e-3);
+  // An EXR keeps its values.
+  Image hdr(8, 4, {"R", "G", "B"});
+  for (float& v : hdr.data) v = 0.5f;
+  write_exr(dir / "env.exr", hdr, "lin_rec709");
+  EXPECT_EQ(detail::load_environment_map((dir / "env.exr").string()).data[0], 0.5f);
+}
+
 TEST(SceneErrors, MalformedGltf) {
   test::TempDir dir;
   expect_error(dir.write("a.gltf", "{ not json"), {"a.gltf", "glTF"});
