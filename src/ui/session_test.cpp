@@ -501,12 +501,16 @@ TEST(Session, AddDuplicateRemoveKeepNamesUnique) {
   expect_error([&] { s.remove({99}); }, {"no light at index 99"});
 }
 
+// (A JSON scene refuses two lights of one name; a glTF's lights may share one, as a scene built
+// in code may: the session names them apart.)
 TEST(Session, UnnamedAndTwiceNamedSceneLightsGetNames) {
   test::TempDir dir;
   std::string text = kScene;
   text.replace(text.find(R"("name": "fill", )"), 16, "");
-  text.replace(text.find(R"("name": "soft")"), 14, R"("name": "key")");
-  Session s(load_scene(dir.write("s.json", text)));
+  Scene scene = load_scene(dir.write("s.json", text));
+  ASSERT_EQ(scene.lights[3].name, "soft");
+  scene.lights[3].name = "key";
+  Session s(scene);
   EXPECT_EQ(s.light(0).name, "key");
   EXPECT_EQ(s.light(1).name, "point_1");
   EXPECT_EQ(s.light(3).name, "key_2");
