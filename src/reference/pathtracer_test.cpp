@@ -610,20 +610,21 @@ TEST(ReferenceBidir, StrategyNames) {
   EXPECT_THROW(parse_strategy("bdpt", "--strategy"), Error);
 }
 
-// ReferenceOptions::standins: the transfer's model of light.
-Image render_standins(const Scene& s, bool standins, int spp, uint64_t seed) {
+// ReferenceOptions::standins: the transfer's model of light, chains below `chain_roughness`.
+Image render_standins(const Scene& s, float chain_roughness, int spp, uint64_t seed) {
   RayTracer rt(s);
   ReferenceOptions opt;
-  opt.spp = spp, opt.seed = seed, opt.progress = false, opt.standins = standins;
+  opt.spp = spp, opt.seed = seed, opt.progress = false, opt.standins = true;
+  opt.standin_chain_roughness = chain_roughness;
   return PathTracer(rt, opt).render();
 }
-Image render_standins(const Scene& s, float chain_roughness, int spp, uint64_t seed);
 
 // On Lambertian surfaces a stand-in is the surface itself (E = rho): the same paths, the same
 // image.
 TEST(ReferenceStandins, AreTheSurfacesThemselvesWhereTheyAreLambertian) {
   const Scene s = load_scene(test::source_dir() + "/scenes/cornell_box.json", {32, 32, 0});
-  const Image full = render_standins(s, false, 16, 5), standins = render_standins(s, true, 16, 5);
+  const Image full = render_strategy(s, ReferenceStrategy::PathTracing, 16, 5);
+  const Image standins = render_standins(s, kDefaultChainRoughness, 16, 5);
   const ImageMetrics m = compare_images(standins, full, {"R", "G", "B", "indirect.R", "indirect.G", "indirect.B"});
   float peak = 0;
   for (int y = 0; y < full.height; ++y)
@@ -633,13 +634,6 @@ TEST(ReferenceStandins, AreTheSurfacesThemselvesWhereTheyAreLambertian) {
   EXPECT_EQ(m.non_finite, 0u);
 }
 
-Image render_standins(const Scene& s, float chain_roughness, int spp, uint64_t seed) {
-  RayTracer rt(s);
-  ReferenceOptions opt;
-  opt.spp = spp, opt.seed = seed, opt.progress = false, opt.standins = true;
-  opt.standin_chain_roughness = chain_roughness;
-  return PathTracer(rt, opt).render();
-}
 
 // A near-mirror floor (roughness 0.02: a chain) reflecting a glossy gold ball (roughness 0.45:
 // no chain) in a Lambertian room, a narrow spot on the ball. The ball seen in the floor is a
@@ -671,17 +665,16 @@ TEST(ReferenceStandins, KeepTheBrdfAlongChains) {
   const Image n1 = render_standins(s, 0.0f, spp, 5);
   // Rows [y0, y1) of the film's indirect light.
   auto rows = [&](const Image& img, int y0, int y1) {
-    Image out(img.width, y1 - y0, {"indirect.R", "indirect.G", "indirect.B"});
+    Image out(img.width, y1 - y0, ind);
     for (int y = y0; y < y1; ++y)
       for (int x = 0; x < img.width; ++x)
         for (int c = 0; c < 3; ++c) out.at(x, y - y0, c) = img.at(x, y, img.channel(ind[c]));
     return out;
   };
   const int floor0 = 22;  // (the 40x30 film's rows below the ball: its reflection)
-  const std::vector<std::string> rgb = {"indirect.R", "indirect.G", "indirect.B"};
-  const ImageMetrics noise = compare_images(rows(f1, floor0, 30), rows(f2, floor0, 30), rgb);
-  const ImageMetrics chains = compare_images(rows(c1, floor0, 30), rows(f2, floor0, 30), rgb);
-  const ImageMetrics none = compare_images(rows(n1, floor0, 30), rows(f2, floor0, 30), rgb);
+  const ImageMetrics noise = compare_images(rows(f1, floor0, 30), rows(f2, floor0, 30), ind);
+  const ImageMetrics chains = compare_images(rows(c1, floor0, 30), rows(f2, floor0, 30), ind);
+  const ImageMetrics none = compare_images(rows(n1, floor0, 30), rows(f2, floor0, 30), ind);
   std::printf("the ball in the mirror floor, indirect relRMSE against the full reference: stand-ins with chains %.4f "
               "(mean ratio %.4f), without %.4f (%.4f); two full seeds %.4f\n",
               chains.rel_rmse, chains.mean_ratio, none.rel_rmse, none.mean_ratio, noise.rel_rmse);
