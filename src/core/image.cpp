@@ -48,27 +48,19 @@ void write_exr(const std::filesystem::path& path, const Image& image,
   });
 }
 
-Image read_exr(const std::filesystem::path& path) {
+Image read_exr(const std::filesystem::path& path, bool* integer_pixels) {
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) fail(path.string(), "", "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
+  if (integer_pixels) {
+    const auto t = spec.format.basetype;
+    *integer_pixels = t != OIIO::TypeDesc::FLOAT && t != OIIO::TypeDesc::HALF && t != OIIO::TypeDesc::DOUBLE;
+  }
   Image img(spec.width, spec.height, spec.channelnames);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
     fail(path.string(), "", "cannot read image: " + in->geterror());
   in->close();
   return img;
-}
-
-bool image_has_integer_pixels(const std::filesystem::path& path) {
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) {
-    OIIO::geterror();  // clear the error state (read_exr reports it)
-    return false;
-  }
-  const OIIO::TypeDesc f = in->spec().format;
-  in->close();
-  return f.basetype != OIIO::TypeDesc::FLOAT && f.basetype != OIIO::TypeDesc::HALF &&
-         f.basetype != OIIO::TypeDesc::DOUBLE;
 }
 
 std::string read_image_attribute(const std::filesystem::path& path, const std::string& name) {

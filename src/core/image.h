@@ -42,10 +42,10 @@ struct ExrAttributes {
 // OCIO colour space of the colour channels in the header.
 void write_exr(const std::filesystem::path& path, const Image& image, const std::string& colorspace,
                const ExrAttributes& attributes = {});
-Image read_exr(const std::filesystem::path& path);
-// Whether an image file stores integer pixels (8- or 16-bit PNG, JPEG, TIFF...): display-referred
-// values in [0, 1], by convention sRGB-encoded, not scene-linear radiance.
-bool image_has_integer_pixels(const std::filesystem::path& path);
+// (Any format OIIO reads, as float. `integer_pixels`, where given, says whether the file stores
+// integer pixels, an 8- or 16-bit PNG, JPEG, TIFF...: display-referred values in [0, 1], by
+// convention sRGB-encoded, not scene-linear radiance.)
+Image read_exr(const std::filesystem::path& path, bool* integer_pixels = nullptr);
 // A string attribute of an image's header; empty when the file, or the attribute, is absent or
 // unreadable (never throws: used to decide whether a frame is already complete).
 std::string read_image_attribute(const std::filesystem::path& path, const std::string& name);

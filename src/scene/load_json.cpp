@@ -121,11 +121,12 @@ Environment environment_from_json(const nlohmann::json& j, const std::string& pa
 }
 
 Image load_environment_map(const std::string& path) {
-  Image map = read_exr(path);
+  bool integer_pixels = false;
+  Image map = read_exr(path, &integer_pixels);
   // An 8- or 16-bit map (a PNG or JPEG panorama) holds sRGB-encoded display values, not
   // radiance: decoded to linear (as base-colour textures are), with a warning that it has no
   // range above 1 (a sun or a window is clipped there).
-  if (image_has_integer_pixels(path)) {
+  if (integer_pixels) {
     const int colour = std::min(map.nc(), 3);
     for (size_t i = 0; i < map.data.size(); ++i)
       if (static_cast<int>(i % static_cast<size_t>(map.nc())) < colour) map.data[i] = srgb_to_linear(map.data[i]);
