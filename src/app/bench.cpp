@@ -354,6 +354,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
   if (o.cpu) {
     out["view_points"] = cpu.view_points();
     std::vector<double> frames, dv, dg, m, fm, comp, env;
+    size_t shaded = 0, lit = 0;  // the last frame's lights shaded, and lit
     for (int f = 0; f < o.cpu_frames; ++f) {
       FrameTimings timings;
       const RelightStats& st = timings.cpu;
@@ -364,10 +365,13 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       dv.push_back(st.seconds_direct_view * 1e3), dg.push_back(st.seconds_direct_gather * 1e3);
       env.push_back(timings.env_ms);
       m.push_back(st.seconds_m * 1e3), fm.push_back(st.seconds_f * 1e3), comp.push_back(st.seconds_composite * 1e3);
+      shaded = st.lights_shaded, lit = st.lights_shaded + st.lights_cached;
     }
     std::printf("cpu (Embree + TBB): frame %.2f ms median = %.1f fps; direct view %.2f, direct gather %.2f, "
-                "M %.2f, F %.2f, composite %.2f ms\n",
-                median(frames), 1000 / median(frames), median(dv), median(dg), median(m), median(fm), median(comp));
+                "M %.2f, F %.2f, composite %.2f ms\n"
+                "  lights shaded each frame: %zu of %zu (the others from the light cache)\n",
+                median(frames), 1000 / median(frames), median(dv), median(dg), median(m), median(fm), median(comp),
+                shaded, lit);
     // The CPU multiplies stream the packed rows (words + row headers) and the coefficients.
     const double hbw = host_copy_bandwidth(size_t(256) << 20, 5);
     const double f_bytes = static_cast<double>(t.F.bytes()), m_bytes = static_cast<double>(t.M.bytes());
@@ -406,6 +410,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       out["cpu_env_ms"] = median(env);
     }
     out["cpu_frame_ms"] = median(frames), out["cpu_fps"] = 1000 / median(frames);
+    out["cpu_lights_shaded"] = shaded;
     out["cpu_direct_view_ms"] = median(dv), out["cpu_direct_gather_ms"] = median(dg);
     out["cpu_direct_ms"] = median(dv) + median(dg);
     out["cpu_bandwidth_gbs"] = hbw * 1e-9, out["cpu_f_bytes"] = f_bytes, out["cpu_f_ms"] = median(fm);

@@ -44,6 +44,7 @@ struct FrameEngine::Impl {
   std::unique_ptr<gpu::GpuRelighter> gpu;
   std::unique_ptr<RayTracer> rt;
   std::unique_ptr<CpuRelighter> cpu;
+  CpuLightCache cpu_cache;  // the CPU path's: unchanged lights are not shaded again
   std::string where;
   Image frame;
   // Environment PRT: the map's SH (null without one), and the frame with env.R/G/B added.
@@ -311,15 +312,16 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
   RelightOptions ro = s.relight;
   ro.shading_rate = options.rate;
   RelightStats st;
-  frame = cpu->render(l, ro, &st);
+  frame = cpu->render(l, ro, &st, &cpu_cache);
   if (stats) {
-    char line[400];
+    char line[480];
     std::snprintf(line, sizeof line,
                   "  direct at view samples %.3f s, direct at gather samples %.3f s, M multiply %.3f s, "
                   "F multiply %.3f s, composite %.3f s, %.3g shadow rays\n"
+                  "  lights shaded this frame: %zu (%zu more from the light cache)\n"
                   "  negative indirect (truncation) clamped at %zu pixels, %.3g%% of indirect energy\n",
                   st.seconds_direct_view, st.seconds_direct_gather, st.seconds_m, st.seconds_f, st.seconds_composite,
-                  double(st.shadow_rays), st.negative_pixels,
+                  double(st.shadow_rays), st.lights_shaded, st.lights_cached, st.negative_pixels,
                   100 * st.negative_energy / std::max(1e-30, st.indirect_energy));
     *stats += line;
   }

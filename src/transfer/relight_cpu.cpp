@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstring>
 
 #include "core/rng.h"
 #include "scene/direct.h"
@@ -26,13 +27,14 @@ struct DirectPoint {
   uint32_t id = 0;
 };
 
-// Direct light from every enabled light at each of n points; rect lights on a jittered grid of
-// side x side strata (light_stratum, shared with the GPU). Every light sample's unshadowed term
-// first, then their shadow rays traced together (RayTracer's ray streams), then the sums: the
-// terms of direct_from_light / standin_from_light, added in their order (point by point, light by
-// light, stratum by stratum), so the result is theirs to the bit.
-void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const DirectPoint* pts, size_t n,
-                  int rect_samples, bool standin, Vec3* out, uint64_t& rays) {
+// Direct light from lights at each of n points: for each light li with dest[li] non-null,
+// dest[li][k] = its light at pts[k] (sides[li] x sides[li] strata, averaged; rect lights on a
+// jittered grid, light_stratum, shared with the GPU). Every light sample's unshadowed term
+// first, then their shadow rays traced together (RayTracer's ray streams), then the per-light
+// averages: the terms of direct_from_light / standin_from_light, added stratum by stratum, so a
+// light's value is theirs to the bit. sum_lights() adds the lights in their order.
+void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const std::vector<int>& sides,
+                  Vec3* const* dest, const DirectPoint* pts, size_t n, bool standin, uint64_t& rays) {
   // The buffers are the thread's, kept from call to call (a film row's points make thousands
   // of terms: growing them anew each call cost more than filling them).
   thread_local std::vector<ShadedLight> shaded;
@@ -43,52 +45,68 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const D
   shaded.resize(lights.size());
   size_t per_point = 0;
   for (size_t li = 0; li < lights.size(); ++li) {
+    if (!dest[li] || sides[li] == 0) continue;
     shaded[li] = shaded_light(lights[li]);
-    if (lights[li].enabled) {
-      const size_t side = lights[li].type == Light::Type::Rect ? size_t(rect_side(rect_samples)) : 1;
-      per_point += side * side;
-    }
+    per_point += size_t(sides[li]) * sides[li];
   }
-  term.clear(), slot.clear(), shadow.clear();
-  term.reserve(n * per_point), slot.reserve(n * per_point), shadow.reserve(n * per_point);
+  if (per_point == 0) return;
+  // Sized once and written by index: growing them term by term (push_back) cost a third of
+  // this function (a capacity check and a store-forwarding stall on each 32-byte ray).
+  if (term.size() < n * per_point) term.resize(n * per_point), slot.resize(n * per_point), shadow.resize(n * per_point);
+  size_t t = 0, rays_n = 0;
   for (size_t k = 0; k < n; ++k) {
     const DirectPoint& q = pts[k];
     for (uint32_t li = 0; li < lights.size(); ++li) {
-      const Light& l = lights[li];
-      if (!l.enabled) continue;
-      const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
-      for (int s = 0; s < side * side; ++s) {
-        const Vec2 u = light_stratum(q.id, li, static_cast<uint32_t>(s), static_cast<uint32_t>(side));
+      const int side = sides[li];
+      if (!dest[li] || side == 0) continue;
+      const bool shadows = lights[li].shadows, rect = lights[li].type == Light::Type::Rect;
+      for (int s = 0; s < side * side; ++s, ++t) {
+        // Point, spot and directional lights are deltas: their sample ignores (u0, u1).
+        const Vec2 u = rect ? light_stratum(q.id, li, static_cast<uint32_t>(s), static_cast<uint32_t>(side))
+                            : Vec2(0.5f, 0.5f);
         Vec3 wi, f_li;
         float dist, cos_i;
         const bool lit = standin ? standin_light(shaded[li], q.p, q.ng, q.ns, q.brdf, u.x, u.y, wi, dist, f_li, cos_i)
                                  : unshadowed_light(shaded[li], q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
-        term.push_back(lit ? f_li * cos_i : Vec3(0));
-        if (lit && l.shadows) {
-          slot.push_back(static_cast<int32_t>(shadow.size()));
-          shadow.push_back(shadow_ray(rt, q.p, q.ng, wi, dist));
+        term[t] = lit ? f_li * cos_i : Vec3(0);
+        if (lit && shadows) {
+          slot[t] = static_cast<int32_t>(rays_n);
+          shadow[rays_n++] = shadow_ray(rt, q.p, q.ng, wi, dist);
         } else {
-          slot.push_back(-1);
+          slot[t] = -1;
         }
       }
     }
   }
-  blocked.resize(shadow.size());
-  rt.occluded(shadow.data(), shadow.size(), blocked.data());
-  rays += shadow.size();
-  size_t t = 0;
+  blocked.resize(rays_n);
+  rt.occluded(shadow.data(), rays_n, blocked.data());
+  rays += rays_n;
+  t = 0;
   for (size_t k = 0; k < n; ++k) {
-    Vec3 sum(0);
     for (uint32_t li = 0; li < lights.size(); ++li) {
-      const Light& l = lights[li];
-      if (!l.enabled) continue;
-      const int side = l.type == Light::Type::Rect ? rect_side(rect_samples) : 1;
+      const int side = sides[li];
+      if (!dest[li] || side == 0) continue;
       Vec3 acc(0);
       for (int s = 0; s < side * side; ++s, ++t) acc += slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t];
-      sum += acc / static_cast<float>(side * side);
+      dest[li][k] = acc / static_cast<float>(side * side);
     }
+  }
+}
+
+// out[k] = the sum over the lit lights, in their order, of src[li][k].
+void sum_lights(const std::vector<int>& sides, const Vec3* const* src, size_t n, Vec3* out) {
+  for (size_t k = 0; k < n; ++k) {
+    Vec3 sum(0);
+    for (size_t li = 0; li < sides.size(); ++li)
+      if (sides[li] > 0) sum += src[li][k];
     out[k] = sum;
   }
+}
+
+// Whether two lights shade alike (compared as their bytes: a -0 for a 0 only shades again).
+bool same_light(const ShadedLight& a, const ShadedLight& b) {
+  static_assert(sizeof(ShadedLight) == 18 * sizeof(float), "ShadedLight compared as its bytes: no padding");
+  return std::memcmp(&a, &b, sizeof a) == 0;
 }
 }  // namespace
 
@@ -99,21 +117,72 @@ CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
       aovs_(first_hit_image(transfer.view)),
       points_{shading_points(transfer.view, ShadingRate::Sample), shading_points(transfer.view, ShadingRate::Pixel)} {}
 
-std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights,
-                                              const RelightOptions& o, uint64_t& rays) const {
+CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, const RelightOptions& o,
+                                           CpuLightCache* cache) const {
+  LightPlan p;
+  p.sides.resize(lights.size());
+  p.shade.assign(lights.size(), 1);
+  p.slot.assign(lights.size(), nullptr);
+  for (size_t li = 0; li < lights.size(); ++li)
+    p.sides[li] = !lights[li].enabled ? 0 : lights[li].type == Light::Type::Rect ? rect_side(o.rect_samples) : 1;
+  if (!cache) return p;
+  if (cache->owner_ != this || cache->rate_ != o.shading_rate || cache->rect_samples_ != o.rect_samples) {
+    for (CpuLightCache::Slot& s : cache->slots_) s = {};
+    cache->owner_ = this, cache->rate_ = o.shading_rate, cache->rect_samples_ = o.rect_samples;
+  }
+  const ShadingPoints& sp = points(o.shading_rate);
+  for (size_t li = 0; li < std::min(lights.size(), CpuLightCache::kSlots); ++li) {
+    if (p.sides[li] == 0) continue;  // (a disabled light's slot is kept for when it returns)
+    CpuLightCache::Slot& s = cache->slots_[li];
+    p.slot[li] = &s;
+    const ShadedLight l = shaded_light(lights[li]);
+    if (s.valid && s.shadows == lights[li].shadows && same_light(s.light, l)) {
+      p.shade[li] = 0;
+      continue;
+    }
+    s.valid = false;  // (until the frame has written it)
+    s.light = l, s.shadows = lights[li].shadows;
+    s.view.resize(sp.size());  // (the chain ends are shading points after the primary ones)
+    s.gather.resize(t_.gather.samples.size());
+  }
+  return p;
+}
+
+std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights, const RelightOptions& o,
+                                              uint64_t& rays) const {
+  return gather_direct(lights, o, plan(lights, o, nullptr), rays);
+}
+
+std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights, const RelightOptions& o,
+                                              const LightPlan& plan, uint64_t& rays) const {
+  (void)o;
   const auto& gs = t_.gather.samples;
+  const size_t L = lights.size();
   std::vector<Vec3> D(gs.size());
   std::atomic<uint64_t> total{0};
   tbb::parallel_for(tbb::blocked_range<size_t>(0, gs.size(), 256), [&](const auto& r) {
     uint64_t local = 0;
+    const size_t n = r.size();
     std::vector<DirectPoint> pts;
+    pts.reserve(n);
     for (size_t g = r.begin(); g != r.end(); ++g) {
       const GatherSample& s = gs[g];
       Vec3 face = rt_.scene().face_normal(s.prim);
       Vec3 ng = dot(face, s.n) < 0 ? -face : face;
       pts.push_back({s.p, ng, s.n, s.n, s.brdf, gather_point_id(g)});
     }
-    direct_batch(rt_, lights, pts.data(), pts.size(), o.rect_samples, true, &D[r.begin()], local);
+    // Each light's values: in its cache slot, else in the block's scratch.
+    std::vector<Vec3> scratch;
+    std::vector<Vec3*> dest(L, nullptr), src(L, nullptr);
+    for (size_t li = 0; li < L; ++li)
+      if (plan.sides[li] > 0 && !plan.slot[li]) scratch.resize(scratch.size() + n);
+    for (size_t li = 0, u = 0; li < L; ++li) {
+      if (plan.sides[li] == 0) continue;
+      src[li] = plan.slot[li] ? plan.slot[li]->gather.data() + r.begin() : scratch.data() + n * u++;
+      if (plan.shade[li]) dest[li] = src[li];
+    }
+    direct_batch(rt_, lights, plan.sides, dest.data(), pts.data(), n, true, local);
+    sum_lights(plan.sides, src.data(), n, &D[r.begin()]);
     total += local;
   });
   rays += total;
@@ -186,12 +255,16 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
   return pixel;
 }
 
-Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOptions& o,
-                           RelightStats* stats) const {
+Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOptions& o, RelightStats* stats,
+                           CpuLightCache* cache) const {
   RelightStats st;
   const ViewSamples& vs = t_.view;
   const int W = vs.width, H = vs.height, S = vs.spp;
   Image img = aovs_;
+  const LightPlan lp = plan(lights, o, cache);
+  const size_t L = lights.size();
+  for (size_t li = 0; li < L; ++li)
+    if (lp.sides[li] > 0) ++(lp.shade[li] ? st.lights_shaded : st.lights_cached);
 
   // 1. Direct light at the shaded points (view samples or one per pixel and surface),
   // averaged per pixel.
@@ -205,8 +278,9 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     // The row's points (its pixels' primary points, then their chains' ends), shaded together.
     const size_t row0 = static_cast<size_t>(y) * W, row1 = row0 + W;
     const uint32_t p0 = sp.first[row0], p1 = sp.first[row1], c0 = sp.chain_first[row0], c1 = sp.chain_first[row1];
+    const size_t np = p1 - p0, n = np + (c1 - c0);
     std::vector<DirectPoint> pts;
-    pts.reserve((p1 - p0) + (c1 - c0));
+    pts.reserve(n);
     auto add = [&](uint32_t k) {
       const uint32_t i = sp.sample[k];
       const ViewSample& v = vs.samples[i];
@@ -214,8 +288,28 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     };
     for (uint32_t k = p0; k < p1; ++k) add(k);
     for (uint32_t k = c0; k < c1; ++k) add(k);
-    std::vector<Vec3> radiance(pts.size());
-    direct_batch(rt_, lights, pts.data(), pts.size(), o.rect_samples, false, radiance.data(), local);
+    // Each light's values at the row's points and at its chain ends: in its cache slot, else in
+    // the row's scratch.
+    std::vector<Vec3> scratch;
+    std::vector<Vec3*> dest(2 * L, nullptr), src(2 * L, nullptr);  // [0, L): points; [L, 2L): chain ends
+    for (size_t li = 0; li < L; ++li)
+      if (lp.sides[li] > 0 && !lp.slot[li]) scratch.resize(scratch.size() + n);
+    for (size_t li = 0, u = 0; li < L; ++li) {
+      if (lp.sides[li] == 0) continue;
+      if (lp.slot[li]) {
+        src[li] = lp.slot[li]->view.data() + p0;
+        src[L + li] = lp.slot[li]->view.data() + c0;
+      } else {
+        src[li] = scratch.data() + n * u++;
+        src[L + li] = src[li] + np;
+      }
+      if (lp.shade[li]) dest[li] = src[li], dest[L + li] = src[L + li];
+    }
+    direct_batch(rt_, lights, lp.sides, dest.data(), pts.data(), np, false, local);
+    if (c1 > c0) direct_batch(rt_, lights, lp.sides, dest.data() + L, pts.data() + np, n - np, false, local);
+    std::vector<Vec3> radiance(n);
+    sum_lights(lp.sides, src.data(), np, radiance.data());
+    sum_lights(lp.sides, src.data() + L, n - np, radiance.data() + np);
     auto shade = [&](uint32_t begin, uint32_t end) {
       Vec3 sum(0);
       for (uint32_t k = begin; k < end; ++k) {
@@ -239,7 +333,10 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   // 2. Direct light at gather samples.
   t0 = clock::now();
   uint64_t grays = 0;
-  std::vector<Vec3> D = gather_direct(lights, o, grays);
+  std::vector<Vec3> D = gather_direct(lights, o, lp, grays);
+  // Every slot this frame shaded now holds its light.
+  for (size_t li = 0; li < L; ++li)
+    if (lp.slot[li]) lp.slot[li]->valid = true;
   st.seconds_direct_gather = since(t0);
   st.shadow_rays = rays + grays;
 

@@ -7,6 +7,7 @@
 
 #include "core/image.h"
 #include "scene/raytracer.h"
+#include "scene/shading.h"
 #include "transfer/haar.h"
 #include "transfer/transfer.h"
 
@@ -17,6 +18,8 @@ struct RelightStats {
   // included); seconds_composite: direct + indirect into the frame, and its checks.
   double seconds_direct_view = 0, seconds_direct_gather = 0, seconds_m = 0, seconds_f = 0, seconds_composite = 0;
   uint64_t shadow_rays = 0;
+  // Enabled lights shaded this frame, and those whose contribution came from a CpuLightCache.
+  size_t lights_shaded = 0, lights_cached = 0;
   // Truncation can make a pixel's indirect negative; such values are clamped to 0 and counted.
   size_t negative_pixels = 0;
   double negative_energy = 0;  // sum of the clamped (negative) luminance
@@ -30,13 +33,47 @@ struct RelightOptions {
   ShadingRate shading_rate = ShadingRate::Sample;  // where direct light is shaded (scene/shading.h)
 };
 
+class CpuRelighter;
+
+// The CPU path's light cache: per light, its direct light at every point a frame shades (the
+// view points and chain ends, the gather samples), kept from frame to frame, so that a frame
+// shades again only the lights that changed (an artist dragging one light of four pays for one).
+// The twin of the GPU path's (gpu/light_cache.h). Slots are keyed by the light's place in the
+// frame's list, like the light jitter, so disabling a light does not move the others; a slot
+// holds a light as the shading reads it (shaded_light, its radiance included) and its shadows
+// flag: any change of those shades it again, and a frame with other rect samples, another
+// shading rate or another relighter forgets every slot. The frame is the uncached one to the
+// bit: each light's contribution is made as without a cache and the lights are summed in their
+// order either way. Memory: 12 bytes per point and cached light (10 MB a light for the Cornell
+// box at 640x480, 4 view samples a pixel).
+class CpuLightCache {
+ public:
+  // Lights 0 to kSlots - 1 are cached; any after them are shaded every frame.
+  static constexpr size_t kSlots = 8;
+  void clear() { owner_ = nullptr; }
+
+ private:
+  friend class CpuRelighter;
+  struct Slot {
+    bool valid = false;  // holds `light`'s contribution (false while a frame writes it)
+    ShadedLight light;
+    bool shadows = false;
+    std::vector<Vec3> view, gather;  // per shading point (chain ends included), per gather sample
+  };
+  const CpuRelighter* owner_ = nullptr;
+  ShadingRate rate_ = ShadingRate::Sample;
+  int rect_samples_ = 0;
+  Slot slots_[kSlots];
+};
+
 class CpuRelighter {
  public:
   // `rt` must be built over the scene the transfer was made for (check_transfer_for).
   CpuRelighter(const RayTracer& rt, const Transfer& transfer);
-  // One frame for a light setup; channels: render_channels().
+  // One frame for a light setup; channels: render_channels(). With a cache, the lights it
+  // holds unchanged are not shaded again (and the cache is brought up to this frame).
   Image render(const std::vector<Light>& lights, const RelightOptions& options = {},
-               RelightStats* stats = nullptr) const;
+               RelightStats* stats = nullptr, CpuLightCache* cache = nullptr) const;
 
   // The stages, exposed for tests. Direct radiance D (RGB, gather order).
   std::vector<Vec3> gather_direct(const std::vector<Light>& lights, const RelightOptions& o,
@@ -52,6 +89,16 @@ class CpuRelighter {
   std::vector<float> apply_f_rows(const std::vector<Vec3>& Dp) const;
 
  private:
+  // Per light of a frame: whether it is lit this frame (its strata per side, 0 if disabled),
+  // whether it is shaded again, and the cache slot it is kept in (null: shaded every frame).
+  struct LightPlan {
+    std::vector<int> sides;
+    std::vector<char> shade;
+    std::vector<CpuLightCache::Slot*> slot;
+  };
+  LightPlan plan(const std::vector<Light>& lights, const RelightOptions& o, CpuLightCache* cache) const;
+  std::vector<Vec3> gather_direct(const std::vector<Light>& lights, const RelightOptions& o, const LightPlan& plan,
+                                  uint64_t& rays) const;
   // Haar transform of each channel of D: coefficients in channel-major order (3 x N).
   std::vector<float> haar3(const std::vector<Vec3>& D) const;
   const RayTracer& rt_;

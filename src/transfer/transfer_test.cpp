@@ -600,5 +600,73 @@ TEST(CpuRelight, DirectLightIsTheSameAtAnySceneScale) {
   }
 }
 
+// The CPU path's light cache: each frame is the uncached frame to the bit, and only the lights
+// that changed are shaded again (on the glossy spheres: rect, spot and point lights, chains).
+TEST(CpuLightCache, FramesAreTheUncachedOnesToTheBitAndShadeOnlyWhatChanged) {
+  Scene s = load_scene(test::source_dir() + "/scenes/glossy_spheres.json", {24, 16, 0});
+  RayTracer rt(s);
+  PrecomputeSettings ps;
+  ps.gather_count = 300;
+  ps.paths = 8;
+  ps.gather_paths = 4;
+  const Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  ASSERT_TRUE(t.view.chains()) << "the scene must have specular chains for this test";
+  const CpuRelighter relight(rt, t);
+  CpuLightCache cache;
+  std::vector<Light> lights = s.lights;
+  lights.back().enabled = true;  // (the sun, off in the scene)
+  ASSERT_EQ(lights.size(), 4u);
+  RelightOptions o;
+  // One frame through the cache: the uncached frame's bits; `shaded` lights shaded, the other
+  // lit ones from the cache.
+  auto frame = [&](size_t shaded, const char* what) {
+    RelightStats cached_st, plain_st;
+    const Image with = relight.render(lights, o, &cached_st, &cache);
+    const Image without = relight.render(lights, o, &plain_st);
+    EXPECT_EQ(with.data, without.data) << what;
+    EXPECT_EQ(cached_st.lights_shaded, shaded) << what;
+    EXPECT_EQ(cached_st.lights_shaded + cached_st.lights_cached, plain_st.lights_shaded) << what;
+    EXPECT_EQ(plain_st.lights_cached, 0u) << what;
+    if (shaded < plain_st.lights_shaded) {
+      EXPECT_LT(cached_st.shadow_rays, plain_st.shadow_rays) << what;
+    }
+    return with;
+  };
+  const Image first = frame(4, "the first frame");
+  frame(0, "the same lights again");
+  lights[1].position = lights[1].position + Vec3(0.1f, 0, 0);
+  frame(1, "one light moved");
+  lights[0].intensity *= 2;
+  frame(1, "one light brighter (its radiance is part of its key)");
+  lights[2].enabled = false;
+  frame(0, "one light disabled");
+  lights[2].enabled = true;
+  frame(0, "the light enabled again: its slot was kept");
+  lights[3].shadows = false;
+  frame(1, "one light's shadows off");
+  lights[3].shadows = true;
+  frame(1, "and on again");
+  o.rect_samples = 4;
+  frame(4, "other rect samples: every slot forgotten");
+  o.shading_rate = ShadingRate::Pixel;
+  frame(4, "another shading rate: every slot forgotten");
+  frame(0, "the same again at that rate");
+  // More lights than slots: those after the slots are shaded every frame.
+  for (int i = 0; i < 6; ++i) {
+    Light extra = s.lights[2];
+    extra.position = extra.position + Vec3(0.05f * i, 0, 0);
+    lights.push_back(extra);
+  }
+  ASSERT_GT(lights.size(), CpuLightCache::kSlots);
+  frame(6, "six more lights: four new in slots, two after the slots");
+  frame(lights.size() - CpuLightCache::kSlots, "again: only those after the slots");
+  // Another relighter over the same transfer: the cache is forgotten, not read.
+  const CpuRelighter other(rt, t);
+  RelightStats st;
+  EXPECT_EQ(other.render(lights, o, &st, &cache).data, other.render(lights, o).data);
+  EXPECT_EQ(st.lights_shaded, lights.size());
+  EXPECT_FALSE(first.data.empty());
+}
+
 }  // namespace
 }  // namespace relight
