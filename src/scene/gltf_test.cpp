@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "scene/scene.h"
+#include "scene/shading.h"
 #include "test_util.h"
 
 namespace relight {
@@ -373,7 +374,7 @@ TEST(Gltf, RequiredExtensionsRelightDoesNotImplementAreErrors) {
   test::TempDir dir;
   const std::string body = std::string(R"("nodes": [ { "mesh": 0 }, { "camera": 0, "translation": [0, 0, 5] } ], )") +
                            kQuadMesh + ", " + kCamera;
-  for (const char* ext : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_transform"}) {
+  for (const char* ext : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu"}) {
     const std::string e = load_error(dir, "r.gltf", quad_doc().text(R"("extensionsUsed": [")" + std::string(ext) +
                                                                      R"("], "extensionsRequired": [")" + ext + R"("], )" + body));
     EXPECT_ERROR(e, std::string("r.gltf: extensionsRequired: extension ") + ext + " is required but not implemented by relight");
@@ -489,11 +490,109 @@ TEST(Gltf, TextureCoordinateSetsAndFormatsAreChecked) {
   EXPECT_ERROR(load_error(dir, "c.gltf", doc("", R"(, "TEXCOORD_0": 4)", true)),
                "c.gltf: meshes[0].primitives[0].attributes.TEXCOORD_0: must be VEC2 of FLOAT (or of BYTE or SHORT, "
                "KHR_mesh_quantization); accessors[4] is VEC3 of FLOAT");
+  // A textured material on a primitive without TEXCOORD_0: said in one warning.
   testing::internal::CaptureStderr();
-  load_scene(dir.write("d.gltf", doc(R"(, "extensions": { "KHR_texture_transform": { "scale": [2, 2] } })", R"(, "TEXCOORD_0": 3)")));
+  load_scene(dir.write("d.gltf", doc("", "")));
   const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_ERROR(err, "KHR_texture_transform on baseColorTexture (not applied) in 1 material");
+  EXPECT_ERROR(err, "d.gltf: 1 primitive with a textured material but no TEXCOORD_0: its textures are read at uv (0, 0)");
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  // KHR_texture_transform's texCoord replaces the reference's.
+  Scene e = load_scene(dir.write("e.gltf", doc(R"(, "extensions": { "KHR_texture_transform": { "texCoord": 1 } })",
+                                               R"(, "TEXCOORD_0": 3, "TEXCOORD_1": 4)")));
+  for (const Vec2& uv : e.uvs) EXPECT_NEAR(uv.x, 0.9f, 1e-6);
+}
+
+// A PNG of w x 1 texels (RGB, 8 bits) in `dir`.
+void write_png(const test::TempDir& dir, const std::string& name, int w, const std::vector<uint8_t>& rgb) {
+  auto out = OIIO::ImageOutput::create((dir / name).string());
+  OIIO::ImageSpec spec(w, 1, 3, OIIO::TypeDesc::UINT8);
+  ASSERT_TRUE(out->open((dir / name).string(), spec));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, rgb.data()));
+  out->close();
+}
+
+// A quad with TEXCOORD_0 and one material of `pbr` (the pbrMetallicRoughness object's members),
+// its textures 0 = base.png, 1 = mr.png.
+std::string textured_quad(const std::string& pbr) {
+  GltfDoc d = quad_doc();
+  d.floats({0, 0, 1, 0, 1, 1, 0, 1}, "VEC2", 4);  // 3: TEXCOORD_0
+  return d.text(std::string(R"("nodes": [ { "mesh": 0 }, { "camera": 0, "translation": [0, 0, 5] } ], )") + kCamera + R"(,
+    "materials": [ { "pbrMetallicRoughness": { )" + pbr + R"( } } ],
+    "textures": [ { "source": 0 }, { "source": 1 } ], "images": [ { "uri": "base.png" }, { "uri": "mr.png" } ],
+    "meshes": [ { "primitives": [ { "attributes": { "POSITION": 0, "TEXCOORD_0": 3 }, "indices": 1, "material": 0 } ] } ])");
+}
+
+// KHR_texture_transform is applied as the extension defines it, uv' = T(offset) R(rotation)
+// S(scale) uv, on the base colour and the metallicRoughness textures alike.
+TEST(Gltf, TextureTransformsAreApplied) {
+  test::TempDir dir;
+  write_png(dir, "base.png", 4, {0, 0, 0, 85, 85, 85, 170, 170, 170, 255, 255, 255});
+  write_png(dir, "mr.png", 4, {0, 255, 0, 0, 170, 85, 0, 85, 170, 0, 0, 255});
+  const std::string xf = R"(, "extensions": { "KHR_texture_transform": { "offset": [0.25, -0.5], "rotation": 0.6, "scale": [2, 3] } })";
+  Scene s = load_scene(dir.write("a.gltf", textured_quad(R"("baseColorTexture": { "index": 0)" + xf + R"( },
+    "metallicRoughnessTexture": { "index": 1)" + xf + " }")));
+  const uint32_t mi = s.triangles[0].material;
+  const Material& m = s.materials[mi];
+  ASSERT_GE(m.base_color_texture, 0);
+  ASSERT_GE(m.metallic_roughness_texture, 0);
+  // The extension's matrices, multiplied out here independently of the loader.
+  const double c = std::cos(0.6), sn = std::sin(0.6);
+  const double T[3][3] = {{1, 0, 0.25}, {0, 1, -0.5}, {0, 0, 1}}, R[3][3] = {{c, sn, 0}, {-sn, c, 0}, {0, 0, 1}},
+               S[3][3] = {{2, 0, 0}, {0, 3, 0}, {0, 0, 1}};
+  auto mul = [](const double A[3][3], const double B[3][3], double out[3][3]) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        out[i][j] = 0;
+        for (int k = 0; k < 3; ++k) out[i][j] += A[i][k] * B[k][j];
+      }
+  };
+  double TR[3][3], M[3][3];
+  mul(T, R, TR);
+  mul(TR, S, M);
+  for (const Vec2 uv : {Vec2{0.1f, 0.2f}, Vec2{0.7f, 0.35f}, Vec2{0.45f, 0.9f}}) {
+    const Vec2 want{float(M[0][0] * uv.x + M[0][1] * uv.y + M[0][2]), float(M[1][0] * uv.x + M[1][1] * uv.y + M[1][2])};
+    for (const UvTransform& t : {m.base_color_uv, m.metallic_roughness_uv}) {
+      EXPECT_NEAR(t.apply(uv).x, want.x, 1e-5);
+      EXPECT_NEAR(t.apply(uv).y, want.y, 1e-5);
+    }
+    const Vec3 tex = s.textures[m.base_color_texture].sample(want);
+    EXPECT_NEAR(base_color(s, mi, uv).x, tex.x, 1e-5);
+    EXPECT_NE(base_color(s, mi, uv).x, s.textures[m.base_color_texture].sample(uv).x);
+  }
+  // Different sets for a material's two textures: an error naming the second.
+  const std::string e = load_error(dir, "b.gltf", textured_quad(R"("baseColorTexture": { "index": 0 },
+    "metallicRoughnessTexture": { "index": 1, "texCoord": 1 })"));
+  EXPECT_ERROR(e, "b.gltf: materials[0].pbrMetallicRoughness.metallicRoughnessTexture.texCoord: reads TEXCOORD_1 where "
+                  "the material's other texture reads TEXCOORD_0 (relight reads one set a material)");
+  const std::string bad = load_error(dir, "c.gltf", textured_quad(R"("baseColorTexture": { "index": 0,
+    "extensions": { "KHR_texture_transform": { "scale": [2] } } })"));
+  EXPECT_ERROR(bad, "c.gltf: materials[0].pbrMetallicRoughness.baseColorTexture.extensions.KHR_texture_transform.scale: "
+                    "must be an array of 2 numbers");
+}
+
+// metallicRoughnessTexture: its linear G multiplies roughnessFactor and B metallicFactor, in
+// every BRDF made from the material (view and gather samples, the reference).
+TEST(Gltf, MetallicRoughnessTexturesScaleTheFactors) {
+  test::TempDir dir;
+  write_png(dir, "base.png", 2, {255, 128, 0, 255, 128, 0});
+  // Texel 0: rough dielectric (G 255, B 0); texel 1: smoother metal (G 64, B 255).
+  write_png(dir, "mr.png", 2, {0, 255, 0, 0, 64, 255});
+  Scene s = load_scene(dir.write("a.gltf", textured_quad(R"("baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.8,
+    "roughnessFactor": 0.9, "metallicRoughnessTexture": { "index": 1 })")));
+  const uint32_t mi = s.triangles[0].material;
+  const Brdf rough = make_brdf(s, mi, {0.25f, 0.5f}), smooth = make_brdf(s, mi, {0.75f, 0.5f});
+  EXPECT_NEAR(rough.alpha, 0.9f * 0.9f, 1e-5);
+  EXPECT_NEAR(rough.f0.x, 0.04f, 1e-6);  // metallic 0.8 x 0
+  EXPECT_NEAR(rough.diffuse.x, 1.0f, 1e-6);
+  const float r = 0.9f * 64 / 255.0f;  // linear texels: not sRGB-decoded
+  EXPECT_NEAR(smooth.alpha, std::max(kMinAlpha, r * r), 1e-5);
+  EXPECT_NEAR(smooth.f0.x, 0.04f + (1 - 0.04f) * 0.8f, 1e-5);  // metallic 0.8 x 1
+  EXPECT_NEAR(smooth.diffuse.x, 0.2f, 1e-5);
+  // Without the texture: the factors alone, and no warning about it.
+  testing::internal::CaptureStderr();
+  Scene f = load_scene(dir.write("b.gltf", textured_quad(R"("metallicFactor": 0.8, "roughnessFactor": 0.9)")));
+  EXPECT_EQ(testing::internal::GetCapturedStderr().find("metallicRoughness"), std::string::npos);
+  EXPECT_NEAR(make_brdf(f, f.triangles[0].material, {0.75f, 0.5f}).alpha, 0.81f, 1e-5);
 }
 
 // Attribute and index accessors of a format glTF does not allow are errors naming the

@@ -24,7 +24,8 @@ namespace {
 constexpr float kLumensPerWatt = 683.0f;
 
 // Extensions relight implements; one that a file requires and is not here is an error.
-const std::set<std::string> kImplementedExtensions = {"KHR_lights_punctual", "KHR_mesh_quantization"};
+const std::set<std::string> kImplementedExtensions = {"KHR_lights_punctual", "KHR_mesh_quantization",
+                                                      "KHR_texture_transform"};
 
 std::string at(const char* array, size_t i) { return std::string(array) + "[" + std::to_string(i) + "]"; }
 
@@ -242,7 +243,44 @@ void check_format(const AccessorReader& a, const std::string& file, const std::s
              (a.normalized() ? "normalized " : "") + component_name(a.component_type()));
 }
 
-Texture texture_from_image(const tinygltf::Model& model, int index, const std::string& file) {
+// A texture reference's KHR_texture_transform (offset, rotation, scale: uv' = T R S uv) as one
+// affine map; its texCoord, where it gives one, replaces `tex_coord`.
+UvTransform texture_transform(const tinygltf::ExtensionMap& extensions, const std::string& file, const std::string& key,
+                              int& tex_coord) {
+  UvTransform t;
+  const auto it = extensions.find("KHR_texture_transform");
+  if (it == extensions.end()) return t;
+  const std::string ek = key + ".extensions.KHR_texture_transform";
+  const tinygltf::Value& v = it->second;
+  if (!v.IsObject()) fail(file, ek, "must be an object");
+  auto number = [&](const tinygltf::Value& x, const std::string& k) {
+    if (!x.IsNumber() || !std::isfinite(x.GetNumberAsDouble())) fail(file, ek + "." + k, "must be a finite number");
+    return static_cast<float>(x.GetNumberAsDouble());
+  };
+  auto pair = [&](const char* k, float fallback, float out[2]) {
+    out[0] = out[1] = fallback;
+    if (!v.Has(k)) return;
+    const tinygltf::Value& a = v.Get(k);
+    if (!a.IsArray() || a.ArrayLen() != 2) fail(file, ek + "." + k, "must be an array of 2 numbers");
+    for (int i = 0; i < 2; ++i) out[i] = number(a.Get(i), std::string(k) + "[" + std::to_string(i) + "]");
+  };
+  float offset[2], scale[2];
+  pair("offset", 0, offset);
+  pair("scale", 1, scale);
+  const float r = v.Has("rotation") ? number(v.Get("rotation"), "rotation") : 0.0f;
+  const float c = std::cos(r), sn = std::sin(r);
+  t.a = c * scale[0], t.b = sn * scale[1], t.c = offset[0];
+  t.d = -sn * scale[0], t.e = c * scale[1], t.f = offset[1];
+  if (v.Has("texCoord")) {
+    const tinygltf::Value& tc = v.Get("texCoord");
+    if (!tc.IsInt() || tc.GetNumberAsInt() < 0) fail(file, ek + ".texCoord", "must be a non-negative integer");
+    tex_coord = tc.GetNumberAsInt();
+  }
+  return t;
+}
+
+// `srgb`: the texels are sRGB-encoded (base colour) and decoded; else linear (metallicRoughness).
+Texture texture_from_image(const tinygltf::Model& model, int index, const std::string& file, bool srgb) {
   const tinygltf::Image& img = model.images[index];
   const std::string key = at("images", index);
   if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.component <= 0) {
@@ -274,7 +312,7 @@ Texture texture_from_image(const tinygltf::Model& model, int index, const std::s
       } else {
         v = img.image[i * nc + src] / 255.0f;
       }
-      c[k] = srgb_to_linear(v);  // glTF base colour textures are sRGB-encoded
+      c[k] = srgb ? srgb_to_linear(v) : v;
     }
     t.texels[i] = Vec3(c[0], c[1], c[2]);
   }
@@ -308,9 +346,10 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
 
   // Materials and textures.
   std::vector<uint32_t> mat_index(model.materials.size() + 1);
-  // The TEXCOORD set each material's base-colour texture reads (-1: no texture of the file's).
+  // The TEXCOORD set each material's textures read (-1: no texture of the file's).
   std::vector<int> mat_uv_set(model.materials.size() + 1, -1);
-  std::vector<int> tex_index(model.textures.size(), -2);
+  std::vector<int> tex_index(model.textures.size(), -2), tex_index_linear(model.textures.size(), -2);
+  std::vector<std::string> uv_key(model.materials.size() + 1);  // the texture reference that set it
   // Material features relight does not model, counted by name and said in one warning (not
   // dropped silently: a DCC's glTF often has normal maps or emission).
   std::map<std::string, int> unsupported;
@@ -343,25 +382,37 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
       m.base_color = Vec3(clamp01(m.base_color.x), clamp01(m.base_color.y), clamp01(m.base_color.z));
       m.metallic = clamp01(m.metallic);
       m.roughness = clamp01(m.roughness);
-      int ti = pbr.baseColorTexture.index;
-      if (ti >= 0) {
-        if (static_cast<size_t>(ti) >= model.textures.size())
-          fail(path, key + ".baseColorTexture", "texture index out of range");
-        if (tex_index[ti] == -2) {
+      // The material's textures (base colour, sRGB; metallicRoughness, linear), each read once
+      // however many materials share it, through one TEXCOORD set a material.
+      auto texture = [&](const tinygltf::TextureInfo& info, const std::string& tkey, bool srgb, UvTransform& uv) {
+        const int ti = info.index;
+        if (static_cast<size_t>(ti) >= model.textures.size()) fail(path, tkey, "texture index out of range");
+        std::vector<int>& cache = srgb ? tex_index : tex_index_linear;
+        if (cache[ti] == -2) {
           int src = model.textures[ti].source;
           if (src < 0 || static_cast<size_t>(src) >= model.images.size())
             fail(path, "textures[" + std::to_string(ti) + "].source", "image index out of range");
-          tex_index[ti] = builder.add_texture(texture_from_image(model, src, path));
+          cache[ti] = builder.add_texture(texture_from_image(model, src, path, srgb));
         }
-        m.base_color_texture = tex_index[ti];
-        if (pbr.baseColorTexture.texCoord < 0)
-          fail(path, key + ".pbrMetallicRoughness.baseColorTexture.texCoord", "must not be negative");
-        mat_uv_set[i] = pbr.baseColorTexture.texCoord;
-        if (pbr.baseColorTexture.extensions.count("KHR_texture_transform"))
-          ++unsupported["KHR_texture_transform on baseColorTexture (not applied)"];
-      }
+        if (info.texCoord < 0) fail(path, tkey + ".texCoord", "must not be negative");
+        int set = info.texCoord;
+        uv = texture_transform(info.extensions, path, tkey, set);
+        if (mat_uv_set[i] >= 0 && mat_uv_set[i] != set)
+          fail(path, tkey + ".texCoord",
+               "reads TEXCOORD_" + std::to_string(set) + " where the material's other texture reads TEXCOORD_" +
+                   std::to_string(mat_uv_set[i]) + " (relight reads one set a material)");
+        mat_uv_set[i] = set;
+        uv_key[i] = tkey;
+        return cache[ti];
+      };
+      if (pbr.baseColorTexture.index >= 0)
+        m.base_color_texture =
+            texture(pbr.baseColorTexture, key + ".pbrMetallicRoughness.baseColorTexture", true, m.base_color_uv);
+      if (pbr.metallicRoughnessTexture.index >= 0)
+        m.metallic_roughness_texture = texture(pbr.metallicRoughnessTexture,
+                                               key + ".pbrMetallicRoughness.metallicRoughnessTexture", false,
+                                               m.metallic_roughness_uv);
       const auto& gm = model.materials[i];
-      if (pbr.metallicRoughnessTexture.index >= 0) ++unsupported["metallicRoughnessTexture (the factors are used)"];
       if (gm.normalTexture.index >= 0) ++unsupported["normalTexture"];
       if (gm.occlusionTexture.index >= 0) ++unsupported["occlusionTexture"];
       const bool emits = gm.emissiveTexture.index >= 0 ||
@@ -420,6 +471,7 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
   Scene& scene = builder.scene();
   bool have_camera = false;
   bool warned_range = false;
+  size_t untextured = 0;  // primitives drawn with a textured material but no TEXCOORD set
   std::function<void(int, const Mat4&, int)> visit = [&](int ni, const Mat4& parent_xf, int depth) {
     if (depth > 256) fail(path, "nodes", "node hierarchy too deep");
     const auto& node = model.nodes[ni];
@@ -476,9 +528,10 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
                                            std::to_string(pos.count()));
           for (size_t i = 0; i < uv.count(); ++i)
             md.uvs.push_back({float(uv.get(i, 0)), float(uv.get(i, 1))});
-        } else if (uv_set > 0) {  // (no TEXCOORD_0 stays as before: every point reads uv (0, 0))
-          fail(path, "materials[" + std::to_string(mslot) + "].pbrMetallicRoughness.baseColorTexture.texCoord",
-               "the texture reads " + uv_name + ", which " + pkey + " does not have");
+        } else if (uv_set > 0) {
+          fail(path, uv_key[mslot] + ".texCoord", "the texture reads " + uv_name + ", which " + pkey + " does not have");
+        } else if (mat_uv_set[mslot] >= 0) {
+          ++untextured;  // (glTF requires the set; an exporter may still leave it out)
         }
         std::vector<uint32_t> idx;
         if (prim.indices >= 0) {
@@ -592,7 +645,13 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
     if (is_root[r]) fail(path, roots_key, "lists " + at("nodes", r) + " twice");
     is_root[r] = true;
   }
+
   for (int r : roots) visit(r, Mat4::identity(), 0);
+  if (untextured > 0)
+    std::fprintf(stderr,
+                 "warning: %s: %zu primitive%s with a textured material but no TEXCOORD_0: %s textures are read at "
+                 "uv (0, 0)\n",
+                 path.c_str(), untextured, untextured == 1 ? "" : "s", untextured == 1 ? "its" : "their");
 
   if (full_scene && !have_camera) {
     // No camera: frame the bounds from +Z, and say so.

@@ -14,6 +14,14 @@
 namespace relight {
 
 // glTF metallic-roughness: Lambert diffuse + GGX/Smith specular with Schlick Fresnel.
+// A texture's placement on the surface: uv' = (a b c; d e f) (u, v, 1), glTF's
+// KHR_texture_transform (offset, rotation, scale) as one affine map.
+struct UvTransform {
+  float a = 1, b = 0, c = 0, d = 0, e = 1, f = 0;
+  Vec2 apply(Vec2 uv) const { return {a * uv.x + b * uv.y + c, d * uv.x + e * uv.y + f}; }
+  bool identity() const { return a == 1 && b == 0 && c == 0 && d == 0 && e == 1 && f == 0; }
+};
+
 struct Material {
   std::string name;
   Vec3 base_color{0.8f, 0.8f, 0.8f};  // linear Rec.709 reflectance
@@ -22,6 +30,10 @@ struct Material {
   float specular = 1.0f;              // dielectric specular weight (KHR_materials_specular);
                                       // 0 makes a dielectric purely Lambertian
   int base_color_texture = -1;        // index into Scene::textures, multiplies base_color
+  UvTransform base_color_uv;          // where base_color_texture is read
+  // glTF's metallicRoughnessTexture (linear texels): G multiplies roughness, B metallic.
+  int metallic_roughness_texture = -1;
+  UvTransform metallic_roughness_uv;
 };
 
 // Linear Rec.709 RGB texels (sRGB-encoded sources are decoded on load); repeat wrapping,

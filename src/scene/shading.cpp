@@ -22,19 +22,25 @@ uint32_t check_shadow_map_size(int64_t size, const std::string& file, const std:
 Vec3 base_color(const Scene& scene, uint32_t material, Vec2 uv) {
   const Material& m = scene.materials[material];
   Vec3 c = m.base_color;
-  if (m.base_color_texture >= 0) c *= scene.textures[m.base_color_texture].sample(uv);
+  if (m.base_color_texture >= 0) c *= scene.textures[m.base_color_texture].sample(m.base_color_uv.apply(uv));
   return c;
 }
 
 Brdf make_brdf(const Scene& scene, uint32_t material, Vec2 uv) {
   const Material& m = scene.materials[material];
   Vec3 base = base_color(scene, material, uv);
+  float metallic = m.metallic, roughness = m.roughness;
+  if (m.metallic_roughness_texture >= 0) {
+    const Vec3 t = scene.textures[m.metallic_roughness_texture].sample(m.metallic_roughness_uv.apply(uv));
+    roughness = clamp01(roughness * t.y);
+    metallic = clamp01(metallic * t.z);
+  }
   Brdf b;
-  b.diffuse = base * (1 - m.metallic);
-  b.f0 = lerp(Vec3(0.04f * m.specular), base, m.metallic);
-  b.f90 = m.specular + (1 - m.specular) * m.metallic;
-  b.spec_d = (1 - m.metallic) * m.specular;
-  b.alpha = std::max(kMinAlpha, m.roughness * m.roughness);
+  b.diffuse = base * (1 - metallic);
+  b.f0 = lerp(Vec3(0.04f * m.specular), base, metallic);
+  b.f90 = m.specular + (1 - m.specular) * metallic;
+  b.spec_d = (1 - metallic) * m.specular;
+  b.alpha = std::max(kMinAlpha, roughness * roughness);
   return b;
 }
 

@@ -98,6 +98,12 @@ uint64_t scene_hash(const Scene& s) {
     bytes(&m.roughness, sizeof(float));
     bytes(&m.specular, sizeof(float));
     bytes(&m.base_color_texture, sizeof(int));
+    // (Hashed only where set, so that the scenes without them keep the hashes they had.)
+    if (!m.base_color_uv.identity()) bytes(&m.base_color_uv, sizeof m.base_color_uv);
+    if (m.metallic_roughness_texture >= 0) {
+      bytes(&m.metallic_roughness_texture, sizeof(int));
+      bytes(&m.metallic_roughness_uv, sizeof m.metallic_roughness_uv);
+    }
   }
   for (const Texture& t : s.textures) vec(t.texels);
   bytes(&s.camera, sizeof s.camera);
