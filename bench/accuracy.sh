@@ -10,7 +10,9 @@
 #   group gltf (outputs in $OUT/gltf, report $OUT/accuracy-gltf.{md,csv}): the furnished glTF
 #     rooms of bench/scenes (written by bench/tools/make_gltf_room.cpp): `gltf_room`
 #     (gltf_room.gltf, every material glTF's default dielectric: roughness 1, specular 1),
-#     `gltf_metal` (gltf_room_metal.gltf, the furniture rough metals) and, on request,
+#     `gltf_metal` (gltf_room_metal.gltf, the furniture rough metals), `gltf_textured`
+#     (gltf_room_textured.gltf: the metal room on a floor of polished-metal and rough tiles from a
+#     metallicRoughnessTexture, tiled by KHR_texture_transform) and, on request,
 #     `gltf_lambert` (gltf_room_lambert.json: the same room with specular 0); film 160x120,
 #     2x2 block means. Issue 26's targets: beauty relRMSE on 2x2 blocks <= 3 % and beauty mean
 #     ratio within 1.5 %.
@@ -40,7 +42,7 @@
 #                                64x40 with 4x4 blocks and 64-spp references), tiny settings
 #   SIDE=256 WALL=256 ...        a 256x256 film, K = all at the same size (its references are
 #                                then shared with the K rows)
-#   CASES="gltf_room glossy_spheres"   the cases to run (cornell, gltf_room, gltf_metal,
+#   CASES="gltf_room glossy_spheres"   the cases to run (cornell, gltf_room, gltf_metal, gltf_textured,
 #                                gltf_lambert, glossy_spheres; default: all but gltf_lambert)
 #   GLTF_W=160 GLTF_H=120 SPP_GLTF=4096 SPP_GLTF_NOISE=1024   the rooms' film and reference counts
 #   GLOSSY_W=320 GLOSSY_H=200 SPP_GLOSSY=1024 SPP_GLOSSY_NOISE=1024   the glossy spheres' (the film
@@ -68,14 +70,14 @@ cd "$(dirname "$0")/.."
 R=${RELIGHT:-build/src/app/relight}
 quick=0
 [ "${1:-}" = "--quick" ] && quick=1
-CASES=${CASES:-cornell gltf_room gltf_metal glossy_spheres}
+CASES=${CASES:-cornell gltf_room gltf_metal gltf_textured glossy_spheres}
 scene_cases=""  # every case but the Cornell box, each once, in the order given
 for c in $CASES; do
   case $c in
     cornell) ;;
-    gltf_room | gltf_metal | gltf_lambert | glossy_spheres)
+    gltf_room | gltf_metal | gltf_textured | gltf_lambert | glossy_spheres)
       [[ " $scene_cases " == *" $c "* ]] || scene_cases="$scene_cases${scene_cases:+ }$c" ;;
-    *) echo "bench/accuracy.sh: CASES: unknown case '$c' (cornell, gltf_room, gltf_metal, gltf_lambert, glossy_spheres)" >&2; exit 2 ;;
+    *) echo "bench/accuracy.sh: CASES: unknown case '$c' (cornell, gltf_room, gltf_metal, gltf_textured, gltf_lambert, glossy_spheres)" >&2; exit 2 ;;
   esac
 done
 want_cornell=0
@@ -132,11 +134,13 @@ fi
 # measure `blocks`, the relRMSE on block means against the converged reference, or `ratio`, the
 # mean ratio's distance from 1).
 declare -A cscene=([gltf_room]=bench/scenes/gltf_room.gltf [gltf_metal]=bench/scenes/gltf_room_metal.gltf
+  [gltf_textured]=bench/scenes/gltf_room_textured.gltf
   [gltf_lambert]=bench/scenes/gltf_room_lambert.json [glossy_spheres]=scenes/glossy_spheres.json)
 declare -A cfiles=([gltf_room]=bench/scenes/gltf_room.gltf [gltf_metal]=bench/scenes/gltf_room_metal.gltf
+  [gltf_textured]=bench/scenes/gltf_room_textured.gltf
   [gltf_lambert]="bench/scenes/gltf_room_lambert.json bench/scenes/gltf_room.gltf"
   [glossy_spheres]=scenes/glossy_spheres.json)  # (what the key hashes: the scene and the files it names)
-declare -A cgroup=([gltf_room]=gltf [gltf_metal]=gltf [gltf_lambert]=gltf [glossy_spheres]=glossy)
+declare -A cgroup=([gltf_room]=gltf [gltf_metal]=gltf [gltf_textured]=gltf [gltf_lambert]=gltf [glossy_spheres]=glossy)
 declare -A gtitle=([gltf]="the glTF rooms" [glossy]="the glossy spheres")
 declare -A gwidth=([gltf]=$GW [glossy]=$SW) gheight=([gltf]=$GH [glossy]=$SH) gblock=([gltf]=2 [glossy]=4)
 declare -A gspp=([gltf]=$GSPP [glossy]=$SSPP) gnoise=([gltf]=$GSPP_NOISE [glossy]=$SSPP_NOISE)

@@ -13,6 +13,11 @@
 //                           baseColorFactor chosen (metallicFactor 0, roughnessFactor 1).
 //   gltf_room_metal.gltf    the same room with the cube, tower and shelf rough metals (gold
 //                           roughness 0.5, copper 0.3, steel 0.5); the walls as above.
+//   gltf_room_textured.gltf the metal room with a textured floor: a checker of polished metal
+//                           and rough dark dielectric tiles (0.5 m) from a baseColorTexture (sRGB)
+//                           and a metallicRoughnessTexture (linear; G roughness, B metallic), both
+//                           16x16 PNGs tiled by KHR_texture_transform (scale 4 x 5 over the floor's
+//                           TEXCOORD_0), embedded as data URIs.
 //   gltf_room_lambert.json  a relight scene of gltf_room.gltf's meshes with every material's
 //                           dielectric specular weight 0 (pure Lambertian; glTF itself says this
 //                           only through KHR_materials_specular, which relight's glTF loader does
@@ -25,6 +30,7 @@
 // one-sided and take the winding's side). The output is deterministic (same bytes every run).
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -78,7 +84,7 @@ V3 rotate(const std::array<double, 4>& q, V3 v) {
 
 // One primitive's triangles: positions and normals (float), indices (uint16).
 struct Primitive {
-  std::vector<float> positions, normals;
+  std::vector<float> positions, normals, uvs;  // uvs: none, or 2 per vertex (TEXCOORD_0)
   std::vector<uint16_t> indices;
   int material = 0;
 
@@ -147,8 +153,12 @@ class Writer {
     accessors[pos]["max"] = hi;
     const int nrm = accessor(view(p.normals.data(), p.normals.size() * 4, 34962), 5126, count, "VEC3");
     const int idx = accessor(view(p.indices.data(), p.indices.size() * 2, 34963), 5123, p.indices.size(), "SCALAR");
-    return json{{"attributes", {{"POSITION", pos}, {"NORMAL", nrm}}}, {"indices", idx},
-                {"material", p.material}, {"mode", 4}};
+    json attributes{{"POSITION", pos}, {"NORMAL", nrm}};
+    if (!p.uvs.empty()) {
+      if (p.uvs.size() != 2 * count) throw std::logic_error("a primitive's uvs are not 2 per vertex");
+      attributes["TEXCOORD_0"] = accessor(view(p.uvs.data(), p.uvs.size() * 4, 34962), 5126, count, "VEC2");
+    }
+    return json{{"attributes", attributes}, {"indices", idx}, {"material", p.material}, {"mode", 4}};
   }
 
   json buffer() const {
@@ -172,6 +182,8 @@ class Writer {
                          {"type", type}});
     return static_cast<int>(accessors.size() - 1);
   }
+
+ public:
   static std::string base64(const std::vector<unsigned char>& in) {
     static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     std::string out;
@@ -187,6 +199,65 @@ class Writer {
     return out;
   }
 };
+
+// An 8-bit RGB PNG of w x h texels (row 0 at the top), uncompressed: zlib's stored blocks, so the
+// bytes depend only on the texels.
+std::vector<unsigned char> png_rgb(int w, int h, const std::vector<unsigned char>& rgb) {
+  auto crc32 = [](const unsigned char* p, size_t n, uint32_t c = 0xffffffffu) {
+    for (size_t i = 0; i < n; ++i) {
+      c ^= p[i];
+      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xedb88320u ^ (c >> 1) : c >> 1;
+    }
+    return c;
+  };
+  std::vector<unsigned char> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  auto be32 = [](std::vector<unsigned char>& v, uint32_t x) {
+    for (int s = 24; s >= 0; s -= 8) v.push_back(static_cast<unsigned char>(x >> s));
+  };
+  auto chunk = [&](const char* type, const std::vector<unsigned char>& data) {
+    be32(out, static_cast<uint32_t>(data.size()));
+    std::vector<unsigned char> body(type, type + 4);
+    body.insert(body.end(), data.begin(), data.end());
+    out.insert(out.end(), body.begin(), body.end());
+    be32(out, crc32(body.data(), body.size()) ^ 0xffffffffu);
+  };
+  std::vector<unsigned char> ihdr;
+  be32(ihdr, static_cast<uint32_t>(w));
+  be32(ihdr, static_cast<uint32_t>(h));
+  ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});  // 8 bits, RGB, deflate, adaptive filters, no interlace
+  chunk("IHDR", ihdr);
+  std::vector<unsigned char> raw;  // each row: filter type 0, then its texels
+  for (int y = 0; y < h; ++y) {
+    raw.push_back(0);
+    raw.insert(raw.end(), rgb.begin() + size_t(y) * w * 3, rgb.begin() + size_t(y + 1) * w * 3);
+  }
+  std::vector<unsigned char> z = {0x78, 0x01};
+  for (size_t at = 0; at < raw.size() || at == 0; at += 65535) {
+    const size_t n = std::min<size_t>(65535, raw.size() - at);
+    z.push_back(at + n == raw.size() ? 1 : 0);  // BFINAL, BTYPE 00 (stored)
+    z.insert(z.end(), {static_cast<unsigned char>(n), static_cast<unsigned char>(n >> 8),
+                       static_cast<unsigned char>(~n), static_cast<unsigned char>(~n >> 8)});
+    z.insert(z.end(), raw.begin() + at, raw.begin() + at + n);
+    if (at + n == raw.size()) break;
+  }
+  uint32_t a = 1, b = 0;  // Adler-32
+  for (unsigned char c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
+  be32(z, b << 16 | a);
+  chunk("IDAT", z);
+  chunk("IEND", {});
+  return out;
+}
+
+// The floor's two tile textures: a 2 x 2 checker of 8 x 8 texel squares (`a` at the top left).
+std::vector<unsigned char> checker(std::array<unsigned char, 3> a, std::array<unsigned char, 3> b) {
+  std::vector<unsigned char> rgb;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      const auto& c = ((x / 8) ^ (y / 8)) ? b : a;
+      rgb.insert(rgb.end(), c.begin(), c.end());
+    }
+  return rgb;
+}
 
 struct MaterialDef {
   const char* name;
@@ -214,8 +285,9 @@ const std::array<Light, 3> kLights{{
 const V3 kCameraPosition{0.0, 1.45, -0.35};
 const double kCameraPitchDeg = -10, kCameraYfovDeg = 55, kAspect = 4.0 / 3.0;
 
-// Writes one glTF file; metal: the furniture's materials are rough metals.
-json make_gltf(bool metal) {
+// Writes one glTF file; metal: the furniture's materials are rough metals; textured: and the
+// floor a textured checker of metal and dielectric tiles.
+json make_gltf(bool metal, bool textured = false) {
   std::vector<MaterialDef> materials = {
       {"floor_dark", {0.2, 0.17, 0.14}, 0, 1},
       {"wall_light", {0.8, 0.78, 0.74}, 0, 1},
@@ -254,6 +326,9 @@ json make_gltf(bool metal) {
   left.box(lo, hi, true, 1u << 0);
   right.box(lo, hi, true, 1u << 1);
   floor.box(lo, hi, true, 1u << 2);
+  if (textured)  // TEXCOORD_0: the floor's x and z over [0, 1]
+    for (size_t i = 0; i < floor.positions.size(); i += 3)
+      floor.uvs.insert(floor.uvs.end(), {float((floor.positions[i] + kX) / (2 * kX)), float(-floor.positions[i + 2] / kD)});
   ceiling.box(lo, hi, true, 1u << 3);
   back.box(lo, hi, true, 1u << 4);
   front.box(lo, hi, true, 1u << 5);
@@ -333,9 +408,28 @@ json make_gltf(bool metal) {
   json g;
   g["asset"] = {{"version", "2.0"}, {"generator", "relight bench/tools/make_gltf_room.cpp"}};
   g["extensionsUsed"] = {"KHR_lights_punctual"};
+  if (textured) {
+    // Light tiles: polished metal (base sRGB 210, roughness 0.25, metallic 1); dark tiles:
+    // rough dielectric (base sRGB 70/55/45, roughness 1, metallic 0). Factors 1: the textures rule.
+    const json tiling{{"KHR_texture_transform", {{"scale", {4.0, 5.0}}}}};
+    json& floor_mat = mats[kFloor];
+    floor_mat["name"] = "floor_checker";
+    floor_mat["pbrMetallicRoughness"] = {{"baseColorFactor", {1.0, 1.0, 1.0, 1.0}},
+                                         {"metallicFactor", 1.0},
+                                         {"roughnessFactor", 1.0},
+                                         {"baseColorTexture", {{"index", 0}, {"extensions", tiling}}},
+                                         {"metallicRoughnessTexture", {{"index", 1}, {"extensions", tiling}}}};
+    g["extensionsUsed"].push_back("KHR_texture_transform");
+    auto image = [](const std::vector<unsigned char>& rgb) {
+      return json{{"mimeType", "image/png"}, {"uri", "data:image/png;base64," + Writer::base64(png_rgb(16, 16, rgb))}};
+    };
+    g["images"] = {image(checker({210, 210, 210}, {70, 55, 45})), image(checker({0, 64, 255}, {0, 255, 0}))};
+    g["samplers"] = {{{"wrapS", 10497}, {"wrapT", 10497}}};
+    g["textures"] = {{{"source", 0}, {"sampler", 0}}, {{"source", 1}, {"sampler", 0}}};
+  }
   g["extensions"] = {{"KHR_lights_punctual", {{"lights", lights}}}};
   g["scene"] = 0;
-  g["scenes"] = {{{"name", metal ? "gltf_room_metal" : "gltf_room"}, {"nodes", roots}}};
+  g["scenes"] = {{{"name", textured ? "gltf_room_textured" : metal ? "gltf_room_metal" : "gltf_room"}, {"nodes", roots}}};
   g["nodes"] = nodes;
   g["cameras"] = {{{"name", "camera"},
                    {"type", "perspective"},
@@ -410,6 +504,7 @@ int main(int argc, char** argv) {
     const json room = make_gltf(false);
     write(dir + "/gltf_room.gltf", room);
     write(dir + "/gltf_room_metal.gltf", make_gltf(true));
+    write(dir + "/gltf_room_textured.gltf", make_gltf(true, true));
     write(dir + "/gltf_room_lambert.json", make_lambert_scene(room));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "relight_make_gltf_room: %s\n", e.what());
