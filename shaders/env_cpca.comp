@@ -39,7 +39,7 @@ void main() {
     if (4u * q + 2u < pc.vectors) acc += w.z * texelFetch(proj_t, j + 2).rgb;
     if (4u * q + 3u < pc.vectors) acc += w.w * texelFetch(proj_t, j + 3).rgb;
   }
-  env[p] = vec4(acc, 0.0);
+  env[p] = vec4(max(acc, vec3(0.0)), 0.0);  // (ringing clamped, as cpca_radiance does)
 #else
   uint k = cluster[p];
   if (k == 0xffffu) {
@@ -53,6 +53,6 @@ void main() {
     uint b = base + (j + 1u) * 3u;
     acc += w * vec3(proj[b], proj[b + 1u], proj[b + 2u]);
   }
-  env[p] = vec4(acc, 0.0);
+  env[p] = vec4(max(acc, vec3(0.0)), 0.0);  // (ringing clamped, as cpca_radiance does)
 #endif
 }

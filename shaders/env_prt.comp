@@ -36,5 +36,5 @@ void main() {
   for (uint k = 0u; k < pc.stride; k += 3u)
     acc += vec3(t[base + k], t[base + k + 1u], t[base + k + 2u]) * vec3(l[k], l[k + 1u], l[k + 2u]);
 #endif
-  env[p] = vec4(acc, 0.0);
+  env[p] = vec4(max(acc, vec3(0.0)), 0.0);  // (ringing clamped, as env_radiance does)
 }

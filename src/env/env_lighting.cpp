@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
@@ -78,7 +79,7 @@ void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, s
       float acc[3] = {0, 0, 0};
       for (size_t k = 0; k < stride; k += 3)
         acc[0] += row[k] * lf[k], acc[1] += row[k + 1] * lf[k + 1], acc[2] += row[k + 2] * lf[k + 2];
-      for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = acc[c];
+      for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = std::max(0.0f, acc[c]);  // (ringing: docs/DESIGN.md)
     }
   });
 }
@@ -116,7 +117,8 @@ void EnvIrradiancePreview::radiance(const sh::CoeffsRgb& l, std::vector<float>& 
     for (; i < points_.size() && (i < r.end() || points_[i].pixel == points_[i - 1].pixel); ++i) {
       const Point& p = points_[i];
       const Eigen::Vector3d v = p.background ? sh::reconstruct(l, p.dir) : sh::irradiance(e, p.dir);
-      for (int c = 0; c < 3; ++c) rgb[size_t(p.pixel) * 3 + c] += static_cast<float>(v[c]) * p.weight[c];
+      // (a truncated SH's ringing can make it negative beside a small bright source: clamped)
+      for (int c = 0; c < 3; ++c) rgb[size_t(p.pixel) * 3 + c] += static_cast<float>(std::max(0.0, v[c])) * p.weight[c];
     }
   });
 }

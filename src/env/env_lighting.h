@@ -54,7 +54,8 @@ class EnvLighting {
 };
 
 // Each pixel's environment radiance (RGB, interleaved, width × height of the transfer's film;
-// 0 for pixels outside `t`'s rows): L(x, c) = sum_k T[x][k][c] l[k][c]. `l` may be of a higher
+// 0 for pixels outside `t`'s rows): L(x, c) = max(0, sum_k T[x][k][c] l[k][c]) (a truncated SH
+// rings negative beside a small bright source: light is never negative). `l` may be of a higher
 // order than `t` (its first order² rows are used), not lower (Error).
 void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, std::vector<float>& rgb);
 

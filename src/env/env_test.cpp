@@ -133,11 +133,17 @@ TEST(EnvPrt, RotationInShSpaceAndMapSwaps) {
   engine.set_environment_map(sum);
   const Image ab = engine.render({}, fs);
   const int e = a.channel("env.R");
+  // (Where neither part is clamped: the disc's order-4 ringing goes below 0 at a few pixels,
+  // RingingOfAHotTexelIsClampedAtZero.)
+  size_t checked = 0;
   for (size_t p = 0; p < pixels; ++p)
     for (int k = 0; k < 3; ++k) {
       const size_t i = p * a.nc() + e + k;
+      if (!(a.data[i] > 0 && b.data[i] > 0)) continue;
+      ++checked;
       ASSERT_NEAR(ab.data[i], a.data[i] + b.data[i], 1e-4f * (1 + std::abs(ab.data[i])));
     }
+  EXPECT_GT(checked, pixels * 3 * 9 / 10);
   // Tint, exposure and off.
   EnvLook tinted;
   tinted.tint = Vec3(1, 0.5f, 0.25f), tinted.exposure = 1;
@@ -241,6 +247,55 @@ TEST(EnvPrt, GpuFramesAreTheCpuFrames) {
   for (size_t p = 0; p < size_t(kW) * kH; ++p)
     for (int k = 0; k < 3; ++k) ASSERT_EQ(on_device[p * 4 + k], host.data[p * host.nc() + e + k]);
   for (const auto& m : ctx.validation_messages()) ADD_FAILURE() << "validation: " << m;
+  }
+}
+
+// A truncated SH rings negative beside a small bright source (here one texel of 1e6 on a dim
+// map): the frame's environment radiance is clamped at 0 (light is never negative), on the CPU
+// path, through CPCA, and on the GPU, and is the unclamped sum wherever that is positive.
+TEST(EnvPrt, RingingOfAHotTexelIsClampedAtZero) {
+  test::TempDir dir;
+  Image map(64, 32, {"R", "G", "B"});
+  for (float& v : map.data) v = 0.01f;
+  for (int c = 0; c < 3; ++c) map.at(40, 9, c) = 1e6f;
+  EnvCase c = make_case(dir, map, 4, 16);
+  const size_t pixels = size_t(kW) * kH;
+  const sh::CoeffsRgb l = EnvLighting(map, 4).coefficients({});
+  std::vector<float> out;
+  env_radiance(c.t.env, pixels, l, out);
+  // The unclamped sums, in env_radiance's order.
+  const size_t stride = c.t.env.stride();
+  size_t negative = 0;
+  for (size_t p = c.t.env.pixel_begin; p < c.t.env.pixel_end; ++p) {
+    const float* row = &c.t.env.coeffs[(p - c.t.env.pixel_begin) * stride];
+    float acc[3] = {0, 0, 0};
+    for (size_t k = 0; k < stride; k += 3)
+      for (int ch = 0; ch < 3; ++ch) acc[ch] += row[k + ch] * static_cast<float>(l(int(k / 3), ch));
+    for (int ch = 0; ch < 3; ++ch) {
+      negative += acc[ch] < 0;
+      ASSERT_EQ(out[p * 3 + ch], std::max(0.0f, acc[ch])) << "pixel " << p << " channel " << ch;
+    }
+  }
+  EXPECT_GT(negative, 0u) << "the case must ring negative somewhere, or it tests nothing";
+  // Through CPCA (its own sum) and the engine, on the CPU and, where there is one, the GPU.
+  CpcaOptions co;
+  co.clusters = 4, co.vectors = 4;
+  std::vector<float> compressed;
+  cpca_radiance(compress_cpca(c.t.env, co), pixels, l, compressed);
+  for (float v : compressed) ASSERT_GE(v, 0.0f);
+  std::string why;
+  std::unique_ptr<gpu::Context> ctx;  // (before the engines: they go first)
+  std::vector<std::unique_ptr<FrameEngine>> engines;
+  engines.push_back(std::make_unique<FrameEngine>(c.scene, c.t, false, EngineOptions{}));
+  if (gpu::Context::available(&why)) {
+    ctx = std::make_unique<gpu::Context>();
+    engines.push_back(std::make_unique<FrameEngine>(c.scene, c.t, true, EngineOptions{}, ctx.get()));
+  }
+  for (auto& engine : engines) {
+    const Image f = engine->render({}, FrameSettings{});
+    const int e = f.channel("env.R");
+    for (size_t p = 0; p < pixels; ++p)
+      for (int k : {0, 1, 2, e, e + 1, e + 2}) ASSERT_GE(f.data[p * f.nc() + k], 0.0f) << engine->where();
   }
 }
 
