@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -444,13 +445,22 @@ TEST(View, XdotoolDragMovesALight) {
   const Proc found = run(env + "timeout 60 xdotool search --sync --name 'relight view'");
   ASSERT_EQ(found.status, 0) << found.out;
   const std::string wid = found.out.substr(0, found.out.find('\n'));
-  std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // the first frames
+  // The first frame presented (said on stderr), then a moment more: a fixed wait was too short on
+  // a loaded host, where events sent before the session draws arrive in one frame.
+  auto log_text = [&] {
+    std::ifstream f(dir / "log");
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  for (int i = 0; i < 300 && log_text().find("view: first frame presented") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_NE(log_text().find("view: first frame presented"), std::string::npos) << log_text();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   const Vec2 m = marker("warm_spot");
   const int x0 = ui::kFrameLeft + int(std::lround(m.x)), y0 = ui::kFrameTop + int(std::lround(m.y));
   std::string drag = env + "xdotool mousemove --window " + wid + " " + std::to_string(x0) + " " + std::to_string(y0) +
                      " sleep 0.3 mousedown 1 sleep 0.3";
   for (int k = 1; k <= 10; ++k)
-    drag += " mousemove --window " + wid + " " + std::to_string(x0 - 5 * k) + " " + std::to_string(y0 + 3 * k) + " sleep 0.15";
+    drag += " mousemove --window " + wid + " " + std::to_string(x0 - 5 * k) + " " + std::to_string(y0 + 3 * k) + " sleep 0.25";
   // (Keys through XTEST to the focused window: GLFW ignores events sent to a window directly.)
   drag += " mouseup 1 sleep 0.5 windowfocus --sync " + wid + " sleep 0.3 key ctrl+s sleep 0.8 key ctrl+q";
   const Proc input = run(drag);

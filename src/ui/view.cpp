@@ -136,6 +136,7 @@ class Viewer {
       if (device_pixels_ && gpu_display_) pixels = {nullptr, &gpu_display_->bgra(), fw_, fh_};
       win_->present(pixels, image_changed_, place_, want_shot ? &shot : nullptr);
       if (dragging_ && last_present_) stats_present_ms_.push_back(ms_since(*last_present_));
+      if (!last_present_) std::fprintf(stderr, "view: first frame presented\n");  // (scripts wait for it)
       last_present_ = Clock::now();
       image_changed_ = false;
       if (want_shot) {
