@@ -110,9 +110,14 @@ bool same_light(const ShadedLight& a, const ShadedLight& b) {
 }
 }  // namespace
 
+namespace {
+std::atomic<uint64_t> next_relighter_id{1};
+}  // namespace
+
 CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
     : rt_(rt),
       t_(transfer),
+      id_(next_relighter_id++),
       haar_(transfer.gather.nodes),
       aovs_(first_hit_image(transfer.view)),
       points_{shading_points(transfer.view, ShadingRate::Sample), shading_points(transfer.view, ShadingRate::Pixel)} {}
@@ -126,9 +131,9 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
   for (size_t li = 0; li < lights.size(); ++li)
     p.sides[li] = !lights[li].enabled ? 0 : lights[li].type == Light::Type::Rect ? rect_side(o.rect_samples) : 1;
   if (!cache) return p;
-  if (cache->owner_ != this || cache->rate_ != o.shading_rate || cache->rect_samples_ != o.rect_samples) {
-    for (CpuLightCache::Slot& s : cache->slots_) s = {};
-    cache->owner_ = this, cache->rate_ = o.shading_rate, cache->rect_samples_ = o.rect_samples;
+  if (cache->owner_ != id_ || cache->rate_ != o.shading_rate || cache->rect_samples_ != o.rect_samples) {
+    cache->clear();
+    cache->owner_ = id_, cache->rate_ = o.shading_rate, cache->rect_samples_ = o.rect_samples;
   }
   const ShadingPoints& sp = points(o.shading_rate);
   for (size_t li = 0; li < std::min(lights.size(), CpuLightCache::kSlots); ++li) {
@@ -136,7 +141,8 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
     CpuLightCache::Slot& s = cache->slots_[li];
     p.slot[li] = &s;
     const ShadedLight l = shaded_light(lights[li]);
-    if (s.valid && s.shadows == lights[li].shadows && same_light(s.light, l)) {
+    if (s.valid && s.shadows == lights[li].shadows && same_light(s.light, l) && s.view.size() == sp.size() &&
+        s.gather.size() == t_.gather.samples.size()) {
       p.shade[li] = 0;
       continue;
     }

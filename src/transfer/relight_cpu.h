@@ -45,12 +45,18 @@ class CpuRelighter;
 // shading rate or another relighter forgets every slot. The frame is the uncached one to the
 // bit: each light's contribution is made as without a cache and the lights are summed in their
 // order either way. Memory: 12 bytes per point and cached light (10 MB a light for the Cornell
-// box at 640x480, 4 view samples a pixel).
+// box at 640x480, 4 view samples a pixel: 858,733 shading points). One cache serves one sequence
+// of frames: two renders at once must not share it (render is const, and safe to call from
+// several threads with a cache each, or none).
 class CpuLightCache {
  public:
   // Lights 0 to kSlots - 1 are cached; any after them are shaded every frame.
   static constexpr size_t kSlots = 8;
-  void clear() { owner_ = nullptr; }
+  // Forgets every slot and frees their memory.
+  void clear() {
+    owner_ = 0;
+    for (Slot& s : slots_) s = {};
+  }
 
  private:
   friend class CpuRelighter;
@@ -60,7 +66,7 @@ class CpuLightCache {
     bool shadows = false;
     std::vector<Vec3> view, gather;  // per shading point (chain ends included), per gather sample
   };
-  const CpuRelighter* owner_ = nullptr;
+  uint64_t owner_ = 0;  // the relighter whose points the slots hold (CpuRelighter::id_; 0: none)
   ShadingRate rate_ = ShadingRate::Sample;
   int rect_samples_ = 0;
   Slot slots_[kSlots];
@@ -103,6 +109,7 @@ class CpuRelighter {
   std::vector<float> haar3(const std::vector<Vec3>& D) const;
   const RayTracer& rt_;
   const Transfer& t_;
+  uint64_t id_;  // unique among the process's relighters (a cache made for another is forgotten)
   HaarBasis haar_;
   Image aovs_;  // first_hit_image(): light-independent, made once
   ShadingPoints points_[2];  // shading_points() per ShadingRate
