@@ -512,13 +512,14 @@ void write_png(const test::TempDir& dir, const std::string& name, int w, const s
 }
 
 // A quad with TEXCOORD_0 and one material of `pbr` (the pbrMetallicRoughness object's members),
-// its textures 0 = base.png, 1 = mr.png.
-std::string textured_quad(const std::string& pbr) {
+// its textures 0 = base.png, 1 = mr.png (`textures`: their JSON, with `samplers` if any).
+std::string textured_quad(const std::string& pbr,
+                          const std::string& textures = R"("textures": [ { "source": 0 }, { "source": 1 } ])") {
   GltfDoc d = quad_doc();
   d.floats({0, 0, 1, 0, 1, 1, 0, 1}, "VEC2", 4);  // 3: TEXCOORD_0
   return d.text(std::string(R"("nodes": [ { "mesh": 0 }, { "camera": 0, "translation": [0, 0, 5] } ], )") + kCamera + R"(,
     "materials": [ { "pbrMetallicRoughness": { )" + pbr + R"( } } ],
-    "textures": [ { "source": 0 }, { "source": 1 } ], "images": [ { "uri": "base.png" }, { "uri": "mr.png" } ],
+    )" + textures + R"(, "images": [ { "uri": "base.png" }, { "uri": "mr.png" } ],
     "meshes": [ { "primitives": [ { "attributes": { "POSITION": 0, "TEXCOORD_0": 3 }, "indices": 1, "material": 0 } ] } ])");
 }
 
@@ -559,11 +560,33 @@ TEST(Gltf, TextureTransformsAreApplied) {
     EXPECT_NEAR(base_color(s, mi, uv).x, tex.x, 1e-5);
     EXPECT_NE(base_color(s, mi, uv).x, s.textures[m.base_color_texture].sample(uv).x);
   }
+  // The extension's own JSON example (offset [0, 1], rotation pi/2, scale 0.5: the texture's
+  // lower-left quadrant, glTF's v pointing down the image) maps the unit square's corners onto
+  // that quadrant's: (0, 0) -> (0, 1), (1, 0) -> (0, 0.5), (0, 1) -> (0.5, 1), (1, 1) -> (0.5, 0.5).
+  Scene q = load_scene(dir.write("q.gltf", textured_quad(R"("baseColorTexture": { "index": 0, "extensions": {
+    "KHR_texture_transform": { "offset": [0, 1], "rotation": 1.57079632679, "scale": [0.5, 0.5] } } })")));
+  const UvTransform& qt = q.materials[q.triangles[0].material].base_color_uv;
+  const float corners[4][4] = {{0, 0, 0, 1}, {1, 0, 0, 0.5f}, {0, 1, 0.5f, 1}, {1, 1, 0.5f, 0.5f}};
+  for (const auto& c4 : corners) {
+    EXPECT_NEAR(qt.apply({c4[0], c4[1]}).x, c4[2], 1e-6) << c4[0] << ", " << c4[1];
+    EXPECT_NEAR(qt.apply({c4[0], c4[1]}).y, c4[3], 1e-6) << c4[0] << ", " << c4[1];
+  }
   // Different sets for a material's two textures: an error naming the second.
   const std::string e = load_error(dir, "b.gltf", textured_quad(R"("baseColorTexture": { "index": 0 },
     "metallicRoughnessTexture": { "index": 1, "texCoord": 1 })"));
   EXPECT_ERROR(e, "b.gltf: materials[0].pbrMetallicRoughness.metallicRoughnessTexture.texCoord: reads TEXCOORD_1 where "
                   "the material's other texture reads TEXCOORD_0 (relight reads one set a material)");
+  // A sampler that does not repeat: said (textures repeat), not applied.
+  testing::internal::CaptureStderr();
+  load_scene(dir.write("w.gltf", textured_quad(R"("baseColorTexture": { "index": 0 })",
+                                               R"("samplers": [ { "wrapS": 33071, "wrapT": 10497 } ],
+    "textures": [ { "source": 0, "sampler": 0 }, { "source": 1 } ])")));
+  EXPECT_ERROR(testing::internal::GetCapturedStderr(), "texture wrap modes other than REPEAT (repeated) in 1 material");
+  // ... also where the extension's texCoord gives the set: the error names that key.
+  EXPECT_ERROR(load_error(dir, "d.gltf", textured_quad(R"("baseColorTexture": { "index": 0 },
+    "metallicRoughnessTexture": { "index": 1, "extensions": { "KHR_texture_transform": { "texCoord": 2 } } })")),
+               "d.gltf: materials[0].pbrMetallicRoughness.metallicRoughnessTexture.extensions.KHR_texture_transform."
+               "texCoord: reads TEXCOORD_2 where the material's other texture reads TEXCOORD_0");
   const std::string bad = load_error(dir, "c.gltf", textured_quad(R"("baseColorTexture": { "index": 0,
     "extensions": { "KHR_texture_transform": { "scale": [2] } } })"));
   EXPECT_ERROR(bad, "c.gltf: materials[0].pbrMetallicRoughness.baseColorTexture.extensions.KHR_texture_transform.scale: "

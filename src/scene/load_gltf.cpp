@@ -244,9 +244,13 @@ void check_format(const AccessorReader& a, const std::string& file, const std::s
 }
 
 // A texture reference's KHR_texture_transform (offset, rotation, scale: uv' = T R S uv) as one
-// affine map; its texCoord, where it gives one, replaces `tex_coord`.
+// affine map; its texCoord, where it gives one, replaces `tex_coord`, and `tex_coord_key` names
+// the key the set came from. (R = [cos sin; -sin cos] as the extension's JSON example and
+// every implementation read it; the GLSL listing in its README, taken column-major, is the
+// transpose: KhronosGroup/glTF issue 1563.)
 UvTransform texture_transform(const tinygltf::ExtensionMap& extensions, const std::string& file, const std::string& key,
-                              int& tex_coord) {
+                              int& tex_coord, std::string& tex_coord_key) {
+  tex_coord_key = key + ".texCoord";
   UvTransform t;
   const auto it = extensions.find("KHR_texture_transform");
   if (it == extensions.end()) return t;
@@ -275,6 +279,7 @@ UvTransform texture_transform(const tinygltf::ExtensionMap& extensions, const st
     const tinygltf::Value& tc = v.Get("texCoord");
     if (!tc.IsInt() || tc.GetNumberAsInt() < 0) fail(file, ek + ".texCoord", "must be a non-negative integer");
     tex_coord = tc.GetNumberAsInt();
+    tex_coord_key = ek + ".texCoord";
   }
   return t;
 }
@@ -349,7 +354,7 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
   // The TEXCOORD set each material's textures read (-1: no texture of the file's).
   std::vector<int> mat_uv_set(model.materials.size() + 1, -1);
   std::vector<int> tex_index(model.textures.size(), -2), tex_index_linear(model.textures.size(), -2);
-  std::vector<std::string> uv_key(model.materials.size() + 1);  // the texture reference that set it
+  std::vector<std::string> uv_key(model.materials.size() + 1);  // the key that set it
   // Material features relight does not model, counted by name and said in one warning (not
   // dropped silently: a DCC's glTF often has normal maps or emission).
   std::map<std::string, int> unsupported;
@@ -396,13 +401,23 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
         }
         if (info.texCoord < 0) fail(path, tkey + ".texCoord", "must not be negative");
         int set = info.texCoord;
-        uv = texture_transform(info.extensions, path, tkey, set);
+        std::string set_key;
+        uv = texture_transform(info.extensions, path, tkey, set, set_key);
         if (mat_uv_set[i] >= 0 && mat_uv_set[i] != set)
-          fail(path, tkey + ".texCoord",
+          fail(path, set_key,
                "reads TEXCOORD_" + std::to_string(set) + " where the material's other texture reads TEXCOORD_" +
                    std::to_string(mat_uv_set[i]) + " (relight reads one set a material)");
         mat_uv_set[i] = set;
-        uv_key[i] = tkey;
+        uv_key[i] = set_key;
+        // Textures repeat (relight's Texture::sample): another wrap mode is said, not applied.
+        const int si = model.textures[ti].sampler;
+        if (si >= 0) {
+          if (static_cast<size_t>(si) >= model.samplers.size())
+            fail(path, "textures[" + std::to_string(ti) + "].sampler", "sampler index out of range");
+          const auto& smp = model.samplers[si];
+          if (smp.wrapS != TINYGLTF_TEXTURE_WRAP_REPEAT || smp.wrapT != TINYGLTF_TEXTURE_WRAP_REPEAT)
+            ++unsupported["texture wrap modes other than REPEAT (repeated)"];
+        }
         return cache[ti];
       };
       if (pbr.baseColorTexture.index >= 0)
@@ -529,7 +544,7 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
           for (size_t i = 0; i < uv.count(); ++i)
             md.uvs.push_back({float(uv.get(i, 0)), float(uv.get(i, 1))});
         } else if (uv_set > 0) {
-          fail(path, uv_key[mslot] + ".texCoord", "the texture reads " + uv_name + ", which " + pkey + " does not have");
+          fail(path, uv_key[mslot], "the texture reads " + uv_name + ", which " + pkey + " does not have");
         } else if (mat_uv_set[mslot] >= 0) {
           ++untextured;  // (glTF requires the set; an exporter may still leave it out)
         }
