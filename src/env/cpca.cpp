@@ -296,7 +296,7 @@ void cpca_radiance(const CpcaTransfer& c, size_t pixels, const sh::CoeffsRgb& l,
       float acc[3] = {pr[0], pr[1], pr[2]};
       for (size_t j = 0; j < n; ++j)
         for (int ch = 0; ch < 3; ++ch) acc[ch] += w[j] * pr[(j + 1) * 3 + size_t(ch)];
-      for (int ch = 0; ch < 3; ++ch) rgb[(c.pixel_begin + p) * 3 + size_t(ch)] = std::max(0.0f, acc[ch]);
+      for (int ch = 0; ch < 3; ++ch) rgb[(c.pixel_begin + p) * 3 + size_t(ch)] = std::max(acc[ch], 0.0f);
     }
   });
 }

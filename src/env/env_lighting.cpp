@@ -79,7 +79,7 @@ void env_radiance(const EnvTransfer& t, size_t pixels, const sh::CoeffsRgb& l, s
       float acc[3] = {0, 0, 0};
       for (size_t k = 0; k < stride; k += 3)
         acc[0] += row[k] * lf[k], acc[1] += row[k + 1] * lf[k + 1], acc[2] += row[k + 2] * lf[k + 2];
-      for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = std::max(0.0f, acc[c]);  // (ringing: docs/DESIGN.md)
+      for (int c = 0; c < 3; ++c) rgb[p * 3 + c] = std::max(acc[c], 0.0f);  // (ringing: docs/DESIGN.md; a NaN passes, to be caught)
     }
   });
 }
@@ -118,7 +118,7 @@ void EnvIrradiancePreview::radiance(const sh::CoeffsRgb& l, std::vector<float>& 
       const Point& p = points_[i];
       const Eigen::Vector3d v = p.background ? sh::reconstruct(l, p.dir) : sh::irradiance(e, p.dir);
       // (a truncated SH's ringing can make it negative beside a small bright source: clamped)
-      for (int c = 0; c < 3; ++c) rgb[size_t(p.pixel) * 3 + c] += static_cast<float>(std::max(0.0, v[c])) * p.weight[c];
+      for (int c = 0; c < 3; ++c) rgb[size_t(p.pixel) * 3 + c] += static_cast<float>(std::max(v[c], 0.0)) * p.weight[c];
     }
   });
 }
