@@ -441,6 +441,11 @@ TEST(View, XdotoolDragMovesALight) {
   const Proc app = run(env + relight_bin() + " view " + cornell() + " --transfer " + transfer() + " --save " + saved +
                       " --validation >" + (dir / "log").string() + " 2>&1 & echo $!");
   const std::string app_pid = app.out.substr(0, app.out.find('\n'));
+  // However the test ends (an ASSERT returns early), the session and the X server go with it.
+  struct KillAtExit {
+    std::string pids;
+    ~KillAtExit() { run("kill " + pids + " 2>/dev/null"); }
+  } kill_at_exit{app_pid + " " + server_pid};
   // The window: found by its title, the drag in its own coordinates.
   const Proc found = run(env + "timeout 60 xdotool search --sync --name 'relight view'");
   ASSERT_EQ(found.status, 0) << found.out;
