@@ -1,6 +1,9 @@
 #include "core/image.h"
 
 #include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <cstdio>
 
 #include "core/error.h"
 #include "core/fileio.h"
@@ -48,10 +51,26 @@ void write_exr(const std::filesystem::path& path, const Image& image,
   });
 }
 
+void check_image_fits(const std::string& path, int width, int height, int channels) {
+  if (width <= 0 || height <= 0 || channels <= 0)
+    fail(path, "", "image of " + std::to_string(width) + "x" + std::to_string(height) + " pixels and " +
+                       std::to_string(channels) + " channels");
+  const double bytes = double(width) * height * channels * sizeof(float);
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  const double memory = pages > 0 && page > 0 ? double(pages) * double(page) : 0;
+  if (memory > 0 && bytes > memory) {
+    char what[200];
+    std::snprintf(what, sizeof what, "a %dx%d image of %d channels needs %.1f GiB as floats, more than this machine's %.1f GiB",
+                  width, height, channels, bytes / 1073741824.0, memory / 1073741824.0);
+    fail(path, "", what);
+  }
+}
+
 Image read_exr(const std::filesystem::path& path, bool* integer_pixels) {
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) fail(path.string(), "", "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
+  check_image_fits(path.string(), spec.width, spec.height, spec.nchannels);
   if (integer_pixels) {
     const auto t = spec.format.basetype;
     *integer_pixels = t != OIIO::TypeDesc::FLOAT && t != OIIO::TypeDesc::HALF && t != OIIO::TypeDesc::DOUBLE;

@@ -46,6 +46,10 @@ void write_exr(const std::filesystem::path& path, const Image& image, const std:
 // integer pixels, an 8- or 16-bit PNG, JPEG, TIFF...: display-referred values in [0, 1], by
 // convention sRGB-encoded, not scene-linear radiance.)
 Image read_exr(const std::filesystem::path& path, bool* integer_pixels = nullptr);
+// Throws Error naming `path` where a width x height image of `channels` floats would not fit in
+// this machine's memory (its header may say anything: a corrupt or hostile file), so that such a
+// file is one error line about it, not an allocation failure blamed on something else.
+void check_image_fits(const std::string& path, int width, int height, int channels);
 // A string attribute of an image's header; empty when the file, or the attribute, is absent or
 // unreadable (never throws: used to decide whether a frame is already complete).
 std::string read_image_attribute(const std::filesystem::path& path, const std::string& name);

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "core/color.h"
+#include "core/image.h"
 #include "core/error.h"
 
 namespace relight::detail {
@@ -121,6 +122,7 @@ Texture load_texture_file(const std::string& path) {
   auto in = OIIO::ImageInput::open(path, &config);
   if (!in) fail(path, "", "cannot read texture: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
+  check_image_fits(path, spec.width, spec.height, spec.nchannels);
   std::vector<float> px(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
     fail(path, "", "cannot read texture: " + in->geterror());

@@ -159,6 +159,41 @@ TEST(SceneJson, EnvironmentMapTakesItsRgbChannels) {
   expect_error(dir.write("t.json", scene_json("", "", "", "", with_env)), {"env.exr", "negative", "(1, 1)"});
 }
 
+// An image whose header claims more pixels than this machine could hold (a corrupt or hostile
+// file: here a PNG of 300000 x 300000 with no pixel data) is one error naming it and its size,
+// as an environment map and as a texture, not an allocation failure blamed on the film.
+TEST(SceneJson, AnImageTooLargeForMemoryIsAnErrorNamingIt) {
+  test::TempDir dir;
+  auto be32 = [](std::string& s, uint32_t x) {
+    for (int k = 24; k >= 0; k -= 8) s += static_cast<char>((x >> k) & 0xff);
+  };
+  auto crc = [](const std::string& d) {
+    uint32_t c = 0xffffffffu;
+    for (unsigned char b : d) {
+      c ^= b;
+      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xedb88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xffffffffu;
+  };
+  std::string png = "\x89PNG\r\n\x1a\n", ihdr = "IHDR";
+  be32(ihdr, 300000), be32(ihdr, 300000);
+  ihdr += std::string("\x08\x02\x00\x00\x00", 5);  // 8 bits, RGB
+  be32(png, 13);
+  png += ihdr;
+  be32(png, crc(ihdr));
+  const std::string idat = std::string("IDAT") + "\x78\x01";  // (a reader stops at the first IDAT)
+  be32(png, 2), png += idat, be32(png, crc(idat));
+  be32(png, 0), png += "IEND", be32(png, crc("IEND"));
+  dir.write("huge.png", png);
+  expect_error(dir.write("e.json", scene_json("", "", "", "", R"(, "environment": { "file": "huge.png" })")),
+               {"huge.png", "300000x300000", "GiB", "more than this machine's"});
+  const std::string textured = R"({ "camera": { "position": [0, 1, 3], "target": [0, 0, 0], "fov": 40 },
+    "film": { "width": 8, "height": 8 }, "materials": { "t": { "baseColorTexture": "huge.png" } },
+    "geometry": [ { "shape": "quad", "material": "t", "corners": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]] } ],
+    "lights": [ { "type": "point", "position": [0, 1, 0], "intensity": 1 } ] })";
+  expect_error(dir.write("t.json", textured), {"huge.png", "300000x300000", "GiB"});
+}
+
 // The environment's look keys (as a shot's): radiance = intensity x 2^exposure x tint x map, none
 // while off; bad values name the key.
 TEST(SceneJson, EnvironmentLookKeys) {
