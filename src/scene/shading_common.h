@@ -79,6 +79,9 @@ RL_INLINE float smith_g1(float nov, float a2) {
 RL_INLINE vec3 brdf_eval(RL_IN(Brdf) b, RL_IN(vec3) n, RL_IN(vec3) wo, RL_IN(vec3) wi) {
   float nol = dot(n, wi), nov = dot(n, wo);
   if (nol <= 0.0f || nov <= 0.0f) return vec3(0.0f);
+  // Pure Lambert (no dielectric Fresnel taken from the diffuse lobe, no specular lobe): the
+  // half vector is not needed. The same value as below to the bit (diffuse_share is exactly 1).
+  if (b.spec_d == 0.0f && !(RL_ANY_SPECULAR && has_specular(b))) return b.diffuse * kInvPi;
   vec3 h = safe_normalize(wo + wi);
   float voh = clamp01(dot(wo, h));
   float fw = pow5(1.0f - voh);
