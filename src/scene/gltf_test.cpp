@@ -576,12 +576,18 @@ TEST(Gltf, TextureTransformsAreApplied) {
     "metallicRoughnessTexture": { "index": 1, "texCoord": 1 })"));
   EXPECT_ERROR(e, "b.gltf: materials[0].pbrMetallicRoughness.metallicRoughnessTexture.texCoord: reads TEXCOORD_1 where "
                   "the material's other texture reads TEXCOORD_0 (relight reads one set a material)");
-  // A sampler that does not repeat: said (textures repeat), not applied.
-  testing::internal::CaptureStderr();
-  load_scene(dir.write("w.gltf", textured_quad(R"("baseColorTexture": { "index": 0 })",
-                                               R"("samplers": [ { "wrapS": 33071, "wrapT": 10497 } ],
+  // A sampler's wrap modes: repeat (the default), clamp to the edge, mirrored repeat; another
+  // value is an error naming the sampler.
+  Scene w = load_scene(dir.write("w.gltf", textured_quad(R"("baseColorTexture": { "index": 0 })",
+                                                         R"("samplers": [ { "wrapS": 33071, "wrapT": 33648 } ],
     "textures": [ { "source": 0, "sampler": 0 }, { "source": 1 } ])")));
-  EXPECT_ERROR(testing::internal::GetCapturedStderr(), "texture wrap modes other than REPEAT (repeated) in 1 material");
+  const Texture& wt = w.textures[w.materials[w.triangles[0].material].base_color_texture];
+  EXPECT_EQ(wt.wrap_s, Texture::Wrap::Clamp);
+  EXPECT_EQ(wt.wrap_t, Texture::Wrap::Mirror);
+  EXPECT_ERROR(load_error(dir, "x.gltf", textured_quad(R"("baseColorTexture": { "index": 0 })",
+                                                      R"("samplers": [ { "wrapS": 1234 } ],
+    "textures": [ { "source": 0, "sampler": 0 }, { "source": 1 } ])")),
+               "x.gltf: samplers[0].wrapS: 1234 is not a wrap mode");
   // ... also where the extension's texCoord gives the set: the error names that key.
   EXPECT_ERROR(load_error(dir, "d.gltf", textured_quad(R"("baseColorTexture": { "index": 0 },
     "metallicRoughnessTexture": { "index": 1, "extensions": { "KHR_texture_transform": { "texCoord": 2 } } })")),

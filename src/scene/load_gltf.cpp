@@ -397,7 +397,23 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
           int src = model.textures[ti].source;
           if (src < 0 || static_cast<size_t>(src) >= model.images.size())
             fail(path, "textures[" + std::to_string(ti) + "].source", "image index out of range");
-          cache[ti] = builder.add_texture(texture_from_image(model, src, path, srgb));
+          Texture t = texture_from_image(model, src, path, srgb);
+          // The sampler's wrap modes (glTF's default: repeat).
+          const int si = model.textures[ti].sampler;
+          if (si >= 0) {
+            if (static_cast<size_t>(si) >= model.samplers.size())
+              fail(path, "textures[" + std::to_string(ti) + "].sampler", "sampler index out of range");
+            auto wrap = [&](int mode, const char* k) {
+              if (mode == TINYGLTF_TEXTURE_WRAP_REPEAT) return Texture::Wrap::Repeat;
+              if (mode == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return Texture::Wrap::Clamp;
+              if (mode == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return Texture::Wrap::Mirror;
+              fail(path, "samplers[" + std::to_string(si) + "]." + k,
+                   std::to_string(mode) + " is not a wrap mode (10497 REPEAT, 33071 CLAMP_TO_EDGE, 33648 MIRRORED_REPEAT)");
+            };
+            t.wrap_s = wrap(model.samplers[si].wrapS, "wrapS");
+            t.wrap_t = wrap(model.samplers[si].wrapT, "wrapT");
+          }
+          cache[ti] = builder.add_texture(std::move(t));
         }
         if (info.texCoord < 0) fail(path, tkey + ".texCoord", "must not be negative");
         int set = info.texCoord;
@@ -409,15 +425,6 @@ void load_gltf(const std::string& path, SceneBuilder& builder, const GeometryOpt
                    std::to_string(mat_uv_set[i]) + " (relight reads one set a material)");
         mat_uv_set[i] = set;
         uv_key[i] = set_key;
-        // Textures repeat (relight's Texture::sample): another wrap mode is said, not applied.
-        const int si = model.textures[ti].sampler;
-        if (si >= 0) {
-          if (static_cast<size_t>(si) >= model.samplers.size())
-            fail(path, "textures[" + std::to_string(ti) + "].sampler", "sampler index out of range");
-          const auto& smp = model.samplers[si];
-          if (smp.wrapS != TINYGLTF_TEXTURE_WRAP_REPEAT || smp.wrapT != TINYGLTF_TEXTURE_WRAP_REPEAT)
-            ++unsupported["texture wrap modes other than REPEAT (repeated)"];
-        }
         return cache[ti];
       };
       if (pbr.baseColorTexture.index >= 0)

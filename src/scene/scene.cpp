@@ -1,5 +1,6 @@
 #include "scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
@@ -21,13 +22,26 @@ Vec3 Scene::face_normal(size_t t) const {
 }
 
 Vec3 Texture::sample(Vec2 uv) const {
-  float fx = (uv.x - std::floor(uv.x)) * width - 0.5f;
-  float fy = (uv.y - std::floor(uv.y)) * height - 0.5f;
+  // Per axis: the texel coordinate (the repeat's period taken out first: exact for any uv), and
+  // the texel index of a neighbour i in [-1, n] wrapped into [0, n).
+  auto coordinate = [](float u, int n, Wrap w) {
+    if (w == Wrap::Repeat) return (u - std::floor(u)) * n - 0.5f;
+    if (w == Wrap::Mirror) return (u - 2 * std::floor(u / 2)) * n - 0.5f;  // period 2
+    return std::clamp(u, 0.0f, 1.0f) * n - 0.5f;
+  };
+  auto index = [](int i, int n, Wrap w) {
+    if (w == Wrap::Repeat) return ((i % n) + n) % n;
+    if (w == Wrap::Clamp) return std::clamp(i, 0, n - 1);
+    const int m = ((i % (2 * n)) + 2 * n) % (2 * n);  // mirrored: 0 … n-1, n-1 … 0
+    return m < n ? m : 2 * n - 1 - m;
+  };
+  float fx = coordinate(uv.x, width, wrap_s);
+  float fy = coordinate(uv.y, height, wrap_t);
   int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
   float tx = fx - x0, ty = fy - y0;
   auto at = [&](int x, int y) {
-    x = ((x % width) + width) % width;
-    y = ((y % height) + height) % height;
+    x = index(x, width, wrap_s);
+    y = index(y, height, wrap_t);
     return texels[static_cast<size_t>(y) * width + x];
   };
   return lerp(lerp(at(x0, y0), at(x0 + 1, y0), tx), lerp(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx),

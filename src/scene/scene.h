@@ -36,12 +36,16 @@ struct Material {
   UvTransform metallic_roughness_uv;
 };
 
-// Linear Rec.709 RGB texels (sRGB-encoded sources are decoded on load); repeat wrapping,
-// bilinear filtering; (0, 0) is the top-left texel as in glTF.
+// Linear Rec.709 RGB texels (sRGB-encoded sources are decoded on load); bilinear filtering;
+// (0, 0) is the top-left texel as in glTF. Outside [0, 1] each axis repeats (the default, and
+// the only mode of JSON and OBJ textures), clamps to the edge texels or repeats mirrored, as a
+// glTF sampler's wrapS / wrapT say.
 struct Texture {
+  enum class Wrap : uint8_t { Repeat, Clamp, Mirror };
   std::string source;
   int width = 0, height = 0;
   std::vector<Vec3> texels;
+  Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
   Vec3 sample(Vec2 uv) const;
 };
 

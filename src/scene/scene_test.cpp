@@ -159,6 +159,29 @@ TEST(SceneJson, EnvironmentMapTakesItsRgbChannels) {
   expect_error(dir.write("t.json", scene_json("", "", "", "", with_env)), {"env.exr", "negative", "(1, 1)"});
 }
 
+// Texture wrap modes per axis: repeat (the period taken out before the texel coordinate),
+// clamp to the edge texels, mirrored repeat (period 2: u and -u, 1 + u and 1 - u read alike).
+TEST(SceneTexture, WrapModesRepeatClampAndMirror) {
+  Texture t;
+  t.width = 4, t.height = 1;
+  t.texels = {Vec3(0), Vec3(1), Vec3(2), Vec3(3)};  // texel k's centre at u = (k + 0.5) / 4
+  auto at = [&](float u) { return t.sample({u, 0.5f}).x; };
+  EXPECT_FLOAT_EQ(at(1.125f), 0);   // repeat: texel 0's centre again
+  EXPECT_FLOAT_EQ(at(-0.875f), 0);
+  EXPECT_FLOAT_EQ(at(1.0f), 1.5f);  // between texels 3 and 0 (wrapped): (3 + 0) / 2
+  t.wrap_s = Texture::Wrap::Clamp;
+  EXPECT_FLOAT_EQ(at(1.5f), 3);
+  EXPECT_FLOAT_EQ(at(-0.3f), 0);
+  EXPECT_FLOAT_EQ(at(1.0f), 3);
+  EXPECT_FLOAT_EQ(at(0.375f), 1);
+  t.wrap_s = Texture::Wrap::Mirror;
+  EXPECT_FLOAT_EQ(at(1.125f), 3);   // 1 + 1/8 reads as 1 - 1/8: texel 3's centre
+  EXPECT_FLOAT_EQ(at(1.875f), 0);   // 2 - 1/8 reads as 1/8
+  EXPECT_FLOAT_EQ(at(-0.125f), 0);  // -1/8 reads as 1/8
+  EXPECT_FLOAT_EQ(at(-0.375f), 1);
+  EXPECT_FLOAT_EQ(at(1.0f), 3);     // the edge: texel 3 and its mirror image
+}
+
 // An image whose header claims more pixels than this machine could hold (a corrupt or hostile
 // file: here a PNG of 300000 x 300000 with no pixel data) is one error naming it and its size,
 // as an environment map and as a texture, not an allocation failure blamed on the film.

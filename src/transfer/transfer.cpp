@@ -105,7 +105,14 @@ uint64_t scene_hash(const Scene& s) {
       bytes(&m.metallic_roughness_uv, sizeof m.metallic_roughness_uv);
     }
   }
-  for (const Texture& t : s.textures) vec(t.texels);
+  for (const Texture& t : s.textures) {
+    vec(t.texels);
+    // (Hashed only where not the default, so that the scenes without them keep their hashes.)
+    if (t.wrap_s != Texture::Wrap::Repeat || t.wrap_t != Texture::Wrap::Repeat) {
+      bytes(&t.wrap_s, sizeof t.wrap_s);
+      bytes(&t.wrap_t, sizeof t.wrap_t);
+    }
+  }
   bytes(&s.camera, sizeof s.camera);
   bytes(&s.film.width, sizeof(int));
   bytes(&s.film.height, sizeof(int));
