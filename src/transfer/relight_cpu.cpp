@@ -108,9 +108,7 @@ bool same_light(const ShadedLight& a, const ShadedLight& b) {
   static_assert(sizeof(ShadedLight) == 18 * sizeof(float), "ShadedLight compared as its bytes: no padding");
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
-}  // namespace
 
-namespace {
 std::atomic<uint64_t> next_relighter_id{1};
 }  // namespace
 
@@ -154,14 +152,26 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
   return p;
 }
 
-std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights, const RelightOptions& o,
-                                              uint64_t& rays) const {
-  return gather_direct(lights, o, plan(lights, o, nullptr), rays);
+void CpuRelighter::LightPlan::place(size_t n, std::vector<Vec3> CpuLightCache::Slot::*values, size_t offset,
+                                    std::vector<Vec3>& scratch, Vec3** src, Vec3** dest) const {
+  size_t scratched = 0;
+  for (size_t li = 0; li < sides.size(); ++li) scratched += sides[li] > 0 && !slot[li];
+  scratch.resize(scratched * n);
+  for (size_t li = 0, u = 0; li < sides.size(); ++li) {
+    src[li] = dest[li] = nullptr;
+    if (sides[li] == 0) continue;
+    src[li] = slot[li] ? (slot[li]->*values).data() + offset : scratch.data() + n * u++;
+    if (shade[li]) dest[li] = src[li];
+  }
 }
 
 std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights, const RelightOptions& o,
-                                              const LightPlan& plan, uint64_t& rays) const {
-  (void)o;
+                                              uint64_t& rays) const {
+  return gather_direct_planned(lights, plan(lights, o, nullptr), rays);
+}
+
+std::vector<Vec3> CpuRelighter::gather_direct_planned(const std::vector<Light>& lights, const LightPlan& plan,
+                                                      uint64_t& rays) const {
   const auto& gs = t_.gather.samples;
   const size_t L = lights.size();
   std::vector<Vec3> D(gs.size());
@@ -179,14 +189,8 @@ std::vector<Vec3> CpuRelighter::gather_direct(const std::vector<Light>& lights, 
     }
     // Each light's values: in its cache slot, else in the block's scratch.
     std::vector<Vec3> scratch;
-    std::vector<Vec3*> dest(L, nullptr), src(L, nullptr);
-    for (size_t li = 0; li < L; ++li)
-      if (plan.sides[li] > 0 && !plan.slot[li]) scratch.resize(scratch.size() + n);
-    for (size_t li = 0, u = 0; li < L; ++li) {
-      if (plan.sides[li] == 0) continue;
-      src[li] = plan.slot[li] ? plan.slot[li]->gather.data() + r.begin() : scratch.data() + n * u++;
-      if (plan.shade[li]) dest[li] = src[li];
-    }
+    std::vector<Vec3*> dest(L), src(L);
+    plan.place(n, &CpuLightCache::Slot::gather, r.begin(), scratch, src.data(), dest.data());
     direct_batch(rt_, lights, plan.sides, dest.data(), pts.data(), n, true, local);
     sum_lights(plan.sides, src.data(), n, &D[r.begin()]);
     total += local;
@@ -294,23 +298,12 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     };
     for (uint32_t k = p0; k < p1; ++k) add(k);
     for (uint32_t k = c0; k < c1; ++k) add(k);
-    // Each light's values at the row's points and at its chain ends: in its cache slot, else in
-    // the row's scratch.
-    std::vector<Vec3> scratch;
-    std::vector<Vec3*> dest(2 * L, nullptr), src(2 * L, nullptr);  // [0, L): points; [L, 2L): chain ends
-    for (size_t li = 0; li < L; ++li)
-      if (lp.sides[li] > 0 && !lp.slot[li]) scratch.resize(scratch.size() + n);
-    for (size_t li = 0, u = 0; li < L; ++li) {
-      if (lp.sides[li] == 0) continue;
-      if (lp.slot[li]) {
-        src[li] = lp.slot[li]->view.data() + p0;
-        src[L + li] = lp.slot[li]->view.data() + c0;
-      } else {
-        src[li] = scratch.data() + n * u++;
-        src[L + li] = src[li] + np;
-      }
-      if (lp.shade[li]) dest[li] = src[li], dest[L + li] = src[L + li];
-    }
+    // Each light's values at the row's points and at its chain ends (apart in a cache slot: the
+    // chain ends follow every primary point): in its cache slot, else in the row's scratch.
+    std::vector<Vec3> scratch, chain_scratch;
+    std::vector<Vec3*> dest(2 * L), src(2 * L);  // [0, L): points; [L, 2L): chain ends
+    lp.place(np, &CpuLightCache::Slot::view, p0, scratch, src.data(), dest.data());
+    lp.place(n - np, &CpuLightCache::Slot::view, c0, chain_scratch, src.data() + L, dest.data() + L);
     direct_batch(rt_, lights, lp.sides, dest.data(), pts.data(), np, false, local);
     if (c1 > c0) direct_batch(rt_, lights, lp.sides, dest.data() + L, pts.data() + np, n - np, false, local);
     std::vector<Vec3> radiance(n);
@@ -339,7 +332,7 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   // 2. Direct light at gather samples.
   t0 = clock::now();
   uint64_t grays = 0;
-  std::vector<Vec3> D = gather_direct(lights, o, lp, grays);
+  std::vector<Vec3> D = gather_direct_planned(lights, lp, grays);
   // Every slot this frame shaded now holds its light.
   for (size_t li = 0; li < L; ++li)
     if (lp.slot[li]) lp.slot[li]->valid = true;

@@ -101,10 +101,14 @@ class CpuRelighter {
     std::vector<int> sides;
     std::vector<char> shade;
     std::vector<CpuLightCache::Slot*> slot;
+    // Where each lit light's values at a batch of n points are: src[li] = its slot's
+    // (slot->*values)[offset ...], else n values of `scratch`; dest[li] = src[li] for the lights
+    // shaded this frame, else null (src and dest: one entry a light).
+    void place(size_t n, std::vector<Vec3> CpuLightCache::Slot::*values, size_t offset, std::vector<Vec3>& scratch,
+               Vec3** src, Vec3** dest) const;
   };
   LightPlan plan(const std::vector<Light>& lights, const RelightOptions& o, CpuLightCache* cache) const;
-  std::vector<Vec3> gather_direct(const std::vector<Light>& lights, const RelightOptions& o, const LightPlan& plan,
-                                  uint64_t& rays) const;
+  std::vector<Vec3> gather_direct_planned(const std::vector<Light>& lights, const LightPlan& plan, uint64_t& rays) const;
   // Haar transform of each channel of D: coefficients in channel-major order (3 x N).
   std::vector<float> haar3(const std::vector<Vec3>& D) const;
   const RayTracer& rt_;
