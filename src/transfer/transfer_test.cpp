@@ -605,11 +605,7 @@ TEST(CpuRelight, DirectLightIsTheSameAtAnySceneScale) {
 TEST(CpuLightCache, FramesAreTheUncachedOnesToTheBitAndShadeOnlyWhatChanged) {
   Scene s = load_scene(test::source_dir() + "/scenes/glossy_spheres.json", {24, 16, 0});
   RayTracer rt(s);
-  PrecomputeSettings ps;
-  ps.gather_count = 300;
-  ps.paths = 8;
-  ps.gather_paths = 4;
-  const Transfer t = precompute(rt, ps, 0, UINT32_MAX, false);
+  const Transfer t = tiny_transfer(s);
   ASSERT_TRUE(t.view.chains()) << "the scene must have specular chains for this test";
   const CpuRelighter relight(rt, t);
   CpuLightCache cache;
