@@ -8,4 +8,4 @@ target_link_libraries(relight_env_frames PRIVATE relight_engine relight_scene re
 # relight_make_gltf_room: writes bench/scenes/gltf_room.gltf, gltf_room_metal.gltf, gltf_room_textured.gltf and
 # gltf_room_lambert.json (the accuracy harness's furnished glTF room; bench/accuracy.sh).
 add_executable(relight_make_gltf_room tools/make_gltf_room.cpp)
-target_link_libraries(relight_make_gltf_room PRIVATE nlohmann_json::nlohmann_json relight_warnings)
+target_link_libraries(relight_make_gltf_room PRIVATE nlohmann_json::nlohmann_json relight_core relight_warnings)

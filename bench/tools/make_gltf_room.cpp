@@ -30,6 +30,8 @@
 // one-sided and take the winding's side). The output is deterministic (same bytes every run).
 #include <nlohmann/json.hpp>
 
+#include "core/image.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -37,6 +39,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -200,52 +203,18 @@ class Writer {
   }
 };
 
-// An 8-bit RGB PNG of w x h texels (row 0 at the top), uncompressed: zlib's stored blocks, so the
-// bytes depend only on the texels.
-std::vector<unsigned char> png_rgb(int w, int h, const std::vector<unsigned char>& rgb) {
-  auto crc32 = [](const unsigned char* p, size_t n, uint32_t c = 0xffffffffu) {
-    for (size_t i = 0; i < n; ++i) {
-      c ^= p[i];
-      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xedb88320u ^ (c >> 1) : c >> 1;
-    }
-    return c;
-  };
-  std::vector<unsigned char> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  auto be32 = [](std::vector<unsigned char>& v, uint32_t x) {
-    for (int s = 24; s >= 0; s -= 8) v.push_back(static_cast<unsigned char>(x >> s));
-  };
-  auto chunk = [&](const char* type, const std::vector<unsigned char>& data) {
-    be32(out, static_cast<uint32_t>(data.size()));
-    std::vector<unsigned char> body(type, type + 4);
-    body.insert(body.end(), data.begin(), data.end());
-    out.insert(out.end(), body.begin(), body.end());
-    be32(out, crc32(body.data(), body.size()) ^ 0xffffffffu);
-  };
-  std::vector<unsigned char> ihdr;
-  be32(ihdr, static_cast<uint32_t>(w));
-  be32(ihdr, static_cast<uint32_t>(h));
-  ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});  // 8 bits, RGB, deflate, adaptive filters, no interlace
-  chunk("IHDR", ihdr);
-  std::vector<unsigned char> raw;  // each row: filter type 0, then its texels
-  for (int y = 0; y < h; ++y) {
-    raw.push_back(0);
-    raw.insert(raw.end(), rgb.begin() + size_t(y) * w * 3, rgb.begin() + size_t(y + 1) * w * 3);
-  }
-  std::vector<unsigned char> z = {0x78, 0x01};
-  for (size_t at = 0; at < raw.size() || at == 0; at += 65535) {
-    const size_t n = std::min<size_t>(65535, raw.size() - at);
-    z.push_back(at + n == raw.size() ? 1 : 0);  // BFINAL, BTYPE 00 (stored)
-    z.insert(z.end(), {static_cast<unsigned char>(n), static_cast<unsigned char>(n >> 8),
-                       static_cast<unsigned char>(~n), static_cast<unsigned char>(~n >> 8)});
-    z.insert(z.end(), raw.begin() + at, raw.begin() + at + n);
-    if (at + n == raw.size()) break;
-  }
-  uint32_t a = 1, b = 0;  // Adler-32
-  for (unsigned char c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
-  be32(z, b << 16 | a);
-  chunk("IDAT", z);
-  chunk("IEND", {});
-  return out;
+// The PNG file of an 8-bit RGB image of w x h texels (row 0 at the top), as relight writes
+// PNGs (core/image.h write_png), made through a temporary file at `scratch`.
+std::vector<unsigned char> png_rgb(const std::string& scratch, int w, int h, const std::vector<unsigned char>& rgb) {
+  std::vector<float> v(rgb.size());
+  for (size_t i = 0; i < rgb.size(); ++i) v[i] = rgb[i] / 255.0f;  // (write_png rounds back to the byte)
+  relight::write_png(scratch, w, h, v);
+  std::ifstream f(scratch, std::ios::binary);
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  f.close();
+  std::remove(scratch.c_str());
+  if (bytes.empty()) throw std::runtime_error(scratch + ": cannot read back the PNG");
+  return bytes;
 }
 
 // The floor's two tile textures: a 2 x 2 checker of 8 x 8 texel squares (`a` at the top left).
@@ -287,7 +256,7 @@ const double kCameraPitchDeg = -10, kCameraYfovDeg = 55, kAspect = 4.0 / 3.0;
 
 // Writes one glTF file; metal: the furniture's materials are rough metals; textured: and the
 // floor a textured checker of metal and dielectric tiles.
-json make_gltf(bool metal, bool textured = false) {
+json make_gltf(bool metal, bool textured = false, const std::string& scratch = "") {
   std::vector<MaterialDef> materials = {
       {"floor_dark", {0.2, 0.17, 0.14}, 0, 1},
       {"wall_light", {0.8, 0.78, 0.74}, 0, 1},
@@ -420,8 +389,9 @@ json make_gltf(bool metal, bool textured = false) {
                                          {"baseColorTexture", {{"index", 0}, {"extensions", tiling}}},
                                          {"metallicRoughnessTexture", {{"index", 1}, {"extensions", tiling}}}};
     g["extensionsUsed"].push_back("KHR_texture_transform");
-    auto image = [](const std::vector<unsigned char>& rgb) {
-      return json{{"mimeType", "image/png"}, {"uri", "data:image/png;base64," + Writer::base64(png_rgb(16, 16, rgb))}};
+    auto image = [&](const std::vector<unsigned char>& rgb) {
+      return json{{"mimeType", "image/png"},
+                  {"uri", "data:image/png;base64," + Writer::base64(png_rgb(scratch, 16, 16, rgb))}};
     };
     g["images"] = {image(checker({210, 210, 210}, {70, 55, 45})), image(checker({0, 64, 255}, {0, 255, 0}))};
     g["samplers"] = {{{"wrapS", 10497}, {"wrapT", 10497}}};
@@ -504,7 +474,7 @@ int main(int argc, char** argv) {
     const json room = make_gltf(false);
     write(dir + "/gltf_room.gltf", room);
     write(dir + "/gltf_room_metal.gltf", make_gltf(true));
-    write(dir + "/gltf_room_textured.gltf", make_gltf(true, true));
+    write(dir + "/gltf_room_textured.gltf", make_gltf(true, true, dir + "/.make_gltf_room_texture.png"));
     write(dir + "/gltf_room_lambert.json", make_lambert_scene(room));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "relight_make_gltf_room: %s\n", e.what());
