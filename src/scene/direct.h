@@ -7,14 +7,26 @@
 
 namespace relight {
 
-// Whether `light`'s sample along wi over `distance` is blocked at p (false for a light that casts
-// no shadows). `shadow_rays` counts the rays traced.
 // The shadow ray from p (geometric normal ng) towards a light sample along wi at `distance`
 // (infinite for a directional light), stopping just short of it.
+// set_shadow_ray writes it member by member into a ray of an array: building the 32-byte ray
+// aside and copying it in stalled each store (a store-forwarding stall: two 16-byte loads of
+// what was stored as 4- and 8-byte pieces), a quarter of the CPU path's direct-light pass.
+inline void set_shadow_ray(Ray& ray, const RayTracer& rt, const Vec3& p, const Vec3& ng, const Vec3& wi,
+                           float distance) {
+  ray.org = rt.offset(p, ng, wi);
+  ray.dir = wi;
+  ray.tmin = 0;
+  ray.tmax = std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f);
+}
 inline Ray shadow_ray(const RayTracer& rt, const Vec3& p, const Vec3& ng, const Vec3& wi, float distance) {
-  return Ray{rt.offset(p, ng, wi), wi, 0, std::isinf(distance) ? INFINITY : distance * (1 - 1e-4f)};
+  Ray ray;
+  set_shadow_ray(ray, rt, p, ng, wi, distance);
+  return ray;
 }
 
+// Whether `light`'s sample along wi over `distance` is blocked at p (false for a light that casts
+// no shadows). `shadow_rays` counts the rays traced.
 inline bool light_blocked(const RayTracer& rt, const Light& light, const Vec3& p, const Vec3& ng, const Vec3& wi,
                           float distance, uint64_t& shadow_rays) {
   if (!light.shadows) return false;

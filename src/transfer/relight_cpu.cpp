@@ -43,35 +43,45 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const s
   thread_local std::vector<Ray> shadow;
   thread_local std::vector<uint8_t> blocked;
   shaded.resize(lights.size());
-  size_t per_point = 0;
+  // Light by light (each light's terms together, point by point, stratum by stratum): the
+  // light's branches are the same for every point, and its shadow rays leave neighbouring points
+  // together, which Embree's coherent streams trace faster than rays of alternating lights.
+  thread_local std::vector<size_t> first;  // light li's first term
+  first.assign(lights.size() + 1, 0);
+  size_t terms = 0;
   for (size_t li = 0; li < lights.size(); ++li) {
+    first[li] = terms;
     if (!dest[li] || sides[li] == 0) continue;
     shaded[li] = shaded_light(lights[li]);
-    per_point += size_t(sides[li]) * sides[li];
+    terms += n * size_t(sides[li]) * sides[li];
   }
-  if (per_point == 0) return;
+  first[lights.size()] = terms;
+  if (terms == 0) return;
   // Sized once and written by index: growing them term by term (push_back) cost a third of
   // this function (a capacity check and a store-forwarding stall on each 32-byte ray).
-  if (term.size() < n * per_point) term.resize(n * per_point), slot.resize(n * per_point), shadow.resize(n * per_point);
-  size_t t = 0, rays_n = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const DirectPoint& q = pts[k];
-    for (uint32_t li = 0; li < lights.size(); ++li) {
-      const int side = sides[li];
-      if (!dest[li] || side == 0) continue;
-      const bool shadows = lights[li].shadows, rect = lights[li].type == Light::Type::Rect;
-      for (int s = 0; s < side * side; ++s, ++t) {
+  if (term.size() < terms) term.resize(terms), slot.resize(terms), shadow.resize(terms);
+  size_t rays_n = 0;
+  for (uint32_t li = 0; li < lights.size(); ++li) {
+    const int side = sides[li];
+    if (!dest[li] || side == 0) continue;
+    const ShadedLight& l = shaded[li];
+    const bool shadows = lights[li].shadows, rect = lights[li].type == Light::Type::Rect;
+    const int strata = side * side;
+    size_t t = first[li];
+    for (size_t k = 0; k < n; ++k) {
+      const DirectPoint& q = pts[k];
+      for (int s = 0; s < strata; ++s, ++t) {
         // Point, spot and directional lights are deltas: their sample ignores (u0, u1).
         const Vec2 u = rect ? light_stratum(q.id, li, static_cast<uint32_t>(s), static_cast<uint32_t>(side))
                             : Vec2(0.5f, 0.5f);
         Vec3 wi, f_li;
         float dist, cos_i;
-        const bool lit = standin ? standin_light(shaded[li], q.p, q.ng, q.ns, q.brdf, u.x, u.y, wi, dist, f_li, cos_i)
-                                 : unshadowed_light(shaded[li], q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
+        const bool lit = standin ? standin_light(l, q.p, q.ng, q.ns, q.brdf, u.x, u.y, wi, dist, f_li, cos_i)
+                                 : unshadowed_light(l, q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
         term[t] = lit ? f_li * cos_i : Vec3(0);
         if (lit && shadows) {
           slot[t] = static_cast<int32_t>(rays_n);
-          shadow[rays_n++] = shadow_ray(rt, q.p, q.ng, wi, dist);
+          set_shadow_ray(shadow[rays_n++], rt, q.p, q.ng, wi, dist);
         } else {
           slot[t] = -1;
         }
@@ -81,14 +91,15 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const s
   blocked.resize(rays_n);
   rt.occluded(shadow.data(), rays_n, blocked.data());
   rays += rays_n;
-  t = 0;
-  for (size_t k = 0; k < n; ++k) {
-    for (uint32_t li = 0; li < lights.size(); ++li) {
-      const int side = sides[li];
-      if (!dest[li] || side == 0) continue;
+  for (size_t li = 0; li < lights.size(); ++li) {
+    const int side = sides[li];
+    if (!dest[li] || side == 0) continue;
+    const int strata = side * side;
+    size_t t = first[li];
+    for (size_t k = 0; k < n; ++k) {
       Vec3 acc(0);
-      for (int s = 0; s < side * side; ++s, ++t) acc += slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t];
-      dest[li][k] = acc / static_cast<float>(side * side);
+      for (int s = 0; s < strata; ++s, ++t) acc += slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t];
+      dest[li][k] = acc / static_cast<float>(strata);
     }
   }
 }
