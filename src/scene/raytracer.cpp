@@ -157,9 +157,5 @@ SurfacePoint RayTracer::surface(const Hit& hit, const Vec3& ray_dir) const {
   return sp;
 }
 
-Vec3 RayTracer::offset(const Vec3& p, const Vec3& ng, const Vec3& dir) const {
-  float e = eps_ + max_abs(p) * 1e-5f;
-  return p + ng * (dot(dir, ng) >= 0 ? e : -e);
-}
 
 }  // namespace relight

@@ -50,7 +50,10 @@ class RayTracer {
 
   // Origin offset along ng that leaves a surface reliably, scaled with the scene and the point.
   Vec3 offset(const SurfacePoint& sp, const Vec3& dir) const { return offset(sp.p, sp.ng, dir); }
-  Vec3 offset(const Vec3& p, const Vec3& ng, const Vec3& dir) const;
+  Vec3 offset(const Vec3& p, const Vec3& ng, const Vec3& dir) const {
+    const float e = eps_ + max_abs(p) * 1e-5f;
+    return p + ng * (dot(dir, ng) >= 0 ? e : -e);
+  }
 
  private:
   struct Impl;
