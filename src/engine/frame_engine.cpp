@@ -312,7 +312,9 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
   RelightOptions ro = s.relight;
   ro.shading_rate = options.rate;
   RelightStats st;
-  frame = cpu->render(l, ro, &st, &cpu_cache);
+  Image next = cpu->render(l, ro, &st, &cpu_cache);
+  cpu_cache.recycle(std::move(frame));  // (the next frame's buffer: two alternate)
+  frame = std::move(next);
   if (stats) {
     char line[480];
     std::snprintf(line, sizeof line,
@@ -331,14 +333,18 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
 bool FrameEngine::Impl::finite() const {
   const size_t nc = frame.channels.size();
   if (nc == 0) return true;
-  const size_t checked = !statics_checked || !gpu ? nc : std::min(nc, kLitChannels);
+  // After the first frame, the lit channels alone: the AOVs after them are the relighter's own
+  // (copied or kept from frame to frame, on either path), already checked.
+  const size_t checked = !statics_checked ? nc : std::min(nc, kLitChannels);
   const size_t pixels = frame.data.size() / nc;
   return tbb::parallel_reduce(
       tbb::blocked_range<size_t>(0, pixels, 4096), true,
       [&](const tbb::blocked_range<size_t>& r, bool ok) {
-        for (size_t p = r.begin(); ok && p < r.end(); ++p)
-          for (size_t c = 0; c < checked; ++c) ok = ok && std::isfinite(frame.data[p * nc + c]);
-        return ok;
+        if (!ok) return false;
+        bool bad = false;  // (no early exit within a block: no branch a value)
+        for (size_t p = r.begin(); p < r.end(); ++p)
+          for (size_t c = 0; c < checked; ++c) bad |= !std::isfinite(frame.data[p * nc + c]);
+        return !bad;
       },
       [](bool a, bool b) { return a && b; });
 }

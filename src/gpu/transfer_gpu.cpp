@@ -572,7 +572,7 @@ std::vector<Vec3> GpuTransfer::indirect(const std::vector<Vec3>& D, bool multibo
     std::vector<Vec3> ratios(size_t(kProbeCells) * kProbeCells);
     for (size_t c = 0; c < ratios.size(); ++c) ratios[c] = Vec3(r4[c * 4], r4[c * 4 + 1], r4[c * 4 + 2]);
     const int W = static_cast<int>(m.width), H = static_cast<int>(m.pixels / m.width);
-    for (size_t p = 0; p < m.pixels; ++p) out[p] *= probe_ratio_at(ratios, int(p % W), int(p / W), W, H);
+    scale_by_probe_ratios(ratios, W, H, out.data());
   }
   return out;
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/parallel_for.h>
+
 #include "core/error.h"
 
 namespace relight {
@@ -112,16 +114,40 @@ std::vector<Vec3> probe_ratios(const TruncationProbes& p, const std::vector<Vec3
   return ratios;
 }
 
-Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int W, int H) {
-  const float gx = (float(x) + 0.5f) * kProbeCells / float(W) - 0.5f;
-  const float gy = (float(y) + 0.5f) * kProbeCells / float(H) - 0.5f;
-  const int x0 = int(std::floor(gx)), y0 = int(std::floor(gy));
-  const float fx = gx - float(x0), fy = gy - float(y0);
+namespace {
+// Along one axis of a film `size` pixels long: pixel i's lower cell and its weight towards the next.
+struct ProbeAxis {
+  int c0;
+  float f;
+};
+ProbeAxis probe_axis(int i, int size) {
+  const float g = (float(i) + 0.5f) * kProbeCells / float(size) - 0.5f;
+  const int c0 = int(std::floor(g));
+  return {c0, g - float(c0)};
+}
+Vec3 probe_ratio(const std::vector<Vec3>& ratios, const ProbeAxis& ax, const ProbeAxis& ay) {
   auto at = [&](int cx, int cy) {
     cx = std::clamp(cx, 0, kProbeCells - 1), cy = std::clamp(cy, 0, kProbeCells - 1);
     return ratios[size_t(cy) * kProbeCells + cx];
   };
+  const int x0 = ax.c0, y0 = ay.c0;
+  const float fx = ax.f, fy = ay.f;
   return (at(x0, y0) * (1 - fx) + at(x0 + 1, y0) * fx) * (1 - fy) + (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy;
+}
+}  // namespace
+
+Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int W, int H) {
+  return probe_ratio(ratios, probe_axis(x, W), probe_axis(y, H));
+}
+
+void scale_by_probe_ratios(const std::vector<Vec3>& ratios, int W, int H, Vec3* pixel) {
+  std::vector<ProbeAxis> columns(static_cast<size_t>(W));
+  for (int x = 0; x < W; ++x) columns[size_t(x)] = probe_axis(x, W);
+  tbb::parallel_for(0, H, [&](int y) {
+    const ProbeAxis ay = probe_axis(y, H);
+    Vec3* row = pixel + size_t(y) * W;
+    for (int x = 0; x < W; ++x) row[x] *= probe_ratio(ratios, columns[size_t(x)], ay);
+  });
 }
 
 void attach_truncation_probes(Transfer& cut, const RowSet& full_F) {

@@ -71,6 +71,9 @@ std::vector<Vec3> probe_ratios(const TruncationProbes& p, const std::vector<Vec3
 
 // The ratio at pixel (x, y): bilinear between the cells' centres, held at the film's edges.
 Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int width, int height);
+// pixel[y * width + x] *= probe_ratio_at(ratios, x, y, width, height) for every pixel, to the
+// bit, with each column's and row's cells and weights found once (in parallel over rows).
+void scale_by_probe_ratios(const std::vector<Vec3>& ratios, int width, int height, Vec3* pixel);
 
 // Transfer::f_probes for a transfer whose F was cut from the rows `full_F` (its fold and film
 // are the transfer's own); none where nothing was cut.

@@ -267,9 +267,7 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
   if (t_.f_probes) {
     const TruncationProbes& p = *t_.f_probes;
     const std::vector<Vec3> ratios = probe_ratios(p, multiply_rows(p.rows, H, p.rows.rows()), pixel);
-    tbb::parallel_for(0, Hh, [&](int y) {
-      for (int x = 0; x < W; ++x) pixel[size_t(y) * W + x] *= probe_ratio_at(ratios, x, y, W, Hh);
-    });
+    scale_by_probe_ratios(ratios, W, Hh, pixel.data());
   }
   // A coarse-grid level's rows are the cells' corners: every pixel from them (clamped first).
   if (t_.f_grid) return upsample(*t_.f_grid, pixel);
@@ -281,8 +279,16 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   RelightStats st;
   const ViewSamples& vs = t_.view;
   const int W = vs.width, H = vs.height, S = vs.spp;
-  Image img = aovs_;
   const LightPlan lp = plan(lights, o, cache);
+  // A frame given back to the cache (plan() forgot any of another relighter's) holds this
+  // relighter's AOVs already; every lit channel is written below.
+  Image img;
+  if (cache && cache->spare_.width == aovs_.width && cache->spare_.height == aovs_.height &&
+      cache->spare_.channels == aovs_.channels)
+    img = std::move(cache->spare_);
+  else
+    img = aovs_;
+  if (cache) cache->spare_ = {};
   const size_t L = lights.size();
   for (size_t li = 0; li < L; ++li)
     if (lp.sides[li] > 0) ++(lp.shade[li] ? st.lights_shaded : st.lights_cached);

@@ -56,7 +56,12 @@ class CpuLightCache {
   void clear() {
     owner_ = 0;
     for (Slot& s : slots_) s = {};
+    spare_ = {};
   }
+  // Gives back a frame that render() made with this cache, once it is no longer needed: the
+  // next frame is written into its buffer (its AOV channels, the relighter's own, kept) instead
+  // of a new copy of the AOVs (a 640x480 frame is 12 MB to allocate, fault in and copy).
+  void recycle(Image&& frame) { spare_ = std::move(frame); }
 
  private:
   friend class CpuRelighter;
@@ -70,6 +75,7 @@ class CpuLightCache {
   ShadingRate rate_ = ShadingRate::Sample;
   int rect_samples_ = 0;
   Slot slots_[kSlots];
+  Image spare_;  // a recycled frame (forgotten with the slots)
 };
 
 class CpuRelighter {

@@ -626,6 +626,8 @@ TEST(CpuLightCache, FramesAreTheUncachedOnesToTheBitAndShadeOnlyWhatChanged) {
     if (shaded < plain_st.lights_shaded) {
       EXPECT_LT(cached_st.shadow_rays, plain_st.shadow_rays) << what;
     }
+    // Given back, as the frame engine does: the next frame is written into its buffer.
+    cache.recycle(Image(with));
     return with;
   };
   const Image first = frame(4, "the first frame");
@@ -659,6 +661,10 @@ TEST(CpuLightCache, FramesAreTheUncachedOnesToTheBitAndShadeOnlyWhatChanged) {
   // Another relighter over the same transfer: the cache is forgotten, not read.
   const CpuRelighter other(rt, t);
   RelightStats st;
+  // (A frame of the first relighter given back, its AOVs spoiled: the other one does not take it.)
+  Image spoiled = relight.render(lights, o, nullptr, &cache);
+  for (size_t i = kLitChannels; i < spoiled.data.size(); i += spoiled.channels.size()) spoiled.data[i] = -1;
+  cache.recycle(std::move(spoiled));
   EXPECT_EQ(other.render(lights, o, &st, &cache).data, other.render(lights, o).data);
   EXPECT_EQ(st.lights_shaded, lights.size());
   EXPECT_FALSE(first.data.empty());
