@@ -69,11 +69,10 @@ struct RowsPush {
 };
 
 // rows_tiles.comp: the F multiply on CPU devices in tiles of up to RELIGHT_F_TILE rows ("slots")
-// of the pixels of one block RELIGHT_F_TILE_W wide (src/gpu/transfer_gpu.cpp, make_f_tiles). A
+// of the pixels of one block RELIGHT_F_TILE_W wide (src/transfer/f_tiles.h, make_f_tiles). A
 // tile's entries are the union of its slots' indices (padded to a multiple of 8), each with one
 // value per slot: a Haar coefficient is fetched once per tile instead of once per row using it.
-#define RELIGHT_F_TILE 8
-#define RELIGHT_F_TILE_W 2    // 2x4 blocks (fewer blocks over two materials than 8x1 rows)
+#include "transfer/f_tile_layout.h"  // RELIGHT_F_TILE, RELIGHT_F_TILE_W
 #define TILE_BIND_HEADERS 0   // RGBA32UI a tile: the block's first pixel, first entry, entries, and
                               // slot j's pixel n (x + n % W, y + n / W) in bits 4j..4j+3, 15: none
 #define TILE_BIND_INDICES 1   // RGBA32UI: eight 16-bit indices a texel

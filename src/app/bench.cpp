@@ -28,6 +28,9 @@
 #include "core/rng.h"
 #include "engine/frame_engine.h"
 #include "gpu/relighter_gpu.h"
+#include "transfer/coarse_grid.h"
+#include "transfer/f_tiles.h"
+#include "transfer/relight_cpu.h"
 #include "transfer/rows_cpu.h"
 
 namespace relight {
@@ -372,38 +375,70 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                 "  lights shaded each frame: %zu of %zu (the others from the light cache)\n",
                 median(frames), 1000 / median(frames), median(dv), median(dg), median(m), median(fm), median(comp),
                 shaded, lit);
-    // The CPU multiplies stream the packed rows (words + row headers) and the coefficients.
+    // The CPU multiplies stream F's tiles (or its packed rows: words + row headers) and the
+    // coefficients.
+    const CpuRelighter& relighter = *cpu.cpu_relighter();
+    const bool tiled = relighter.f_tiled();
     const double hbw = host_copy_bandwidth(size_t(256) << 20, 5);
-    const double f_bytes = static_cast<double>(t.F.bytes()), m_bytes = static_cast<double>(t.M.bytes());
+    const double f_bytes = static_cast<double>(tiled ? relighter.f_tiles().bytes() : t.F.bytes()),
+                 m_bytes = static_cast<double>(t.M.bytes());
+    const char* f_form = tiled ? "tiles" : "rows";
+    if (tiled) {
+      const FTiles& ft = relighter.f_tiles();
+      const double entries = double(ft.kind[0].entries + ft.kind[1].entries), tiles = double(ft.kind[0].tiles() + ft.kind[1].tiles());
+      std::printf("  F multiply in pixel tiles of %dx%d: %.0f (%zu of them RGB), %.1f entries a tile = %.1f coefficient "
+                  "fetches a pixel (rows: %.1f)\n",
+                  RELIGHT_F_TILE_W, RELIGHT_F_TILE / RELIGHT_F_TILE_W, tiles, ft.kind[1].tiles(), entries / std::max(1.0, tiles),
+                  entries / std::max<double>(1, t.view.width * t.view.height),
+                  double(t.F.words.size()) / std::max<double>(1, t.view.width * t.view.height));
+      out["cpu_f_tiles"] = tiles, out["cpu_f_tile_entries"] = entries;
+    }
     std::printf("  host streaming bandwidth (memcpy, read + write, median of 5): %.2f GB/s\n"
-                "  F rows %.1f MB: bound %.3f ms, F %.3f ms = %s; M rows %.1f MB: bound %.3f ms, M %.3f ms = %s\n",
-                hbw * 1e-9, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm), times(median(fm), f_bytes / hbw * 1e3).c_str(),
-                m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m), times(median(m), m_bytes / hbw * 1e3).c_str());
+                "  F %s %.1f MB: bound %.3f ms, F %.3f ms = %s; M rows %.1f MB: bound %.3f ms, M %.3f ms = %s\n",
+                hbw * 1e-9, f_form, f_bytes * 1e-6, f_bytes / hbw * 1e3, median(fm),
+                times(median(fm), f_bytes / hbw * 1e3).c_str(), m_bytes * 1e-6, m_bytes / hbw * 1e3, median(m),
+                times(median(m), m_bytes / hbw * 1e3).c_str());
     if (host_read > 0)
-      std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F rows in %.3f ms, F = %s\n",
-                  host_read * 1e-9, f_bytes / host_read * 1e3, times(median(fm), f_bytes / host_read * 1e3, " that").c_str());
-    // The row kernels side by side on F's rows (the frame's F stage also has the Haar transform,
-    // the probes and the per-pixel sums): the one the frames used and the portable one.
+      std::printf("  host streaming read (a sum in the widest vectors, best of 9): %.2f GB/s: F %s in %.3f ms, F = %s\n",
+                  host_read * 1e-9, f_form, f_bytes / host_read * 1e3,
+                  times(median(fm), f_bytes / host_read * 1e3, " that").c_str());
+    // The F kernels side by side, alternated (the frame's F stage also has the Haar transform,
+    // the probes and the per-pixel sums): rows and tiles, each through the fast kernel and the
+    // portable one.
     {
       std::vector<Coef4> H(t.gather.samples.size());
       Rng rng(7, 1);
       for (Coef4& h : H) h = {{rng.uniform(), rng.uniform(), rng.uniform(), 0.0f}};
-      std::vector<Vec3> a(t.F.rows()), b(t.F.rows());
-      auto time_kernel = [&](RowKernel k, std::vector<Vec3>& values) {
-        std::vector<double> ms;
-        for (int i = 0; i < 5; ++i) {
-          auto k0 = std::chrono::steady_clock::now();
-          multiply_rows_cpu(t.F, H, values.data(), k);
-          ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - k0).count());
-        }
-        return median(ms);
+      const size_t pixels = size_t(t.view.width) * t.view.height;
+      const size_t grid = t.f_grid ? size_t(t.f_grid->grid) : 1;
+      std::vector<Vec3> a(t.F.rows()), b(t.F.rows()), ta(pixels), tb(pixels);
+      std::vector<double> ms[4];
+      auto timed = [](std::vector<double>& v, const auto& f) {
+        auto k0 = std::chrono::steady_clock::now();
+        f();
+        v.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - k0).count());
       };
-      const double fast = time_kernel(RowKernel::Auto, a), generic = time_kernel(RowKernel::Generic, b);
+      for (int i = 0; i < 5; ++i) {
+        timed(ms[0], [&] { multiply_rows_cpu(t.F, H, a.data(), RowKernel::Auto); });
+        timed(ms[1], [&] { multiply_rows_cpu(t.F, H, b.data(), RowKernel::Generic); });
+        if (!tiled) continue;
+        timed(ms[2], [&] { multiply_f_tiles_cpu(relighter.f_tiles(), H, size_t(t.view.width), grid, ta.data(), RowKernel::Auto); });
+        timed(ms[3], [&] { multiply_f_tiles_cpu(relighter.f_tiles(), H, size_t(t.view.width), grid, tb.data(), RowKernel::Generic); });
+      }
+      const double fast = median(ms[0]), generic = median(ms[1]);
       const bool same = std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
       std::printf("  F rows alone, median of 5: %s kernel %.3f ms, generic %.3f ms (%.2fx), the same bits: %s\n",
                   row_kernel_name().c_str(), fast, generic, generic / std::max(1e-9, fast), same ? "yes" : "NO");
       out["cpu_row_kernel"] = row_kernel_name();
       out["cpu_f_rows_ms"] = fast, out["cpu_f_rows_generic_ms"] = generic, out["cpu_f_rows_same_bits"] = same;
+      if (tiled) {
+        const double tfast = median(ms[2]), tgeneric = median(ms[3]);
+        const bool tsame = std::memcmp(ta.data(), tb.data(), ta.size() * sizeof(Vec3)) == 0;
+        std::printf("  F tiles alone, alternated with the rows: %s kernel %.3f ms (%.2fx the rows' time), generic %.3f ms, "
+                    "the same bits: %s\n",
+                    row_kernel_name().c_str(), tfast, tfast / std::max(1e-9, fast), tgeneric, tsame ? "yes" : "NO");
+        out["cpu_f_tiles_ms"] = tfast, out["cpu_f_tiles_generic_ms"] = tgeneric, out["cpu_f_tiles_same_bits"] = tsame;
+      }
     }
     if (cpu.has_environment()) {
       std::printf("  environment PRT (%s): %.3f ms median\n", t.env_cpca.present() ? "CPCA" : "SH vectors", median(env));

@@ -188,6 +188,7 @@ size_t FrameEngine::view_points() const {
   return impl_->gpu ? impl_->gpu->view_points() : impl_->cpu->view_points(impl_->options.rate);
 }
 const gpu::GpuRelighter* FrameEngine::gpu_relighter() const { return impl_->gpu.get(); }
+const CpuRelighter* FrameEngine::cpu_relighter() const { return impl_->cpu.get(); }
 
 const Image& FrameEngine::render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats,
                                  FrameTimings* timings) {

@@ -80,6 +80,8 @@ class FrameEngine {
   // The GPU relighter (null on the CPU path), for what a benchmark reports of the last frame
   // (lights re-shadowed, shadow-map triangles and texels, the transfer's layout).
   const gpu::GpuRelighter* gpu_relighter() const;
+  // The CPU path's relighter (null on the GPU path).
+  const CpuRelighter* cpu_relighter() const;
   // Whether frames add environment PRT: the scene has an environment and the transfer its
   // environment part. Then beauty = direct + indirect + env and the frame has env.R, env.G,
   // env.B after render_channels() (made on the host on either path, from the read-back frame).

@@ -53,4 +53,21 @@ inline float half_to_float(uint16_t h) {
   return f;
 }
 
+// half_to_float without branches, to the bit on every one of the 65536 values (tested): the
+// magnitude's bits moved into a float's place and scaled by 2^112 (exact, subnormals included,
+// as float arithmetic keeps subnormal operands), infinities and NaNs given the all-ones
+// exponent, then the sign. For loops the compiler vectorises.
+inline float half_to_float_scaled(uint16_t h) {
+  const uint32_t magnitude = (h & 0x7fffu) << 13;
+  float f;
+  std::memcpy(&f, &magnitude, 4);
+  f *= 0x1p112f;
+  uint32_t x;
+  std::memcpy(&x, &f, 4);
+  x = (h & 0x7c00u) == 0x7c00u ? magnitude | 0x70000000u : x;
+  x |= static_cast<uint32_t>(h & 0x8000u) << 16;
+  std::memcpy(&f, &x, 4);
+  return f;
+}
+
 }  // namespace relight

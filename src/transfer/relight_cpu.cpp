@@ -129,7 +129,9 @@ CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
       id_(next_relighter_id++),
       haar_(transfer.gather.nodes),
       aovs_(first_hit_image(transfer.view)),
-      points_{shading_points(transfer.view, ShadingRate::Sample), shading_points(transfer.view, ShadingRate::Pixel)} {}
+      points_{shading_points(transfer.view, ShadingRate::Sample), shading_points(transfer.view, ShadingRate::Pixel)},
+      f_tiles_(make_f_tiles(transfer.F, size_t(transfer.view.width), size_t(transfer.view.height), SIZE_MAX,
+                            transfer.f_grid ? size_t(transfer.f_grid->grid) : 1)) {}
 
 CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, const RelightOptions& o,
                                            CpuLightCache* cache) const {
@@ -262,7 +264,13 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
   const std::vector<Coef4> H = interleave_rgb(haar3(Dp));
   const int W = t_.view.width, Hh = t_.view.height;
   // A pixel may have two rows (diffuse + RGB): their sum.
-  std::vector<Vec3> pixel = multiply_rows(t_.F, H, static_cast<size_t>(W) * Hh);
+  std::vector<Vec3> pixel;
+  if (f_tiled()) {
+    pixel.assign(static_cast<size_t>(W) * Hh, Vec3(0));
+    multiply_f_tiles_cpu(f_tiles_, H, size_t(W), t_.f_grid ? size_t(t_.f_grid->grid) : 1, pixel.data());
+  } else {
+    pixel = multiply_rows(t_.F, H, static_cast<size_t>(W) * Hh);
+  }
   // F cut at render time: this frame's truncation bias, measured at the probes, divided out.
   if (t_.f_probes) {
     const TruncationProbes& p = *t_.f_probes;

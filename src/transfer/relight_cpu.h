@@ -8,6 +8,7 @@
 #include "core/image.h"
 #include "scene/raytracer.h"
 #include "scene/shading.h"
+#include "transfer/f_tiles.h"
 #include "transfer/haar.h"
 #include "transfer/transfer.h"
 
@@ -93,8 +94,12 @@ class CpuRelighter {
   // D' = D + M D.
   std::vector<Vec3> multibounce(const std::vector<Vec3>& D) const;
   // Indirect radiance per pixel (before clamping) from D'. On a coarse-grid level's transfer
-  // (Transfer::f_grid) the corners' values are clamped, then upsampled to every pixel.
+  // (Transfer::f_grid) the corners' values are clamped, then upsampled to every pixel. F is
+  // multiplied through its pixel tiles where it has them (f_tiles()), else row by row.
   std::vector<Vec3> indirect(const std::vector<Vec3>& Dp) const;
+  // F's tiles (none where F could not be tiled).
+  const FTiles& f_tiles() const { return f_tiles_; }
+  bool f_tiled() const { return f_tiles_.kind[0].tiles() + f_tiles_.kind[1].tiles() > 0; }
   // The view points whose direct light render() shades at `rate` (shading_points()).
   size_t view_points(ShadingRate rate) const { return points(rate).size(); }
   // Per F row (before the multiplier): sum_g F[row, g] D'_g for the row's first channel.
@@ -123,6 +128,9 @@ class CpuRelighter {
   HaarBasis haar_;
   Image aovs_;  // first_hit_image(): light-independent, made once
   ShadingPoints points_[2];  // shading_points() per ShadingRate
+  // F in pixel tiles (transfer/f_tiles.h), which indirect() multiplies; empty where F cannot be
+  // tiled (a pixel with more rows than a tile has slots): then its rows.
+  FTiles f_tiles_;
   const ShadingPoints& points(ShadingRate rate) const { return points_[rate == ShadingRate::Pixel ? 1 : 0]; }
 };
 

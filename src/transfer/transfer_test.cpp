@@ -83,6 +83,15 @@ TEST(Half, RoundTripAndRounding) {
   }
 }
 
+TEST(Half, BranchFreeDecodeIsTheReferenceOnEveryValue) {
+  for (uint32_t h = 0; h < 65536; ++h) {
+    const float a = half_to_float(static_cast<uint16_t>(h)), b = half_to_float_scaled(static_cast<uint16_t>(h));
+    uint32_t ba, bb;
+    std::memcpy(&ba, &a, 4), std::memcpy(&bb, &b, 4);
+    ASSERT_EQ(ba, bb) << "half bits " << h;
+  }
+}
+
 TEST(Kernel, IsAPartitionOfUnityOnEverySurface) {
   Scene s = cornell(8, 8);
   RayTracer rt(s);
