@@ -4,7 +4,8 @@
 // PBRT_CPU_GPU functions). C++ includes it as any header; GLSL through
 // GL_GOOGLE_include_directive, with src/ on the include path (src/gpu/CMakeLists.txt).
 //   vec2, vec3, uint       C++: relight::Vec2, Vec3, uint32_t
-//   RL_INLINE              before each function (C++: inline)
+//   RL_INLINE              before each function (C++: inline, and always inlined: the CPU path
+//                          calls them once a light term, and GCC kept brdf_eval out of line)
 //   RL_IN(T), RL_OUT(T)    a parameter read / written (C++: const T&, T&; GLSL: T, out T)
 //   RL_INIT(v)             a member's C++ default value (GLSL: none)
 //   RL_INFINITY            +inf as a float
@@ -32,7 +33,7 @@ using std::sqrt;
 inline Vec3 safe_normalize(const Vec3& v) { return normalize(v); }
 }  // namespace relight
 
-#define RL_INLINE inline
+#define RL_INLINE inline __attribute__((always_inline))
 #define RL_IN(T) const T&
 #define RL_OUT(T) T&
 #define RL_INIT(v) = v
