@@ -1,7 +1,10 @@
 #include "core/display.h"
 
 #include <OpenColorIO/OpenColorIO.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <sstream>
 
@@ -127,8 +130,17 @@ Display::~Display() = default;
 
 void Display::apply(std::vector<float>& rgb) const {
   if (rgb.empty()) return;
-  OCIO::PackedImageDesc desc(rgb.data(), static_cast<long>(rgb.size() / 3), 1, 3);
-  impl_->cpu->apply(desc);
+  // In slices on every core (OCIO's CPU processor is immutable once made: apply is const and
+  // keeps no state). One thread took ~15 ms for a 512x512 frame here (a powf a channel), most
+  // of the time between the frames `relight view --device cpu` presents.
+  const size_t pixels = rgb.size() / 3, slice = 8192;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, (pixels + slice - 1) / slice), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      const size_t first = i * slice, n = std::min(slice, pixels - first);
+      OCIO::PackedImageDesc desc(rgb.data() + 3 * first, static_cast<long>(n), 1, 3);
+      impl_->cpu->apply(desc);
+    }
+  });
 }
 
 std::string Display::gpu_shader(const std::string& function) const {
