@@ -211,7 +211,7 @@ class Viewer {
         engine_->engine(level).render_on_device(lights, settings_);
         host_valid_ = false;
       } else {
-        frame_ = engine_->render(level, lights, settings_, nullptr);
+        frame_ = &engine_->render(level, lights, settings_, nullptr);
         host_valid_ = true;
       }
       last_ms_ = ms_since(t0);
@@ -263,10 +263,10 @@ class Viewer {
   // The frame on the host (read back from the device when it was left there).
   const Image& host() const {
     if (!host_valid_) {
-      frame_ = engine_->engine(level_).host_frame();
+      frame_ = &engine_->engine(level_).host_frame();
       host_valid_ = true;
     }
-    return frame_;
+    return *frame_;
   }
   // Whether the viewport's pixels are made on the device: the GPU path, a per-frame AOV (the
   // static ones are made once on the host), no compare wipe (its other side is a host image),
@@ -1030,7 +1030,9 @@ class Viewer {
   EnvMode env_mode_ = EnvMode::Prt;
   char env_file_[512] = "";
   bool env_changed_ = false;
-  mutable Image frame_;             // the host frame (valid when host_valid_)
+  // The host frame (valid when host_valid_): the engine's own, not a copy (a 512x512 frame is
+  // 20 MB; each new frame of that engine replaces it, and host() is asked again after each).
+  mutable const Image* frame_ = nullptr;
   mutable bool host_valid_ = false;  // false: the frame is on the device only
   std::unique_ptr<gpu::GpuViewportDisplay> gpu_display_;
   const Display* gpu_display_for_ = nullptr;  // the display_ gpu_display_ was built for
