@@ -233,46 +233,69 @@ void finish_tile(const FTiles::Kind& k, size_t t, const TileAcc& acc, size_t wid
   }
 }
 
+// Both kernels keep two sums a slot and channel, for even and for odd entries (a tile's entries
+// are a multiple of 8), added at the end: the vector kernel's adds then wait on each other half
+// as often (they were bound by the add's latency, one chain through all the entries).
 void tile_generic(const FTiles::Kind& k, bool rgb, size_t t, const Coef4* H, size_t width, size_t grid, Vec3* out) {
   const uint32_t* h = &k.headers[t * 4];
-  TileAcc acc = {};
+  TileAcc acc[2] = {};
   float v[3][kT];  // the entry's values (a scalar tile's in v[0])
   for (uint64_t e = h[1]; e < uint64_t(h[1]) + h[2]; ++e) {
     const Coef4& c = H[entry_index(k, e)];
     const uint32_t channels = rgb ? 3 : 1;
     for (uint32_t ch = 0; ch < channels; ++ch)
       for (uint32_t j = 0; j < kT; ++j) v[ch][j] = slot_value(k, rgb, e, ch, j);
+    TileAcc& a = acc[e & 1];
     for (uint32_t ch = 0; ch < 3; ++ch)
-      for (uint32_t j = 0; j < kT; ++j) acc[ch][j] += c.v[ch] * v[rgb ? ch : 0][j];
+      for (uint32_t j = 0; j < kT; ++j) a[ch][j] += c.v[ch] * v[rgb ? ch : 0][j];
   }
-  finish_tile(k, t, acc, width, grid, out);
+  for (uint32_t ch = 0; ch < 3; ++ch)
+    for (uint32_t j = 0; j < kT; ++j) acc[0][ch][j] += acc[1][ch][j];
+  finish_tile(k, t, acc[0], width, grid, out);
 }
 
 #ifdef RELIGHT_TILES_X86
+#define RELIGHT_TILES_AVX2 __attribute__((target("avx2,f16c")))
+// Entry e of a scalar tile (one texel of eight halves, one value a slot for all three channels)
+// or of an RGB tile (three texels), added to the slots' sums (ra, ga, ba).
+RELIGHT_TILES_AVX2 inline void add_scalar_entry(const FTiles::Kind& k, const uint32_t* values, const Coef4* H,
+                                                uint64_t e, __m256& ra, __m256& ga, __m256& ba) {
+  const float* c = H[entry_index(k, e)].v;
+  const __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(values + e * 4)));
+  ra = _mm256_add_ps(ra, _mm256_mul_ps(_mm256_broadcast_ss(c), v));
+  ga = _mm256_add_ps(ga, _mm256_mul_ps(_mm256_broadcast_ss(c + 1), v));
+  ba = _mm256_add_ps(ba, _mm256_mul_ps(_mm256_broadcast_ss(c + 2), v));
+}
+RELIGHT_TILES_AVX2 inline void add_rgb_entry(const FTiles::Kind& k, const uint32_t* values, const Coef4* H, uint64_t e,
+                                             __m256& ra, __m256& ga, __m256& ba) {
+  const float* c = H[entry_index(k, e)].v;
+  const __m128i* v = reinterpret_cast<const __m128i*>(values + e * 12);
+  ra = _mm256_add_ps(ra, _mm256_mul_ps(_mm256_broadcast_ss(c), _mm256_cvtph_ps(_mm_loadu_si128(v))));
+  ga = _mm256_add_ps(ga, _mm256_mul_ps(_mm256_broadcast_ss(c + 1), _mm256_cvtph_ps(_mm_loadu_si128(v + 1))));
+  ba = _mm256_add_ps(ba, _mm256_mul_ps(_mm256_broadcast_ss(c + 2), _mm256_cvtph_ps(_mm_loadu_si128(v + 2))));
+}
+
 // (No "fma" in the target: a product and a sum, as the generic kernel.)
-__attribute__((target("avx2,f16c"))) void tile_avx2(const FTiles::Kind& k, bool rgb, size_t t, const Coef4* H,
-                                                     size_t width, size_t grid, Vec3* out) {
+RELIGHT_TILES_AVX2 void tile_avx2(const FTiles::Kind& k, bool rgb, size_t t, const Coef4* H, size_t width,
+                                  size_t grid, Vec3* out) {
   const uint32_t* h = &k.headers[t * 4];
   const uint32_t* values = k.values.data();
-  __m256 r = _mm256_setzero_ps(), g = r, b = r;  // the eight slots' sums a channel
-  const uint64_t end = uint64_t(h[1]) + h[2];
+  // The eight slots' sums a channel, for the even entries (r, g, b) and the odd ones (r1, g1, b1).
+  __m256 r = _mm256_setzero_ps(), g = r, b = r, r1 = r, g1 = r, b1 = r;
+  const uint64_t begin = h[1], end = uint64_t(h[1]) + h[2];
+  // (begin is a multiple of 8, so entry e's parity is e's.)
   if (!rgb) {
-    for (uint64_t e = h[1]; e < end; ++e) {
-      const float* c = H[entry_index(k, e)].v;
-      const __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(values + e * 4)));
-      r = _mm256_add_ps(r, _mm256_mul_ps(_mm256_broadcast_ss(c), v));
-      g = _mm256_add_ps(g, _mm256_mul_ps(_mm256_broadcast_ss(c + 1), v));
-      b = _mm256_add_ps(b, _mm256_mul_ps(_mm256_broadcast_ss(c + 2), v));
+    for (uint64_t e = begin; e < end; e += 2) {
+      add_scalar_entry(k, values, H, e, r, g, b);
+      add_scalar_entry(k, values, H, e + 1, r1, g1, b1);
     }
   } else {
-    for (uint64_t e = h[1]; e < end; ++e) {
-      const float* c = H[entry_index(k, e)].v;
-      const uint32_t* v = values + e * 12;
-      r = _mm256_add_ps(r, _mm256_mul_ps(_mm256_broadcast_ss(c), _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v)))));
-      g = _mm256_add_ps(g, _mm256_mul_ps(_mm256_broadcast_ss(c + 1), _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + 4)))));
-      b = _mm256_add_ps(b, _mm256_mul_ps(_mm256_broadcast_ss(c + 2), _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + 8)))));
+    for (uint64_t e = begin; e < end; e += 2) {
+      add_rgb_entry(k, values, H, e, r, g, b);
+      add_rgb_entry(k, values, H, e + 1, r1, g1, b1);
     }
   }
+  r = _mm256_add_ps(r, r1), g = _mm256_add_ps(g, g1), b = _mm256_add_ps(b, b1);
   TileAcc acc;
   _mm256_storeu_ps(acc[0], r);
   _mm256_storeu_ps(acc[1], g);
