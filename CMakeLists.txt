@@ -34,6 +34,10 @@ if(RELIGHT_SANITIZE)
     ${relight_keep_loaded})
 endif()
 
+# No fused multiply-add where the source has a product and a sum: the kernels that promise each
+# other's bits (transfer/rows_cpu.h, transfer/f_tiles.h) rely on it on every target and -march.
+add_compile_options(-ffp-contract=off)
+
 add_library(relight_warnings INTERFACE)
 target_compile_options(relight_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-missing-field-initializers -Wno-restrict $<$<BOOL:${RELIGHT_WERROR}>:-Werror>)

@@ -5,6 +5,7 @@
 #define RELIGHT_SHADERS_COMMON_H
 
 #include "scene/light_types.h"  // LIGHT_* (with src/ on the include path, as for every shader)
+#include "transfer/f_tile_layout.h"  // RELIGHT_F_TILE, RELIGHT_F_TILE_W (rows_tiles.comp, below)
 
 #ifdef __cplusplus
 #include <cstdint>
@@ -72,7 +73,6 @@ struct RowsPush {
 // of the pixels of one block RELIGHT_F_TILE_W wide (src/transfer/f_tiles.h, make_f_tiles). A
 // tile's entries are the union of its slots' indices (padded to a multiple of 8), each with one
 // value per slot: a Haar coefficient is fetched once per tile instead of once per row using it.
-#include "transfer/f_tile_layout.h"  // RELIGHT_F_TILE, RELIGHT_F_TILE_W
 #define TILE_BIND_HEADERS 0   // RGBA32UI a tile: the block's first pixel, first entry, entries, and
                               // slot j's pixel n (x + n % W, y + n / W) in bits 4j..4j+3, 15: none
 #define TILE_BIND_INDICES 1   // RGBA32UI: eight 16-bit indices a texel

@@ -390,7 +390,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                   "fetches a pixel (rows: %.1f)\n",
                   RELIGHT_F_TILE_W, RELIGHT_F_TILE / RELIGHT_F_TILE_W, tiles, ft.kind[1].tiles(), entries / std::max(1.0, tiles),
                   entries / std::max<double>(1, t.view.width * t.view.height),
-                  double(t.F.words.size()) / std::max<double>(1, t.view.width * t.view.height));
+                  double(t.F.coefficients()) / std::max<double>(1, t.view.width * t.view.height));
       out["cpu_f_tiles"] = tiles, out["cpu_f_tile_entries"] = entries;
     }
     std::printf("  host streaming bandwidth (memcpy, read + write, median of 5): %.2f GB/s\n"

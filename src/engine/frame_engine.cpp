@@ -57,7 +57,7 @@ struct FrameEngine::Impl {
   double setup_seconds = 0;
   bool first = true;
   bool statics_read = false;    // GPU path: `frame` holds the static AOVs (read back once)
-  bool statics_checked = false;  // ... and they were checked finite
+  bool statics_checked = false;  // the static AOVs were checked finite (either path: the first frame)
   bool host_stale = false;      // GPU path: the last frame is on the device only (render_on_device)
 
   gpu::GpuFrameOptions gpu_options(const FrameSettings& s) const;
@@ -65,7 +65,7 @@ struct FrameEngine::Impl {
   void render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings,
                   bool read_back = true);
   void render_cpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings);
-  // Whether every value of the frame is finite (the static AOVs, the same every frame on the GPU
+  // Whether every value of the frame is finite (the static AOVs, the same every frame on either
   // path, checked once, with the first frame that holds them).
   bool finite() const;
   const Image& with_environment(const FrameSettings& s);

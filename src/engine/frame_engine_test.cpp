@@ -63,6 +63,15 @@ TEST(FrameEngine, CpuFramesAreTheCpuRelightersOwn) {
   std::vector<Light> unshadowed = box.scene.lights;
   for (Light& l : unshadowed) l.shadows = false;
   EXPECT_EQ(engine.render(box.scene.lights, s).data, cpu.render(unshadowed, ro).data);
+
+  // More frames, a light moving: from the third on, each is written into a frame the engine gave
+  // back (its buffers alternate); every one is the relighter's own to the bit, AOVs included.
+  s.shadows = true;
+  std::vector<Light> lights = box.scene.lights;
+  for (int f = 0; f < 5; ++f) {
+    lights[0].position = lights[0].position + Vec3(0.02f, 0, 0.01f);
+    EXPECT_EQ(engine.render(lights, s).data, cpu.render(lights, ro).data) << "frame " << f;
+  }
 }
 
 TEST(FrameEngine, GpuFramesAreTheGpuRelightersOwnOnASharedContext) {

@@ -62,8 +62,8 @@ class TileEntries {
 
 }  // namespace
 
-FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, size_t grid,
-                    bool snorm8) {
+FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, size_t grid, bool snorm8,
+                    size_t max_bytes) {
   constexpr uint32_t T = RELIGHT_F_TILE, TW = RELIGHT_F_TILE_W, TH = T / TW;
   static_assert(T == 8, "a tile's slot pixels are eight nibbles of one word");
   const size_t pixels = width * height;
@@ -77,6 +77,8 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
   const std::vector<uint32_t> first = F.target_first(pixels, "F tiles");  // each pixel's rows
   for (size_t p = 0; p < pixels; ++p)
     if (first[p + 1] - first[p] > T) return {};
+  for (size_t r = 1; r < F.rows(); ++r)
+    if (F.info[r].target < F.info[r - 1].target) return {};  // (first[] indexes rows in target order)
   // The tiles: a block and its slots' pixels, a nibble a slot (kNoSlot: unused, at the end).
   constexpr uint32_t kNoSlot = 15;
   struct Tile {
@@ -132,21 +134,25 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
   std::vector<uint64_t> entry_begin(tiles.size(), 0);
   for (size_t i = 0; i < tiles.size(); ++i) {
     FTiles::Kind& k = out.kind[kind[i]];
-    if (k.entries + count[i] > UINT32_MAX) throw Error("transfer too large for 32-bit F tile offsets");
+    if (k.entries + count[i] > UINT32_MAX) return {};  // (past 32-bit tile offsets: F stays rows)
     in_kind[i] = static_cast<uint32_t>(k.tiles());
     entry_begin[i] = k.entries;
     k.headers.insert(k.headers.end(), {static_cast<uint32_t>(pixel_of(tiles[i].block, 0)),
                                        static_cast<uint32_t>(k.entries), count[i], tiles[i].slots});
     k.entries += count[i];
   }
-  // Every array within the texel limit, checked before anything large is allocated.
+  // Every array within the texel limit and all within the byte budget, checked before anything
+  // large is allocated.
   bool fits = true;
+  double bytes = 0;
   for (int c = 0; c < 2; ++c) {
     const FTiles::Kind& k = out.kind[c];
     fits = fits && k.tiles() <= limit && k.entries / 8 <= limit && k.entries * (c == 0 ? 1 : 3) <= limit &&
            k.tiles() * T <= limit;
+    bytes += 4.0 * (4.0 * k.tiles() + k.entries / 2.0 + double(k.entries) * (c == 0 ? 1 : 3) * (snorm8 ? 2 : 4) +
+                    4.0 * T * k.tiles());
   }
-  if (!fits) return {};
+  if (!fits || bytes > double(max_bytes)) return {};
   for (int c = 0; c < 2; ++c) {
     FTiles::Kind& k = out.kind[c];
     k.indices.assign(k.entries / 2, 0);

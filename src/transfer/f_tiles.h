@@ -45,14 +45,16 @@ struct FTiles {
 // Empty (no tiles of either kind) when an array would exceed `limit` texels or a pixel has more
 // rows than a tile has slots: F then stays rows. `grid` > 1 (a coarse-grid level's F, whose
 // rows are the cells' corners: transfer/coarse_grid.h): the blocks are of corners, `grid`
-// pixels apart (TilesPush::grid).
+// pixels apart (TilesPush::grid). Also empty when the tiles would take more than `max_bytes`, or
+// F's rows are not in target order (a pixel's rows must be adjacent).
 FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, size_t grid = 1,
-                    bool snorm8 = false);
+                    bool snorm8 = false, size_t max_bytes = SIZE_MAX);
 
 // The CPU path's F multiply through tiles (half values only): for every pixel a tile covers,
-// out[pixel] = the sum over its rows of multiplier * sum_k value_k * H[index_k], in the tile's
-// entry order (a pixel's rows in their order), one product and one sum a coefficient and
-// channel: each kernel the same bits. Pixels no tile covers are left as they are. `width` and
+// out[pixel] = the sum over its rows of multiplier * sum_k value_k * H[index_k]; per slot and
+// channel two sums, of the even and of the odd entries in the tile's order, added at the end,
+// then a pixel's slots in order; one product and one sum a coefficient and channel (no fused
+// multiply-add): each kernel the same bits. Pixels no tile covers are left as they are. `width` and
 // `grid` as make_f_tiles had them. In parallel over blocks of tiles.
 void multiply_f_tiles_cpu(const FTiles& tiles, const std::vector<Coef4>& H, size_t width, size_t grid, Vec3* out,
                           RowKernel kernel = RowKernel::Auto);

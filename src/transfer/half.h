@@ -53,19 +53,21 @@ inline float half_to_float(uint16_t h) {
   return f;
 }
 
-// half_to_float without branches, to the bit on every one of the 65536 values (tested): the
-// magnitude's bits moved into a float's place and scaled by 2^112 (exact, subnormals included,
-// as float arithmetic keeps subnormal operands), infinities and NaNs given the all-ones
-// exponent, then the sign. For loops the compiler vectorises.
+// half_to_float without branches, to the bit on every one of the 65536 values (tested), for
+// loops the compiler vectorises. Normal halves by integer arithmetic alone (the exponent
+// rebiased, the mantissa moved); subnormal ones as their integer mantissa times 2^-24, exact,
+// with a normal float operand and result, so that a thread whose MXCSR flushes subnormals
+// (Embree sets DAZ and FTZ on the TBB workers it runs on) decodes them the same; infinities and
+// NaNs given the all-ones exponent; then the sign.
 inline float half_to_float_scaled(uint16_t h) {
-  const uint32_t magnitude = (h & 0x7fffu) << 13;
-  float f;
-  std::memcpy(&f, &magnitude, 4);
-  f *= 0x1p112f;
-  uint32_t x;
-  std::memcpy(&x, &f, 4);
-  x = (h & 0x7c00u) == 0x7c00u ? magnitude | 0x70000000u : x;
+  const uint32_t exp = h & 0x7c00u, mant = h & 0x3ffu;
+  const uint32_t normal = ((h & 0x7fffu) << 13) + (112u << 23);
+  const float sub = static_cast<float>(mant) * 0x1p-24f;
+  uint32_t sub_bits;
+  std::memcpy(&sub_bits, &sub, 4);
+  uint32_t x = exp == 0 ? sub_bits : exp == 0x7c00u ? 0x7f800000u | (mant << 13) : normal;
   x |= static_cast<uint32_t>(h & 0x8000u) << 16;
+  float f;
   std::memcpy(&f, &x, 4);
   return f;
 }

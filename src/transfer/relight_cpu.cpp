@@ -130,8 +130,9 @@ CpuRelighter::CpuRelighter(const RayTracer& rt, const Transfer& transfer)
       haar_(transfer.gather.nodes),
       aovs_(first_hit_image(transfer.view)),
       points_{shading_points(transfer.view, ShadingRate::Sample), shading_points(transfer.view, ShadingRate::Pixel)},
+      // (At most twice the rows' bytes: tiles that share few indices take more and gain nothing.)
       f_tiles_(make_f_tiles(transfer.F, size_t(transfer.view.width), size_t(transfer.view.height), SIZE_MAX,
-                            transfer.f_grid ? size_t(transfer.f_grid->grid) : 1)) {}
+                            transfer.f_grid ? size_t(transfer.f_grid->grid) : 1, false, 2 * transfer.F.bytes())) {}
 
 CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, const RelightOptions& o,
                                            CpuLightCache* cache) const {
@@ -288,15 +289,16 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
   const ViewSamples& vs = t_.view;
   const int W = vs.width, H = vs.height, S = vs.spp;
   const LightPlan lp = plan(lights, o, cache);
-  // A frame given back to the cache (plan() forgot any of another relighter's) holds this
-  // relighter's AOVs already; every lit channel is written below.
+  // A frame this relighter made, given back to the cache, holds its AOVs and coverage (A)
+  // already: R, G, B, direct and indirect are all written below.
   Image img;
-  if (cache && cache->spare_.width == aovs_.width && cache->spare_.height == aovs_.height &&
-      cache->spare_.channels == aovs_.channels)
+  if (cache && cache->spare_owner_ == id_ && cache->spare_.width == aovs_.width &&
+      cache->spare_.height == aovs_.height && cache->spare_.channels == aovs_.channels &&
+      cache->spare_.data.size() == aovs_.data.size())
     img = std::move(cache->spare_);
   else
     img = aovs_;
-  if (cache) cache->spare_ = {};
+  if (cache) cache->spare_ = {}, cache->spare_owner_ = 0;
   const size_t L = lights.size();
   for (size_t li = 0; li < L; ++li)
     if (lp.sides[li] > 0) ++(lp.shade[li] ? st.lights_shaded : st.lights_cached);

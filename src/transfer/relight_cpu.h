@@ -57,12 +57,17 @@ class CpuLightCache {
   void clear() {
     owner_ = 0;
     for (Slot& s : slots_) s = {};
-    spare_ = {};
+    spare_ = {}, spare_owner_ = 0;
   }
   // Gives back a frame that render() made with this cache, once it is no longer needed: the
   // next frame is written into its buffer (its AOV channels, the relighter's own, kept) instead
   // of a new copy of the AOVs (a 640x480 frame is 12 MB to allocate, fault in and copy).
-  void recycle(Image&& frame) { spare_ = std::move(frame); }
+  // (It is taken only by the relighter whose frames the cache holds now, the one that made it
+  // if it was the last frame; any other frame is copied from the AOVs as without it.)
+  void recycle(Image&& frame) {
+    spare_ = std::move(frame);
+    spare_owner_ = owner_;
+  }
 
  private:
   friend class CpuRelighter;
@@ -76,7 +81,8 @@ class CpuLightCache {
   ShadingRate rate_ = ShadingRate::Sample;
   int rect_samples_ = 0;
   Slot slots_[kSlots];
-  Image spare_;  // a recycled frame (forgotten with the slots)
+  Image spare_;               // a recycled frame (forgotten with the slots)
+  uint64_t spare_owner_ = 0;  // the relighter the cache held when it was given back
 };
 
 class CpuRelighter {

@@ -1,6 +1,6 @@
 // The decode of the packed words of F and M rows (transfer/transfer.h), written once in the
-// common subset of C++ and GLSL (core/cpu_gpu.h) for the CPU relighting path, the GPU library's
-// F tiles (gpu/transfer_gpu.cpp) and shaders/rows.comp (and a coarse-grid level's upsampling,
+// common subset of C++ and GLSL (core/cpu_gpu.h) for the CPU relighting path, the F tiles
+// (transfer/f_tiles.cpp) and shaders/rows.comp (and a coarse-grid level's upsampling,
 // for the CPU path and shaders/composite.comp):
 //   1 channel:  a = index << 16 | half(value)
 //   3 channels: a = index << 16 | half(R),  b = half(G) << 16 | half(B)

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -84,12 +88,22 @@ TEST(Half, RoundTripAndRounding) {
 }
 
 TEST(Half, BranchFreeDecodeIsTheReferenceOnEveryValue) {
-  for (uint32_t h = 0; h < 65536; ++h) {
-    const float a = half_to_float(static_cast<uint16_t>(h)), b = half_to_float_scaled(static_cast<uint16_t>(h));
-    uint32_t ba, bb;
-    std::memcpy(&ba, &a, 4), std::memcpy(&bb, &b, 4);
-    ASSERT_EQ(ba, bb) << "half bits " << h;
-  }
+  auto all_values = [](const char* how) {
+    for (uint32_t h = 0; h < 65536; ++h) {
+      const float a = half_to_float(static_cast<uint16_t>(h)), b = half_to_float_scaled(static_cast<uint16_t>(h));
+      uint32_t ba, bb;
+      std::memcpy(&ba, &a, 4), std::memcpy(&bb, &b, 4);
+      ASSERT_EQ(ba, bb) << "half bits " << h << how;
+    }
+  };
+  all_values("");
+#if defined(__x86_64__) || defined(__i386__)
+  // Also where subnormals are flushed (DAZ and FTZ, as Embree leaves the TBB workers it ran on).
+  const unsigned csr = _mm_getcsr();
+  _mm_setcsr(csr | 0x8040u);
+  all_values(" (DAZ, FTZ)");
+  _mm_setcsr(csr);
+#endif
 }
 
 TEST(Kernel, IsAPartitionOfUnityOnEverySurface) {
@@ -635,8 +649,14 @@ TEST(CpuLightCache, FramesAreTheUncachedOnesToTheBitAndShadeOnlyWhatChanged) {
     if (shaded < plain_st.lights_shaded) {
       EXPECT_LT(cached_st.shadow_rays, plain_st.shadow_rays) << what;
     }
-    // Given back, as the frame engine does: the next frame is written into its buffer.
-    cache.recycle(Image(with));
+    // Given back, as the frame engine does: the next frame is written into its buffer. Its
+    // light-dependent channels spoiled first (all but A, the coverage), so that one the next
+    // frame failed to write would show.
+    Image back = with;
+    const size_t nc = back.channels.size();
+    for (size_t i = 0; i < back.data.size(); ++i)
+      if (i % nc < kLitChannels && i % nc != 3) back.data[i] = std::nanf("");
+    cache.recycle(std::move(back));
     return with;
   };
   const Image first = frame(4, "the first frame");
