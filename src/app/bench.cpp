@@ -410,7 +410,6 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
       Rng rng(7, 1);
       for (Coef4& h : H) h = {{rng.uniform(), rng.uniform(), rng.uniform(), 0.0f}};
       const size_t pixels = size_t(t.view.width) * t.view.height;
-      const size_t grid = t.f_grid ? size_t(t.f_grid->grid) : 1;
       std::vector<Vec3> a(t.F.rows()), b(t.F.rows()), ta(pixels), tb(pixels);
       std::vector<double> ms[4];
       auto timed = [](std::vector<double>& v, const auto& f) {
@@ -422,8 +421,8 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
         timed(ms[0], [&] { multiply_rows_cpu(t.F, H, a.data(), RowKernel::Auto); });
         timed(ms[1], [&] { multiply_rows_cpu(t.F, H, b.data(), RowKernel::Generic); });
         if (!tiled) continue;
-        timed(ms[2], [&] { multiply_f_tiles_cpu(relighter.f_tiles(), H, size_t(t.view.width), grid, ta.data(), RowKernel::Auto); });
-        timed(ms[3], [&] { multiply_f_tiles_cpu(relighter.f_tiles(), H, size_t(t.view.width), grid, tb.data(), RowKernel::Generic); });
+        timed(ms[2], [&] { multiply_f_tiles_cpu(relighter.f_tiles(), H, ta.data(), RowKernel::Auto); });
+        timed(ms[3], [&] { multiply_f_tiles_cpu(relighter.f_tiles(), H, tb.data(), RowKernel::Generic); });
       }
       const double fast = median(ms[0]), generic = median(ms[1]);
       const bool same = std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;

@@ -157,5 +157,4 @@ SurfacePoint RayTracer::surface(const Hit& hit, const Vec3& ray_dir) const {
   return sp;
 }
 
-
 }  // namespace relight

@@ -130,6 +130,7 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
     count[i] = (entries.count() + 7) / 8 * 8;
   });
   FTiles out;
+  out.width = width, out.grid = grid;
   std::vector<uint32_t> in_kind(tiles.size(), 0);
   std::vector<uint64_t> entry_begin(tiles.size(), 0);
   for (size_t i = 0; i < tiles.size(); ++i) {
@@ -312,10 +313,11 @@ RELIGHT_TILES_AVX2 void tile_avx2(const FTiles::Kind& k, bool rgb, size_t t, con
 
 }  // namespace
 
-void multiply_f_tiles_cpu(const FTiles& tiles, const std::vector<Coef4>& H, size_t width, size_t grid, Vec3* out,
+void multiply_f_tiles_cpu(const FTiles& tiles, const std::vector<Coef4>& H, Vec3* out,
                           RowKernel kernel) {
   static_assert(kT == 8, "eight slots: one 8-wide vector a channel");
   const bool avx2 = kernel != RowKernel::Generic && row_kernel_avx2_available();
+  const size_t width = tiles.width, grid = tiles.grid;
   for (int kind = 0; kind < 2; ++kind) {
     const FTiles::Kind& k = tiles.kind[kind];
     if (k.tiles() == 0) continue;

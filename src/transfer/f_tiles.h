@@ -34,6 +34,7 @@ struct FTiles {
     uint64_t entries = 0;           // a multiple of 8
     size_t tiles() const { return headers.size() / 4; }
   } kind[2];                        // scalar, RGB
+  size_t width = 0, grid = 1;       // the film's width and the corners' spacing they were made for
   size_t bytes() const {
     size_t b = 0;
     for (const Kind& k : kind) b += 4 * (k.headers.size() + k.indices.size() + k.values.size() + k.mult.size());
@@ -54,9 +55,9 @@ FTiles make_f_tiles(const RowSet& F, size_t width, size_t height, size_t limit, 
 // out[pixel] = the sum over its rows of multiplier * sum_k value_k * H[index_k]; per slot and
 // channel two sums, of the even and of the odd entries in the tile's order, added at the end,
 // then a pixel's slots in order; one product and one sum a coefficient and channel (no fused
-// multiply-add): each kernel the same bits. Pixels no tile covers are left as they are. `width` and
-// `grid` as make_f_tiles had them. In parallel over blocks of tiles.
-void multiply_f_tiles_cpu(const FTiles& tiles, const std::vector<Coef4>& H, size_t width, size_t grid, Vec3* out,
+// multiply-add): each kernel the same bits. Pixels no tile covers are left as they are. In
+// parallel over blocks of tiles.
+void multiply_f_tiles_cpu(const FTiles& tiles, const std::vector<Coef4>& H, Vec3* out,
                           RowKernel kernel = RowKernel::Auto);
 
 }  // namespace relight

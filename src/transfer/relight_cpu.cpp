@@ -268,7 +268,7 @@ std::vector<Vec3> CpuRelighter::indirect(const std::vector<Vec3>& Dp) const {
   std::vector<Vec3> pixel;
   if (f_tiled()) {
     pixel.assign(static_cast<size_t>(W) * Hh, Vec3(0));
-    multiply_f_tiles_cpu(f_tiles_, H, size_t(W), t_.f_grid ? size_t(t_.f_grid->grid) : 1, pixel.data());
+    multiply_f_tiles_cpu(f_tiles_, H, pixel.data());
   } else {
     pixel = multiply_rows(t_.F, H, static_cast<size_t>(W) * Hh);
   }

@@ -153,7 +153,7 @@ TEST(FTilesCpu, EachPixelIsTheSumOfItsRows) {
       Vec3& p = want[F.info[r].target];
       p = (p.x == -7 ? Vec3(0) : p) + rows[r];
     }
-    multiply_f_tiles_cpu(tiles, H, W, grid, got.data(), RowKernel::Generic);
+    multiply_f_tiles_cpu(tiles, H, got.data(), RowKernel::Generic);
     for (size_t p = 0; p < W * Hh; ++p) {
       if (want[p].x == -7) {  // no rows: left as it was
         EXPECT_EQ(got[p].x, -7) << W << "x" << Hh << " pixel " << p;
@@ -164,7 +164,7 @@ TEST(FTilesCpu, EachPixelIsTheSumOfItsRows) {
     }
     if (row_kernel_avx2_available()) {
       std::vector<Vec3> fast(W * Hh, untouched);
-      multiply_f_tiles_cpu(tiles, H, W, grid, fast.data(), RowKernel::Avx2);
+      multiply_f_tiles_cpu(tiles, H, fast.data(), RowKernel::Avx2);
       EXPECT_EQ(std::memcmp(fast.data(), got.data(), got.size() * sizeof(Vec3)), 0) << "the vector kernel's bits";
     }
   }
@@ -188,8 +188,8 @@ TEST(FTilesCpu, TheVectorKernelGivesTheGenericBitsAtScale) {
   const RowSet F = film_rows(64, 48, 1, 200, N, 14);
   const FTiles tiles = make_f_tiles(F, 64, 48, SIZE_MAX);
   std::vector<Vec3> generic(64 * 48), fast(64 * 48);
-  multiply_f_tiles_cpu(tiles, H, 64, 1, generic.data(), RowKernel::Generic);
-  multiply_f_tiles_cpu(tiles, H, 64, 1, fast.data(), RowKernel::Auto);
+  multiply_f_tiles_cpu(tiles, H, generic.data(), RowKernel::Generic);
+  multiply_f_tiles_cpu(tiles, H, fast.data(), RowKernel::Auto);
   EXPECT_EQ(std::memcmp(generic.data(), fast.data(), generic.size() * sizeof(Vec3)), 0);
 }
 
