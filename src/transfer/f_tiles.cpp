@@ -265,17 +265,18 @@ void tile_generic(const FTiles::Kind& k, bool rgb, size_t t, const Coef4* H, siz
 #define RELIGHT_TILES_AVX2 __attribute__((target("avx2,f16c")))
 // Entry e of a scalar tile (one texel of eight halves, one value a slot for all three channels)
 // or of an RGB tile (three texels), added to the slots' sums (ra, ga, ba).
-RELIGHT_TILES_AVX2 inline void add_scalar_entry(const FTiles::Kind& k, const uint32_t* values, const Coef4* H,
+// `index` is the entry's coefficient index.
+RELIGHT_TILES_AVX2 inline void add_scalar_entry(uint32_t index, const uint32_t* values, const Coef4* H,
                                                 uint64_t e, __m256& ra, __m256& ga, __m256& ba) {
-  const float* c = H[entry_index(k, e)].v;
+  const float* c = H[index].v;
   const __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(values + e * 4)));
   ra = _mm256_add_ps(ra, _mm256_mul_ps(_mm256_broadcast_ss(c), v));
   ga = _mm256_add_ps(ga, _mm256_mul_ps(_mm256_broadcast_ss(c + 1), v));
   ba = _mm256_add_ps(ba, _mm256_mul_ps(_mm256_broadcast_ss(c + 2), v));
 }
-RELIGHT_TILES_AVX2 inline void add_rgb_entry(const FTiles::Kind& k, const uint32_t* values, const Coef4* H, uint64_t e,
+RELIGHT_TILES_AVX2 inline void add_rgb_entry(uint32_t index, const uint32_t* values, const Coef4* H, uint64_t e,
                                              __m256& ra, __m256& ga, __m256& ba) {
-  const float* c = H[entry_index(k, e)].v;
+  const float* c = H[index].v;
   const __m128i* v = reinterpret_cast<const __m128i*>(values + e * 12);
   ra = _mm256_add_ps(ra, _mm256_mul_ps(_mm256_broadcast_ss(c), _mm256_cvtph_ps(_mm_loadu_si128(v))));
   ga = _mm256_add_ps(ga, _mm256_mul_ps(_mm256_broadcast_ss(c + 1), _mm256_cvtph_ps(_mm_loadu_si128(v + 1))));
@@ -290,16 +291,20 @@ RELIGHT_TILES_AVX2 void tile_avx2(const FTiles::Kind& k, bool rgb, size_t t, con
   // The eight slots' sums a channel, for the even entries (r, g, b) and the odd ones (r1, g1, b1).
   __m256 r = _mm256_setzero_ps(), g = r, b = r, r1 = r, g1 = r, b1 = r;
   const uint64_t begin = h[1], end = uint64_t(h[1]) + h[2];
-  // (begin is a multiple of 8, so entry e's parity is e's.)
+  // (begin is a multiple of 8, so entry e's parity is e's, and entries e and e + 1 share the
+  // index word e / 2: low half, high half.)
+  const uint32_t* indices = k.indices.data();
   if (!rgb) {
     for (uint64_t e = begin; e < end; e += 2) {
-      add_scalar_entry(k, values, H, e, r, g, b);
-      add_scalar_entry(k, values, H, e + 1, r1, g1, b1);
+      const uint32_t pair = indices[e / 2];
+      add_scalar_entry(pair & 0xffffu, values, H, e, r, g, b);
+      add_scalar_entry(pair >> 16, values, H, e + 1, r1, g1, b1);
     }
   } else {
     for (uint64_t e = begin; e < end; e += 2) {
-      add_rgb_entry(k, values, H, e, r, g, b);
-      add_rgb_entry(k, values, H, e + 1, r1, g1, b1);
+      const uint32_t pair = indices[e / 2];
+      add_rgb_entry(pair & 0xffffu, values, H, e, r, g, b);
+      add_rgb_entry(pair >> 16, values, H, e + 1, r1, g1, b1);
     }
   }
   r = _mm256_add_ps(r, r1), g = _mm256_add_ps(g, g1), b = _mm256_add_ps(b, b1);

@@ -141,12 +141,27 @@ Vec3 probe_ratio_at(const std::vector<Vec3>& ratios, int x, int y, int W, int H)
 }
 
 void scale_by_probe_ratios(const std::vector<Vec3>& ratios, int W, int H, Vec3* pixel) {
-  std::vector<ProbeAxis> columns(static_cast<size_t>(W));
-  for (int x = 0; x < W; ++x) columns[size_t(x)] = probe_axis(x, W);
+  // probe_ratio's x step for each column and each row of cells, found once: a pixel is then its
+  // column's two cell rows' values weighted by its row's weights, in probe_ratio's order (the
+  // same bits), instead of four clamped cells and twelve products a pixel.
+  std::vector<Vec3> across(static_cast<size_t>(W) * kProbeCells);  // [x * kProbeCells + cy]
+  for (int x = 0; x < W; ++x) {
+    const ProbeAxis ax = probe_axis(x, W);
+    const int x0 = std::clamp(ax.c0, 0, kProbeCells - 1), x1 = std::clamp(ax.c0 + 1, 0, kProbeCells - 1);
+    for (int cy = 0; cy < kProbeCells; ++cy) {
+      const Vec3* cells = &ratios[size_t(cy) * kProbeCells];
+      across[size_t(x) * kProbeCells + cy] = cells[x0] * (1 - ax.f) + cells[x1] * ax.f;
+    }
+  }
   tbb::parallel_for(0, H, [&](int y) {
     const ProbeAxis ay = probe_axis(y, H);
+    const int y0 = std::clamp(ay.c0, 0, kProbeCells - 1), y1 = std::clamp(ay.c0 + 1, 0, kProbeCells - 1);
+    const float fy = ay.f;
     Vec3* row = pixel + size_t(y) * W;
-    for (int x = 0; x < W; ++x) row[x] *= probe_ratio(ratios, columns[size_t(x)], ay);
+    for (int x = 0; x < W; ++x) {
+      const Vec3* a = &across[size_t(x) * kProbeCells];
+      row[x] *= a[y0] * (1 - fy) + a[y1] * fy;
+    }
   });
 }
 

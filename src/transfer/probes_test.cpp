@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <utility>
 
 #include "core/error.h"
 #include "core/metrics.h"
@@ -92,6 +94,26 @@ TEST(TruncationProbes, RatiosAreClampedAndInterpolatedBetweenCellCentres) {
   // (19, 5): 0.9375 of the way from cell 1's centre to cell 2's in x, 0.875 from row 0's to 1's.
   EXPECT_NEAR(probe_ratio_at(one, 19, 5, W, H).x, 1.0f + 2.0f * 0.9375f * 0.875f, 1e-5f);
   EXPECT_FLOAT_EQ(probe_ratio_at(one, 40, 20, W, H).x, 1.0f);                         // far from it
+}
+
+// Scaling a film by the ratios gives each pixel probe_ratio_at's ratio to the bit, at film sizes
+// smaller than the grid, odd ones and wide ones (every pixel's cells clamped at the edges).
+TEST(TruncationProbes, ScalingAFilmTakesEachPixelsRatioToTheBit) {
+  std::vector<Vec3> ratios(kProbeCells * kProbeCells);
+  uint32_t s = 12345;
+  auto next = [&] { return float((s = s * 1664525u + 1013904223u) >> 8) * 0x1p-24f; };
+  for (Vec3& r : ratios) r = Vec3(0.25f + 3.75f * next(), 0.25f + 3.75f * next(), 0.25f + 3.75f * next());
+  for (auto [W, H] : {std::pair{3, 5}, std::pair{64, 32}, std::pair{37, 101}, std::pair{640, 480}}) {
+    std::vector<Vec3> film(size_t(W) * H), want(film.size());
+    for (size_t i = 0; i < film.size(); ++i) film[i] = Vec3(next(), 2 * next(), 0.5f * next());
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) want[size_t(y) * W + x] = film[size_t(y) * W + x] * probe_ratio_at(ratios, x, y, W, H);
+    scale_by_probe_ratios(ratios, W, H, film.data());
+    size_t differ = 0;
+    for (size_t i = 0; i < film.size(); ++i)
+      for (int c = 0; c < 3; ++c) differ += std::memcmp(&film[i][c], &want[i][c], sizeof(float)) != 0;
+    EXPECT_EQ(differ, 0u) << W << "x" << H;
+  }
 }
 
 // A transfer with every coefficient, cut at render time: with the probes the frame's indirect
