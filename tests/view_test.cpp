@@ -217,6 +217,25 @@ TEST(View, DraggingTheWarmSpotMovesIt) {
 
 // After the edits, the viewport shows what `relight render` makes of the saved rig (same display
 // transform; the window's copy is 8 bits): within 2 levels of 255 nearly everywhere.
+// A rect light added and dragged: the dragging level shades it with --drag-rect-samples (its
+// name in --stats says so), a frame that differs from the refined one; a count that is not a
+// square is refused before the window opens.
+TEST(View, ADraggedRectLightTakesTheDraggingLevelsSamples) {
+  NEED_XVFB();
+  test::TempDir dir;
+  const char* events = R"([{"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 8}}, {"wait": 2}])";
+  const Proc r = view(dir, events, "--stats --drag-rect-samples 9");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("view: dragging level: K=64/64, pixel rate, 256 maps, 2x2 indirect, 9 rect samples"),
+            std::string::npos) << r.out;
+  const size_t e = r.out.find("beauty relRMSE median ");
+  ASSERT_NE(e, std::string::npos) << r.out;
+  EXPECT_GT(std::atof(r.out.c_str() + e + 22), 0.0) << r.out;
+  const Proc bad = view(dir, events, "--drag-rect-samples 5");
+  EXPECT_NE(bad.status, 0) << bad.out;
+  EXPECT_NE(bad.out.find("square"), std::string::npos) << bad.out;
+}
+
 TEST(View, TheViewportIsTheRenderOfTheSavedRig) {
   NEED_XVFB();
   test::TempDir dir;

@@ -459,7 +459,7 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
 }
 
 const std::vector<QualityLevel> kDefaultInteractiveLevels = {
-    {128, 128, false, 0}, {64, 64, true, 256},   {64, 64, true, 256, 2},
+    {128, 128, false, 0}, {64, 64, true, 256},    {64, 64, true, 256, 2}, {64, 64, true, 256, 2, 4},
     {32, 32, true, 256},  {32, 32, true, 256, 2}, {16, 16, true, 128}};
 
 // The session's quality levels measured as `relight view` uses them while a light is dragged:
@@ -479,7 +479,7 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
   eo.rate = parse_shading_rate(o.shading_rate, "", "--shading-rate");
   std::vector<QualityLevel> ladder;
   for (const QualityLevel& l : o.levels.empty() ? kDefaultInteractiveLevels : o.levels) {
-    if (level_cuts(t, l, eo)) {
+    if (level_cuts(t, l, eo, scene.lights)) {
       ladder.push_back(l);
     } else if (!o.levels.empty()) {
       fail("", "--level", l.name() + " is full quality for this transfer and these options (it cuts nothing)");
@@ -546,7 +546,8 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
         std::printf("  %-46s %10.2f %7.1f %15.4f %15.4f %15.4f\n", name.c_str(), m, 1000 / m, median(beauty_rel),
                     median(direct_rel), median(indirect_ratio));
       nlohmann::json row = {{"level", l.name()}, {"coeffs", l.coeffs},    {"coeffs_m", l.coeffs_m},
-                            {"pixel_rate", l.pixel_rate}, {"map_size", l.map_size}, {"grid", l.grid}, {"frame_ms", m},
+                            {"pixel_rate", l.pixel_rate}, {"map_size", l.map_size}, {"grid", l.grid},
+                            {"rect_samples", l.rect_samples}, {"frame_ms", m},
                             {"fps", 1000 / m}};
       if (i > 0)
         row["beauty_rel_rmse"] = median(beauty_rel), row["direct_rel_rmse"] = median(direct_rel),

@@ -371,7 +371,7 @@ Command add_render_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   ren->add_option("--rect-samples", ra.relight.rect_samples,
                   "Shadow samples per rect light per point: a square (a side x side jittered grid)")
-      ->check(CLI::Range(1, 4096))
+      ->check(CLI::Range(1, kMaxRectSamples))
       ->check(CLI::Validator(
           [](std::string& in) -> std::string {
             int n = 0;  // (after the range check: an integer in [1, 4096])

@@ -1,10 +1,12 @@
 #include "app/view_cmd.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "app/common.h"
 #include "core/error.h"
+#include "scene/shading.h"
 #include "scene/shot.h"
 #include "transfer/coarse_grid.h"
 #include "ui/session.h"
@@ -47,7 +49,19 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
                            "samples' depth and normals (1: per pixel)")
                 ->check(CLI::Range(1, kMaxCoarseGrid))
                 ->capture_default_str();
+  auto* drs = v->add_option("--drag-rect-samples", a.drag_rect_samples,
+                             "The dragging level's shadow samples a point of each rect light, at most (a square; "
+                             "full quality, 16, once the drag stops)")
+                  ->check(CLI::Range(1, kMaxRectSamples))
+                  ->check(CLI::Validator(
+                      [](std::string& in) -> std::string {
+                        const int n = std::atoi(in.c_str());  // (after the range check)
+                        return rect_side(n) * rect_side(n) == n ? "" : "not a square number (1, 4, 9, 16, ...)";
+                      },
+                      "SQUARE"))
+                  ->capture_default_str();
   v->add_flag("--no-progressive", a.no_progressive, "Every frame at full quality, dragging or not")
+      ->excludes(drs)
       ->excludes(dg)
       ->excludes(dc)
       ->excludes(dr)
@@ -73,7 +87,8 @@ int cmd_view(const ViewArgs& a) {
   o.stats = a.stats;
   o.device_display = !a.host_display;
   o.progressive = !a.no_progressive;
-  o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size, a.drag_grid};
+  o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size, a.drag_grid,
+                  a.drag_rect_samples};
   if (!a.window.empty()) {
     int w = 0, h = 0;
     char x = 0;

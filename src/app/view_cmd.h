@@ -27,6 +27,7 @@ struct ViewArgs {
   std::string drag_rate = "pixel";  // the dragging level's shading rate: pixel or sample
   uint32_t drag_map_size = 256;     // the dragging level's shadow maps (texels a side)
   int drag_grid = 2;                // the dragging level's indirect on GxG-pixel cells (1: per pixel)
+  int drag_rect_samples = 4;        // the dragging level's rect-light shadow samples a point (at most)
   bool stats = false, validation = false, host_display = false;
   DisplayOptions display;
 };

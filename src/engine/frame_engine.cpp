@@ -61,6 +61,11 @@ struct FrameEngine::Impl {
   bool host_stale = false;      // GPU path: the last frame is on the device only (render_on_device)
 
   gpu::GpuFrameOptions gpu_options(const FrameSettings& s) const;
+  // The frame's rect samples within the engine's cap.
+  int rect_samples(const FrameSettings& s) const {
+    return options.max_rect_samples > 0 ? std::min(s.relight.rect_samples, options.max_rect_samples)
+                                        : s.relight.rect_samples;
+  }
   // `read_back`: also into `frame` (else the frame stays on the device: host_stale).
   void render_gpu(const std::vector<Light>& lights, const FrameSettings& s, std::string* stats, FrameTimings* timings,
                   bool read_back = true);
@@ -249,7 +254,7 @@ const Image& FrameEngine::host_frame() {
 
 gpu::GpuFrameOptions FrameEngine::Impl::gpu_options(const FrameSettings& s) const {
   gpu::GpuFrameOptions go;
-  go.rect_samples = s.relight.rect_samples;
+  go.rect_samples = rect_samples(s);
   go.multibounce = s.relight.multibounce;
   go.exposure = s.relight.exposure;
   go.shadows = s.shadows;
@@ -312,6 +317,7 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
     for (Light& x : l) x.shadows = false;
   RelightOptions ro = s.relight;
   ro.shading_rate = options.rate;
+  ro.rect_samples = rect_samples(s);
   RelightStats st;
   Image next = cpu->render(l, ro, &st, &cpu_cache);
   cpu_cache.recycle(std::move(frame));  // (the next frame's buffer: two alternate)

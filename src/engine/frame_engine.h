@@ -32,6 +32,9 @@ struct EngineOptions {
   bool surface_lookups = true;                                   // GpuFrameOptions::surface_lookups
   ShadingRate rate = ShadingRate::Sample;                        // fixed for the engine's life
   gpu::FValues f_values = gpu::FValues::Half;                    // GPU path: the F tiles' values
+  // Rect lights' shadow samples a point, at most (0: as each frame asks, FrameSettings): a
+  // quality level's cap (QualityLevel::rect_samples).
+  int max_rect_samples = 0;
 };
 
 // What a frame depends on besides its lights.

@@ -17,15 +17,17 @@ size_t most_coefficients(const RowSet& rows) {
 }
 }  // namespace
 
-bool level_cuts(const Transfer& t, const QualityLevel& l, const EngineOptions& o) {
+bool level_cuts(const Transfer& t, const QualityLevel& l, const EngineOptions& o, const std::vector<Light>& lights) {
+  bool rect = false;
+  for (const Light& x : lights) rect |= x.enabled && x.type == Light::Type::Rect;
   return (l.coeffs > 0 && size_t(l.coeffs) < most_coefficients(t.F)) ||
          (l.coeffs_m > 0 && size_t(l.coeffs_m) < most_coefficients(t.M)) ||
          (l.pixel_rate && o.rate != ShadingRate::Pixel) || (l.map_size > 0 && l.map_size < o.map_size) ||
-         l.grid > 1;
+         l.grid > 1 || (rect && l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples));
 }
 
 std::string QualityLevel::name() const {
-  if (coeffs == 0 && coeffs_m == 0 && !pixel_rate && map_size == 0 && grid <= 1) return "full";
+  if (coeffs == 0 && coeffs_m == 0 && !pixel_rate && map_size == 0 && grid <= 1 && rect_samples == 0) return "full";
   std::string n;
   if (coeffs || coeffs_m)
     n = "K=" + (coeffs ? std::to_string(coeffs) : std::string("all")) + "/" +
@@ -33,6 +35,7 @@ std::string QualityLevel::name() const {
   if (pixel_rate) n += std::string(n.empty() ? "" : ", ") + "pixel rate";
   if (map_size) n += std::string(n.empty() ? "" : ", ") + std::to_string(map_size) + " maps";
   if (grid > 1) n += std::string(n.empty() ? "" : ", ") + std::to_string(grid) + "x" + std::to_string(grid) + " indirect";
+  if (rect_samples > 0) n += std::string(n.empty() ? "" : ", ") + std::to_string(rect_samples) + " rect samples";
   return n;
 }
 
@@ -40,10 +43,10 @@ QualityLevel parse_quality_level(const std::string& spec, const std::string& opt
   QualityLevel l;
   if (spec == "full") return l;
   auto bad = [&](const std::string& why) -> Error {
-    return Error(option + ": '" + spec + "': " + why + " (expected full, or keys f=K, m=K, rate=pixel|sample, maps=N, grid=G)");
+    return Error(option + ": '" + spec + "': " + why + " (expected full, or keys f=K, m=K, rate=pixel|sample, maps=N, grid=G, rect=N)");
   };
   if (spec.empty()) throw bad("empty");
-  bool seen_f = false, seen_m = false, seen_rate = false, seen_maps = false, seen_grid = false;
+  bool seen_f = false, seen_m = false, seen_rate = false, seen_maps = false, seen_grid = false, seen_rect = false;
   size_t at = 0;
   while (at <= spec.size()) {
     const size_t end = std::min(spec.find(',', at), spec.size());
@@ -74,6 +77,10 @@ QualityLevel parse_quality_level(const std::string& spec, const std::string& opt
       once(seen_maps), l.map_size = static_cast<uint32_t>(number(kMinShadowMapSize, kMaxShadowMapSize));
     } else if (key == "grid") {
       once(seen_grid), l.grid = static_cast<int>(number(1, kMaxCoarseGrid));
+    } else if (key == "rect") {
+      once(seen_rect), l.rect_samples = static_cast<int>(number(1, kMaxRectSamples));
+      if (rect_side(l.rect_samples) * rect_side(l.rect_samples) != l.rect_samples)
+        throw bad("rect=" + value + " is not a square number (1, 4, 9, 16, ...: a side x side grid)");
     } else {
       throw bad("unknown key '" + key + "'");
     }
@@ -90,12 +97,15 @@ LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu
   for (const QualityLevel& l : cheaper) {
     if (l.coeffs < 0 || l.coeffs_m < 0) throw Error("quality level " + l.name() + ": coefficient counts must be >= 0");
     const bool cuts_f = l.coeffs > 0 && size_t(l.coeffs) < kf, cuts_m = l.coeffs_m > 0 && size_t(l.coeffs_m) < km;
-    if (!level_cuts(t, l, options))
+    if (!level_cuts(t, l, options, scene.lights))
       throw Error("quality level " + l.name() + " is full quality here (F rows hold up to " + std::to_string(kf) +
                   " coefficients, M rows " + std::to_string(km) + ")");
     EngineOptions lo = options;
     if (l.pixel_rate) lo.rate = ShadingRate::Pixel;
     if (l.map_size > 0) lo.map_size = std::min(l.map_size, options.map_size);
+    if (l.rect_samples < 0 || l.rect_samples > kMaxRectSamples)
+      throw Error("quality level " + l.name() + ": rect samples must be 0-" + std::to_string(kMaxRectSamples));
+    if (l.rect_samples > 0) lo.max_rect_samples = l.rect_samples;
     if (l.grid < 1 || l.grid > kMaxCoarseGrid)
       throw Error("quality level " + l.name() + ": grid must be 1-" + std::to_string(kMaxCoarseGrid));
     if (cuts_f || cuts_m || l.grid > 1) {

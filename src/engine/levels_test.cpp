@@ -41,7 +41,7 @@ TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
   eo.rate = ShadingRate::Pixel;  // (so both devices shade the same points)
   QualityLevel coarse;
   coarse.grid = 2;
-  EXPECT_TRUE(level_cuts(box.t, coarse, eo));
+  EXPECT_TRUE(level_cuts(box.t, coarse, eo, box.scene.lights));
   LeveledEngine cpu(box.scene, box.t, false, eo, nullptr, {coarse});
   ASSERT_EQ(cpu.levels(), 2u);
   EXPECT_EQ(cpu.level(1).name(), "2x2 indirect");
@@ -97,6 +97,73 @@ TEST(LeveledEngine, CutLevelsDivideOutTheirBiasOnBothDevices) {
   const ImageMetrics gc = compare_images(gpu.render(1, box.scene.lights, {}), c, ind);
   EXPECT_LT(gc.rel_rmse, 1e-3) << "GPU (probes) against the CPU path";
   EXPECT_NEAR(gc.mean_ratio, 1.0, 1e-4);
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
+// A rect light for the Cornell box: a 0.2 x 0.2 panel under the ceiling, facing down.
+Light test_rect_light() {
+  Light l;
+  l.name = "panel";
+  l.type = Light::Type::Rect;
+  l.position = Vec3(0.278f, 0.5f, 0.28f);
+  l.direction = Vec3(0, -1, 0);
+  l.rect_u = Vec3(0.2f, 0, 0), l.rect_v = Vec3(0, 0, 0.2f);
+  l.intensity = 4;
+  return l;
+}
+
+TEST(QualityLevel, ParsesTheRectKey) {
+  const QualityLevel l = parse_quality_level("f=64,rate=pixel,rect=4", "--drag");
+  EXPECT_EQ(l.rect_samples, 4);
+  EXPECT_EQ(l.name(), "K=64/all, pixel rate, 4 rect samples");
+  EXPECT_EQ(parse_quality_level("rect=1", "--level").name(), "1 rect samples");
+  for (const char* bad : {"rect=0", "rect=5", "rect=8192", "rect=4,rect=4", "rect=x"}) {
+    try {
+      parse_quality_level(bad, "--level");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--level"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("rect"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// A level with fewer rect samples shades the rect lights as a full-quality frame asked for that
+// many would, to the bit, and never more than the frame asks for; the other lights and the
+// transfer are untouched. It cuts only where the scene has a rect light. The GPU path's level
+// frame is the CPU path's.
+TEST(LeveledEngine, RectSamplesLevelShadesRectLightsWithFewerSamples) {
+  test::CornellBox box(40, 32, 300, 256);
+  EngineOptions eo;
+  eo.technique = gpu::ShadowTechnique::Rays;
+  QualityLevel few;
+  few.rect_samples = 4;
+  EXPECT_FALSE(level_cuts(box.t, few, eo, box.scene.lights)) << "no rect light: nothing to cut";
+  box.scene.lights.push_back(test_rect_light());
+  EXPECT_TRUE(level_cuts(box.t, few, eo, box.scene.lights));
+  QualityLevel as_many;
+  as_many.rect_samples = 16;  // (the default)
+  EXPECT_FALSE(level_cuts(box.t, as_many, eo, box.scene.lights));
+  const std::vector<Light>& lights = box.scene.lights;
+  LeveledEngine cpu(box.scene, box.t, false, eo, nullptr, {few});
+  ASSERT_EQ(cpu.levels(), 2u);
+  FrameEngine full(box.scene, box.t, false, eo);
+  const std::vector<std::string> all = {"R", "G", "B", "direct.R", "direct.G", "direct.B", "indirect.R", "indirect.G", "indirect.B"};
+  FrameSettings four, one;
+  four.relight.rect_samples = 4;
+  one.relight.rect_samples = 1;
+  const Image level = cpu.render(1, lights, {});
+  EXPECT_EQ(compare_images(level, full.render(lights, four), all).max_abs, 0.0f) << "the level = 4 samples asked for";
+  EXPECT_EQ(compare_images(cpu.render(1, lights, one), full.render(lights, one), all).max_abs, 0.0f)
+      << "a frame that asks for fewer gets fewer";
+  const ImageMetrics d = compare_images(level, cpu.render(0, lights, {}), {"direct.R", "direct.G", "direct.B"});
+  EXPECT_GT(d.rel_rmse, 0) << "level 0 keeps 16 samples";
+  EXPECT_NEAR(d.mean_ratio, 1.0, 0.02);
+  auto ctx = test::validated_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  LeveledEngine gpu(box.scene, box.t, true, eo, ctx.get(), {few});
+  const ImageMetrics g = compare_images(gpu.render(1, lights, {}), level, {"R", "G", "B"});
+  EXPECT_LT(g.rel_rmse, 1e-3) << "GPU level against the CPU path's";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

@@ -79,6 +79,7 @@ ShadedLight shaded_light(const Light& light);
 
 // Rect lights in the relighting paths get a jittered side x side grid of samples (soft
 // shadows), side = round(sqrt(rect_samples)); delta lights one sample.
+inline constexpr int kMaxRectSamples = 4096;  // (a 64 x 64 grid)
 inline int rect_side(int rect_samples) {
   return std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(rect_samples)))));
 }

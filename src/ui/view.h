@@ -25,7 +25,7 @@ struct ViewOptions {
   EngineOptions engine;
   // While a light is dragged: frames at this cheaper level (F and M rows cut to a prefix);
   // when it stops, full quality. Ignored where it would cut nothing (a note says so).
-  QualityLevel drag_level{64, 64, true, 256};
+  QualityLevel drag_level{64, 64, true, 256, 1, 4};
   bool progressive = true;
   // The GPU path's frames stay on the device: the viewport's pixels (AOV, exposure, OCIO) are
   // made there, the host frame is read back only when asked for (inspector, snapshot, compare).
