@@ -35,18 +35,24 @@ relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)
 # (gpu/shadow_maps.h, tested directly, includes the shaders' shared header)
 target_include_directories(gpu_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)
-# Every GPU test again with lavapipe at 128-bit vectors (LP_NATIVE_VECTOR_WIDTH=128: 4-lane
-# SIMD and subgroups, other generated code, as on a CPU without AVX2 or when asked for), one
-# process for the whole binary so that what one test leaves behind meets the next (the heap
-# corruption of issue 24 showed only so). A real GPU ignores the variable.
+# Every GPU test again with lavapipe at 128-bit vectors (4-lane SIMD and subgroups, other
+# generated code), one process for the whole binary so that what one test leaves behind meets
+# the next. lavapipe runs 128-bit vectors only on CPUs without AVX (its width is min(the CPU's,
+# 256)): these two emulate one, the width forced (LP_NATIVE_VECTOR_WIDTH=128) and the CPU's
+# capabilities held to AVX (GALLIUM_OVERRIDE_CPU_CAPS=avx; "sse4.1", the closest, makes LLVM 15
+# emit instructions a Zen 4 lacks). 128-bit code with the AVX2 and AVX-512 instructions of the
+# host, which no host runs, corrupts the heap in llvmpipe's raster path (issue 24: half the runs
+# of one shadow-map test on a Zen 4 VM; docs/DESIGN.md "lavapipe"). A real GPU ignores both.
 add_test(NAME gpu_lavapipe_128bit COMMAND gpu_test)
-set_tests_properties(gpu_lavapipe_128bit PROPERTIES LABELS unit ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128")
+set_tests_properties(gpu_lavapipe_128bit PROPERTIES LABELS unit
+  ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128;GALLIUM_OVERRIDE_CPU_CAPS=avx")
 # Issue 24's smallest reported trigger, kept: the shadow-map tests run three times over in one
 # process at 128 bits (on an AVX-512 Intel host the second run of
 # ShadowMapsLeaveOutTrianglesThatShadowNoShadedPoint aborted in glibc's heap checks).
 add_test(NAME gpu_lavapipe_128bit_repeat COMMAND gpu_test
   --gtest_filter=GpuRelighter.ShadowMaps*:GpuRelighter.RelightersComeAndGo* --gtest_repeat=3)
-set_tests_properties(gpu_lavapipe_128bit_repeat PROPERTIES LABELS unit ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128")
+set_tests_properties(gpu_lavapipe_128bit_repeat PROPERTIES LABELS unit
+  ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128;GALLIUM_OVERRIDE_CPU_CAPS=avx")
 set_tests_properties(cli PROPERTIES LABELS e2e)
 
 # The benchmark harness itself (quick mode, tiny sizes): a smoke test, not a timed test.

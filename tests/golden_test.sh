@@ -205,7 +205,7 @@ if [ "$update" = 1 ]; then
       cfg_threads="" cfg_isa="" cfg_env=()
       case $v in
         threads1) cfg_threads=1 ;; threads7) cfg_threads=7 ;;
-        avx2) cfg_isa=avx2 ;; avx) cfg_isa=avx ;; w128) cfg_env=(LP_NATIVE_VECTOR_WIDTH=128) ;;
+        avx2) cfg_isa=avx2 ;; avx) cfg_isa=avx ;; w128) cfg_env=(LP_NATIVE_VECTOR_WIDTH=128 GALLIUM_OVERRIDE_CPU_CAPS=avx) ;;
       esac
       if ! { render "$c" "$work/u_$v" && { [ $gpu = 0 ] || cpu_of "$c" "$work/u_$v"; }; } >"$work/$c.$v.log" 2>&1; then
         cat "$work/$c.$v.log"; die "$c: the $v render failed"
