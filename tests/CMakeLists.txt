@@ -37,12 +37,13 @@ target_link_libraries(gpu_test PRIVATE relight_gpu)
 target_include_directories(gpu_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders)
 # Every GPU test again with lavapipe at 128-bit vectors (4-lane SIMD and subgroups, other
 # generated code), one process for the whole binary so that what one test leaves behind meets
-# the next. lavapipe runs 128-bit vectors only on CPUs without AVX (its width is min(the CPU's,
-# 256)): these two emulate one, the width forced (LP_NATIVE_VECTOR_WIDTH=128) and the CPU's
-# capabilities held to AVX (GALLIUM_OVERRIDE_CPU_CAPS=avx; "sse4.1", the closest, makes LLVM 15
-# emit instructions a Zen 4 lacks). 128-bit code with the AVX2 and AVX-512 instructions of the
-# host, which no host runs, corrupts the heap in llvmpipe's raster path (issue 24: half the runs
-# of one shadow-map test on a Zen 4 VM; docs/DESIGN.md "lavapipe"). A real GPU ignores both.
+# the next. lavapipe runs 128-bit vectors by itself only on CPUs without AVX (its width is
+# min(the CPU's, 256)); here the width is forced (LP_NATIVE_VECTOR_WIDTH=128) and AVX-512 held
+# off (GALLIUM_OVERRIDE_CPU_CAPS=avx clears AVX-512 alone; "sse4.1", which clears AVX too and
+# would be the exact emulation, stops with an illegal instruction on a Zen 4). 128-bit code with
+# AVX-512, which no host runs (lavapipe takes 256 bits on an AVX-512 CPU), corrupts the heap in
+# llvmpipe's raster path (issue 24: half the runs of one shadow-map test on a Zen 4 VM;
+# docs/DESIGN.md "lavapipe"). A real GPU ignores both variables.
 add_test(NAME gpu_lavapipe_128bit COMMAND gpu_test)
 set_tests_properties(gpu_lavapipe_128bit PROPERTIES LABELS unit
   ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128;GALLIUM_OVERRIDE_CPU_CAPS=avx")

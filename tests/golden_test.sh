@@ -228,7 +228,7 @@ if [ "$update" = 1 ]; then
       for k; do
         case $k in base) label="as made" ;; threads1) label="--threads 1" ;; threads7) label="--threads 7" ;;
           rerun) label="rerun" ;; avx2) label="Embree AVX2" ;; avx) label="Embree AVX (no FMA)" ;;
-          w128) label="LP_NATIVE_VECTOR_WIDTH=128" ;; esac
+          w128) label="LP_NATIVE_VECTOR_WIDTH=128 (AVX-512 off)" ;; esac
         out="$out${out:+, }$label $(printf '%.2g' "${a[$k]}")"
       done
       echo "$out"

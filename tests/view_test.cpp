@@ -215,27 +215,34 @@ TEST(View, DraggingTheWarmSpotMovesIt) {
   EXPECT_GT(d.mean, 1.0) << "the frame did not change";
 }
 
-// After the edits, the viewport shows what `relight render` makes of the saved rig (same display
-// transform; the window's copy is 8 bits): within 2 levels of 255 nearly everywhere.
 // A rect light added and dragged: the dragging level shades it with --drag-rect-samples (its
-// name in --stats says so), a frame that differs from the refined one; a count that is not a
-// square is refused before the window opens.
+// name in --stats says so); with 1 sample the drag's frame is further from the refined one
+// than with 16 (the same drag, the other cuts the same: only the rect light's samples differ);
+// a count that is not a square is refused before the window opens.
 TEST(View, ADraggedRectLightTakesTheDraggingLevelsSamples) {
   NEED_XVFB();
   test::TempDir dir;
   const char* events = R"([{"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 8}}, {"wait": 2}])";
-  const Proc r = view(dir, events, "--stats --drag-rect-samples 9");
-  ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("view: dragging level: K=64/64, pixel rate, 256 maps, 2x2 indirect, 9 rect samples"),
-            std::string::npos) << r.out;
-  const size_t e = r.out.find("beauty relRMSE median ");
-  ASSERT_NE(e, std::string::npos) << r.out;
-  EXPECT_GT(std::atof(r.out.c_str() + e + 22), 0.0) << r.out;
+  auto level_error = [&](const Proc& r) {
+    const size_t e = r.out.find("beauty relRMSE median ");
+    EXPECT_NE(e, std::string::npos) << r.out;
+    return e == std::string::npos ? 0.0 : std::atof(r.out.c_str() + e + 22);
+  };
+  const Proc nine = view(dir, events, "--stats --drag-rect-samples 9");
+  ASSERT_EQ(nine.status, 0) << nine.out;
+  EXPECT_NE(nine.out.find("view: dragging level: K=64/64, pixel rate, 256 maps, 2x2 indirect, 9 rect samples"),
+            std::string::npos) << nine.out;
+  const Proc one = view(dir, events, "--stats --drag-rect-samples 1"), all = view(dir, events, "--stats --drag-rect-samples 16");
+  ASSERT_EQ(one.status, 0) << one.out;
+  ASSERT_EQ(all.status, 0) << all.out;
+  EXPECT_GT(level_error(one), 1.2 * level_error(all)) << one.out << all.out;
   const Proc bad = view(dir, events, "--drag-rect-samples 5");
   EXPECT_NE(bad.status, 0) << bad.out;
   EXPECT_NE(bad.out.find("square"), std::string::npos) << bad.out;
 }
 
+// After the edits, the viewport shows what `relight render` makes of the saved rig (same display
+// transform; the window's copy is 8 bits): within 2 levels of 255 nearly everywhere.
 TEST(View, TheViewportIsTheRenderOfTheSavedRig) {
   NEED_XVFB();
   test::TempDir dir;

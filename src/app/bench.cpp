@@ -478,8 +478,12 @@ int run_interactive_bench(const Scene& scene, const Transfer& t, const BenchOpti
   eo.surface_lookups = o.map_lookups != "sample";
   eo.rate = parse_shading_rate(o.shading_rate, "", "--shading-rate");
   std::vector<QualityLevel> ladder;
+  // (the lights the frames render: the scene's and the added ones, every one enabled)
+  const std::vector<Light> bench_lights = moving_lights(scene, o.lights, moving, -1);
   for (const QualityLevel& l : o.levels.empty() ? kDefaultInteractiveLevels : o.levels) {
-    if (level_cuts(t, l, eo, scene.lights)) {
+    if (o.levels.empty() && l.rect_samples > 0 && !rect_samples_cut(l, bench_lights)) {
+      std::printf("note: level %s left out: no rect light to shade with fewer samples\n", l.name().c_str());
+    } else if (level_cuts(t, l, eo, &bench_lights)) {
       ladder.push_back(l);
     } else if (!o.levels.empty()) {
       fail("", "--level", l.name() + " is full quality for this transfer and these options (it cuts nothing)");

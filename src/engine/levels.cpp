@@ -17,13 +17,19 @@ size_t most_coefficients(const RowSet& rows) {
 }
 }  // namespace
 
-bool level_cuts(const Transfer& t, const QualityLevel& l, const EngineOptions& o, const std::vector<Light>& lights) {
+bool rect_samples_cut(const QualityLevel& l, const std::vector<Light>& lights) {
   bool rect = false;
   for (const Light& x : lights) rect |= x.enabled && x.type == Light::Type::Rect;
+  return rect && l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples);
+}
+
+bool level_cuts(const Transfer& t, const QualityLevel& l, const EngineOptions& o, const std::vector<Light>* lights) {
+  const bool rect = lights ? rect_samples_cut(l, *lights)
+                           : l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples);
   return (l.coeffs > 0 && size_t(l.coeffs) < most_coefficients(t.F)) ||
          (l.coeffs_m > 0 && size_t(l.coeffs_m) < most_coefficients(t.M)) ||
          (l.pixel_rate && o.rate != ShadingRate::Pixel) || (l.map_size > 0 && l.map_size < o.map_size) ||
-         l.grid > 1 || (rect && l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples));
+         l.grid > 1 || rect;
 }
 
 std::string QualityLevel::name() const {
@@ -97,7 +103,7 @@ LeveledEngine::LeveledEngine(const Scene& scene, const Transfer& t, bool use_gpu
   for (const QualityLevel& l : cheaper) {
     if (l.coeffs < 0 || l.coeffs_m < 0) throw Error("quality level " + l.name() + ": coefficient counts must be >= 0");
     const bool cuts_f = l.coeffs > 0 && size_t(l.coeffs) < kf, cuts_m = l.coeffs_m > 0 && size_t(l.coeffs_m) < km;
-    if (!level_cuts(t, l, options, scene.lights))
+    if (!level_cuts(t, l, options, nullptr))
       throw Error("quality level " + l.name() + " is full quality here (F rows hold up to " + std::to_string(kf) +
                   " coefficients, M rows " + std::to_string(km) + ")");
     EngineOptions lo = options;

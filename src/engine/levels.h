@@ -20,24 +20,28 @@ struct QualityLevel {
   uint32_t map_size = 0;         // shadow-map texels a side (0: the engine's)
   // Indirect light on cells of grid x grid pixels, upsampled (transfer/coarse_grid.h); 1: per pixel.
   int grid = 1;
-  // Shadow samples a point of each rect light, at most (0: the frame's, RelightOptions::rect_samples):
-  // the one cost of a rect light that grows with its samples (16 by default).
+  // Shadow samples a point of each rect light, at most (0: the frame's, RelightOptions::rect_samples;
+  // a square, 1-kMaxRectSamples): the one cost of a rect light that grows with its samples (16 by
+  // default).
   int rect_samples = 0;
   std::string name() const;      // "full", "K=64/64, pixel rate, 512 maps, 2x2 indirect, 4 rect samples"
 };
 
 // A level from its command-line form: "full", or comma-separated keys f=K (F coefficients),
 // m=K (M coefficients), rate=pixel|sample, maps=N (shadow-map texels a side), grid=G (indirect
-// on G x G cells, 1-8), rect=N (rect lights' shadow samples a point, at most; 1-256), e.g.
+// on G x G cells, 1-8), rect=N (rect lights' shadow samples a point, at most; a square, 1-4096), e.g.
 // "f=64,m=64,rate=pixel,maps=256,grid=2,rect=4". Throws Error naming `option` and the key or value at fault.
 QualityLevel parse_quality_level(const std::string& spec, const std::string& option);
 
 // Whether `level` is cheaper than full quality for `transfer` and `options`: fewer
 // coefficients than some F or M row has, the pixel rate where the engine shades samples,
 // smaller shadow maps, indirect on a coarser grid, or fewer rect-light samples than the default
-// (a grid of fewer strata: rect_side) where the scene has an enabled rect light.
+// (a grid of fewer strata: rect_side) where `lights` have an enabled rect light (null: lights
+// not known yet, as a session's, which may gain one: the rect cap counts as a cut).
 bool level_cuts(const Transfer& transfer, const QualityLevel& level, const EngineOptions& options,
-                const std::vector<Light>& lights);
+                const std::vector<Light>* lights);
+// Whether the level's rect cap shades fewer samples of some enabled rect light of `lights`.
+bool rect_samples_cut(const QualityLevel& level, const std::vector<Light>& lights);
 
 class LeveledEngine {
  public:

@@ -41,7 +41,7 @@ TEST(LeveledEngine, CoarseGridIndirectIsCloseToFullQualityOnBothDevices) {
   eo.rate = ShadingRate::Pixel;  // (so both devices shade the same points)
   QualityLevel coarse;
   coarse.grid = 2;
-  EXPECT_TRUE(level_cuts(box.t, coarse, eo, box.scene.lights));
+  EXPECT_TRUE(level_cuts(box.t, coarse, eo, &box.scene.lights));
   LeveledEngine cpu(box.scene, box.t, false, eo, nullptr, {coarse});
   ASSERT_EQ(cpu.levels(), 2u);
   EXPECT_EQ(cpu.level(1).name(), "2x2 indirect");
@@ -138,12 +138,14 @@ TEST(LeveledEngine, RectSamplesLevelShadesRectLightsWithFewerSamples) {
   eo.technique = gpu::ShadowTechnique::Rays;
   QualityLevel few;
   few.rect_samples = 4;
-  EXPECT_FALSE(level_cuts(box.t, few, eo, box.scene.lights)) << "no rect light: nothing to cut";
+  EXPECT_FALSE(level_cuts(box.t, few, eo, &box.scene.lights)) << "no rect light: nothing to cut";
+  EXPECT_TRUE(level_cuts(box.t, few, eo, nullptr)) << "lights not known: the cap counts";
   box.scene.lights.push_back(test_rect_light());
-  EXPECT_TRUE(level_cuts(box.t, few, eo, box.scene.lights));
+  EXPECT_TRUE(level_cuts(box.t, few, eo, &box.scene.lights));
   QualityLevel as_many;
   as_many.rect_samples = 16;  // (the default)
-  EXPECT_FALSE(level_cuts(box.t, as_many, eo, box.scene.lights));
+  EXPECT_FALSE(level_cuts(box.t, as_many, eo, &box.scene.lights));
+  EXPECT_FALSE(level_cuts(box.t, as_many, eo, nullptr));
   const std::vector<Light>& lights = box.scene.lights;
   LeveledEngine cpu(box.scene, box.t, false, eo, nullptr, {few});
   ASSERT_EQ(cpu.levels(), 2u);
@@ -162,8 +164,12 @@ TEST(LeveledEngine, RectSamplesLevelShadesRectLightsWithFewerSamples) {
   auto ctx = test::validated_context();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   LeveledEngine gpu(box.scene, box.t, true, eo, ctx.get(), {few});
-  const ImageMetrics g = compare_images(gpu.render(1, lights, {}), level, {"R", "G", "B"});
+  const Image glevel = gpu.render(1, lights, {});
+  const ImageMetrics g = compare_images(glevel, level, {"R", "G", "B"});
   EXPECT_LT(g.rel_rmse, 1e-3) << "GPU level against the CPU path's";
+  // (and it is the capped frame: the GPU's level 0 is much further from it than the CPU's level)
+  const ImageMetrics g0 = compare_images(glevel, gpu.render(0, lights, {}), {"direct.R", "direct.G", "direct.B"});
+  EXPECT_GT(g0.rel_rmse, 10 * g.rel_rmse) << "the GPU level's rect light is not at 4 samples";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

@@ -297,7 +297,8 @@ RELIGHT_TILES_AVX2 void tile_avx2(const FTiles::Kind& k, bool rgb, size_t t, con
   if (!rgb) {
     for (uint64_t e = begin; e < end; e += 2) {
       // (2 KiB ahead: the hardware's prefetcher alone left the kernel ~10 % slower, alternated.)
-      _mm_prefetch(reinterpret_cast<const char*>(values + e * 4 + 512), _MM_HINT_T0);
+      // (The address as an integer: it may lie past the array's end, which a prefetch ignores.)
+      _mm_prefetch(reinterpret_cast<const char*>(reinterpret_cast<uintptr_t>(values + e * 4) + 2048), _MM_HINT_T0);
       const uint32_t pair = indices[e / 2];
       add_scalar_entry(pair & 0xffffu, values, H, e, r, g, b);
       add_scalar_entry(pair >> 16, values, H, e + 1, r1, g1, b1);

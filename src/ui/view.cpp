@@ -89,7 +89,7 @@ class Viewer {
     win_ = std::make_unique<Window>(ww, wh, title(), o.validation);
     const bool gpu = choose_device(o.device, gpu::GpuRelighter::lit_lights(s_.effective_lights()), scene.source);
     std::vector<QualityLevel> cheaper;
-    if (o.progressive && level_cuts(transfer, o.drag_level, o.engine, s_.effective_lights()))
+    if (o.progressive && level_cuts(transfer, o.drag_level, o.engine, nullptr))
       cheaper.push_back(o.drag_level);
     else if (o.progressive)
       std::fprintf(stderr, "note: the dragging level (%s) is full quality for this transfer: every frame at full quality\n",
