@@ -1,5 +1,6 @@
 #include "app/common.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -8,12 +9,26 @@
 
 #include "core/error.h"
 #include "core/fileio.h"
+#include "scene/shading.h"
 #include "transfer/probes.h"
 #include "gpu/display_gpu.h"
 
 namespace relight {
 
 namespace fs = std::filesystem;
+
+CLI::Validator rect_samples_square_check() {
+  return CLI::Validator(
+      [](std::string& in) -> std::string {
+        int n = 0;  // (after the range check: an integer in [1, kMaxRectSamples])
+        if (std::from_chars(in.data(), in.data() + in.size(), n).ec != std::errc()) return {};
+        if (rect_samples_square(n)) return {};
+        const int below = std::max(1, static_cast<int>(std::floor(std::sqrt(double(n)))));
+        return "Value " + in + " is not a square (the samples form a side x side grid): " +
+               std::to_string(below * below) + " or " + std::to_string((below + 1) * (below + 1));
+      },
+      "a square");
+}
 
 CLI::Validator finite_in(double lo, double hi) {
   auto text = [](double v) {

@@ -4,7 +4,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <charconv>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -372,17 +371,7 @@ Command add_render_command(CLI::App& app, const GlobalOptions& global) {
   ren->add_option("--rect-samples", ra.relight.rect_samples,
                   "Shadow samples per rect light per point: a square (a side x side jittered grid)")
       ->check(CLI::Range(1, kMaxRectSamples))
-      ->check(CLI::Validator(
-          [](std::string& in) -> std::string {
-            int n = 0;  // (after the range check: an integer in [1, 4096])
-            if (std::from_chars(in.data(), in.data() + in.size(), n).ec != std::errc()) return {};
-            const int side = rect_side(n);
-            if (side * side == n) return {};
-            const int below = std::max(1, static_cast<int>(std::floor(std::sqrt(double(n)))));
-            return "Value " + in + " is not a square (the samples form a side x side grid): " +
-                   std::to_string(below * below) + " or " + std::to_string((below + 1) * (below + 1));
-          },
-          "a square"))
+      ->check(rect_samples_square_check())
       ->capture_default_str();
   CLI::Option* single_bounce = ren->add_flag("--single-bounce", a->single_bounce, "Skip M: one-bounce indirect only");
   ren->add_option("--coeffs", ra.coeffs, "Use at most K coefficients per F row (a prefix: the most important)")->check(CLI::Range(1, 1 << 24));

@@ -1,7 +1,6 @@
 #include "app/view_cmd.h"
 
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 
 #include "app/common.h"
@@ -53,12 +52,7 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
                              "The dragging level's shadow samples a point of each rect light, at most (a square; "
                              "full quality, 16, once the drag stops)")
                   ->check(CLI::Range(1, kMaxRectSamples))
-                  ->check(CLI::Validator(
-                      [](std::string& in) -> std::string {
-                        const int n = std::atoi(in.c_str());  // (after the range check)
-                        return rect_side(n) * rect_side(n) == n ? "" : "not a square number (1, 4, 9, 16, ...)";
-                      },
-                      "SQUARE"))
+                  ->check(rect_samples_square_check())
                   ->capture_default_str();
   v->add_flag("--no-progressive", a.no_progressive, "Every frame at full quality, dragging or not")
       ->excludes(drs)

@@ -17,15 +17,21 @@ size_t most_coefficients(const RowSet& rows) {
 }
 }  // namespace
 
+namespace {
+// Whether the level's rect cap is a coarser grid than full quality's.
+bool rect_cap_cuts(const QualityLevel& l) {
+  return l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples);
+}
+}  // namespace
+
 bool rect_samples_cut(const QualityLevel& l, const std::vector<Light>& lights) {
   bool rect = false;
   for (const Light& x : lights) rect |= x.enabled && x.type == Light::Type::Rect;
-  return rect && l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples);
+  return rect && rect_cap_cuts(l);
 }
 
 bool level_cuts(const Transfer& t, const QualityLevel& l, const EngineOptions& o, const std::vector<Light>* lights) {
-  const bool rect = lights ? rect_samples_cut(l, *lights)
-                           : l.rect_samples > 0 && rect_side(l.rect_samples) < rect_side(RelightOptions{}.rect_samples);
+  const bool rect = lights ? rect_samples_cut(l, *lights) : rect_cap_cuts(l);
   return (l.coeffs > 0 && size_t(l.coeffs) < most_coefficients(t.F)) ||
          (l.coeffs_m > 0 && size_t(l.coeffs_m) < most_coefficients(t.M)) ||
          (l.pixel_rate && o.rate != ShadingRate::Pixel) || (l.map_size > 0 && l.map_size < o.map_size) ||
@@ -85,7 +91,7 @@ QualityLevel parse_quality_level(const std::string& spec, const std::string& opt
       once(seen_grid), l.grid = static_cast<int>(number(1, kMaxCoarseGrid));
     } else if (key == "rect") {
       once(seen_rect), l.rect_samples = static_cast<int>(number(1, kMaxRectSamples));
-      if (rect_side(l.rect_samples) * rect_side(l.rect_samples) != l.rect_samples)
+      if (!rect_samples_square(l.rect_samples))
         throw bad("rect=" + value + " is not a square number (1, 4, 9, 16, ...: a side x side grid)");
     } else {
       throw bad("unknown key '" + key + "'");

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <memory>
+#include <string>
 
 #include "core/error.h"
 #include "core/metrics.h"
@@ -14,21 +16,26 @@
 namespace relight {
 namespace {
 
+// Each spec is refused with an error naming the option (--level) and `key`.
+void expect_refused(std::initializer_list<const char*> specs, const std::string& key) {
+  for (const char* bad : specs) {
+    try {
+      parse_quality_level(bad, "--level");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--level"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(QualityLevel, ParsesTheGridKey) {
   const QualityLevel l = parse_quality_level("f=64,m=32,rate=pixel,grid=2", "--level");
   EXPECT_EQ(l.grid, 2);
   EXPECT_EQ(l.name(), "K=64/32, pixel rate, 2x2 indirect");
   EXPECT_EQ(parse_quality_level("grid=3", "--level").name(), "3x3 indirect");
   EXPECT_EQ(parse_quality_level("full", "--level").grid, 1);
-  for (const char* bad : {"grid=0", "grid=9", "grid=2,grid=2", "grid=x"}) {
-    try {
-      parse_quality_level(bad, "--level");
-      ADD_FAILURE() << bad << " was accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("--level"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("grid"), std::string::npos) << e.what();
-    }
-  }
+  expect_refused({"grid=0", "grid=9", "grid=2,grid=2", "grid=x"}, "grid");
 }
 
 // The coarse-grid level relights close to full quality (the indirect smooth, edges kept), and
@@ -117,15 +124,7 @@ TEST(QualityLevel, ParsesTheRectKey) {
   EXPECT_EQ(l.rect_samples, 4);
   EXPECT_EQ(l.name(), "K=64/all, pixel rate, 4 rect samples");
   EXPECT_EQ(parse_quality_level("rect=1", "--level").name(), "1 rect samples");
-  for (const char* bad : {"rect=0", "rect=5", "rect=8192", "rect=4,rect=4", "rect=x"}) {
-    try {
-      parse_quality_level(bad, "--level");
-      ADD_FAILURE() << bad << " was accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("--level"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("rect"), std::string::npos) << e.what();
-    }
-  }
+  expect_refused({"rect=0", "rect=5", "rect=8192", "rect=4,rect=4", "rect=x"}, "rect");
 }
 
 // A level with fewer rect samples shades the rect lights as a full-quality frame asked for that

@@ -83,6 +83,8 @@ inline constexpr int kMaxRectSamples = 4096;  // (a 64 x 64 grid)
 inline int rect_side(int rect_samples) {
   return std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(rect_samples)))));
 }
+// Whether n rect samples fill a side x side grid (what --rect-samples and its kin accept).
+inline bool rect_samples_square(int n) { return rect_side(n) * rect_side(n) == n; }
 // Point ids for light_jitter: view sample i, gather sample g.
 inline uint32_t view_point_id(size_t i) { return static_cast<uint32_t>(i) * 2u; }
 inline uint32_t gather_point_id(size_t g) { return static_cast<uint32_t>(g) * 2u + 1u; }

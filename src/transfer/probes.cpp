@@ -125,14 +125,15 @@ ProbeAxis probe_axis(int i, int size) {
   const int c0 = int(std::floor(g));
   return {c0, g - float(c0)};
 }
+// The step from a towards b by f, as both the per-pixel ratio and the film's scaling take it.
+Vec3 between(const Vec3& a, const Vec3& b, float f) { return a * (1 - f) + b * f; }
+// The axis' two cells, held at the film's edges.
+int lower_cell(const ProbeAxis& a) { return std::clamp(a.c0, 0, kProbeCells - 1); }
+int upper_cell(const ProbeAxis& a) { return std::clamp(a.c0 + 1, 0, kProbeCells - 1); }
 Vec3 probe_ratio(const std::vector<Vec3>& ratios, const ProbeAxis& ax, const ProbeAxis& ay) {
-  auto at = [&](int cx, int cy) {
-    cx = std::clamp(cx, 0, kProbeCells - 1), cy = std::clamp(cy, 0, kProbeCells - 1);
-    return ratios[size_t(cy) * kProbeCells + cx];
-  };
-  const int x0 = ax.c0, y0 = ay.c0;
-  const float fx = ax.f, fy = ay.f;
-  return (at(x0, y0) * (1 - fx) + at(x0 + 1, y0) * fx) * (1 - fy) + (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy;
+  auto at = [&](int cx, int cy) { return ratios[size_t(cy) * kProbeCells + cx]; };
+  const int x0 = lower_cell(ax), x1 = upper_cell(ax), y0 = lower_cell(ay), y1 = upper_cell(ay);
+  return between(between(at(x0, y0), at(x1, y0), ax.f), between(at(x0, y1), at(x1, y1), ax.f), ay.f);
 }
 }  // namespace
 
@@ -147,20 +148,19 @@ void scale_by_probe_ratios(const std::vector<Vec3>& ratios, int W, int H, Vec3* 
   std::vector<Vec3> across(static_cast<size_t>(W) * kProbeCells);  // [x * kProbeCells + cy]
   for (int x = 0; x < W; ++x) {
     const ProbeAxis ax = probe_axis(x, W);
-    const int x0 = std::clamp(ax.c0, 0, kProbeCells - 1), x1 = std::clamp(ax.c0 + 1, 0, kProbeCells - 1);
+    const int x0 = lower_cell(ax), x1 = upper_cell(ax);
     for (int cy = 0; cy < kProbeCells; ++cy) {
       const Vec3* cells = &ratios[size_t(cy) * kProbeCells];
-      across[size_t(x) * kProbeCells + cy] = cells[x0] * (1 - ax.f) + cells[x1] * ax.f;
+      across[size_t(x) * kProbeCells + cy] = between(cells[x0], cells[x1], ax.f);
     }
   }
   tbb::parallel_for(0, H, [&](int y) {
     const ProbeAxis ay = probe_axis(y, H);
-    const int y0 = std::clamp(ay.c0, 0, kProbeCells - 1), y1 = std::clamp(ay.c0 + 1, 0, kProbeCells - 1);
-    const float fy = ay.f;
+    const int y0 = lower_cell(ay), y1 = upper_cell(ay);
     Vec3* row = pixel + size_t(y) * W;
     for (int x = 0; x < W; ++x) {
       const Vec3* a = &across[size_t(x) * kProbeCells];
-      row[x] *= a[y0] * (1 - fy) + a[y1] * fy;
+      row[x] *= between(a[y0], a[y1], ay.f);
     }
   });
 }
