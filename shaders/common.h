@@ -208,14 +208,14 @@ struct DirectPush {
   float eps;       // RayTracer's scene-scale offset
   uint surfaces;   // SURFACES_LOOKUP: the surfaces dispatched
   uint nodes;      // the shadow BVH's (src/gpu/bvh.h)
-  uint pad2;
+  uint rect_step;  // fused rect lights: passes of a progressive refine, rect_step^2 (1: none)
 };
 struct FusedLight {
   GpuLight light;   // at unit radiance (scaled = 1); its type also fixed by the variant
-  uint slot;        // its cache slot: the output of point i goes to slot * count + i
+  uint slot;        // its cache slot (or the scratch slot): the output of point i goes to slot * count + i
   uint view_first;  // shadow maps: its first ShadowView
   uint map_size;    // shadow maps: texels per side
-  uint pad;
+  uint rect_pass;   // rect lights in a progressive refine: the pass shaded (> 0: into the scratch slot)
 };
 
 // Shadow maps (shadow.vert renders them; direct.comp reads them). A point light (or a spot
@@ -257,6 +257,16 @@ struct ShadowPush {
 struct SumPush {
   uint count;
   uint pad0, pad1, pad2;
+};
+
+// refine.comp: a progressive refine's pass (in the cache's scratch slot, RELIGHT_CACHE_SLOTS)
+// blended into its light's slot.
+#define REFINE_BIND_CACHE 0
+struct RefinePush {
+  uint count;    // points
+  uint slot;     // the light's slot: the mean of passes 0 to pass - 1, then of 0 to pass
+  uint scratch;  // the slot pass `pass` was shaded into
+  uint pass;     // > 0
 };
 
 // composite.comp: per pixel, the mean of its S sub-samples' direct light and its indirect light

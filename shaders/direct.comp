@@ -219,15 +219,18 @@ vec3 direct_from_light(GpuLight l, Visibility vis, sampler2DArray light_maps, Gp
   return f_li * (cos_i * visible);
 }
 
-// direct_from_light() averaged over the light's samples (rect lights: rect_side^2 jittered).
-vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b) {
+// direct_from_light() averaged over the light's samples (rect lights: rect_side^2 jittered; in
+// a progressive refine, pass `pass` of rect_step^2, rect_pass_stratum).
+vec3 shade(GpuLight l, Visibility vis, sampler2DArray light_maps, GpuPoint q, Brdf b, uint step, uint pass) {
   uint side = l.type == LIGHT_RECT ? pc.rect_side : 1u;
+  if (l.type != LIGHT_RECT) step = 1u, pass = 0u;
+  uint n = (side / step) * (side / step);
   vec3 acc = vec3(0.0);
-  for (uint s = 0u; s < side * side; ++s) {
-    vec2 u = light_stratum(q.id, l.index, s, side);
+  for (uint s = 0u; s < n; ++s) {
+    vec2 u = light_stratum(q.id, l.index, rect_pass_stratum(s, side, step, pass), side);
     acc += direct_from_light(l, vis, light_maps, q, b, u.x, u.y);
   }
-  return acc / float(side * side);
+  return acc / float(n);
 }
 
 // Fused light J: its type and technique are constants of the variant (the light's own type
@@ -243,7 +246,7 @@ FusedLight fused_light(uint j, uint type) {
   if (kFused > J) {                                                                         \
     FusedLight f = fused_light(J, kType##J);                                                \
     Visibility vis = Visibility(kShadows##J, f.view_first, f.map_size, kFaces##J, vis##J);  \
-    vec3 r = shade(f.light, vis, maps[J], q, b) * q.weight;                                 \
+    vec3 r = shade(f.light, vis, maps[J], q, b, pc.rect_step, f.rect_pass) * q.weight;      \
     if ((kUncached >> J & 1u) == 0u) radiance[f.slot * pc.count + i] = vec4(r, 0.0);        \
     if (kTotal != 0u) add_light(sum, scales[J].xyz, r);                                     \
   }
@@ -281,7 +284,7 @@ void main() {
     for (uint k = 0u; k < pc.lights; ++k) {
       GpuLight l = load_light(k);
       Visibility vis = Visibility(l.shadows != 0u && pc.shadows == SHADOW_RAYS ? SHADOW_RAYS : SHADOW_NONE, 0u, 1u, 1u, 1.0);
-      sum += shade(l, vis, maps[0], q, b);
+      sum += shade(l, vis, maps[0], q, b, 1u, 0u);
     }
     radiance[i] = vec4(sum * q.weight, 0.0);
     return;

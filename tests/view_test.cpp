@@ -222,7 +222,8 @@ TEST(View, DraggingTheWarmSpotMovesIt) {
 TEST(View, ADraggedRectLightTakesTheDraggingLevelsSamples) {
   NEED_XVFB();
   test::TempDir dir;
-  const char* events = R"([{"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 8}}, {"wait": 2}])";
+  // (wait: the refined frame's 4 passes of 4 samples, --refine-rect-samples)
+  const char* events = R"([{"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 8}}, {"wait": 6}])";
   auto level_error = [&](const Proc& r) {
     const size_t e = r.out.find("beauty relRMSE median ");
     EXPECT_NE(e, std::string::npos) << r.out;
@@ -237,6 +238,40 @@ TEST(View, ADraggedRectLightTakesTheDraggingLevelsSamples) {
   ASSERT_EQ(all.status, 0) << all.out;
   EXPECT_GT(level_error(one), 1.2 * level_error(all)) << one.out << all.out;
   const Proc bad = view(dir, events, "--drag-rect-samples 5");
+  EXPECT_NE(bad.status, 0) << bad.out;
+  EXPECT_NE(bad.out.find("square"), std::string::npos) << bad.out;
+}
+
+// Once a rect light's drag ends, full quality's 16 samples come in 4 a frame (--refine-rect-samples
+// 4, the default): the first refined frame is further from `relight render`'s frame of the saved
+// rig than the last, which is that frame (within 2 levels nearly everywhere); --stats times the
+// refinement and counts its frames. With 0 the first refined frame is the last; a count that is
+// not a square is refused.
+TEST(View, ARectLightRefinesProgressivelyOnceItsDragEnds) {
+  NEED_XVFB();
+  test::TempDir dir;
+  // (g: the lights' markers off the frame before the screenshots)
+  const std::string first = (dir / "first.png").string(), last = (dir / "last.png").string(),
+                    saved = (dir / "saved.json").string(), exr = (dir / "render.exr").string();
+  const std::string events = R"([{"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 6}},
+                                 {"key": "g"}, {"screenshot": ")" + first + R"("}, {"wait": 6}, {"screenshot": ")" + last +
+                             R"("}, {"save": ")" + saved + R"("}])";
+  const Proc r = view(dir, events, "--stats");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("view: refinement complete after a drag ends: median"), std::string::npos) << r.out;
+  const Proc rr = run(relight_bin() + " -q render " + saved + " --transfer " + transfer() + " -o " + exr);
+  ASSERT_EQ(rr.status, 0) << rr.out;
+  const Rgb render = read_rgb((dir / "render.png").string());
+  const Diff d_last = diff(viewport(read_rgb(last)), render), d_first = diff(viewport(read_rgb(first)), render);
+  EXPECT_LE(d_last.over2, 0.001) << "max " << d_last.max << ", mean " << d_last.mean;
+  EXPECT_GT(d_first.mean, 2 * d_last.mean + 0.05) << "the first refined frame has 4 samples of 16";
+  EXPECT_NE(r.out.find(", in 4 frames"), std::string::npos) << r.out;
+  const Proc at_once = view(dir, events, "--refine-rect-samples 0 --stats");
+  ASSERT_EQ(at_once.status, 0) << at_once.out;
+  EXPECT_NE(at_once.out.find(", in 1 frames"), std::string::npos) << at_once.out;
+  const Diff d0 = diff(viewport(read_rgb(first)), render);
+  EXPECT_LE(d0.over2, 0.001) << "--refine-rect-samples 0: the first refined frame is full quality";
+  const Proc bad = view(dir, events, "--refine-rect-samples 8");
   EXPECT_NE(bad.status, 0) << bad.out;
   EXPECT_NE(bad.out.find("square"), std::string::npos) << bad.out;
 }

@@ -17,12 +17,12 @@ namespace relight {
 
 namespace fs = std::filesystem;
 
-CLI::Validator rect_samples_square_check() {
+CLI::Validator rect_samples_square_check(bool zero) {
   return CLI::Validator(
-      [](std::string& in) -> std::string {
-        int n = 0;  // (after the range check: an integer in [1, kMaxRectSamples])
+      [zero](std::string& in) -> std::string {
+        int n = 0;  // (after the range check: an integer in [zero ? 0 : 1, kMaxRectSamples])
         if (std::from_chars(in.data(), in.data() + in.size(), n).ec != std::errc()) return {};
-        if (rect_samples_square(n)) return {};
+        if (rect_samples_square(n) || (zero && n == 0)) return {};
         const int below = std::max(1, static_cast<int>(std::floor(std::sqrt(double(n)))));
         return "Value " + in + " is not a square (the samples form a side x side grid): " +
                std::to_string(below * below) + " or " + std::to_string((below + 1) * (below + 1));

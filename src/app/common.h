@@ -45,9 +45,10 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 // would pass any image.)
 CLI::Validator finite_in(double lo, double hi);
 
-// The check for a rect-sample count, after CLI::Range(1, kMaxRectSamples): a square (a side x
-// side grid), else an error naming the squares either side of it.
-CLI::Validator rect_samples_square_check();
+// The check for a rect-sample count, after CLI::Range(1, kMaxRectSamples) (or from 0 with
+// `zero`, then 0 passes: "off"): a square (a side x side grid), else an error naming the squares
+// either side of it.
+CLI::Validator rect_samples_square_check(bool zero = false);
 
 // --width and --height (each in [1, Film::kMaxSize]; 0 when not given); `film_default` says what
 // the film is without them ("the scene's film", "the transfer's film").

@@ -54,7 +54,15 @@ Command add_view_command(CLI::App& app, const GlobalOptions&) {
                   ->check(CLI::Range(1, kMaxRectSamples))
                   ->check(rect_samples_square_check())
                   ->capture_default_str();
+  auto* rrs = v->add_option("--refine-rect-samples", a.refine_rect_samples,
+                             "Full quality's rect lights refine progressively: each frame adds this many shadow "
+                             "samples a point of a rect light that changed (a square whose side divides the full "
+                             "count's, 16: 1, 4; else all at once), every frame presented; 0: all at once")
+                  ->check(CLI::Range(0, kMaxRectSamples))
+                  ->check(rect_samples_square_check(true))
+                  ->capture_default_str();
   v->add_flag("--no-progressive", a.no_progressive, "Every frame at full quality, dragging or not")
+      ->excludes(rrs)
       ->excludes(drs)
       ->excludes(dg)
       ->excludes(dc)
@@ -81,6 +89,7 @@ int cmd_view(const ViewArgs& a) {
   o.stats = a.stats;
   o.device_display = !a.host_display;
   o.progressive = !a.no_progressive;
+  o.frame.relight.rect_pass_samples = a.no_progressive ? 0 : a.refine_rect_samples;
   o.drag_level = {a.drag_coeffs, a.drag_coeffs, a.drag_rate == "pixel", a.drag_map_size, a.drag_grid,
                   a.drag_rect_samples};
   if (!a.window.empty()) {

@@ -28,6 +28,7 @@ struct ViewArgs {
   uint32_t drag_map_size = 256;     // the dragging level's shadow maps (texels a side)
   int drag_grid = 2;                // the dragging level's indirect on GxG-pixel cells (1: per pixel)
   int drag_rect_samples = 4;        // the dragging level's rect-light shadow samples a point (at most)
+  int refine_rect_samples = 4;      // full quality's rect samples come in this many a frame (0: at once)
   bool stats = false, validation = false, host_display = false;
   DisplayOptions display;
 };

@@ -59,6 +59,7 @@ struct FrameEngine::Impl {
   bool statics_read = false;    // GPU path: `frame` holds the static AOVs (read back once)
   bool statics_checked = false;  // the static AOVs were checked finite (either path: the first frame)
   bool host_stale = false;      // GPU path: the last frame is on the device only (render_on_device)
+  bool cpu_refining = false;    // CPU path: the last frame's RelightStats::refining
 
   gpu::GpuFrameOptions gpu_options(const FrameSettings& s) const;
   // The frame's rect samples within the engine's cap.
@@ -193,6 +194,7 @@ size_t FrameEngine::view_points() const {
   return impl_->gpu ? impl_->gpu->view_points() : impl_->cpu->view_points(impl_->options.rate);
 }
 const gpu::GpuRelighter* FrameEngine::gpu_relighter() const { return impl_->gpu.get(); }
+bool FrameEngine::refining() const { return impl_->gpu ? impl_->gpu->refining() : impl_->cpu_refining; }
 const CpuRelighter* FrameEngine::cpu_relighter() const { return impl_->cpu.get(); }
 
 const Image& FrameEngine::render(const std::vector<Light>& lights, const FrameSettings& settings, std::string* stats,
@@ -255,6 +257,7 @@ const Image& FrameEngine::host_frame() {
 gpu::GpuFrameOptions FrameEngine::Impl::gpu_options(const FrameSettings& s) const {
   gpu::GpuFrameOptions go;
   go.rect_samples = rect_samples(s);
+  go.rect_pass_samples = s.relight.rect_pass_samples;
   go.multibounce = s.relight.multibounce;
   go.exposure = s.relight.exposure;
   go.shadows = s.shadows;
@@ -320,6 +323,7 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
   ro.rect_samples = rect_samples(s);
   RelightStats st;
   Image next = cpu->render(l, ro, &st, &cpu_cache);
+  cpu_refining = st.refining;
   cpu_cache.recycle(std::move(frame));  // (the next frame's buffer: two alternate)
   frame = std::move(next);
   if (stats) {

@@ -80,6 +80,10 @@ class FrameEngine {
   const EngineOptions& options() const;
   // The view points whose direct light a frame shades (at the engine's shading rate).
   size_t view_points() const;
+  // A progressive refine (FrameSettings::relight.rect_pass_samples): the last frame left rect
+  // lights with strata to accumulate; the same lights and settings again shade the next pass,
+  // and the frame once this is false is the one shaded at once, to rounding. Either path.
+  bool refining() const;
   // The GPU relighter (null on the CPU path), for what a benchmark reports of the last frame
   // (lights re-shadowed, shadow-map triangles and texels, the transfer's layout).
   const gpu::GpuRelighter* gpu_relighter() const;

@@ -172,6 +172,94 @@ TEST(LeveledEngine, RectSamplesLevelShadesRectLightsWithFewerSamples) {
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 
+// A progressive refine (rect_pass_samples 4 of the default 16): the rect light's strata come in
+// over 4 frames of the same rig, each shading that light alone; the last frame is the one
+// shaded at once to rounding, and the first is not. Moving another light keeps the rect light's
+// passes; moving the rect light starts them over; a frame without the refine is the at-once
+// frame to the bit. Two rect lights refine one after the other. Both paths; the GPU's refined
+// frame is the CPU's.
+TEST(FrameEngine, ProgressiveRefineAccumulatesRectSamplesIntoTheFullFrame) {
+  test::CornellBox box(40, 32, 300, 256);
+  box.scene.lights.push_back(test_rect_light());
+  EngineOptions eo;
+  eo.technique = gpu::ShadowTechnique::Rays;
+  const std::vector<std::string> all = {"R", "G", "B", "direct.R", "direct.G", "direct.B", "indirect.R", "indirect.G", "indirect.B"},
+                                 direct = {"direct.R", "direct.G", "direct.B"};
+  FrameSettings at_once, progressive;
+  progressive.relight.rect_pass_samples = 4;
+  auto shaded = [](const FrameEngine& e, const FrameTimings& t) {
+    return e.on_gpu() ? size_t(e.gpu_relighter()->lights_recomputed()) : t.cpu.lights_shaded;
+  };
+  auto check = [&](bool use_gpu, gpu::Context* ctx) {
+    SCOPED_TRACE(use_gpu ? "GPU path" : "CPU path");
+    std::vector<Light> lights = box.scene.lights;
+    FrameEngine once(box.scene, box.t, use_gpu, eo, ctx), engine(box.scene, box.t, use_gpu, eo, ctx);
+    const Image full = once.render(lights, at_once);
+    EXPECT_FALSE(once.refining());
+    Image first, last;
+    int frames = 0;
+    FrameTimings t;
+    while (frames < 10) {
+      last = engine.render(lights, progressive, nullptr, &t);
+      if (frames == 0) first = last;
+      if (frames > 0) {
+        EXPECT_EQ(shaded(engine, t), 1u) << "a refine frame shades the rect light alone";
+      }
+      ++frames;
+      if (!engine.refining()) break;
+    }
+    EXPECT_EQ(frames, 4) << "16 strata, 4 a frame";
+    const double refined = compare_images(last, full, all).rel_rmse, one = compare_images(first, full, direct).rel_rmse;
+    EXPECT_LT(refined, 1e-5) << "the refined frame against the frame shaded at once";
+    EXPECT_GT(one, 1e-3) << "the first pass has 4 samples of 16";
+    engine.render(lights, progressive, nullptr, &t);
+    EXPECT_FALSE(engine.refining());
+    EXPECT_EQ(shaded(engine, t), 0u) << "nothing left to refine";
+    // Another light moves: the rect light keeps its passes.
+    lights[0].position.x += 0.03f;
+    engine.render(lights, progressive, nullptr, &t);
+    EXPECT_FALSE(engine.refining());
+    EXPECT_EQ(shaded(engine, t), 1u);
+    EXPECT_LT(compare_images(engine.render(lights, progressive), once.render(lights, at_once), all).rel_rmse, 1e-5);
+    // The rect light moves: its passes start over, and another light moving on the way does
+    // not restart them.
+    lights.back().position.x += 0.02f;
+    frames = 0;
+    while (frames < 10) {
+      if (frames == 1) lights[0].position.x -= 0.03f;
+      engine.render(lights, progressive, nullptr, &t);
+      ++frames;
+      if (!engine.refining()) break;
+    }
+    EXPECT_EQ(frames, 4);
+    EXPECT_LT(compare_images(engine.render(lights, progressive), once.render(lights, at_once), all).rel_rmse, 1e-5);
+    EXPECT_EQ(compare_images(engine.render(lights, at_once), once.render(lights, at_once), all).max_abs, 0.0f)
+        << "without the refine: the frame shaded at once, to the bit";
+    EXPECT_FALSE(engine.refining());
+    // Two rect lights changed: both shade their first pass in one frame, then one light's pass
+    // a frame (3 + 3).
+    Light second = test_rect_light();
+    second.position.x -= 0.1f;
+    lights.push_back(second);
+    lights[lights.size() - 2].position.z += 0.02f;
+    frames = 0;
+    while (frames < 20) {
+      last = engine.render(lights, progressive);
+      ++frames;
+      if (!engine.refining()) break;
+    }
+    EXPECT_EQ(frames, 7);
+    EXPECT_LT(compare_images(last, once.render(lights, at_once), all).rel_rmse, 1e-5);
+    return last;
+  };
+  const Image cpu = check(false, nullptr);
+  auto ctx = test::validated_context();
+  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  const Image gpu = check(true, ctx.get());
+  EXPECT_LT(compare_images(gpu, cpu, {"R", "G", "B"}).rel_rmse, 1e-3) << "GPU refined frame against the CPU's";
+  for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
+}
+
 // After warm(), moving one light (any of them), or a level's first frame, compiles no variant.
 TEST(FrameEngine, WarmedVariantsLeaveNothingToCompileWhenALightMoves) {
   auto ctx = test::validated_context();

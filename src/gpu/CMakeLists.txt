@@ -9,7 +9,7 @@ set(headers)
 # FILE:variant compiles FILE again with -DRELIGHT_<VARIANT> as k<Name><Variant>Spv (rows.comp:texel:
 # kRowsTexelSpv, the texel-buffer variant for CPU devices).
 foreach(entry haar_forward.comp rows.comp rows.comp:texel rows_tiles.comp probes.comp direct.comp direct.comp:texel composite.comp
-        composite.comp:texel sum.comp sum.comp:texel stream.comp stream.comp:texel
+        composite.comp:texel sum.comp sum.comp:texel refine.comp stream.comp stream.comp:texel
         env_prt.comp env_prt.comp:texel env_cpca.comp env_cpca.comp:texel shadow.vert)
   string(REPLACE ":" ";" entry_parts ${entry})
   list(GET entry_parts 0 file)

@@ -5,7 +5,7 @@
 
 namespace relight::gpu {
 
-static_assert(sizeof(FrameKey) == 6 * sizeof(uint32_t));
+static_assert(sizeof(FrameKey) == 7 * sizeof(uint32_t));
 
 namespace {
 void put3(float* dst, const Vec3& v) { dst[0] = v.x, dst[1] = v.y, dst[2] = v.z; }
@@ -91,11 +91,23 @@ LightCache::Plan LightCache::assign(const std::vector<GpuLight>& lights, const S
     GpuLight unit = lights[k];
     put3(unit.scaled, Vec3(1));
     Slot& slot = slots_[s];
+    // (A progressive refine's step matters to rect lights only.)
+    const bool rect = lights[k].type == LIGHT_RECT;
+    const uint32_t step = rect ? settings.rect_step : 1u;
     const bool same = slot.valid && slot.settings.rect_side == settings.rect_side &&
                       slot.settings.shadows == settings.shadows && slot.settings.map_size == settings.map_size &&
                       slot.settings.surface_lookups == settings.surface_lookups &&
+                      (!rect || slot.settings.rect_step == step) &&
                       std::memcmp(&slot.light, &unit, sizeof(GpuLight)) == 0;
-    if (!same || !slot.cached) plan.recompute.push_back(s), plan.fresh[s] = true;
+    if (!same || !slot.cached) {
+      plan.recompute.push_back(s), plan.fresh[s] = true;
+      slot.passes = 1;
+    } else if (slot.passes < step * step && plan.blend == kCacheSlots) {  // a refine's next pass
+      plan.recompute.push_back(s), plan.fresh[s] = true;
+      plan.pass[s] = slot.passes++;
+      plan.blend = s;
+    }
+    plan.refining |= slot.passes < step * step;
     // Changed in this frame and in the one before: most likely to change in the next too.
     moving[s] = !same && slot.valid && slot.changed + 1 == frame_;
     if (!same) slot.changed = frame_;
@@ -108,8 +120,10 @@ LightCache::Plan LightCache::assign(const std::vector<GpuLight>& lights, const S
   // (their stores cost lavapipe a fifth to a quarter of the pass); in a frame that finds one of
   // them unchanged it is shaded again, the same bits (so an image never depends on what was
   // cached).
-  plan.total = plan.recompute.size() == nl;
-  for (uint32_t s : plan.recompute) slots_[s].cached = !(plan.total && moving[s]);
+  // A progressive refine's rect lights are kept: their next pass blends into what they hold.
+  plan.total = plan.recompute.size() == nl && plan.blend == kCacheSlots;
+  for (uint32_t s : plan.recompute)
+    slots_[s].cached = !(plan.total && moving[s]) || (slots_[s].light.type == LIGHT_RECT && settings.rect_step > 1);
   return plan;
 }
 

@@ -28,12 +28,14 @@ struct SlotSettings {
   uint32_t shadows = 0;    // SHADOW_NONE, SHADOW_RAYS or SHADOW_MAPS
   uint32_t map_size = 0;   // GpuFrameOptions::map_size
   bool surface_lookups = false;
+  uint32_t rect_step = 1;  // rect lights: a progressive refine's step (rect_pass_step; 1: none)
 };
 
 // Everything up to the composite depends only on the uploaded lights and these; a frame whose
 // lights and settings equal the last complete frame's needs only the composite.
 struct FrameKey {
   uint32_t rect_side = 0, shadows = 0, technique = 0, multibounce = 0, map_size = 0, surface_lookups = 0;
+  uint32_t rect_step = 1;
 };
 
 class LightCache {
@@ -51,6 +53,9 @@ class LightCache {
     GpuLight light{};
     SlotSettings settings;
     uint64_t last_used = 0;
+    // A rect light: the passes of a progressive refine its contribution holds (of
+    // settings.rect_step^2; 1 of 1 without one).
+    uint32_t passes = 0;
   };
 
   // The start of frame `frame()` (counted from 1).
@@ -71,13 +76,23 @@ class LightCache {
     std::vector<uint32_t> slot_of;    // per light of the frame, its slot
     std::vector<uint32_t> recompute;  // the slots shaded (and shadowed) again, in the lights' order
     bool fresh[kCacheSlots] = {};     // per slot: in recompute
+    // Per recomputed slot: the pass of a progressive refine it shades (rect lights; > 0: blended
+    // into the mean the slot holds); 0 for the others. At most one slot a frame shades a pass
+    // > 0 (`blend`; kCacheSlots: none): the GPU shades it into a scratch slot, then blends it.
+    uint32_t pass[kCacheSlots] = {};
+    uint32_t blend = kCacheSlots;
+    // Some rect light has passes left after this frame: the same frame again shades the next.
+    bool refining = false;
     // Every light is shaded again: the fused pass also writes their sum (DIRECT_SPEC_TOTAL) and
     // leaves the lights that changed in this frame and the one before out of the cache.
     bool total = false;
   };
   // Assigns each light its slot: the one that held it, else a free one, else the least recently
   // used. A light whose slot holds it with the same settings and a cached contribution is kept;
-  // the others are recomputed. Updates the slots (between begin_frame and end_frame).
+  // the others are recomputed. A rect light in a progressive refine (settings.rect_step > 1) that
+  // is kept shades its next pass until it has them all (one such light a frame: the first in
+  // the frame's order with passes left), and stays cached. Updates the slots
+  // (between begin_frame and end_frame).
   Plan assign(const std::vector<GpuLight>& lights, const SlotSettings& settings);
 
   const Slot& slot(uint32_t s) const { return slots_[s]; }

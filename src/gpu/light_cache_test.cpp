@@ -151,6 +151,67 @@ TEST(LightCache, FrameSettingsThatShapeTheTermsRecomputeEveryLight) {
   EXPECT_TRUE(frame(cache, lights, key, maps).start.unchanged);
 }
 
+// A progressive refine (SlotSettings::rect_step 2: 4 passes): a changed rect light shades pass
+// 0 in the frame it changed; the same frame again (not "unchanged": the relighter shades the
+// next pass) shades passes 1-3, one light a frame, each into the scratch slot (`blend`), never
+// with the fused total, and the light stays cached. Delta lights ignore the step; a step change
+// shades the rect lights again from pass 0.
+TEST(LightCache, ProgressiveRefinePlansOneRectLightsPassAFrame) {
+  LightCache cache;
+  std::vector<Light> lights = rig(3);
+  for (int i : {0, 2}) {
+    lights[i].type = Light::Type::Rect;
+    lights[i].rect_u = Vec3(0.2f, 0, 0), lights[i].rect_v = Vec3(0, 0, 0.2f);
+  }
+  SlotSettings refine = kSettings;
+  refine.rect_step = 2;
+  FrameKey key = kKey;
+  key.rect_step = 2;
+  // (as GpuRelighter: the same lights again plan the next pass while refining)
+  auto pass_frame = [&](const std::vector<Light>& l) {
+    const std::vector<GpuLight> gl = upload_lights(l);
+    cache.begin_frame(gl, key);
+    const LightCache::Plan plan = cache.assign(gl, refine);
+    cache.end_frame();
+    return plan;
+  };
+  LightCache::Plan p = pass_frame(lights);
+  EXPECT_EQ(p.recompute.size(), 3u);
+  EXPECT_EQ(p.blend, kCacheSlots) << "first passes need no blend";
+  EXPECT_TRUE(p.total);
+  EXPECT_TRUE(p.refining);
+  for (uint32_t s : p.recompute) EXPECT_EQ(p.pass[s], 0u);
+  const std::vector<uint32_t> rect_slots = {p.slot_of[0], p.slot_of[2]};
+  for (uint32_t s : rect_slots) EXPECT_TRUE(cache.slot(s).cached);
+  // Passes 1-3 of the first rect light, then of the second: 6 frames, one light each.
+  for (int f = 0; f < 6; ++f) {
+    SCOPED_TRACE("refine frame " + std::to_string(f));
+    p = pass_frame(lights);
+    ASSERT_EQ(p.recompute.size(), 1u);
+    const uint32_t s = rect_slots[f / 3];
+    EXPECT_EQ(p.recompute[0], s);
+    EXPECT_EQ(p.blend, s);
+    EXPECT_EQ(p.pass[s], uint32_t(f % 3 + 1));
+    EXPECT_FALSE(p.total) << "a blended pass: the sum pass adds the slots";
+    EXPECT_EQ(p.refining, f < 5);
+    EXPECT_TRUE(cache.slot(s).cached);
+  }
+  p = pass_frame(lights);
+  EXPECT_TRUE(p.recompute.empty());
+  EXPECT_FALSE(p.refining);
+  // The point light moves: shaded alone, nothing to refine.
+  lights[1].position.x += 0.1f;
+  p = pass_frame(lights);
+  ASSERT_EQ(p.recompute.size(), 1u);
+  EXPECT_EQ(p.recompute[0], p.slot_of[1]);
+  EXPECT_FALSE(p.refining);
+  // Without the refine: the rect lights again (at once), the point light kept.
+  const Frame at_once = frame(cache, lights, kKey, kSettings);
+  EXPECT_EQ(sorted(at_once.plan.recompute), sorted(rect_slots));
+  EXPECT_FALSE(at_once.plan.refining);
+  EXPECT_EQ(at_once.plan.blend, kCacheSlots);
+}
+
 TEST(LightCache, SlotsAreKeyedByTheLightsPlaceInTheList) {
   LightCache cache;
   std::vector<Light> lights = rig(3);

@@ -16,6 +16,7 @@
 #include "composite_texel.spv.h"
 #include "sum_texel.spv.h"
 #include "sum.spv.h"
+#include "refine.spv.h"
 #include "gpu/bvh.h"
 #include "gpu/light_cache.h"
 #include "gpu/shadow_maps.h"
@@ -55,13 +56,15 @@ struct GpuRelighter::Impl {
   const Transfer& t;
   float eps;
   size_t views, gathers, pixels;  // views: the shaded view points (shading_points())
+  bool refine_frame = false;      // the last frame was the same again, shading a refine's next pass
+  bool refining = false;          // the last frame left rect lights with passes to shade (Plan::refining)
   bool composite_valid = false;   // `out` holds the composite of the cache's last frame ...
   float composite_exposure = 0;   // ... at this exposure
   uint32_t bvh_nodes = 0;        // the shadow BVH's node count (DirectPush::nodes)
   ShadingRate rate;
   GpuTransfer transfer;
   bool texels = false;  // direct reads through texel buffers (set by make_direct)
-  ComputePipeline direct, composite, sum;
+  ComputePipeline direct, composite, sum, refine;
   std::unique_ptr<Buffer> view_points, gather_points, lights, nodes, tris, view_direct, out;
   std::unique_ptr<Buffer> pixel_first;  // per pixel, its first shaded view point (pixels + 1), then its first chain end (pixels + 1)
   std::unique_ptr<Buffer> upsample;     // a coarse-grid level's UpsampleEntry per pixel (placeholder: none)
@@ -71,6 +74,9 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> surfaces, surface_vis, no_surface_vis;
   size_t surface_count = 0, lookup_surfaces = 0;  // lookup_surfaces: the last frame's
   std::vector<SurfaceSpread> surface_sample;      // for share_surface_lookups
+  // Per slot, each light's contribution; after the kCacheSlots slots one more, the scratch
+  // slot a progressive refine's pass is shaded into before refine.comp blends it (LightCache::
+  // Plan::blend).
   std::unique_ptr<Buffer> view_cache, gather_cache;
   std::unique_ptr<Buffer> fused;  // FusedLight[kCacheSlots]: the lights of this frame's fused pass
   std::unique_ptr<Buffer> albedo;  // the directional-albedo table (scene/albedo.h) for the stand-ins
@@ -79,6 +85,7 @@ struct GpuRelighter::Impl {
   VkDescriptorSet view_cache_set = VK_NULL_HANDLE, gather_cache_set = VK_NULL_HANDLE;
   VkDescriptorSet view_lookup_set = VK_NULL_HANDLE;  // the surfaces' lookups (SURFACES_LOOKUP)
   VkDescriptorSet view_sum_set = VK_NULL_HANDLE, gather_sum_set = VK_NULL_HANDLE;
+  VkDescriptorSet view_refine_set = VK_NULL_HANDLE, gather_refine_set = VK_NULL_HANDLE;
   // Which slot holds each light, what changed since the last frame, whether only the composite
   // runs (light_cache.h); per slot, its contribution in view_cache and gather_cache, and:
   LightCache cache;
@@ -126,7 +133,8 @@ struct GpuRelighter::Impl {
                                  sizeof(CompositePush), "composite", "composite (texels)")),
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3,
                            {VK_FORMAT_R32G32B32A32_SFLOAT}, sizeof(SumPush), "sum", "sum (texels)",
-                           1u << SUM_BIND_SCALES)) {}
+                           1u << SUM_BIND_SCALES)),
+        refine(c, kRefineSpv, sizeof(kRefineSpv) / 4, 1, sizeof(RefinePush), "refine") {}
 
   // The storage-buffer shader, or its texel variant, whose bindings read as texel buffers of
   // `texel_formats` (ComputePipeline's `texels`).
@@ -144,9 +152,9 @@ struct GpuRelighter::Impl {
   // 16 bytes of each struct, the output still a storage buffer.
   static ComputePipeline make_direct(const Context& c, const Scene& scene, const Transfer& tr, bool& texel) {
     const size_t limit = c.max_texel_elements(), points = std::max(tr.view.samples.size(), tr.gather.samples.size());
-    // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
+    // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS + 1 texels per point, the scratch slot's too.)
     // (The surfaces' visibility, 2 texels a surface, fits where the points' 6 a point do.)
-    texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
+    texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS + 1) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
     const uint32_t uniforms =
         1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES | 1u << DIRECT_BIND_ALBEDO;
@@ -167,6 +175,7 @@ struct GpuRelighter::Impl {
     const std::vector<GpuLight>& lights;  // as uploaded (upload_lights)
     const GpuFrameOptions& o;
     uint32_t side;        // rect lights' shadow samples per side
+    uint32_t step;        // rect lights: a progressive refine's step (rect_pass_step; 1: none)
     uint32_t shadows;     // SHADOW_NONE, SHADOW_RAYS or SHADOW_MAPS (maps: for cached lights only)
     bool weigh_maps;      // Auto on a CPU device: per light, maps only where they cost less than rays
     const Buffer* shadow_views;  // ShadowView[] (a placeholder without the raster pipeline)
@@ -191,6 +200,7 @@ struct GpuRelighter::Impl {
   void record_changed_lights(Frame& f, const LightCache::Plan& plan, const std::vector<Term>& fuse);
   std::vector<uint32_t> bind_fused_lights(const LightCache::Plan& plan, const std::vector<Term>& fuse);
   void record_sum(Frame& f);
+  void record_refine(uint32_t slot, uint32_t pass, Frame& f);
   void record_composite(Frame& f);
 
   // The frame's shadow technique for lights that change (SHADOW_NONE, SHADOW_MAPS for the
@@ -377,13 +387,15 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   const Buffer* ratios = m.transfer.probe_ratios() ? m.transfer.probe_ratios() : m.no_ratios.get();
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get(),
                                  m.upsample.get(), ratios});
-  m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
-  m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
+  m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * (kCacheSlots + 1), false);
+  m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * (kCacheSlots + 1), false);
   m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get(), true);
   m.view_lookup_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get());
   m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get(), &m.transfer.d_buffer(), true);
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
+  m.view_refine_set = m.refine.bind({m.view_cache.get()});
+  m.gather_refine_set = m.refine.bind({m.gather_cache.get()});
 
   m.aovs = first_hit_image(t.view);  // static: the same for every frame
 }
@@ -400,7 +412,8 @@ double GpuRelighter::shadow_texels_rendered() const {
   return impl_->shadow_texels_total > 0 ? impl_->shadow_texels / impl_->shadow_texels_total : 0.0;
 }
 ShadingRate GpuRelighter::shading_rate() const { return impl_->rate; }
-bool GpuRelighter::composited_only() const { return impl_->cache.composited_only(); }
+bool GpuRelighter::composited_only() const { return impl_->cache.composited_only() && !impl_->refine_frame; }
+bool GpuRelighter::refining() const { return impl_->refining; }
 size_t GpuRelighter::view_points() const { return impl_->views; }
 size_t GpuRelighter::lookup_surfaces() const { return impl_->lookup_surfaces; }
 bool GpuRelighter::texel_loads() const { return impl_->texels; }
@@ -500,19 +513,23 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
     throw Error("GPU: " + std::to_string(gl.size()) + " lit lights, over the GPU path's " + std::to_string(kMaxLights) +
                 " (the CPU path takes any number)");
   const uint32_t side = static_cast<uint32_t>(rect_side(o.rect_samples));
+  const uint32_t step = static_cast<uint32_t>(rect_pass_step(o.rect_samples, o.rect_pass_samples));
   check_shadow_map_size(o.map_size, "", "GpuFrameOptions::map_size");
   // (The options are checked: from here on, state changes.) Everything up to the composite
   // depends only on the uploaded lights and the frame key; when they equal the last complete
   // frame's (an exposure edit, or the same frame again), direct light, D and the indirect light
   // are still in their buffers: only the composite runs.
   const FrameKey key{side, o.shadows ? 1u : 0u, static_cast<uint32_t>(o.technique), o.multibounce ? 1u : 0u,
-                     o.map_size, o.surface_lookups ? 1u : 0u};
+                     o.map_size, o.surface_lookups ? 1u : 0u, step};
   const LightCache::Start start = m.cache.begin_frame(gl, key);
   if (start.reset)
     for (Impl::SlotShadows& slot : m.slot_shadows) slot.drawn.clear();
   // The same lights, settings and exposure as the last complete frame (an environment turned,
-  // the window redrawn): its composite is still in `out`, nothing to record.
-  if (start.unchanged && m.composite_valid && m.composite_exposure == o.exposure) {
+  // the window redrawn): its composite is still in `out`, nothing to record. (Unless it left a
+  // progressive refine's passes to shade: then this frame shades the next.)
+  const bool refine = start.unchanged && m.refining;
+  m.refine_frame = refine;
+  if (start.unchanged && !refine && m.composite_valid && m.composite_exposure == o.exposure) {
     m.cache.end_frame();
     m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
     if (timings) timings->clear();
@@ -528,13 +545,15 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
                 gl,
                 o,
                 side,
+                step,
                 m.frame_shadows(o, gl.size()),
                 m.weighs_maps(o),
                 m.raster ? &m.raster->views() : m.no_views.get()};
   cmd.timestamp("start");
   m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
-  if (!start.unchanged) {
+  if (!start.unchanged || refine) {
     m.lookup_surfaces = 0;
+    m.refining = false;  // (record_cached_lights: until the plan says)
     m.record_direct(f);
     m.transfer.record(cmd, o.multibounce);  // the multiplies: Haar, M, Haar, F
   }
@@ -568,7 +587,7 @@ void GpuRelighter::Impl::record_no_lights(Frame& f) {
 void GpuRelighter::Impl::record_every_light(Frame& f) {
   const uint32_t nl = static_cast<uint32_t>(f.lights.size());
   lights->upload(f.lights.data(), f.lights.size() * sizeof(GpuLight));
-  DirectPush dp{static_cast<uint32_t>(views), nl, f.side, f.shadows, eps, 0, bvh_nodes, 0};
+  DirectPush dp{static_cast<uint32_t>(views), nl, f.side, f.shadows, eps, 0, bvh_nodes, 1};  // (no refine)
   f.cmd.pass({view_points.get(), gather_points.get(), lights.get(), nodes.get(), tris.get()},
              {view_direct.get(), &transfer.d_buffer()});
   direct.dispatch(f.cb, view_set, &dp, groups(views));
@@ -581,12 +600,15 @@ void GpuRelighter::Impl::record_every_light(Frame& f) {
 // The light cache's lights (light_cache.h): each keeps its slot; the changed ones are shadowed
 // and shaded again, into their slots, and the frame's direct light is the scaled sum of the slots.
 void GpuRelighter::Impl::record_cached_lights(Frame& f) {
-  const LightCache::Plan plan = cache.assign(f.lights, {f.side, f.shadows, f.o.map_size, f.o.surface_lookups});
+  const LightCache::Plan plan =
+      cache.assign(f.lights, {f.side, f.shadows, f.o.map_size, f.o.surface_lookups, f.step});
+  refining = plan.refining;
   record_shadow_maps(f, plan);
   f.cmd.timestamp("shadow maps");
   const std::vector<Term> fuse = record_scales(f, plan);
   if (!fuse.empty()) record_changed_lights(f, plan, fuse);
   f.cmd.timestamp("direct light (changed lights)");
+  if (plan.blend < kCacheSlots) record_refine(plan.blend, plan.pass[plan.blend], f);
   if (!plan.total) record_sum(f);  // (else the fused pass wrote the sum)
 }
 
@@ -704,7 +726,8 @@ std::vector<uint32_t> GpuRelighter::Impl::bind_fused_lights(const LightCache::Pl
     if (j < fuse.size()) {
       const uint32_t s = plan.slot_of[fuse[j].k];
       fl[j].light = cache.slot(s).light;
-      fl[j].slot = s;
+      fl[j].slot = s == plan.blend ? kCacheSlots : s;  // (a refine's pass > 0: the scratch slot)
+      fl[j].rect_pass = plan.pass[s];
       if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
         fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
         fl[j].map_size = slot_shadows[s].maps->size();
@@ -729,7 +752,7 @@ void GpuRelighter::Impl::record_changed_lights(Frame& f, const LightCache::Plan&
   bool by_surface = false;
   for (const Term& term : fuse) by_surface |= term.visibility == SHADOW_SURFACE;
   DirectPush dp{static_cast<uint32_t>(views), 0, f.side, SHADOW_NONE, eps, static_cast<uint32_t>(surface_count),
-                bvh_nodes, 0};
+                bvh_nodes, f.step};
   if (by_surface) {
     spec[DIRECT_SPEC_SURFACES] = SURFACES_LOOKUP;
     f.cmd.pass({surfaces.get(), f.shadow_views, fused.get()}, {surface_vis.get()});
@@ -748,6 +771,16 @@ void GpuRelighter::Impl::record_changed_lights(Frame& f, const LightCache::Plan&
   spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
   direct.dispatch(f.cb, gather_cache_set, &dp, groups(gathers), spec);
   relit = static_cast<uint32_t>(fuse.size());
+}
+
+// A progressive refine's pass > 0, shaded into the scratch slot: blended into slot `slot`'s mean.
+void GpuRelighter::Impl::record_refine(uint32_t slot, uint32_t pass, Frame& f) {
+  RefinePush rp{static_cast<uint32_t>(views), slot, kCacheSlots, pass};
+  f.cmd.pass({}, {view_cache.get(), gather_cache.get()});
+  refine.dispatch(f.cb, view_refine_set, &rp, groups(views));
+  rp.count = static_cast<uint32_t>(gathers);
+  refine.dispatch(f.cb, gather_refine_set, &rp, groups(gathers));
+  f.cmd.timestamp("refine (blend a pass)");
 }
 
 // The sum of lights: each slot's contribution times its light's radiance, in Term order.

@@ -46,6 +46,9 @@ ShadowTechnique parse_shadow_technique(const std::string& name);
 
 struct GpuFrameOptions {
   int rect_samples = 16;   // shadow samples per rect light per point (as the CPU path)
+  // A progressive refine (RelightOptions::rect_pass_samples, the same on both paths): cached
+  // rect lights shade this many strata a frame until they hold all (refining()); 0: all at once.
+  int rect_pass_samples = 0;
   bool shadows = true;     // false: no light casts shadows
   // How shadows are made: Maps, raster shadow maps for point, spot and directional lights
   // (where the device has the raster pipeline, Context::raster; rect lights always use rays,
@@ -126,6 +129,9 @@ class GpuRelighter {
   // Whether the last frame ran only the composite: its lights and settings (all but the
   // exposure) were the previous frame's, so its direct and indirect light were still current.
   bool composited_only() const;
+  // The last frame left rect lights of a progressive refine with passes to shade: the same
+  // frame again shades the next (GpuFrameOptions::rect_pass_samples).
+  bool refining() const;
   ShadingRate shading_rate() const;
   // The view points whose direct light a frame shades (shading_points() for the rate).
   size_t view_points() const;

@@ -85,6 +85,14 @@ inline int rect_side(int rect_samples) {
 }
 // Whether n rect samples fill a side x side grid (what --rect-samples and its kin accept).
 inline bool rect_samples_square(int n) { return rect_side(n) * rect_side(n) == n; }
+// A progressive refine of `rect_samples` a point in passes of `pass_samples` (0: off): the step
+// of rect_pass_stratum (shading_common.h), step^2 passes, where the pass's side divides the
+// grid's and is smaller; else 1 (all the samples at once).
+inline int rect_pass_step(int rect_samples, int pass_samples) {
+  if (pass_samples <= 0) return 1;
+  const int side = rect_side(rect_samples), pass = rect_side(pass_samples);
+  return pass < side && side % pass == 0 ? side / pass : 1;
+}
 // Point ids for light_jitter: view sample i, gather sample g.
 inline uint32_t view_point_id(size_t i) { return static_cast<uint32_t>(i) * 2u; }
 inline uint32_t gather_point_id(size_t g) { return static_cast<uint32_t>(g) * 2u + 1u; }

@@ -277,6 +277,21 @@ RL_INLINE vec2 light_stratum(uint id, uint light, uint k, uint side) {
   return vec2((float(k % side) + j.x) / float(side), (float(k / side) + j.y) / float(side));
 }
 
+// Progressive rect lights (a refine that accumulates a rect light's strata over frames): the
+// side x side grid split into step x step passes (step divides side). Pass p (0 <= p < step^2)
+// takes the (side / step)^2 strata (x, y) with x % step == p % step and y % step == p / step, so
+// every pass covers the whole light and the passes together cover every stratum once; sample s
+// of pass p is stratum rect_pass_stratum(s, ...). step 1, pass 0: stratum s (the whole grid).
+RL_INLINE uint rect_pass_stratum(uint s, uint side, uint step, uint pass) {
+  uint m = side / step;
+  return ((s / m) * step + pass / step) * side + (s % m) * step + pass % step;
+}
+// The mean of passes 0 to `pass` from the mean of passes 0 to pass - 1 and pass `pass`'s value
+// (pass > 0): after the last pass, the average over every stratum (to rounding).
+RL_INLINE vec3 refine_mean(vec3 mean, vec3 value, uint pass) {
+  return mean + (value - mean) * (1.0f / float(pass + 1u));
+}
+
 #ifdef __cplusplus
 }  // namespace relight
 #endif

@@ -32,9 +32,17 @@ struct DirectPoint {
 // jittered grid, light_stratum, shared with the GPU). Every light sample's unshadowed term
 // first, then their shadow rays traced together (RayTracer's ray streams), then the per-light
 // averages: the terms of direct_from_light / standin_from_light, added stratum by stratum, so a
-// light's value is theirs to the bit. sum_lights() adds the lights in their order.
-void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const std::vector<int>& sides,
-                  Vec3* const* dest, const DirectPoint* pts, size_t n, bool standin, uint64_t& rays) {
+// light's value is theirs to the bit. sum_lights() adds the lights in their order. In a
+// progressive refine a rect light shades one pass of its strata (rect_pass_stratum, of
+// steps[li]^2 passes); pass[li] > 0 blends it into the mean that dest[li] holds (refine_mean).
+struct LightPasses {
+  const std::vector<int>& sides;
+  const std::vector<int>& steps;
+  const std::vector<int>& pass;
+};
+void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const LightPasses& plan, Vec3* const* dest,
+                  const DirectPoint* pts, size_t n, bool standin, uint64_t& rays) {
+  const std::vector<int>& sides = plan.sides;
   // The buffers are the thread's, kept from call to call (a film row's points make thousands
   // of terms: growing them anew each call cost more than filling them).
   thread_local std::vector<ShadedLight> shaded;
@@ -53,7 +61,7 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const s
     first[li] = terms;
     if (!dest[li] || sides[li] == 0) continue;
     shaded[li] = shaded_light(lights[li]);
-    terms += n * size_t(sides[li]) * sides[li];
+    terms += n * size_t(sides[li] / plan.steps[li]) * (sides[li] / plan.steps[li]);
   }
   first[lights.size()] = terms;
   if (terms == 0) return;
@@ -66,14 +74,15 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const s
     if (!dest[li] || side == 0) continue;
     const ShadedLight& l = shaded[li];
     const bool shadows = lights[li].shadows, rect = lights[li].type == Light::Type::Rect;
-    const int strata = side * side;
+    const uint32_t step = static_cast<uint32_t>(plan.steps[li]), pass = static_cast<uint32_t>(plan.pass[li]);
+    const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
     size_t t = first[li];
     for (size_t k = 0; k < n; ++k) {
       const DirectPoint& q = pts[k];
       for (int s = 0; s < strata; ++s, ++t) {
         // Point, spot and directional lights are deltas: their sample ignores (u0, u1).
-        const Vec2 u = rect ? light_stratum(q.id, li, static_cast<uint32_t>(s), static_cast<uint32_t>(side))
-                            : Vec2(0.5f, 0.5f);
+        const uint32_t stratum = rect_pass_stratum(static_cast<uint32_t>(s), static_cast<uint32_t>(side), step, pass);
+        const Vec2 u = rect ? light_stratum(q.id, li, stratum, static_cast<uint32_t>(side)) : Vec2(0.5f, 0.5f);
         Vec3 wi, f_li;
         float dist, cos_i;
         const bool lit = standin ? standin_light(l, q.p, q.ng, q.ns, q.brdf, u.x, u.y, wi, dist, f_li, cos_i)
@@ -94,12 +103,14 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const s
   for (size_t li = 0; li < lights.size(); ++li) {
     const int side = sides[li];
     if (!dest[li] || side == 0) continue;
-    const int strata = side * side;
+    const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
+    const uint32_t pass = static_cast<uint32_t>(plan.pass[li]);
     size_t t = first[li];
     for (size_t k = 0; k < n; ++k) {
       Vec3 acc(0);
       for (int s = 0; s < strata; ++s, ++t) acc += slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t];
-      dest[li][k] = acc / static_cast<float>(strata);
+      const Vec3 value = acc / static_cast<float>(strata);
+      dest[li][k] = pass > 0 ? refine_mean(dest[li][k], value, pass) : value;
     }
   }
 }
@@ -140,6 +151,8 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
   p.sides.resize(lights.size());
   p.shade.assign(lights.size(), 1);
   p.slot.assign(lights.size(), nullptr);
+  p.steps.assign(lights.size(), 1);
+  p.pass.assign(lights.size(), 0);
   for (size_t li = 0; li < lights.size(); ++li)
     p.sides[li] = !lights[li].enabled ? 0 : lights[li].type == Light::Type::Rect ? rect_side(o.rect_samples) : 1;
   if (!cache) return p;
@@ -148,17 +161,29 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
     cache->owner_ = id_, cache->rate_ = o.shading_rate, cache->rect_samples_ = o.rect_samples;
   }
   const ShadingPoints& sp = points(o.shading_rate);
+  bool blended = false;
   for (size_t li = 0; li < std::min(lights.size(), CpuLightCache::kSlots); ++li) {
     if (p.sides[li] == 0) continue;  // (a disabled light's slot is kept for when it returns)
     CpuLightCache::Slot& s = cache->slots_[li];
     p.slot[li] = &s;
     const ShadedLight l = shaded_light(lights[li]);
-    if (s.valid && s.shadows == lights[li].shadows && same_light(s.light, l) && s.view.size() == sp.size() &&
-        s.gather.size() == t_.gather.samples.size()) {
-      p.shade[li] = 0;
-      continue;
+    // A rect light in a progressive refine shades its passes frame by frame, into its slot.
+    const int step = lights[li].type == Light::Type::Rect ? rect_pass_step(o.rect_samples, o.rect_pass_samples) : 1;
+    p.steps[li] = step;
+    if (s.valid && s.shadows == lights[li].shadows && same_light(s.light, l) && s.step == step &&
+        s.view.size() == sp.size() && s.gather.size() == t_.gather.samples.size()) {
+      // (One light's refine pass a frame, as on the GPU path: the first with passes left.)
+      if (s.passes >= step * step || blended) {
+        p.shade[li] = 0;
+        p.refining |= s.passes < step * step;
+        continue;
+      }
+      p.pass[li] = s.passes;  // (the next pass, blended into the mean the slot holds)
+      blended = true;
     }
     s.valid = false;  // (until the frame has written it)
+    s.passes = p.pass[li] + 1, s.step = step;
+    p.refining |= s.passes < step * step;
     s.light = l, s.shadows = lights[li].shadows;
     s.view.resize(sp.size());  // (the chain ends are shading points after the primary ones)
     s.gather.resize(t_.gather.samples.size());
@@ -205,7 +230,7 @@ std::vector<Vec3> CpuRelighter::gather_direct_planned(const std::vector<Light>& 
     std::vector<Vec3> scratch;
     std::vector<Vec3*> dest(L), src(L);
     plan.place(n, &CpuLightCache::Slot::gather, r.begin(), scratch, src.data(), dest.data());
-    direct_batch(rt_, lights, plan.sides, dest.data(), pts.data(), n, true, local);
+    direct_batch(rt_, lights, {plan.sides, plan.steps, plan.pass}, dest.data(), pts.data(), n, true, local);
     sum_lights(plan.sides, src.data(), n, &D[r.begin()]);
     total += local;
   });
@@ -331,8 +356,8 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     std::vector<Vec3*> dest(2 * L), src(2 * L);  // [0, L): points; [L, 2L): chain ends
     lp.place(np, &CpuLightCache::Slot::view, p0, scratch, src.data(), dest.data());
     lp.place(n - np, &CpuLightCache::Slot::view, c0, chain_scratch, src.data() + L, dest.data() + L);
-    direct_batch(rt_, lights, lp.sides, dest.data(), pts.data(), np, false, local);
-    if (c1 > c0) direct_batch(rt_, lights, lp.sides, dest.data() + L, pts.data() + np, n - np, false, local);
+    direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass}, dest.data(), pts.data(), np, false, local);
+    if (c1 > c0) direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass}, dest.data() + L, pts.data() + np, n - np, false, local);
     std::vector<Vec3> radiance(n);
     sum_lights(lp.sides, src.data(), np, radiance.data());
     sum_lights(lp.sides, src.data() + L, n - np, radiance.data() + np);
@@ -410,6 +435,7 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     st.indirect_energy += rs.indirect_energy;
   }
   st.seconds_composite = since(t0);
+  st.refining = lp.refining;
   if (stats) *stats = st;
   return img;
 }

@@ -25,10 +25,21 @@ struct RelightStats {
   size_t negative_pixels = 0;
   double negative_energy = 0;  // sum of the clamped (negative) luminance
   double indirect_energy = 0;  // sum of the positive indirect luminance
+  // A progressive refine (RelightOptions::rect_pass_samples): rect lights with strata not yet
+  // accumulated in their cache slots; the same frame again refines them.
+  bool refining = false;
 };
 
 struct RelightOptions {
   int rect_samples = 16;  // shadow samples per rect light per point (a square number)
+  // A progressive refine: rect lights kept in a light cache shade rect_pass_samples of their
+  // strata a frame (a square whose side divides rect_samples' and is smaller, else all at once:
+  // rect_pass_step), accumulated in their slots, until every stratum is in (RelightStats::
+  // refining: the same frame again adds the next pass; a changed light's first pass comes in the
+  // frame it changed, later passes one light a frame, the first in order with passes left, as
+  // on the GPU path); then the frame is the one shaded at once, to rounding. 0: every stratum
+  // every frame.
+  int rect_pass_samples = 0;
   bool multibounce = true;  // apply M (D' = D + M D); false: D' = D
   float exposure = 0;       // stops, applied to beauty, direct and indirect
   ShadingRate shading_rate = ShadingRate::Sample;  // where direct light is shaded (scene/shading.h)
@@ -75,6 +86,9 @@ class CpuLightCache {
     bool valid = false;  // holds `light`'s contribution (false while a frame writes it)
     ShadedLight light;
     bool shadows = false;
+    // Rect lights: the passes of step x step (rect_pass_step) accumulated in the values; the
+    // light is complete at step^2 (1 pass of all the strata without a progressive refine).
+    int step = 1, passes = 0;
     std::vector<Vec3> view, gather;  // per shading point (chain ends included), per gather sample
   };
   uint64_t owner_ = 0;  // the relighter whose points the slots hold (CpuRelighter::id_; 0: none)
@@ -116,6 +130,10 @@ class CpuRelighter {
   // whether it is shaded again, and the cache slot it is kept in (null: shaded every frame).
   struct LightPlan {
     std::vector<int> sides;
+    // Rect lights shaded in a progressive refine: the step of their passes and the pass shaded
+    // (blended into the slot's mean of the earlier ones); 1 and 0 for the others.
+    std::vector<int> steps, pass;
+    bool refining = false;  // some rect light still has passes to shade after this frame
     std::vector<char> shade;
     std::vector<CpuLightCache::Slot*> slot;
     // Where each lit light's values at a batch of n points are: src[li] = its slot's

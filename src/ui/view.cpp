@@ -148,6 +148,11 @@ class Viewer {
         stats_settle_ms_.push_back(ms_since(*settle_from_));
         settle_from_.reset();
       }
+      if (refined_from_ && !dragging_ && level_ == 0 && !refining_) {  // (a progressive refine's last)
+        stats_refined_ms_.push_back(ms_since(*refined_from_));
+        stats_refined_frames_.push_back(double(refine_frames_));
+        refined_from_.reset();
+      }
     }
     finish_stats();
     int status = failures_ ? 1 : 0;
@@ -201,9 +206,15 @@ class Viewer {
     env_changed_ = false;
     size_t level = 0;
     if (dragging_ && engine_->levels() > 1) level = changed ? 1 : level_;
-    if (changed || level != level_) {
+    // A progressive refine left passes to shade (rect lights' strata, FrameSettings::relight.
+    // rect_pass_samples): the same rig again adds the next, one a loop, so that the window stays
+    // responsive and a new drag cuts it short.
+    const bool more = !changed && level == 0 && level_ == 0 && engine_->engine(0).refining();
+    if (changed || level != level_ || more) {
       const bool refine = level == 0 && level_ > 0 && !changed;
-      if (refine && o_.stats) drag_last_ = host();  // (the same rig at the drag's level, to measure its error)
+      if (changed) level_error_pending_ = false;
+      // (The same rig at the drag's level, to measure its error against the refined frame.)
+      if (refine && o_.stats) drag_last_ = host(), level_error_pending_ = true;
       const auto t0 = Clock::now();
       // On the device the frame stays there (the viewport's pixels are made from it on the
       // device); the host copy is read back only when something asks for it (host()).
@@ -217,7 +228,12 @@ class Viewer {
       last_ms_ = ms_since(t0);
       (dragging_ ? stats_drag_ms_ : stats_idle_ms_).push_back(last_ms_);
       level_ = level;
-      if (refine && o_.stats) stats_level_error_.push_back(beauty_rel_rmse(drag_last_, host()));
+      refining_ = level_ == 0 && engine_->engine(0).refining();
+      if (!dragging_ && level_ == 0) ++refine_frames_;
+      if (level_error_pending_ && !refining_) {
+        stats_level_error_.push_back(beauty_rel_rmse(drag_last_, host()));
+        level_error_pending_ = false;
+      }
       if (!same_rig(lights, last_lights_)) warm_done_ = false;
       last_lights_ = std::move(lights);
       have_frame_ = true;
@@ -366,7 +382,8 @@ class Viewer {
     if (!dragging_) return;
     dragging_ = false;
     s_.end_gesture();
-    settle_from_ = Clock::now();
+    settle_from_ = refined_from_ = Clock::now();
+    refine_frames_ = 0;
   }
 
   void wheel(float dy) {
@@ -861,8 +878,9 @@ class Viewer {
     double err = 0;
     for (float e : error_) err += e;
     err /= std::max<size_t>(1, error_.size());
-    ImGui::Text("%s | level: %s | frame %.1f ms (%.1f fps) | truncation est. %.2f%% | %s%s%s", engine_->engine(0).where().c_str(),
-                engine_->level(level_).name().c_str(), last_ms_, last_ms_ > 0 ? 1000 / last_ms_ : 0.0, 100 * err,
+    ImGui::Text("%s | level: %s%s | frame %.1f ms (%.1f fps) | truncation est. %.2f%% | %s%s%s",
+                engine_->engine(0).where().c_str(), engine_->level(level_).name().c_str(),
+                refining_ ? ", refining" : "", last_ms_, last_ms_ > 0 ? 1000 / last_ms_ : 0.0, 100 * err,
                 mode_ == Mode::Move ? "move" : mode_ == Mode::Place ? "place" : "aim", s_.dirty() ? " | unsaved" : "",
                 status_error_.empty() ? "" : (" | " + status_error_).c_str());
     ImGui::End();
@@ -1005,6 +1023,10 @@ class Viewer {
     if (!stats_settle_ms_.empty())
       std::printf("view: refined frame after a drag ends: median %.1f ms (of %zu drags)\n", median(stats_settle_ms_),
                   stats_settle_ms_.size());
+    // With a progressive refine (rect lights), the first full-quality frame is its first pass.
+    if (!stats_refined_ms_.empty())
+      std::printf("view: refinement complete after a drag ends: median %.1f ms (of %zu drags), in %.0f frames\n",
+                  median(stats_refined_ms_), stats_refined_ms_.size(), median(stats_refined_frames_));
     if (!stats_level_error_.empty())
       std::printf("view: dragging level against the refined frame: beauty relRMSE median %.4f (of %zu)\n",
                   median(stats_level_error_), stats_level_error_.size());
@@ -1070,10 +1092,14 @@ class Viewer {
   bool confirm_close_ = false, discard_ = false;
   std::string status_error_;
   // Stats.
-  std::vector<double> stats_drag_ms_, stats_idle_ms_, stats_settle_ms_, stats_level_error_, stats_present_ms_;
+  std::vector<double> stats_drag_ms_, stats_idle_ms_, stats_settle_ms_, stats_level_error_, stats_present_ms_,
+      stats_refined_ms_, stats_refined_frames_;
+  int refine_frames_ = 0;              // frames rendered since the last drag ended
+  bool refining_ = false;              // the frame shown is a progressive refine's, passes to come
+  bool level_error_pending_ = false;   // --stats: drag_last_ waits for the refined frame
   std::optional<Clock::time_point> last_present_;
   std::vector<std::string> listed_;  // the lights the panel listed in the last frame
-  std::optional<Clock::time_point> settle_from_;
+  std::optional<Clock::time_point> settle_from_, refined_from_;
 };
 
 }  // namespace

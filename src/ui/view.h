@@ -31,6 +31,9 @@ struct ViewOptions {
   // made there, the host frame is read back only when asked for (inspector, snapshot, compare).
   // false: every frame read back and displayed on the host (as the CPU path is).
   bool device_display = true;
+  // The frames' settings. With relight.rect_pass_samples, full quality's rect lights refine
+  // progressively (FrameEngine::refining): the session renders the same rig again, frame after
+  // frame, each presented and the events handled between them, until every stratum is in.
   FrameSettings frame;
   DisplayOptions display;
   bool validation = false;  // Vulkan validation layers (messages printed on exit; any fails it)
