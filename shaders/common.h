@@ -212,10 +212,10 @@ struct DirectPush {
 };
 struct FusedLight {
   GpuLight light;   // at unit radiance (scaled = 1); its type also fixed by the variant
-  uint slot;        // its cache slot (or the scratch slot): the output of point i goes to slot * count + i
+  uint slot;        // its cache slot: the output of point i goes to slot * count + i
   uint view_first;  // shadow maps: its first ShadowView
   uint map_size;    // shadow maps: texels per side
-  uint rect_pass;   // rect lights in a progressive refine: the pass shaded (> 0: into the scratch slot)
+  uint rect_pass;   // rect lights in a progressive refine: the pass shaded (> 0: alone, slot 0 of the frame's direct buffers)
 };
 
 // Shadow maps (shadow.vert renders them; direct.comp reads them). A point light (or a spot
@@ -259,14 +259,15 @@ struct SumPush {
   uint pad0, pad1, pad2;
 };
 
-// refine.comp: a progressive refine's pass (in the cache's scratch slot, RELIGHT_CACHE_SLOTS)
+// refine.comp: a progressive refine's pass (shaded into the frame's direct-light buffer)
 // blended into its light's slot.
 #define REFINE_BIND_CACHE 0
+#define REFINE_BIND_PASS 1
 struct RefinePush {
-  uint count;    // points
-  uint slot;     // the light's slot: the mean of passes 0 to pass - 1, then of 0 to pass
-  uint scratch;  // the slot pass `pass` was shaded into
-  uint pass;     // > 0
+  uint count;  // points
+  uint slot;   // the light's slot: the mean of passes 0 to pass - 1, then of 0 to pass
+  uint pass;   // > 0
+  uint pad;
 };
 
 // composite.comp: per pixel, the mean of its S sub-samples' direct light and its indirect light

@@ -253,8 +253,8 @@ TEST(View, ARectLightRefinesProgressivelyOnceItsDragEnds) {
   // (g: the lights' markers off the frame before the screenshots)
   const std::string first = (dir / "first.png").string(), last = (dir / "last.png").string(),
                     saved = (dir / "saved.json").string(), exr = (dir / "render.exr").string();
-  const std::string events = R"([{"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 6}},
-                                 {"key": "g"}, {"screenshot": ")" + first + R"("}, {"wait": 6}, {"screenshot": ")" + last +
+  const std::string events = R"([{"key": "g"}, {"add": "rect"}, {"drag": {"from": [250, 150], "to": [300, 170], "frames": 6}},
+                                 {"screenshot": ")" + first + R"("}, {"wait": 6}, {"screenshot": ")" + last +
                              R"("}, {"save": ")" + saved + R"("}])";
   const Proc r = view(dir, events, "--stats");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -264,7 +264,7 @@ TEST(View, ARectLightRefinesProgressivelyOnceItsDragEnds) {
   const Rgb render = read_rgb((dir / "render.png").string());
   const Diff d_last = diff(viewport(read_rgb(last)), render), d_first = diff(viewport(read_rgb(first)), render);
   EXPECT_LE(d_last.over2, 0.001) << "max " << d_last.max << ", mean " << d_last.mean;
-  EXPECT_GT(d_first.mean, 2 * d_last.mean + 0.05) << "the first refined frame has 4 samples of 16";
+  EXPECT_GT(d_first.mean, 3 * d_last.mean + 0.2) << "the first refined frame has 4 samples of 16";
   EXPECT_NE(r.out.find(", in 4 frames"), std::string::npos) << r.out;
   const Proc at_once = view(dir, events, "--refine-rect-samples 0 --stats");
   ASSERT_EQ(at_once.status, 0) << at_once.out;

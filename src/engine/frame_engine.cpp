@@ -322,6 +322,7 @@ void FrameEngine::Impl::render_cpu(const std::vector<Light>& lights, const Frame
   ro.shading_rate = options.rate;
   ro.rect_samples = rect_samples(s);
   RelightStats st;
+  cpu_refining = false;  // (a frame that fails leaves no refine to continue)
   Image next = cpu->render(l, ro, &st, &cpu_cache);
   cpu_refining = st.refining;
   cpu_cache.recycle(std::move(frame));  // (the next frame's buffer: two alternate)

@@ -150,7 +150,11 @@ LeveledEngine::~LeveledEngine() {
 
 const Image& LeveledEngine::render(size_t i, const std::vector<Light>& lights, const FrameSettings& settings,
                                    std::string* stats) {
-  return engines_[std::min(i, engines_.size() - 1)]->render(lights, settings, stats);
+  const size_t level = std::min(i, engines_.size() - 1);
+  if (level == 0 || settings.relight.rect_pass_samples == 0) return engines_[level]->render(lights, settings, stats);
+  FrameSettings at_once = settings;  // (a progressive refine is full quality's)
+  at_once.relight.rect_pass_samples = 0;
+  return engines_[level]->render(lights, at_once, stats);
 }
 
 }  // namespace relight

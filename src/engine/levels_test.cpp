@@ -175,9 +175,9 @@ TEST(LeveledEngine, RectSamplesLevelShadesRectLightsWithFewerSamples) {
 // A progressive refine (rect_pass_samples 4 of the default 16): the rect light's strata come in
 // over 4 frames of the same rig, each shading that light alone; the last frame is the one
 // shaded at once to rounding, and the first is not. Moving another light keeps the rect light's
-// passes; moving the rect light starts them over; a frame without the refine is the at-once
-// frame to the bit. Two rect lights refine one after the other. Both paths; the GPU's refined
-// frame is the CPU's.
+// passes (and holds the next for a frame); moving the rect light starts them over; a frame
+// without the refine is the at-once frame to the bit. Two rect lights refine one after the
+// other. Both paths; the GPU's refined frame is the CPU's.
 TEST(FrameEngine, ProgressiveRefineAccumulatesRectSamplesIntoTheFullFrame) {
   test::CornellBox box(40, 32, 300, 256);
   box.scene.lights.push_back(test_rect_light());
@@ -221,17 +221,20 @@ TEST(FrameEngine, ProgressiveRefineAccumulatesRectSamplesIntoTheFullFrame) {
     EXPECT_FALSE(engine.refining());
     EXPECT_EQ(shaded(engine, t), 1u);
     EXPECT_LT(compare_images(engine.render(lights, progressive), once.render(lights, at_once), all).rel_rmse, 1e-5);
-    // The rect light moves: its passes start over, and another light moving on the way does
-    // not restart them.
+    // The rect light moves: its passes start over; another light moving on the way does not
+    // restart them, it holds them a frame (a refine's pass comes in frames where nothing changed).
     lights.back().position.x += 0.02f;
     frames = 0;
     while (frames < 10) {
       if (frames == 1) lights[0].position.x -= 0.03f;
       engine.render(lights, progressive, nullptr, &t);
+      if (frames == 1) {
+        EXPECT_EQ(shaded(engine, t), 1u) << "the moved light alone";
+      }
       ++frames;
       if (!engine.refining()) break;
     }
-    EXPECT_EQ(frames, 4);
+    EXPECT_EQ(frames, 5);
     EXPECT_LT(compare_images(engine.render(lights, progressive), once.render(lights, at_once), all).rel_rmse, 1e-5);
     EXPECT_EQ(compare_images(engine.render(lights, at_once), once.render(lights, at_once), all).max_abs, 0.0f)
         << "without the refine: the frame shaded at once, to the bit";
@@ -257,6 +260,20 @@ TEST(FrameEngine, ProgressiveRefineAccumulatesRectSamplesIntoTheFullFrame) {
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   const Image gpu = check(true, ctx.get());
   EXPECT_LT(compare_images(gpu, cpu, {"R", "G", "B"}).rel_rmse, 1e-3) << "GPU refined frame against the CPU's";
+  // A lone rect light: its later passes are fused without the total, a variant warm() compiles
+  // too, so refining compiles nothing.
+  FrameEngine lone(box.scene, box.t, true, eo, ctx.get());
+  const std::vector<Light> only = {test_rect_light()};
+  for (int i = 0; i < 100 && lone.warm(only, progressive, 1) > 0; ++i) {
+  }
+  EXPECT_EQ(lone.warm(only, progressive, 0), 0u);
+  const size_t warmed = lone.gpu_relighter()->direct_variants();
+  for (int i = 0; i < 10; ++i) {
+    lone.render(only, progressive);
+    if (!lone.refining()) break;
+  }
+  EXPECT_FALSE(lone.refining());
+  EXPECT_EQ(lone.gpu_relighter()->direct_variants(), warmed) << "a refine pass compiled a variant";
   for (const auto& m : ctx->validation_messages()) ADD_FAILURE() << "validation: " << m;
 }
 

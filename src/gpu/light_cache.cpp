@@ -86,6 +86,7 @@ LightCache::Plan LightCache::assign(const std::vector<GpuLight>& lights, const S
   // Shaded at unit radiance (the frame scales each light's contribution): a light is shaded again
   // only where it or the settings changed, or its slot does not hold its contribution.
   bool moving[kCacheSlots] = {};
+  uint32_t next_pass = kCacheSlots;  // the first kept rect light with a refine's passes left
   for (uint32_t k = 0; k < nl; ++k) {
     const uint32_t s = plan.slot_of[k];
     GpuLight unit = lights[k];
@@ -102,12 +103,9 @@ LightCache::Plan LightCache::assign(const std::vector<GpuLight>& lights, const S
     if (!same || !slot.cached) {
       plan.recompute.push_back(s), plan.fresh[s] = true;
       slot.passes = 1;
-    } else if (slot.passes < step * step && plan.blend == kCacheSlots) {  // a refine's next pass
-      plan.recompute.push_back(s), plan.fresh[s] = true;
-      plan.pass[s] = slot.passes++;
-      plan.blend = s;
+    } else if (slot.passes < step * step && next_pass == kCacheSlots) {
+      next_pass = s;
     }
-    plan.refining |= slot.passes < step * step;
     // Changed in this frame and in the one before: most likely to change in the next too.
     moving[s] = !same && slot.valid && slot.changed + 1 == frame_;
     if (!same) slot.changed = frame_;
@@ -116,11 +114,22 @@ LightCache::Plan LightCache::assign(const std::vector<GpuLight>& lights, const S
     slot.settings = settings;
     slot.last_used = frame_;
   }
+  // A progressive refine's next pass, in a frame where no light changed: one light's.
+  if (plan.recompute.empty() && next_pass < kCacheSlots) {
+    plan.recompute.push_back(next_pass), plan.fresh[next_pass] = true;
+    plan.pass[next_pass] = slots_[next_pass].passes++;
+    plan.blend = next_pass;
+  }
+  for (uint32_t k = 0; k < nl; ++k) {
+    const Slot& slot = slots_[plan.slot_of[k]];
+    const uint32_t step = slot.light.type == LIGHT_RECT ? settings.rect_step : 1u;
+    plan.refining |= slot.passes < step * step;
+  }
   // Where the fused pass writes the total, the moving lights' contributions are not cached
   // (their stores cost lavapipe a fifth to a quarter of the pass); in a frame that finds one of
   // them unchanged it is shaded again, the same bits (so an image never depends on what was
-  // cached).
-  // A progressive refine's rect lights are kept: their next pass blends into what they hold.
+  // cached, without a progressive refine). A refine's rect lights are kept: their next pass
+  // blends into what they hold.
   plan.total = plan.recompute.size() == nl && plan.blend == kCacheSlots;
   for (uint32_t s : plan.recompute)
     slots_[s].cached = !(plan.total && moving[s]) || (slots_[s].light.type == LIGHT_RECT && settings.rect_step > 1);

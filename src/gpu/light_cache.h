@@ -77,8 +77,10 @@ class LightCache {
     std::vector<uint32_t> recompute;  // the slots shaded (and shadowed) again, in the lights' order
     bool fresh[kCacheSlots] = {};     // per slot: in recompute
     // Per recomputed slot: the pass of a progressive refine it shades (rect lights; > 0: blended
-    // into the mean the slot holds); 0 for the others. At most one slot a frame shades a pass
-    // > 0 (`blend`; kCacheSlots: none): the GPU shades it into a scratch slot, then blends it.
+    // into the mean the slot holds); 0 for the others. A pass > 0 is shaded only in a frame
+    // where no light changed, and then alone (`blend`; kCacheSlots: none): the GPU shades it
+    // into the frame's direct-light buffers, which the sum of lights then overwrites, and
+    // blends it from there.
     uint32_t pass[kCacheSlots] = {};
     uint32_t blend = kCacheSlots;
     // Some rect light has passes left after this frame: the same frame again shades the next.
@@ -90,8 +92,9 @@ class LightCache {
   // Assigns each light its slot: the one that held it, else a free one, else the least recently
   // used. A light whose slot holds it with the same settings and a cached contribution is kept;
   // the others are recomputed. A rect light in a progressive refine (settings.rect_step > 1) that
-  // is kept shades its next pass until it has them all (one such light a frame: the first in
-  // the frame's order with passes left), and stays cached. Updates the slots
+  // is kept shades its next pass until it has them all, in frames where no light changed (one
+  // such light a frame: the first in the frame's order with passes left), and stays cached.
+  // Updates the slots
   // (between begin_frame and end_frame).
   Plan assign(const std::vector<GpuLight>& lights, const SlotSettings& settings);
 

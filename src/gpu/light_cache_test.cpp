@@ -153,9 +153,9 @@ TEST(LightCache, FrameSettingsThatShapeTheTermsRecomputeEveryLight) {
 
 // A progressive refine (SlotSettings::rect_step 2: 4 passes): a changed rect light shades pass
 // 0 in the frame it changed; the same frame again (not "unchanged": the relighter shades the
-// next pass) shades passes 1-3, one light a frame, each into the scratch slot (`blend`), never
-// with the fused total, and the light stays cached. Delta lights ignore the step; a step change
-// shades the rect lights again from pass 0.
+// next pass) shades passes 1-3, one light a frame and only where no light changed (`blend`),
+// never with the fused total, and the light stays cached. Delta lights ignore the step; a step
+// change shades the rect lights again from pass 0.
 TEST(LightCache, ProgressiveRefinePlansOneRectLightsPassAFrame) {
   LightCache cache;
   std::vector<Light> lights = rig(3);
@@ -167,7 +167,8 @@ TEST(LightCache, ProgressiveRefinePlansOneRectLightsPassAFrame) {
   refine.rect_step = 2;
   FrameKey key = kKey;
   key.rect_step = 2;
-  // (as GpuRelighter: the same lights again plan the next pass while refining)
+  // (as GpuRelighter: begin_frame calls the same lights again "unchanged", but while the last
+  // frame left passes the relighter plans the next instead of compositing only)
   auto pass_frame = [&](const std::vector<Light>& l) {
     const std::vector<GpuLight> gl = upload_lights(l);
     cache.begin_frame(gl, key);
@@ -183,9 +184,18 @@ TEST(LightCache, ProgressiveRefinePlansOneRectLightsPassAFrame) {
   for (uint32_t s : p.recompute) EXPECT_EQ(p.pass[s], 0u);
   const std::vector<uint32_t> rect_slots = {p.slot_of[0], p.slot_of[2]};
   for (uint32_t s : rect_slots) EXPECT_TRUE(cache.slot(s).cached);
-  // Passes 1-3 of the first rect light, then of the second: 6 frames, one light each.
+  // Passes 1-3 of the first rect light, then of the second: 6 frames, one light each. In a frame
+  // where the point light moves (the third), it is shaded alone and the refine waits.
   for (int f = 0; f < 6; ++f) {
     SCOPED_TRACE("refine frame " + std::to_string(f));
+    if (f == 2) {
+      lights[1].position.y += 0.05f;
+      p = pass_frame(lights);
+      ASSERT_EQ(p.recompute.size(), 1u);
+      EXPECT_EQ(p.recompute[0], p.slot_of[1]);
+      EXPECT_EQ(p.blend, kCacheSlots);
+      EXPECT_TRUE(p.refining);
+    }
     p = pass_frame(lights);
     ASSERT_EQ(p.recompute.size(), 1u);
     const uint32_t s = rect_slots[f / 3];
@@ -199,6 +209,27 @@ TEST(LightCache, ProgressiveRefinePlansOneRectLightsPassAFrame) {
   p = pass_frame(lights);
   EXPECT_TRUE(p.recompute.empty());
   EXPECT_FALSE(p.refining);
+  // A lone rect light moving frame after frame (the fused total, which leaves lights that move
+  // out of the cache) stays cached while it refines: the frame after it stops shades pass 1.
+  LightCache lone_cache;
+  std::vector<Light> lone = {lights[0]};
+  for (int f = 0; f < 3; ++f) {
+    lone[0].position.x += 0.05f;
+    const std::vector<GpuLight> gl = upload_lights(lone);
+    lone_cache.begin_frame(gl, key);
+    const LightCache::Plan q = lone_cache.assign(gl, refine);
+    lone_cache.end_frame();
+    EXPECT_TRUE(q.total);
+    EXPECT_TRUE(lone_cache.slot(q.slot_of[0]).cached) << "frame " << f;
+  }
+  {
+    const std::vector<GpuLight> gl = upload_lights(lone);
+    lone_cache.begin_frame(gl, key);
+    const LightCache::Plan q = lone_cache.assign(gl, refine);
+    lone_cache.end_frame();
+    EXPECT_EQ(q.blend, q.slot_of[0]);
+    EXPECT_EQ(q.pass[q.slot_of[0]], 1u);
+  }
   // The point light moves: shaded alone, nothing to refine.
   lights[1].position.x += 0.1f;
   p = pass_frame(lights);

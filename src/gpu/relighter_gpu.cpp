@@ -74,9 +74,6 @@ struct GpuRelighter::Impl {
   std::unique_ptr<Buffer> surfaces, surface_vis, no_surface_vis;
   size_t surface_count = 0, lookup_surfaces = 0;  // lookup_surfaces: the last frame's
   std::vector<SurfaceSpread> surface_sample;      // for share_surface_lookups
-  // Per slot, each light's contribution; after the kCacheSlots slots one more, the scratch
-  // slot a progressive refine's pass is shaded into before refine.comp blends it (LightCache::
-  // Plan::blend).
   std::unique_ptr<Buffer> view_cache, gather_cache;
   std::unique_ptr<Buffer> fused;  // FusedLight[kCacheSlots]: the lights of this frame's fused pass
   std::unique_ptr<Buffer> albedo;  // the directional-albedo table (scene/albedo.h) for the stand-ins
@@ -134,7 +131,7 @@ struct GpuRelighter::Impl {
         sum(plain_or_texel(c, texels, kSumSpv, sizeof(kSumSpv), kSumTexelSpv, sizeof(kSumTexelSpv), 3,
                            {VK_FORMAT_R32G32B32A32_SFLOAT}, sizeof(SumPush), "sum", "sum (texels)",
                            1u << SUM_BIND_SCALES)),
-        refine(c, kRefineSpv, sizeof(kRefineSpv) / 4, 1, sizeof(RefinePush), "refine") {}
+        refine(c, kRefineSpv, sizeof(kRefineSpv) / 4, 2, sizeof(RefinePush), "refine") {}
 
   // The storage-buffer shader, or its texel variant, whose bindings read as texel buffers of
   // `texel_formats` (ComputePipeline's `texels`).
@@ -152,9 +149,9 @@ struct GpuRelighter::Impl {
   // 16 bytes of each struct, the output still a storage buffer.
   static ComputePipeline make_direct(const Context& c, const Scene& scene, const Transfer& tr, bool& texel) {
     const size_t limit = c.max_texel_elements(), points = std::max(tr.view.samples.size(), tr.gather.samples.size());
-    // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS + 1 texels per point, the scratch slot's too.)
+    // (sum reads the per-light cache: RELIGHT_CACHE_SLOTS texels per point.)
     // (The surfaces' visibility, 2 texels a surface, fits where the points' 6 a point do.)
-    texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS + 1) * points <= limit &&
+    texel = c.texel_loads() && std::max<size_t>(6, RELIGHT_CACHE_SLOTS) * points <= limit &&
             3 * scene.triangles.size() + 8 <= limit;
     const uint32_t uniforms =
         1u << DIRECT_BIND_VIEWS | 1u << DIRECT_BIND_FUSED | 1u << DIRECT_BIND_SCALES | 1u << DIRECT_BIND_ALBEDO;
@@ -387,15 +384,15 @@ GpuRelighter::GpuRelighter(const Context& ctx, const Scene& scene, const Transfe
   const Buffer* ratios = m.transfer.probe_ratios() ? m.transfer.probe_ratios() : m.no_ratios.get();
   m.comp_set = m.composite.bind({m.view_direct.get(), &m.transfer.indirect_buffer(), m.out.get(), m.pixel_first.get(),
                                  m.upsample.get(), ratios});
-  m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * (kCacheSlots + 1), false);
-  m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * (kCacheSlots + 1), false);
+  m.view_cache = std::make_unique<Buffer>(ctx, m.views * 16 * kCacheSlots, false);
+  m.gather_cache = std::make_unique<Buffer>(ctx, m.gathers * 16 * kCacheSlots, false);
   m.view_cache_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get(), true);
   m.view_lookup_set = direct_set(m.view_points.get(), m.view_cache.get(), m.view_direct.get());
   m.gather_cache_set = direct_set(m.gather_points.get(), m.gather_cache.get(), &m.transfer.d_buffer(), true);
   m.view_sum_set = m.sum.bind({m.view_cache.get(), m.view_direct.get(), m.scales.get()});
   m.gather_sum_set = m.sum.bind({m.gather_cache.get(), &m.transfer.d_buffer(), m.scales.get()});
-  m.view_refine_set = m.refine.bind({m.view_cache.get()});
-  m.gather_refine_set = m.refine.bind({m.gather_cache.get()});
+  m.view_refine_set = m.refine.bind({m.view_cache.get(), m.view_direct.get()});
+  m.gather_refine_set = m.refine.bind({m.gather_cache.get(), &m.transfer.d_buffer()});
 
   m.aovs = first_hit_image(t.view);  // static: the same for every frame
 }
@@ -457,6 +454,9 @@ size_t GpuRelighter::warm_variants(const std::vector<Light>& lights, const GpuFr
     for (const uint32_t visibility : ways)
       for (uint32_t uncached = 0; uncached <= (alone ? 1u : 0u); ++uncached)
         add_passes(m.direct_spec({{l.type, visibility, way.faces}}, alone, uncached), visibility == SHADOW_SURFACE);
+    // A progressive refine's later passes of a lone rect light: fused alone without the total.
+    if (alone && l.type == LIGHT_RECT && rect_pass_step(o.rect_samples, o.rect_pass_samples) > 1)
+      add_passes(m.direct_spec({{l.type, way.visibility, way.faces}}, false, 0), false);
   }
   // Every light changed (a level's first frame, e.g. the dragging level's at the first drag):
   // fused in Term order, writing the total.
@@ -507,6 +507,9 @@ size_t GpuRelighter::pixels() const { return impl_->pixels; }
 void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuFrameOptions& o,
                                     std::vector<std::pair<std::string, double>>* timings) {
   Impl& m = *impl_;
+  // (Whether the last frame left a refine's passes; a frame that fails leaves none.)
+  const bool was_refining = m.refining;
+  m.refining = false;
   // Only enabled lights with non-zero radiance go up: the others cost nothing.
   const std::vector<GpuLight> gl = upload_lights(lights);
   if (gl.size() > kMaxLights)  // (the CLI checks it first, naming the file)
@@ -527,7 +530,7 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
   // The same lights, settings and exposure as the last complete frame (an environment turned,
   // the window redrawn): its composite is still in `out`, nothing to record. (Unless it left a
   // progressive refine's passes to shade: then this frame shades the next.)
-  const bool refine = start.unchanged && m.refining;
+  const bool refine = start.unchanged && was_refining;
   m.refine_frame = refine;
   if (start.unchanged && !refine && m.composite_valid && m.composite_exposure == o.exposure) {
     m.cache.end_frame();
@@ -553,8 +556,7 @@ void GpuRelighter::render_on_device(const std::vector<Light>& lights, const GpuF
   m.relit = 0, m.mapped = 0, m.shadow_triangles = 0, m.shadow_texels = 0, m.shadow_texels_total = 0;
   if (!start.unchanged || refine) {
     m.lookup_surfaces = 0;
-    m.refining = false;  // (record_cached_lights: until the plan says)
-    m.record_direct(f);
+    m.record_direct(f);  // (record_cached_lights sets `refining` from its plan)
     m.transfer.record(cmd, o.multibounce);  // the multiplies: Haar, M, Haar, F
   }
   m.record_composite(f);
@@ -726,7 +728,7 @@ std::vector<uint32_t> GpuRelighter::Impl::bind_fused_lights(const LightCache::Pl
     if (j < fuse.size()) {
       const uint32_t s = plan.slot_of[fuse[j].k];
       fl[j].light = cache.slot(s).light;
-      fl[j].slot = s == plan.blend ? kCacheSlots : s;  // (a refine's pass > 0: the scratch slot)
+      fl[j].slot = s == plan.blend ? 0u : s;  // (a refine's pass > 0: into view_direct and D, record_refine)
       fl[j].rect_pass = plan.pass[s];
       if (fuse[j].visibility == SHADOW_MAPS || fuse[j].visibility == SHADOW_SURFACE) {
         fl[j].view_first = RELIGHT_MAX_VIEWS_PER_SLOT * s;
@@ -764,19 +766,23 @@ void GpuRelighter::Impl::record_changed_lights(Frame& f, const LightCache::Plan&
   f.cmd.pass({view_points.get(), gather_points.get(), nodes.get(), tris.get(), f.shadow_views, fused.get(), scales.get(),
               surface_vis.get()},
              {view_cache.get(), gather_cache.get(), view_direct.get(), &transfer.d_buffer()});
-  direct.dispatch(f.cb, view_cache_set, &dp, groups(views), spec);
+  // (A refine's pass > 0, alone in its frame, is shaded into view_direct and D: the sets of the
+  // general shader, whose outputs they are, maps placeholders: rect lights trace rays.)
+  const bool blend = plan.blend < kCacheSlots;
+  direct.dispatch(f.cb, blend ? view_set : view_cache_set, &dp, groups(views), spec);
   lookup_surfaces = by_surface ? surface_count : 0;
   dp.count = static_cast<uint32_t>(gathers);
   spec[DIRECT_SPEC_SPECULAR] = 0;  // gather points are Lambertian
   spec[DIRECT_SPEC_SURFACES] = SURFACES_NONE;
-  direct.dispatch(f.cb, gather_cache_set, &dp, groups(gathers), spec);
+  direct.dispatch(f.cb, blend ? gather_set : gather_cache_set, &dp, groups(gathers), spec);
   relit = static_cast<uint32_t>(fuse.size());
 }
 
-// A progressive refine's pass > 0, shaded into the scratch slot: blended into slot `slot`'s mean.
+// A progressive refine's pass > 0, shaded into view_direct and D (the sum of lights overwrites
+// them next): blended into slot `slot`'s mean.
 void GpuRelighter::Impl::record_refine(uint32_t slot, uint32_t pass, Frame& f) {
-  RefinePush rp{static_cast<uint32_t>(views), slot, kCacheSlots, pass};
-  f.cmd.pass({}, {view_cache.get(), gather_cache.get()});
+  RefinePush rp{static_cast<uint32_t>(views), slot, pass, 0};
+  f.cmd.pass({view_direct.get(), &transfer.d_buffer()}, {view_cache.get(), gather_cache.get()});
   refine.dispatch(f.cb, view_refine_set, &rp, groups(views));
   rp.count = static_cast<uint32_t>(gathers);
   refine.dispatch(f.cb, gather_refine_set, &rp, groups(gathers));

@@ -880,5 +880,53 @@ TEST(EnvironmentSampling, SamplesFollowThePdf) {
   EXPECT_LE(radiance_mismatch, n / 10000);
 }
 
+// A progressive refine's passes (rect_pass_step, rect_pass_stratum): for every side and pass
+// size that divides it, the step^2 passes of (side / step)^2 strata cover every stratum of the
+// side x side grid once, each pass has a stratum in every step x step block (spread over the
+// whole light), and step 1 is the grid in order; sizes that do not divide, or are not smaller,
+// refine nothing.
+TEST(RectPasses, PassesPartitionTheGridAndSpreadOverTheLight) {
+  EXPECT_EQ(rect_pass_step(16, 4), 2);
+  EXPECT_EQ(rect_pass_step(16, 1), 4);
+  EXPECT_EQ(rect_pass_step(36, 4), 3);
+  EXPECT_EQ(rect_pass_step(36, 9), 2);
+  EXPECT_EQ(rect_pass_step(16, 16), 1);
+  EXPECT_EQ(rect_pass_step(16, 64), 1);
+  EXPECT_EQ(rect_pass_step(16, 9), 1);   // (3 does not divide 4)
+  EXPECT_EQ(rect_pass_step(16, 0), 1);
+  EXPECT_EQ(rect_pass_step(4, 4), 1);
+  for (uint32_t side : {1u, 2u, 4u, 6u, 8u, 12u})
+    for (uint32_t step = 1; step <= side; ++step) {
+      if (side % step) continue;
+      SCOPED_TRACE("side " + std::to_string(side) + ", step " + std::to_string(step));
+      const uint32_t m = side / step;
+      std::vector<int> seen(side * side, 0);
+      for (uint32_t pass = 0; pass < step * step; ++pass) {
+        std::vector<int> block(m * m, 0);
+        for (uint32_t s = 0; s < m * m; ++s) {
+          const uint32_t k = rect_pass_stratum(s, side, step, pass);
+          ASSERT_LT(k, side * side);
+          ++seen[k];
+          EXPECT_EQ(k % side % step, pass % step);
+          EXPECT_EQ(k / side % step, pass / step);
+          ++block[(k / side / step) * m + k % side / step];
+          if (step == 1) {
+            EXPECT_EQ(k, s);
+          }
+        }
+        for (int b : block) EXPECT_EQ(b, 1) << "pass " << pass << ": one stratum a block";
+      }
+      for (int n : seen) EXPECT_EQ(n, 1);
+    }
+  // The running mean of equal passes' means is their mean.
+  const Vec3 a(1, 2, 3), b(3, 2, 1), c(2, 8, 5);
+  Vec3 mean = a;
+  mean = refine_mean(mean, b, 1);
+  mean = refine_mean(mean, c, 2);
+  EXPECT_NEAR(mean.x, 2.0f, 1e-6f);
+  EXPECT_NEAR(mean.y, 4.0f, 1e-6f);
+  EXPECT_NEAR(mean.z, 3.0f, 1e-6f);
+}
+
 }  // namespace
 }  // namespace relight

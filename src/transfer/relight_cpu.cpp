@@ -161,7 +161,10 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
     cache->owner_ = id_, cache->rate_ = o.shading_rate, cache->rect_samples_ = o.rect_samples;
   }
   const ShadingPoints& sp = points(o.shading_rate);
-  bool blended = false;
+  // A progressive refine's next pass: in a frame where no cached light changed, the first rect
+  // light with passes left, alone (as on the GPU path).
+  size_t next_pass = SIZE_MAX;
+  bool changed = false;
   for (size_t li = 0; li < std::min(lights.size(), CpuLightCache::kSlots); ++li) {
     if (p.sides[li] == 0) continue;  // (a disabled light's slot is kept for when it returns)
     CpuLightCache::Slot& s = cache->slots_[li];
@@ -172,22 +175,25 @@ CpuRelighter::LightPlan CpuRelighter::plan(const std::vector<Light>& lights, con
     p.steps[li] = step;
     if (s.valid && s.shadows == lights[li].shadows && same_light(s.light, l) && s.step == step &&
         s.view.size() == sp.size() && s.gather.size() == t_.gather.samples.size()) {
-      // (One light's refine pass a frame, as on the GPU path: the first with passes left.)
-      if (s.passes >= step * step || blended) {
-        p.shade[li] = 0;
-        p.refining |= s.passes < step * step;
-        continue;
-      }
-      p.pass[li] = s.passes;  // (the next pass, blended into the mean the slot holds)
-      blended = true;
+      p.shade[li] = 0;
+      if (s.passes < step * step && next_pass == SIZE_MAX) next_pass = li;
+      continue;
     }
+    changed = true;
     s.valid = false;  // (until the frame has written it)
-    s.passes = p.pass[li] + 1, s.step = step;
-    p.refining |= s.passes < step * step;
+    s.passes = 1, s.step = step;
     s.light = l, s.shadows = lights[li].shadows;
     s.view.resize(sp.size());  // (the chain ends are shading points after the primary ones)
     s.gather.resize(t_.gather.samples.size());
   }
+  if (!changed && next_pass != SIZE_MAX) {
+    CpuLightCache::Slot& s = *p.slot[next_pass];
+    p.shade[next_pass] = 1;
+    p.pass[next_pass] = s.passes++;  // (blended into the mean the slot holds)
+    s.valid = false;
+  }
+  for (size_t li = 0; li < lights.size(); ++li)
+    if (p.slot[li]) p.refining |= p.slot[li]->passes < p.steps[li] * p.steps[li];
   return p;
 }
 

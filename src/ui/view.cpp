@@ -149,8 +149,10 @@ class Viewer {
         settle_from_.reset();
       }
       if (refined_from_ && !dragging_ && level_ == 0 && !refining_) {  // (a progressive refine's last)
-        stats_refined_ms_.push_back(ms_since(*refined_from_));
-        stats_refined_frames_.push_back(double(refine_frames_));
+        if (refine_frames_ > 0) {  // (a press and release without a move renders nothing)
+          stats_refined_ms_.push_back(ms_since(*refined_from_));
+          stats_refined_frames_.push_back(double(refine_frames_));
+        }
         refined_from_.reset();
       }
     }
@@ -218,11 +220,15 @@ class Viewer {
       const auto t0 = Clock::now();
       // On the device the frame stays there (the viewport's pixels are made from it on the
       // device); the host copy is read back only when something asks for it (host()).
+      // (The progressive refine of rect lights is full quality's: a cheaper level shades its
+      // rect samples at once, as its name says.)
+      FrameSettings settings = settings_;
+      if (level > 0) settings.relight.rect_pass_samples = 0;
       if (device_display()) {
-        engine_->engine(level).render_on_device(lights, settings_);
+        engine_->engine(level).render_on_device(lights, settings);
         host_valid_ = false;
       } else {
-        frame_ = &engine_->render(level, lights, settings_, nullptr);
+        frame_ = &engine_->render(level, lights, settings, nullptr);
         host_valid_ = true;
       }
       last_ms_ = ms_since(t0);
@@ -489,6 +495,10 @@ class Viewer {
   // ---- Snapshots, compare and saving --------------------------------------------------------------
   void take_snapshot(const std::string& name) {
     if (name.empty()) throw Error("a snapshot needs a name");
+    // The snapshot keeps the refined frame of the rig: a progressive refine's passes first
+    // (and a frame of an edit not rendered yet).
+    while (!dragging_ && update_frame()) {
+    }
     s_.snapshot(name);
     compare_images_[name] = host();
   }
