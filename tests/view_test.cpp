@@ -492,12 +492,26 @@ TEST(View, XdotoolDragMovesALight) {
   NEED_XVFB();
   if (!have("xdotool") || !have("Xvfb")) GTEST_SKIP() << "xdotool or Xvfb is not installed";
   test::TempDir dir;
-  const std::string display = ":" + std::to_string(90 + ::getpid() % 100);
-  const std::string saved = (dir / "saved.json").string();
-  const std::string xvfb = "Xvfb " + display + " -screen 0 1280x1024x24 -nolisten tcp >/dev/null 2>&1 & echo $!";
+  const std::string saved = (dir / "saved.json").string(), display_file = (dir / "display").string();
+  // The server picks a free display and writes its number once it is ready (-displayfd): a
+  // number of the test's own choosing could be one xvfb-run -a gave a GUI test running beside
+  // it, whose window the drag would then hit.
+  const std::string xvfb =
+      "Xvfb -displayfd 3 -screen 0 1280x1024x24 -nolisten tcp 3>" + display_file + " >/dev/null 2>&1 & echo $!";
   const Proc server = run(xvfb);
   const std::string server_pid = server.out.substr(0, server.out.find('\n'));
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  std::string display;
+  for (int i = 0; i < 300 && display.empty(); ++i) {
+    std::ifstream f(display_file);
+    std::string number;
+    if (std::getline(f, number) && !number.empty() && !f.eof()) display = ":" + number;  // (a whole line)
+    if (display.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  struct KillServer {
+    std::string pid;
+    ~KillServer() { run("kill " + pid + " 2>/dev/null"); }
+  } kill_server{server_pid};
+  ASSERT_FALSE(display.empty()) << "Xvfb -displayfd wrote no display";
   const std::string env = "DISPLAY=" + display + " ";
   const Proc app = run(env + relight_bin() + " view " + cornell() + " --transfer " + transfer() + " --save " + saved +
                       " --validation >" + (dir / "log").string() + " 2>&1 & echo $!");
@@ -517,10 +531,14 @@ TEST(View, XdotoolDragMovesALight) {
     std::ifstream f(dir / "log");
     return std::string(std::istreambuf_iterator<char>(f), {});
   };
-  for (int i = 0; i < 300 && log_text().find("view: first frame presented") == std::string::npos; ++i)
+  // Then until the session is idle (the shader variants a drag needs compiled, 100-250 ms each on
+  // lavapipe), so that the drag's events meet short frames. (The test failed now and then, the
+  // light not moved, 1 run in about 10 on a 2-vCPU host; the cause is not proven.)
+  for (int i = 0; i < 300 && log_text().find("view: idle") == std::string::npos; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   ASSERT_NE(log_text().find("view: first frame presented"), std::string::npos) << log_text();
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  ASSERT_NE(log_text().find("view: idle"), std::string::npos) << log_text();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const Vec2 m = marker("warm_spot");
   const int x0 = ui::kFrameLeft + int(std::lround(m.x)), y0 = ui::kFrameTop + int(std::lround(m.y));
   std::string drag = env + "xdotool mousemove --window " + wid + " " + std::to_string(x0) + " " + std::to_string(y0) +

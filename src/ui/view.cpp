@@ -190,6 +190,8 @@ class Viewer {
         return;
       }
     warm_done_ = true;  // (until the rig changes: update_frame re-arms it)
+    if (!said_warm_) std::fprintf(stderr, "view: idle, the shader variants a drag needs compiled\n");  // (scripts wait for it)
+    said_warm_ = true;
   }
 
   // Relights when the rig changed; returns whether it did.
@@ -1082,6 +1084,7 @@ class Viewer {
   // Dragging a light.
   bool dragging_ = false;
   bool warm_done_ = false;  // every variant warm_variants() expects is compiled (for this rig)
+  bool said_warm_ = false;  // the first time it was, said on stderr
   float drag_depth_ = 1;
   Vec2 drag_offset_;
   bool mouse_down_ = false, mouse_moved_ = false;
