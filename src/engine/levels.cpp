@@ -151,10 +151,13 @@ LeveledEngine::~LeveledEngine() {
 const Image& LeveledEngine::render(size_t i, const std::vector<Light>& lights, const FrameSettings& settings,
                                    std::string* stats) {
   const size_t level = std::min(i, engines_.size() - 1);
-  if (level == 0 || settings.relight.rect_pass_samples == 0) return engines_[level]->render(lights, settings, stats);
-  FrameSettings at_once = settings;  // (a progressive refine is full quality's)
-  at_once.relight.rect_pass_samples = 0;
-  return engines_[level]->render(lights, at_once, stats);
+  return engines_[level]->render(lights, level_settings(level, settings), stats);
+}
+
+FrameSettings LeveledEngine::level_settings(size_t level, const FrameSettings& settings) {
+  FrameSettings s = settings;
+  if (level > 0) s.relight.rect_pass_samples = 0;  // (a progressive refine is full quality's)
+  return s;
 }
 
 }  // namespace relight

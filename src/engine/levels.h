@@ -54,10 +54,14 @@ class LeveledEngine {
   const QualityLevel& level(size_t i) const { return levels_.at(i); }
   FrameEngine& engine(size_t i) { return *engines_.at(i); }
   const FrameEngine& engine(size_t i) const { return *engines_.at(i); }
-  // The frame at level `i` (clamped to the last level). A progressive refine of rect lights
-  // (settings.relight.rect_pass_samples) is level 0's: the others shade at once.
+  // The frame at level `i` (clamped to the last level), with level_settings: a progressive
+  // refine of rect lights (settings.relight.rect_pass_samples) is level 0's, the others shade
+  // at once.
   const Image& render(size_t i, const std::vector<Light>& lights, const FrameSettings& settings,
                       std::string* stats = nullptr);
+  // The settings level `level` renders a frame of `settings` with (for a caller that drives
+  // engine(level) itself, as the viewer does on the device).
+  static FrameSettings level_settings(size_t level, const FrameSettings& settings);
 
  private:
   std::vector<QualityLevel> levels_;

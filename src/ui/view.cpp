@@ -224,13 +224,11 @@ class Viewer {
       // device); the host copy is read back only when something asks for it (host()).
       // (The progressive refine of rect lights is full quality's: a cheaper level shades its
       // rect samples at once, as its name says.)
-      FrameSettings settings = settings_;
-      if (level > 0) settings.relight.rect_pass_samples = 0;
       if (device_display()) {
-        engine_->engine(level).render_on_device(lights, settings);
+        engine_->engine(level).render_on_device(lights, LeveledEngine::level_settings(level, settings_));
         host_valid_ = false;
       } else {
-        frame_ = &engine_->render(level, lights, settings, nullptr);
+        frame_ = &engine_->render(level, lights, settings_, nullptr);
         host_valid_ = true;
       }
       last_ms_ = ms_since(t0);
