@@ -29,7 +29,7 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_
 set_tests_properties(cli PROPERTIES LABELS e2e)
 relight_test(transfer_test ${PROJECT_SOURCE_DIR}/src/transfer/transfer_test.cpp
   ${PROJECT_SOURCE_DIR}/src/transfer/coarse_grid_test.cpp ${PROJECT_SOURCE_DIR}/src/transfer/probes_test.cpp
-  ${PROJECT_SOURCE_DIR}/src/transfer/rows_cpu_test.cpp)
+  ${PROJECT_SOURCE_DIR}/src/transfer/rows_cpu_test.cpp ${PROJECT_SOURCE_DIR}/src/transfer/direct_lanes_test.cpp)
 target_link_libraries(scene_test PRIVATE PkgConfig::OIIO)
 relight_test(gpu_test ${PROJECT_SOURCE_DIR}/src/gpu/gpu_test.cpp)
 target_link_libraries(gpu_test PRIVATE relight_gpu)

@@ -9,8 +9,22 @@ root=${1:?usage: one_shading_definition.sh SOURCE_DIR}
 cd "$root" || exit 2
 shared='src/core/cpu_gpu.h|src/scene/shading_common.h|src/scene/light_types.h|src/transfer/rows_common.h'
 
-files=$( (ls shaders/*; find src -name '*.h' -o -name '*.cpp') | grep -Ev "^($shared)$|_test\.cpp$")
+# Transcriptions of the shared text into SIMD lanes (GCC does not vectorise it), exempt because
+# a test holds each to the shared text bit for bit: "SOURCE:TEST:FUNCTION", the test file must
+# call FUNCTION, the shared definition it compares against (src/transfer/direct_lanes.h).
+transcribed='src/transfer/direct_lanes.cpp:src/transfer/direct_lanes_test.cpp:unshadowed_light'
+exempt_transcribed=$(echo "$transcribed" | tr ' ' '\n' | cut -d: -f1 | paste -sd'|')
+
+files=$( (ls shaders/*; find src -name '*.h' -o -name '*.cpp') | grep -Ev "^($shared|$exempt_transcribed)$|_test\.cpp$")
 status=0
+for entry in $transcribed; do
+  IFS=: read -r source test function <<<"$entry"
+  if [ ! -f "$source" ]; then continue; fi
+  if ! grep -q "$function(" "$test" 2>/dev/null || ! grep -q "same_bits" "$test" 2>/dev/null; then
+    echo "FAIL: $source is exempt as a transcription, but $test does not compare it with $function bit for bit"
+    status=1
+  fi
+done
 # check NAME REGEX [EXEMPT]: no line of the files (but EXEMPT, a regex of paths) matches REGEX.
 check() {
   local name=$1 regex=$2 exempt=${3:-^$}

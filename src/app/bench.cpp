@@ -30,6 +30,7 @@
 #include "gpu/relighter_gpu.h"
 #include "transfer/coarse_grid.h"
 #include "transfer/f_tiles.h"
+#include "transfer/direct_lanes.h"
 #include "transfer/relight_cpu.h"
 #include "transfer/rows_cpu.h"
 
@@ -438,6 +439,30 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
                     row_kernel_name().c_str(), tfast, tfast / std::max(1e-9, fast), tgeneric, tsame ? "yes" : "NO");
         out["cpu_f_tiles_ms"] = tfast, out["cpu_f_tiles_generic_ms"] = tgeneric, out["cpu_f_tiles_same_bits"] = tsame;
       }
+    }
+    // Direct light at the view points through the eight-wide kernel of delta lights and through
+    // the scalar text, alternated, whole frames of the last rig (no light cache: every light
+    // shaded), and their images compared bit for bit.
+    {
+      const std::vector<Light> lights = moving_lights(scene, o.lights, moving, o.cpu_frames);
+      RelightOptions lanes, scalar;
+      lanes.shading_rate = scalar.shading_rate = rate;
+      scalar.direct_lanes = false;
+      std::vector<double> ms[2];
+      Image img[2];
+      for (int i = 0; i < 5; ++i)
+        for (int k = 0; k < 2; ++k) {
+          RelightStats st;
+          img[k] = relighter.render(lights, k == 0 ? lanes : scalar, &st);
+          ms[k].push_back(st.seconds_direct_view * 1e3);
+        }
+      const bool same = img[0].data.size() == img[1].data.size() &&
+                        std::memcmp(img[0].data.data(), img[1].data.data(), img[0].data.size() * sizeof(float)) == 0;
+      const char* kernel = direct_lanes_available() ? "avx2 lanes" : "scalar (no AVX2: both)";
+      std::printf("  direct view alone, alternated, median of 5: %s %.2f ms, scalar %.2f ms (%.2fx), the same bits: %s\n",
+                  kernel, median(ms[0]), median(ms[1]), median(ms[1]) / std::max(1e-9, median(ms[0])), same ? "yes" : "NO");
+      out["cpu_direct_view_lanes_ms"] = median(ms[0]), out["cpu_direct_view_scalar_ms"] = median(ms[1]);
+      out["cpu_direct_view_same_bits"] = same;
     }
     if (cpu.has_environment()) {
       std::printf("  environment PRT (%s): %.3f ms median\n", t.env_cpca.present() ? "CPCA" : "SH vectors", median(env));

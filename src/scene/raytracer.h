@@ -54,6 +54,8 @@ class RayTracer {
     const float e = eps_ + max_abs(p) * 1e-5f;
     return p + ng * (dot(dir, ng) >= 0 ? e : -e);
   }
+  // offset()'s scene-scaled part (transfer/direct_lanes.cpp computes offset() eight at a time).
+  float offset_epsilon() const { return eps_; }
 
  private:
   struct Impl;

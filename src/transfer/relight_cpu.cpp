@@ -9,6 +9,7 @@
 #include "core/rng.h"
 #include "scene/direct.h"
 #include "transfer/coarse_grid.h"
+#include "transfer/direct_lanes.h"
 #include "transfer/probes.h"
 #include "transfer/rows_common.h"
 #include "transfer/rows_cpu.h"
@@ -18,14 +19,6 @@ namespace relight {
 namespace {
 using clock = std::chrono::steady_clock;
 double since(clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); }
-
-// A point that direct light is shaded at: a view sample (its BRDF towards wo) or a gather
-// sample's stand-in (standin_light). `id` names it for the light jitter.
-struct DirectPoint {
-  Vec3 p, ng, ns, wo;
-  Brdf brdf;
-  uint32_t id = 0;
-};
 
 // Direct light from lights at each of n points: for each light li with dest[li] non-null,
 // dest[li][k] = its light at pts[k] (sides[li] x sides[li] strata, averaged; rect lights on a
@@ -39,6 +32,7 @@ struct LightPasses {
   const std::vector<int>& sides;
   const std::vector<int>& steps;
   const std::vector<int>& pass;
+  bool lanes = false;  // view points' terms through direct_lanes.h, where the CPU has AVX2
 };
 void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const LightPasses& plan, Vec3* const* dest,
                   const DirectPoint* pts, size_t n, bool standin, uint64_t& rays) {
@@ -77,6 +71,10 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     const uint32_t step = static_cast<uint32_t>(plan.steps[li]), pass = static_cast<uint32_t>(plan.pass[li]);
     const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
     size_t t = first[li];
+    // At view points: eight points at a time (direct_lanes.h), the same bits.
+    const LightLanes how{li, side, static_cast<int>(step), static_cast<int>(pass), shadows};
+    if (plan.lanes && !standin && light_lanes(l, how, rt, pts, n, &term[t], &slot[t], shadow.data(), rays_n))
+      continue;
     for (size_t k = 0; k < n; ++k) {
       const DirectPoint& q = pts[k];
       for (int s = 0; s < strata; ++s, ++t) {
@@ -106,6 +104,10 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
     const uint32_t pass = static_cast<uint32_t>(plan.pass[li]);
     size_t t = first[li];
+    if (strata == 1 && pass == 0) {  // (a delta light: the loop below's value, 0 + term / 1, without its steps)
+      for (size_t k = 0; k < n; ++k, ++t) dest[li][k] = Vec3(0) + (slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t]);
+      continue;
+    }
     for (size_t k = 0; k < n; ++k) {
       Vec3 acc(0);
       for (int s = 0; s < strata; ++s, ++t) acc += slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t];
@@ -362,8 +364,8 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     std::vector<Vec3*> dest(2 * L), src(2 * L);  // [0, L): points; [L, 2L): chain ends
     lp.place(np, &CpuLightCache::Slot::view, p0, scratch, src.data(), dest.data());
     lp.place(n - np, &CpuLightCache::Slot::view, c0, chain_scratch, src.data() + L, dest.data() + L);
-    direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass}, dest.data(), pts.data(), np, false, local);
-    if (c1 > c0) direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass}, dest.data() + L, pts.data() + np, n - np, false, local);
+    direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass, o.direct_lanes}, dest.data(), pts.data(), np, false, local);
+    if (c1 > c0) direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass, o.direct_lanes}, dest.data() + L, pts.data() + np, n - np, false, local);
     std::vector<Vec3> radiance(n);
     sum_lights(lp.sides, src.data(), np, radiance.data());
     sum_lights(lp.sides, src.data() + L, n - np, radiance.data() + np);

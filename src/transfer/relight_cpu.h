@@ -43,6 +43,9 @@ struct RelightOptions {
   bool multibounce = true;  // apply M (D' = D + M D); false: D' = D
   float exposure = 0;       // stops, applied to beauty, direct and indirect
   ShadingRate shading_rate = ShadingRate::Sample;  // where direct light is shaded (scene/shading.h)
+  // Direct light at view points eight at a time where the CPU has AVX2 (transfer/direct_lanes.h);
+  // false: the scalar text. The same image to the bit either way (relight bench times both).
+  bool direct_lanes = true;
 };
 
 class CpuRelighter;

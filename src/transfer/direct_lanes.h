@@ -1,0 +1,50 @@
+#pragma once
+// The CPU relighting path's direct light of any light (point, spot, directional, rect) at view
+// points, eight at a time (AVX2): unshadowed_light() of scene/shading_common.h lane by lane and
+// the shadow rays of scene/direct.h's set_shadow_ray, to their bits. The scalar text stays the
+// one definition; this is its transcription into eight-wide vectors, held to it bit for bit by
+// transfer_test's DirectLanes tests (and `relight bench` compares the two paths' frames), because
+// GCC does not vectorize the scalar text: its early returns and std::max's references leave
+// control flow it cannot if-convert. At 640x480 and 4 view samples a pixel the CPU path shades
+// 1.2 million points x 4 lights = 4.9 million light terms a frame, most of its time before this.
+// The gather samples' stand-ins (a few thousand points) stay scalar.
+#include <cstddef>
+#include <cstdint>
+
+#include "scene/raytracer.h"
+#include "scene/shading.h"
+
+namespace relight {
+
+// A point that direct light is shaded at: a view sample (its BRDF towards wo) or a gather
+// sample's stand-in (standin_light). `id` names it for the light jitter.
+struct DirectPoint {
+  Vec3 p, ng, ns, wo;
+  Brdf brdf;
+  uint32_t id = 0;
+};
+
+// Whether this CPU runs the eight-wide kernel (AVX2).
+bool direct_lanes_available();
+
+// How light_lanes shades a light: its place in the frame's list (the jitter's), its side x side
+// strata (rect lights; 1 for the others), of which pass `pass` of step x step
+// (rect_pass_stratum: (side / step)^2 strata; step 1, pass 0: all of them), and its shadows.
+struct LightLanes {
+  uint32_t light = 0;
+  int side = 1, step = 1, pass = 0;
+  bool shadows = true;
+};
+
+// Light l's terms and shadow rays at n points, as the CPU path's scalar loop makes them
+// (relight_cpu.cpp, direct_batch): with S = (side / step)^2 strata a point, term[k S + s] =
+// f_li * cos_i of unshadowed_light(l, p, ng, ns, wo, brdf, u0, u1, ...) where it is lit, else 0,
+// with (u0, u1) = light_stratum(id, light, stratum s of the pass, side) for a rect light ((0.5,
+// 0.5) for the others, which ignore it); where it is lit and `shadows`, the term's shadow ray
+// (set_shadow_ray of scene/direct.h, rt's offset) is written at rays[rays_n++] and slot[k S + s]
+// is its index, else slot[k S + s] = -1. (The rays' order is the kernel's: eight points' rays
+// stratum by stratum.) False, writing nothing, where the CPU lacks AVX2 or `how` does not fit l.
+bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const DirectPoint* pts, size_t n,
+                 Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n);
+
+}  // namespace relight
