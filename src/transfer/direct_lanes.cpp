@@ -46,12 +46,11 @@ RELIGHT_LANES V3 sel3(i8 m, const V3& a, const V3& b) { return {sel(m, a.x, b.x)
 RELIGHT_LANES f8 dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 RELIGHT_LANES f8 max_component(const V3& a) { return std_max(a.x, std_max(a.y, a.z)); }
 
-// The points' members, read as three 8 x 8 blocks of the eight points' floats (consecutive
-// DirectPoints, 22 floats each), transposed: block o's column i is member float o + i of every
-// point (a gather per member cost most of the kernel's time on Zen 4).
-constexpr int kStride = sizeof(DirectPoint) / sizeof(float);
+// The points' members, read as three 8 x 8 blocks of the eight points' floats (columns 0-7, 8-15
+// and 13-20), transposed (a gather per member cost most of the kernel's time on Zen 4).
 static_assert(sizeof(DirectPoint) == 22 * sizeof(float) && offsetof(DirectPoint, p) == 0 &&
-                  offsetof(DirectPoint, ng) == 12 && offsetof(DirectPoint, ns) == 24 && offsetof(DirectPoint, wo) == 36 &&
+                  offsetof(DirectPoint, ng) == 12 && offsetof(DirectPoint, ns) == 24 &&
+                  offsetof(DirectPoint, wo) == 36 &&
                   offsetof(DirectPoint, brdf) == 48 && offsetof(Brdf, diffuse) == 0 && offsetof(Brdf, f0) == 12 &&
                   offsetof(Brdf, f90) == 24 && offsetof(Brdf, spec_d) == 28 && offsetof(Brdf, alpha) == 32,
               "the blocks below read DirectPoint's floats by their place: p 0-2, ng 3-5, ns 6-8, wo 9-11, "
@@ -59,7 +58,8 @@ static_assert(sizeof(DirectPoint) == 22 * sizeof(float) && offsetof(DirectPoint,
 // out[i] lane j = in[j] lane i.
 RELIGHT_LANES void transpose8(const __m256 r[8], __m256 out[8]) {
   __m256 t[8], u[8];
-  for (int j = 0; j < 8; j += 2) t[j] = _mm256_unpacklo_ps(r[j], r[j + 1]), t[j + 1] = _mm256_unpackhi_ps(r[j], r[j + 1]);
+  for (int j = 0; j < 8; j += 2)
+    t[j] = _mm256_unpacklo_ps(r[j], r[j + 1]), t[j + 1] = _mm256_unpackhi_ps(r[j], r[j + 1]);
   for (int j = 0; j < 8; j += 4) {
     u[j] = _mm256_shuffle_ps(t[j], t[j + 2], 0x44), u[j + 1] = _mm256_shuffle_ps(t[j], t[j + 2], 0xee);
     u[j + 2] = _mm256_shuffle_ps(t[j + 1], t[j + 3], 0x44), u[j + 3] = _mm256_shuffle_ps(t[j + 1], t[j + 3], 0xee);
@@ -69,10 +69,35 @@ RELIGHT_LANES void transpose8(const __m256 r[8], __m256 out[8]) {
     out[i + 4] = _mm256_permute2f128_ps(u[i], u[i + 4], 0x31);
   }
 }
-RELIGHT_LANES void block8(const DirectPoint* pts, int o, f8 c[8]) {
-  const float* base = reinterpret_cast<const float*>(pts) + o;
+// Where the points are read: packed DirectPoints, or view samples in place (samples[index[k]],
+// id view_point_id(index[k])), whose first 21 floats are laid out as a DirectPoint's.
+struct PackedPoints {
+  const DirectPoint* pts;
+  const float* row(size_t k) const { return reinterpret_cast<const float*>(pts + k); }
+  uint32_t id(size_t k) const { return pts[k].id; }
+  DirectPoint point(size_t k) const { return pts[k]; }
+};
+static_assert(offsetof(ViewSample, p) == 0 && offsetof(ViewSample, ng) == 12 && offsetof(ViewSample, ns) == 24 &&
+                  offsetof(ViewSample, wo) == 36 && offsetof(ViewSample, diffuse) == 48 &&
+                  offsetof(ViewSample, f0) == 60 && offsetof(ViewSample, f90) == 72 &&
+                  offsetof(ViewSample, spec_d) == 76 && offsetof(ViewSample, alpha) == 80,
+              "a view sample's first 21 floats are read as a DirectPoint's");
+struct SamplePoints {
+  const ViewSample* samples;
+  const uint32_t* index;
+  const float* row(size_t k) const { return reinterpret_cast<const float*>(samples + index[k]); }
+  uint32_t id(size_t k) const { return view_point_id(index[k]); }
+  DirectPoint point(size_t k) const {
+    const ViewSample& v = samples[index[k]];
+    return {v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(index[k])};
+  }
+};
+
+// Columns o to o + 7 of points k to k + 7: block o's column i is member float o + i of each.
+template <class Source>
+RELIGHT_LANES void block8(const Source& src, size_t k, int o, f8 c[8]) {
   __m256 r[8], out[8];
-  for (int j = 0; j < 8; ++j) r[j] = _mm256_loadu_ps(base + j * kStride);
+  for (int j = 0; j < 8; ++j) r[j] = _mm256_loadu_ps(src.row(k + j) + o);
   transpose8(r, out);
   for (int i = 0; i < 8; ++i) c[i] = reinterpret_cast<f8>(out[i]);
 }
@@ -83,14 +108,15 @@ struct Points8 {
   f8 f90, spec_d, alpha;
   u8 id;
 };
-RELIGHT_LANES void load8(const DirectPoint* pts, Points8& q) {
+template <class Source>
+RELIGHT_LANES void load8(const Source& src, size_t k, Points8& q) {
   f8 a[8], b[8], c[8];
-  block8(pts, 0, a), block8(pts, 8, b), block8(pts, 13, c);
+  block8(src, k, 0, a), block8(src, k, 8, b), block8(src, k, 13, c);
   q.p = {a[0], a[1], a[2]}, q.ng = {a[3], a[4], a[5]}, q.ns = {a[6], a[7], b[0]}, q.wo = {b[1], b[2], b[3]};
   q.diffuse = {b[4], b[5], b[6]}, q.f0 = {c[2], c[3], c[4]};
   q.f90 = c[5], q.spec_d = c[6], q.alpha = c[7];
   alignas(32) uint32_t id[kLanes];
-  for (int j = 0; j < kLanes; ++j) id[j] = pts[j].id;
+  for (int j = 0; j < kLanes; ++j) id[j] = src.id(k + j);
   q.id = reinterpret_cast<u8>(_mm256_load_si256(reinterpret_cast<const __m256i*>(id)));
 }
 
@@ -215,9 +241,10 @@ static_assert(sizeof(Ray) == 8 * sizeof(float) && offsetof(Ray, org) == 0 && off
                   offsetof(Ray, tmin) == 24 && offsetof(Ray, tmax) == 28,
               "a shadow ray is written as one row of eight floats");
 
+template <class Source>
 __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt,
-                                                 const DirectPoint* pts, size_t n, Vec3* term, int32_t* slot,
-                                                 Ray* rays, size_t& rays_n) {
+                                                 const Source& src, size_t n, Vec3* term, int32_t* slot, Ray* rays,
+                                                 size_t& rays_n) {
   const f8 zero = splat(0.0f), eps = splat(rt.offset_epsilon());
   const i8 sign = {INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN};
   const bool rect = l.type == LIGHT_RECT;
@@ -228,7 +255,7 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
   size_t k = 0;
   for (; k + kLanes <= n; k += kLanes) {
     Points8 q;
-    load8(pts + k, q);
+    load8(src, k, q);
     const u8 hid = rect ? hash8(q.id) : u8{};
     for (uint32_t s = 0; s < strata; ++s) {
       const uint32_t stratum = rect_pass_stratum(s, side, step, pass);
@@ -248,7 +275,8 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
       _mm256_store_ps(ty, reinterpret_cast<__m256>(o.term.y));
       _mm256_store_ps(tz, reinterpret_cast<__m256>(o.term.z));
       for (int j = 0; j < kLanes; ++j) term[(k + j) * strata + s] = Vec3(tx[j], ty[j], tz[j]);
-      const unsigned traced = how.shadows ? static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(o.lit))) : 0u;
+      const unsigned lit = static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(o.lit)));
+      const unsigned traced = how.shadows ? lit : 0u;
       __m256 ray[8];
       if (traced & ~fallback) {
         // set_shadow_ray: RayTracer::offset (e = eps + max_abs(p) 1e-5, along ng towards wi's
@@ -260,7 +288,8 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
         const f8 off = sel(dot(o.wi, q.ng) >= zero, e, -e);
         const V3 org = add(q.p, mul(q.ng, off));
         const f8 inf = splat(INFINITY);
-        const f8 tmax = sel(reinterpret_cast<f8>(reinterpret_cast<i8>(o.dist) & ~sign) == inf, inf, o.dist * splat(1 - 1e-4f));
+        const f8 dist_abs = reinterpret_cast<f8>(reinterpret_cast<i8>(o.dist) & ~sign);
+        const f8 tmax = sel(dist_abs == inf, inf, o.dist * splat(1 - 1e-4f));
         const __m256 row[8] = {reinterpret_cast<__m256>(org.x),  reinterpret_cast<__m256>(org.y),
                                reinterpret_cast<__m256>(org.z),  reinterpret_cast<__m256>(o.wi.x),
                                reinterpret_cast<__m256>(o.wi.y), reinterpret_cast<__m256>(o.wi.z),
@@ -270,7 +299,7 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
       for (int j = 0; j < kLanes; ++j) {
         const size_t t = (k + j) * strata + s;
         if (fallback >> j & 1u) {
-          term_scalar(l, how, stratum, rt, pts[k + j], term[t], slot[t], rays, rays_n);
+          term_scalar(l, how, stratum, rt, src.point(k + j), term[t], slot[t], rays, rays_n);
         } else if (traced >> j & 1u) {
           slot[t] = static_cast<int32_t>(rays_n);
           _mm256_storeu_ps(reinterpret_cast<float*>(&rays[rays_n++]), ray[j]);
@@ -280,10 +309,12 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
       }
     }
   }
-  for (; k < n; ++k)
+  for (; k < n; ++k) {
+    const DirectPoint q = src.point(k);
     for (uint32_t s = 0; s < strata; ++s)
-      term_scalar(l, how, rect_pass_stratum(s, side, step, pass), rt, pts[k], term[k * strata + s],
-                  slot[k * strata + s], rays, rays_n);
+      term_scalar(l, how, rect_pass_stratum(s, side, step, pass), rt, q, term[k * strata + s], slot[k * strata + s],
+                  rays, rays_n);
+  }
 }
 
 }  // namespace
@@ -293,12 +324,24 @@ bool direct_lanes_available() {
   return ok;
 }
 
+namespace {
+bool fits(const ShadedLight& l, const LightLanes& how) {
+  return direct_lanes_available() && how.side >= 1 && how.step >= 1 && how.side % how.step == 0 &&
+         (l.type == LIGHT_RECT || how.side == 1);
+}
+}  // namespace
+
 bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const DirectPoint* pts, size_t n,
                  Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n) {
-  if (!direct_lanes_available() || how.side < 1 || how.step < 1 || how.side % how.step != 0 ||
-      (l.type != LIGHT_RECT && how.side != 1))
-    return false;
-  shade_lanes(l, how, rt, pts, n, term, slot, rays, rays_n);
+  if (!fits(l, how)) return false;
+  shade_lanes(l, how, rt, PackedPoints{pts}, n, term, slot, rays, rays_n);
+  return true;
+}
+
+bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const ViewSample* samples,
+                 const uint32_t* index, size_t n, Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n) {
+  if (!fits(l, how)) return false;
+  shade_lanes(l, how, rt, SamplePoints{samples, index}, n, term, slot, rays, rays_n);
   return true;
 }
 
@@ -306,6 +349,10 @@ bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& r
 bool direct_lanes_available() { return false; }
 bool light_lanes(const ShadedLight&, const LightLanes&, const RayTracer&, const DirectPoint*, size_t, Vec3*, int32_t*,
                  Ray*, size_t&) {
+  return false;
+}
+bool light_lanes(const ShadedLight&, const LightLanes&, const RayTracer&, const ViewSample*, const uint32_t*, size_t,
+                 Vec3*, int32_t*, Ray*, size_t&) {
   return false;
 }
 #endif

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "gather/view_samples.h"
 #include "scene/raytracer.h"
 #include "scene/shading.h"
 
@@ -46,5 +47,9 @@ struct LightLanes {
 // stratum by stratum.) False, writing nothing, where the CPU lacks AVX2 or `how` does not fit l.
 bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const DirectPoint* pts, size_t n,
                  Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n);
+// The same for view samples read in place (no DirectPoint copied): point k is
+// samples[index[k]], its id view_point_id(index[k]), its BRDF the sample's brdf().
+bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const ViewSample* samples,
+                 const uint32_t* index, size_t n, Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n);
 
 }  // namespace relight

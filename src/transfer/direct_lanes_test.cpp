@@ -95,7 +95,21 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
         q.ng = k % 5 == 0 ? unit(rng) : q.ns;                      // mismatched normals too
         q.wo = k % 7 == 0 ? -q.ns : normalize(q.ns + unit(rng) * 0.9f);  // some from behind
         q.brdf = trial % 6 == 0 || k % 3 != 0 ? random_brdf(rng) : Brdf{Vec3(0.5f), Vec3(0), 0, 0, 1};
-        q.id = rng.next();
+      }
+      // The same points as view samples in a shuffled order (point k is samples[index[k]]), ids
+      // the view points' (view_point_id).
+      std::vector<uint32_t> index(n);
+      for (size_t k = 0; k < n; ++k) index[k] = static_cast<uint32_t>(k);
+      for (size_t k = n; k > 1; --k) std::swap(index[k - 1], index[rng.next() % k]);
+      std::vector<ViewSample> samples(n);
+      for (size_t k = 0; k < n; ++k) {
+        DirectPoint& q = pts[k];
+        q.id = view_point_id(index[k]);
+        ViewSample& v = samples[index[k]];
+        v.p = q.p, v.ng = q.ng, v.ns = q.ns, v.wo = q.wo;
+        v.diffuse = q.brdf.diffuse, v.f0 = q.brdf.f0, v.f90 = q.brdf.f90;
+        v.spec_d = q.brdf.spec_d, v.alpha = q.brdf.alpha;
+        v.prim = rng.next(), v.depth = rng.uniform();  // (read by neither)
       }
       // The scalar loop (relight_cpu.cpp's direct_batch), after 3 rays already in the array.
       std::vector<Vec3> term(n * S, Vec3(-1)), expected(n * S);
@@ -120,23 +134,35 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
           ++compared;
         }
       }
-      ASSERT_TRUE(light_lanes(l, how, rt, pts.data(), n, term.data(), slot.data(), rays.data(), rays_n));
-      const std::string what = "type " + std::to_string(type) + " trial " + std::to_string(trial);
-      ASSERT_EQ(rays_n, expected_n) << what;
-      std::vector<uint8_t> used(rays_n, 0);
-      for (size_t t = 0; t < n * S; ++t) {
-        ASSERT_TRUE(same_bits(term[t], expected[t])) << what << " term " << t << ": " << term[t].x << " vs " << expected[t].x;
-        ASSERT_EQ(slot[t] < 0, expected_slot[t] < 0) << what << " term " << t;
-        if (slot[t] < 0) continue;
-        // (The kernel's rays come in its own order: each term's is compared.)
-        ASSERT_GE(slot[t], 3) << what;
-        ASSERT_LT(size_t(slot[t]), rays_n) << what;
-        ASSERT_FALSE(used[slot[t]]) << what << ": two terms share ray " << slot[t];
-        used[slot[t]] = 1;
-        const Ray &a = rays[slot[t]], &e = expected_rays[expected_slot[t]];
-        ASSERT_TRUE(same_bits(a.org, e.org) && same_bits(a.dir, e.dir) && same_bits(a.tmin, e.tmin) &&
-                    same_bits(a.tmax, e.tmax))
-            << what << " term " << t << ": tmax " << a.tmax << " vs " << e.tmax;
+      for (int source = 0; source < 2; ++source) {
+        std::fill(term.begin(), term.end(), Vec3(-1));
+        std::fill(slot.begin(), slot.end(), -7);
+        rays_n = 3;
+        if (source == 0) {
+          ASSERT_TRUE(light_lanes(l, how, rt, pts.data(), n, term.data(), slot.data(), rays.data(), rays_n));
+        } else {
+          ASSERT_TRUE(light_lanes(l, how, rt, samples.data(), index.data(), n, term.data(), slot.data(),
+                                  rays.data(), rays_n));
+        }
+        const std::string what = "type " + std::to_string(type) + " trial " + std::to_string(trial) +
+                                 (source == 0 ? ", points" : ", view samples in place");
+        ASSERT_EQ(rays_n, expected_n) << what;
+        std::vector<uint8_t> used(rays_n, 0);
+        for (size_t t = 0; t < n * S; ++t) {
+          ASSERT_TRUE(same_bits(term[t], expected[t]))
+              << what << " term " << t << ": " << term[t].x << " vs " << expected[t].x;
+          ASSERT_EQ(slot[t] < 0, expected_slot[t] < 0) << what << " term " << t;
+          if (slot[t] < 0) continue;
+          // (The kernel's rays come in its own order: each term's is compared.)
+          ASSERT_GE(slot[t], 3) << what;
+          ASSERT_LT(size_t(slot[t]), rays_n) << what;
+          ASSERT_FALSE(used[slot[t]]) << what << ": two terms share ray " << slot[t];
+          used[slot[t]] = 1;
+          const Ray &a = rays[slot[t]], &e = expected_rays[expected_slot[t]];
+          ASSERT_TRUE(same_bits(a.org, e.org) && same_bits(a.dir, e.dir) && same_bits(a.tmin, e.tmin) &&
+                      same_bits(a.tmax, e.tmax))
+              << what << " term " << t << ": tmax " << a.tmax << " vs " << e.tmax;
+        }
       }
     }
   }

@@ -34,8 +34,15 @@ struct LightPasses {
   const std::vector<int>& pass;
   bool lanes = false;  // view points' terms through direct_lanes.h, where the CPU has AVX2
 };
+// The points direct_batch shades: packed (pts), or view samples in place (samples[index[k]]),
+// which the lanes read without a copy (the scalar text reads a copy made where it needs one).
+struct BatchPoints {
+  const DirectPoint* pts = nullptr;
+  const ViewSample* samples = nullptr;
+  const uint32_t* index = nullptr;
+};
 void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const LightPasses& plan, Vec3* const* dest,
-                  const DirectPoint* pts, size_t n, bool standin, uint64_t& rays) {
+                  const BatchPoints& in, size_t n, bool standin, uint64_t& rays) {
   const std::vector<int>& sides = plan.sides;
   // The buffers are the thread's, kept from call to call (a film row's points make thousands
   // of terms: growing them anew each call cost more than filling them).
@@ -63,6 +70,20 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
   // this function (a capacity check and a store-forwarding stall on each 32-byte ray).
   if (term.size() < terms) term.resize(terms), slot.resize(terms), shadow.resize(terms);
   size_t rays_n = 0;
+  // The points as DirectPoints, for the scalar text (copied from the view samples once a call).
+  thread_local std::vector<DirectPoint> copied;
+  const DirectPoint* packed_pts = in.pts;
+  auto packed = [&] {
+    if (!packed_pts) {
+      copied.resize(n);
+      for (size_t k = 0; k < n; ++k) {
+        const ViewSample& v = in.samples[in.index[k]];
+        copied[k] = {v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(in.index[k])};
+      }
+      packed_pts = copied.data();
+    }
+    return packed_pts;
+  };
   for (uint32_t li = 0; li < lights.size(); ++li) {
     const int side = sides[li];
     if (!dest[li] || side == 0) continue;
@@ -73,8 +94,11 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     size_t t = first[li];
     // At view points: eight points at a time (direct_lanes.h), the same bits.
     const LightLanes how{li, side, static_cast<int>(step), static_cast<int>(pass), shadows};
-    if (plan.lanes && !standin && light_lanes(l, how, rt, pts, n, &term[t], &slot[t], shadow.data(), rays_n))
+    if (plan.lanes && !standin &&
+        (in.pts ? light_lanes(l, how, rt, in.pts, n, &term[t], &slot[t], shadow.data(), rays_n)
+                : light_lanes(l, how, rt, in.samples, in.index, n, &term[t], &slot[t], shadow.data(), rays_n)))
       continue;
+    const DirectPoint* pts = packed();
     for (size_t k = 0; k < n; ++k) {
       const DirectPoint& q = pts[k];
       for (int s = 0; s < strata; ++s, ++t) {
@@ -105,7 +129,8 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     const uint32_t pass = static_cast<uint32_t>(plan.pass[li]);
     size_t t = first[li];
     if (strata == 1 && pass == 0) {  // (a delta light: the loop below's value, 0 + term / 1, without its steps)
-      for (size_t k = 0; k < n; ++k, ++t) dest[li][k] = Vec3(0) + (slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t]);
+      for (size_t k = 0; k < n; ++k, ++t)
+        dest[li][k] = Vec3(0) + (slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t]);
       continue;
     }
     for (size_t k = 0; k < n; ++k) {
@@ -238,7 +263,7 @@ std::vector<Vec3> CpuRelighter::gather_direct_planned(const std::vector<Light>& 
     std::vector<Vec3> scratch;
     std::vector<Vec3*> dest(L), src(L);
     plan.place(n, &CpuLightCache::Slot::gather, r.begin(), scratch, src.data(), dest.data());
-    direct_batch(rt_, lights, {plan.sides, plan.steps, plan.pass}, dest.data(), pts.data(), n, true, local);
+    direct_batch(rt_, lights, {plan.sides, plan.steps, plan.pass}, dest.data(), {pts.data()}, n, true, local);
     sum_lights(plan.sides, src.data(), n, &D[r.begin()]);
     total += local;
   });
@@ -349,23 +374,17 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     const size_t row0 = static_cast<size_t>(y) * W, row1 = row0 + W;
     const uint32_t p0 = sp.first[row0], p1 = sp.first[row1], c0 = sp.chain_first[row0], c1 = sp.chain_first[row1];
     const size_t np = p1 - p0, n = np + (c1 - c0);
-    std::vector<DirectPoint> pts;
-    pts.reserve(n);
-    auto add = [&](uint32_t k) {
-      const uint32_t i = sp.sample[k];
-      const ViewSample& v = vs.samples[i];
-      pts.push_back({v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(i)});
-    };
-    for (uint32_t k = p0; k < p1; ++k) add(k);
-    for (uint32_t k = c0; k < c1; ++k) add(k);
+    // (Read in place: the lanes read the view samples, the scalar text a copy direct_batch makes.)
+    const BatchPoints primary{nullptr, vs.samples.data(), sp.sample.data() + p0},
+        chain{nullptr, vs.samples.data(), sp.sample.data() + c0};
     // Each light's values at the row's points and at its chain ends (apart in a cache slot: the
     // chain ends follow every primary point): in its cache slot, else in the row's scratch.
     std::vector<Vec3> scratch, chain_scratch;
     std::vector<Vec3*> dest(2 * L), src(2 * L);  // [0, L): points; [L, 2L): chain ends
     lp.place(np, &CpuLightCache::Slot::view, p0, scratch, src.data(), dest.data());
     lp.place(n - np, &CpuLightCache::Slot::view, c0, chain_scratch, src.data() + L, dest.data() + L);
-    direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass, o.direct_lanes}, dest.data(), pts.data(), np, false, local);
-    if (c1 > c0) direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass, o.direct_lanes}, dest.data() + L, pts.data() + np, n - np, false, local);
+    direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass, o.direct_lanes}, dest.data(), primary, np, false, local);
+    if (c1 > c0) direct_batch(rt_, lights, {lp.sides, lp.steps, lp.pass, o.direct_lanes}, dest.data() + L, chain, n - np, false, local);
     std::vector<Vec3> radiance(n);
     sum_lights(lp.sides, src.data(), np, radiance.data());
     sum_lights(lp.sides, src.data() + L, n - np, radiance.data() + np);
