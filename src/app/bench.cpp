@@ -440,8 +440,8 @@ int run_bench(const Scene& scene, Transfer& t, const BenchOptions& o) {
         out["cpu_f_tiles_ms"] = tfast, out["cpu_f_tiles_generic_ms"] = tgeneric, out["cpu_f_tiles_same_bits"] = tsame;
       }
     }
-    // Direct light at the view points through the eight-wide kernel of delta lights and through
-    // the scalar text, alternated, whole frames of the last rig (no light cache: every light
+    // Direct light at the view points through the eight-wide kernel (transfer/direct_lanes.h) and
+    // through the scalar text, alternated, whole frames of the last rig (no light cache: every light
     // shaded), and their images compared bit for bit.
     {
       const std::vector<Light> lights = moving_lights(scene, o.lights, moving, o.cpu_frames);

@@ -214,9 +214,10 @@ RELIGHT_LANES void shade8(const ShadedLight& l, const Points8& q, f8 u0, f8 u1, 
     f = sel3(lambert, f, g);
   }
   f = sel3(front, f, V3{zero, zero, zero});
-  ok &= !(max_component(f) <= zero);
-  // The scaled normalize() matters only where the lobe's terms are read.
+  // The scaled normalize() matters only where the lobe's terms are read; such a lane's f here
+  // is from the wrong half vector, so it is left to the scalar text before f decides anything.
   out.fallback = ok & front & !lambert & !normal;
+  ok &= !(max_component(f) <= zero);
   out.term = sel3(ok, mul(mul(f, radiance), cos_i), V3{zero, zero, zero});
   out.lit = ok;
 }

@@ -1,13 +1,14 @@
 #pragma once
 // The CPU relighting path's direct light of any light (point, spot, directional, rect) at view
 // points, eight at a time (AVX2): unshadowed_light() of scene/shading_common.h lane by lane and
-// the shadow rays of scene/direct.h's set_shadow_ray, to their bits. The scalar text stays the
-// one definition; this is its transcription into eight-wide vectors, held to it bit for bit by
-// transfer_test's DirectLanes tests (and `relight bench` compares the two paths' frames), because
-// GCC does not vectorize the scalar text: its early returns and std::max's references leave
-// control flow it cannot if-convert. At 640x480 and 4 view samples a pixel the CPU path shades
-// 1.2 million points x 4 lights = 4.9 million light terms a frame, most of its time before this.
-// The gather samples' stand-ins (a few thousand points) stay scalar.
+// the shadow rays of scene/direct.h's set_shadow_ray, to their bits (a NaN's sign aside, where
+// two NaNs meet). The scalar text stays the one definition; this is its transcription into
+// eight-wide vectors, held to it bit for bit by transfer_test's DirectLanes tests (and `relight
+// bench` compares the two paths' frames), because GCC does not vectorize the scalar text: its
+// early returns and std::max's references leave control flow it cannot if-convert. At 640x480
+// and 4 view samples a pixel the CPU path shades 1.2 million points x 4 lights = 4.9 million
+// light terms a frame, most of its time before this. The gather samples' stand-ins (a few
+// thousand points) stay scalar.
 #include <cstddef>
 #include <cstdint>
 

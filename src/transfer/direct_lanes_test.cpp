@@ -6,7 +6,9 @@
 // CPU frame with it is the frame without it to the bit.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "core/rng.h"
 #include "scene/direct.h"
@@ -61,7 +63,7 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
   const Scene scene = load_scene(test::source_dir() + "/scenes/cornell_box.json", {8, 8, 0});
   const RayTracer rt(scene);
   Rng rng(7, 11);
-  size_t lit_terms = 0, compared = 0, rect_lit = 0;
+  size_t lit_terms = 0, compared = 0, rect_lit = 0, fallbacks = 0;
   for (uint32_t type : {LIGHT_POINT, LIGHT_SPOT, LIGHT_DIRECTIONAL, LIGHT_RECT}) {
     for (int trial = 0; trial < 24; ++trial) {
       ShadedLight l;
@@ -73,7 +75,9 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
       l.cos_outer = std::cos(0.2f + rng.uniform());
       l.cos_inner = trial % 4 == 0 ? l.cos_outer : std::cos(0.1f + 0.5f * rng.uniform());
       l.rect_u = Vec3(0.2f + rng.uniform(), 0, 0), l.rect_v = Vec3(0, 0, 0.1f + rng.uniform());
-      if (trial == 7) l.position = Vec3(1e20f, 1e20f, 0);  // far: radiance below any float
+      if (trial == 7) l.position = Vec3(1e20f, 1e20f, 0);  // far: its squared distance overflows
+      if (trial == 8) l.position = Vec3(1e15f, 1e15f, 0);  // far, and lit (radiance ~1e-30)
+      if (trial == 10) l.position = Vec3(0, 0, 0);         // near points beyond kMaxRadiance (below)
       LightLanes how;
       how.light = static_cast<uint32_t>(trial);
       how.shadows = trial % 5 != 1;
@@ -90,11 +94,25 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
         q.p = Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * (trial == 9 ? 1e6f : 1.0f);
         if (k % 11 == 4) q.p = -q.p;                               // (the offset's |p| of both signs)
         if (k % 37 == 3) q.p = l.position;                         // at the light
-        if (k % 41 == 5) q.p = l.position - Vec3(0, 1e-20f, 0);    // beyond kMaxRadiance
+        if (trial == 10 && k % 2 == 0) q.p = Vec3(0, k % 4 == 0 ? 1e-13f : 1e-11f, 0);  // 1/r^2 ~ 1e26, 1e22
         q.ns = unit(rng);
         q.ng = k % 5 == 0 ? unit(rng) : q.ns;                      // mismatched normals too
         q.wo = k % 7 == 0 ? -q.ns : normalize(q.ns + unit(rng) * 0.9f);  // some from behind
         q.brdf = trial % 6 == 0 || k % 3 != 0 ? random_brdf(rng) : Brdf{Vec3(0.5f), Vec3(0), 0, 0, 1};
+        // Outside the callers' contract, where the half vector takes normalize()'s scaled path
+        // (the lanes' fallback): a huge wo (|wo + wi|^2 overflows), and a grazing wo almost
+        // opposite wi with alpha below kMinAlpha (it underflows).
+        if (trial % 4 == 2 && k % 13 == 6) q.wo = Vec3(1e20f, 1, 0) + q.ns;
+        if (trial % 4 == 3 && k % 13 == 6 && type != LIGHT_RECT) {
+          Vec3 w;
+          float dist;
+          Vec3 li;
+          if (sample_light(l, q.p, 0.5f, 0.5f, w, dist, li)) {
+            q.ns = q.ng = normalize(Vec3(w.y, -w.x, 0) + w * 1e-4f);  // wi grazing, just above
+            q.wo = -w + q.ns * 2e-4f;                                   // just above, opposite wi
+            q.brdf.alpha = 0.0f;
+          }
+        }
       }
       // The same points as view samples in a shuffled order (point k is samples[index[k]]), ids
       // the view points' (view_point_id).
@@ -124,6 +142,13 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
           float dist, cos_i;
           const bool lit = unshadowed_light(l, q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
           expected[k * S + s] = lit ? f_li * cos_i : Vec3(0);
+          // (Where the lanes hand the term to the scalar text: the lobe read, its half vector
+          // outside normalize()'s fast range.)
+          const Vec3 v = q.wo + wi;
+          const bool lobe = q.brdf.spec_d != 0 || q.brdf.has_specular();
+          if (lobe && dot(q.ns, wi) > 0 && dot(q.ns, q.wo) > 0 && std::isfinite(dist) &&
+              !(dot(v, v) >= std::numeric_limits<float>::min() && dot(v, v) <= std::numeric_limits<float>::max()))
+            ++fallbacks;
           expected_slot[k * S + s] = -1;
           if (lit && how.shadows) {
             expected_slot[k * S + s] = static_cast<int32_t>(expected_n);
@@ -170,6 +195,7 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
   EXPECT_GT(lit_terms, compared / 5);
   EXPECT_LT(lit_terms, compared * 4 / 5);
   EXPECT_GT(rect_lit, 1000u);
+  EXPECT_GT(fallbacks, 20u) << "the lanes' scalar fallback must be exercised";
 }
 
 TEST(DirectLanes, RefusesStrataThatDoNotFitTheLight) {

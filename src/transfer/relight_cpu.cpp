@@ -128,7 +128,7 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
     const uint32_t pass = static_cast<uint32_t>(plan.pass[li]);
     size_t t = first[li];
-    if (strata == 1 && pass == 0) {  // (a delta light: the loop below's value, 0 + term / 1, without its steps)
+    if (strata == 1 && pass == 0) {  // (one stratum: the loop below's value, 0 + term / 1, without its steps)
       for (size_t k = 0; k < n; ++k, ++t)
         dest[li][k] = Vec3(0) + (slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t]);
       continue;
