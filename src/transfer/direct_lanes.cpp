@@ -32,6 +32,10 @@ RELIGHT_LANES f8 sqrt8(f8 v) { return reinterpret_cast<f8>(_mm256_sqrt_ps(reinte
 RELIGHT_LANES f8 std_max(f8 a, f8 b) { return sel(a < b, b, a); }
 RELIGHT_LANES f8 std_min(f8 a, f8 b) { return sel(b < a, b, a); }
 RELIGHT_LANES f8 clamp01(f8 v) { return std_min(splat(1.0f), std_max(splat(0.0f), v)); }
+RELIGHT_LANES f8 abs8(f8 v) {  // std::fabs: the sign bit cleared
+  const i8 sign = {INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN};
+  return reinterpret_cast<f8>(reinterpret_cast<i8>(v) & ~sign);
+}
 
 struct V3 {
   f8 x, y, z;
@@ -87,10 +91,7 @@ struct SamplePoints {
   const uint32_t* index;
   const float* row(size_t k) const { return reinterpret_cast<const float*>(samples + index[k]); }
   uint32_t id(size_t k) const { return view_point_id(index[k]); }
-  DirectPoint point(size_t k) const {
-    const ViewSample& v = samples[index[k]];
-    return {v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(index[k])};
-  }
+  DirectPoint point(size_t k) const { return direct_point(samples[index[k]], index[k]); }
 };
 
 // Columns o to o + 7 of points k to k + 7: block o's column i is member float o + i of each.
@@ -222,22 +223,6 @@ RELIGHT_LANES void shade8(const ShadedLight& l, const Points8& q, f8 u0, f8 u1, 
   out.lit = ok;
 }
 
-// The scalar loop of relight_cpu.cpp's direct_batch for one term: the lanes' fallback.
-void term_scalar(const ShadedLight& l, const LightLanes& how, uint32_t stratum, const RayTracer& rt,
-                 const DirectPoint& q, Vec3& term, int32_t& slot, Ray* rays, size_t& rays_n) {
-  const Vec2 u = l.type == LIGHT_RECT ? light_stratum(q.id, how.light, stratum, static_cast<uint32_t>(how.side))
-                                      : Vec2(0.5f, 0.5f);
-  Vec3 wi, f_li;
-  float dist, cos_i;
-  const bool lit = unshadowed_light(l, q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
-  term = lit ? f_li * cos_i : Vec3(0);
-  slot = -1;
-  if (lit && how.shadows) {
-    slot = static_cast<int32_t>(rays_n);
-    set_shadow_ray(rays[rays_n++], rt, q.p, q.ng, wi, dist);
-  }
-}
-
 static_assert(sizeof(Ray) == 8 * sizeof(float) && offsetof(Ray, org) == 0 && offsetof(Ray, dir) == 12 &&
                   offsetof(Ray, tmin) == 24 && offsetof(Ray, tmax) == 28,
               "a shadow ray is written as one row of eight floats");
@@ -247,7 +232,6 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
                                                  const Source& src, size_t n, Vec3* term, int32_t* slot, Ray* rays,
                                                  size_t& rays_n) {
   const f8 zero = splat(0.0f), eps = splat(rt.offset_epsilon());
-  const i8 sign = {INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN};
   const bool rect = l.type == LIGHT_RECT;
   const uint32_t side = static_cast<uint32_t>(how.side), step = static_cast<uint32_t>(how.step),
                  pass = static_cast<uint32_t>(how.pass);
@@ -282,15 +266,11 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
       if (traced & ~fallback) {
         // set_shadow_ray: RayTracer::offset (e = eps + max_abs(p) 1e-5, along ng towards wi's
         // side), tmin 0, tmax just short of the light (infinite for a directional light).
-        const V3 ap{reinterpret_cast<f8>(reinterpret_cast<i8>(q.p.x) & ~sign),
-                    reinterpret_cast<f8>(reinterpret_cast<i8>(q.p.y) & ~sign),
-                    reinterpret_cast<f8>(reinterpret_cast<i8>(q.p.z) & ~sign)};
-        const f8 e = eps + max_component(ap) * splat(1e-5f);
+        const f8 e = eps + max_component(V3{abs8(q.p.x), abs8(q.p.y), abs8(q.p.z)}) * splat(1e-5f);
         const f8 off = sel(dot(o.wi, q.ng) >= zero, e, -e);
         const V3 org = add(q.p, mul(q.ng, off));
         const f8 inf = splat(INFINITY);
-        const f8 dist_abs = reinterpret_cast<f8>(reinterpret_cast<i8>(o.dist) & ~sign);
-        const f8 tmax = sel(dist_abs == inf, inf, o.dist * splat(1 - 1e-4f));
+        const f8 tmax = sel(abs8(o.dist) == inf, inf, o.dist * splat(1 - 1e-4f));  // (std::isinf)
         const __m256 row[8] = {reinterpret_cast<__m256>(org.x),  reinterpret_cast<__m256>(org.y),
                                reinterpret_cast<__m256>(org.z),  reinterpret_cast<__m256>(o.wi.x),
                                reinterpret_cast<__m256>(o.wi.y), reinterpret_cast<__m256>(o.wi.z),
@@ -300,7 +280,7 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
       for (int j = 0; j < kLanes; ++j) {
         const size_t t = (k + j) * strata + s;
         if (fallback >> j & 1u) {
-          term_scalar(l, how, stratum, rt, src.point(k + j), term[t], slot[t], rays, rays_n);
+          light_term(l, how, stratum, false, rt, src.point(k + j), term[t], slot[t], rays, rays_n);
         } else if (traced >> j & 1u) {
           slot[t] = static_cast<int32_t>(rays_n);
           _mm256_storeu_ps(reinterpret_cast<float*>(&rays[rays_n++]), ray[j]);
@@ -313,7 +293,7 @@ __attribute__((target("avx2"))) void shade_lanes(const ShadedLight& l, const Lig
   for (; k < n; ++k) {
     const DirectPoint q = src.point(k);
     for (uint32_t s = 0; s < strata; ++s)
-      term_scalar(l, how, rect_pass_stratum(s, side, step, pass), rt, q, term[k * strata + s], slot[k * strata + s],
+      light_term(l, how, rect_pass_stratum(s, side, step, pass), false, rt, q, term[k * strata + s], slot[k * strata + s],
                   rays, rays_n);
   }
 }
@@ -332,28 +312,20 @@ bool fits(const ShadedLight& l, const LightLanes& how) {
 }
 }  // namespace
 
-bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const DirectPoint* pts, size_t n,
+bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const DirectPoints& in, size_t n,
                  Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n) {
   if (!fits(l, how)) return false;
-  shade_lanes(l, how, rt, PackedPoints{pts}, n, term, slot, rays, rays_n);
-  return true;
-}
-
-bool light_lanes(const ShadedLight& l, const LightLanes& how, const RayTracer& rt, const ViewSample* samples,
-                 const uint32_t* index, size_t n, Vec3* term, int32_t* slot, Ray* rays, size_t& rays_n) {
-  if (!fits(l, how)) return false;
-  shade_lanes(l, how, rt, SamplePoints{samples, index}, n, term, slot, rays, rays_n);
+  if (in.pts)
+    shade_lanes(l, how, rt, PackedPoints{in.pts}, n, term, slot, rays, rays_n);
+  else
+    shade_lanes(l, how, rt, SamplePoints{in.samples, in.index}, n, term, slot, rays, rays_n);
   return true;
 }
 
 #else
 bool direct_lanes_available() { return false; }
-bool light_lanes(const ShadedLight&, const LightLanes&, const RayTracer&, const DirectPoint*, size_t, Vec3*, int32_t*,
+bool light_lanes(const ShadedLight&, const LightLanes&, const RayTracer&, const DirectPoints&, size_t, Vec3*, int32_t*,
                  Ray*, size_t&) {
-  return false;
-}
-bool light_lanes(const ShadedLight&, const LightLanes&, const RayTracer&, const ViewSample*, const uint32_t*, size_t,
-                 Vec3*, int32_t*, Ray*, size_t&) {
   return false;
 }
 #endif

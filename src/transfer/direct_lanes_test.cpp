@@ -164,10 +164,10 @@ TEST(DirectLanes, EveryLightTypeIsTheScalarTextToTheBit) {
         std::fill(slot.begin(), slot.end(), -7);
         rays_n = 3;
         if (source == 0) {
-          ASSERT_TRUE(light_lanes(l, how, rt, pts.data(), n, term.data(), slot.data(), rays.data(), rays_n));
+          ASSERT_TRUE(light_lanes(l, how, rt, {pts.data()}, n, term.data(), slot.data(), rays.data(), rays_n));
         } else {
-          ASSERT_TRUE(light_lanes(l, how, rt, samples.data(), index.data(), n, term.data(), slot.data(),
-                                  rays.data(), rays_n));
+          ASSERT_TRUE(light_lanes(l, how, rt, {nullptr, samples.data(), index.data()}, n, term.data(),
+                                  slot.data(), rays.data(), rays_n));
         }
         const std::string what = "type " + std::to_string(type) + " trial " + std::to_string(trial) +
                                  (source == 0 ? ", points" : ", view samples in place");
@@ -209,12 +209,12 @@ TEST(DirectLanes, RefusesStrataThatDoNotFitTheLight) {
   ShadedLight point;
   LightLanes four;
   four.side = 4;
-  EXPECT_FALSE(light_lanes(point, four, rt, &q, 1, &term, &slot, &ray, rays_n)) << "a point light has one stratum";
+  EXPECT_FALSE(light_lanes(point, four, rt, {&q}, 1, &term, &slot, &ray, rays_n)) << "a point light has one stratum";
   ShadedLight rect;
   rect.type = LIGHT_RECT;
   LightLanes uneven;
   uneven.side = 4, uneven.step = 3;
-  EXPECT_FALSE(light_lanes(rect, uneven, rt, &q, 1, &term, &slot, &ray, rays_n)) << "a step must divide the side";
+  EXPECT_FALSE(light_lanes(rect, uneven, rt, {&q}, 1, &term, &slot, &ray, rays_n)) << "a step must divide the side";
   EXPECT_EQ(rays_n, 0u);
 }
 

@@ -34,15 +34,8 @@ struct LightPasses {
   const std::vector<int>& pass;
   bool lanes = false;  // view points' terms through direct_lanes.h, where the CPU has AVX2
 };
-// The points direct_batch shades: packed (pts), or view samples in place (samples[index[k]]),
-// which the lanes read without a copy (the scalar text reads a copy made where it needs one).
-struct BatchPoints {
-  const DirectPoint* pts = nullptr;
-  const ViewSample* samples = nullptr;
-  const uint32_t* index = nullptr;
-};
 void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const LightPasses& plan, Vec3* const* dest,
-                  const BatchPoints& in, size_t n, bool standin, uint64_t& rays) {
+                  const DirectPoints& in, size_t n, bool standin, uint64_t& rays) {
   const std::vector<int>& sides = plan.sides;
   // The buffers are the thread's, kept from call to call (a film row's points make thousands
   // of terms: growing them anew each call cost more than filling them).
@@ -76,10 +69,7 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
   auto packed = [&] {
     if (!packed_pts) {
       copied.resize(n);
-      for (size_t k = 0; k < n; ++k) {
-        const ViewSample& v = in.samples[in.index[k]];
-        copied[k] = {v.p, v.ng, v.ns, v.wo, v.brdf(), view_point_id(in.index[k])};
-      }
+      for (size_t k = 0; k < n; ++k) copied[k] = in[k];
       packed_pts = copied.data();
     }
     return packed_pts;
@@ -88,36 +78,18 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     const int side = sides[li];
     if (!dest[li] || side == 0) continue;
     const ShadedLight& l = shaded[li];
-    const bool shadows = lights[li].shadows, rect = lights[li].type == Light::Type::Rect;
+    const bool shadows = lights[li].shadows;
     const uint32_t step = static_cast<uint32_t>(plan.steps[li]), pass = static_cast<uint32_t>(plan.pass[li]);
     const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
     size_t t = first[li];
     // At view points: eight points at a time (direct_lanes.h), the same bits.
     const LightLanes how{li, side, static_cast<int>(step), static_cast<int>(pass), shadows};
-    if (plan.lanes && !standin &&
-        (in.pts ? light_lanes(l, how, rt, in.pts, n, &term[t], &slot[t], shadow.data(), rays_n)
-                : light_lanes(l, how, rt, in.samples, in.index, n, &term[t], &slot[t], shadow.data(), rays_n)))
-      continue;
+    if (plan.lanes && !standin && light_lanes(l, how, rt, in, n, &term[t], &slot[t], shadow.data(), rays_n)) continue;
     const DirectPoint* pts = packed();
-    for (size_t k = 0; k < n; ++k) {
-      const DirectPoint& q = pts[k];
-      for (int s = 0; s < strata; ++s, ++t) {
-        // Point, spot and directional lights are deltas: their sample ignores (u0, u1).
-        const uint32_t stratum = rect_pass_stratum(static_cast<uint32_t>(s), static_cast<uint32_t>(side), step, pass);
-        const Vec2 u = rect ? light_stratum(q.id, li, stratum, static_cast<uint32_t>(side)) : Vec2(0.5f, 0.5f);
-        Vec3 wi, f_li;
-        float dist, cos_i;
-        const bool lit = standin ? standin_light(l, q.p, q.ng, q.ns, q.brdf, u.x, u.y, wi, dist, f_li, cos_i)
-                                 : unshadowed_light(l, q.p, q.ng, q.ns, q.wo, q.brdf, u.x, u.y, wi, dist, f_li, cos_i);
-        term[t] = lit ? f_li * cos_i : Vec3(0);
-        if (lit && shadows) {
-          slot[t] = static_cast<int32_t>(rays_n);
-          set_shadow_ray(shadow[rays_n++], rt, q.p, q.ng, wi, dist);
-        } else {
-          slot[t] = -1;
-        }
-      }
-    }
+    for (size_t k = 0; k < n; ++k)
+      for (int s = 0; s < strata; ++s, ++t)
+        light_term(l, how, rect_pass_stratum(static_cast<uint32_t>(s), static_cast<uint32_t>(side), step, pass), standin,
+                   rt, pts[k], term[t], slot[t], shadow.data(), rays_n);
   }
   blocked.resize(rays_n);
   rt.occluded(shadow.data(), rays_n, blocked.data());
@@ -128,7 +100,10 @@ void direct_batch(const RayTracer& rt, const std::vector<Light>& lights, const L
     const int strata = (side / plan.steps[li]) * (side / plan.steps[li]);
     const uint32_t pass = static_cast<uint32_t>(plan.pass[li]);
     size_t t = first[li];
-    if (strata == 1 && pass == 0) {  // (one stratum: the loop below's value, 0 + term / 1, without its steps)
+    // One stratum (a delta light): the loop's value, 0 + term / 1, without its inner loop and
+    // refine test (the same bits; without it the Cornell box's direct light took 2-3 ms more a
+    // frame of ~40, alternated three times, a reciprocal taken once a light did not recover it).
+    if (strata == 1 && pass == 0) {
       for (size_t k = 0; k < n; ++k, ++t)
         dest[li][k] = Vec3(0) + (slot[t] >= 0 && blocked[slot[t]] ? Vec3(0) : term[t]);
       continue;
@@ -375,7 +350,7 @@ Image CpuRelighter::render(const std::vector<Light>& lights, const RelightOption
     const uint32_t p0 = sp.first[row0], p1 = sp.first[row1], c0 = sp.chain_first[row0], c1 = sp.chain_first[row1];
     const size_t np = p1 - p0, n = np + (c1 - c0);
     // (Read in place: the lanes read the view samples, the scalar text a copy direct_batch makes.)
-    const BatchPoints primary{nullptr, vs.samples.data(), sp.sample.data() + p0},
+    const DirectPoints primary{nullptr, vs.samples.data(), sp.sample.data() + p0},
         chain{nullptr, vs.samples.data(), sp.sample.data() + c0};
     // Each light's values at the row's points and at its chain ends (apart in a cache slot: the
     // chain ends follow every primary point): in its cache slot, else in the row's scratch.
